@@ -1,0 +1,47 @@
+# Developer and CI entry points. Everything Python lives in $(VENV); the Rust
+# side shares target/release between `cargo test --release`, `cargo bench`
+# and `maturin develop --release`, so only the first build is slow.
+
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.stamp
+CARGO  ?= cargo
+
+.PHONY: venv build test demo bench clean distclean
+
+venv: $(STAMP)
+
+# Redone only when pyproject.toml changes. dask[distributed] is included because
+# the tests of the dask backend need it.
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q -U pip
+	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm hypothesis pytest "dask[distributed]"
+	touch $@
+
+# Builds the extension (feature "python") and installs the package into the venv
+# (editable: python/ is used in place, the .so is put into python/planetmodes/).
+build: $(STAMP)
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH \
+		$(VENV)/bin/maturin develop --release
+
+test: build
+	$(CARGO) test --release
+	$(PY) -m pytest -q
+
+demo: build
+	$(PY) examples/table2.py
+
+bench: build
+	$(CARGO) bench
+	@if [ -f benches/compare.py ]; then $(PY) benches/compare.py; \
+	else echo "benches/compare.py not present, skipped"; fi
+
+clean:
+	$(CARGO) clean
+	rm -f python/planetmodes/_core*.so
+	rm -rf .pytest_cache .hypothesis dist
+	find . -name __pycache__ -type d -not -path './$(VENV)/*' -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)

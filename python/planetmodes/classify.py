@@ -1,0 +1,190 @@
+"""Mode types of Section 3: rotational-axial, translational-tilting, planet.
+
+Each type is a linear subspace of the DOFs (Eqs. 32-37, 83):
+
+* RA: central members only rotate (beta) and move axially (z); all planets move
+  alike, v_i = v_1 (planet pattern in span{1}).
+* TT: central members only tilt (phi, theta) and translate in-plane (x, y);
+  planets follow Eq. (35), v_i = cos(alpha_i) v_1 + sin(alpha_i) w_1
+  (planet pattern in span{cos alpha, sin alpha}); pairs satisfy w_h = R v_h.
+* P: central members still; v_i = w_i v_1 with sum w_i = sum w_i cos alpha_i =
+  sum w_i sin alpha_i = 0 (rank one, pattern orthogonal to 1, cos, sin).
+
+The purity of a mode for a type is the fraction of its kinetic energy
+(q_d^2 m_d summed) in the M-orthogonal projection onto that subspace (for P,
+the best rank-one part of the projection). For a tuned, equally spaced gear the
+three subspaces are M-orthogonal and every mode has purity 1 for its type.
+All functions are vectorized over modes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "classify",
+    "degenerate_groups", "canonical_shapes", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL",
+]
+
+TYPES = ("rotational-axial", "translational-tilting", "planet")
+SHORT_CODES = {"RA": TYPES[0], "TT": TYPES[1], "P": TYPES[2]}
+MIXED = "mixed"
+
+DEFAULT_MIN_PURITY = 0.9
+"""A mode whose best purity is below this is labelled "mixed"."""
+DEFAULT_RTOL = 1e-8
+"""Relative eigenvalue tolerance of a degenerate group."""
+
+_RA_CENTRAL = [2, 5]        # beta, z
+_TT_CENTRAL = [0, 1, 3, 4]  # phi, theta, x, y
+_ROUND = 8                  # significant digits when breaking ties between equal entries
+
+
+def canonical_type(name: str) -> str:
+    """Full type name from a full name or short code ("RA", "TT", "P", "mixed")."""
+    if name in TYPES or name == MIXED:
+        return name
+    key = name.upper().replace("-", "")
+    if key in SHORT_CODES:
+        return SHORT_CODES[key]
+    raise ValueError(f"type: must be one of {list(TYPES) + list(SHORT_CODES)}, got {name!r}")
+
+
+def _layout(gear, shapes):
+    q = np.asarray(shapes, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    nb = gear.planets + 3
+    if q.shape[0] != 6 * nb:
+        raise ValueError(f"shapes: expected {6 * nb} rows for this gear, got shape {q.shape}")
+    m = np.diag(gear.mass_matrix()).reshape(nb, 6)
+    return q.T.reshape(-1, nb, 6), m
+
+
+def _pattern_basis(alpha, which):
+    c, s = np.cos(alpha), np.sin(alpha)
+    cols = {"RA": [np.ones_like(alpha)], "TT": [c, s], "ALL": [np.ones_like(alpha), c, s]}[which]
+    return np.stack(cols, axis=1)  # (p, k)
+
+
+def _projected_energy(v, w, basis):
+    """Energy of the W-orthogonal projection of planet columns v (N, p, 6) onto span(basis).
+
+    w: (p, 6) per-planet, per-DOF masses; returns (N,) and the projection (N, p, 6).
+    """
+    proj = np.zeros_like(v)
+    for d in range(6):
+        wd = w[:, d]
+        gram = basis.T @ (wd[:, None] * basis)
+        coef = (v[:, :, d] * wd) @ basis @ np.linalg.pinv(gram, rcond=1e-12)
+        proj[:, :, d] = coef @ basis.T
+    return np.einsum("npd,pd->n", proj**2, w), proj
+
+
+def type_purities(gear, shapes) -> np.ndarray:
+    """Purity of each mode for each type, shape (N, 3), columns RA, TT, P, in [0, 1].
+
+    shapes: (n, N) mode shapes (columns) of `gear`.
+    """
+    q, m = _layout(gear, shapes)
+    energy = q**2 * m
+    total = energy.sum(axis=(1, 2))
+    total = np.where(total > 0, total, 1.0)
+    planets = q[:, 3:, :]
+    mp = m[3:, :]
+    alpha = gear.planet_angles_rad
+    e_ra, _ = _projected_energy(planets, mp, _pattern_basis(alpha, "RA"))
+    e_tt, _ = _projected_energy(planets, mp, _pattern_basis(alpha, "TT"))
+    _, in_all = _projected_energy(planets, mp, _pattern_basis(alpha, "ALL"))
+    rest = (planets - in_all) * np.sqrt(mp)
+    sigma = np.linalg.svd(rest, compute_uv=False)  # (N, min(p, 6))
+    e_p = sigma[:, 0] ** 2 if sigma.shape[1] else np.zeros(len(q))
+    out = np.stack([
+        energy[:, :3, _RA_CENTRAL].sum(axis=(1, 2)) + e_ra,
+        energy[:, :3, _TT_CENTRAL].sum(axis=(1, 2)) + e_tt,
+        e_p,
+    ], axis=1) / total[:, None]
+    return np.clip(out, 0.0, 1.0)
+
+
+def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY):
+    """Best-fitting type per mode: (types list[str], purity (N,), best list[str]).
+
+    `types` is "mixed" where the best purity is below `min_purity`; `best` is the
+    best-fitting type regardless.
+    """
+    if not 0.0 <= min_purity <= 1.0:
+        raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
+    pur = type_purities(gear, shapes)
+    idx = np.argmax(pur, axis=1)
+    best = [TYPES[i] for i in idx]
+    purity = pur[np.arange(len(idx)), idx]
+    types = [t if pu >= min_purity else MIXED for t, pu in zip(best, purity)]
+    return types, purity, best
+
+
+def degenerate_groups(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[np.ndarray]:
+    """Index groups of repeated eigenvalues (ascending input).
+
+    Neighbours i, i+1 belong together when |l_{i+1} - l_i| <= rtol * |l_{i+1}| +
+    1e-12 * max|l| (the absolute part groups the rigid-body zeros).
+    """
+    lam = np.asarray(eigenvalues, dtype=float)
+    if lam.size == 0:
+        return []
+    atol = 1e-12 * np.max(np.abs(lam))
+    breaks = np.abs(np.diff(lam)) > rtol * np.abs(lam[1:]) + atol
+    return np.split(np.arange(lam.size), np.flatnonzero(breaks) + 1)
+
+
+def _pivot(energy):
+    """First index of the largest entry after rounding (deterministic tie-break)."""
+    top = energy.max()
+    return int(np.argmax(np.round(energy / top, _ROUND))) if top > 0 else 0
+
+
+def _tt_partner(gear, q):
+    """J q: the partner of a TT mode by Eqs. (34)-(35) (central w = R v, planets rotated)."""
+    nb = gear.planets + 3
+    v = q.reshape(nb, 6)
+    out = np.zeros_like(v)
+    out[:3, 0], out[:3, 1] = v[:3, 1], -v[:3, 0]
+    out[:3, 3], out[:3, 4] = v[:3, 4], -v[:3, 3]
+    basis = _pattern_basis(gear.planet_angles_rad, "TT")
+    ab, *_ = np.linalg.lstsq(basis, v[3:], rcond=None)  # v_i = cos a_i * a + sin a_i * b
+    out[3:] = np.outer(basis[:, 0], ab[1]) - np.outer(basis[:, 1], ab[0])
+    return out.ravel()
+
+
+def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
+    """A deterministic M-orthonormal basis inside every degenerate group.
+
+    In each group, the first vector is the group's projection of the unit vector
+    at the DOF carrying the most kinetic energy in the group (ties broken by DOF
+    order), the next the same in what remains, and so on; each has that entry
+    positive. A TT pair comes out in the (v, R v) form of Eq. (34). Returns the
+    new shapes (n, N) and the multiplicity of each mode (N,).
+    """
+    q = np.array(shapes, dtype=float, copy=True)
+    m = np.diag(gear.mass_matrix())
+    mult = np.ones(q.shape[1], dtype=int)
+    sm = np.sqrt(m)
+    for g in degenerate_groups(eigenvalues, rtol):
+        u = q[:, g]
+        mult[g] = len(g)
+        out = []
+        for _ in range(len(g)):
+            d = _pivot(m * np.sum(u**2, axis=1))
+            v = u @ (m[d] * u[d])
+            v /= np.sqrt(v @ (m * v))
+            out.append(v)
+            rem = u - np.outer(v, v @ (m[:, None] * u))
+            left, sing, _ = np.linalg.svd(sm[:, None] * rem, full_matrices=False)
+            keep = len(g) - len(out)
+            u = left[:, :keep] / sm[:, None]
+        if len(g) == 2:
+            pur = type_purities(gear, np.stack(out, axis=1))
+            if np.all(np.argmax(pur, axis=1) == 1) and out[1] @ (m * _tt_partner(gear, out[0])) < 0:
+                out[1] = -out[1]
+        q[:, g] = np.stack(out, axis=1)
+    return q, mult

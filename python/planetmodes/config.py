@@ -1,0 +1,645 @@
+"""Gear configuration: schema validation, resolution, and TOML input/output.
+
+A configuration describes one helical planetary gear (the Eritenel & Parker 2009
+model) as a plain nested dict with the same structure as the TOML file format.
+Units are SI throughout: lengths in m, masses in kg, inertias in kg m^2,
+translational stiffnesses in N/m, rotational stiffnesses in N m/rad, and angles
+in degrees (every angle field has a ``_deg`` suffix).  Axial positions
+(``mass_center``, ``axial_position``, ``stiffness_center``) are signed
+coordinates along the gear axis, measured from a common datum.
+
+Public API
+----------
+``ConfigError``
+    Raised for any invalid configuration; the message starts with the field path.
+``validate(d)``
+    Check a raw dict, fill in defaults and return a normalized deep copy.
+``resolve(cfg)``
+    Per-planet view (overrides applied, angles in radians) as a ``ResolvedGear``.
+``load_toml(path)`` / ``loads_toml(text)``
+    Read a TOML file / string and return the validated, normalized dict.
+``dumps_toml(cfg, header_comment=None, comments=False)``
+    Write a configuration back to TOML text (our own small writer).
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime
+import math
+import numbers
+import os
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Callable
+
+__all__ = [
+    "ConfigError",
+    "ResolvedGear",
+    "validate",
+    "resolve",
+    "load_toml",
+    "loads_toml",
+    "dumps_toml",
+    "BODY_NAMES",
+]
+
+#: The body tables of a configuration, in the resolved body order
+#: (the planet table stands for planets 1..p).
+BODY_NAMES = ("sun", "ring", "carrier", "planet")
+
+_MISSING = object()
+
+# Field kinds: "positive" (> 0), "nonneg" (>= 0), "finite" (any finite number).
+_BODY_FIELDS = {  # name -> (kind, default or _MISSING when required)
+    "base_radius": ("positive", _MISSING),
+    "mass": ("positive", _MISSING),
+    "tilt_inertia": ("positive", _MISSING),
+    "polar_inertia": ("positive", _MISSING),
+    "mass_center": ("finite", 0.0),
+}
+_BEARING_FIELDS = {
+    "axial_position": ("finite", _MISSING),
+    "radial": ("nonneg", 0.0),
+    "axial": ("nonneg", 0.0),
+    "tilt": ("nonneg", 0.0),
+    "torsional": ("nonneg", 0.0),
+}
+_MESH_FIELDS = {
+    "stiffness": ("nonneg", _MISSING),
+    "tilt_stiffness": ("nonneg", 0.0),
+    "stiffness_center": ("finite", 0.0),
+}
+_TOP_KEYS = (
+    "name",
+    "planets",
+    "planet_angles_deg",
+    "sun_pressure_angle_deg",
+    "ring_pressure_angle_deg",
+    "helix_angle_deg",
+    "sun",
+    "ring",
+    "carrier",
+    "planet",
+    "sun_mesh",
+    "ring_mesh",
+    "planet_overrides",
+    "montecarlo",
+    "sweep",
+)
+_OVERRIDE_KEYS = ("planet", *_BODY_FIELDS, "bearings", "sun_mesh", "ring_mesh")
+_ANGLE_TOL_DEG = 1e-9
+
+
+# --------------------------------------------------------------------------
+# Errors
+# --------------------------------------------------------------------------
+
+
+class ConfigError(ValueError):
+    """An invalid configuration value.
+
+    ``ConfigError(path, problem, value)`` builds the message
+    ``"<path>: <problem>, got <value!r>"``; without ``value`` the message is
+    ``"<path>: <problem>"``.  ``ConfigError(message)`` with a single argument is
+    also accepted: the path is then the text before the first ``": "``.
+    The field path is available as ``.path``; ``str(err)`` is the message.
+    """
+
+    def __init__(self, path: str, problem: str | None = None, value: Any = _MISSING):
+        if problem is None:
+            message = str(path)
+            path = message.split(": ", 1)[0]
+        else:
+            message = f"{path}: {problem}"
+            if value is not _MISSING:
+                message += f", got {value!r}"
+        super().__init__(message)
+        self.path = str(path)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
+# --------------------------------------------------------------------------
+# Scalar checks
+# --------------------------------------------------------------------------
+
+
+def _join(prefix: str, key: Any) -> str:
+    """Field path of ``key`` inside the table at ``prefix`` ('' = top level)."""
+    return f"{prefix}.{key}" if prefix else str(key)
+
+
+def _number(value: Any, path: str, kind: str = "finite") -> float:
+    """Check a real number (bool rejected, finite) of the given kind; return it as float.
+
+    ``kind`` is "finite" (any finite value), "nonneg" (>= 0) or "positive" (> 0).
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(path, "must be a number", value)
+    try:
+        x = float(value)
+    except (OverflowError, ValueError, TypeError):
+        raise ConfigError(path, "must be finite", value) from None
+    if not math.isfinite(x):
+        raise ConfigError(path, "must be finite", value)
+    if kind == "positive" and not x > 0.0:
+        raise ConfigError(path, "must be > 0", x)
+    if kind == "nonneg" and not x >= 0.0:
+        raise ConfigError(path, "must be >= 0", x)
+    return x
+
+
+def _integer(value: Any, path: str) -> int:
+    """Check an integer (bool and float rejected); return it as int."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(path, "must be an integer", value)
+    return int(value)
+
+
+def _angle(value: Any, path: str, low: float, high: float) -> float:
+    """Check an angle in deg strictly inside (low, high); return it as float."""
+    x = _number(value, path)
+    if not low < x < high:
+        raise ConfigError(path, f"must be in ({low:g}, {high:g})", x)
+    return x
+
+
+def _table(value: Any, path: str) -> Mapping:
+    """Check that ``value`` is a table (mapping)."""
+    if not isinstance(value, Mapping):
+        raise ConfigError(path, "must be a table", value)
+    return value
+
+
+def _check_keys(table: Mapping, allowed, path: str) -> None:
+    """Reject any key of ``table`` that is not in ``allowed``."""
+    for key, value in table.items():
+        if key not in allowed:
+            raise ConfigError(_join(path, key), "unknown key", value)
+
+
+def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> dict:
+    """Validate the numeric fields of ``table`` described by ``spec``.
+
+    With ``partial=False`` missing optional fields get their default and missing
+    required fields raise; with ``partial=True`` (overrides) only the fields
+    present are returned.
+    """
+    out = {}
+    for name, (kind, default) in spec.items():
+        if name in table:
+            out[name] = _number(table[name], _join(path, name), kind)
+        elif partial:
+            continue
+        elif default is _MISSING:
+            raise ConfigError(_join(path, name), "required field is missing")
+        else:
+            out[name] = float(default)
+    return out
+
+
+# --------------------------------------------------------------------------
+# Table validators
+# --------------------------------------------------------------------------
+
+
+def _bearing(value: Any, path: str) -> dict:
+    """Validate one bearing table: axial_position (m) and four stiffnesses."""
+    table = _table(value, path)
+    _check_keys(table, _BEARING_FIELDS, path)
+    return _fields(table, _BEARING_FIELDS, path)
+
+
+def _bearings(value: Any, path: str) -> list:
+    """Validate a list of bearing tables."""
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+        raise ConfigError(path, "must be a list of tables", value)
+    return [_bearing(b, f"{path}[{k}]") for k, b in enumerate(value)]
+
+
+def _body(value: Any, name: str) -> dict:
+    """Validate a body table ([sun], [ring], [carrier] or [planet]).
+
+    The carrier has no ``base_radius``; for it the key is unknown.
+    """
+    table = _table(value, name)
+    spec = dict(_BODY_FIELDS)
+    if name == "carrier":
+        del spec["base_radius"]
+    _check_keys(table, (*spec, "bearings"), name)
+    out = _fields(table, spec, name)
+    out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))
+    return out
+
+
+def _mesh(value: Any, path: str, partial: bool = False) -> dict:
+    """Validate a mesh table: stiffness (N/m), tilt_stiffness (N m/rad), stiffness_center (m)."""
+    table = _table(value, path)
+    _check_keys(table, _MESH_FIELDS, path)
+    return _fields(table, _MESH_FIELDS, path, partial=partial)
+
+
+def _planet_angles(value: Any, planets: int) -> list:
+    """Validate planet angles (deg): one per planet, distinct modulo 360."""
+    path = "planet_angles_deg"
+    if value is _MISSING:
+        return [360.0 * i / planets for i in range(planets)]
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+        raise ConfigError(path, "must be a list of numbers", value)
+    angles = [_number(a, f"{path}[{i}]") for i, a in enumerate(value)]
+    if len(angles) != planets:
+        raise ConfigError(
+            path, f"must have {planets} entries (one per planet), has {len(angles)}", angles
+        )
+    for i in range(planets):
+        for j in range(i + 1, planets):
+            d = (angles[i] - angles[j]) % 360.0
+            if min(d, 360.0 - d) < _ANGLE_TOL_DEG:
+                raise ConfigError(
+                    path, f"planets {i + 1} and {j + 1} are at the same angle", angles
+                )
+    return angles
+
+
+def _override(value: Any, path: str, planets: int, seen: set) -> dict:
+    """Validate one [[planet_overrides]] entry (partial [planet] and mesh tables)."""
+    table = _table(value, path)
+    _check_keys(table, _OVERRIDE_KEYS, path)
+    if "planet" not in table:
+        raise ConfigError(_join(path, "planet"), "required field is missing")
+    planet = _integer(table["planet"], _join(path, "planet"))
+    if not 1 <= planet <= planets:
+        raise ConfigError(
+            _join(path, "planet"), f"no such planet (gear has {planets} planets)", planet
+        )
+    if planet in seen:
+        raise ConfigError(
+            _join(path, "planet"), f"duplicate override (planet {planet} already overridden)", planet
+        )
+    seen.add(planet)
+    out = {"planet": planet}
+    out.update(_fields(table, _BODY_FIELDS, path, partial=True))
+    if "bearings" in table:
+        out["bearings"] = _bearings(table["bearings"], _join(path, "bearings"))
+    for mesh in ("sun_mesh", "ring_mesh"):
+        if mesh in table:
+            out[mesh] = _mesh(table[mesh], _join(path, mesh), partial=True)
+    return out
+
+
+def _overrides(value: Any, planets: int) -> list:
+    """Validate the optional list of planet overrides."""
+    path = "planet_overrides"
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+        raise ConfigError(path, "must be a list of tables", value)
+    seen: set = set()
+    return [_override(o, f"{path}[{k}]", planets, seen) for k, o in enumerate(value)]
+
+
+def _plain_copy(value: Any) -> Any:
+    """Deep copy with mappings as dict and tuples as list (TOML-like structure)."""
+    if isinstance(value, Mapping):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_copy(v) for v in value]
+    return copy.deepcopy(value)
+
+
+def validate(d: Mapping) -> dict:
+    """Check a configuration and return a normalized deep copy.
+
+    The result is a plain dict with every default filled in: numbers as float
+    (``planets`` and override ``planet`` as int), ``planet_angles_deg`` always
+    present (default equally spaced, planet 1 at 0 deg), every bearing and mesh
+    field present, ``planet_overrides`` always present (possibly empty; the
+    override tables keep only the fields given).  ``name`` is kept when given;
+    ``montecarlo`` and ``sweep`` are copied unchanged (not validated here).
+    Validating a normalized dict again returns an equal dict.
+
+    Raises ``ConfigError`` naming the first offending field.
+    """
+    _table(d, "config")
+    _check_keys(d, _TOP_KEYS, "")
+    for key in ("planets", "sun_pressure_angle_deg", "ring_pressure_angle_deg",
+                "helix_angle_deg", *BODY_NAMES, "sun_mesh", "ring_mesh"):
+        if key not in d:
+            raise ConfigError(key, "required field is missing")
+    out: dict = {}
+    if "name" in d:
+        if not isinstance(d["name"], str):
+            raise ConfigError("name", "must be a string", d["name"])
+        out["name"] = d["name"]
+    planets = _integer(d["planets"], "planets")
+    if planets < 1:
+        raise ConfigError("planets", "must be >= 1", planets)
+    out["planets"] = planets
+    out["planet_angles_deg"] = _planet_angles(d.get("planet_angles_deg", _MISSING), planets)
+    out["sun_pressure_angle_deg"] = _angle(d["sun_pressure_angle_deg"], "sun_pressure_angle_deg", 0, 90)
+    out["ring_pressure_angle_deg"] = _angle(d["ring_pressure_angle_deg"], "ring_pressure_angle_deg", 0, 90)
+    out["helix_angle_deg"] = _angle(d["helix_angle_deg"], "helix_angle_deg", -90, 90)
+    for name in BODY_NAMES:
+        out[name] = _body(d[name], name)
+    out["sun_mesh"] = _mesh(d["sun_mesh"], "sun_mesh")
+    out["ring_mesh"] = _mesh(d["ring_mesh"], "ring_mesh")
+    out["planet_overrides"] = _overrides(d.get("planet_overrides", []), planets)
+    for key in ("montecarlo", "sweep"):
+        if key in d:
+            out[key] = _plain_copy(_table(d[key], key))
+    return out
+
+
+# --------------------------------------------------------------------------
+# Resolution
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ResolvedGear:
+    """Per-planet view of a gear, as used by the assembly.
+
+    Angles are in rad.  ``bodies`` lists sun, ring, carrier, planet 1..p; each is
+    a dict with ``base_radius`` (m; 0.0 for the carrier), ``mass`` (kg),
+    ``tilt_inertia`` and ``polar_inertia`` (kg m^2), ``mass_center`` (m) and
+    ``bearings`` (tuple of dicts with ``axial_position`` (m), ``radial`` and
+    ``axial`` (N/m), ``tilt`` and ``torsional`` (N m/rad)).  ``sun_meshes`` and
+    ``ring_meshes`` hold one dict per planet with ``stiffness`` (N/m),
+    ``tilt_stiffness`` (N m/rad) and ``stiffness_center`` (m).
+    """
+
+    planets: int
+    alpha: tuple[float, ...]      # (p,) planet angles, rad
+    phi_sp: float                 # rad
+    phi_rp: float                 # rad
+    psi: float                    # rad
+    bodies: tuple[dict, ...]      # 3 + p: sun, ring, carrier, planet 1..p
+    sun_meshes: tuple[dict, ...]  # p
+    ring_meshes: tuple[dict, ...] # p
+
+
+def _resolved_body(body: Mapping, override: Mapping | None = None) -> dict:
+    """Body dict of the resolved form: nominal fields merged with an override."""
+    merged = {"base_radius": 0.0}
+    merged.update({k: v for k, v in body.items() if k != "bearings"})
+    bearings = body["bearings"]
+    if override:
+        merged.update({k: v for k, v in override.items() if k in _BODY_FIELDS})
+        bearings = override.get("bearings", bearings)
+    merged["bearings"] = tuple(dict(b) for b in bearings)
+    return merged
+
+
+def resolve(cfg: Mapping) -> ResolvedGear:
+    """Apply the planet overrides and convert the angles to rad.
+
+    ``cfg`` should be a normalized dict (from ``validate``/``load_toml``); it is
+    validated again here (idempotent), so a raw dict works as well.  Planet i's
+    body is the [planet] table merged with planet i's override (an override's
+    ``bearings`` list replaces the nominal list); its meshes are the nominal
+    meshes merged with the override's mesh tables.
+    """
+    cfg = validate(cfg)
+    p = cfg["planets"]
+    overrides = {o["planet"]: o for o in cfg["planet_overrides"]}
+    bodies = [_resolved_body(cfg[name]) for name in ("sun", "ring", "carrier")]
+    sun_meshes, ring_meshes = [], []
+    for i in range(1, p + 1):
+        o = overrides.get(i, {})
+        bodies.append(_resolved_body(cfg["planet"], o))
+        sun_meshes.append({**cfg["sun_mesh"], **o.get("sun_mesh", {})})
+        ring_meshes.append({**cfg["ring_mesh"], **o.get("ring_mesh", {})})
+    return ResolvedGear(
+        planets=p,
+        alpha=tuple(math.radians(a) for a in cfg["planet_angles_deg"]),
+        phi_sp=math.radians(cfg["sun_pressure_angle_deg"]),
+        phi_rp=math.radians(cfg["ring_pressure_angle_deg"]),
+        psi=math.radians(cfg["helix_angle_deg"]),
+        bodies=tuple(bodies),
+        sun_meshes=tuple(sun_meshes),
+        ring_meshes=tuple(ring_meshes),
+    )
+
+
+# --------------------------------------------------------------------------
+# TOML reading
+# --------------------------------------------------------------------------
+
+
+def loads_toml(text: str, source: str = "<string>") -> dict:
+    """Parse TOML text and return the validated, normalized configuration.
+
+    A TOML syntax error becomes a ``ConfigError`` whose path is ``source``.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(source, f"invalid TOML ({exc})") from exc
+    return validate(data)
+
+
+def load_toml(path: str | os.PathLike) -> dict:
+    """Read a TOML configuration file and return the validated, normalized dict.
+
+    A TOML syntax error becomes a ``ConfigError`` whose path is the file name
+    (as given); errors opening the file (``OSError``) propagate unchanged.
+    """
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(os.fspath(path), f"invalid TOML (not UTF-8: {exc})") from exc
+    return loads_toml(text, source=os.fspath(path))
+
+
+# --------------------------------------------------------------------------
+# TOML writing
+# --------------------------------------------------------------------------
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+            "\f": "\\f", "\r": "\\r"}
+
+_COMMENTS = {
+    "name": "label of this configuration",
+    "planets": "number of planets",
+    "planet_angles_deg": "deg, planet positions about the axis, planet 1 first",
+    "sun_pressure_angle_deg": "deg, sun-planet pressure angle",
+    "ring_pressure_angle_deg": "deg, ring-planet pressure angle",
+    "helix_angle_deg": "deg, base helix angle",
+    "base_radius": "m, base circle radius",
+    "mass": "kg",
+    "tilt_inertia": "kg m^2, moment of inertia about a diameter",
+    "polar_inertia": "kg m^2, moment of inertia about the gear axis",
+    "mass_center": "m, axial position of the mass centre",
+    "axial_position": "m, axial position of the bearing",
+    "radial": "N/m, radial stiffness (each in-plane direction)",
+    "axial": "N/m, axial stiffness",
+    "tilt": "N m/rad, tilt stiffness (about each diameter)",
+    "torsional": "N m/rad, torsional stiffness (about the axis)",
+    "stiffness": "N/m, mesh stiffness along the line of action",
+    "tilt_stiffness": "N m/rad, mesh tilt stiffness",
+    "stiffness_center": "m, axial position of the mesh stiffness centre",
+    "planet": "which planet (1-based)",
+    "bearings": "no bearings",
+}
+_HEADER_COMMENTS = {
+    "sun": "sun gear",
+    "ring": "ring gear",
+    "carrier": "carrier (no base radius)",
+    "planet": "nominal planet (all planets unless overridden)",
+    "sun_mesh": "nominal sun-planet mesh",
+    "ring_mesh": "nominal ring-planet mesh",
+    "sun.bearings": "sun bearing to ground",
+    "ring.bearings": "ring bearing to ground",
+    "carrier.bearings": "carrier bearing to ground",
+    "planet.bearings": "planet bearing to the carrier",
+    "planet_overrides": "mistuned planet: replaces the nominal values",
+    "planet_overrides.bearings": "replaces the nominal planet bearings",
+}
+
+
+def _toml_key(key: Any) -> str:
+    """A TOML key: bare when possible, else a quoted basic string."""
+    key = str(key)
+    return key if _BARE_KEY.match(key) else _toml_string(key)
+
+
+def _toml_string(s: str) -> str:
+    """A TOML basic string with the required escapes."""
+    parts = []
+    for ch in s:
+        if ch in _ESCAPES:
+            parts.append(_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            parts.append(f"\\u{ord(ch):04X}")
+        else:
+            parts.append(ch)
+    return '"' + "".join(parts) + '"'
+
+
+def _toml_value(value: Any) -> str:
+    """A TOML value written inline (scalar, array or inline table).
+
+    Floats use ``repr`` so they round-trip exactly (nan/inf included).
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, (datetime.datetime, datetime.date, datetime.time)):
+        return value.isoformat()
+    if isinstance(value, Mapping):
+        inner = ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items())
+        return "{ " + inner + " }" if inner else "{}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML: {value!r}")
+
+
+def _is_table_array(value: Any) -> bool:
+    """True for a non-empty list whose items are all tables (written as [[...]])."""
+    return (isinstance(value, (list, tuple)) and len(value) > 0
+            and all(isinstance(v, Mapping) for v in value))
+
+
+def _line(key: Any, value: Any, comment: str | None) -> str:
+    """One ``key = value`` line, with an optional trailing comment."""
+    text = f"{_toml_key(key)} = {_toml_value(value)}"
+    return f"{text}  # {comment}" if comment else text
+
+
+def _header(path: list, array: bool, comment: str | None) -> str:
+    """A table header line ``[a.b]`` or ``[[a.b]]`` with an optional comment."""
+    name = ".".join(_toml_key(k) for k in path)
+    text = f"[[{name}]]" if array else f"[{name}]"
+    return f"{text}  # {comment}" if comment else text
+
+
+def _write_table(out: list, path: list, table: Mapping, array: bool = False,
+                 comment: Callable[[list, Any], str | None] | None = None) -> None:
+    """Append a table (header, its key/value lines, then its sub-tables) to ``out``.
+
+    Generic: nested mappings become ``[a.b]`` tables, non-empty lists of mappings
+    become ``[[a.b]]`` arrays of tables, everything else is written inline.
+    ``comment(path, value)`` gives an optional trailing comment for a line or header.
+    """
+    note = comment or (lambda p, v: None)
+    if out:
+        out.append("")
+    out.append(_header(path, array, note(path, None)))
+    nested = []
+    for key, value in table.items():
+        if isinstance(value, Mapping) or _is_table_array(value):
+            nested.append((key, value))
+        else:
+            out.append(_line(key, value, note(path + [key], value)))
+    for key, value in nested:
+        if isinstance(value, Mapping):
+            _write_table(out, path + [key], value, comment=comment)
+        else:
+            for item in value:
+                _write_table(out, path + [key], item, array=True, comment=comment)
+
+
+def _config_comment(path: list, value: Any) -> str | None:
+    """Comment for a config line (``value`` given) or header (``value`` None)."""
+    if value is None:
+        return _HEADER_COMMENTS.get(".".join(str(k) for k in path))
+    if path[-1] == "bearings" and value != []:
+        return None
+    if path[-1] == "sun_mesh":
+        return "this planet's sun-planet mesh (fields as in [sun_mesh])"
+    if path[-1] == "ring_mesh":
+        return "this planet's ring-planet mesh (fields as in [ring_mesh])"
+    return _COMMENTS.get(path[-1])
+
+
+def dumps_toml(cfg: Mapping, header_comment: str | None = None, *,
+               comments: bool = False) -> str:
+    """Write a configuration as TOML text that loads back to an equal normalized dict.
+
+    ``cfg`` is validated (and so normalized) first; ``montecarlo`` and ``sweep``
+    are written generically.  ``header_comment`` (may span several lines) is
+    written first as ``#`` comment lines.  With ``comments=True`` each field
+    gets a short ``# unit, meaning`` comment (for commented starting configs).
+    Override meshes are written as inline tables.
+    """
+    cfg = validate(cfg)
+    note = _config_comment if comments else None
+    out: list[str] = []
+    if header_comment:
+        out += [f"# {ln}".rstrip() for ln in header_comment.splitlines()]
+        out.append("")
+    for key in ("name", "planets", "planet_angles_deg", "sun_pressure_angle_deg",
+                "ring_pressure_angle_deg", "helix_angle_deg"):
+        if key in cfg:
+            out.append(_line(key, cfg[key], note([key], cfg[key]) if note else None))
+    for key in (*BODY_NAMES, "sun_mesh", "ring_mesh"):
+        _write_table(out, [key], cfg[key], comment=note)
+    for override in cfg["planet_overrides"]:
+        flat = {k: v for k, v in override.items() if k != "bearings"}
+        # Write the mesh tables inline: keep them out of _write_table's nesting.
+        meshes = {k: flat.pop(k) for k in ("sun_mesh", "ring_mesh") if k in flat}
+        _write_table(out, ["planet_overrides"], flat, array=True, comment=note)
+        for k, mesh in meshes.items():
+            out.append(_line(k, mesh, note(["planet_overrides", k], mesh) if note else None))
+        if "bearings" in override:
+            if override["bearings"]:
+                for b in override["bearings"]:
+                    _write_table(out, ["planet_overrides", "bearings"], b, array=True,
+                                 comment=note)
+            else:
+                out.append(_line("bearings", [], "no bearings on this planet" if note else None))
+    for key in ("montecarlo", "sweep"):
+        if key in cfg:
+            _write_table(out, [key], cfg[key])
+    return "\n".join(out) + "\n"

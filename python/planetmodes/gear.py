@@ -1,0 +1,160 @@
+"""`PlanetaryGear`: the model object (config in, matrices and modes out)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import _core
+from .config import ResolvedGear, dumps_toml, load_toml, resolve, validate
+
+__all__ = ["PlanetaryGear", "flat_parameters"]
+
+_DOF_NAMES = ("phi", "theta", "beta", "x", "y", "z")
+_BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
+_BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
+_MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
+
+
+def _body_slot(b: int) -> str:
+    return ("sun", "ring", "carrier")[b] if b < 3 else f"planet[{b - 3}]"
+
+
+def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
+    """The Rust core's flat view of a resolved gear: (bearing counts, params).
+
+    Slots follow `_core.param_names` (docs/INTERNAL_INTERFACES.md); angles in rad.
+    """
+    values: dict[str, float] = {
+        "sun_pressure_angle": rg.phi_sp,
+        "ring_pressure_angle": rg.phi_rp,
+        "helix_angle": rg.psi,
+    }
+    for i, a in enumerate(rg.alpha):
+        values[f"planet_angle[{i}]"] = a
+    for b, body in enumerate(rg.bodies):
+        name = _body_slot(b)
+        for f in _BODY_FIELDS:
+            values[f"{name}.{f}"] = body[f]
+        for k, br in enumerate(body["bearings"]):
+            for f in _BEARING_FIELDS:
+                values[f"{name}.bearings[{k}].{f}"] = br[f]
+    for i in range(rg.planets):
+        for f in _MESH_FIELDS:
+            values[f"sun_mesh[{i}].{f}"] = rg.sun_meshes[i][f]
+            values[f"ring_mesh[{i}].{f}"] = rg.ring_meshes[i][f]
+    counts = [len(b["bearings"]) for b in rg.bodies]
+    names = _core.param_names(rg.planets, counts)
+    return counts, np.array([values[n] for n in names], dtype=float)
+
+
+class PlanetaryGear:
+    """A single-stage helical planetary gear (Eritenel & Parker 2009 model).
+
+    Build it with `from_dict`, `from_toml` or `planetmodes.examples`. Immutable:
+    the config is validated once and every method works on that copy.
+    """
+
+    def __init__(self, config: Mapping[str, Any]):
+        self._config = validate(config)
+        self._resolved = resolve(self._config)
+        self._counts, self._params = flat_parameters(self._resolved)
+
+    # ---- construction and round trip -------------------------------------------------
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "PlanetaryGear":
+        """A gear from a config dict (the TOML schema); raises `ConfigError`."""
+        return cls(d)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "PlanetaryGear":
+        """A gear from a TOML config file; raises `ConfigError`."""
+        return cls(load_toml(path))
+
+    def to_dict(self) -> dict:
+        """The normalized config (defaults filled in); `from_dict` gives the same gear."""
+        return validate(self._config)
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The config as TOML text; also written to `path` if given."""
+        text = dumps_toml(self._config)
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, PlanetaryGear) and self._config == other._config
+
+    def __repr__(self) -> str:
+        name = self._config.get("name", "gear")
+        return f"<PlanetaryGear {name!r}: {self.planets} planets, {self.n_dof} DOFs>"
+
+    # ---- geometry ----------------------------------------------------------------------
+    @property
+    def planets(self) -> int:
+        """Number of planets p."""
+        return self._resolved.planets
+
+    @property
+    def n_dof(self) -> int:
+        """Number of DOFs n = 6 (p + 3)."""
+        return 6 * (self.planets + 3)
+
+    @property
+    def resolved(self) -> ResolvedGear:
+        """Per-planet view (overrides applied, angles in rad)."""
+        return self._resolved
+
+    @property
+    def planet_angles_rad(self) -> np.ndarray:
+        """Planet angular positions alpha_i, shape (p,), rad."""
+        return np.array(self._resolved.alpha)
+
+    def dof_labels(self) -> list[str]:
+        """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z"."""
+        bodies = ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
+        return [f"{b}.{d}" for b in bodies for d in _DOF_NAMES]
+
+    def body_names(self) -> list[str]:
+        """["sun", "ring", "carrier", "planet1", ...]."""
+        return ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
+
+    # ---- matrices ----------------------------------------------------------------------
+    def mass_matrix(self) -> np.ndarray:
+        """M, shape (n, n), diagonal: (J^x, J^x, J^z, m, m, m) per body, kg m^2 and kg."""
+        return np.diag(_core.mass_diagonal(self.planets, self._counts, self._params))
+
+    def stiffness_matrix(self) -> np.ndarray:
+        """K, shape (n, n), symmetric positive semi-definite, SI units."""
+        return _core.stiffness_matrix(self.planets, self._counts, self._params)
+
+    def elements(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """Every spring: (names, stiffness (E,), bodies (E, 2) with -1 for ground, rows (E, 2, 6)).
+
+        The deflection of element e is rows[e, 0] . q[bodies[e, 0]] + rows[e, 1] . q[bodies[e, 1]].
+        """
+        return _core.elements(self.planets, self._counts, self._params)
+
+    def is_tuned(self) -> bool:
+        """True when the structured solver applies: p >= 3 identical planets and
+        meshes, equally spaced (tolerance 1e-12 relative, 1e-9 rad)."""
+        return _core.tuned_reason(self.planets, self._counts, self._params) is None
+
+    # ---- modes -------------------------------------------------------------------------
+    def modes(self, method: str = "auto"):
+        """All n natural modes, ascending; see `planetmodes.Modes`.
+
+        method: "full" (dense solve), "structured" (tuned, equally spaced gears only),
+        or "auto" (structured when the gear qualifies).
+        """
+        from .modes import solve_modes
+
+        return solve_modes(self, method)
+
+    def natural_frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies, shape (n,), Hz, ascending (eigenvalues only, no shapes)."""
+        lam, _ = _core.solve(self.planets, self._counts, self._params, False)
+        return np.sqrt(lam) / (2.0 * math.pi)

@@ -1,0 +1,148 @@
+"""`Modes`: the result of a modal analysis, with its classification, energies and tables."""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+
+import numpy as np
+
+from . import _core
+from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, TYPES, canonical_shapes,
+                       canonical_type, classify, type_purities)
+
+__all__ = ["Modes", "solve_modes"]
+
+_SHORT = {TYPES[0]: "R-A", TYPES[1]: "T-T", TYPES[2]: "P", "mixed": "mixed"}
+
+
+class Modes:
+    """Natural modes of a gear, ascending in frequency.
+
+    Attributes
+    ----------
+    eigenvalues : (n,) float64, lambda = omega^2 in rad^2/s^2 (rigid-body modes exactly 0)
+    frequencies_hz : (n,) float64, sqrt(lambda) / 2 pi
+    shapes : (n, n) float64, columns are the modes, ``shapes.T @ M @ shapes = I``;
+        inside each degenerate group a canonical basis (see `classify.canonical_shapes`)
+    multiplicity : (n,) int, size of each mode's degenerate group
+    types : list of n str, "rotational-axial", "translational-tilting", "planet" or "mixed"
+    purity : (n,) float64, kinetic-energy fraction in the ideal subspace of the best type
+    method : "full" or "structured", the solver that produced them
+    """
+
+    def __init__(self, gear, eigenvalues, shapes, method: str,
+                 rtol: float = DEFAULT_RTOL, min_purity: float = DEFAULT_MIN_PURITY):
+        self.gear = gear
+        self.method = method
+        self.rtol = rtol
+        self.min_purity = min_purity
+        self.eigenvalues = np.asarray(eigenvalues, dtype=float)
+        self.shapes, self.multiplicity = canonical_shapes(gear, self.eigenvalues, shapes, rtol)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.sqrt(self.eigenvalues) / (2.0 * math.pi)
+
+    @cached_property
+    def _classes(self):
+        return classify(self.gear, self.shapes, self.min_purity)
+
+    @property
+    def types(self) -> list[str]:
+        return self._classes[0]
+
+    @property
+    def purity(self) -> np.ndarray:
+        return self._classes[1]
+
+    @property
+    def best_types(self) -> list[str]:
+        """Best-fitting type of every mode, never "mixed"."""
+        return self._classes[2]
+
+    def type_purities(self) -> np.ndarray:
+        """Purity of every mode for each of RA, TT, P: shape (n, 3)."""
+        return type_purities(self.gear, self.shapes)
+
+    def indices(self, mode_type: str) -> np.ndarray:
+        """Indices of the modes of one type ("RA", "TT", "P", full names or "mixed")."""
+        t = canonical_type(mode_type)
+        return np.array([i for i, x in enumerate(self.types) if x == t], dtype=int)
+
+    def __len__(self) -> int:
+        return self.eigenvalues.size
+
+    def __repr__(self) -> str:
+        return f"<Modes: {len(self)} modes of {self.gear!r}, method={self.method!r}>"
+
+    # ---- energies ------------------------------------------------------------------
+    def kinetic_energy_fractions(self) -> np.ndarray:
+        """Kinetic energy of each mode per body and DOF, shape (n_modes, p + 3, 6), rows sum to 1.
+
+        Axis 1 follows `gear.body_names()`, axis 2 (phi, theta, beta, x, y, z).
+        """
+        m = np.diag(self.gear.mass_matrix())
+        e = (self.shapes**2 * m[:, None]).T
+        e /= e.sum(axis=1, keepdims=True)
+        return e.reshape(len(self), self.gear.planets + 3, 6)
+
+    def strain_energy_fractions(self) -> tuple[list[str], np.ndarray]:
+        """Strain energy of each mode per element: (names, fractions of shape (n_modes, E)).
+
+        Element names as "sun_mesh.planet2", "ring_mesh.planet1.tilt",
+        "planet3.bearings[0].x". Rows sum to 1; rigid-body modes (no strain) are all 0.
+        """
+        names, k, bodies, rows = self.gear.elements()
+        q = self.shapes.T.reshape(len(self), -1, 6)  # (N, bodies, 6)
+        delta = np.zeros((len(self), len(k)))
+        for side in range(2):
+            b = bodies[:, side]
+            ok = b >= 0
+            delta[:, ok] += np.einsum("nek,ek->ne", q[:, b[ok], :], rows[ok, side, :])
+        energy = k * delta**2
+        total = energy.sum(axis=1, keepdims=True)
+        return list(names), np.divide(energy, total, out=np.zeros_like(energy), where=total > 0)
+
+    # ---- tables --------------------------------------------------------------------
+    def table(self, count: int | None = None) -> str:
+        """The mode table in the layout of the paper's Table 2 (index, Hz, type, multiplicity, purity)."""
+        rows = self.rows(count)
+        lines = [f"{'mode':>4}  {'frequency (Hz)':>14}  {'type':<6}  {'mult':>4}  {'purity':>8}"]
+        for r in rows:
+            lines.append(f"{r['mode']:>4}  {r['frequency_hz']:>14.1f}  {_SHORT[r['type']]:<6}  "
+                         f"{r['multiplicity']:>4}  {r['purity']:>8.6f}")
+        return "\n".join(lines)
+
+    def rows(self, count: int | None = None) -> list[dict]:
+        """The table as records: mode (1-based), frequency_hz, type, multiplicity, purity."""
+        n = len(self) if count is None else max(0, min(int(count), len(self)))
+        f, t, mu, pu = self.frequencies_hz, self.types, self.multiplicity, self.purity
+        return [{"mode": i + 1, "frequency_hz": float(f[i]), "type": t[i],
+                 "multiplicity": int(mu[i]), "purity": float(pu[i])} for i in range(n)]
+
+    def to_pandas(self):
+        """The table as a pandas DataFrame (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # optional dependency
+            raise ImportError("Modes.to_pandas needs pandas: pip install pandas") from exc
+        return pd.DataFrame(self.rows()).set_index("mode")
+
+
+def solve_modes(gear, method: str = "auto") -> Modes:
+    """Solve K q = lambda M q for `gear`.
+
+    method: "full" (dense faer solve), "structured" (tuned, equally spaced gears,
+    p >= 3: three small problems, Section 3.3) or "auto" (structured when the gear
+    qualifies, else full).
+    """
+    if method not in ("auto", "full", "structured"):
+        raise ValueError(f"method: must be 'auto', 'full' or 'structured', got {method!r}")
+    if method == "auto":
+        method = "structured" if gear.is_tuned() else "full"
+    if method == "structured":
+        lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+    else:
+        lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
+    return Modes(gear, lam, shapes, method)

@@ -1,0 +1,63 @@
+"""Mode tracking between two nearby gears by the mass-weighted MAC."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .classify import DEFAULT_RTOL, degenerate_groups
+
+__all__ = ["TrackResult", "track_modes", "mac_matrix"]
+
+AMBIGUOUS_MAC = 0.8
+"""A match whose (subspace) MAC is below this is flagged ambiguous."""
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """permutation[i]: index in modes_b of mode i of modes_a; mac[i]: its (subspace) MAC in [0, 1];
+    ambiguous[i]: True where mac[i] < AMBIGUOUS_MAC."""
+
+    permutation: np.ndarray
+    mac: np.ndarray
+    ambiguous: np.ndarray
+
+
+def mac_matrix(shapes_a, shapes_b, mass_diag) -> np.ndarray:
+    """MAC_ij = (a_i^T M b_j)^2 / ((a_i^T M a_i)(b_j^T M b_j)), shape (Na, Nb).
+
+    shapes_a (n, Na), shapes_b (n, Nb): columns are modes; mass_diag (n,).
+    """
+    a, b, m = np.asarray(shapes_a), np.asarray(shapes_b), np.asarray(mass_diag)
+    cross = a.T @ (m[:, None] * b)
+    na = np.einsum("ij,i,ij->j", a, m, a)
+    nb = np.einsum("ij,i,ij->j", b, m, b)
+    return cross**2 / np.outer(np.where(na > 0, na, 1.0), np.where(nb > 0, nb, 1.0))
+
+
+def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
+    """Match every mode of `modes_a` to one of `modes_b` (same DOF count).
+
+    Degenerate groups of `modes_b` are matched as subspaces: the score of mode i
+    against a group is the sum of its MACs with the group's members (basis
+    independent). The assignment maximizes the total score (Hungarian method);
+    inside a group, matched modes keep their order.
+    """
+    qa, qb = modes_a.shapes, modes_b.shapes
+    if qa.shape[0] != qb.shape[0]:
+        raise ValueError(f"modes_b: expected {qa.shape[0]} DOFs like modes_a, got {qb.shape[0]}")
+    m = 0.5 * (np.diag(modes_a.gear.mass_matrix()) + np.diag(modes_b.gear.mass_matrix()))
+    mac = mac_matrix(qa, qb, m)
+    score = np.empty_like(mac)
+    for g in degenerate_groups(modes_b.eigenvalues, rtol):
+        score[:, g] = mac[:, g].sum(axis=1, keepdims=True)
+    rows, cols = linear_sum_assignment(-score)
+    perm = np.empty(qa.shape[1], dtype=int)
+    perm[rows] = cols
+    for g in degenerate_groups(modes_b.eigenvalues, rtol):
+        members = np.flatnonzero(np.isin(perm, g))
+        perm[members] = np.sort(perm[members])
+    value = np.clip(score[np.arange(len(perm)), perm], 0.0, 1.0)
+    return TrackResult(perm, value, value < AMBIGUOUS_MAC)

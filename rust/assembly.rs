@@ -1,0 +1,264 @@
+//! Sparse-block assembly of K from the elements: each adds `k a a^T` into the
+//! 6x6 blocks of its one or two bodies.
+//!
+//! Structure of K (Eq. 18): central members couple to each other only through
+//! the planets, so K has a block-diagonal central part (3 blocks), a 6x6
+//! coupling block per (central member, planet), and a block-diagonal planet part.
+
+use crate::elements::{for_each_element, Element};
+use crate::model::Layout;
+use nalgebra::{Matrix6, Vector6};
+
+#[derive(Clone, Debug)]
+pub struct BlockMatrix {
+    /// K_s, K_r, K_c
+    pub central: [Matrix6<f64>; 3],
+    /// coupling[i][h] = K_{h,i}: rows central member h, columns planet i
+    pub coupling: Vec<[Matrix6<f64>; 3]>,
+    /// K_i
+    pub planet: Vec<Matrix6<f64>>,
+}
+
+impl BlockMatrix {
+    pub fn zeros(planets: usize) -> Self {
+        BlockMatrix { central: [Matrix6::zeros(); 3], coupling: vec![[Matrix6::zeros(); 3]; planets], planet: vec![Matrix6::zeros(); planets] }
+    }
+
+    pub fn clear(&mut self) {
+        self.central.iter_mut().for_each(|m| m.fill(0.0));
+        self.coupling.iter_mut().flatten().for_each(|m| m.fill(0.0));
+        self.planet.iter_mut().for_each(|m| m.fill(0.0));
+    }
+
+    pub fn planets(&self) -> usize {
+        self.planet.len()
+    }
+
+    /// Block (row body, column body); None where K is structurally zero.
+    pub fn block(&self, r: usize, c: usize) -> Option<Matrix6<f64>> {
+        match (r < 3, c < 3) {
+            (true, true) => (r == c).then(|| self.central[r]),
+            (true, false) => Some(self.coupling[c - 3][r]),
+            (false, true) => Some(self.coupling[r - 3][c].transpose()),
+            (false, false) => (r == c).then(|| self.planet[r - 3]),
+        }
+    }
+
+    fn add(&mut self, e: &Element) {
+        let k = e.stiffness;
+        if k == 0.0 {
+            return;
+        }
+        let outer = |a: &Vector6<f64>, b: &Vector6<f64>| (a * b.transpose()) * k;
+        let diag = |m: &mut Self, body: usize, a: &Vector6<f64>| {
+            let o = outer(a, a);
+            if body < 3 { m.central[body] += o } else { m.planet[body - 3] += o }
+        };
+        diag(self, e.body_a, &e.row_a);
+        if let Some(b) = e.body_b {
+            diag(self, b, &e.row_b);
+            // elements with two bodies always join a central member (a) and a planet (b)
+            self.coupling[b - 3][e.body_a] += outer(&e.row_a, &e.row_b);
+        }
+    }
+
+    /// Writes the dense n x n matrix, column-major, into `out` (len n*n).
+    pub fn write_dense(&self, out: &mut [f64]) {
+        let nb = 3 + self.planets();
+        let n = 6 * nb;
+        assert_eq!(out.len(), n * n, "dense buffer has the wrong size");
+        out.fill(0.0);
+        for r in 0..nb {
+            for c in 0..nb {
+                if let Some(m) = self.block(r, c) {
+                    for j in 0..6 {
+                        for i in 0..6 {
+                            out[(6 * c + j) * n + 6 * r + i] = m[(i, j)];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled matrix).
+    pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
+        self.write_dense(out);
+        let n = s.len();
+        for j in 0..n {
+            for i in 0..n {
+                out[j * n + i] *= s[i] * s[j];
+            }
+        }
+    }
+
+    /// Symmetric product y = K x over the blocks (x, y of length n).
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let nb = 3 + self.planets();
+        y.fill(0.0);
+        for r in 0..nb {
+            for c in 0..nb {
+                if let Some(m) = self.block(r, c) {
+                    let xv = Vector6::from_column_slice(&x[6 * c..6 * c + 6]);
+                    let yv = m * xv;
+                    for i in 0..6 {
+                        y[6 * r + i] += yv[i];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Assembles K of the gear `x` (flat parameters of `layout`) into `k`.
+pub fn assemble(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
+    debug_assert_eq!(k.planets(), layout.planets);
+    k.clear();
+    for_each_element(layout, x, |e| k.add(&e));
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::model::{mass_diagonal, Layout};
+
+    /// A small gear: 3 planets, two bearings per body, arbitrary but physical values.
+    pub(crate) fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
+        let l = Layout::new(p, &vec![2; p + 3]).unwrap();
+        let mut x = vec![0.0; l.len()];
+        x[0] = 21.3f64.to_radians();
+        x[1] = 21.3f64.to_radians();
+        x[2] = 28.5f64.to_radians();
+        for i in 0..p {
+            x[l.planet_angle(i)] = 2.0 * std::f64::consts::PI * i as f64 / p as f64;
+        }
+        let bodies = [(0.024, 0.3, 5e-3, 10e-3), (0.056, 2.512, 10e-6, 20e-6), (0.0, 0.5, 4e-3, 8e-3)];
+        for b in 0..p + 3 {
+            let (r, m, jx, jz) = if b < 3 { bodies[b] } else { (0.016, 0.2, 50e-6, 100e-6) };
+            for (f, v) in [r, m, jx, jz, 0.0].into_iter().enumerate() {
+                x[l.body(b, f)] = v;
+            }
+            let tors = if b == 1 || b == 2 { 90e9 } else { 0.0 };
+            let tilt = if b < 3 { 50e6 } else { 5e6 };
+            for (k, z) in [-0.02, 0.02].into_iter().enumerate() {
+                for (f, v) in [z, 0.5e9, 0.5e9, tilt, tors].into_iter().enumerate() {
+                    x[l.bearing(b, k, f)] = v;
+                }
+            }
+        }
+        for i in 0..p {
+            for (f, v) in [6.19e9, 643e3, 0.0].into_iter().enumerate() {
+                x[l.sun_mesh(i, f)] = v;
+            }
+            for (f, v) in [22.3e9, 2.31e6, 0.0].into_iter().enumerate() {
+                x[l.ring_mesh(i, f)] = v;
+            }
+        }
+        (l, x)
+    }
+
+    fn dense(l: &Layout, x: &[f64]) -> Vec<f64> {
+        let mut k = BlockMatrix::zeros(l.planets);
+        assemble(l, x, &mut k);
+        let n = l.n_dof();
+        let mut out = vec![0.0; n * n];
+        k.write_dense(&mut out);
+        out
+    }
+
+    #[test]
+    fn k_is_symmetric() {
+        let (l, x) = sample_gear(4);
+        let k = dense(&l, &x);
+        let n = l.n_dof();
+        let scale = k.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..n {
+            for j in 0..n {
+                assert!((k[i * n + j] - k[j * n + i]).abs() <= 1e-14 * scale);
+            }
+        }
+    }
+
+    /// Rigid motion of the whole set: body b gets t = w x C_b + t0, rotation w.
+    fn rigid(l: &Layout, x: &[f64], t0: [f64; 3], w: [f64; 3]) -> Vec<f64> {
+        use crate::kinematics::Frame;
+        use nalgebra::Vector3;
+        let (t0, w) = (Vector3::from(t0), Vector3::from(w));
+        let mut q = vec![0.0; l.n_dof()];
+        for b in 0..l.bodies() {
+            let (frame, c) = if b < 3 {
+                (Frame::FIXED, Vector3::new(0.0, 0.0, x[l.body(b, 4)]))
+            } else {
+                let d = x[l.body(0, 0)] + x[l.body(b, 0)];
+                let f = Frame::turned(x[l.planet_angle(b - 3)]);
+                (f, f.to_global(Vector3::new(d * x[0].tan(), -d, 0.0)) + Vector3::new(0.0, 0.0, x[l.body(b, 4)]))
+            };
+            let t = frame.to_local(t0 + w.cross(&c));
+            let wl = frame.to_local(w);
+            q[6 * b..6 * b + 6].copy_from_slice(&[wl.x, wl.y, wl.z, t.x, t.y, t.z]);
+        }
+        q
+    }
+
+    #[test]
+    fn rigid_motion_without_bearings_has_no_strain_energy() {
+        let (_, x0) = sample_gear(3);
+        let l = Layout::new(3, &[0; 6]).unwrap();
+        // rebuild the gear without bearings: copy the non-bearing slots by name
+        let (l0, _) = sample_gear(3);
+        let names0 = l0.names();
+        let mut x = vec![0.0; l.len()];
+        for (slot, name) in l.names().iter().enumerate() {
+            x[slot] = x0[names0.iter().position(|n| n == name).unwrap()];
+        }
+        for i in 0..3 {
+            x[l.body(3 + i, 4)] = 0.004 * i as f64; // planet mass centres off the datum
+            x[l.sun_mesh(i, 2)] = 0.002;
+        }
+        let mut k = BlockMatrix::zeros(3);
+        assemble(&l, &x, &mut k);
+        let n = l.n_dof();
+        let mut kq = vec![0.0; n];
+        let kmax = k.central.iter().map(|m| m.amax()).fold(0.0, f64::max);
+        for (t0, w) in [([1e-3, 0.0, 0.0], [0.0; 3]), ([0.0, 2e-3, -1e-3], [0.0; 3]), ([0.0; 3], [0.0, 0.0, 1e-3]), ([0.0; 3], [1e-3, 0.0, 0.0]), ([0.0; 3], [0.0, -2e-3, 0.0])] {
+            let q = rigid(&l, &x, t0, w);
+            k.mul_vec(&q, &mut kq);
+            let energy: f64 = q.iter().zip(&kq).map(|(a, b)| a * b).sum();
+            let qn: f64 = q.iter().map(|v| v * v).sum();
+            assert!(energy.abs() <= 1e-12 * kmax * qn, "rigid motion {t0:?} {w:?} strains the gear: {energy}");
+        }
+    }
+
+    #[test]
+    fn mass_diagonal_order() {
+        let (l, x) = sample_gear(1);
+        let mut m = vec![0.0; l.n_dof()];
+        mass_diagonal(&l, &x, &mut m);
+        assert_eq!(&m[0..6], &[5e-3, 5e-3, 10e-3, 0.3, 0.3, 0.3]);
+        assert_eq!(&m[18..24], &[50e-6, 50e-6, 100e-6, 0.2, 0.2, 0.2]);
+    }
+
+    #[test]
+    fn single_element_adds_k_a_at() {
+        let (l, mut x) = sample_gear(1);
+        // keep only the first sun-planet mesh
+        for s in 0..l.len() {
+            let name = &l.names()[s];
+            if name.contains("bearings") && !name.ends_with("axial_position") || name.contains("tilt_stiffness") || name.starts_with("ring_mesh[0].stiffness") {
+                x[s] = 0.0;
+            }
+        }
+        let els = crate::elements::elements(&l, &x);
+        let e = els.iter().find(|e| e.stiffness > 0.0 && e.tag == crate::elements::Tag::SunMesh { planet: 0 }).unwrap();
+        let k = dense(&l, &x);
+        let n = l.n_dof();
+        let mut a = vec![0.0; n];
+        a[..6].copy_from_slice(e.row_a.as_slice());
+        a[18..24].copy_from_slice(e.row_b.as_slice());
+        for i in 0..n {
+            for j in 0..n {
+                assert!((k[j * n + i] - e.stiffness * a[i] * a[j]).abs() < 1e-6);
+            }
+        }
+    }
+}

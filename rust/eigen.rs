@@ -1,0 +1,510 @@
+//! Generalized symmetric eigenproblem `K q = lambda M q` with a diagonal,
+//! positive mass matrix `M`.
+//!
+//! Because `M` is diagonal the problem reduces exactly (no Cholesky needed) to the
+//! standard symmetric problem `A u = lambda u` with `A = M^-1/2 K M^-1/2`, solved
+//! with faer's self-adjoint EVD; the modes are `q = M^-1/2 u`, so `Q^T M Q = I`.
+//!
+//! All matrices are flat column-major `n*n` slices. One [`EigenWorkspace`] per
+//! thread: it owns every buffer the solve needs (faer's scratch included), so
+//! repeated solves of the same size do not allocate. faer runs sequentially
+//! (`Par::Seq`); parallelism is across samples in the batch engine.
+//!
+//! Conventions of the output:
+//! * eigenvalues are ascending (rad^2/s^2);
+//! * `|lambda| <= ZERO_TOL * max|lambda|` is set to exactly `0.0` (rigid-body
+//!   modes), `lambda < -ZERO_TOL * max|lambda|` is [`SolveError::NotStable`];
+//! * sign rule: in each eigenvector `q` (the M-orthonormal, physical one) the
+//!   first entry whose magnitude is within a relative `1e-8` of the largest
+//!   magnitude is made positive. The tolerance makes the choice independent of
+//!   rounding when several entries are equal in magnitude (common by symmetry).
+//!   Within a repeated eigenvalue the basis itself is not unique; no rule can fix
+//!   that.
+
+use faer::diag::DiagMut;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{MatMut, MatRef, Par};
+
+use crate::error::SolveError;
+
+/// Relative zero threshold for eigenvalues, relative to the largest |eigenvalue|.
+pub const ZERO_TOL: f64 = 1e-11;
+
+/// Relative asymmetry of `k` accepted by [`solve_scaled`] (relative to max|k_ij|):
+/// loose enough for assembly round-off, tight enough to catch a wrong matrix.
+pub const SYM_TOL: f64 = 1e-10;
+
+/// Relative tolerance of the "largest entry" in the sign rule (see module docs).
+const SIGN_TOL: f64 = 1e-8;
+
+/// Preallocated buffers for solves of one size `n`.
+pub struct EigenWorkspace {
+    n: usize,
+    vectors: bool,
+    /// The scaled matrix A = M^-1/2 K M^-1/2, column-major n*n (faer reads the lower triangle).
+    a: Vec<f64>,
+    /// M^-1/2 of the last `solve_scaled`, n.
+    m_inv_sqrt: Vec<f64>,
+    /// faer's scratch, sized once by `self_adjoint_evd_scratch`.
+    buf: MemBuffer,
+}
+
+impl EigenWorkspace {
+    /// Workspace for `n x n` problems; `vectors = false` sizes it for eigenvalues only
+    /// (smaller scratch, and then `vecs` must be `None`).
+    pub fn new(n: usize, vectors: bool) -> Self {
+        let compute = if vectors {
+            ComputeEigenvectors::Yes
+        } else {
+            ComputeEigenvectors::No
+        };
+        let req = evd::self_adjoint_evd_scratch::<f64>(n, compute, Par::Seq, Default::default());
+        EigenWorkspace {
+            n,
+            vectors,
+            a: vec![0.0; n * n],
+            m_inv_sqrt: vec![0.0; n],
+            buf: MemBuffer::new(req),
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Whether this workspace can compute eigenvectors.
+    pub fn vectors(&self) -> bool {
+        self.vectors
+    }
+
+    /// The scaled matrix A (n*n column-major), for assembling straight into it
+    /// before [`solve_in_place`]. At least the lower triangle must be filled.
+    pub fn scaled_mut(&mut self) -> &mut [f64] {
+        &mut self.a
+    }
+}
+
+fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(SolveError::InvalidInput(format!(
+            "{what}: expected length {want}, got {got}"
+        )))
+    }
+}
+
+fn check_finite(what: &str, x: &[f64]) -> Result<(), SolveError> {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(SolveError::NonFinite {
+            what: what.to_string(),
+        })
+    }
+}
+
+/// Check the sizes shared by both entry points.
+fn check_outputs(
+    ws: &EigenWorkspace,
+    vals: &[f64],
+    vecs: &Option<&mut [f64]>,
+) -> Result<(), SolveError> {
+    let n = ws.n;
+    check_len("vals", vals.len(), n)?;
+    if let Some(v) = vecs {
+        if !ws.vectors {
+            return Err(SolveError::InvalidInput(
+                "eigenvectors requested from a workspace created with vectors = false".into(),
+            ));
+        }
+        check_len("vecs", v.len(), n * n)?;
+    }
+    Ok(())
+}
+
+/// Solve `K q = lambda M q`. `k`: n*n column-major symmetric; `m`: the n diagonal
+/// masses (> 0). Writes ascending eigenvalues to `vals` and, if `vecs` is given,
+/// the M-orthonormal eigenvectors (column j is mode j) to `vecs`.
+pub fn solve_scaled(
+    k: &[f64],
+    m: &[f64],
+    ws: &mut EigenWorkspace,
+    vals: &mut [f64],
+    vecs: Option<&mut [f64]>,
+) -> Result<(), SolveError> {
+    let n = ws.n;
+    check_len("k", k.len(), n * n)?;
+    check_len("m", m.len(), n)?;
+    check_outputs(ws, vals, &vecs)?;
+    check_finite("k", k)?;
+    check_finite("m", m)?;
+    if let Some(i) = m.iter().position(|&v| v <= 0.0) {
+        return Err(SolveError::InvalidInput(format!(
+            "m[{i}] must be > 0, got {}",
+            m[i]
+        )));
+    }
+    // faer only reads the lower triangle: an asymmetric K would be silently wrong.
+    let kmax = k.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for j in 0..n {
+        for i in j + 1..n {
+            let (lo, up) = (k[i + j * n], k[j + i * n]);
+            if (lo - up).abs() > SYM_TOL * kmax {
+                return Err(SolveError::InvalidInput(format!(
+                    "k is not symmetric: k[{i},{j}] = {lo:e} but k[{j},{i}] = {up:e}"
+                )));
+            }
+        }
+    }
+    for (s, &mi) in ws.m_inv_sqrt.iter_mut().zip(m) {
+        *s = 1.0 / mi.sqrt();
+    }
+    let s = &ws.m_inv_sqrt;
+    for j in 0..n {
+        for i in 0..n {
+            ws.a[i + j * n] = k[i + j * n] * s[i] * s[j];
+        }
+    }
+    solve_core(ws, None, vals, vecs)
+}
+
+/// Same as [`solve_scaled`], but the caller has already written
+/// `A = M^-1/2 K M^-1/2` into `ws.scaled_mut()` (lower triangle at least) and
+/// passes `m_inv_sqrt = M^-1/2` (n entries, > 0) to scale the vectors back.
+pub fn solve_in_place(
+    m_inv_sqrt: &[f64],
+    ws: &mut EigenWorkspace,
+    vals: &mut [f64],
+    vecs: Option<&mut [f64]>,
+) -> Result<(), SolveError> {
+    let n = ws.n;
+    check_len("m_inv_sqrt", m_inv_sqrt.len(), n)?;
+    check_outputs(ws, vals, &vecs)?;
+    check_finite("m_inv_sqrt", m_inv_sqrt)?;
+    if let Some(i) = m_inv_sqrt.iter().position(|&v| v <= 0.0) {
+        return Err(SolveError::InvalidInput(format!(
+            "m_inv_sqrt[{i}] must be > 0, got {}",
+            m_inv_sqrt[i]
+        )));
+    }
+    // Only the lower triangle is read by faer, so only it must be finite.
+    for j in 0..n {
+        if ws.a[j * n + j..(j + 1) * n].iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NonFinite {
+                what: "the scaled stiffness matrix".into(),
+            });
+        }
+    }
+    solve_core(ws, Some(m_inv_sqrt), vals, vecs)
+}
+
+/// EVD of `ws.a`, then ordering, thresholding, back-scaling and sign fixing.
+/// `m_inv_sqrt = None` means "use `ws.m_inv_sqrt`".
+fn solve_core(
+    ws: &mut EigenWorkspace,
+    m_inv_sqrt: Option<&[f64]>,
+    vals: &mut [f64],
+    mut vecs: Option<&mut [f64]>,
+) -> Result<(), SolveError> {
+    let n = ws.n;
+    if n == 0 {
+        return Ok(());
+    }
+    {
+        let a = MatRef::from_column_major_slice(&ws.a, n, n);
+        let u = vecs
+            .as_deref_mut()
+            .map(|v| MatMut::from_column_major_slice_mut(v, n, n));
+        let stack = MemStack::new(&mut ws.buf);
+        evd::self_adjoint_evd(
+            a,
+            DiagMut::from_slice_mut(vals),
+            u,
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|e| SolveError::Eigen(format!("{e:?}")))?;
+    }
+    check_finite("the computed eigenvalues", vals)?;
+
+    // faer documents nondecreasing order; enforce it anyway (insertion sort, a
+    // no-op pass when already sorted, allocation-free), permuting vectors alike.
+    for i in 1..n {
+        let mut j = i;
+        while j > 0 && vals[j - 1] > vals[j] {
+            vals.swap(j - 1, j);
+            if let Some(v) = vecs.as_deref_mut() {
+                let (left, right) = v.split_at_mut(j * n);
+                left[(j - 1) * n..].swap_with_slice(&mut right[..n]);
+            }
+            j -= 1;
+        }
+    }
+
+    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // Ascending order: the first clearly negative one is the most negative.
+    if let Some(index) = vals.iter().position(|&l| l < -tol) {
+        return Err(SolveError::NotStable {
+            index,
+            eigenvalue: vals[index],
+        });
+    }
+    for l in vals.iter_mut() {
+        if l.abs() <= tol {
+            *l = 0.0;
+        }
+    }
+
+    if let Some(v) = vecs {
+        let s = m_inv_sqrt.unwrap_or(&ws.m_inv_sqrt);
+        for col in v.chunks_exact_mut(n) {
+            // q = M^-1/2 u
+            for (x, &si) in col.iter_mut().zip(s) {
+                *x *= si;
+            }
+            // Sign rule (module docs): first entry within SIGN_TOL of the max |entry| > 0.
+            let big = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            if let Some(p) = col.iter().position(|x| x.abs() >= big * (1.0 - SIGN_TOL)) {
+                if col[p] < 0.0 {
+                    col.iter_mut().for_each(|x| *x = -*x);
+                }
+            }
+        }
+        check_finite("the computed eigenvectors", v)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic LCG in [0, 1) (no rand crate).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Random SPD K = B^T B + n I (column-major) and masses in [0.5, 2.5).
+    fn random_problem(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut r = Lcg(seed);
+        let b: Vec<f64> = (0..n * n).map(|_| r.next() - 0.5).collect();
+        let mut k = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                let dot: f64 = (0..n).map(|l| b[l + i * n] * b[l + j * n]).sum();
+                k[i + j * n] = dot + if i == j { n as f64 } else { 0.0 };
+            }
+        }
+        let m = (0..n).map(|_| 0.5 + 2.0 * r.next()).collect();
+        (k, m)
+    }
+
+    fn solve(k: &[f64], m: &[f64]) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
+        let n = m.len();
+        let mut ws = EigenWorkspace::new(n, true);
+        let (mut vals, mut vecs) = (vec![0.0; n], vec![0.0; n * n]);
+        solve_scaled(k, m, &mut ws, &mut vals, Some(&mut vecs))?;
+        Ok((vals, vecs))
+    }
+
+    /// max |Q^T M Q - I| and max_j ||K q_j - lambda_j M q_j|| / max|lambda|.
+    fn errors(k: &[f64], m: &[f64], vals: &[f64], q: &[f64]) -> (f64, f64) {
+        let n = m.len();
+        let (mut orth, mut res) = (0.0f64, 0.0f64);
+        let lmax = vals.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
+        for a in 0..n {
+            for b in 0..n {
+                let d: f64 = (0..n).map(|i| q[i + a * n] * m[i] * q[i + b * n]).sum();
+                orth = orth.max((d - if a == b { 1.0 } else { 0.0 }).abs());
+            }
+            let r2: f64 = (0..n)
+                .map(|i| {
+                    let kq: f64 = (0..n).map(|l| k[i + l * n] * q[l + a * n]).sum();
+                    (kq - vals[a] * m[i] * q[i + a * n]).powi(2)
+                })
+                .sum();
+            res = res.max(r2.sqrt() / lmax);
+        }
+        (orth, res)
+    }
+
+    #[test]
+    fn diagonal_case() {
+        // K = diag(3, 1, 8), M = diag(1, 1, 2): lambda = 1, 3, 4; q = e_i / sqrt(m_i).
+        let k = [3.0, 0., 0., 0., 1.0, 0., 0., 0., 8.0];
+        let m = [1.0, 1.0, 2.0];
+        let (vals, q) = solve(&k, &m).unwrap();
+        for (got, want) in vals.iter().zip([1.0, 3.0, 4.0]) {
+            assert!((got - want).abs() < 1e-14, "{vals:?}");
+        }
+        let want_q = [0., 1., 0., 1., 0., 0., 0., 0., 0.5f64.sqrt()];
+        for (a, b) in q.iter().zip(want_q) {
+            assert!((a - b).abs() < 1e-14, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn two_mass_chain_analytic() {
+        // ground -k1- m1 -k2- m2: m1 m2 l^2 - ((k1+k2) m2 + k2 m1) l + k1 k2 = 0.
+        let (k1, k2, m1, m2) = (3.0e6, 1.5e6, 2.0, 0.7);
+        let k = [k1 + k2, -k2, -k2, k2];
+        let (vals, q) = solve(&k, &[m1, m2]).unwrap();
+        let (a, b, c) = (m1 * m2, (k1 + k2) * m2 + k2 * m1, k1 * k2);
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let want = [(b - disc) / (2.0 * a), (b + disc) / (2.0 * a)];
+        for (got, want) in vals.iter().zip(want) {
+            assert!(((got - want) / want).abs() < 1e-13, "{got} vs {want}");
+        }
+        let (orth, res) = errors(&k, &[m1, m2], &vals, &q);
+        assert!(orth < 1e-13 && res < 1e-13, "{orth} {res}");
+        // First mode in phase, second out of phase; the larger entry is positive.
+        assert!(q[0] > 0.0 && q[1] > 0.0 && q[2] * q[3] < 0.0);
+    }
+
+    #[test]
+    fn random_spd_orthonormal_and_residual() {
+        for (n, seed) in [(3, 1), (17, 2), (54, 3), (140, 4)] {
+            // n = 140 > faer's recursion threshold: exercises divide and conquer.
+            let (k, m) = random_problem(n, seed);
+            let (vals, q) = solve(&k, &m).unwrap();
+            assert!(vals.windows(2).all(|w| w[0] <= w[1]));
+            let (orth, res) = errors(&k, &m, &vals, &q);
+            assert!(orth < 1e-12 && res < 1e-12, "n={n}: {orth} {res}");
+            // Eigenvalues-only path agrees.
+            let mut ws = EigenWorkspace::new(n, false);
+            let mut v2 = vec![0.0; n];
+            solve_scaled(&k, &m, &mut ws, &mut v2, None).unwrap();
+            for (a, b) in vals.iter().zip(&v2) {
+                assert!((a - b).abs() <= 1e-12 * vals[n - 1]);
+            }
+            // Sign rule holds.
+            for col in q.chunks_exact(n) {
+                let big = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                let p = col
+                    .iter()
+                    .position(|x| x.abs() >= big * (1.0 - SIGN_TOL))
+                    .unwrap();
+                assert!(col[p] > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn free_free_chain_has_exact_zero() {
+        let n = 6;
+        let m = [1.0, 2.0, 0.5, 3.0, 1.5, 1.0];
+        let mut k = vec![0.0; n * n];
+        for e in 0..n - 1 {
+            let ks = 1.0e8 * (1.0 + e as f64);
+            k[e + e * n] += ks;
+            k[e + 1 + (e + 1) * n] += ks;
+            k[e + (e + 1) * n] -= ks;
+            k[e + 1 + e * n] -= ks;
+        }
+        let (vals, q) = solve(&k, &m).unwrap();
+        assert_eq!(vals[0], 0.0);
+        assert!(vals[1] > 1e6);
+        // The rigid mode is uniform translation, normalized: 1/sqrt(sum m), positive.
+        let want = 1.0 / m.iter().sum::<f64>().sqrt();
+        assert!(
+            q[..n].iter().all(|x| (x - want).abs() < 1e-10),
+            "{:?}",
+            &q[..n]
+        );
+    }
+
+    #[test]
+    fn indefinite_is_not_stable() {
+        let k = [1.0, 0., 0., 0., -1.0, 0., 0., 0., 2.0];
+        match solve(&k, &[1.0, 1.0, 1.0]) {
+            Err(SolveError::NotStable {
+                index: 0,
+                eigenvalue,
+            }) => assert_eq!(eigenvalue, -1.0),
+            other => panic!("expected NotStable, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_inputs_rejected() {
+        let mut k = [2.0, 0.0, 0.0, 2.0];
+        assert!(matches!(
+            solve(&k, &[1.0, 0.0]),
+            Err(SolveError::InvalidInput(_))
+        ));
+        assert!(matches!(
+            solve(&k, &[1.0, f64::NAN]),
+            Err(SolveError::NonFinite { .. })
+        ));
+        k[1] = f64::NAN;
+        assert!(matches!(
+            solve(&k, &[1.0, 1.0]),
+            Err(SolveError::NonFinite { .. })
+        ));
+        k[1] = 1.0; // asymmetric: k[1,0] = 1, k[0,1] = 0
+        assert!(matches!(
+            solve(&k, &[1.0, 1.0]),
+            Err(SolveError::InvalidInput(_))
+        ));
+        let mut ws = EigenWorkspace::new(2, false);
+        let (mut vals, mut vecs) = ([0.0; 2], [0.0; 4]);
+        let r = solve_scaled(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[1.0, 1.0],
+            &mut ws,
+            &mut vals,
+            Some(&mut vecs),
+        );
+        assert!(matches!(r, Err(SolveError::InvalidInput(_))));
+    }
+
+    #[test]
+    fn workspace_reuse_is_identical() {
+        let n = 42;
+        let mut ws = EigenWorkspace::new(n, true);
+        let problems: Vec<_> = (0..3).map(|s| random_problem(n, 10 + s)).collect();
+        let mut first = Vec::new();
+        for round in 0..2 {
+            for (idx, (k, m)) in problems.iter().enumerate() {
+                let (mut vals, mut vecs) = (vec![0.0; n], vec![0.0; n * n]);
+                solve_scaled(k, m, &mut ws, &mut vals, Some(&mut vecs)).unwrap();
+                if round == 0 {
+                    first.push((vals, vecs));
+                } else {
+                    assert_eq!(first[idx].0, vals);
+                    assert_eq!(first[idx].1, vecs);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn in_place_matches_scaled() {
+        let n = 12;
+        let (k, m) = random_problem(n, 7);
+        let (vals, q) = solve(&k, &m).unwrap();
+        let s: Vec<f64> = m.iter().map(|x| 1.0 / x.sqrt()).collect();
+        let mut ws = EigenWorkspace::new(n, true);
+        // Fill only the lower triangle (upper left as garbage-free zeros).
+        let a = ws.scaled_mut();
+        for j in 0..n {
+            for i in j..n {
+                a[i + j * n] = k[i + j * n] * s[i] * s[j];
+            }
+        }
+        let (mut v2, mut q2) = (vec![0.0; n], vec![0.0; n * n]);
+        solve_in_place(&s, &mut ws, &mut v2, Some(&mut q2)).unwrap();
+        assert_eq!(vals, v2);
+        assert_eq!(q, q2);
+    }
+}

@@ -1,0 +1,295 @@
+//! Python bindings (`planetmodes._core`), compiled only with the `python` feature.
+//!
+//! Rules for every binding here:
+//! * inputs are converted with the helpers below (any array-like, any strides or
+//!   memory order, cast to float64), with `ValueError`s that name the argument;
+//! * numerical work runs with the GIL released (`py.detach`) and inside
+//!   `catch_unwind`, so no Rust panic crosses into Python (-> `RuntimeError`);
+//! * `crate::error::SolveError` becomes `planetmodes._core.SolveError(ValueError)`.
+
+use numpy::ndarray::{Array2, ArrayViewD, ShapeBuilder};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::assembly::{assemble, BlockMatrix};
+use crate::eigen::{self, EigenWorkspace};
+use crate::error;
+use crate::model::{self, Layout};
+use crate::solve::FullSolver;
+use crate::structured;
+
+pyo3::create_exception!(
+    planetmodes._core,
+    SolveError,
+    PyValueError,
+    "The eigen-solve failed: unstable (negative eigenvalue), non-finite or invalid input."
+);
+
+impl From<error::SolveError> for PyErr {
+    fn from(e: error::SolveError) -> PyErr {
+        SolveError::new_err(e.to_string())
+    }
+}
+
+/// Python-style shape text: `(3,)`, `(3, 4)`.
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Any array-like -> a float64 numpy view (no copy if it already is float64).
+fn as_f64_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+    obj.extract()
+        .map_err(|e: PyErr| PyTypeError::new_err(format!("{name}: expected a float64 array: {e}")))
+}
+
+/// A 2-D array-like -> (column-major `Vec<f64>`, rows, cols), for any strides or
+/// memory order. `want` optionally fixes (rows, cols); `square` requires rows == cols.
+/// Errors name the argument: `"k: expected a square (n, n) float64 array, got shape (3, 4)"`.
+pub(crate) fn matrix_col_major(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    square: bool,
+    want: Option<(usize, usize)>,
+) -> PyResult<(Vec<f64>, usize, usize)> {
+    let arr = as_f64_array(obj, name)?;
+    let shape = arr.shape().to_vec();
+    let ok = shape.len() == 2
+        && (!square || shape[0] == shape[1])
+        && want.is_none_or(|w| (shape[0], shape[1]) == w);
+    if !ok {
+        let expected = match (want, square) {
+            (Some((r, c)), _) => format!("a ({r}, {c})"),
+            (None, true) => "a square (n, n)".to_string(),
+            (None, false) => "a 2-D".to_string(),
+        };
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected {expected} float64 array, got shape {}",
+            shape_str(&shape)
+        )));
+    }
+    let view: ArrayViewD<'_, f64> = arr.as_array();
+    let (r, c) = (shape[0], shape[1]);
+    // Column-major copy through the strided view: correct for C, F or sliced input.
+    let mut out = Vec::with_capacity(r * c);
+    for j in 0..c {
+        for i in 0..r {
+            out.push(view[[i, j]]);
+        }
+    }
+    Ok((out, r, c))
+}
+
+/// A 1-D array-like -> `Vec<f64>`, optionally of a fixed length.
+pub(crate) fn vector_f64(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    len: Option<usize>,
+) -> PyResult<Vec<f64>> {
+    let arr = as_f64_array(obj, name)?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 1 || len.is_some_and(|l| l != shape[0]) {
+        let expected = len.map_or("a 1-D".to_string(), |l| format!("a ({l},)"));
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected {expected} float64 array, got shape {}",
+            shape_str(&shape)
+        )));
+    }
+    Ok(arr.as_array().iter().copied().collect())
+}
+
+/// Run `f` without the GIL, turning a Rust panic into a Python `RuntimeError`.
+pub(crate) fn run_detached<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    F: FnOnce() -> Result<T, error::SolveError> + Send,
+    T: Send,
+{
+    let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+    match r {
+        Ok(res) => res.map_err(PyErr::from),
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_string());
+            Err(PyRuntimeError::new_err(format!(
+                "internal error in the Rust core (panic): {msg}"
+            )))
+        }
+    }
+}
+
+/// `(eigenvalues, eigenvectors or None)` as returned to Python.
+type EighResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>);
+
+/// Eigenvalues (ascending) and, if `vectors`, M-orthonormal modes (columns) of K q = lambda M q.
+#[pyfunction]
+#[pyo3(signature = (k, m, vectors = true))]
+fn eigh_scaled<'py>(
+    py: Python<'py>,
+    k: &Bound<'py, PyAny>,
+    m: &Bound<'py, PyAny>,
+    vectors: bool,
+) -> PyResult<EighResult<'py>> {
+    let (k, n, _) = matrix_col_major(k, "k", true, None)?;
+    let m = vector_f64(m, "m", Some(n))?;
+    let (vals, vecs) = run_detached(py, move || {
+        let mut ws = EigenWorkspace::new(n, vectors);
+        let mut vals = vec![0.0; n];
+        let mut vecs = if vectors {
+            vec![0.0; n * n]
+        } else {
+            Vec::new()
+        };
+        eigen::solve_scaled(
+            &k,
+            &m,
+            &mut ws,
+            &mut vals,
+            vectors.then_some(vecs.as_mut_slice()),
+        )?;
+        Ok((vals, vecs))
+    })?;
+    let vecs = if vectors {
+        // Column-major buffer -> Fortran-ordered (n, n) array without a copy.
+        let a = Array2::from_shape_vec((n, n).f(), vecs).expect("n*n buffer");
+        Some(a.into_pyarray(py))
+    } else {
+        None
+    };
+    Ok((vals.into_pyarray(py), vecs))
+}
+
+// ---- the gear model ---------------------------------------------------------------
+
+/// Layout and checked flat parameters from Python arguments.
+fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<(Layout, Vec<f64>)> {
+    let layout = Layout::new(planets, &bearing_counts).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let x = vector_f64(params, "params", Some(layout.len()))?;
+    layout.check(&x).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((layout, x))
+}
+
+fn col_major_to_py<'py>(py: Python<'py>, n: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((n, n).f(), data).expect("n*n buffer").into_pyarray(py)
+}
+
+/// Names of the flat parameter slots of a gear layout.
+#[pyfunction]
+fn param_names(planets: usize, bearing_counts: Vec<usize>) -> PyResult<Vec<String>> {
+    Ok(Layout::new(planets, &bearing_counts).map_err(|e| PyValueError::new_err(e.to_string()))?.names())
+}
+
+/// Diagonal of M, shape (n,).
+#[pyfunction]
+fn mass_diagonal<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let mut m = vec![0.0; l.n_dof()];
+    model::mass_diagonal(&l, &x, &mut m);
+    Ok(m.into_pyarray(py))
+}
+
+/// Dense K, shape (n, n).
+#[pyfunction]
+fn stiffness_matrix<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let n = l.n_dof();
+    let k = run_detached(py, move || {
+        let mut blocks = BlockMatrix::zeros(l.planets);
+        assemble(&l, &x, &mut blocks);
+        let mut k = vec![0.0; n * n];
+        blocks.write_dense(&mut k);
+        Ok(k)
+    })?;
+    Ok(col_major_to_py(py, n, k))
+}
+
+type ElementArrays<'py> = (Vec<String>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, numpy::PyArray3<f64>>);
+
+/// Every spring: (names, stiffness (E,), bodies (E, 2) with -1 for ground, rows (E, 2, 6)).
+#[pyfunction]
+fn elements<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>) -> PyResult<ElementArrays<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let els = crate::elements::elements(&l, &x);
+    let e = els.len();
+    let names = els.iter().map(|el| el.tag.name()).collect();
+    let k: Vec<f64> = els.iter().map(|el| el.stiffness).collect();
+    let mut bodies = numpy::ndarray::Array2::<i64>::zeros((e, 2));
+    let mut rows = numpy::ndarray::Array3::<f64>::zeros((e, 2, 6));
+    for (i, el) in els.iter().enumerate() {
+        bodies[[i, 0]] = el.body_a as i64;
+        bodies[[i, 1]] = el.body_b.map_or(-1, |b| b as i64);
+        for d in 0..6 {
+            rows[[i, 0, d]] = el.row_a[d];
+            rows[[i, 1, d]] = el.row_b[d];
+        }
+    }
+    Ok((names, k.into_pyarray(py), bodies.into_pyarray(py), rows.into_pyarray(py)))
+}
+
+/// Full solve of one gear: (eigenvalues (n,), modes (n, n) columns or None).
+#[pyfunction]
+#[pyo3(signature = (planets, bearing_counts, params, vectors = true))]
+fn solve<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<EighResult<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let n = l.n_dof();
+    let (vals, vecs) = run_detached(py, move || {
+        let mut s = FullSolver::new(&l, vectors);
+        let mut vals = vec![0.0; n];
+        let mut vecs = vec![0.0; if vectors { n * n } else { 0 }];
+        s.solve(&x, &mut vals, vectors.then_some(vecs.as_mut_slice()))?;
+        Ok((vals, vecs))
+    })?;
+    Ok((vals.into_pyarray(py), vectors.then(|| col_major_to_py(py, n, vecs))))
+}
+
+type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>, Bound<'py, PyArray1<u8>>);
+
+/// Structured solve of a tuned, equally spaced gear: (eigenvalues, modes or None, types 0=RA 1=TT 2=P).
+#[pyfunction]
+#[pyo3(signature = (planets, bearing_counts, params, vectors = true))]
+fn solve_structured<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<StructuredResult<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let n = l.n_dof();
+    let r = run_detached(py, move || structured::solve_structured(&l, &x, vectors))?;
+    Ok((r.eigenvalues.into_pyarray(py), r.shapes.map(|s| col_major_to_py(py, n, s)), r.types.into_pyarray(py)))
+}
+
+/// Why the structured solver does not apply to this gear, or None if it does.
+#[pyfunction]
+fn tuned_reason(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    Ok(structured::not_tuned_reason(&l, &x))
+}
+
+/// The compiled core of planetmodes.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("SolveError", m.py().get_type::<SolveError>())?;
+    m.add_function(wrap_pyfunction!(eigh_scaled, m)?)?;
+    m.add_function(wrap_pyfunction!(param_names, m)?)?;
+    m.add_function(wrap_pyfunction!(mass_diagonal, m)?)?;
+    m.add_function(wrap_pyfunction!(stiffness_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(elements, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
+    m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
+    Ok(())
+}
