@@ -5,11 +5,14 @@
 //! `python` cargo feature, so `cargo test` / `cargo bench` need no interpreter.
 
 pub mod assembly;
+pub mod batch;
 pub mod eigen;
 pub mod elements;
 pub mod error;
 pub mod kinematics;
+pub mod mac;
 pub mod model;
+pub mod purity;
 pub mod solve;
 pub mod structured;
 

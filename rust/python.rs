@@ -16,7 +16,9 @@ use pyo3::prelude::*;
 
 use crate::assembly::{assemble, BlockMatrix};
 use crate::eigen::{self, EigenWorkspace};
+use crate::batch::{self, BatchOptions};
 use crate::error;
+use crate::mac::Nominal;
 use crate::model::{self, Layout};
 use crate::solve::FullSolver;
 use crate::structured;
@@ -278,6 +280,80 @@ fn tuned_reason(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, P
     Ok(structured::not_tuned_reason(&l, &x))
 }
 
+// ---- the batch engine ---------------------------------------------------------------
+
+/// Many perturbed copies of one gear: every row of `values` (samples, k) overwrites the
+/// flat parameter `slots` (k,) of `nominal`. Returns a dict of arrays (see _core.pyi).
+#[pyfunction]
+#[pyo3(signature = (planets, bearing_counts, nominal, slots, values, shapes = false, purity = false, nominal_shapes = None, group_of = None, threads = None))]
+#[allow(clippy::too_many_arguments)]
+fn solve_batch<'py>(
+    py: Python<'py>,
+    planets: usize,
+    bearing_counts: Vec<usize>,
+    nominal: &Bound<'py, PyAny>,
+    slots: Vec<usize>,
+    values: &Bound<'py, PyAny>,
+    shapes: bool,
+    purity: bool,
+    nominal_shapes: Option<&Bound<'py, PyAny>>,
+    group_of: Option<Vec<usize>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let (l, x) = gear_args(planets, bearing_counts, nominal)?;
+    let n = l.n_dof();
+    let k = slots.len();
+    let (vals_cm, rows, cols) = matrix_col_major(values, "values", false, None)?;
+    if cols != k {
+        return Err(PyValueError::new_err(format!("values: expected {k} columns (one per slot), got shape ({rows}, {cols})")));
+    }
+    // row-major for the engine
+    let mut v = vec![0.0; rows * k];
+    for c in 0..k {
+        for r in 0..rows {
+            v[r * k + c] = vals_cm[c * rows + r];
+        }
+    }
+    let track = match (nominal_shapes, group_of) {
+        (Some(s), Some(g)) => {
+            let (shapes, _, _) = matrix_col_major(s, "nominal_shapes", true, Some((n, n)))?;
+            if g.len() != n {
+                return Err(PyValueError::new_err(format!("group_of: expected {n} entries, got {}", g.len())));
+            }
+            let groups = g.iter().max().map_or(0, |m| m + 1);
+            Some(Nominal { n, shapes, group_of: g, groups })
+        }
+        (None, None) => None,
+        _ => return Err(PyValueError::new_err("nominal_shapes and group_of: give both or neither")),
+    };
+    let tracking = track.is_some();
+    let out = run_detached(py, move || {
+        let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads };
+        batch::solve_batch(&l, &x, &slots, &v, &opts)
+    })?;
+    let d = pyo3::types::PyDict::new(py);
+    let s = out.status.len();
+    d.set_item("eigenvalues", Array2::from_shape_vec((s, n), out.eigenvalues).expect("s*n").into_pyarray(py))?;
+    if shapes {
+        // per sample column-major (n, n): as (s, n, n) with [s, col, row] -> transpose the last two
+        let a = numpy::ndarray::Array3::from_shape_vec((s, n, n), out.shapes).expect("s*n*n");
+        d.set_item("shapes", a.permuted_axes([0, 2, 1]).as_standard_layout().to_owned().into_pyarray(py))?;
+    }
+    if purity {
+        d.set_item("types", Array2::from_shape_vec((s, n), out.types).expect("s*n").into_pyarray(py))?;
+        d.set_item("purity", Array2::from_shape_vec((s, n), out.purity).expect("s*n").into_pyarray(py))?;
+    }
+    if tracking {
+        d.set_item("order", Array2::from_shape_vec((s, n), out.order.iter().map(|&o| o as i64).collect()).expect("s*n").into_pyarray(py))?;
+        d.set_item("mac", Array2::from_shape_vec((s, n), out.mac).expect("s*n").into_pyarray(py))?;
+    }
+    d.set_item("status", out.status.into_pyarray(py))?;
+    let (idx, msg): (Vec<i64>, Vec<String>) = out.messages.into_iter().map(|(i, m)| (i as i64, m)).unzip();
+    d.set_item("failed_index", idx.into_pyarray(py))?;
+    d.set_item("failed_message", msg)?;
+    Ok(d)
+}
+
 /// The compiled core of planetmodes.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -291,5 +367,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     Ok(())
 }

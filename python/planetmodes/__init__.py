@@ -10,10 +10,19 @@ Quick start::
 
 from . import examples
 from ._core import SolveError
+from .batch import BatchResult, solve_batch
 from .config import ConfigError
+from .distributions import Lognormal, Normal, Uniform
 from .gear import PlanetaryGear
 from .modes import Modes
+from .montecarlo import MonteCarlo, MonteCarloResult
+from .sweep import SweepResult, sweep
+from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
 
-__all__ = ["ConfigError", "Modes", "PlanetaryGear", "SolveError", "examples", "__version__"]
+__all__ = [
+    "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
+    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples",
+    "solve_batch", "sweep", "track_modes",
+]

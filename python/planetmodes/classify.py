@@ -37,7 +37,11 @@ DEFAULT_RTOL = 1e-8
 
 _RA_CENTRAL = [2, 5]        # beta, z
 _TT_CENTRAL = [0, 1, 3, 4]  # phi, theta, x, y
-_ROUND = 8                  # significant digits when breaking ties between equal entries
+# Decimal digits of energy / max compared when breaking ties (entries within ~5e-7 of
+# the largest are equal). A dense solve resolves shapes only to ~1e-13 max|lambda| / gap,
+# often ~1e-9: with 8 digits that noise broke exact symmetry ties (equal planets), so
+# the full and structured solvers gave different canonical bases.
+_ROUND = 6
 
 
 def canonical_type(name: str) -> str:
@@ -156,35 +160,104 @@ def _tt_partner(gear, q):
     return out.ravel()
 
 
+def _type_parts(gear, u):
+    """The three type projections (RA, TT, P) of columns u (n, N): shape (3, n, N).
+
+    RA: central beta, z and the planet part in span{1}; TT: central phi, theta, x, y
+    and the planet part in span{cos alpha, sin alpha}; P: the planet part
+    orthogonal to span{1, cos, sin} (per DOF, planet-mass weighted).
+    """
+    q, m = _layout(gear, u)
+    planets, mp = q[:, 3:, :], m[3:, :]
+    alpha = gear.planet_angles_rad
+    _, in_ra = _projected_energy(planets, mp, _pattern_basis(alpha, "RA"))
+    _, in_tt = _projected_energy(planets, mp, _pattern_basis(alpha, "TT"))
+    _, in_all = _projected_energy(planets, mp, _pattern_basis(alpha, "ALL"))
+    out = np.zeros((3,) + q.shape)
+    for t, dofs in ((0, _RA_CENTRAL), (1, _TT_CENTRAL)):
+        out[t][:, :3, dofs] = q[:, :3, dofs]
+    out[0, :, 3:], out[1, :, 3:], out[2, :, 3:] = in_ra, in_tt, planets - in_all
+    return out.reshape(3, q.shape[0], -1).transpose(0, 2, 1)
+
+
+_SPLIT_TOL = 1e-6
+"""A group splits by type when every type's energy Gram has eigenvalues within this of 0 or 1."""
+
+
+def _type_blocks(gear, u, m):
+    """Split an M-orthonormal group basis u (n, g) into pure-type blocks, or None.
+
+    For a tuned, equally spaced gear the type subspaces are the isotypic components
+    of the cyclic symmetry, so an eigenspace that holds modes of several types
+    (an accidental degeneracy, e.g. spur gears) is the direct sum of its type parts.
+    The blocks are M-orthonormal combinations of the columns of u (they stay in the
+    eigenspace). None when the group is of one type or not split cleanly by type.
+    """
+    g = u.shape[1]
+    parts = _type_parts(gear, u)
+    grams = [pt.T @ (m[:, None] * pt) for pt in parts]
+    dims = []
+    for gr in grams:
+        ev = np.linalg.eigvalsh(0.5 * (gr + gr.T))
+        if np.any(np.minimum(np.abs(ev), np.abs(1.0 - ev)) > _SPLIT_TOL):
+            return None
+        dims.append(int(np.count_nonzero(ev > 0.5)))
+    if sum(dims) != g or sum(d > 0 for d in dims) < 2:
+        return None
+    blocks, rest = [], np.eye(g)
+    for gr, d in zip(grams, dims):
+        if d == 0:
+            continue
+        _, vec = np.linalg.eigh(rest.T @ gr @ rest)
+        blocks.append(u @ (rest @ vec[:, -d:]))
+        rest = rest @ vec[:, :-d]
+    return blocks
+
+
+def _canonical_block(u, m, sm):
+    """Deterministic M-orthonormal basis of span(u) (u M-orthonormal): the pivot rule."""
+    out = []
+    size = u.shape[1]
+    for _ in range(size):
+        d = _pivot(m * np.sum(u**2, axis=1))
+        v = u @ (m[d] * u[d])
+        v /= np.sqrt(v @ (m * v))
+        out.append(v)
+        rem = u - np.outer(v, v @ (m[:, None] * u))
+        left, _, _ = np.linalg.svd(sm[:, None] * rem, full_matrices=False)
+        u = left[:, :size - len(out)] / sm[:, None]
+    return out
+
+
 def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
     """A deterministic M-orthonormal basis inside every degenerate group.
 
     In each group, the first vector is the group's projection of the unit vector
     at the DOF carrying the most kinetic energy in the group (ties broken by DOF
     order), the next the same in what remains, and so on; each has that entry
-    positive. A TT pair comes out in the (v, R v) form of Eq. (34). Returns the
-    new shapes (n, N) and the multiplicity of each mode (N,).
+    positive. A group that holds modes of several types (an accidental degeneracy
+    of a tuned, equally spaced gear) is first split into its RA, TT and P parts, in
+    that order, and each part gets this basis. A TT pair comes out in the (v, R v)
+    form of Eq. (34). Returns the new shapes (n, N) and the multiplicity of each mode (N,).
     """
     q = np.array(shapes, dtype=float, copy=True)
     m = np.diag(gear.mass_matrix())
     mult = np.ones(q.shape[1], dtype=int)
     sm = np.sqrt(m)
     for g in degenerate_groups(eigenvalues, rtol):
-        u = q[:, g]
         mult[g] = len(g)
+        if len(g) == 1:
+            # the pivot rule on a single mode: the sign of its largest-energy entry
+            q[:, g] = np.stack(_canonical_block(q[:, g], m, sm), axis=1)
+            continue
+        blocks = _type_blocks(gear, q[:, g], m) or [q[:, g]]
         out = []
-        for _ in range(len(g)):
-            d = _pivot(m * np.sum(u**2, axis=1))
-            v = u @ (m[d] * u[d])
-            v /= np.sqrt(v @ (m * v))
-            out.append(v)
-            rem = u - np.outer(v, v @ (m[:, None] * u))
-            left, sing, _ = np.linalg.svd(sm[:, None] * rem, full_matrices=False)
-            keep = len(g) - len(out)
-            u = left[:, :keep] / sm[:, None]
-        if len(g) == 2:
-            pur = type_purities(gear, np.stack(out, axis=1))
-            if np.all(np.argmax(pur, axis=1) == 1) and out[1] @ (m * _tt_partner(gear, out[0])) < 0:
-                out[1] = -out[1]
+        for u in blocks:
+            vecs = _canonical_block(u, m, sm)
+            if len(vecs) == 2:
+                pur = type_purities(gear, np.stack(vecs, axis=1))
+                if np.all(np.argmax(pur, axis=1) == 1) and vecs[1] @ (m * _tt_partner(gear, vecs[0])) < 0:
+                    vecs[1] = -vecs[1]
+            out.extend(vecs)
         q[:, g] = np.stack(out, axis=1)
     return q, mult

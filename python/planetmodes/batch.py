@@ -1,0 +1,113 @@
+"""`solve_batch`: many perturbed copies of one gear in one Rust call (all cores, GIL released)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .classify import TYPES, degenerate_groups
+from .config import ConfigError
+from .paths import Target, resolve_path, slot_name, to_internal
+
+__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots"]
+
+STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
+"""Status codes of a sample. Invalid: a drawn value breaks a physical bound (negative
+stiffness, non-positive mass, inertia or radius, non-finite); overlap: two planets'
+pitch circles intersect; not stable: a clearly negative eigenvalue."""
+
+
+@dataclass
+class BatchResult:
+    """Per-sample results, rows in sample order (failed rows are zeros: read `status`).
+
+    eigenvalues (S, n) rad^2/s^2 ascending; shapes (S, n, n) or None (columns are modes);
+    types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None; purity (S, n)
+    or None; order, mac (S, n) or None: sample mode matched to each nominal mode and
+    its MAC; status (S,) int; failures {sample index: message}.
+    """
+
+    eigenvalues: np.ndarray
+    status: np.ndarray
+    failures: dict = field(default_factory=dict)
+    shapes: np.ndarray | None = None
+    types: np.ndarray | None = None
+    purity: np.ndarray | None = None
+    order: np.ndarray | None = None
+    mac: np.ndarray | None = None
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.sqrt(self.eigenvalues) / (2.0 * math.pi)
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == 0
+
+    def counts(self) -> dict:
+        """Samples per status name."""
+        codes, n = np.unique(self.status, return_counts=True)
+        return {STATUS[int(c)]: int(k) for c, k in zip(codes, n)}
+
+
+def _slots(gear, targets: list[Target]) -> list[int]:
+    names = _core.param_names(gear.planets, gear._counts)
+    index = {n: i for i, n in enumerate(names)}
+    return [index[slot_name(t)] for t in targets]
+
+
+def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False, purity=False,
+                track=None, threads=None) -> BatchResult:
+    """Core of the batch: `values` (S, len(targets)) in config units, one column per target.
+
+    track: a nominal `Modes` to track against (MAC), or None.
+    """
+    values = np.asarray(values, dtype=float)
+    internal = np.column_stack([to_internal(t, values[:, c]) for c, t in enumerate(targets)]) \
+        if targets else np.zeros((values.shape[0], 0))
+    kwargs = {}
+    if track is not None:
+        group_of = np.zeros(len(track.eigenvalues), dtype=np.int64)
+        for g, idx in enumerate(degenerate_groups(track.eigenvalues, track.rtol)):
+            group_of[idx] = g
+        kwargs = {"nominal_shapes": track.shapes, "group_of": group_of.tolist()}
+    out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
+                            shapes=shapes, purity=purity, threads=threads, **kwargs)
+    failures = dict(zip(out["failed_index"].tolist(), out["failed_message"]))
+    return BatchResult(out["eigenvalues"], out["status"], failures, out.get("shapes"),
+                       out["types"].astype(np.int8) if purity else None, out.get("purity"),
+                       out.get("order"), out.get("mac"))
+
+
+def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
+                threads: int | None = None) -> BatchResult:
+    """Solve `gear` once per row of `values`, in parallel in Rust.
+
+    paths: k parameter paths (see `planetmodes.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
+        a planet path without '@' sets every planet to the value.
+    values: (samples, k) in config units (SI, angles in degrees).
+    shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.
+    threads: worker threads (default: all cores).
+    Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped.
+    """
+    if isinstance(paths, str):
+        paths = [paths]
+    values = np.asarray(values, dtype=float)
+    if values.ndim == 1 and len(paths) == 1:
+        values = values[:, None]
+    if values.ndim != 2 or values.shape[1] != len(paths):
+        raise ConfigError("values", f"expected shape (samples, {len(paths)})", values.shape)
+    if values.shape[0] == 0:
+        raise ConfigError("values", "needs at least one sample", values.shape)
+    targets, columns = [], []
+    for c, p in enumerate(paths):
+        for t in resolve_path(gear, p):
+            targets.append(t)
+            columns.append(c)
+    return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads)
+
+
+TYPE_CODES = {name: i for i, name in enumerate(TYPES)}

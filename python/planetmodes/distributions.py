@@ -1,0 +1,149 @@
+"""Perturbations for Monte Carlo studies: Normal, Uniform, Lognormal.
+
+Every perturbation addresses one parameter path (see `planetmodes.paths`) and
+draws values in config units (SI, angles in degrees) around the gear's own
+nominal value of each target. ``per_planet=True`` draws independently for each
+planet; otherwise one draw is shared by all planets (each keeps its own nominal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import ndtr, ndtri
+
+from .config import ConfigError
+
+__all__ = ["Perturbation", "Normal", "Uniform", "Lognormal", "from_dict"]
+
+
+class Perturbation:
+    """Base class: `path`, `per_planet`; subclasses implement `draw`."""
+
+    kind = ""
+
+    def __init__(self, path: str, per_planet: bool | None = None):
+        if not isinstance(path, str) or not path:
+            raise ConfigError("perturbation.path", "must be a non-empty string", path)
+        self.path = path
+        # planet positions are errors of each planet, not of the whole set
+        self.per_planet = path.startswith("planet_angles_deg") if per_planet is None else bool(per_planet)
+
+    def draw(self, rng: np.random.Generator, nominal: np.ndarray, rows: int) -> np.ndarray:
+        """Values (rows, len(nominal)) for targets with these nominal values."""
+        raise NotImplementedError
+
+    def _shape(self, rows, cols):
+        """Shape of the standard draws: one column shared by all targets unless per planet."""
+        return (rows, cols if self.per_planet else 1)
+
+    def to_dict(self) -> dict:
+        d = {"path": self.path, "distribution": self.kind}
+        d.update({k: v for k, v in self.__dict__.items() if k not in ("path",) and v is not None})
+        return d
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items() if k not in ("distribution",))
+        return f"{type(self).__name__}({args})"
+
+
+def _spread(name, value, path):
+    if value is None:
+        return None
+    v = float(value)
+    if not np.isfinite(v) or v < 0:
+        raise ConfigError(f"{path}.{name}", "must be >= 0", value)
+    return v
+
+
+def _one_of(path, **kw):
+    given = {k: v for k, v in kw.items() if v is not None}
+    if len(given) != 1:
+        raise ConfigError(path, f"give exactly one of {', '.join(kw)}", given or None)
+
+
+class Normal(Perturbation):
+    """value = nominal + std * z (absolute) or nominal * (1 + rel_std * z), z ~ N(0, 1).
+
+    low/high (config units, absolute): truncate the distribution to [low, high]
+    (exact truncated normal by inverse CDF, no redraws).
+    """
+
+    kind = "normal"
+
+    def __init__(self, path, std=None, rel_std=None, per_planet=None, low=None, high=None):
+        super().__init__(path, per_planet)
+        _one_of(path, std=std, rel_std=rel_std)
+        self.std, self.rel_std = _spread("std", std, path), _spread("rel_std", rel_std, path)
+        self.low = None if low is None else float(low)
+        self.high = None if high is None else float(high)
+        if self.low is not None and self.high is not None and not self.low < self.high:
+            raise ConfigError(f"{path}.low", f"must be < high ({self.high})", self.low)
+
+    def draw(self, rng, nominal, rows):
+        nominal = np.asarray(nominal, dtype=float)
+        scale = self.std if self.std is not None else self.rel_std * np.abs(nominal)
+        shape = self._shape(rows, nominal.size)
+        if self.low is None and self.high is None:
+            z = rng.standard_normal(shape)
+            return nominal + np.broadcast_to(z, (rows, nominal.size)) * scale
+        u = np.broadcast_to(rng.random(shape), (rows, nominal.size))
+        safe = np.where(scale > 0, scale, 1.0)
+        a = ndtr((self.low - nominal) / safe) if self.low is not None else np.zeros_like(nominal)
+        b = ndtr((self.high - nominal) / safe) if self.high is not None else np.ones_like(nominal)
+        if np.any((b - a) <= 0) and np.any(scale > 0):
+            raise ConfigError(f"{self.path}.low", "truncation interval holds no probability", (self.low, self.high))
+        z = ndtri(a + u * (b - a))
+        return np.where(scale > 0, nominal + z * scale, nominal)
+
+
+class Uniform(Perturbation):
+    """value = nominal + half_width * u or nominal * (1 + rel * u), u ~ U(-1, 1)."""
+
+    kind = "uniform"
+
+    def __init__(self, path, half_width=None, rel=None, per_planet=None):
+        super().__init__(path, per_planet)
+        _one_of(path, half_width=half_width, rel=rel)
+        self.half_width, self.rel = _spread("half_width", half_width, path), _spread("rel", rel, path)
+
+    def draw(self, rng, nominal, rows):
+        nominal = np.asarray(nominal, dtype=float)
+        u = np.broadcast_to(2.0 * rng.random(self._shape(rows, nominal.size)) - 1.0, (rows, nominal.size))
+        if self.half_width is not None:
+            return nominal + u * self.half_width
+        return nominal * (1.0 + u * self.rel)
+
+
+class Lognormal(Perturbation):
+    """value = nominal * exp(sigma * z), z ~ N(0, 1): median at the nominal, never changes sign."""
+
+    kind = "lognormal"
+
+    def __init__(self, path, sigma=None, per_planet=None):
+        super().__init__(path, per_planet)
+        _one_of(path, sigma=sigma)
+        self.sigma = _spread("sigma", sigma, path)
+
+    def draw(self, rng, nominal, rows):
+        nominal = np.asarray(nominal, dtype=float)
+        z = np.broadcast_to(rng.standard_normal(self._shape(rows, nominal.size)), (rows, nominal.size))
+        return nominal * np.exp(self.sigma * z)
+
+
+_KINDS = {"normal": Normal, "uniform": Uniform, "lognormal": Lognormal}
+
+
+def from_dict(d: dict, where: str = "perturbation") -> Perturbation:
+    """A perturbation from a config table: {path=..., distribution="normal", rel_std=0.05, ...}."""
+    if not isinstance(d, dict):
+        raise ConfigError(where, "must be a table", d)
+    d = dict(d)
+    kind = d.pop("distribution", None)
+    if kind not in _KINDS:
+        raise ConfigError(f"{where}.distribution", f"must be one of {', '.join(_KINDS)}", kind)
+    if "path" not in d:
+        raise ConfigError(f"{where}.path", "required field is missing")
+    try:
+        return _KINDS[kind](**d)
+    except TypeError as exc:
+        raise ConfigError(where, f"bad fields for a {kind} perturbation ({exc})", sorted(d)) from None

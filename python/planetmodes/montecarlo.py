@@ -1,0 +1,335 @@
+"""Monte Carlo mistuning studies on top of the Rust batch engine.
+
+Reproducibility: samples are drawn in fixed blocks of `BLOCK` samples, block b
+from ``SeedSequence(seed, spawn_key=(b,))``, so sample i is the same whatever
+the chunk size, thread count or backend. A chunk is one Rust call.
+
+Rejection rule: a sample whose drawn values break a physical bound (a stiffness
+< 0; a mass, inertia or radius <= 0; a non-finite value), whose planets overlap
+(pitch circles intersect), or whose solve finds a clearly negative eigenvalue is
+not used; it is counted by reason in `MonteCarloResult.rejected` and the first
+messages are kept in `failures`. Use truncated distributions (``Normal(low=...)``)
+or `Lognormal` to keep draws physical instead.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import distributions as dist
+from .batch import STATUS, solve_slots
+from .classify import TYPES, degenerate_groups
+from .config import ConfigError, validate
+from .paths import nominal_value, resolve_path, set_config_value
+
+__all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
+
+BLOCK = 1024
+"""Samples per random-number block (fixed: part of the reproducibility contract)."""
+KEEP_MESSAGES = 20
+"""Failure messages kept per study (all failures are counted)."""
+
+
+class MonteCarlo:
+    """A study: perturb `gear` `samples` times and solve every sample.
+
+    perturbations: list of `Normal`, `Uniform`, `Lognormal` (or dicts for `distributions.from_dict`).
+    chunk_size: samples per Rust call (bounds memory: shapes are never kept).
+    """
+
+    def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096):
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+            raise ConfigError("samples", "must be an integer >= 1", samples)
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+            raise ConfigError("chunk_size", "must be an integer >= 1", chunk_size)
+        if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+            raise ConfigError("seed", "must be an integer >= 0", seed)
+        self.gear = gear
+        self.perturbations = [p if isinstance(p, dist.Perturbation) else dist.from_dict(p, f"perturbations[{i}]")
+                              for i, p in enumerate(perturbations)]
+        if not self.perturbations:
+            raise ConfigError("perturbations", "needs at least one perturbation", [])
+        self.samples, self.seed, self.chunk_size = int(samples), int(seed), int(chunk_size)
+        self.targets, self._groups, self.parameter_names = [], [], []
+        for p in self.perturbations:
+            ts = resolve_path(gear, p.path)
+            self._groups.append(slice(len(self.targets), len(self.targets) + len(ts)))
+            self.targets += ts
+            self.parameter_names += [t.label for t in ts] if p.per_planet else [p.path]
+        self.nominal_values = np.array([nominal_value(gear, t) for t in self.targets])
+
+    @classmethod
+    def from_config(cls, cfg: dict, samples: int | None = None, seed: int | None = None):
+        """A study from a config dict with a ``[montecarlo]`` table::
+
+            [montecarlo]
+            samples = 100000
+            seed = 7
+            [[montecarlo.perturbations]]
+            path = "sun_mesh.stiffness"
+            distribution = "normal"
+            rel_std = 0.05
+            per_planet = true
+        """
+        from .gear import PlanetaryGear
+
+        cfg = validate(cfg)
+        mc = cfg.get("montecarlo")
+        if mc is None:
+            raise ConfigError("montecarlo", "required table is missing")
+        unknown = set(mc) - {"samples", "seed", "chunk_size", "perturbations"}
+        if unknown:
+            key = sorted(unknown)[0]
+            raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
+        pert = [dist.from_dict(d, f"montecarlo.perturbations[{i}]") for i, d in enumerate(mc.get("perturbations", []))]
+        gear_cfg = {k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")}
+        return cls(PlanetaryGear.from_dict(gear_cfg), pert,
+                   samples if samples is not None else mc.get("samples", 1000),
+                   seed if seed is not None else mc.get("seed", 0), mc.get("chunk_size", 4096))
+
+    # ---- sampling ------------------------------------------------------------------
+    def draw(self, start: int, stop: int) -> np.ndarray:
+        """Target values of samples start..stop-1, shape (stop - start, targets), config units."""
+        out = np.empty((stop - start, len(self.targets)))
+        for b in range(start // BLOCK, (stop - 1) // BLOCK + 1):
+            rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(b,)))
+            block = np.empty((BLOCK, len(self.targets)))
+            for p, g in zip(self.perturbations, self._groups):
+                block[:, g] = p.draw(rng, self.nominal_values[g], BLOCK)
+            lo, hi = max(start, b * BLOCK), min(stop, (b + 1) * BLOCK)
+            out[lo - start:hi - start] = block[lo - b * BLOCK:hi - b * BLOCK]
+        return out
+
+    def parameters_of(self, values: np.ndarray) -> np.ndarray:
+        """The named parameter columns of target values (first target of a shared draw)."""
+        cols = []
+        for p, g in zip(self.perturbations, self._groups):
+            cols.append(values[:, g] if p.per_planet else values[:, g.start:g.start + 1])
+        return np.concatenate(cols, axis=1)
+
+    # ---- running -------------------------------------------------------------------
+    def run(self, backend: str = "local", client=None, threads: int | None = None,
+            progress: bool | None = None) -> "MonteCarloResult":
+        """Run the study: backend "local" (all cores, or `threads`) or "dask" (chunks on `client`).
+
+        progress: a tqdm bar (default: on when stderr is a terminal).
+        """
+        nominal = self.gear.modes()
+        chunks = [(s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size)]
+        if backend == "local":
+            parts = (_solve_chunk(self, nominal, a, b, threads) for a, b in chunks)
+        elif backend == "dask":
+            if client is None:
+                raise ConfigError("client", "the dask backend needs a distributed.Client", None)
+            futures = [client.submit(_dask_chunk, self._spec(), a, b, threads, pure=False) for a, b in chunks]
+            parts = (f.result() for f in futures)
+        else:
+            raise ConfigError("backend", "must be 'local' or 'dask'", backend)
+        bar = _progress(progress, self.samples)
+        results = []
+        for part in parts:
+            results.append(part)
+            if bar is not None:
+                bar.update(part["count"])
+        if bar is not None:
+            bar.close()
+        return MonteCarloResult._assemble(self, nominal, results)
+
+    def _spec(self) -> dict:
+        return {"gear": self.gear.to_dict(), "perturbations": [p.to_dict() for p in self.perturbations],
+                "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size}
+
+
+def _progress(progress, total):
+    import sys
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, unit="samples", desc="montecarlo")
+
+
+def _solve_chunk(study: MonteCarlo, nominal, start: int, stop: int, threads) -> dict:
+    values = study.draw(start, stop)
+    res = solve_slots(study.gear, study.targets, values, purity=True, track=nominal, threads=threads)
+    ok = res.status == 0
+    failures = sorted(res.failures.items())[:KEEP_MESSAGES]
+    return {"count": stop - start, "index": np.arange(start, stop)[ok], "values": values[ok],
+            "eigenvalues": res.eigenvalues[ok], "types": res.types[ok], "purity": res.purity[ok],
+            "order": res.order[ok].astype(np.int16), "mac": res.mac[ok].astype(np.float32),
+            "status": np.bincount(res.status, minlength=len(STATUS)), "failures": [(start + i, m) for i, m in failures]}
+
+
+def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
+    """One chunk on a dask worker: rebuild the study from plain data, then as local."""
+    from .gear import PlanetaryGear
+
+    study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
+                       spec["seed"], spec["chunk_size"])
+    return _solve_chunk(study, study.gear.modes(), start, stop, threads)
+
+
+@dataclass
+class MonteCarloResult:
+    """Results of a `MonteCarlo` study; rows are the accepted samples.
+
+    frequencies_hz (S_ok, n): natural frequencies of each sample, each row ascending (Hz).
+    order (S_ok, n): order[s, j] = column of frequencies_hz tracked to nominal mode j (MAC).
+    mac (S_ok, n): the (subspace) MAC of that match; purity, types (S_ok, n): best-type
+    purity and type code (0 RA, 1 TT, 2 P) of each sorted mode.
+    parameters (S_ok, k): the sampled values, columns `parameter_names` (config units).
+    sample_index (S_ok,): sample number of each row; rejected: {reason: count}.
+    """
+
+    config: dict
+    perturbations: list
+    seed: int
+    samples: int
+    parameter_names: list
+    target_labels: list
+    sample_index: np.ndarray
+    target_values: np.ndarray
+    parameters: np.ndarray
+    eigenvalues: np.ndarray
+    types: np.ndarray
+    purity: np.ndarray
+    order: np.ndarray
+    mac: np.ndarray
+    nominal_frequencies_hz: np.ndarray
+    nominal_types: list
+    nominal_multiplicity: np.ndarray
+    rejected: dict = field(default_factory=dict)
+    failures: list = field(default_factory=list)
+
+    @classmethod
+    def _assemble(cls, study: MonteCarlo, nominal, parts: list) -> "MonteCarloResult":
+        cat = lambda key: np.concatenate([p[key] for p in parts])  # noqa: E731
+        counts = sum(p["status"] for p in parts)
+        values = cat("values")
+        return cls(
+            config=study.gear.to_dict(), perturbations=[p.to_dict() for p in study.perturbations],
+            seed=study.seed, samples=study.samples, parameter_names=list(study.parameter_names),
+            target_labels=[t.label for t in study.targets], sample_index=cat("index"),
+            target_values=values, parameters=study.parameters_of(values), eigenvalues=cat("eigenvalues"),
+            types=cat("types"), purity=cat("purity"), order=cat("order"), mac=cat("mac"),
+            nominal_frequencies_hz=nominal.frequencies_hz, nominal_types=list(nominal.types),
+            nominal_multiplicity=nominal.multiplicity,
+            rejected={STATUS[c]: int(k) for c, k in enumerate(counts) if c != 0 and k},
+            failures=[f for p in parts for f in p["failures"]][:KEEP_MESSAGES])
+
+    # ---- views ---------------------------------------------------------------------
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.sqrt(self.eigenvalues) / (2.0 * math.pi)
+
+    @property
+    def accepted(self) -> int:
+        return int(self.sample_index.size)
+
+    @property
+    def tracked_frequencies_hz(self) -> np.ndarray:
+        """(S_ok, n): column j is the frequency of the sample mode tracked to nominal mode j."""
+        return np.take_along_axis(self.frequencies_hz, self.order.astype(np.intp), axis=1)
+
+    @property
+    def tracked_purity(self) -> np.ndarray:
+        return np.take_along_axis(self.purity, self.order.astype(np.intp), axis=1)
+
+    def summary(self, quantiles=(0.05, 0.5, 0.95), ambiguous_mac: float = 0.8) -> list[dict]:
+        """Per nominal mode: nominal Hz, type, mean, std and quantiles of the tracked frequency,
+        mean and min purity, and the fraction of samples whose tracking MAC < `ambiguous_mac`."""
+        f, pur = self.tracked_frequencies_hz, self.tracked_purity
+        rows = []
+        for j, f0 in enumerate(self.nominal_frequencies_hz):
+            col = f[:, j]
+            row = {"mode": j + 1, "nominal_hz": float(f0), "type": self.nominal_types[j],
+                   "multiplicity": int(self.nominal_multiplicity[j]), "samples": int(col.size)}
+            if col.size:
+                row.update(mean_hz=float(col.mean()), std_hz=float(col.std()),
+                           **{f"q{int(round(100 * q)):02d}_hz": float(np.quantile(col, q)) for q in quantiles},
+                           purity_mean=float(pur[:, j].mean()), purity_min=float(pur[:, j].min()),
+                           ambiguous=float(np.mean(self.mac[:, j] < ambiguous_mac)))
+            rows.append(row)
+        return rows
+
+    def pair_splitting(self) -> list[dict]:
+        """Per nominal degenerate group (TT pairs, planet groups): relative splitting
+        (max - min of the tracked frequencies in the group) / nominal frequency, statistics."""
+        f = self.tracked_frequencies_hz
+        rows = []
+        lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
+        for g in degenerate_groups(lam0):
+            if len(g) < 2 or self.nominal_frequencies_hz[g[0]] == 0.0:
+                continue
+            f0 = float(self.nominal_frequencies_hz[g[0]])
+            split = (f[:, g].max(axis=1) - f[:, g].min(axis=1)) / f0 if f.size else np.zeros(0)
+            row = {"modes": [int(i) + 1 for i in g], "type": self.nominal_types[g[0]], "nominal_hz": f0,
+                   "samples": int(split.size)}
+            if split.size:
+                row.update(mean=float(split.mean()), std=float(split.std()), max=float(split.max()),
+                           q50=float(np.quantile(split, 0.5)), q95=float(np.quantile(split, 0.95)))
+            rows.append(row)
+        return rows
+
+    def relative_splitting(self) -> tuple[list[list[int]], np.ndarray]:
+        """(groups as 1-based mode lists, splitting (S_ok, groups)) for plots."""
+        f = self.tracked_frequencies_hz
+        lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
+        groups = [g for g in degenerate_groups(lam0) if len(g) > 1 and self.nominal_frequencies_hz[g[0]] > 0]
+        split = np.stack([(f[:, g].max(axis=1) - f[:, g].min(axis=1)) / self.nominal_frequencies_hz[g[0]]
+                          for g in groups], axis=1) if groups else np.zeros((len(f), 0))
+        return [[int(i) + 1 for i in g] for g in groups], split
+
+    def gear(self, i: int):
+        """The PlanetaryGear of sample number `i` (0-based sample index, accepted samples only)."""
+        from .gear import PlanetaryGear
+
+        rows = np.flatnonzero(self.sample_index == i)
+        if rows.size == 0:
+            why = "was rejected" if 0 <= i < self.samples else "does not exist"
+            raise ConfigError("sample", f"sample {why} (see rejected)", i)
+        base = PlanetaryGear.from_dict(self.config)
+        cfg = validate(self.config)
+        for label, v in zip(self.target_labels, self.target_values[rows[0]]):
+            for t in resolve_path(base, label):
+                set_config_value(cfg, t, v, base.resolved)
+        return PlanetaryGear.from_dict(cfg)
+
+    # ---- files ---------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the result to a .npz file (arrays + JSON metadata); see `load`."""
+        meta = {"kind": "montecarlo", "config": self.config, "perturbations": self.perturbations,
+                "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
+                "target_labels": self.target_labels, "nominal_types": self.nominal_types,
+                "rejected": self.rejected, "failures": self.failures}
+        np.savez_compressed(path, meta=np.array(json.dumps(meta)), sample_index=self.sample_index,
+                            target_values=self.target_values, parameters=self.parameters,
+                            eigenvalues=self.eigenvalues, types=self.types, purity=self.purity,
+                            order=self.order, mac=self.mac, nominal_frequencies_hz=self.nominal_frequencies_hz,
+                            nominal_multiplicity=self.nominal_multiplicity)
+
+    @classmethod
+    def load(cls, path) -> "MonteCarloResult":
+        """Read a result written by `save`."""
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta.get("kind") != "montecarlo":
+                raise ConfigError(str(path), "not a Monte Carlo result file", meta.get("kind"))
+            arrays = {k: z[k] for k in z.files if k != "meta"}
+        meta.pop("kind")
+        meta["failures"] = [tuple(f) for f in meta["failures"]]
+        return cls(**meta, **arrays)
+
+    def __repr__(self) -> str:
+        return (f"<MonteCarloResult: {self.accepted} of {self.samples} samples accepted, "
+                f"{len(self.parameter_names)} parameters, rejected {self.rejected or 'none'}>")
+
+
+TYPE_NAMES = TYPES

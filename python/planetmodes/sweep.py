@@ -1,0 +1,146 @@
+"""Parameter sweeps: frequencies along one parameter or over a two-parameter grid,
+with modes tracked point to point (MAC) and veering / crossing detection."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+
+from .batch import solve_slots
+from .classify import TYPES
+from .config import ConfigError
+from .paths import resolve_path
+from .tracking import track_modes
+
+__all__ = ["sweep", "SweepResult"]
+
+VEER_RATIO = 0.5
+"""An interior minimum of the gap between neighbouring tracked modes below this
+fraction of the gaps at both ends of the sweep counts as a veering."""
+
+
+@dataclass
+class SweepResult:
+    """A sweep. values (points, d) config units on a grid of `shape`; frequencies_hz (points, n)
+    ascending; order (points, n): column of frequencies_hz tracked to mode j of the first point;
+    types (points, n) codes (0 RA, 1 TT, 2 P) and purity (points, n) of the tracked modes;
+    veering: list of dicts (modes, kind "veering"/"crossing", point, value, gap_hz)."""
+
+    paths: list
+    shape: tuple
+    values: np.ndarray
+    eigenvalues: np.ndarray
+    order: np.ndarray
+    types: np.ndarray
+    purity: np.ndarray
+    config: dict = field(default_factory=dict)
+    veering: list = field(default_factory=list)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.sqrt(self.eigenvalues) / (2.0 * math.pi)
+
+    @property
+    def tracked_frequencies_hz(self) -> np.ndarray:
+        return np.take_along_axis(self.frequencies_hz, self.order, axis=1)
+
+    def type_names(self) -> np.ndarray:
+        return np.array(TYPES, dtype=object)[self.types]
+
+    def save(self, path) -> None:
+        meta = {"kind": "sweep", "paths": self.paths, "shape": list(self.shape), "config": self.config,
+                "veering": self.veering}
+        np.savez_compressed(path, meta=np.array(json.dumps(meta)), values=self.values,
+                            eigenvalues=self.eigenvalues, order=self.order, types=self.types, purity=self.purity)
+
+    @classmethod
+    def load(cls, path) -> "SweepResult":
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta.get("kind") != "sweep":
+                raise ConfigError(str(path), "not a sweep result file", meta.get("kind"))
+            arrays = {k: z[k] for k in z.files if k != "meta"}
+        return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
+                   veering=meta["veering"], **arrays)
+
+
+def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
+    """Solve `gear` along a parameter or over a grid of two.
+
+    paths: one path (see `planetmodes.paths`) or a pair; values: a 1-D array (config units)
+    or a pair of 1-D arrays (the grid is their outer product, first path slowest).
+    """
+    if isinstance(paths, str):
+        paths, values = [paths], [values]
+    paths = list(paths)
+    if not 1 <= len(paths) <= 2 or len(values) != len(paths):
+        raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
+    axes = []
+    for p, v in zip(paths, values):
+        v = np.asarray(v, dtype=float)
+        if v.ndim != 1 or v.size < 1:
+            raise ConfigError(f"values[{p}]", "must be a non-empty 1-D array", v.shape)
+        axes.append(v)
+    grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    shape = tuple(a.size for a in axes)
+    targets, cols = [], []
+    for c, p in enumerate(paths):
+        for t in resolve_path(gear, p):
+            targets.append(t)
+            cols.append(c)
+    res = solve_slots(gear, targets, grid[:, cols], shapes=True, purity=True, threads=threads)
+    if not np.all(res.ok):
+        bad = int(np.flatnonzero(~res.ok)[0])
+        raise ConfigError(f"values[{bad}]", f"sweep point is not physical: {res.failures[bad]}", grid[bad].tolist())
+    m_diag = np.diag(gear.mass_matrix())
+    order = _track(res, shape, gear, m_diag)
+    types = np.take_along_axis(res.types, order, axis=1)
+    purity = np.take_along_axis(res.purity, order, axis=1)
+    out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict())
+    if len(shape) == 1:
+        out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0])
+    return out
+
+
+def _track(res, shape, gear, m_diag) -> np.ndarray:
+    """Chain MAC tracking point to point: along the last axis, rows linked on the first column."""
+    pts = res.eigenvalues.shape[0]
+    n = res.eigenvalues.shape[1]
+    order = np.zeros((pts, n), dtype=np.intp)
+    order[0] = np.arange(n)
+    fake = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
+    modes = lambda k: SimpleNamespace(gear=fake, shapes=res.shapes[k], eigenvalues=res.eigenvalues[k])  # noqa: E731
+    idx = np.arange(pts).reshape(shape)
+    for k in range(1, pts):
+        pos = np.unravel_index(k, shape)
+        prev = idx[(pos[0] - 1, 0)] if len(shape) == 2 and pos[1] == 0 else k - 1
+        perm = track_modes(modes(prev), modes(k)).permutation
+        order[k] = perm[order[prev]]
+    return order
+
+
+def _veering(f: np.ndarray, x: np.ndarray) -> list[dict]:
+    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events."""
+    events = []
+    if f.shape[0] < 3:
+        return events
+    start = np.argsort(f[0], kind="stable")
+    for a, b in zip(start[:-1], start[1:]):
+        d = f[:, b] - f[:, a]
+        if np.all(f[:, a] == 0) or f[0, a] == f[0, b]:
+            continue
+        flips = np.flatnonzero(np.sign(d[1:]) * np.sign(d[:-1]) < 0)
+        for k in flips:
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k + 1),
+                           "value": float(x[k + 1]), "gap_hz": float(abs(d[k + 1]))})
+        if flips.size:
+            continue
+        k = int(np.argmin(d[1:-1])) + 1
+        if d[k] < VEER_RATIO * min(d[0], d[-1]) and d[k] <= d[k - 1] and d[k] <= d[k + 1]:
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k,
+                           "value": float(x[k]), "gap_hz": float(d[k])})
+    return events

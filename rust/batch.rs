@@ -1,0 +1,273 @@
+//! The batch engine: many perturbed copies of one gear, assembled and solved in
+//! parallel over samples (rayon), one reusable workspace per thread.
+//!
+//! Each sample is the nominal flat parameter vector with `slots` overwritten by
+//! that sample's row of `values`. A sample that is not physical (a check of
+//! `Layout::check` fails, or two planets overlap) or whose solve fails (a
+//! clearly negative eigenvalue) gets a non-zero status and a message, and its
+//! output rows are left as zeros: callers must read `status`.
+
+use rayon::prelude::*;
+
+use crate::error::SolveError;
+use crate::mac::{Nominal, Tracker};
+use crate::model::{mass_diagonal, Layout, SUN};
+use crate::purity::PurityBasis;
+use crate::solve::FullSolver;
+
+pub const OK: u8 = 0;
+pub const INVALID: u8 = 1;
+pub const OVERLAP: u8 = 2;
+pub const NOT_STABLE: u8 = 3;
+pub const SOLVER: u8 = 4;
+
+/// Samples handled by one task (one output chunk).
+const TASK: usize = 32;
+
+pub struct BatchOptions<'a> {
+    pub shapes: bool,
+    pub purity: bool,
+    pub track: Option<&'a Nominal>,
+    /// worker threads; None = rayon's default (all cores)
+    pub threads: Option<usize>,
+}
+
+/// Row-major per-sample outputs (s = sample, n = DOFs).
+#[derive(Default)]
+pub struct BatchOutput {
+    /// (s, n) ascending eigenvalues, rad^2/s^2
+    pub eigenvalues: Vec<f64>,
+    /// (s, n, n): per sample the n*n column-major shapes (if asked)
+    pub shapes: Vec<f64>,
+    /// (s, n) best type code and purity of each (sorted) mode (if asked)
+    pub types: Vec<u8>,
+    pub purity: Vec<f64>,
+    /// (s, n) sample mode matched to nominal mode j, and its MAC (if tracking)
+    pub order: Vec<u32>,
+    pub mac: Vec<f64>,
+    /// (s,) status code, and a message for every failed sample
+    pub status: Vec<u8>,
+    pub messages: Vec<(usize, String)>,
+}
+
+/// Two planets closer than their tip circles allow: centre distance below the sum
+/// of the planets' pitch radii (r_p / cos Phi_sp) times 2 sin(gap/2) geometry.
+pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
+    let p = l.planets;
+    if p < 2 {
+        return None;
+    }
+    let r_s = x[l.body(SUN, 0)];
+    let c = x[0].cos();
+    for i in 0..p {
+        for j in i + 1..p {
+            let (ri, rj) = (x[l.body(3 + i, 0)], x[l.body(3 + j, 0)]);
+            // planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the sun axis
+            let (ai, aj) = ((r_s + ri) / c, (r_s + rj) / c);
+            let gap = x[l.planet_angle(i)] - x[l.planet_angle(j)];
+            let dist = (ai * ai + aj * aj - 2.0 * ai * aj * gap.cos()).max(0.0).sqrt();
+            if dist < (ri + rj) / c {
+                return Some(format!(
+                    "planets {} and {} overlap: centres {:.6e} m apart, pitch circles need {:.6e} m",
+                    i + 1,
+                    j + 1,
+                    dist,
+                    (ri + rj) / c
+                ));
+            }
+        }
+    }
+    None
+}
+
+struct Worker {
+    solver: FullSolver,
+    x: Vec<f64>,
+    m: Vec<f64>,
+    vecs: Vec<f64>,
+    scratch: Vec<f64>,
+    tracker: Option<Tracker>,
+}
+
+struct Chunk {
+    start: usize,
+    out: BatchOutput,
+}
+
+/// Solve every sample. `values`: (samples, slots.len()) row-major.
+pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions) -> Result<BatchOutput, SolveError> {
+    l.check(nominal)?;
+    let k = slots.len();
+    if let Some(&s) = slots.iter().find(|&&s| s >= l.len()) {
+        return Err(SolveError::InvalidInput(format!("slots: {s} is out of range for a layout of {} parameters", l.len())));
+    }
+    if k == 0 && !values.is_empty() || k > 0 && values.len() % k != 0 {
+        return Err(SolveError::InvalidInput(format!("values: length {} is not a multiple of {} slots", values.len(), k)));
+    }
+    let samples = if k == 0 { 0 } else { values.len() / k };
+    let n = l.n_dof();
+    if let Some(nom) = opts.track {
+        if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
+            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
+        }
+    }
+    let vectors = opts.shapes || opts.purity || opts.track.is_some();
+    let run = || {
+        (0..samples.div_ceil(TASK))
+            .into_par_iter()
+            .map_init(
+                || Worker {
+                    solver: FullSolver::new(l, vectors),
+                    x: nominal.to_vec(),
+                    m: vec![0.0; n],
+                    vecs: vec![0.0; if vectors { n * n } else { 0 }],
+                    scratch: Vec::new(),
+                    tracker: opts.track.map(Tracker::new),
+                },
+                |w, t| {
+                    let start = t * TASK;
+                    let end = (start + TASK).min(samples);
+                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, n, start) }
+                },
+            )
+            .collect::<Vec<Chunk>>()
+    };
+    let chunks = match opts.threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t.max(1))
+            .build()
+            .map_err(|e| SolveError::InvalidInput(format!("threads: {e}")))?
+            .install(run),
+        None => run(),
+    };
+    let mut out = BatchOutput::default();
+    for c in chunks {
+        debug_assert_eq!(c.start, out.status.len());
+        out.eigenvalues.extend(c.out.eigenvalues);
+        out.shapes.extend(c.out.shapes);
+        out.types.extend(c.out.types);
+        out.purity.extend(c.out.purity);
+        out.order.extend(c.out.order);
+        out.mac.extend(c.out.mac);
+        out.status.extend(c.out.status);
+        out.messages.extend(c.out.messages);
+    }
+    Ok(out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, n: usize, first: usize) -> BatchOutput {
+    let k = slots.len();
+    let rows = values.len() / k;
+    let mut out = BatchOutput {
+        eigenvalues: vec![0.0; rows * n],
+        shapes: vec![0.0; if opts.shapes { rows * n * n } else { 0 }],
+        types: vec![0; if opts.purity { rows * n } else { 0 }],
+        purity: vec![0.0; if opts.purity { rows * n } else { 0 }],
+        order: vec![0; if opts.track.is_some() { rows * n } else { 0 }],
+        mac: vec![0.0; if opts.track.is_some() { rows * n } else { 0 }],
+        status: vec![OK; rows],
+        messages: Vec::new(),
+    };
+    let vectors = !w.vecs.is_empty();
+    for r in 0..rows {
+        w.x.copy_from_slice(nominal);
+        for (c, &s) in slots.iter().enumerate() {
+            w.x[s] = values[r * k + c];
+        }
+        let fail = |code: u8, msg: String, out: &mut BatchOutput| {
+            out.status[r] = code;
+            out.messages.push((first + r, msg));
+        };
+        if let Err(e) = l.check(&w.x) {
+            fail(INVALID, e.to_string(), &mut out);
+            continue;
+        }
+        if let Some(msg) = planets_overlap(l, &w.x) {
+            fail(OVERLAP, msg, &mut out);
+            continue;
+        }
+        let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
+        match w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])) {
+            Ok(()) => {}
+            Err(e @ SolveError::NotStable { .. }) => {
+                vals.fill(0.0);
+                fail(NOT_STABLE, e.to_string(), &mut out);
+                continue;
+            }
+            Err(e) => {
+                vals.fill(0.0);
+                fail(SOLVER, e.to_string(), &mut out);
+                continue;
+            }
+        }
+        if !vectors {
+            continue;
+        }
+        mass_diagonal(l, &w.x, &mut w.m);
+        if opts.shapes {
+            out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(&w.vecs);
+        }
+        if opts.purity {
+            let alpha: Vec<f64> = (0..l.planets).map(|i| w.x[l.planet_angle(i)]).collect();
+            let basis = PurityBasis::new(&alpha, &w.m);
+            for j in 0..n {
+                let (t, p) = basis.best(&w.vecs[j * n..(j + 1) * n], &w.m, &mut w.scratch);
+                out.types[r * n + j] = t;
+                out.purity[r * n + j] = p;
+            }
+        }
+        if let (Some(nom), Some(tr)) = (opts.track, w.tracker.as_mut()) {
+            tr.track(nom, &w.vecs, &w.m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::tests::sample_gear;
+
+    #[test]
+    fn batch_equals_single_solves_and_flags_bad_samples() {
+        let (l, x) = sample_gear(4);
+        let slot = l.sun_mesh(1, 0);
+        let values = [6.19e9, 7.0e9, -1.0, 5.0e9];
+        let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2) };
+        let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
+        assert_eq!(out.status, vec![OK, OK, INVALID, OK]);
+        assert_eq!(out.messages.len(), 1);
+        assert!(out.messages[0].1.contains("sun_mesh[1].stiffness: must be >= 0"), "{}", out.messages[0].1);
+        let n = l.n_dof();
+        let mut s = FullSolver::new(&l, false);
+        for (r, &v) in values.iter().enumerate().filter(|(r, _)| *r != 2) {
+            let mut xs = x.clone();
+            xs[slot] = v;
+            let mut vals = vec![0.0; n];
+            s.solve(&xs, &mut vals, None).unwrap();
+            assert_eq!(&out.eigenvalues[r * n..(r + 1) * n], &vals[..]);
+        }
+        // the tuned sample is pure
+        assert!(out.purity[..n].iter().all(|&p| p > 1.0 - 1e-9));
+    }
+
+    #[test]
+    fn overlapping_planets_are_rejected() {
+        let (l, mut x) = sample_gear(4);
+        x[l.planet_angle(1)] = x[l.planet_angle(0)] + 0.01;
+        assert!(planets_overlap(&l, &x).is_some());
+        let (l, x) = sample_gear(4);
+        assert!(planets_overlap(&l, &x).is_none());
+    }
+
+    #[test]
+    fn thread_count_does_not_change_results() {
+        let (l, x) = sample_gear(3);
+        let slot = l.ring_mesh(0, 0);
+        let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
+        let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) }).unwrap();
+        let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) }).unwrap();
+        assert_eq!(one.eigenvalues, two.eigenvalues);
+    }
+}

@@ -1,0 +1,126 @@
+//! Mode tracking against nominal modes by the mass-weighted MAC.
+//!
+//! Degenerate nominal groups are matched as subspaces: the score of sample mode i
+//! against group g is the sum of its MACs with the group's members (basis
+//! independent). Assignment is greedy by descending score, which is exact when
+//! every sample mode's best group has room (the common case) and a documented
+//! approximation of the optimal assignment otherwise.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+/// Nominal modes to track against.
+pub struct Nominal {
+    pub n: usize,
+    /// n*n column-major nominal shapes
+    pub shapes: Vec<f64>,
+    /// group index of each nominal mode (groups are contiguous, ascending)
+    pub group_of: Vec<usize>,
+    pub groups: usize,
+}
+
+/// Per-thread buffers for tracking.
+pub struct Tracker {
+    mq: Vec<f64>,
+    cross: Vec<f64>,
+    score: Vec<f64>,
+    norms: Vec<f64>,
+    pairs: Vec<(f64, usize, usize)>,
+    assigned: Vec<usize>,
+    room: Vec<usize>,
+    members: Vec<Vec<usize>>,
+}
+
+impl Tracker {
+    pub fn new(nom: &Nominal) -> Self {
+        let n = nom.n;
+        Tracker {
+            mq: vec![0.0; n * n],
+            cross: vec![0.0; n * n],
+            score: vec![0.0; n * nom.groups],
+            norms: vec![0.0; n],
+            pairs: Vec::with_capacity(n * nom.groups),
+            assigned: vec![usize::MAX; n],
+            room: vec![0; nom.groups],
+            members: vec![Vec::new(); nom.groups],
+        }
+    }
+
+    /// Writes `order[j]` = sample mode matched to nominal mode j and `mac[j]` its score.
+    /// `q`: sample shapes (n*n column-major, M-orthonormal under `m`).
+    pub fn track(&mut self, nom: &Nominal, q: &[f64], m: &[f64], order: &mut [u32], mac: &mut [f64]) {
+        let n = nom.n;
+        // M Qn, column norms of Qn under the sample's M
+        for j in 0..n {
+            let mut s = 0.0;
+            for i in 0..n {
+                let v = nom.shapes[j * n + i];
+                self.mq[j * n + i] = m[i] * v;
+                s += m[i] * v * v;
+            }
+            self.norms[j] = if s > 0.0 { s } else { 1.0 };
+        }
+        // cross = Q^T (M Qn), (sample i, nominal j)
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.cross, n, n),
+            Accum::Replace,
+            MatRef::from_column_major_slice(q, n, n).transpose(),
+            MatRef::from_column_major_slice(&self.mq, n, n),
+            1.0,
+            Par::Seq,
+        );
+        self.score.fill(0.0);
+        for j in 0..n {
+            let g = nom.group_of[j];
+            for i in 0..n {
+                let c = self.cross[j * n + i];
+                self.score[g * n + i] += c * c / self.norms[j];
+            }
+        }
+        self.room.fill(0);
+        for &g in &nom.group_of {
+            self.room[g] += 1;
+        }
+        self.members.iter_mut().for_each(|v| v.clear());
+        // fast path: every sample mode to its best group
+        let mut fits = true;
+        for i in 0..n {
+            let g = (0..nom.groups).max_by(|&a, &b| self.score[a * n + i].total_cmp(&self.score[b * n + i])).unwrap_or(0);
+            self.assigned[i] = g;
+            self.members[g].push(i);
+            if self.members[g].len() > self.room[g] {
+                fits = false;
+            }
+        }
+        if !fits {
+            self.members.iter_mut().for_each(|v| v.clear());
+            self.pairs.clear();
+            for g in 0..nom.groups {
+                for i in 0..n {
+                    self.pairs.push((self.score[g * n + i], i, g));
+                }
+            }
+            self.pairs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            self.assigned.fill(usize::MAX);
+            for &(_, i, g) in &self.pairs {
+                if self.assigned[i] == usize::MAX && self.members[g].len() < self.room[g] {
+                    self.assigned[i] = g;
+                    self.members[g].push(i);
+                }
+            }
+        }
+        // nominal members of each group, ascending, get the group's sample modes, ascending
+        let mut next = vec![0usize; 0];
+        next.resize(nom.groups, 0);
+        for g in 0..nom.groups {
+            self.members[g].sort_unstable();
+        }
+        for j in 0..n {
+            let g = nom.group_of[j];
+            let i = self.members[g][next[g]];
+            next[g] += 1;
+            order[j] = i as u32;
+            mac[j] = self.score[g * n + i].clamp(0.0, 1.0);
+        }
+    }
+}

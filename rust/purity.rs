@@ -1,0 +1,114 @@
+//! Best mode type and its purity per mode, the batch engine's copy of
+//! `python/planetmodes/classify.py` (same definitions, same numbers).
+//!
+//! Purity of a type = fraction of the mode's kinetic energy in the M-orthogonal
+//! projection onto the type's subspace: RA (central beta, z; planet pattern 1),
+//! TT (central phi, theta, x, y; patterns cos, sin), P (central still; the best
+//! rank-one part of the planet motion orthogonal to 1, cos, sin).
+
+use nalgebra::{DMatrix, Matrix6, SymmetricEigen};
+
+use crate::structured::{PLANET, RA, TT};
+
+const RA_CENTRAL: [usize; 2] = [2, 5];
+const TT_CENTRAL: [usize; 4] = [0, 1, 3, 4];
+
+/// Per-gear data for the projections: patterns and per-DOF pseudo-inverse Gram matrices.
+pub struct PurityBasis {
+    p: usize,
+    /// m of planet i, DOF d at [6 i + d]
+    w: Vec<f64>,
+    /// patterns 1, cos, sin: [k][i]
+    pats: [Vec<f64>; 3],
+    /// per DOF: pinv(B^T W B) for B = [1], [cos sin], [1 cos sin]
+    pinv_ra: [DMatrix<f64>; 6],
+    pinv_tt: [DMatrix<f64>; 6],
+    pinv_all: [DMatrix<f64>; 6],
+}
+
+/// numpy.linalg.pinv(g, rcond=1e-12) for a symmetric positive semi-definite g.
+fn pinv_psd(g: DMatrix<f64>) -> DMatrix<f64> {
+    let e = SymmetricEigen::new(g);
+    let top = e.eigenvalues.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut inv = e.eigenvalues.clone();
+    for v in inv.iter_mut() {
+        *v = if v.abs() > 1e-12 * top { 1.0 / *v } else { 0.0 };
+    }
+    &e.eigenvectors * DMatrix::from_diagonal(&inv) * e.eigenvectors.transpose()
+}
+
+impl PurityBasis {
+    /// `alpha`: planet angles (rad); `m`: the n diagonal masses of the gear.
+    pub fn new(alpha: &[f64], m: &[f64]) -> Self {
+        let p = alpha.len();
+        let w = m[18..18 + 6 * p].to_vec();
+        let pats = [vec![1.0; p], alpha.iter().map(|a| a.cos()).collect(), alpha.iter().map(|a| a.sin()).collect()];
+        let gram = |d: usize, ks: &[usize]| {
+            DMatrix::from_fn(ks.len(), ks.len(), |a, b| (0..p).map(|i| pats[ks[a]][i] * pats[ks[b]][i] * w[6 * i + d]).sum())
+        };
+        let per_dof = |ks: &[usize]| std::array::from_fn(|d| pinv_psd(gram(d, ks)));
+        PurityBasis { p, pinv_ra: per_dof(&[0]), pinv_tt: per_dof(&[1, 2]), pinv_all: per_dof(&[0, 1, 2]), w, pats }
+    }
+
+    /// W-orthogonal projection of the planet column v (len p, DOF d) onto span(pats[ks]);
+    /// writes it into `out` and returns its energy.
+    fn project(&self, v: &[f64], d: usize, ks: &[usize], pinv: &DMatrix<f64>, out: &mut [f64]) -> f64 {
+        let p = self.p;
+        let mut rhs = [0.0; 3];
+        for (a, &k) in ks.iter().enumerate() {
+            rhs[a] = (0..p).map(|i| self.pats[k][i] * self.w[6 * i + d] * v[i]).sum();
+        }
+        let mut coef = [0.0; 3];
+        for a in 0..ks.len() {
+            coef[a] = (0..ks.len()).map(|b| pinv[(a, b)] * rhs[b]).sum();
+        }
+        let mut e = 0.0;
+        for i in 0..p {
+            out[i] = (0..ks.len()).map(|a| coef[a] * self.pats[ks[a]][i]).sum();
+            e += out[i] * out[i] * self.w[6 * i + d];
+        }
+        e
+    }
+
+    /// (best type, its purity) of one mode shape `q` (n) with masses `m` (n).
+    /// Ties go to the first of RA, TT, P, as numpy's argmax does.
+    /// `scratch` is reused between calls (no allocation once grown).
+    pub fn best(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (u8, f64) {
+        let p = self.p;
+        let total: f64 = q.iter().zip(m).map(|(a, b)| a * a * b).sum();
+        let total = if total > 0.0 { total } else { 1.0 };
+        let central = |dofs: &[usize]| (0..3).map(|h| dofs.iter().map(|&d| q[6 * h + d].powi(2) * m[6 * h + d]).sum::<f64>()).sum::<f64>();
+        let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
+        scratch.resize(8 * p, 0.0);
+        let (col, rest) = scratch.split_at_mut(p);
+        let (proj, resid) = rest.split_at_mut(p); // resid: weighted residual, DOF-major (6 x p)
+        let mut e_rest = 0.0;
+        for d in 0..6 {
+            for i in 0..p {
+                col[i] = q[6 * (3 + i) + d];
+            }
+            e_ra += self.project(col, d, &[0], &self.pinv_ra[d], proj);
+            e_tt += self.project(col, d, &[1, 2], &self.pinv_tt[d], proj);
+            self.project(col, d, &[0, 1, 2], &self.pinv_all[d], proj);
+            for i in 0..p {
+                let r = (col[i] - proj[i]) * self.w[6 * i + d].sqrt();
+                resid[d * p + i] = r;
+                e_rest += r * r;
+            }
+        }
+        let (ra, tt) = (e_ra / total, e_tt / total);
+        let (ty, pur) = if tt > ra { (TT, tt) } else { (RA, ra) };
+        // P purity (largest squared singular value of the residual) <= e_rest: only
+        // worth the 6x6 eigen-solve when it can win
+        if e_rest / total <= pur {
+            return (ty, pur.clamp(0.0, 1.0));
+        }
+        let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
+        let sigma1 = SymmetricEigen::new(g).eigenvalues.max() / total;
+        if sigma1 > pur {
+            (PLANET, sigma1.clamp(0.0, 1.0))
+        } else {
+            (ty, pur.clamp(0.0, 1.0))
+        }
+    }
+}
