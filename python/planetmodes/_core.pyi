@@ -49,3 +49,57 @@ def eigh_scaled(
 
     The GIL is released during the solve.
     """
+
+# ---- the gear model: a flat parameter vector (see docs/INTERNAL_INTERFACES.md) ----
+# Every function below takes (planets, bearing_counts, params): p >= 1, bearings per
+# body (sun, ring, carrier, planet 1..p) and the flat parameters in slot order
+# (`param_names`), SI units, angles in rad. Invalid values raise ValueError naming the slot.
+
+def param_names(planets: int, bearing_counts: list[int]) -> list[str]:
+    """Names of the flat parameter slots, e.g. "planet[0].bearings[1].radial"."""
+
+def mass_diagonal(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Diagonal of M, shape (n,), n = 6 (p + 3): (J^x, J^x, J^z, m, m, m) per body."""
+
+def stiffness_matrix(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Dense K, shape (n, n), symmetric positive semi-definite (N/m, N/rad, N m/rad)."""
+
+def elements(
+    planets: int, bearing_counts: list[int], params: npt.ArrayLike
+) -> tuple[list[str], npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Every spring: (names, stiffness (E,), bodies (E, 2) with -1 for ground, rows (E, 2, 6))."""
+
+def solve(
+    planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
+    """Full solve: ascending eigenvalues (n,) rad^2/s^2 and M-orthonormal modes (n, n) or None."""
+
+def solve_structured(
+    planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None, npt.NDArray[np.uint8]]:
+    """Structured solve of a tuned, equally spaced gear (p >= 3): eigenvalues, modes or None,
+    and type codes (0 RA, 1 TT, 2 P). SolveError if the gear does not qualify."""
+
+def tuned_reason(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> str | None:
+    """Why the structured solver does not apply, or None if it does."""
+
+def solve_batch(
+    planets: int,
+    bearing_counts: list[int],
+    nominal: npt.ArrayLike,
+    slots: list[int],
+    values: npt.ArrayLike,
+    shapes: bool = False,
+    purity: bool = False,
+    nominal_shapes: npt.ArrayLike | None = None,
+    group_of: list[int] | None = None,
+    threads: int | None = None,
+) -> dict[str, object]:
+    """Solve `nominal` with `slots` (k,) overwritten by each row of `values` (S, k), in parallel.
+
+    Returns a dict: "eigenvalues" (S, n); "status" (S,) uint8 (0 ok, 1 invalid parameter,
+    2 planets overlap, 3 not stable, 4 solver failure); "failed_index" (F,) and
+    "failed_message" (F,); with shapes, "shapes" (S, n, n); with purity, "types" (S, n)
+    uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
+    (S, n) int64 and "mac" (S, n). Rows of failed samples are zeros. The GIL is released.
+    """
