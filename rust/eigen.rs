@@ -3,7 +3,12 @@
 //!
 //! Because `M` is diagonal the problem reduces exactly (no Cholesky needed) to the
 //! standard symmetric problem `A u = lambda u` with `A = M^-1/2 K M^-1/2`, solved
-//! with faer's self-adjoint EVD; the modes are `q = M^-1/2 u`, so `Q^T M Q = I`.
+//! by the small dense solver of [`crate::tridiag`] (Householder tridiagonalization,
+//! then root-free QL/QR for eigenvalues or implicit QL/QR with Wilkinson shifts
+//! for vectors, as LAPACK dsterf/dsteqr) for n <= [`FAST_MAX_N`]; faer's
+//! self-adjoint EVD handles larger n, entries outside the unscaled safe range and
+//! the (never observed) non-convergence of QL/QR. The modes are `q = M^-1/2 u`,
+//! so `Q^T M Q = I`.
 //!
 //! All matrices are flat column-major `n*n` slices. One [`EigenWorkspace`] per
 //! thread: it owns every buffer the solve needs (faer's scratch included), so
@@ -27,6 +32,10 @@ use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{MatMut, MatRef, Par};
 
 use crate::error::SolveError;
+use crate::tridiag::{SymEigen, SAFE_MAX, SAFE_MIN};
+
+/// Largest n solved by [`crate::tridiag`]; faer above (blocked, divide and conquer).
+pub const FAST_MAX_N: usize = 192;
 
 /// Relative zero threshold for eigenvalues, relative to the largest |eigenvalue|.
 pub const ZERO_TOL: f64 = 1e-11;
@@ -48,6 +57,8 @@ pub struct EigenWorkspace {
     m_inv_sqrt: Vec<f64>,
     /// faer's scratch, sized once by `self_adjoint_evd_scratch`.
     buf: MemBuffer,
+    /// the small-n solver (None above FAST_MAX_N)
+    fast: Option<SymEigen>,
 }
 
 impl EigenWorkspace {
@@ -66,6 +77,7 @@ impl EigenWorkspace {
             a: vec![0.0; n * n],
             m_inv_sqrt: vec![0.0; n],
             buf: MemBuffer::new(req),
+            fast: (n <= FAST_MAX_N).then(|| SymEigen::new(n, vectors)),
         }
     }
 
@@ -212,7 +224,18 @@ fn solve_core(
     if n == 0 {
         return Ok(());
     }
-    {
+    // small n: the dedicated solver, unless an entry is outside its unscaled safe range
+    let mut done = false;
+    if let Some(fast) = ws.fast.as_mut() {
+        let mut amax = 0.0f64;
+        for j in 0..n {
+            amax = ws.a[j * n + j..(j + 1) * n].iter().fold(amax, |m, v| m.max(v.abs()));
+        }
+        if amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN) {
+            done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
+        }
+    }
+    if !done {
         let a = MatRef::from_column_major_slice(&ws.a, n, n);
         let u = vecs
             .as_deref_mut()

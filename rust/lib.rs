@@ -15,6 +15,7 @@ pub mod model;
 pub mod purity;
 pub mod solve;
 pub mod structured;
+pub mod tridiag;
 
 #[cfg(feature = "python")]
 mod python;

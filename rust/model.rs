@@ -129,8 +129,17 @@ impl Layout {
         if let Some(slot) = x.iter().position(|v| !v.is_finite()) {
             return Err(bad(slot, "must be finite"));
         }
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        for (slot, lo) in [(0, 0.0), (1, 0.0), (2, -half_pi)] {
+            if !(x[slot] > lo && x[slot] < half_pi) {
+                let range = if lo == 0.0 { "(0, 90) deg" } else { "(-90, 90) deg" };
+                return Err(bad(slot, &format!("must be in {range} (rad)")));
+            }
+        }
         for b in 0..self.bodies() {
-            for f in 1..4 {
+            // the carrier has no base radius (slot kept, value unused)
+            let first = if b == CARRIER { 1 } else { 0 };
+            for f in first..4 {
                 if x[self.body(b, f)] <= 0.0 {
                     return Err(bad(self.body(b, f), "must be > 0"));
                 }
@@ -202,8 +211,20 @@ mod tests {
     fn check_names_the_slot() {
         let l = Layout::new(1, &[0, 0, 0, 1]).unwrap();
         let mut x = vec![1.0; l.len()];
+        x[0] = 0.3;
+        x[1] = 0.3;
+        x[2] = 0.4;
+        assert!(l.check(&x).is_ok());
         x[l.bearing(3, 0, 1)] = -5.0;
         let msg = l.check(&x).unwrap_err().to_string();
         assert!(msg.contains("planet[0].bearings[0].radial: must be >= 0, got -5"), "{msg}");
+        x[l.bearing(3, 0, 1)] = 5.0;
+        x[l.body(3, 0)] = 0.0;
+        assert!(l.check(&x).unwrap_err().to_string().contains("planet[0].base_radius: must be > 0"));
+        x[l.body(3, 0)] = 0.01;
+        x[l.body(CARRIER, 0)] = 0.0;
+        assert!(l.check(&x).is_ok(), "the carrier has no radius");
+        x[0] = std::f64::consts::FRAC_PI_2;
+        assert!(l.check(&x).unwrap_err().to_string().contains("sun_pressure_angle: must be in (0, 90) deg"));
     }
 }

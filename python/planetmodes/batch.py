@@ -95,6 +95,10 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     """
     if isinstance(paths, str):
         paths = [paths]
+    paths = list(paths)
+    if not paths:
+        # with no columns the core cannot tell how many samples there are (it would return none)
+        raise ConfigError("paths", "needs at least one parameter path", paths)
     values = np.asarray(values, dtype=float)
     if values.ndim == 1 and len(paths) == 1:
         values = values[:, None]

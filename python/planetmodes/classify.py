@@ -41,7 +41,7 @@ _TT_CENTRAL = [0, 1, 3, 4]  # phi, theta, x, y
 # the largest are equal). A dense solve resolves shapes only to ~1e-13 max|lambda| / gap,
 # often ~1e-9: with 8 digits that noise broke exact symmetry ties (equal planets), so
 # the full and structured solvers gave different canonical bases.
-_ROUND = 6
+_TIE = 1e-6                 # entries within this relative distance of the largest count as tied
 
 
 def canonical_type(name: str) -> str:
@@ -142,9 +142,11 @@ def degenerate_groups(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[np.ndarra
 
 
 def _pivot(energy):
-    """First index of the largest entry after rounding (deterministic tie-break)."""
+    """First index whose entry is within `_TIE` of the largest (deterministic tie-break:
+    entries equal by symmetry differ only by round-off, and rounding to digits would
+    split them at a rounding boundary)."""
     top = energy.max()
-    return int(np.argmax(np.round(energy / top, _ROUND))) if top > 0 else 0
+    return int(np.flatnonzero(energy >= top * (1.0 - _TIE))[0]) if top > 0 else 0
 
 
 def _tt_partner(gear, q):

@@ -147,3 +147,8 @@ def from_dict(d: dict, where: str = "perturbation") -> Perturbation:
         return _KINDS[kind](**d)
     except TypeError as exc:
         raise ConfigError(where, f"bad fields for a {kind} perturbation ({exc})", sorted(d)) from None
+    except ConfigError as exc:  # name the field by its place in the config
+        path = exc.path
+        if path == d["path"] or path.startswith(d["path"] + "."):
+            path = where + path[len(d["path"]):]
+        raise ConfigError(path + exc.message[len(exc.path):]) from None

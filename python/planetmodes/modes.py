@@ -129,6 +129,25 @@ class Modes:
             raise ImportError("Modes.to_pandas needs pandas: pip install pandas") from exc
         return pd.DataFrame(self.rows()).set_index("mode")
 
+    # ---- pictures (see planetmodes.plotting) -----------------------------------------
+    def plot_shape(self, index: int, **kwargs):
+        """Figure of mode `index` (0-based) and its degenerate group; `plotting.plot_mode`."""
+        from .plotting import plot_mode
+
+        return plot_mode(self, index, **kwargs)
+
+    def plot_spectrum(self, **kwargs):
+        """Figure of the natural frequencies coloured by type; `plotting.plot_spectrum`."""
+        from .plotting import plot_spectrum
+
+        return plot_spectrum(self, **kwargs)
+
+    def animate(self, index: int, path, **kwargs):
+        """GIF of mode `index` (0-based) oscillating; `plotting.animate_mode`."""
+        from .plotting import animate_mode
+
+        return animate_mode(self, index, path, **kwargs)
+
 
 def solve_modes(gear, method: str = "auto") -> Modes:
     """Solve K q = lambda M q for `gear`.

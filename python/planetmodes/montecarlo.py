@@ -42,12 +42,9 @@ class MonteCarlo:
     """
 
     def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096):
-        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-            raise ConfigError("samples", "must be an integer >= 1", samples)
-        if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-            raise ConfigError("chunk_size", "must be an integer >= 1", chunk_size)
-        if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-            raise ConfigError("seed", "must be an integer >= 0", seed)
+        _integer(samples, "samples", 1)
+        _integer(chunk_size, "chunk_size", 1)
+        _integer(seed, "seed", 0)
         self.gear = gear
         self.perturbations = [p if isinstance(p, dist.Perturbation) else dist.from_dict(p, f"perturbations[{i}]")
                               for i, p in enumerate(perturbations)]
@@ -86,10 +83,15 @@ class MonteCarlo:
             key = sorted(unknown)[0]
             raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
         pert = [dist.from_dict(d, f"montecarlo.perturbations[{i}]") for i, d in enumerate(mc.get("perturbations", []))]
+        if not pert:
+            raise ConfigError("montecarlo.perturbations", "needs at least one perturbation", [])
+        samples = _integer(samples if samples is not None else mc.get("samples", 1000),
+                           "samples" if samples is not None else "montecarlo.samples", 1)
+        seed = _integer(seed if seed is not None else mc.get("seed", 0),
+                        "seed" if seed is not None else "montecarlo.seed", 0)
+        chunk_size = _integer(mc.get("chunk_size", 4096), "montecarlo.chunk_size", 1)
         gear_cfg = {k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")}
-        return cls(PlanetaryGear.from_dict(gear_cfg), pert,
-                   samples if samples is not None else mc.get("samples", 1000),
-                   seed if seed is not None else mc.get("seed", 0), mc.get("chunk_size", 4096))
+        return cls(PlanetaryGear.from_dict(gear_cfg), pert, samples, seed, chunk_size)
 
     # ---- sampling ------------------------------------------------------------------
     def draw(self, start: int, stop: int) -> np.ndarray:
@@ -118,7 +120,8 @@ class MonteCarlo:
 
         progress: a tqdm bar (default: on when stderr is a terminal).
         """
-        nominal = self.gear.modes()
+        # the same (full) solver as the samples: a zero spread reproduces the nominal exactly
+        nominal = self.gear.modes(method="full")
         chunks = [(s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size)]
         if backend == "local":
             parts = (_solve_chunk(self, nominal, a, b, threads) for a, b in chunks)
@@ -142,6 +145,13 @@ class MonteCarlo:
     def _spec(self) -> dict:
         return {"gear": self.gear.to_dict(), "perturbations": [p.to_dict() for p in self.perturbations],
                 "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size}
+
+
+def _integer(value, path: str, low: int) -> int:
+    """An integer >= low (bools rejected), or ConfigError naming `path`."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ConfigError(path, f"must be an integer >= {low}", value)
+    return int(value)
 
 
 def _progress(progress, total):
@@ -173,7 +183,7 @@ def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
                        spec["seed"], spec["chunk_size"])
-    return _solve_chunk(study, study.gear.modes(), start, stop, threads)
+    return _solve_chunk(study, study.gear.modes(method="full"), start, stop, threads)
 
 
 @dataclass

@@ -38,6 +38,7 @@ from .classify import TYPES, degenerate_groups
 __all__ = [
     "TYPE_STYLES", "BODY_STYLES", "mode_group", "plot_mode", "plot_spectrum", "animate_mode",
     "plot_study_distributions", "plot_pair_splitting", "plot_correlation", "plot_sweep",
+    "relative_parameter_deviation",
 ]
 
 # ---- styles ------------------------------------------------------------------------------
@@ -205,7 +206,6 @@ def mode_group(modes, index: int) -> np.ndarray:
 def _draw_front(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0,
                 legend: bool = True) -> None:
     """Front view (gear plane, seen from +z): grey undeformed gear, deformed gear on top."""
-    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle, Polygon
 
     nb = len(lay.names)
@@ -282,15 +282,36 @@ def _draw_front(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.
     ax.text(0.02, 0.02, sc.front_text(), transform=ax.transAxes, fontsize=7.5,
             color="#333333", va="bottom")
     if legend:
-        handles = [Line2D([], [], color=_GREY, lw=1, label="undeformed")]
-        handles += [Line2D([], [], label=k, **BODY_STYLES[k]) for k in
-                    ("sun", "ring", "carrier", "planet") if k in lay.kinds]
-        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9,
+        ax.legend(handles=_front_handles(lay), loc="upper right", fontsize=7, framealpha=0.9,
                   handlelength=2.2)
 
 
+def _front_handles(lay: _Layout) -> list:
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=_GREY, lw=1, label="undeformed")]
+    handles += [Line2D([], [], label=k, **BODY_STYLES[k]) for k in
+                ("sun", "ring", "carrier", "planet") if k in lay.kinds]
+    return handles
+
+
+def _side_handles() -> list:
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], color=_GREY, lw=4, label="undeformed bar"),
+            Line2D([], [], color="k", lw=2.4, label="y-z section (tilt φ about x)"),
+            Line2D([], [], color="k", lw=1.6, ls="--", label="x-z section (tilt θ about y)")]
+
+
 def _station_pitch(lay: _Layout) -> float:
-    return 0.8 * lay.r_ring
+    return 0.62 * lay.r_ring
+
+
+def _side_aspect(lay: _Layout) -> float:
+    """Width / height of the side view's data box."""
+    nb = len(lay.names)
+    span = (nb - 1 + 1.5) * _station_pitch(lay) + float(np.ptp(lay.axial))
+    return span / (2.44 * lay.r_ring)
 
 
 def _draw_side(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0,
@@ -302,14 +323,12 @@ def _draw_side(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0
     The gear axis runs left to right; bodies sit at separate stations (sun, ring,
     carrier, planets) plus their axial position (mass centre).
     """
-    from matplotlib.lines import Line2D
-
     nb = len(lay.names)
     pitch = _station_pitch(lay)
     z = v[:, 5] * sc.axial * factor
     phi = v[:, 0] * sc.tilt * factor
     theta = v[:, 1] * sc.tilt * factor
-    half = np.where(np.array(lay.kinds) == "carrier", lay.radii, lay.radii)
+    half = lay.radii
     x0 = np.arange(nb) * pitch + lay.axial
     for b in range(nb):
         kind = lay.kinds[b]
@@ -326,7 +345,7 @@ def _draw_side(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0
     labels = ["sun", "ring", "carrier"] + [f"P{i + 1}" for i in range(nb - 3)]
     ax.set_xticks(x0)
     ax.set_xticklabels(labels, fontsize=8)
-    ax.set_xlim(x0[0] - 0.75 * pitch, x0[-1] + 0.75 * pitch)
+    ax.set_xlim(x0.min() - 0.75 * pitch, x0.max() + 0.75 * pitch)
     ax.set_ylim(-1.22 * lay.r_ring, 1.22 * lay.r_ring)
     ax.set_aspect("equal")
     ax.set_xlabel("body at its axial station (axial direction z →)")
@@ -335,10 +354,7 @@ def _draw_side(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0
     ax.text(0.02, 0.02, sc.side_text(), transform=ax.transAxes, fontsize=7.5,
             color="#333333", va="bottom")
     if legend:
-        handles = [Line2D([], [], color=_GREY, lw=4, label="undeformed"),
-                   Line2D([], [], color="k", lw=2.4, label="y-z section (tilt φ about x)"),
-                   Line2D([], [], color="k", lw=1.6, ls="--", label="x-z section (tilt θ about y)")]
-        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
+        ax.legend(handles=_side_handles(), loc="upper right", fontsize=7, framealpha=0.9)
 
 
 def _group_title(modes, members: np.ndarray, shown: int) -> str:
@@ -388,22 +404,46 @@ def plot_mode(modes, index: int, ax=None, *, group: bool = True, max_rows: int =
             _draw_side(axes[1], lay, vs[0], sc)
         return fig
     rows = len(shown)
-    width_ratios = [1.0, 1.35 * (len(lay.names) * 0.8 + 0.7) / 2.44]
-    if figsize is None:
-        figsize = (4.6 * (1 + width_ratios[1]), 4.3 * rows + 0.6)
-    fig = _new_figure(figsize)
-    grid = fig.add_gridspec(rows, 2, width_ratios=width_ratios)
+    fig = _two_view_figure(lay, rows, figsize)
+    axes = fig.axes
     for r, (i, v) in enumerate(zip(shown, vs)):
-        a_front = fig.add_subplot(grid[r, 0])
-        a_side = fig.add_subplot(grid[r, 1])
-        _draw_front(a_front, lay, v, sc, legend=(r == 0))
-        _draw_side(a_side, lay, v, sc, legend=(r == 0))
+        a_front, a_side = axes[2 * r], axes[2 * r + 1]
+        _draw_front(a_front, lay, v, sc, legend=False)
+        _draw_side(a_side, lay, v, sc, legend=False)
         member = f" (basis vector {r + 1} of {len(members)})" if len(members) > 1 else ""
         a_front.set_title(f"mode {i + 1}{member}: front view", fontsize=9)
-        a_side.set_title(f"mode {i + 1}: side view", fontsize=9)
+        a_side.set_title(f"mode {i + 1}{member}: side view", fontsize=9)
     fig.suptitle(_group_title(modes, members, rows), fontsize=11)
-    fig.tight_layout(rect=(0, 0, 1, 0.97 if rows > 1 else 0.95))
+    _finish_two_view(fig, lay, rows)
     return fig
+
+
+_ROW_HEIGHT = 3.9      # inches per row of views
+_LEGEND_HEIGHT = 0.45  # inches for the figure legend
+_TITLE_HEIGHT = 0.32   # inches for the figure title
+
+
+def _two_view_figure(lay: _Layout, rows: int, figsize=None):
+    """A figure with `rows` rows of (front, side) axes sized for equal-aspect data."""
+    aspect = _side_aspect(lay)
+    h = _ROW_HEIGHT
+    if figsize is None:
+        figsize = (h * (1.0 + aspect) + 1.5, h * rows + _LEGEND_HEIGHT + _TITLE_HEIGHT)
+    fig = _new_figure(figsize)
+    grid = fig.add_gridspec(rows, 2, width_ratios=[1.0, aspect])
+    for r in range(rows):
+        fig.add_subplot(grid[r, 0])
+        fig.add_subplot(grid[r, 1])
+    return fig
+
+
+def _finish_two_view(fig, lay: _Layout, rows: int) -> None:
+    height = fig.get_figheight()
+    bottom = _LEGEND_HEIGHT / height
+    top = 1.0 - _TITLE_HEIGHT / height
+    fig.legend(handles=_front_handles(lay) + _side_handles(), loc="lower center",
+               ncol=8, fontsize=8, frameon=False, handlelength=2.4)
+    fig.tight_layout(rect=(0, bottom, 1, top), h_pad=1.2, w_pad=1.5)
 
 
 # ---- animation ---------------------------------------------------------------------------
@@ -429,9 +469,8 @@ def animate_mode(modes, index: int, path, frames: int = 24, fps: int = 12, dpi: 
     index = int(index) % n
     v = _global_dofs(gear, modes.shapes[:, index])
     sc = _scales(gear, lay, [v], _station_pitch(lay))
-    fig = _new_figure((11.5, 4.8))
-    grid = fig.add_gridspec(1, 2, width_ratios=[1.0, 1.3])
-    a_front, a_side = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    fig = _two_view_figure(lay, 1)
+    a_front, a_side = fig.axes
     title = (f"Mode {index + 1}: {_fmt_hz(modes.frequencies_hz[index])}, "
              f"{_label(modes.types[index])}, multiplicity {int(modes.multiplicity[index])}")
 
@@ -439,13 +478,15 @@ def animate_mode(modes, index: int, path, frames: int = 24, fps: int = 12, dpi: 
         s = math.sin(2 * math.pi * k / frames)
         for a in (a_front, a_side):
             a.clear()
-        _draw_front(a_front, lay, v, sc, factor=s)
-        _draw_side(a_side, lay, v, sc, factor=s)
-        fig.suptitle(title, fontsize=11)
+        _draw_front(a_front, lay, v, sc, factor=s, legend=False)
+        _draw_side(a_side, lay, v, sc, factor=s, legend=False)
+        a_front.set_title("front view", fontsize=9)
+        a_side.set_title("side view", fontsize=9)
         return []
 
-    draw(0)
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    fig.suptitle(title, fontsize=11)
+    draw(frames // 4)  # full amplitude while the layout is fixed
+    _finish_two_view(fig, lay, 1)
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     path = Path(path)
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
@@ -458,104 +499,168 @@ def animate_mode(modes, index: int, path, frames: int = 24, fps: int = 12, dpi: 
 
 # ---- spectrum ----------------------------------------------------------------------------
 def plot_spectrum(modes, ax=None, max_hz: float | None = None, *, xscale: str = "auto"):
-    """Natural frequencies as stems coloured (and marked) by type: a Figure.
+    """Natural frequencies as stems, one lane per mode type: a Figure.
 
-    One stem per distinct frequency (a degenerate group drawn once), height =
-    purity of the mode type; multiplicity > 1 is marked "x2", "x3", ... and by a
-    larger marker. Rigid-body (0 Hz) modes are noted, not drawn, on a log axis.
+    Each distinct frequency is one stem (a degenerate group drawn once) in the lane
+    of its type, coloured, marked and line-styled by type; multiplicity > 1 is
+    written "x2", "x3", ... above the stem and enlarges the marker. A mode below
+    the purity threshold ("mixed") sits in the lane of its best-fitting type with
+    a hollow marker. Rigid-body (0 Hz) modes are noted, not drawn, on a log axis.
     xscale: "linear", "log" or "auto" (log when the frequencies span more than
     1.5 decades).
     """
+    from matplotlib.lines import Line2D
+
     f = np.asarray(modes.frequencies_hz, dtype=float)
     groups = degenerate_groups(modes.eigenvalues, getattr(modes, "rtol", 1e-8))
     firsts = [int(g[0]) for g in groups if max_hz is None or f[g[0]] <= max_hz]
     if ax is None:
-        fig = _new_figure((10.0, 4.2))
+        fig = _new_figure((10.5, 4.0))
         ax = fig.add_subplot(1, 1, 1)
+        own = True
     else:
-        fig = ax.figure
+        fig, own = ax.figure, False
     pos = [i for i in firsts if f[i] > 0]
     if xscale == "auto":
         xscale = "log" if pos and max(f[pos]) / min(f[pos]) > 10**1.5 else "linear"
     if xscale not in ("linear", "log"):
         raise ValueError(f"xscale: must be 'linear', 'log' or 'auto', got {xscale!r}")
     drawn = pos if xscale == "log" else firsts
-    seen = []
+    best = list(getattr(modes, "best_types", modes.types))
+    lanes = [t for t in TYPES if any(best[i] == t for i in drawn)] or [TYPES[0]]
+    lane_of = {t: len(lanes) - 1 - k for k, t in enumerate(lanes)}   # first type on top
+    height = 0.62
+    lo_x = min(f[drawn]) if drawn else 1.0
+    hi_x = max(f[drawn]) if drawn else 1.0
+
+    def axis_position(x):  # 0..1 across the data range, for spacing the "xn" labels
+        if xscale == "log":
+            span = max(1e-12, math.log10(hi_x) - math.log10(lo_x))
+            return (math.log10(x) - math.log10(lo_x)) / span
+        return (x - lo_x) / max(1e-12, hi_x - lo_x)
+
+    last_label = {t: -1.0 for t in lanes}
+    level = {t: 0 for t in lanes}
+    any_mixed = False
     for i in drawn:
-        t = modes.types[i]
-        st = _style(t)
+        lane_type = best[i] if best[i] in lane_of else lanes[0]
+        st = _style(lane_type)
+        mixed = modes.types[i] == "mixed"
+        any_mixed |= mixed
         mult = int(modes.multiplicity[i])
-        y = float(modes.purity[i])
-        ax.vlines(f[i], 0.0, y, color=st["color"], linestyle=st["linestyle"], linewidth=1.4)
-        label = _label(t) if t not in seen else None
-        seen.append(t)
-        ax.plot(f[i], y, marker=st["marker"], color=st["color"], linestyle="none",
-                markersize=6 + 2.5 * (mult - 1), markeredgecolor="k", markeredgewidth=0.5,
-                label=label, zorder=3)
+        y0 = lane_of[lane_type]
+        ax.vlines(f[i], y0, y0 + height, color=st["color"], linestyle=st["linestyle"],
+                  linewidth=1.5, gid=f"stem:{i}")
+        ax.plot(f[i], y0 + height, marker=st["marker"], linestyle="none",
+                color=st["color"], markerfacecolor="white" if mixed else st["color"],
+                markersize=6.5 + 2.5 * (mult - 1), markeredgecolor=st["color"] if mixed else "k",
+                markeredgewidth=1.2 if mixed else 0.5, zorder=3)
         if mult > 1:
-            ax.annotate(f"x{mult}", (f[i], y), xytext=(0, 7), textcoords="offset points",
-                        ha="center", fontsize=7, color=st["color"])
+            here = axis_position(f[i])
+            t = lane_type
+            level[t] = level[t] + 1 if here - last_label[t] < 0.03 and level[t] < 1 else 0
+            last_label[t] = here
+            ax.annotate(f"x{mult}", (f[i], y0 + height), xytext=(0, 7 + 8 * level[t]),
+                        textcoords="offset points", ha="center", fontsize=7, color="#222222")
     ax.set_xscale(xscale)
-    ax.set_ylim(0.0, 1.18)
+    ax.set_ylim(-0.15, len(lanes) - 0.05)
+    ax.set_yticks([lane_of[t] + height / 2 for t in lanes])
+    ax.set_yticklabels([_style(t)["short"] for t in lanes])
+    for t in lanes:
+        ax.axhline(lane_of[t], color="#CCCCCC", linewidth=0.8, zorder=0)
     ax.set_xlabel("natural frequency (Hz)")
-    ax.set_ylabel("type purity (kinetic-energy fraction)")
+    ax.set_ylabel("mode type")
     n_zero = sum(int(modes.multiplicity[i]) for i in firsts if f[i] <= 0)
     gear = modes.gear
     name = gear.to_dict().get("name", "gear")
-    limit = f", up to {max_hz:g} Hz" if max_hz is not None else ""
-    ax.set_title(f"Natural frequencies of {name} ({gear.planets} planets, "
-                 f"{sum(int(modes.multiplicity[i]) for i in firsts)} modes{limit})", fontsize=10)
+    limit = f" up to {max_hz:g} Hz" if max_hz is not None else ""
+    count = sum(int(modes.multiplicity[i]) for i in firsts)
+    ax.set_title(f"Natural frequencies of {name}: {gear.planets} planets, {count} modes{limit}",
+                 fontsize=10)
     if n_zero and xscale == "log":
-        ax.text(0.01, 0.97, f"{n_zero} rigid-body mode(s) at 0 Hz not shown", transform=ax.transAxes,
-                fontsize=8, va="top")
-    ax.grid(True, which="major", axis="x", color="#DDDDDD", linewidth=0.6)
-    ax.legend(loc="lower left", fontsize=8, title="mode type (xn: multiplicity n)",
-              title_fontsize=8, framealpha=0.9)
-    if ax is not None and fig is not None:
-        try:
-            fig.tight_layout()
-        except Exception:  # pragma: no cover - user-provided layouts
-            pass
+        ax.text(0.01, 0.98, f"{n_zero} rigid-body mode(s) at 0 Hz not shown",
+                transform=ax.transAxes, fontsize=8, va="top")
+    ax.grid(True, which="major", axis="x", color="#E2E2E2", linewidth=0.6)
+    handles = [Line2D([], [], color=_style(t)["color"], linestyle=_style(t)["linestyle"],
+                      marker=_style(t)["marker"], markeredgecolor="k", markeredgewidth=0.5,
+                      label=_label(t)) for t in lanes]
+    if any_mixed:
+        handles.append(Line2D([], [], color="#555555", marker="o", linestyle="none",
+                              markerfacecolor="white", label="hollow: mixed (purity below threshold)"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              title="mode type\n(xn: multiplicity n)", title_fontsize=8, frameon=False)
+    if own:
+        fig.tight_layout()
     return fig
 
 
 # ---- studies -----------------------------------------------------------------------------
-def _type_names(res, n: int) -> list[str]:
-    """Nominal type name of each tracked mode of a study result."""
-    nominal = getattr(res, "nominal", None)
-    if nominal is not None:
-        return list(nominal.types)[:n]
-    types = getattr(res, "types", None)
-    if types is not None:
-        t = np.asarray(types)
-        if t.ndim == 2 and t.size and np.issubdtype(t.dtype, np.integer):
-            names = list(TYPES) + ["mixed"]
-            return [names[c] if 0 <= c < len(names) else "mixed" for c in t[0]]
-    return ["mixed"] * n
+# Written against planetmodes.montecarlo.MonteCarloResult and planetmodes.sweep.SweepResult:
+# tracked frequencies (column j = nominal / first-point mode j), type codes 0 RA, 1 TT, 2 P.
+_CODE_NAMES = list(TYPES) + ["mixed"]
+
+
+def _tracked(res) -> np.ndarray:
+    f = getattr(res, "tracked_frequencies_hz", None)
+    return np.asarray(f if f is not None else res.frequencies_hz, dtype=float)
+
+
+def _nominal_hz(res) -> np.ndarray:
+    f = getattr(res, "nominal_frequencies_hz", None)
+    if f is None:
+        f = res.nominal.frequencies_hz
+    return np.asarray(f, dtype=float)
+
+
+def _nominal_types(res) -> list[str]:
+    t = getattr(res, "nominal_types", None)
+    if t is None:
+        t = res.nominal.types
+    return list(t)
 
 
 def _default_modes(n: int, modes, limit: int = 10) -> list[int]:
     if modes is None:
         return list(range(min(n, limit)))
-    return [int(m) for m in modes]
+    out = [int(m) for m in modes]
+    for m in out:
+        if not 0 <= m < n:
+            raise IndexError(f"modes: indices must be in [0, {n - 1}] (0-based), got {m}")
+    return out
+
+
+def _study_axes(ax, figsize):
+    if ax is None:
+        fig = _new_figure(figsize)
+        return fig, fig.add_subplot(1, 1, 1)
+    return ax.figure, ax
+
+
+def _unit(path: str) -> str:
+    """Unit of a config field from its parameter path ("" when unknown)."""
+    from .config import _COMMENTS
+
+    field = path.partition("@")[0].rsplit(".", 1)[-1]
+    if field.endswith("_deg"):
+        return "deg"
+    unit = _COMMENTS.get(field, "").split(",", 1)[0].strip()
+    return unit if len(unit.split()) <= 2 else ""
 
 
 def plot_study_distributions(res, modes=None, ax=None):
-    """Monte Carlo frequency scatter: one violin per tracked mode of the relative deviation
-    from the nominal frequency (%), coloured by the nominal type. `modes`: 0-based indices
-    (default the lowest ten)."""
-    freq = np.asarray(res.frequencies_hz, dtype=float)
-    nominal = np.asarray(res.nominal.frequencies_hz, dtype=float)
+    """Monte Carlo frequency scatter: per tracked mode a violin of the deviation from the
+    nominal frequency (%), coloured by the nominal type, the nominal value as the zero line.
+    `modes`: 0-based nominal mode indices (default the lowest ten)."""
+    freq = _tracked(res)
+    nominal = _nominal_hz(res)
+    types = _nominal_types(res)
     idx = _default_modes(freq.shape[1], modes)
-    types = _type_names(res, freq.shape[1])
-    if ax is None:
-        fig = _new_figure((max(6.0, 0.75 * len(idx) + 2.0), 4.4))
-        ax = fig.add_subplot(1, 1, 1)
-    else:
-        fig = ax.figure
+    fig, ax = _study_axes(ax, (max(6.5, 0.8 * len(idx) + 2.5), 4.6))
     data, pos = [], []
     for k, i in enumerate(idx):
-        d = 100.0 * (freq[:, i] - nominal[i]) / nominal[i] if nominal[i] > 0 else freq[:, i] * 0
+        if nominal[i] <= 0:
+            continue
+        d = 100.0 * (freq[:, i] - nominal[i]) / nominal[i]
         d = d[np.isfinite(d)]
         if d.size:
             data.append(d)
@@ -567,207 +672,261 @@ def plot_study_distributions(res, modes=None, ax=None):
             body.set_facecolor(st["color"])
             body.set_edgecolor("k")
             body.set_alpha(0.55)
+            body.set_gid(f"violin:{idx[k]}")
         for key in ("cbars", "cmins", "cmaxes", "cmedians"):
             if key in parts:
                 parts[key].set_color("#333333")
                 parts[key].set_linewidth(0.8)
-    ax.axhline(0.0, color="k", linewidth=0.8, linestyle="-", label="nominal")
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    present = [t for t in dict.fromkeys(types[i] for i in idx)]
-    handles = [Patch(facecolor=_style(t)["color"], alpha=0.55, edgecolor="k", label=_label(t))
-               for t in present]
-    ax.legend(handles=handles + [ax.get_lines()[-1]], fontsize=8, loc="best")
+    ax.axhline(0.0, color="k", linewidth=0.9)
+    present = list(dict.fromkeys(types[i] for i in idx))
+    hatches = {"rotational-axial": "", "translational-tilting": "//", "planet": "..", "mixed": "xx"}
+    handles = [Patch(facecolor=_style(t)["color"], alpha=0.55, edgecolor="k", label=_label(t),
+                     hatch=hatches.get(t, "")) for t in present]
+    if data:
+        for body, k in zip(parts["bodies"], pos):
+            body.set_hatch(hatches.get(types[idx[k]], ""))
+    handles.append(Line2D([], [], color="k", lw=0.9, label="nominal frequency"))
+    ax.legend(handles=handles, fontsize=8, loc="best")
     ax.set_xticks(range(len(idx)))
     ax.set_xticklabels([f"{i + 1}\n{nominal[i]:.0f} Hz\n{_style(types[i])['short']}" for i in idx],
                        fontsize=7)
+    ax.set_xlim(-0.6, len(idx) - 0.4)
     ax.set_xlabel("tracked mode (nominal frequency, type)")
-    ax.set_ylabel("frequency deviation from nominal (%)")
-    ax.set_title(f"Monte Carlo: frequency scatter of {freq.shape[0]} samples", fontsize=10)
+    ax.set_ylabel("deviation from the nominal frequency (%)")
+    ax.set_title(f"Monte Carlo: frequency scatter of {freq.shape[0]} accepted samples", fontsize=10)
     ax.grid(True, axis="y", color="#DDDDDD", linewidth=0.6)
     fig.tight_layout()
     return fig
 
 
-def _relative_parameter_deviation(res) -> np.ndarray:
-    """Norm over parameters of the relative deviation of each sample from nominal, (S,)."""
+def _nominal_parameters(res) -> np.ndarray:
+    """Nominal value of each parameter column of a Monte Carlo result (config units)."""
+    from .gear import PlanetaryGear
+    from .paths import nominal_value, resolve_path
+
+    gear = PlanetaryGear.from_dict(res.config)
+    return np.array([nominal_value(gear, resolve_path(gear, name)[0]) for name in res.parameter_names])
+
+
+def relative_parameter_deviation(res) -> np.ndarray:
+    """Size of each sample's perturbation: the Euclidean norm over the parameters of the
+    relative deviations from nominal, shape (S_ok,).
+
+    Angles (deg) count in rad (a planet position error as arc / radius, whatever the
+    nominal angle); another parameter with nominal value 0 counts as an absolute
+    deviation, divided by the ring base radius for lengths (axial positions)."""
     params = np.asarray(res.parameters, dtype=float)
-    nominal = getattr(res, "nominal_parameters", None)
-    if nominal is None:
-        nominal = np.median(params, axis=0)
-    nominal = np.asarray(nominal, dtype=float)
-    scale = np.where(np.abs(nominal) > 0, np.abs(nominal), 1.0)
-    return np.linalg.norm((params - nominal) / scale, axis=1)
+    nominal = _nominal_parameters(res)
+    dev = params - nominal
+    ring = float(res.config["ring"]["base_radius"])
+    for j, name in enumerate(res.parameter_names):
+        if name.partition("@")[0].endswith("_deg"):
+            dev[:, j] = np.radians(dev[:, j])
+        elif nominal[j] != 0:
+            dev[:, j] /= abs(nominal[j])
+        elif name.partition("@")[0].rsplit(".", 1)[-1] in ("mass_center", "axial_position",
+                                                           "stiffness_center", "base_radius"):
+            dev[:, j] /= ring
+    return np.linalg.norm(dev, axis=1)
 
 
-def _tt_pairs(res) -> list[tuple[int, int]]:
-    nominal = res.nominal
-    pairs = []
-    for g in degenerate_groups(nominal.eigenvalues, getattr(nominal, "rtol", 1e-8)):
-        if len(g) == 2 and nominal.types[g[0]] == TYPES[1]:
-            pairs.append((int(g[0]), int(g[1])))
-    return pairs
-
-
-def plot_pair_splitting(res, ax=None, max_pairs: int = 6):
+def plot_pair_splitting(res, ax=None, max_groups: int = 4, planet_groups: bool = False,
+                        bins: int = 12):
     """Splitting of the nominal T-T pairs vs the size of each sample's perturbation.
 
-    x: Euclidean norm of the relative parameter deviations of the sample; y: relative
-    splitting |f_b - f_a| / mean(f_a, f_b). One marker style per pair (lowest `max_pairs`)."""
-    freq = np.asarray(res.frequencies_hz, dtype=float)
-    x = _relative_parameter_deviation(res)
-    pairs = _tt_pairs(res)[:max_pairs]
-    if ax is None:
-        fig = _new_figure((7.5, 4.8))
-        ax = fig.add_subplot(1, 1, 1)
-    else:
-        fig = ax.figure
-    markers = ["o", "s", "^", "v", "D", "P", "X", "*"]
+    x: `relative_parameter_deviation(res)`; y: relative splitting (largest - smallest
+    tracked frequency of the group) / nominal frequency. Each sample is a faint point,
+    the line is the median in `bins` bins of x; one colour and marker per pair (the
+    lowest `max_groups`). planet_groups=True adds the degenerate planet-mode groups."""
+    groups, split = res.relative_splitting()
+    types = _nominal_types(res)
+    keep = [k for k, g in enumerate(groups)
+            if types[g[0] - 1] == TYPES[1] or (planet_groups and types[g[0] - 1] == TYPES[2])]
+    keep = keep[:max_groups]
+    x = relative_parameter_deviation(res)
+    nominal = _nominal_hz(res)
+    fig, ax = _study_axes(ax, (7.8, 5.0))
+    markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
+    linestyles = ["-", "--", "-.", ":"]
     import matplotlib as mpl
 
     cmap = mpl.colormaps["viridis"]
-    for k, (a, b) in enumerate(pairs):
-        mean = 0.5 * (freq[:, a] + freq[:, b])
-        split = np.abs(freq[:, b] - freq[:, a]) / np.where(mean > 0, mean, 1.0)
-        f0 = res.nominal.frequencies_hz[a]
-        ax.plot(x, split, linestyle="none", marker=markers[k % len(markers)], markersize=3.5,
-                alpha=0.6, color=cmap(k / max(1, len(pairs) - 1) * 0.9),
-                label=f"modes {a + 1}-{b + 1} ({f0:.0f} Hz)")
-    if not pairs:
+    logx = bool(x.size) and bool(np.all(x > 0))
+    if x.size:
+        edges = (np.geomspace(x.min(), x.max(), bins + 1) if logx and x.max() > x.min()
+                 else np.linspace(x.min(), x.max() + 1e-300, bins + 1))
+    logy = False
+    for n, k in enumerate(keep):
+        g = groups[k]
+        y = split[:, k]
+        ok = np.isfinite(y)
+        logy = logy or bool(np.any(y[ok] > 0))
+        colour = cmap(0.85 * n / max(1, len(keep) - 1))
+        marker = markers[n % len(markers)]
+        ax.plot(x[ok], y[ok], linestyle="none", marker=marker, markersize=2.5, alpha=0.18,
+                color=colour, markeredgewidth=0, rasterized=True)
+        centres, medians = [], []
+        which = np.digitize(x[ok], edges[1:-1]) if x.size else np.zeros(0, int)
+        for b in range(bins):
+            sel = y[ok][which == b]
+            if sel.size >= 5:
+                centres.append(np.sqrt(edges[b] * edges[b + 1]) if logx else 0.5 * (edges[b] + edges[b + 1]))
+                medians.append(np.median(sel))
+        ax.plot(centres, medians, color=colour, marker=marker, markersize=6, markeredgecolor="k",
+                markeredgewidth=0.5, linewidth=2.0, linestyle=linestyles[n % len(linestyles)],
+                label=f"modes {g[0]}-{g[-1]}, {_style(types[g[0] - 1])['short']}, "
+                      f"{nominal[g[0] - 1]:.0f} Hz", zorder=4)
+    if keep:
+        ax.legend(fontsize=8, title="degenerate group (nominal); line: binned median",
+                  title_fontsize=8)
+        if logx:
+            ax.set_xscale("log")
+        if logy:
+            ax.set_yscale("log")
+    else:
         ax.text(0.5, 0.5, "no translational-tilting pairs in the nominal gear",
                 transform=ax.transAxes, ha="center")
-    else:
-        ax.legend(fontsize=8, title="T-T pair (nominal)", title_fontsize=8)
-        positive = x > 0
-        if np.any(positive):
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-    ax.set_xlabel("relative parameter deviation of the sample, ||Δp / p₀||")
-    ax.set_ylabel("relative pair splitting |f₂ - f₁| / f̄")
-    ax.set_title("Splitting of degenerate T-T pairs under perturbation", fontsize=10)
+    ax.set_xlabel("perturbation size: norm of the relative parameter deviations ||Δp/p₀||")
+    ax.set_ylabel("relative splitting (f_max - f_min) / f_nominal")
+    ax.set_title(f"Splitting of degenerate T-T pairs ({x.size} samples)", fontsize=10)
     ax.grid(True, which="major", color="#DDDDDD", linewidth=0.6)
     fig.tight_layout()
     return fig
 
 
 def plot_correlation(res, modes=None, ax=None):
-    """Pearson correlation between every perturbed parameter (rows) and every tracked
-    frequency (columns, default the lowest ten) as a heatmap in [-1, 1]."""
+    """Pearson correlation of every sampled parameter (rows) with every tracked frequency
+    (columns; default the lowest ten nominal modes) as a heatmap in [-1, 1]."""
     params = np.asarray(res.parameters, dtype=float)
-    freq = np.asarray(res.frequencies_hz, dtype=float)
+    freq = _tracked(res)
     idx = _default_modes(freq.shape[1], modes)
     names = [str(s) for s in res.parameter_names]
     corr = np.full((params.shape[1], len(idx)), np.nan)
     for r in range(params.shape[1]):
+        a = params[:, r]
         for c, i in enumerate(idx):
-            a, b = params[:, r], freq[:, i]
-            if a.std() > 0 and b.std() > 0:
+            b = freq[:, i]
+            if a.size > 1 and a.std() > 0 and b.std() > 0:
                 corr[r, c] = np.corrcoef(a, b)[0, 1]
-    if ax is None:
-        fig = _new_figure((max(6.0, 0.62 * len(idx) + 4.0), max(3.0, 0.36 * len(names) + 2.0)))
-        ax = fig.add_subplot(1, 1, 1)
-    else:
-        fig = ax.figure
-    im = ax.imshow(np.nan_to_num(corr), cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto")
+    fig, ax = _study_axes(ax, (max(6.5, 0.62 * len(idx) + 4.5), max(3.4, 0.36 * len(names) + 2.2)))
+    import matplotlib as mpl
+
+    cmap = mpl.colormaps["RdBu_r"].with_extremes(bad="#EEEEEE")
+    im = ax.imshow(np.ma.masked_invalid(corr), cmap=cmap, vmin=-1.0, vmax=1.0, aspect="auto")
     for r in range(corr.shape[0]):
         for c in range(corr.shape[1]):
             val = corr[r, c]
-            if np.isfinite(val):
-                ax.text(c, r, f"{val:.2f}", ha="center", va="center", fontsize=7,
-                        color="white" if abs(val) > 0.6 else "black")
-    types = _type_names(res, freq.shape[1])
-    nominal = np.asarray(res.nominal.frequencies_hz)
+            ax.text(c, r, f"{val:.2f}" if np.isfinite(val) else "-", ha="center", va="center",
+                    fontsize=7, color="white" if np.isfinite(val) and abs(val) > 0.6 else "black")
+    types = _nominal_types(res)
+    nominal = _nominal_hz(res)
     ax.set_xticks(range(len(idx)))
     ax.set_xticklabels([f"{i + 1}\n{nominal[i]:.0f}\n{_style(types[i])['short']}" for i in idx],
                        fontsize=7)
     ax.set_yticks(range(len(names)))
     ax.set_yticklabels(names, fontsize=7)
-    ax.set_xlabel("tracked mode (nominal Hz, type)")
-    ax.set_ylabel("perturbed parameter")
-    ax.set_title("Parameter-frequency correlation (Pearson)", fontsize=10)
+    ax.set_xlabel("tracked mode (nominal frequency in Hz, type)")
+    ax.set_ylabel("sampled parameter")
+    ax.set_title(f"Parameter-frequency correlation (Pearson, {params.shape[0]} samples)", fontsize=10)
     cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03)
     cb.set_label("correlation coefficient")
     fig.tight_layout()
     return fig
 
 
-def _veering_spans(res, x):
-    """(lo, hi) spans of the swept variable where modes veer, from `res.veering`."""
-    spans = []
-    for v in getattr(res, "veering", None) or []:
-        lo = hi = None
-        if isinstance(v, dict):
-            for a, b in (("start", "stop"), ("value_low", "value_high"), ("low", "high"),
-                         ("from", "to")):
-                if a in v and b in v:
-                    lo, hi = float(v[a]), float(v[b])
-                    break
-            if lo is None and "value" in v:
-                lo = hi = float(v["value"])
-            if lo is None and "index" in v:
-                k = int(v["index"])
-                lo, hi = x[max(0, k - 1)], x[min(len(x) - 1, k + 1)]
-            if lo is not None and "modes" in v:
-                spans.append((min(lo, hi), max(lo, hi), tuple(v["modes"])))
-                continue
-        if lo is not None:
-            spans.append((min(lo, hi), max(lo, hi), ()))
-    return spans
+def _majority_type(codes) -> str:
+    codes = np.asarray(codes).astype(int)
+    codes = codes[(codes >= 0) & (codes < len(_CODE_NAMES))]
+    if not codes.size:
+        return "mixed"
+    return _CODE_NAMES[int(np.bincount(codes, minlength=len(_CODE_NAMES)).argmax())]
 
 
 def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
-    """Tracked natural frequencies vs the swept parameter, coloured (and styled) by type,
-    veering regions shaded. `modes`: 0-based tracked mode indices (default all below
-    `max_hz`, or the lowest 12)."""
+    """Tracked natural frequencies vs the swept parameter, coloured and styled by type;
+    veering regions shaded, crossings marked.
+
+    modes: 0-based indices of the tracked modes (those of the first point) to draw;
+    default all below `max_hz`, else the lowest 12. A two-parameter sweep is drawn
+    against the first path, one panel per value of the second (at most 6)."""
+    freq = np.asarray(res.tracked_frequencies_hz, dtype=float)
     values = np.asarray(res.values, dtype=float)
-    x = values if values.ndim == 1 else values[0] if values.shape[0] < values.shape[-1] else values[:, 0]
-    freq = np.asarray(res.frequencies_hz, dtype=float)
+    shape = tuple(getattr(res, "shape", (values.shape[0],)))
+    paths = list(getattr(res, "paths", ["parameter"]))
+    types = np.asarray(res.types)
     n = freq.shape[1]
     if modes is None:
         if max_hz is not None:
             modes = [i for i in range(n) if np.nanmin(freq[:, i]) <= max_hz]
         else:
             modes = list(range(min(n, 12)))
-    types_arr = np.asarray(getattr(res, "types", [])) if getattr(res, "types", None) is not None else None
-    names = list(TYPES) + ["mixed"]
-    if ax is None:
-        fig = _new_figure((8.5, 5.2))
-        ax = fig.add_subplot(1, 1, 1)
+    modes = _default_modes(n, modes, limit=n)
+    if len(shape) == 2:
+        cols = np.unique(np.linspace(0, shape[1] - 1, min(6, shape[1])).round().astype(int))
+        panels = [(np.ravel_multi_index((np.arange(shape[0]), np.full(shape[0], c)), shape),
+                   f"{paths[1]} = {values[np.ravel_multi_index((0, c), shape), 1]:.4g}") for c in cols]
     else:
-        fig = ax.figure
-    for lo, hi, _m in _veering_spans(res, x):
-        if hi == lo:
-            hi = lo * 1.02 if lo else 1e-9
-        ax.axvspan(lo, hi, color="#F0E442", alpha=0.35, linewidth=0, zorder=0)
-    seen = set()
-    for i in modes:
-        if types_arr is not None and types_arr.ndim == 2 and np.issubdtype(types_arr.dtype, np.integer):
-            codes = types_arr[:, i]
-            t = names[int(np.bincount(codes[codes >= 0], minlength=4).argmax())] if np.any(codes >= 0) else "mixed"
-        elif types_arr is not None and types_arr.ndim == 2:
-            vals, counts = np.unique(types_arr[:, i].astype(str), return_counts=True)
-            t = str(vals[np.argmax(counts)])
-        else:
-            t = "mixed"
-        st = _style(t)
-        ax.plot(x, freq[:, i], color=st["color"], linestyle=st["linestyle"], marker=st["marker"],
-                markevery=max(1, len(x) // 8), markersize=4, linewidth=1.4,
-                label=_label(t) if t not in seen else None)
-        seen.add(t)
+        panels = [(np.arange(freq.shape[0]), None)]
+    if ax is None:
+        fig = _new_figure((min(16.0, 5.2 * len(panels) + 3.0) if len(panels) > 1 else 8.8, 5.4))
+        axes = [fig.add_subplot(1, len(panels), k + 1) for k in range(len(panels))]
+        for a in axes[1:]:
+            a.sharey(axes[0])
+    else:
+        fig, axes = ax.figure, [ax]
+        panels = panels[:1]
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles, labels = ax.get_legend_handles_labels()
-    if _veering_spans(res, x):
-        handles.append(Patch(color="#F0E442", alpha=0.35, label="veering region"))
-    ax.legend(handles=handles, fontsize=8, loc="best")
-    path = getattr(res, "path", None) or getattr(res, "paths", None)
-    if isinstance(path, (list, tuple)):
-        path = ", ".join(map(str, path))
-    ax.set_xlabel(f"{path}" if path else "swept parameter")
-    ax.set_ylabel("natural frequency (Hz)")
-    if x.size and np.all(x > 0) and x.max() / x.min() > 20:
-        ax.set_xscale("log")
-    ax.set_title("Parameter sweep: tracked natural frequencies", fontsize=10)
-    ax.grid(True, color="#DDDDDD", linewidth=0.6)
-    fig.tight_layout()
+    veer_any = cross_any = False
+    seen = {}
+    for a, (rows, subtitle) in zip(axes, panels):
+        x = values[rows, 0]
+        for i in modes:
+            t = _majority_type(types[rows, i])
+            st = _style(t)
+            a.plot(x, freq[rows, i], color=st["color"], linestyle=st["linestyle"],
+                   marker=st["marker"], markevery=max(1, len(x) // 8), markersize=4, linewidth=1.4,
+                   gid=f"mode:{i}")
+            seen[t] = st
+        if subtitle is None:   # events are found on 1-D sweeps
+            for ev in getattr(res, "veering", []) or []:
+                pair = [int(m) - 1 for m in ev.get("modes", [])]
+                if pair and not set(pair) & set(modes):
+                    continue
+                k = int(ev.get("point", np.argmin(np.abs(x - ev.get("value", x[0])))))
+                if ev.get("kind") == "crossing":
+                    cross_any = True
+                    ys = [freq[k, m] for m in pair if m in modes]
+                    a.plot([x[k]] * len(ys), ys, linestyle="none", marker="x", color="k",
+                           markersize=7, zorder=5)
+                else:
+                    veer_any = True
+                    lo, hi = x[max(0, k - 1)], x[min(len(x) - 1, k + 1)]
+                    a.axvspan(lo, hi, color="#F0E442", alpha=0.45, linewidth=0, zorder=0)
+        if x.size and np.all(x > 0) and x.max() / x.min() > 9.99:
+            a.set_xscale("log")
+        unit = _unit(paths[0])
+        a.set_xlabel(f"{paths[0]}" + (f" ({unit})" if unit else ""))
+        a.grid(True, color="#DDDDDD", linewidth=0.6)
+        if subtitle:
+            a.set_title(subtitle, fontsize=9)
+    axes[0].set_ylabel("natural frequency (Hz)")
+    handles = [Line2D([], [], color=st["color"], linestyle=st["linestyle"], marker=st["marker"],
+                      markersize=4, label=_label(t))
+               for t, st in sorted(seen.items(), key=lambda kv: _CODE_NAMES.index(kv[0]))]
+    if veer_any:
+        handles.append(Patch(color="#F0E442", alpha=0.45, label="veering region"))
+    if cross_any:
+        handles.append(Line2D([], [], linestyle="none", marker="x", color="k", label="crossing"))
+    axes[-1].legend(handles=handles, fontsize=8, loc="best", framealpha=0.9)
+    title = f"Sweep of {paths[0]}" if len(shape) == 1 else f"Sweep of {paths[0]} and {paths[1]}"
+    if ax is None:
+        fig.suptitle(f"{title}: tracked natural frequencies", fontsize=10)
+        fig.tight_layout()
+    else:
+        ax.set_title(f"{title}: tracked natural frequencies", fontsize=10)
     return fig

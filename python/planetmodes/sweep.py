@@ -21,6 +21,11 @@ __all__ = ["sweep", "SweepResult"]
 VEER_RATIO = 0.5
 """An interior minimum of the gap between neighbouring tracked modes below this
 fraction of the gaps at both ends of the sweep counts as a veering."""
+DEGENERATE_RTOL = 1e-8
+"""Gaps below this fraction of the frequency are round-off (degenerate pairs): neither
+side of a crossing nor the start of a veering."""
+PURE = 1.0 - 1e-6
+"""Modes purer than this are taken as exactly of their type (types do not interact)."""
 
 
 @dataclass
@@ -102,7 +107,7 @@ def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
     purity = np.take_along_axis(res.purity, order, axis=1)
     out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict())
     if len(shape) == 1:
-        out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0])
+        out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
     return out
 
 
@@ -123,23 +128,34 @@ def _track(res, shape, gear, m_diag) -> np.ndarray:
     return order
 
 
-def _veering(f: np.ndarray, x: np.ndarray) -> list[dict]:
-    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events."""
+def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
+    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events.
+
+    Two pure modes of different types (purity > `PURE`) are uncoupled (Section 3): a gap
+    minimum between them is a near approach, not a veering."""
     events = []
     if f.shape[0] < 3:
         return events
     start = np.argsort(f[0], kind="stable")
     for a, b in zip(start[:-1], start[1:]):
         d = f[:, b] - f[:, a]
-        if np.all(f[:, a] == 0) or f[0, a] == f[0, b]:
+        if np.all(f[:, a] == 0):
             continue
-        flips = np.flatnonzero(np.sign(d[1:]) * np.sign(d[:-1]) < 0)
+        # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
+        # its noise must not read as crossings
+        sign = np.where(np.abs(d) > DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b])), np.sign(d), 0.0)
+        if not sign.any():
+            continue
+        nz = np.flatnonzero(sign)
+        flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
         for k in flips:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k + 1),
-                           "value": float(x[k + 1]), "gap_hz": float(abs(d[k + 1]))})
-        if flips.size:
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k),
+                           "value": float(x[k]), "gap_hz": float(abs(d[k]))})
+        if flips.size or sign[0] == 0 or sign[-1] == 0:
             continue
         k = int(np.argmin(d[1:-1])) + 1
+        if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
+            continue
         if d[k] < VEER_RATIO * min(d[0], d[-1]) and d[k] <= d[k - 1] and d[k] <= d[k + 1]:
             events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k,
                            "value": float(x[k]), "gap_hz": float(d[k])})

@@ -43,21 +43,29 @@ def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
     Degenerate groups of `modes_b` are matched as subspaces: the score of mode i
     against a group is the sum of its MACs with the group's members (basis
     independent). The assignment maximizes the total score (Hungarian method);
-    inside a group, matched modes keep their order.
+    inside a group, the modes matched to it are assigned to its members by their
+    individual MACs (an exact relabelling of `modes_a` maps every mode to itself).
+    `modes_b` need not be sorted: its groups are found on the sorted eigenvalues.
     """
     qa, qb = modes_a.shapes, modes_b.shapes
     if qa.shape[0] != qb.shape[0]:
         raise ValueError(f"modes_b: expected {qa.shape[0]} DOFs like modes_a, got {qb.shape[0]}")
     m = 0.5 * (np.diag(modes_a.gear.mass_matrix()) + np.diag(modes_b.gear.mass_matrix()))
     mac = mac_matrix(qa, qb, m)
+    lam_b = np.asarray(modes_b.eigenvalues, dtype=float)
+    order = np.argsort(lam_b, kind="stable")
+    groups = [order[g] for g in degenerate_groups(lam_b[order], rtol)]
     score = np.empty_like(mac)
-    for g in degenerate_groups(modes_b.eigenvalues, rtol):
+    for g in groups:
         score[:, g] = mac[:, g].sum(axis=1, keepdims=True)
     rows, cols = linear_sum_assignment(-score)
     perm = np.empty(qa.shape[1], dtype=int)
     perm[rows] = cols
-    for g in degenerate_groups(modes_b.eigenvalues, rtol):
+    for g in groups:
         members = np.flatnonzero(np.isin(perm, g))
-        perm[members] = np.sort(perm[members])
+        if len(members) > 1:
+            targets = np.sort(perm[members])
+            r, c = linear_sum_assignment(-mac[np.ix_(members, targets)])
+            perm[members[r]] = targets[c]
     value = np.clip(score[np.arange(len(perm)), perm], 0.0, 1.0)
     return TrackResult(perm, value, value < AMBIGUOUS_MAC)

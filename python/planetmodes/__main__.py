@@ -1,0 +1,8 @@
+"""``python -m planetmodes``: the command line (see `planetmodes.cli`)."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
