@@ -30,7 +30,7 @@ test: build
 	$(PY) -m pytest -q
 
 demo: build
-	$(PY) examples/table2.py
+	$(VENV)/bin/planetmodes modes --example eritenel-parker-2009 --planets 4
 
 bench: build
 	$(CARGO) bench
