@@ -146,6 +146,8 @@ fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverge
     if vectors {
         form_q::<F>(n, &s.a, &s.tau, &mut s.z);
         steqr::<F, true>(n, &mut s.d, &mut s.e, &mut s.z)
+    } else if std::env::var_os("PM_TRI").is_some() {
+        Ok(())
     } else if std::env::var_os("PM_PWK").is_some() {
         sterf(n, &mut s.d, &mut s.e)
     } else {

@@ -152,7 +152,9 @@ def test_veering_of_two_tt_pairs(veering_sweep):
     hi = _with(_carrier_tilt, x[-1]).modes(method="full").shapes
     mac = mac_matrix(lo[:, 18:22], hi[:, 18:22], np.diag(pm.examples.eritenel_parker_2009(4).mass_matrix()))
     assert mac[0:2, 2:4].sum() / 2 > 0.9 and mac[2:4, 0:2].sum() / 2 > 0.9
-    events = [e for e in res.veering if e["modes"] == [20, 21]]
+    # one event per pair of degenerate groups: TT pair 19-20 against TT pair 21-22
+    events = [e for e in res.veering if e["groups"] == [[19, 20], [21, 22]]]
+    assert events and events[0]["modes"] == [19, 21] and events[0]["same_type"]
     assert len(events) == 1
     e = events[0]
     assert e["kind"] == "veering" and e["point"] == k
@@ -163,7 +165,7 @@ def test_veering_of_two_tt_pairs(veering_sweep):
 def test_veering_is_found_at_any_resolution(gear):
     for n in (21, 61):
         x = np.geomspace(1e6, 1e8, n)
-        events = [e for e in pm.sweep(gear, "carrier.bearings[0].tilt", x).veering if e["modes"] == [20, 21]]
+        events = [e for e in pm.sweep(gear, "carrier.bearings[0].tilt", x).veering if e["groups"] == [[19, 20], [21, 22]]]
         assert len(events) == 1 and events[0]["kind"] == "veering" and 2e7 < events[0]["value"] < 3e7
 
 

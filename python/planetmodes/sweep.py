@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .batch import solve_slots
-from .classify import TYPES
+from .classify import TYPES, degenerate_groups
 from .config import ConfigError
 from .paths import resolve_path
 from .tracking import track_modes
@@ -129,34 +129,63 @@ def _track(res, shape, gear, m_diag) -> np.ndarray:
 
 
 def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
-    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events.
+    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events
+    between every two tracked modes that are neighbours in frequency somewhere in the sweep.
 
     Two pure modes of different types (purity > `PURE`) are uncoupled (Section 3): a gap
-    minimum between them is a near approach, not a veering."""
+    minimum between them is a near approach, not a veering. MAC tracking follows the shapes,
+    so a veering sampled more coarsely than its width shows as a crossing of two modes of
+    the same type: events carry `same_type` so such a case can be told apart. Degenerate
+    groups of the first point (TT pairs, planet groups) count once: `modes` names the first
+    member of each, `groups` all members."""
     events = []
-    if f.shape[0] < 3:
+    pts = f.shape[0]
+    if pts < 3:
         return events
-    start = np.argsort(f[0], kind="stable")
-    for a, b in zip(start[:-1], start[1:]):
-        d = f[:, b] - f[:, a]
+    rank0 = np.argsort(np.argsort(f[0], kind="stable"), kind="stable")  # order at the first point
+    # degenerate groups of the first point move together: one event per pair of groups
+    group_of = np.empty(f.shape[1], dtype=int)
+    groups = degenerate_groups(np.sort(f[0]) ** 2)
+    for gi, g in enumerate(groups):
+        group_of[np.argsort(f[0], kind="stable")[g]] = gi
+    members = [sorted(int(c) + 1 for c in np.flatnonzero(group_of == gi)) for gi in range(len(groups))]
+    lead = np.array([min(np.flatnonzero(group_of == gi), key=lambda c: rank0[c]) for gi in range(len(groups))])
+    pairs = set()
+    for k in range(pts):
+        reps = lead[np.unique(group_of)]
+        by_f = reps[np.argsort(f[k, reps], kind="stable")]
+        for a, b in zip(by_f[:-1], by_f[1:]):
+            pairs.add((a, b) if rank0[a] < rank0[b] else (b, a))
+    tol = lambda a, b: DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b]))  # noqa: E731
+    for a, b in sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]])):
         if np.all(f[:, a] == 0):
             continue
+        d = f[:, b] - f[:, a]
         # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
         # its noise must not read as crossings
-        sign = np.where(np.abs(d) > DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b])), np.sign(d), 0.0)
+        sign = np.where(np.abs(d) > tol(a, b), np.sign(d), 0.0)
         if not sign.any():
             continue
+        same = (lambda k: bool(types[k, a] == types[k, b])) if types is not None else (lambda k: None)
         nz = np.flatnonzero(sign)
         flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
         for k in flips:
             events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k),
-                           "value": float(x[k]), "gap_hz": float(abs(d[k]))})
+                           "value": float(x[k]), "gap_hz": float(abs(d[k])), "same_type": same(k),
+                           "groups": [members[group_of[a]], members[group_of[b]]]})
         if flips.size or sign[0] == 0 or sign[-1] == 0:
             continue
-        k = int(np.argmin(d[1:-1])) + 1
+        g = d * sign[0]
+        k = int(np.argmin(g[1:-1])) + 1
         if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
             continue
-        if d[k] < VEER_RATIO * min(d[0], d[-1]) and d[k] <= d[k - 1] and d[k] <= d[k + 1]:
+        lo, hi = sorted((f[k, a], f[k, b]))
+        between = (f[k] > lo * (1 + DEGENERATE_RTOL)) & (f[k] < hi * (1 - DEGENERATE_RTOL))
+        if between.any():
+            continue  # not neighbours where they come closest
+        if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
             events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k,
-                           "value": float(x[k]), "gap_hz": float(d[k])})
+                           "value": float(x[k]), "gap_hz": float(g[k]), "same_type": same(k),
+                           "groups": [members[group_of[a]], members[group_of[b]]]})
+    events.sort(key=lambda e: (e["point"], e["modes"]))
     return events
