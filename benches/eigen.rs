@@ -1,35 +1,27 @@
-//! Criterion bench of the generalized eigen-solve at the sizes of typical
-//! planetary gear models (6 DOF per body: 3 + p bodies, p = 3..12).
+//! Criterion bench of the generalized eigen-solve (`eigen::solve_in_place` on the
+//! pre-scaled A = M^-1/2 K M^-1/2 of the example gear, and `solve_scaled` on a
+//! random SPD problem of the same size), eigenvalues only and with vectors, for
+//! p = 3, 4, 6, 8, 12 planets (n = 36, 42, 54, 66, 90). The group `faer_evd` runs
+//! faer's self-adjoint EVD (the solver eigen.rs used before crate::tridiag, still
+//! its fallback) on the same gear matrices, for the before/after ratio.
+
+mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use planetmodes::eigen::{solve_scaled, EigenWorkspace};
+use faer::diag::DiagMut;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{MatMut, MatRef, Par};
+use planetmodes::eigen::{solve_in_place, solve_scaled, EigenWorkspace};
 use std::hint::black_box;
-
-/// Random SPD K = B^T B + n I and masses in [0.5, 2.5), from a fixed LCG (no rand crate).
-fn random_problem(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
-    let mut state = seed;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let b: Vec<f64> = (0..n * n).map(|_| next() - 0.5).collect();
-    let mut k = vec![0.0; n * n];
-    for j in 0..n {
-        for i in 0..n {
-            let dot: f64 = (0..n).map(|l| b[l + i * n] * b[l + j * n]).sum();
-            k[i + j * n] = dot + if i == j { n as f64 } else { 0.0 };
-        }
-    }
-    let m = (0..n).map(|_| 0.5 + 2.0 * next()).collect();
-    (k, m)
-}
+use std::time::Duration;
 
 fn bench_eigen(c: &mut Criterion) {
-    let mut group = c.benchmark_group("solve_scaled");
-    for n in [36usize, 42, 54, 66, 90] {
-        let (k, m) = random_problem(n, n as u64);
+    let mut group = c.benchmark_group("eigen_gear");
+    for p in common::PLANETS {
+        let (l, x) = common::sample_gear(p);
+        let n = l.n_dof();
+        let (a, s) = common::scaled_matrix(&l, &x);
         for vectors in [false, true] {
             let mut ws = EigenWorkspace::new(n, vectors);
             let mut vals = vec![0.0; n];
@@ -37,12 +29,57 @@ fn bench_eigen(c: &mut Criterion) {
             let name = if vectors { "vectors" } else { "values" };
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                 bch.iter(|| {
-                    let v = if vectors {
-                        Some(vecs.as_mut_slice())
-                    } else {
-                        None
-                    };
-                    solve_scaled(black_box(&k), black_box(&m), &mut ws, &mut vals, v).unwrap();
+                    ws.scaled_mut().copy_from_slice(black_box(&a));
+                    solve_in_place(&s, &mut ws, &mut vals, vectors.then_some(vecs.as_mut_slice())).unwrap();
+                    black_box(vals[0])
+                })
+            });
+        }
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("faer_evd");
+    for p in common::PLANETS {
+        let (l, x) = common::sample_gear(p);
+        let n = l.n_dof();
+        let (a, _) = common::scaled_matrix(&l, &x);
+        for vectors in [false, true] {
+            let compute = if vectors { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No };
+            let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, compute, Par::Seq, Default::default()));
+            let mut vals = vec![0.0; n];
+            let mut vecs = vec![0.0; n * n];
+            let name = if vectors { "vectors" } else { "values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    let u = vectors.then(|| MatMut::from_column_major_slice_mut(&mut vecs, n, n));
+                    evd::self_adjoint_evd(
+                        MatRef::from_column_major_slice(black_box(&a), n, n),
+                        DiagMut::from_slice_mut(&mut vals),
+                        u,
+                        Par::Seq,
+                        MemStack::new(&mut buf),
+                        Default::default(),
+                    )
+                    .unwrap();
+                    black_box(vals[0])
+                })
+            });
+        }
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("solve_scaled_random");
+    for p in common::PLANETS {
+        let n = 6 * (p + 3);
+        let (k, m) = common::random_problem(n, n as u64);
+        for vectors in [false, true] {
+            let mut ws = EigenWorkspace::new(n, vectors);
+            let mut vals = vec![0.0; n];
+            let mut vecs = vec![0.0; n * n];
+            let name = if vectors { "vectors" } else { "values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    solve_scaled(black_box(&k), black_box(&m), &mut ws, &mut vals, vectors.then_some(vecs.as_mut_slice())).unwrap();
                     black_box(vals[0])
                 })
             });
@@ -51,5 +88,9 @@ fn bench_eigen(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_eigen);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2)).sample_size(50);
+    targets = bench_eigen
+}
 criterion_main!(benches);

@@ -49,16 +49,19 @@ impl BlockMatrix {
         if k == 0.0 {
             return;
         }
-        let outer = |a: &Vector6<f64>, b: &Vector6<f64>| (a * b.transpose()) * k;
-        let diag = |m: &mut Self, body: usize, a: &Vector6<f64>| {
-            let o = outer(a, a);
-            if body < 3 { m.central[body] += o } else { m.planet[body - 3] += o }
+        // element rows are sparse (a rotation row has at most 3 non-zeros): update only
+        // the non-zero rows/columns, each entry with the same (a_i b_j) k as a dense outer product
+        let (ia, na) = nonzeros(&e.row_a);
+        let diag = |m: &mut Self, body: usize, a: &Vector6<f64>, idx: &[usize]| {
+            let blk = if body < 3 { &mut m.central[body] } else { &mut m.planet[body - 3] };
+            outer_into(blk, a, idx, a, idx, k);
         };
-        diag(self, e.body_a, &e.row_a);
+        diag(self, e.body_a, &e.row_a, &ia[..na]);
         if let Some(b) = e.body_b {
-            diag(self, b, &e.row_b);
+            let (ib, nb) = nonzeros(&e.row_b);
+            diag(self, b, &e.row_b, &ib[..nb]);
             // elements with two bodies always join a central member (a) and a planet (b)
-            self.coupling[b - 3][e.body_a] += outer(&e.row_a, &e.row_b);
+            outer_into(&mut self.coupling[b - 3][e.body_a], &e.row_a, &ia[..na], &e.row_b, &ib[..nb], k);
         }
     }
 
@@ -106,6 +109,34 @@ impl BlockMatrix {
                     }
                 }
             }
+        }
+    }
+}
+
+/// Indices of the non-zero entries of a 6-vector (first `count` of the array).
+#[inline(always)]
+fn nonzeros(a: &Vector6<f64>) -> ([usize; 6], usize) {
+    let mut idx = [0usize; 6];
+    let mut count = 0;
+    for (i, &v) in a.iter().enumerate() {
+        if v != 0.0 {
+            idx[count] = i;
+            count += 1;
+        }
+    }
+    (idx, count)
+}
+
+/// m[(i, j)] += (a_i b_j) k over the non-zero rows `ia` of a and columns `ib` of b.
+#[inline(always)]
+fn outer_into(m: &mut Matrix6<f64>, a: &Vector6<f64>, ia: &[usize], b: &Vector6<f64>, ib: &[usize], k: f64) {
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let m = m.as_mut_slice();
+    for &j in ib {
+        let bj = b[j];
+        let col = &mut m[6 * j..6 * j + 6];
+        for &i in ia {
+            col[i] += (a[i] * bj) * k;
         }
     }
 }

@@ -87,6 +87,9 @@ struct Worker {
     vecs: Vec<f64>,
     scratch: Vec<f64>,
     tracker: Option<Tracker>,
+    /// purity basis of the last sample and the planet angles and masses it was built
+    /// from: rebuilt only when those change (most studies perturb stiffnesses only)
+    basis: Option<(Vec<f64>, Vec<f64>, PurityBasis)>,
 }
 
 struct Chunk {
@@ -123,6 +126,7 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
                     vecs: vec![0.0; if vectors { n * n } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
+                    basis: None,
                 },
                 |w, t| {
                     let start = t * TASK;
@@ -141,6 +145,14 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
         None => run(),
     };
     let mut out = BatchOutput::default();
+    let total = |f: fn(&BatchOutput) -> usize| chunks.iter().map(|c| f(&c.out)).sum::<usize>();
+    out.eigenvalues.reserve_exact(total(|o| o.eigenvalues.len()));
+    out.shapes.reserve_exact(total(|o| o.shapes.len()));
+    out.types.reserve_exact(total(|o| o.types.len()));
+    out.purity.reserve_exact(total(|o| o.purity.len()));
+    out.order.reserve_exact(total(|o| o.order.len()));
+    out.mac.reserve_exact(total(|o| o.mac.len()));
+    out.status.reserve_exact(samples);
     for c in chunks {
         debug_assert_eq!(c.start, out.status.len());
         out.eigenvalues.extend(c.out.eigenvalues);
@@ -209,13 +221,15 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
             out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(&w.vecs);
         }
         if opts.purity {
-            let alpha: Vec<f64> = (0..l.planets).map(|i| w.x[l.planet_angle(i)]).collect();
-            let basis = PurityBasis::new(&alpha, &w.m);
-            for j in 0..n {
-                let (t, p) = basis.best(&w.vecs[j * n..(j + 1) * n], &w.m, &mut w.scratch);
-                out.types[r * n + j] = t;
-                out.purity[r * n + j] = p;
+            let alpha = &w.x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
+            let masses = &w.m[18..];
+            let fresh = matches!(&w.basis, Some((a, m, _)) if a[..] == alpha[..] && m[..] == masses[..]);
+            if !fresh {
+                w.basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, &w.m)));
             }
+            let basis = &w.basis.as_ref().expect("built above").2;
+            let (types, purity) = (&mut out.types[r * n..(r + 1) * n], &mut out.purity[r * n..(r + 1) * n]);
+            basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], &w.vecs, &w.m, types, purity, &mut w.scratch);
         }
         if let (Some(nom), Some(tr)) = (opts.track, w.tracker.as_mut()) {
             tr.track(nom, &w.vecs, &w.m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);

@@ -11,8 +11,9 @@
 //! so `Q^T M Q = I`.
 //!
 //! All matrices are flat column-major `n*n` slices. One [`EigenWorkspace`] per
-//! thread: it owns every buffer the solve needs (faer's scratch included), so
-//! repeated solves of the same size do not allocate. faer runs sequentially
+//! thread: it owns every buffer the solve needs, so repeated solves of the same
+//! size do not allocate (faer's scratch, for n <= FAST_MAX_N only needed by the
+//! fallback, is allocated on the first fallback). faer runs sequentially
 //! (`Par::Seq`); parallelism is across samples in the batch engine.
 //!
 //! Conventions of the output:
@@ -55,8 +56,9 @@ pub struct EigenWorkspace {
     a: Vec<f64>,
     /// M^-1/2 of the last `solve_scaled`, n.
     m_inv_sqrt: Vec<f64>,
-    /// faer's scratch, sized once by `self_adjoint_evd_scratch`.
-    buf: MemBuffer,
+    /// faer's scratch, sized by `self_adjoint_evd_scratch`: built at once above
+    /// FAST_MAX_N, on the first fallback below (so small workspaces are cheap to make).
+    buf: Option<MemBuffer>,
     /// the small-n solver (None above FAST_MAX_N)
     fast: Option<SymEigen>,
 }
@@ -65,19 +67,14 @@ impl EigenWorkspace {
     /// Workspace for `n x n` problems; `vectors = false` sizes it for eigenvalues only
     /// (smaller scratch, and then `vecs` must be `None`).
     pub fn new(n: usize, vectors: bool) -> Self {
-        let compute = if vectors {
-            ComputeEigenvectors::Yes
-        } else {
-            ComputeEigenvectors::No
-        };
-        let req = evd::self_adjoint_evd_scratch::<f64>(n, compute, Par::Seq, Default::default());
+        let fast = (n <= FAST_MAX_N).then(|| SymEigen::new(n, vectors));
         EigenWorkspace {
             n,
             vectors,
             a: vec![0.0; n * n],
             m_inv_sqrt: vec![0.0; n],
-            buf: MemBuffer::new(req),
-            fast: (n <= FAST_MAX_N).then(|| SymEigen::new(n, vectors)),
+            buf: fast.is_none().then(|| faer_scratch(n, vectors)),
+            fast,
         }
     }
 
@@ -95,6 +92,15 @@ impl EigenWorkspace {
     pub fn scaled_mut(&mut self) -> &mut [f64] {
         &mut self.a
     }
+}
+
+fn faer_scratch(n: usize, vectors: bool) -> MemBuffer {
+    let compute = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
+    MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, compute, Par::Seq, Default::default()))
 }
 
 fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
@@ -240,7 +246,8 @@ fn solve_core(
         let u = vecs
             .as_deref_mut()
             .map(|v| MatMut::from_column_major_slice_mut(v, n, n));
-        let stack = MemStack::new(&mut ws.buf);
+        let buf = ws.buf.get_or_insert_with(|| faer_scratch(n, ws.vectors));
+        let stack = MemStack::new(buf);
         evd::self_adjoint_evd(
             a,
             DiagMut::from_slice_mut(vals),
@@ -396,8 +403,9 @@ mod tests {
 
     #[test]
     fn random_spd_orthonormal_and_residual() {
-        for (n, seed) in [(3, 1), (17, 2), (54, 3), (140, 4)] {
-            // n = 140 > faer's recursion threshold: exercises divide and conquer.
+        for (n, seed) in [(3, 1), (17, 2), (54, 3), (140, 4), (200, 5)] {
+            // n <= FAST_MAX_N: crate::tridiag; n = 200: faer (above its recursion
+            // threshold: divide and conquer).
             let (k, m) = random_problem(n, seed);
             let (vals, q) = solve(&k, &m).unwrap();
             assert!(vals.windows(2).all(|w| w[0] <= w[1]));
@@ -508,6 +516,25 @@ mod tests {
                     assert_eq!(first[idx].1, vecs);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn out_of_range_entries_fall_back_to_faer() {
+        // K scaled by 1e160 is beyond tridiag's unscaled safe range: faer solves it
+        let n = 12;
+        let (k, m) = random_problem(n, 21);
+        let (vals, q) = solve(&k, &m).unwrap();
+        let big: Vec<f64> = k.iter().map(|v| v * 1e160).collect();
+        let (vb, qb) = solve(&big, &m).unwrap();
+        for (a, b) in vals.iter().zip(&vb) {
+            assert!((a - b / 1e160).abs() <= 1e-12 * vals[n - 1], "{a} vs {}", b / 1e160);
+        }
+        let (orth, _) = errors(&big, &m, &vb, &qb);
+        assert!(orth < 1e-12);
+        // same modes up to the sign rule (eigenvalues are distinct here)
+        for (a, b) in q.iter().zip(&qb) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
         }
     }
 

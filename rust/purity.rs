@@ -70,10 +70,10 @@ impl PurityBasis {
         e
     }
 
-    /// (best type, its purity) of one mode shape `q` (n) with masses `m` (n).
-    /// Ties go to the first of RA, TT, P, as numpy's argmax does.
-    /// `scratch` is reused between calls (no allocation once grown).
-    pub fn best(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (u8, f64) {
+    /// Kinetic-energy fractions of mode `q` in the RA subspace, the TT subspace and the
+    /// (linear) complement of both, with the weighted complement residual left in
+    /// `scratch[2p..8p]` (DOF-major 6 x p) for the rank-one P part.
+    fn fractions(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (f64, [f64; 3]) {
         let p = self.p;
         let total: f64 = q.iter().zip(m).map(|(a, b)| a * a * b).sum();
         let total = if total > 0.0 { total } else { 1.0 };
@@ -81,7 +81,7 @@ impl PurityBasis {
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
         scratch.resize(8 * p, 0.0);
         let (col, rest) = scratch.split_at_mut(p);
-        let (proj, resid) = rest.split_at_mut(p); // resid: weighted residual, DOF-major (6 x p)
+        let (proj, resid) = rest.split_at_mut(p);
         let mut e_rest = 0.0;
         for d in 0..6 {
             for i in 0..p {
@@ -96,13 +96,22 @@ impl PurityBasis {
                 e_rest += r * r;
             }
         }
-        let (ra, tt) = (e_ra / total, e_tt / total);
+        (total, [e_ra / total, e_tt / total, e_rest / total])
+    }
+
+    /// (best type, its purity) of one mode shape `q` (n) with masses `m` (n).
+    /// Ties go to the first of RA, TT, P, as numpy's argmax does.
+    /// `scratch` is reused between calls (no allocation once grown).
+    pub fn best(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (u8, f64) {
+        let p = self.p;
+        let (total, [ra, tt, rest]) = self.fractions(q, m, scratch);
         let (ty, pur) = if tt > ra { (TT, tt) } else { (RA, ra) };
-        // P purity (largest squared singular value of the residual) <= e_rest: only
+        // P purity (largest squared singular value of the residual) <= rest: only
         // worth the 6x6 eigen-solve when it can win
-        if e_rest / total <= pur {
+        if rest <= pur {
             return (ty, pur.clamp(0.0, 1.0));
         }
+        let resid = &scratch[2 * p..8 * p];
         let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
         let sigma1 = SymmetricEigen::new(g).eigenvalues.max() / total;
         if sigma1 > pur {
@@ -111,4 +120,65 @@ impl PurityBasis {
             (ty, pur.clamp(0.0, 1.0))
         }
     }
+
+    /// Best type and purity of every mode of one gear (`vals` ascending, `vecs` n*n
+    /// column-major), written to `types` and `purity`.
+    ///
+    /// A degenerate group (the rule of `classify.degenerate_groups`) that holds modes of
+    /// several types (an accidental degeneracy, e.g. of a spur gear) has no meaningful
+    /// per-vector purity in an arbitrary basis; when its summed type fractions split it
+    /// cleanly (each within `SPLIT_TOL` of a whole number of modes) its members are
+    /// labelled RA, TT, P in that order with the group's mean fraction per type, as
+    /// `classify.canonical_shapes` orders the split basis.
+    pub fn classify_modes(&self, vals: &[f64], vecs: &[f64], m: &[f64], types: &mut [u8], purity: &mut [f64], scratch: &mut Vec<f64>) {
+        let n = vals.len();
+        for j in 0..n {
+            let (t, pu) = self.best(&vecs[j * n..(j + 1) * n], m, scratch);
+            types[j] = t;
+            purity[j] = pu;
+        }
+        let atol = 1e-12 * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut start = 0;
+        while start < n {
+            let mut end = start + 1;
+            while end < n && (vals[end] - vals[end - 1]).abs() <= GROUP_RTOL * vals[end].abs() + atol {
+                end += 1;
+            }
+            if end - start > 1 {
+                self.split_group(start, end, vecs, m, types, purity, scratch);
+            }
+            start = end;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn split_group(&self, start: usize, end: usize, vecs: &[f64], m: &[f64], types: &mut [u8], purity: &mut [f64], scratch: &mut Vec<f64>) {
+        let n = m.len();
+        let mut sum = [0.0; 3];
+        for j in start..end {
+            let (_, f) = self.fractions(&vecs[j * n..(j + 1) * n], m, scratch);
+            for t in 0..3 {
+                sum[t] += f[t];
+            }
+        }
+        let counts = sum.map(|s| s.round());
+        let clean = sum.iter().zip(&counts).all(|(s, c)| (s - c).abs() <= SPLIT_TOL * (end - start) as f64);
+        let kinds = counts.iter().filter(|&&c| c > 0.0).count();
+        if !clean || kinds < 2 || counts.iter().sum::<f64>() as usize != end - start {
+            return;
+        }
+        let mut j = start;
+        for (t, code) in [RA, TT, PLANET].into_iter().enumerate() {
+            for _ in 0..counts[t] as usize {
+                types[j] = code;
+                purity[j] = (sum[t] / counts[t]).clamp(0.0, 1.0);
+                j += 1;
+            }
+        }
+    }
 }
+
+/// Relative eigenvalue tolerance of a degenerate group (`classify.DEFAULT_RTOL`).
+pub const GROUP_RTOL: f64 = 1e-8;
+/// How close to whole numbers a group's summed type fractions must be to split it.
+pub const SPLIT_TOL: f64 = 1e-6;

@@ -5,11 +5,14 @@
 //!   algorithm), with the rank-2 update of step k fused with the symmetric
 //!   matrix-vector product of step k+1, so every step is one pass over the
 //!   trailing triangle (column-major, contiguous);
-//! * eigenvalues only: the root-free Pal-Walker-Kahan QL/QR iteration of
-//!   LAPACK `dsterf`;
-//! * with vectors: Q formed from the reflectors (`dorg2l`-style backward
-//!   accumulation), then implicit QL/QR with Wilkinson shifts as in LAPACK
-//!   `dsteqr`, each rotation applied at once to two contiguous columns of Q.
+//! * implicit QL/QR with Wilkinson shifts as in LAPACK `dsteqr`, except that each
+//!   shift drives two sweeps whose bulges are chased one row apart (the rotation
+//!   chain is latency-bound: sqrt, division; two independent chains overlap); with vectors,
+//!   Q is formed from the reflectors (`dorg2r`-style backward accumulation) and
+//!   each rotation is applied at once to two contiguous columns of Q.
+//!   Eigenvalues only runs the very same iteration without the rotations, so
+//!   both paths give bit-identical eigenvalues (the root-free `dsterf` variant
+//!   was measured no faster here, and its eigenvalues differ in the last digits).
 //!
 //! QL or QR is chosen per unreduced block by the size of its end entries (as
 //! LAPACK does), which matters for the strongly graded matrices of stiff gears.
@@ -20,15 +23,13 @@
 //! [`SymEigen::solve`] reports `Err(NotConverged)` after 30 n iterations (never
 //! seen in practice); the caller then falls back to faer.
 
-/// `dsterf`/`dsteqr` gave up (more than 30 n QL/QR iterations).
+/// `dsteqr` gave up (more than 30 n QL/QR iterations).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NotConverged;
 
 const EPS: f64 = f64::EPSILON * 0.5; // LAPACK dlamch('E')
 const SAFMIN: f64 = f64::MIN_POSITIVE; // dlamch('S')
 const MAXIT: usize = 30;
-pub static ITERS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static STEPS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// Largest |entry| for which the unscaled algorithms are safe (no overflow of
 /// squares, no underflow of the rotations); the caller checks the range.
@@ -38,7 +39,10 @@ pub const SAFE_MIN: f64 = 1e-150;
 /// Buffers for one size n (allocation-free once built).
 pub struct SymEigen {
     n: usize,
-    /// working copy of the lower triangle; reflectors end up below the subdiagonal
+    /// leading dimension of `a` and length of the vectors: n + 7 rounded up to 8, the
+    /// rows n..ld zero, so the fused kernel runs on whole chunks of 8 with no tail
+    ld: usize,
+    /// working copy of the lower triangle (ld x n); reflectors end up below the subdiagonal
     a: Vec<f64>,
     d: Vec<f64>,
     e: Vec<f64>,
@@ -55,16 +59,18 @@ pub struct SymEigen {
 
 impl SymEigen {
     pub fn new(n: usize, vectors: bool) -> Self {
+        let ld = (n + 7).div_ceil(8) * 8;
         SymEigen {
             n,
-            a: vec![0.0; n * n],
+            ld,
+            a: vec![0.0; ld * n],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![0.0; n],
-            vv: vec![0.0; n],
-            ww: vec![0.0; n],
-            vn: vec![0.0; n],
-            y: vec![0.0; n],
+            vv: vec![0.0; ld],
+            ww: vec![0.0; ld],
+            vn: vec![0.0; ld],
+            y: vec![0.0; ld],
             z: vec![0.0; if vectors { n * n } else { 0 }],
             perm: vec![0; n],
         }
@@ -89,8 +95,9 @@ impl SymEigen {
         if n == 0 {
             return Ok(());
         }
+        let ld = self.ld;
         for j in 0..n {
-            self.a[j * n + j..(j + 1) * n].copy_from_slice(&a[j * n + j..(j + 1) * n]);
+            self.a[j * ld + j..j * ld + n].copy_from_slice(&a[j * n + j..(j + 1) * n]);
         }
         dispatch(self, vecs.is_some())?;
         // ascending order (stable), then gather
@@ -142,14 +149,10 @@ unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> 
 #[inline(always)]
 fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
     let n = s.n;
-    tridiagonalize::<F>(n, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
+    tridiagonalize::<F>(n, s.ld, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
     if vectors {
-        form_q::<F>(n, &s.a, &s.tau, &mut s.z);
+        form_q::<F>(n, s.ld, &s.a, &s.tau, &mut s.z);
         steqr::<F, true>(n, &mut s.d, &mut s.e, &mut s.z)
-    } else if std::env::var_os("PM_TRI").is_some() {
-        Ok(())
-    } else if std::env::var_os("PM_PWK").is_some() {
-        sterf(n, &mut s.d, &mut s.e)
     } else {
         steqr::<F, false>(n, &mut s.d, &mut s.e, &mut [])
     }
@@ -193,44 +196,74 @@ fn dot<const F: bool>(x: &[f64], y: &[f64]) -> f64 {
 
 /// One column of the fused pass: col -= v wj + w vj (rank-2 update), then
 /// y += col vpj and returns col . vp (the symmetric product with the next v).
+/// The length is a multiple of 8 (zero padding rows beyond n).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn update_symv<const F: bool>(col: &mut [f64], v: &[f64], w: &[f64], vp: &[f64], y: &mut [f64], vj: f64, wj: f64, vpj: f64) -> f64 {
     let len = col.len();
+    debug_assert_eq!(len % 8, 0);
     let (v, w, vp, y) = (&v[..len], &w[..len], &vp[..len], &mut y[..len]);
     let (nwj, nvj) = (-wj, -vj);
-    let body = len - len % 8;
     let mut acc = [0.0f64; 8];
+    for ((((c, yy), a), b), p) in col
+        .chunks_exact_mut(8)
+        .zip(y.chunks_exact_mut(8))
+        .zip(v.chunks_exact(8))
+        .zip(w.chunks_exact(8))
+        .zip(vp.chunks_exact(8))
     {
-        let (cb, yb) = (&mut col[..body], &mut y[..body]);
-        for ((((c, yy), a), b), p) in cb
-            .chunks_exact_mut(8)
-            .zip(yb.chunks_exact_mut(8))
-            .zip(v[..body].chunks_exact(8))
-            .zip(w[..body].chunks_exact(8))
-            .zip(vp[..body].chunks_exact(8))
-        {
-            let c: &mut [f64; 8] = c.try_into().unwrap();
-            let yy: &mut [f64; 8] = yy.try_into().unwrap();
-            let a: &[f64; 8] = a.try_into().unwrap();
-            let b: &[f64; 8] = b.try_into().unwrap();
-            let p: &[f64; 8] = p.try_into().unwrap();
-            for l in 0..8 {
-                let x = fma::<F>(b[l], nvj, fma::<F>(a[l], nwj, c[l]));
-                c[l] = x;
-                yy[l] = fma::<F>(x, vpj, yy[l]);
-                acc[l] = fma::<F>(x, p[l], acc[l]);
-            }
+        let c: &mut [f64; 8] = c.try_into().unwrap();
+        let yy: &mut [f64; 8] = yy.try_into().unwrap();
+        let a: &[f64; 8] = a.try_into().unwrap();
+        let b: &[f64; 8] = b.try_into().unwrap();
+        let p: &[f64; 8] = p.try_into().unwrap();
+        for l in 0..8 {
+            let x = fma::<F>(b[l], nvj, fma::<F>(a[l], nwj, c[l]));
+            c[l] = x;
+            yy[l] = fma::<F>(x, vpj, yy[l]);
+            acc[l] = fma::<F>(x, p[l], acc[l]);
         }
     }
-    let mut tail = 0.0;
-    for i in body..len {
-        let x = fma::<F>(w[i], nvj, fma::<F>(v[i], nwj, col[i]));
-        col[i] = x;
-        y[i] = fma::<F>(x, vpj, y[i]);
-        tail = fma::<F>(x, vp[i], tail);
+    hsum(acc)
+}
+
+/// [`update_symv`] for two neighbouring columns a, b over the same rows (a multiple of 8):
+/// `ja`, `jb` = (v_j, w_j, v'_j) of each column; returns (col_a . v', col_b . v').
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn update_symv2<const F: bool>(ca: &mut [f64], cb: &mut [f64], v: &[f64], w: &[f64], vp: &[f64], y: &mut [f64], ja: [f64; 3], jb: [f64; 3]) -> (f64, f64) {
+    let len = ca.len();
+    debug_assert_eq!(len % 8, 0);
+    let (cb, v, w, vp, y) = (&mut cb[..len], &v[..len], &w[..len], &vp[..len], &mut y[..len]);
+    let (nva, nwa, pa) = (-ja[0], -ja[1], ja[2]);
+    let (nvb, nwb, pb) = (-jb[0], -jb[1], jb[2]);
+    let mut acc_a = [0.0f64; 8];
+    let mut acc_b = [0.0f64; 8];
+    for (((((c1, c2), yy), a), b), p) in ca
+        .chunks_exact_mut(8)
+        .zip(cb.chunks_exact_mut(8))
+        .zip(y.chunks_exact_mut(8))
+        .zip(v.chunks_exact(8))
+        .zip(w.chunks_exact(8))
+        .zip(vp.chunks_exact(8))
+    {
+        let c1: &mut [f64; 8] = c1.try_into().unwrap();
+        let c2: &mut [f64; 8] = c2.try_into().unwrap();
+        let yy: &mut [f64; 8] = yy.try_into().unwrap();
+        let a: &[f64; 8] = a.try_into().unwrap();
+        let b: &[f64; 8] = b.try_into().unwrap();
+        let p: &[f64; 8] = p.try_into().unwrap();
+        for l in 0..8 {
+            let x1 = fma::<F>(b[l], nva, fma::<F>(a[l], nwa, c1[l]));
+            let x2 = fma::<F>(b[l], nvb, fma::<F>(a[l], nwb, c2[l]));
+            c1[l] = x1;
+            c2[l] = x2;
+            yy[l] = fma::<F>(x2, pb, fma::<F>(x1, pa, yy[l]));
+            acc_a[l] = fma::<F>(x1, p[l], acc_a[l]);
+            acc_b[l] = fma::<F>(x2, p[l], acc_b[l]);
+        }
     }
-    hsum(acc) + tail
+    (hsum(acc_a), hsum(acc_b))
 }
 
 /// y += h x (same length).
@@ -261,19 +294,21 @@ fn reflector<const F: bool>(x: &mut [f64]) -> f64 {
     tau
 }
 
-/// A = Q T Q^T (lower triangle of `a`, column-major): diagonal d, subdiagonal e[..n-1],
-/// reflector k in a[k+2.., k] with tau[k] (v[k+1] = 1).
+/// A = Q T Q^T (lower triangle of `a`, column-major with leading dimension ld):
+/// diagonal d, subdiagonal e[..n-1], reflector k in a[k+2.., k] with tau[k] (v[k+1] = 1).
+/// Rows n..ld of `a` and entries n..ld of the vectors are zero and stay zero.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn tridiagonalize<const F: bool>(n: usize, a: &mut [f64], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vv: &mut [f64], ww: &mut [f64], vn: &mut [f64], y: &mut [f64]) {
+fn tridiagonalize<const F: bool>(n: usize, ld: usize, a: &mut [f64], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vv: &mut [f64], ww: &mut [f64], vn: &mut [f64], y: &mut [f64]) {
     vv.fill(0.0);
     ww.fill(0.0);
+    vn.fill(0.0);
     e.fill(0.0);
     tau.fill(0.0);
     for s in 0..n {
         // column s: pending update of step s-1 (zero for s = 0) on rows s..n
         {
-            let col = &mut a[s * n + s..(s + 1) * n];
+            let col = &mut a[s * ld + s..s * ld + n];
             let (vs, ws) = (vv[s], ww[s]);
             let (v, w) = (&vv[s..n], &ww[s..n]);
             for i in 0..col.len() {
@@ -284,19 +319,43 @@ fn tridiagonalize<const F: bool>(n: usize, a: &mut [f64], d: &mut [f64], e: &mut
         if s + 1 == n {
             break;
         }
-        let t = reflector::<F>(&mut a[s * n + s + 1..(s + 1) * n]);
+        let t = reflector::<F>(&mut a[s * ld + s + 1..s * ld + n]);
         tau[s] = t;
-        e[s] = a[s * n + s + 1];
+        e[s] = a[s * ld + s + 1];
         vn[s + 1] = 1.0;
-        vn[s + 2..n].copy_from_slice(&a[s * n + s + 2..(s + 1) * n]);
-        y[s + 1..n].fill(0.0);
+        vn[s + 2..n].copy_from_slice(&a[s * ld + s + 2..s * ld + n]);
+        y[s + 1..ld].fill(0.0);
         // one pass over the trailing triangle: update of step s-1, product with v of step s
-        for j in s + 1..n {
-            let col = &mut a[j * n + j..(j + 1) * n];
+        // columns in pairs (the shared loads of v, w, v', y are reused), the odd one alone
+        let mut j = s + 1;
+        while j + 1 < n {
+            let len = (n - j - 2).div_ceil(8) * 8;
+            let (left, right) = a.split_at_mut((j + 1) * ld);
+            let ca = &mut left[j * ld + j..j * ld + j + 2 + len];
+            let cb = &mut right[j + 1..j + 2 + len];
+            let (va, wa, pa) = (vv[j], ww[j], vn[j]);
+            let (vb, wb, pb) = (vv[j + 1], ww[j + 1], vn[j + 1]);
+            let x0 = fma::<F>(wa, -va, fma::<F>(va, -wa, ca[0]));
+            let x1 = fma::<F>(ww[j + 1], -va, fma::<F>(vb, -wa, ca[1]));
+            let x2 = fma::<F>(wb, -vb, fma::<F>(vb, -wb, cb[0]));
+            ca[0] = x0;
+            ca[1] = x1;
+            cb[0] = x2;
+            let rows = j + 2..j + 2 + len;
+            let (ra, rb) = update_symv2::<F>(&mut ca[2..], &mut cb[1..], &vv[rows.clone()], &ww[rows.clone()], &vn[rows.clone()], &mut y[rows], [va, wa, pa], [vb, wb, pb]);
+            y[j] = fma::<F>(x1, pb, fma::<F>(x0, pa, y[j])) + ra;
+            y[j + 1] = fma::<F>(x1, pa, y[j + 1]);
+            y[j + 1] = fma::<F>(x2, pb, y[j + 1]) + rb;
+            j += 2;
+        }
+        if j < n {
+            let len = (n - j - 1).div_ceil(8) * 8;
+            let col = &mut a[j * ld + j..j * ld + j + 1 + len];
             let (vj, wj, vpj) = (vv[j], ww[j], vn[j]);
             let x = fma::<F>(wj, -vj, fma::<F>(vj, -wj, col[0]));
             col[0] = x;
-            let r = update_symv::<F>(&mut col[1..], &vv[j + 1..n], &ww[j + 1..n], &vn[j + 1..n], &mut y[j + 1..n], vj, wj, vpj);
+            let r = (j + 1..j + 1 + len, vpj);
+            let r = update_symv::<F>(&mut col[1..], &vv[r.0.clone()], &ww[r.0.clone()], &vn[r.0.clone()], &mut y[r.0], vj, wj, r.1);
             y[j] = fma::<F>(x, vpj, y[j]) + r;
         }
         // w = tau y - (tau^2 / 2) (y . v) v
@@ -317,7 +376,7 @@ fn tridiagonalize<const F: bool>(n: usize, a: &mut [f64], d: &mut [f64], e: &mut
 
 /// Q = H_0 H_1 ... H_{n-3} into z (n*n column-major).
 #[inline(always)]
-fn form_q<const F: bool>(n: usize, a: &[f64], tau: &[f64], z: &mut [f64]) {
+fn form_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64], z: &mut [f64]) {
     z.fill(0.0);
     for i in 0..n {
         z[i * n + i] = 1.0;
@@ -331,7 +390,7 @@ fn form_q<const F: bool>(n: usize, a: &[f64], tau: &[f64], z: &mut [f64]) {
             continue;
         }
         // v = [1, a[s+2.., s]] on rows s+1..n; columns s+2..n of the block
-        let v = &a[s * n + s + 2..(s + 1) * n];
+        let v = &a[s * ld + s + 2..s * ld + n];
         for j in s + 2..n {
             let col = &mut z[j * n + s + 1..(j + 1) * n];
             let (head, rest) = col.split_first_mut().unwrap();
@@ -348,13 +407,7 @@ fn form_q<const F: bool>(n: usize, a: &[f64], tau: &[f64], z: &mut [f64]) {
     }
 }
 
-/// Eigenvalues of [[a, b], [b, c]], |rt1| >= |rt2| (LAPACK dlae2).
-fn lae2(a: f64, b: f64, c: f64) -> (f64, f64) {
-    let (rt1, rt2, _) = lae2_rt(a, b, c);
-    (rt1, rt2)
-}
-
-/// dlae2 and its square-root term rt.
+/// Eigenvalues of [[a, b], [b, c]], |rt1| >= |rt2| (LAPACK dlae2), and its square-root term rt.
 fn lae2_rt(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let sm = a + c;
     let df = a - c;
@@ -419,10 +472,11 @@ fn lartg(f: f64, g: f64) -> (f64, f64, f64) {
     } else if f == 0.0 {
         (0.0, 1.0f64.copysign(g), g.abs())
     } else {
-        let d = (f * f + g * g).sqrt();
-        let r = d.copysign(f);
-        let inv = 1.0 / r;
-        (f.abs() / d, g * inv, r)
+        // sqrt and reciprocal in parallel (not in series): 1/d = d / d^2
+        let dd = f * f + g * g;
+        let d = dd.sqrt();
+        let inv = d * (1.0 / dd);
+        (f.abs() * inv, g * inv.copysign(f), d.copysign(f))
     }
 }
 
@@ -434,182 +488,6 @@ fn pythag1(x: f64) -> f64 {
         ax
     } else {
         (ax * ax + 1.0).sqrt()
-    }
-}
-
-/// Eigenvalues of the tridiagonal (d, e) in place (any order), LAPACK dsterf.
-fn sterf(n: usize, d: &mut [f64], e: &mut [f64]) -> Result<(), NotConverged> {
-    if n <= 1 {
-        return Ok(());
-    }
-    let eps2 = EPS * EPS;
-    let nmaxit = n * MAXIT;
-    let mut jtot = 0;
-    let mut l1 = 0;
-    loop {
-        if l1 >= n {
-            ITERS.fetch_add(jtot, std::sync::atomic::Ordering::Relaxed);
-            return Ok(());
-        }
-        if l1 > 0 {
-            e[l1 - 1] = 0.0;
-        }
-        let mut m = n - 1;
-        for mm in l1..n - 1 {
-            if e[mm].abs() <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
-                e[mm] = 0.0;
-                m = mm;
-                break;
-            }
-        }
-        let (mut l, lsv) = (l1, l1);
-        let (mut lend, lendsv) = (m, m);
-        l1 = m + 1;
-        if lend == l {
-            continue;
-        }
-        if d[l..=lend].iter().chain(&e[l..lend]).all(|&x| x == 0.0) {
-            continue;
-        }
-        for x in &mut e[l..lend] {
-            *x *= *x;
-        }
-        if d[lend].abs() < d[l].abs() {
-            lend = lsv;
-            l = lendsv;
-        }
-        if lend >= l {
-            // QL
-            'ql: loop {
-                let mut m = lend;
-                if l != lend {
-                    for mm in l..lend {
-                        if e[mm].abs() <= eps2 * (d[mm] * d[mm + 1]).abs() {
-                            m = mm;
-                            break;
-                        }
-                    }
-                }
-                if m < lend {
-                    e[m] = 0.0;
-                }
-                let mut p = d[l];
-                if m == l {
-                    d[l] = p;
-                    l += 1;
-                    if l <= lend {
-                        continue 'ql;
-                    }
-                    break 'ql;
-                }
-                if m == l + 1 {
-                    let rte = e[l].sqrt();
-                    let (rt1, rt2) = lae2(d[l], rte, d[l + 1]);
-                    d[l] = rt1;
-                    d[l + 1] = rt2;
-                    e[l] = 0.0;
-                    l += 2;
-                    if l <= lend {
-                        continue 'ql;
-                    }
-                    break 'ql;
-                }
-                if jtot == nmaxit {
-                    break 'ql;
-                }
-                jtot += 1;
-                let rte = e[l].sqrt();
-                let mut sigma = (d[l + 1] - p) / (2.0 * rte);
-                let r = pythag1(sigma);
-                sigma = p - rte / (sigma + r.copysign(sigma));
-                let (mut c, mut s) = (1.0, 0.0);
-                let mut gamma = d[m] - sigma;
-                p = gamma * gamma;
-                for i in (l..m).rev() {
-                    let bb = e[i];
-                    let r = p + bb;
-                    if i != m - 1 {
-                        e[i + 1] = s * r;
-                    }
-                    let oldc = c;
-                    c = p / r;
-                    s = bb / r;
-                    let oldgam = gamma;
-                    let alpha = d[i];
-                    gamma = c * (alpha - sigma) - s * oldgam;
-                    d[i + 1] = oldgam + (alpha - gamma);
-                    p = if c != 0.0 { (gamma * gamma) / c } else { oldc * bb };
-                }
-                e[l] = s * p;
-                d[l] = sigma + gamma;
-            }
-        } else {
-            // QR
-            'qr: loop {
-                let mut m = lend;
-                for mm in (lend + 1..=l).rev() {
-                    if e[mm - 1].abs() <= eps2 * (d[mm] * d[mm - 1]).abs() {
-                        m = mm;
-                        break;
-                    }
-                }
-                if m > lend {
-                    e[m - 1] = 0.0;
-                }
-                let mut p = d[l];
-                if m == l {
-                    d[l] = p;
-                    if l == lend {
-                        break 'qr;
-                    }
-                    l -= 1;
-                    continue 'qr;
-                }
-                if m + 1 == l {
-                    let rte = e[l - 1].sqrt();
-                    let (rt1, rt2) = lae2(d[l], rte, d[l - 1]);
-                    d[l] = rt1;
-                    d[l - 1] = rt2;
-                    e[l - 1] = 0.0;
-                    if l < lend + 2 {
-                        break 'qr;
-                    }
-                    l -= 2;
-                    continue 'qr;
-                }
-                if jtot == nmaxit {
-                    break 'qr;
-                }
-                jtot += 1;
-                let rte = e[l - 1].sqrt();
-                let mut sigma = (d[l - 1] - p) / (2.0 * rte);
-                let r = pythag1(sigma);
-                sigma = p - rte / (sigma + r.copysign(sigma));
-                let (mut c, mut s) = (1.0, 0.0);
-                let mut gamma = d[m] - sigma;
-                p = gamma * gamma;
-                for i in m..l {
-                    let bb = e[i];
-                    let r = p + bb;
-                    if i != m {
-                        e[i - 1] = s * r;
-                    }
-                    let oldc = c;
-                    c = p / r;
-                    s = bb / r;
-                    let oldgam = gamma;
-                    let alpha = d[i + 1];
-                    gamma = c * (alpha - sigma) - s * oldgam;
-                    d[i] = oldgam + (alpha - gamma);
-                    p = if c != 0.0 { (gamma * gamma) / c } else { oldc * bb };
-                }
-                e[l - 1] = s * p;
-                d[l] = sigma + gamma;
-            }
-        }
-        if jtot >= nmaxit {
-            return if e[..n - 1].iter().any(|&x| x != 0.0) { Err(NotConverged) } else { Ok(()) };
-        }
     }
 }
 
@@ -625,6 +503,65 @@ fn rotate<const F: bool>(z: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
     }
 }
 
+/// State of one implicit QL/QR bulge chase (LAPACK dsteqr inner loop).
+struct Bulge {
+    g: f64,
+    p: f64,
+    c: f64,
+    s: f64,
+}
+
+impl Bulge {
+    #[inline(always)]
+    fn new(g: f64) -> Self {
+        Bulge { g, p: 0.0, c: 1.0, s: 1.0 }
+    }
+
+    /// QL step at row i of a sweep that started at m (dsteqr loop 70).
+    #[inline(always)]
+    fn ql<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+        let f = self.s * e[i];
+        let b = self.c * e[i];
+        let (c, s, r) = lartg(self.g, f);
+        self.c = c;
+        self.s = s;
+        if i != m - 1 {
+            e[i + 1] = r;
+        }
+        let g = d[i + 1] - self.p;
+        let r = (d[i] - g) * s + 2.0 * c * b;
+        self.p = s * r;
+        d[i + 1] = g + self.p;
+        self.g = c * r - b;
+        // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
+        if V {
+            rotate::<F>(z, n, i, c, -s);
+        }
+    }
+
+    /// QR step at row i of a sweep that started at m (dsteqr loop 120).
+    #[inline(always)]
+    fn qr<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+        let f = self.s * e[i];
+        let b = self.c * e[i];
+        let (c, s, r) = lartg(self.g, f);
+        self.c = c;
+        self.s = s;
+        if i != m {
+            e[i - 1] = r;
+        }
+        let g = d[i] - self.p;
+        let r = (d[i + 1] - g) * s + 2.0 * c * b;
+        self.p = s * r;
+        d[i] = g + self.p;
+        self.g = c * r - b;
+        // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
+        if V {
+            rotate::<F>(z, n, i, c, s);
+        }
+    }
+}
+
 /// Eigenvalues and vectors of the tridiagonal (d, e), rotations applied to z (LAPACK dsteqr, compz = 'V').
 #[inline(always)]
 fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> Result<(), NotConverged> {
@@ -637,7 +574,6 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
     let mut l1 = 0;
     loop {
         if l1 >= n {
-            ITERS.fetch_add(jtot, std::sync::atomic::Ordering::Relaxed);
             return Ok(());
         }
         if l1 > 0 {
@@ -685,7 +621,7 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                 if m < lend {
                     e[m] = 0.0;
                 }
-                let mut p = d[l];
+                let p = d[l];
                 if m == l {
                     d[l] = p;
                     l += 1;
@@ -706,35 +642,28 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                     }
                     break 'ql;
                 }
-                if jtot == nmaxit {
+                if jtot >= nmaxit {
                     break 'ql;
                 }
-                jtot += 1;
-                STEPS.fetch_add(m - l, std::sync::atomic::Ordering::Relaxed);
-                let mut g = (d[l + 1] - p) / (2.0 * e[l]);
-                let r = pythag1(g);
-                g = d[m] - p + e[l] / (g + r.copysign(g));
-                let (mut s, mut c) = (1.0, 1.0);
-                p = 0.0;
-                for i in (l..m).rev() {
-                    let f = s * e[i];
-                    let b = c * e[i];
-                    let (cc, ss, r) = lartg(g, f);
-                    c = cc;
-                    s = ss;
-                    if i != m - 1 {
-                        e[i + 1] = r;
-                    }
-                    g = d[i + 1] - p;
-                    let r = (d[i] - g) * s + 2.0 * c * b;
-                    p = s * r;
-                    d[i + 1] = g + p;
-                    g = c * r - b;
-                    // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
-                    if V { rotate::<F>(z, n, i, c, -s); }
+                jtot += 2;
+                // Wilkinson's shift from the leading 2x2, used for two sweeps: the second
+                // bulge is chased one row behind the first, so the two (latency-bound)
+                // rotation chains overlap. Exactly two dsteqr QL sweeps in a row, except
+                // that the second one reuses the first shift (chosen before the sweep).
+                let g0 = (d[l + 1] - p) / (2.0 * e[l]);
+                let sigma = p - e[l] / (g0 + pythag1(g0).copysign(g0));
+                let mut b1 = Bulge::new(d[m] - sigma);
+                b1.ql::<F, V>(d, e, z, n, m - 1, m);
+                let mut b2 = Bulge::new(d[m] - sigma);
+                for i in (l..m - 1).rev() {
+                    b1.ql::<F, V>(d, e, z, n, i, m);
+                    b2.ql::<F, V>(d, e, z, n, i + 1, m);
                 }
-                d[l] -= p;
-                e[l] = g;
+                d[l] -= b1.p;
+                e[l] = b1.g;
+                b2.ql::<F, V>(d, e, z, n, l, m);
+                d[l] -= b2.p;
+                e[l] = b2.g;
             }
         } else {
             // QR
@@ -752,7 +681,7 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                 if m > lend {
                     e[m - 1] = 0.0;
                 }
-                let mut p = d[l];
+                let p = d[l];
                 if m == l {
                     d[l] = p;
                     if l == lend {
@@ -773,35 +702,25 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                     l -= 2;
                     continue 'qr;
                 }
-                if jtot == nmaxit {
+                if jtot >= nmaxit {
                     break 'qr;
                 }
-                jtot += 1;
-                STEPS.fetch_add(l - m, std::sync::atomic::Ordering::Relaxed);
-                let mut g = (d[l - 1] - p) / (2.0 * e[l - 1]);
-                let r = pythag1(g);
-                g = d[m] - p + e[l - 1] / (g + r.copysign(g));
-                let (mut s, mut c) = (1.0, 1.0);
-                p = 0.0;
-                for i in m..l {
-                    let f = s * e[i];
-                    let b = c * e[i];
-                    let (cc, ss, r) = lartg(g, f);
-                    c = cc;
-                    s = ss;
-                    if i != m {
-                        e[i - 1] = r;
-                    }
-                    g = d[i] - p;
-                    let r = (d[i + 1] - g) * s + 2.0 * c * b;
-                    p = s * r;
-                    d[i] = g + p;
-                    g = c * r - b;
-                    // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
-                    if V { rotate::<F>(z, n, i, c, s); }
+                jtot += 2;
+                // as in QL: one shift, two bulges one row apart
+                let g0 = (d[l - 1] - p) / (2.0 * e[l - 1]);
+                let sigma = p - e[l - 1] / (g0 + pythag1(g0).copysign(g0));
+                let mut b1 = Bulge::new(d[m] - sigma);
+                b1.qr::<F, V>(d, e, z, n, m, m);
+                let mut b2 = Bulge::new(d[m] - sigma);
+                for i in m + 1..l {
+                    b1.qr::<F, V>(d, e, z, n, i, m);
+                    b2.qr::<F, V>(d, e, z, n, i - 1, m);
                 }
-                d[l] -= p;
-                e[l - 1] = g;
+                d[l] -= b1.p;
+                e[l - 1] = b1.g;
+                b2.qr::<F, V>(d, e, z, n, l - 1, m);
+                d[l] -= b2.p;
+                e[l - 1] = b2.g;
             }
         }
         if jtot >= nmaxit {

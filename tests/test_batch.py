@@ -9,7 +9,7 @@ import pytest
 
 import planetmodes as pm
 from planetmodes.batch import STATUS, solve_slots
-from planetmodes.classify import TYPES, classify, type_purities
+from planetmodes.classify import TYPES, classify, degenerate_groups, type_purities
 from planetmodes.config import validate
 from planetmodes.paths import resolve_path, set_config_value
 
@@ -241,3 +241,19 @@ def test_no_paths_is_an_error_not_an_empty_result(gear):
     # the core cannot count samples of zero columns: it used to return 0 rows for 3 samples
     with pytest.raises(pm.ConfigError, match="^paths:"):
         pm.solve_batch(gear, [], np.zeros((3, 0)))
+
+
+@pytest.mark.parametrize("planets", [4, 5, 6])
+def test_batch_types_split_accidental_degeneracies_like_modes(planets):
+    """Spur gears (psi = 0) have degenerate groups holding modes of several types; the batch
+    engine labels them as `Modes` does (split RA, TT, P, purity 1), not as mixed vectors."""
+    cfg = pm.examples.eritenel_parker_2009_config(planets)
+    cfg["helix_angle_deg"] = 0.0
+    g = pm.PlanetaryGear.from_dict(cfg)
+    modes = g.modes(method="full")
+    groups = [grp for grp in degenerate_groups(modes.eigenvalues) if len(grp) > 1]
+    assert any(len({modes.types[i] for i in grp}) > 1 for grp in groups), "no mixed-type group to test"
+    r = pm.solve_batch(g, ["ring_mesh.stiffness"], [[cfg["ring_mesh"]["stiffness"]]], purity=True)
+    codes = np.array([TYPES.index(t) for t in modes.types])
+    assert np.array_equal(r.types[0], codes)
+    assert r.purity.min() > 1 - 1e-9

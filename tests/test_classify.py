@@ -437,12 +437,17 @@ def test_classify_contract():
     np.testing.assert_allclose(type_purities(gear, -3.0 * modes.shapes), pur, atol=1e-14)
     # a 1-D shape is one mode
     np.testing.assert_allclose(type_purities(gear, modes.shapes[:, 0]), pur[:1], atol=1e-15)
-    # an even mix of an RA and a TT mode is "mixed" at the default threshold, RA/TT at 0.5
+    # an even mix of an RA and a TT mode is "mixed" at the default threshold, RA/TT below 0.5
     ra, tt = modes.indices("RA")[0], modes.indices("TT")[0]
     q = (modes.shapes[:, ra] + modes.shapes[:, tt])[:, None]
     t, pu, b = classify(gear, q)
     assert t == ["mixed"] and b[0] in (RA, TT) and abs(pu[0] - 0.5) < 1e-9
-    assert classify(gear, q, min_purity=0.5)[0] == b
+    np.testing.assert_allclose(type_purities(gear, q)[0], [0.5, 0.5, 0.0], atol=1e-9)
+    assert classify(gear, q, min_purity=0.49)[0] == b
+    # 3:1 in energy: TT with purity 0.75
+    q = (modes.shapes[:, ra] + np.sqrt(3.0) * modes.shapes[:, tt])[:, None]
+    t, pu, b = classify(gear, q, min_purity=0.7)
+    assert t == [TT] and b == [TT] and abs(pu[0] - 0.75) < 1e-9
     with pytest.raises(ValueError, match="min_purity"):
         classify(gear, q, min_purity=1.5)
     with pytest.raises(ValueError, match="shapes"):

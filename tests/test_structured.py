@@ -53,7 +53,6 @@ def test_structured_equals_full(cfg):
     full, struct = gear.modes(method="full"), gear.modes(method="structured")
     assert full.method == "full" and struct.method == "structured"
     la, lb = full.eigenvalues, struct.eigenvalues
-    lam_max = np.abs(lb).max()
     assert np.all(np.diff(lb) >= 0) and np.all(lb >= 0)
     _assert_frequencies_close(la, lb)
     # same groups, same labels

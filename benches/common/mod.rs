@@ -5,8 +5,19 @@
 
 use planetmodes::model::Layout;
 
+/// Sun base radius that leaves room for `p` planets of base radius 0.016 m: the
+/// Table 1 value 0.024 m up to p = 6; above, 15 % more than the touching limit
+/// r_s = r_p (1 / sin(pi / p) - 1) (else the batch engine rejects every sample as
+/// overlapping). The ring keeps r_r = r_s + 2 r_p. Same rule in benches/*.py.
+pub fn sun_radius(p: usize) -> f64 {
+    let rp = 0.016;
+    let need = 1.15 * rp * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0);
+    if p <= 6 { 0.024 } else { need.max(0.024) }
+}
+
 /// The example gear with `p` equally spaced planets and two bearings per body
-/// (the same values as `planetmodes.examples.eritenel_parker_2009`).
+/// (the values of `planetmodes.examples.eritenel_parker_2009`, sun and ring radii
+/// from [`sun_radius`] for p > 6).
 pub fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
     let l = Layout::new(p, &vec![2; p + 3]).unwrap();
     let mut x = vec![0.0; l.len()];
@@ -16,7 +27,8 @@ pub fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
     for i in 0..p {
         x[l.planet_angle(i)] = 2.0 * std::f64::consts::PI * i as f64 / p as f64;
     }
-    let bodies = [(0.024, 0.3, 5e-3, 10e-3), (0.056, 2.512, 10e-6, 20e-6), (0.0, 0.5, 4e-3, 8e-3)];
+    let rs = sun_radius(p);
+    let bodies = [(rs, 0.3, 5e-3, 10e-3), (rs + 0.032, 2.512, 10e-6, 20e-6), (0.0, 0.5, 4e-3, 8e-3)];
     for b in 0..p + 3 {
         let (r, m, jx, jz) = if b < 3 { bodies[b] } else { (0.016, 0.2, 50e-6, 100e-6) };
         for (f, v) in [r, m, jx, jz, 0.0].into_iter().enumerate() {
@@ -80,4 +92,38 @@ pub fn random_problem(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     }
     let m = (0..n).map(|_| 0.5 + 2.0 * next()).collect();
     (k, m)
+}
+
+/// Planet counts of the benches (n = 6 (p + 3) = 36, 42, 54, 66, 90).
+pub const PLANETS: [usize; 5] = [3, 4, 6, 8, 12];
+
+/// The dense scaled matrix A = M^-1/2 K M^-1/2 of a gear (column-major) and M^-1/2.
+pub fn scaled_matrix(l: &Layout, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    use planetmodes::assembly::{assemble, BlockMatrix};
+    let n = l.n_dof();
+    let mut k = BlockMatrix::zeros(l.planets);
+    assemble(l, x, &mut k);
+    let mut m = vec![0.0; n];
+    planetmodes::model::mass_diagonal(l, x, &mut m);
+    let s: Vec<f64> = m.iter().map(|v| 1.0 / v.sqrt()).collect();
+    let mut a = vec![0.0; n * n];
+    k.write_scaled_dense(&s, &mut a);
+    (a, s)
+}
+
+/// Nominal modes of the gear for MAC tracking, grouped as Python groups them
+/// (`classify.degenerate_groups`, rtol 1e-8).
+pub fn nominal(l: &Layout, x: &[f64]) -> planetmodes::mac::Nominal {
+    let n = l.n_dof();
+    let mut s = planetmodes::solve::FullSolver::new(l, true);
+    let (mut vals, mut shapes) = (vec![0.0; n], vec![0.0; n * n]);
+    s.solve(x, &mut vals, Some(&mut shapes)).unwrap();
+    let atol = 1e-12 * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut group_of = vec![0usize; n];
+    for j in 1..n {
+        let same = (vals[j] - vals[j - 1]).abs() <= 1e-8 * vals[j].abs() + atol;
+        group_of[j] = group_of[j - 1] + usize::from(!same);
+    }
+    let groups = group_of[n - 1] + 1;
+    planetmodes::mac::Nominal { n, shapes, group_of, groups }
 }

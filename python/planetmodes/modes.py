@@ -102,7 +102,9 @@ class Modes:
             delta[:, ok] += np.einsum("nek,ek->ne", q[:, b[ok], :], rows[ok, side, :])
         energy = k * delta**2
         total = energy.sum(axis=1, keepdims=True)
-        return list(names), np.divide(energy, total, out=np.zeros_like(energy), where=total > 0)
+        # rigid-body modes (eigenvalue exactly 0) carry only round-off strain: report zeros
+        strained = (total > 0) & (self.eigenvalues[:, None] > 0)
+        return list(names), np.divide(energy, total, out=np.zeros_like(energy), where=strained)
 
     # ---- tables --------------------------------------------------------------------
     def table(self, count: int | None = None) -> str:

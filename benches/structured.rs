@@ -1,0 +1,43 @@
+//! Criterion bench of the structured solver for tuned gears (12x12 RA, 24x24 TT
+//! and 6x6 planet problems) against the full dense solve of the same gear
+//! (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8, 12.
+
+mod common;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use planetmodes::solve::FullSolver;
+use planetmodes::structured::solve_structured;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench_structured(c: &mut Criterion) {
+    let mut group = c.benchmark_group("structured");
+    for p in common::PLANETS {
+        let (l, x) = common::sample_gear(p);
+        let n = l.n_dof();
+        for vectors in [false, true] {
+            let name = if vectors { "structured_vectors" } else { "structured_values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| black_box(solve_structured(&l, black_box(&x), vectors).unwrap().eigenvalues[0]))
+            });
+            let mut s = FullSolver::new(&l, vectors);
+            let mut vals = vec![0.0; n];
+            let mut vecs = vec![0.0; n * n];
+            let name = if vectors { "full_vectors" } else { "full_values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    s.solve(black_box(&x), &mut vals, vectors.then_some(vecs.as_mut_slice())).unwrap();
+                    black_box(vals[0])
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2)).sample_size(50);
+    targets = bench_structured
+}
+criterion_main!(benches);
