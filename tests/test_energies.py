@@ -299,3 +299,33 @@ def test_table_marks_mixed_modes():
         assert lines[i].split()[2] == "mixed"
         assert modes.purity[i] < modes.min_purity
     assert all(modes.multiplicity[i] == len(g) for g in degenerate_groups(modes.eigenvalues) for i in g)
+
+
+def test_to_pandas_is_the_table_or_a_clear_import_error(monkeypatch):
+    modes = pm.examples.eritenel_parker_2009(4).modes()
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="pip install pandas"):
+            modes.to_pandas()
+        # and with a stand-in pandas, the frame is built from rows()
+        import sys
+        import types
+
+        captured = {}
+
+        class Frame:
+            def __init__(self, rows):
+                captured["rows"] = rows
+
+            def set_index(self, key):
+                captured["index"] = key
+                return self
+
+        monkeypatch.setitem(sys.modules, "pandas", types.SimpleNamespace(DataFrame=Frame))
+        assert isinstance(modes.to_pandas(), Frame)
+        assert captured["rows"] == modes.rows() and captured["index"] == "mode"
+    else:
+        df = modes.to_pandas()
+        assert list(df.columns) == ["frequency_hz", "type", "multiplicity", "purity"]
+        assert len(df) == len(modes)
