@@ -181,7 +181,9 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
     r["pm_values"] = t / count
     t, res_q = best_of(lambda: pm.solve_batch(gear, paths, vals, shapes=True, threads=1), repeat)
     r["pm_vectors"] = t / count
-    assert res_v.ok.all() and res_q.ok.all()
+    t, res_c = best_of(lambda: pm.solve_batch(gear, paths, vals, purity=True, threads=1), repeat)
+    r["pm_vectors_purity"] = t / count
+    assert res_v.ok.all() and res_q.ok.all() and res_c.ok.all()
     lam_pm = res_v.eigenvalues
 
     # planetmodes single-gear path: one Rust call per sample from Python
@@ -242,6 +244,19 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
     t, (lam_np2, _) = best_of(lambda: np.linalg.eigh(a), repeat)
     r["np_eigh"] = t / count
 
+    # planetmodes eigen-solve alone on the same pre-scaled matrices: one _core.eigh_scaled
+    # call per sample (M = I), Python call overhead included (numpy's stacked call has none)
+    ones = np.ones(n)
+
+    def eig_loop(vectors):
+        out = None
+        for ai in a:
+            out = _core.eigh_scaled(ai, ones, vectors=vectors)
+        return out
+
+    r["pm_eig_values"] = best_of(lambda: eig_loop(False), repeat)[0] / count
+    r["pm_eig_vectors"] = best_of(lambda: eig_loop(True), repeat)[0] / count
+
     # agreement: eigenvalues relative to the largest, and frequencies of the lowest modes
     top = np.abs(lam_np).max()
     r["max_dlam_np"] = float(np.abs(lam_pm - lam_np).max() / top)
@@ -263,7 +278,14 @@ def gflops(n: int, t: float, vectors: bool) -> float:
 
 
 TARGETS = (
-    ("vectors: batch (assembly+solve) vs stacked np.linalg.eigh (solve only)", "np_eigh", "pm_vectors", 1.5),
+    ("vectors, solver alone: _core.eigh_scaled per sample (incl. Python call) vs stacked np.linalg.eigh, "
+     "same pre-scaled matrices", "np_eigh", "pm_eig_vectors", 1.5),
+    ("values, solver alone: _core.eigh_scaled per sample (incl. Python call) vs stacked np.linalg.eigvalsh, "
+     "same pre-scaled matrices", "np_eigvalsh", "pm_eig_values", 2.0),
+    ("vectors: batch purity=True (assembly + solve with vectors + classification, shapes stay in Rust) "
+     "vs stacked np.linalg.eigh (solve only)", "np_eigh", "pm_vectors_purity", 1.5),
+    ("vectors: batch shapes=True (as above, no classification, shapes (S, n, n) copied to numpy) "
+     "vs stacked np.linalg.eigh (solve only)", "np_eigh", "pm_vectors", 1.5),
     ("values: batch (assembly+solve) vs stacked np.linalg.eigvalsh (solve only)", "np_eigvalsh", "pm_values", 2.0),
 )
 
@@ -275,19 +297,23 @@ def report(rows: list[dict], info: dict, command: str) -> str:
              f"numpy {info['numpy']}, scipy {info['scipy']}, Python {info['python']}; "
              f"OPENBLAS_CORETYPE/L2_SIZE unset for this run: {info['unset']}; load at start {info['load']:.2f}.",
              f"Command: `{command}` (one core: threads=1, BLAS 1 thread).", "",
-             "Time per sample in microseconds (min of repeats). pm = planetmodes; 'batch' = `pm.solve_batch(threads=1)` "
+             "Time per sample in microseconds (min of repeats). pm = planetmodes; 'eigen' = one `_core.eigh_scaled` "
+             "call per sample on the same pre-scaled matrices as np (the solver alone, Python call included); "
+             "'batch' = `pm.solve_batch(threads=1)` "
              "including assembly and results to numpy; 'single' = one `_core.solve` call per sample from Python; "
              "np = stacked numpy on pre-scaled matrices, assembly excluded (np asm = the batched numpy assembly "
              "and scaling, add it for 'assembly included'); ref = `planetmodes.reference` assembly + "
              "`scipy.linalg.eigh(K, M)` per sample in a Python loop.", "",
-             "| p | n | pm batch values | pm batch vectors | pm single values | pm single vectors | np eigvalsh | np eigh "
-             "| np asm | ref loop | values: np/pm | vectors: np/pm | values: (np+asm)/pm | ref/pm vectors "
+             "| p | n | pm eigen values | pm eigen vectors | pm batch values | pm batch vectors (shapes=True) | pm batch vectors+purity (purity=True) | pm single values | pm single vectors | np eigvalsh | np eigh "
+             "| np asm | ref loop | values: np/pm | vectors: np/pm (shapes) | values: (np+asm)/pm | ref/pm vectors "
              "| GFLOP/s pm values | GFLOP/s pm vectors | GFLOP/s np eigvalsh | GFLOP/s np eigh | max dlam/lam_max |",
-             "|" + "---|" * 19]
+             "|" + "---|" * 22]
     for r in rows:
         n = r["n"]
         lines.append("| " + " | ".join([
-            str(r["p"]), str(n), fmt_us(r["pm_values"]), fmt_us(r["pm_vectors"]), fmt_us(r["pm_single_values"]),
+            str(r["p"]), str(n), fmt_us(r["pm_eig_values"]), fmt_us(r["pm_eig_vectors"]),
+            fmt_us(r["pm_values"]), fmt_us(r["pm_vectors"]), fmt_us(r["pm_vectors_purity"]),
+            fmt_us(r["pm_single_values"]),
             fmt_us(r["pm_single_vectors"]), fmt_us(r["np_eigvalsh"]), fmt_us(r["np_eigh"]), fmt_us(r["np_assembly"]),
             fmt_us(r["reference_loop"]),
             f"{r['np_eigvalsh'] / r['pm_values']:.2f}", f"{r['np_eigh'] / r['pm_vectors']:.2f}",
@@ -328,19 +354,23 @@ def plot(rows: list[dict], path: Path) -> None:
     p = [r["p"] for r in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
     for key, label, style in (("pm_values", "planetmodes batch, values", "o-"),
-                              ("pm_vectors", "planetmodes batch, vectors", "s-"),
+                              ("pm_vectors", "planetmodes batch, vectors (shapes to numpy)", "s-"),
+                              ("pm_vectors_purity", "planetmodes batch, vectors + purity", "D-"),
                               ("np_eigvalsh", "numpy eigvalsh (stacked)", "o--"),
                               ("np_eigh", "numpy eigh (stacked)", "s--"),
                               ("structured_values", "structured solver, values", "^-"),
                               ("reference_loop", "reference + scipy eigh loop", "x:")):
         ax.semilogy(p, [r[key] * 1e6 for r in rows], style, label=label)
+    ax.semilogy(p, [r["pm_eig_values"] * 1e6 for r in rows], "o:", label="planetmodes eigen-solve alone, values")
+    ax.semilogy(p, [r["pm_eig_vectors"] * 1e6 for r in rows], "s:", label="planetmodes eigen-solve alone, vectors")
     ax.set_xlabel("planets p (n = 6 (p + 3))")
     ax.set_ylabel("time per sample (us), one core")
     ax.set_xticks(p)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    for key, vec, label, style in (("pm_values", False, "planetmodes values", "o-"),
-                                   ("pm_vectors", True, "planetmodes vectors", "s-"),
+    ax.legend(fontsize=7, loc="center right")
+    for key, vec, label, style in (("pm_values", False, "planetmodes batch values", "o-"),
+                                   ("pm_vectors", True, "planetmodes batch vectors (shapes)", "s-"),
+                                   ("pm_vectors_purity", True, "planetmodes batch vectors + purity", "D-"),
                                    ("np_eigvalsh", False, "numpy eigvalsh", "o--"),
                                    ("np_eigh", True, "numpy eigh", "s--")):
         bx.plot(p, [gflops(r["n"], r[key], vec) for r in rows], style, label=label)
@@ -363,7 +393,7 @@ def main() -> None:
     args = ap.parse_args()
     info = machine()
     count = 100 if args.quick else args.samples
-    repeat = 1 if args.quick else 5
+    repeat = 1 if args.quick else 7
     ref_count = 5 if args.quick else 40
     print(f"{info['cpu']}, {info['cores']} cores, BLAS: {info['blas']}, unset: {info['unset']}, load {info['load']:.2f}")
     rows = []
@@ -371,7 +401,8 @@ def main() -> None:
         for p in PLANETS:
             r = run_p(p, count, ref_count, repeat, args.seed + p)
             rows.append(r)
-            print(f"p={p:2d} n={r['n']:2d}  pm values {fmt_us(r['pm_values'])} us, vectors {fmt_us(r['pm_vectors'])} us | "
+            print(f"p={p:2d} n={r['n']:2d}  pm eigen {fmt_us(r['pm_eig_values'])}/{fmt_us(r['pm_eig_vectors'])} us, "
+                  f"batch values {fmt_us(r['pm_values'])} us, vectors {fmt_us(r['pm_vectors'])} us | "
                   f"np eigvalsh {fmt_us(r['np_eigvalsh'])} us, eigh {fmt_us(r['np_eigh'])} us, asm {fmt_us(r['np_assembly'])} us | "
                   f"ratios values {r['np_eigvalsh'] / r['pm_values']:.2f}x vectors {r['np_eigh'] / r['pm_vectors']:.2f}x | "
                   f"ref loop {fmt_us(r['reference_loop'])} us | structured {fmt_us(r['structured_values'])} vs full "
