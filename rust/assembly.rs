@@ -153,39 +153,9 @@ pub(crate) mod tests {
     use super::*;
     use crate::model::{mass_diagonal, Layout};
 
-    /// A small gear: 3 planets, two bearings per body, arbitrary but physical values.
+    /// The paper's example gear with `p` planets (flat parameters).
     pub(crate) fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
-        let l = Layout::new(p, &vec![2; p + 3]).unwrap();
-        let mut x = vec![0.0; l.len()];
-        x[0] = 21.3f64.to_radians();
-        x[1] = 21.3f64.to_radians();
-        x[2] = 28.5f64.to_radians();
-        for i in 0..p {
-            x[l.planet_angle(i)] = 2.0 * std::f64::consts::PI * i as f64 / p as f64;
-        }
-        let bodies = [(0.024, 0.3, 5e-3, 10e-3), (0.056, 2.512, 10e-6, 20e-6), (0.0, 0.5, 4e-3, 8e-3)];
-        for b in 0..p + 3 {
-            let (r, m, jx, jz) = if b < 3 { bodies[b] } else { (0.016, 0.2, 50e-6, 100e-6) };
-            for (f, v) in [r, m, jx, jz, 0.0].into_iter().enumerate() {
-                x[l.body(b, f)] = v;
-            }
-            let tors = if b == 1 || b == 2 { 90e9 } else { 0.0 };
-            let tilt = if b < 3 { 50e6 } else { 5e6 };
-            for (k, z) in [-0.02, 0.02].into_iter().enumerate() {
-                for (f, v) in [z, 0.5e9, 0.5e9, tilt, tors].into_iter().enumerate() {
-                    x[l.bearing(b, k, f)] = v;
-                }
-            }
-        }
-        for i in 0..p {
-            for (f, v) in [6.19e9, 643e3, 0.0].into_iter().enumerate() {
-                x[l.sun_mesh(i, f)] = v;
-            }
-            for (f, v) in [22.3e9, 2.31e6, 0.0].into_iter().enumerate() {
-                x[l.ring_mesh(i, f)] = v;
-            }
-        }
-        (l, x)
+        crate::model::example_gear(p, 0.024)
     }
 
     fn dense(l: &Layout, x: &[f64]) -> Vec<f64> {

@@ -335,9 +335,10 @@ fn solve_batch<'py>(
     let s = out.status.len();
     d.set_item("eigenvalues", Array2::from_shape_vec((s, n), out.eigenvalues).expect("s*n").into_pyarray(py))?;
     if shapes {
-        // per sample column-major (n, n): as (s, n, n) with [s, col, row] -> transpose the last two
+        // per sample column-major (n, n): the buffer is [s, col, row]; hand numpy a
+        // transposed (strided) view of it instead of copying
         let a = numpy::ndarray::Array3::from_shape_vec((s, n, n), out.shapes).expect("s*n*n");
-        d.set_item("shapes", a.permuted_axes([0, 2, 1]).as_standard_layout().to_owned().into_pyarray(py))?;
+        d.set_item("shapes", a.permuted_axes([0, 2, 1]).into_pyarray(py))?;
     }
     if purity {
         d.set_item("types", Array2::from_shape_vec((s, n), out.types).expect("s*n").into_pyarray(py))?;
