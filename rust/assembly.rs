@@ -44,7 +44,8 @@ impl BlockMatrix {
         }
     }
 
-    fn add(&mut self, e: &Element) {
+    /// Adds `k a a^T` of one element into the blocks of its bodies.
+    pub(crate) fn add(&mut self, e: &Element) {
         let k = e.stiffness;
         if k == 0.0 {
             return;

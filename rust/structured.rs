@@ -9,7 +9,8 @@
 //! patterns, so Y^T M Y is diagonal and the reduced vectors expand to
 //! M-orthonormal full modes by q = Y u.
 
-use crate::assembly::{assemble, BlockMatrix};
+use crate::assembly::BlockMatrix;
+use crate::elements::for_each_element;
 use crate::eigen::{solve_scaled, EigenWorkspace, ZERO_TOL};
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
@@ -80,28 +81,101 @@ fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
     out
 }
 
-/// Reduced K and diagonal M of the columns `cols` (K column-major).
-fn reduce(k: &BlockMatrix, m: &[f64], pats: &[Vec<f64>], cols: &[Col]) -> (Vec<f64>, Vec<f64>) {
-    let r = cols.len();
-    let mut kr = vec![0.0; r * r];
-    let mut mr = vec![0.0; r];
-    let p = k.planets();
-    for (a, ca) in cols.iter().enumerate() {
-        for (b, cb) in cols.iter().enumerate() {
-            kr[b * r + a] = match (*ca, *cb) {
-                (Col::Central { body: h, dof: d }, Col::Central { body: g, dof: e }) => if h == g { k.central[h][(d, e)] } else { 0.0 },
-                (Col::Central { body: h, dof: d }, Col::Planet { pattern: w, dof: e }) => (0..p).map(|i| pats[w][i] * k.coupling[i][h][(d, e)]).sum(),
-                (Col::Planet { pattern: w, dof: d }, Col::Central { body: h, dof: e }) => (0..p).map(|i| pats[w][i] * k.coupling[i][h][(e, d)]).sum(),
-                (Col::Planet { pattern: w, dof: d }, Col::Planet { pattern: v, dof: e }) => (0..p).map(|i| pats[w][i] * pats[v][i] * k.planet[i][(d, e)]).sum(),
+/// The stiffness of a tuned, equally spaced gear seen through three virtual planets.
+///
+/// Every entry of the reduced matrices is a sum over the planets of a trigonometric
+/// polynomial of degree <= 2 in the planet angle (Eqs. 28 and 31: central rows are
+/// linear in cos(alpha_i), sin(alpha_i), planet rows do not depend on it), and such a
+/// sum over p >= 3 equally spaced planets is p times its mean over any three equally
+/// spaced angles. So the reduced matrices come from a 3-planet copy of the gear, and
+/// the cost of the eigenvalues does not grow with p.
+struct Virtual {
+    /// central bearings only (to ground)
+    bearings: BlockMatrix,
+    /// every element of the three virtual planets (meshes and planet bearings)
+    planets: BlockMatrix,
+    /// pats[w][v]: orthonormal planet pattern w (0: 1, 1: cos, 2: sin) of p planets,
+    /// evaluated at virtual planet v, times p / 3
+    pats: [[f64; 3]; 3],
+    /// p / 3
+    scale: f64,
+}
+
+impl Virtual {
+    fn new(l: &Layout, x: &[f64]) -> Self {
+        let nb = l.bearing_counts[3];
+        let counts = [l.bearing_counts[0], l.bearing_counts[1], l.bearing_counts[2], nb, nb, nb];
+        let lv = Layout::new(3, &counts).expect("3 planets");
+        let mut xv = vec![0.0; lv.len()];
+        xv[..3].copy_from_slice(&x[..3]);
+        let a0 = x[l.planet_angle(0)];
+        let alpha = [a0, a0 + 2.0 * PI / 3.0, a0 + 4.0 * PI / 3.0];
+        for (k, &a) in alpha.iter().enumerate() {
+            xv[lv.planet_angle(k)] = a;
+        }
+        // a body's fields and bearings are contiguous slots
+        let block = |b: usize| BODY_FIELDS.len() + BEARING_FIELDS.len() * counts[b.min(3)];
+        for b in 0..6 {
+            let src = l.body(b.min(3), 0);
+            xv[lv.body(b, 0)..lv.body(b, 0) + block(b)].copy_from_slice(&x[src..src + block(b)]);
+        }
+        for k in 0..3 {
+            for f in 0..MESH_FIELDS.len() {
+                xv[lv.sun_mesh(k, f)] = x[l.sun_mesh(0, f)];
+                xv[lv.ring_mesh(k, f)] = x[l.ring_mesh(0, f)];
+            }
+        }
+        let (mut bearings, mut planets) = (BlockMatrix::zeros(0), BlockMatrix::zeros(3));
+        for_each_element(&lv, &xv, |e| {
+            if e.body_b.is_none() && e.body_a < 3 {
+                bearings.add(&e)
+            } else {
+                planets.add(&e)
+            }
+        });
+        let (pf, scale) = (l.planets as f64, l.planets as f64 / 3.0);
+        let pats = [0, 1, 2].map(|w| {
+            alpha.map(|a| {
+                scale * match w {
+                    0 => 1.0 / pf.sqrt(),
+                    1 => (2.0 / pf).sqrt() * a.cos(),
+                    _ => (2.0 / pf).sqrt() * a.sin(),
+                }
+            })
+        });
+        Virtual { bearings, planets, pats, scale }
+    }
+
+    /// Reduced K (column-major) and diagonal M of the columns `cols`.
+    fn reduce(&self, m: &[f64], cols: &[Col]) -> (Vec<f64>, Vec<f64>) {
+        let r = cols.len();
+        let mut kr = vec![0.0; r * r];
+        let mut mr = vec![0.0; r];
+        let coupling = |h: usize, w: usize, d: usize, e: usize| {
+            (0..3).map(|v| self.pats[w][v] * self.planets.coupling[v][h][(d, e)]).sum::<f64>()
+        };
+        for (a, ca) in cols.iter().enumerate() {
+            for (b, cb) in cols.iter().enumerate() {
+                kr[b * r + a] = match (*ca, *cb) {
+                    (Col::Central { body: h, dof: d }, Col::Central { body: g, dof: e }) => {
+                        if h == g { self.bearings.central[h][(d, e)] + self.scale * self.planets.central[h][(d, e)] } else { 0.0 }
+                    }
+                    (Col::Central { body: h, dof: d }, Col::Planet { pattern: w, dof: e }) => coupling(h, w, d, e),
+                    (Col::Planet { pattern: w, dof: d }, Col::Central { body: h, dof: e }) => coupling(h, w, e, d),
+                    // orthonormal patterns, identical planet blocks: sum_i w_i v_i K_i = delta_wv K_1
+                    (Col::Planet { pattern: w, dof: d }, Col::Planet { pattern: v, dof: e }) => {
+                        if w == v { self.planets.planet[0][(d, e)] } else { 0.0 }
+                    }
+                };
+            }
+            mr[a] = match *ca {
+                Col::Central { body, dof } => m[6 * body + dof],
+                // tuned planets: sum_i w_i^2 m_i = m_1 for a unit pattern
+                Col::Planet { dof, .. } => m[18 + dof],
             };
         }
-        mr[a] = match *ca {
-            Col::Central { body, dof } => m[6 * body + dof],
-            // tuned planets: sum_i w_i^2 m_i = m_1 for a unit pattern
-            Col::Planet { dof, .. } => m[18 + dof],
-        };
+        (kr, mr)
     }
-    (kr, mr)
 }
 
 /// Modes of a tuned, equally spaced gear. Shapes are n*n column-major (None when
@@ -119,12 +193,9 @@ pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<Structur
     }
     let p = l.planets;
     let n = l.n_dof();
-    let mut k = BlockMatrix::zeros(p);
-    assemble(l, x, &mut k);
+    let virt = Virtual::new(l, x);
     let mut m = vec![0.0; n];
     mass_diagonal(l, x, &mut m);
-    let alpha: Vec<f64> = (0..p).map(|i| x[l.planet_angle(i)]).collect();
-    let pats = patterns(&alpha);
 
     let central = |dofs: &[usize]| (0..3).flat_map(|h| dofs.iter().map(move |&d| Col::Central { body: h, dof: d })).collect::<Vec<_>>();
     let planet = |w: usize| (0..6).map(move |d| Col::Planet { pattern: w, dof: d });
@@ -137,7 +208,7 @@ pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<Structur
     // (eigenvalue, type, column set, reduced vector) for every full mode
     let mut found: Vec<(f64, u8, usize, Vec<f64>)> = Vec::with_capacity(n);
     for (ty, cols) in [(RA, &ra), (TT, &tt)] {
-        let (kr, mr) = reduce(&k, &m, &pats, cols);
+        let (kr, mr) = virt.reduce(&m, cols);
         let r = cols.len();
         let mut ws = EigenWorkspace::new(r, vectors);
         let mut vals = vec![0.0; r];
@@ -153,7 +224,7 @@ pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<Structur
         let mut kr = vec![0.0; 36];
         for a in 0..6 {
             for b in 0..6 {
-                kr[b * 6 + a] = k.planet[0][(a, b)];
+                kr[b * 6 + a] = virt.planets.planet[0][(a, b)];
             }
         }
         let mut ws = EigenWorkspace::new(6, vectors);
@@ -178,6 +249,9 @@ pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<Structur
     found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
 
     let shapes = vectors.then(|| {
+        // expansion onto the real planets: O(p n) per mode, only when shapes are asked for
+        let alpha: Vec<f64> = (0..p).map(|i| x[l.planet_angle(i)]).collect();
+        let pats = patterns(&alpha);
         let mut q = vec![0.0; n * n];
         for (j, (_, ty, w, u)) in found.iter().enumerate() {
             let col = &mut q[j * n..(j + 1) * n];
