@@ -32,13 +32,11 @@ from __future__ import annotations
 import os
 import sys
 
-if __name__ == "__main__" and (os.environ.get("OPENBLAS_CORETYPE") is not None
-                               or os.environ.get("OPENBLAS_L2_SIZE") is not None
-                               or os.environ.get("OPENBLAS_NUM_THREADS") != "1"):
-    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
-    env["OPENBLAS_NUM_THREADS"] = "1"
-    env["PM_COMPARE_UNSET"] = ",".join(k for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE") if k in os.environ)
-    os.execve(sys.executable, [sys.executable] + sys.argv, env)
+if __name__ == "__main__":
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from blas_env import single_threaded_blas
+
+    single_threaded_blas()
 
 import argparse  # noqa: E402
 import copy  # noqa: E402
