@@ -370,6 +370,14 @@ def _group_title(modes, members: np.ndarray, shown: int) -> str:
     return text
 
 
+def _mode_index(modes, index) -> int:
+    """A 0-based mode index (negative counts from the end), or IndexError naming it."""
+    n = len(modes)
+    if not -n <= int(index) < n:
+        raise IndexError(f"index: must be in [0, {n - 1}] (0-based), got {index}")
+    return int(index) % n
+
+
 def plot_mode(modes, index: int, ax=None, *, group: bool = True, max_rows: int = 4,
               figsize=None):
     """Mode shape of mode `index` (0-based, as in `modes.frequencies_hz`): a Figure.
@@ -385,10 +393,7 @@ def plot_mode(modes, index: int, ax=None, *, group: bool = True, max_rows: int =
     """
     gear = modes.gear
     lay = _layout(gear)
-    n = len(modes)
-    if not -n <= int(index) < n:
-        raise IndexError(f"index: must be in [0, {n - 1}] (0-based), got {index}")
-    index = int(index) % n
+    index = _mode_index(modes, index)
     members = mode_group(modes, index) if group and ax is None else np.array([index])
     shown = members[:max(1, int(max_rows))]
     vs = [_global_dofs(gear, modes.shapes[:, i]) for i in shown]
@@ -463,10 +468,7 @@ def animate_mode(modes, index: int, path, frames: int = 24, fps: int = 12, dpi: 
         raise ValueError(f"frames: must be >= 2, got {frames}")
     gear = modes.gear
     lay = _layout(gear)
-    n = len(modes)
-    if not -n <= int(index) < n:
-        raise IndexError(f"index: must be in [0, {n - 1}] (0-based), got {index}")
-    index = int(index) % n
+    index = _mode_index(modes, index)
     v = _global_dofs(gear, modes.shapes[:, index])
     sc = _scales(gear, lay, [v], _station_pitch(lay))
     fig = _two_view_figure(lay, 1)
