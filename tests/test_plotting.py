@@ -438,3 +438,15 @@ def test_sweep_plot_two_parameters():
         assert len(lines) == 7 and len(lines[0].get_xdata()) == 4
     finally:
         _close(fig)
+
+
+def test_study_results_carry_their_plots(tmp_path):
+    gear = pm.examples.eritenel_parker_2009(4)
+    res = pm.MonteCarlo(gear, [pm.Normal("sun_mesh.stiffness", rel_std=0.02, per_planet=True)],
+                        200, seed=3).run(progress=False)
+    for fig in (res.plot_distributions(), res.plot_pair_splitting(), res.plot_correlation()):
+        assert fig.axes and fig.axes[0].get_xlabel()
+        fig.savefig(tmp_path / "f.png")
+    sw = pm.sweep(gear, "ring_mesh.stiffness", np.geomspace(1e10, 4e10, 6))
+    fig = sw.plot()
+    assert "ring_mesh.stiffness" in fig.axes[0].get_xlabel()

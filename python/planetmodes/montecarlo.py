@@ -312,6 +312,25 @@ class MonteCarloResult:
                 set_config_value(cfg, t, v, base.resolved)
         return PlanetaryGear.from_dict(cfg)
 
+    # ---- pictures (see planetmodes.plotting) -------------------------------------------
+    def plot_distributions(self, **kwargs):
+        """Figure: per tracked mode, the frequency distribution against the nominal value."""
+        from .plotting import plot_study_distributions
+
+        return plot_study_distributions(self, **kwargs)
+
+    def plot_pair_splitting(self, **kwargs):
+        """Figure: splitting of the degenerate pairs against the perturbation size."""
+        from .plotting import plot_pair_splitting
+
+        return plot_pair_splitting(self, **kwargs)
+
+    def plot_correlation(self, **kwargs):
+        """Figure: correlation of the sampled parameters with the tracked frequencies."""
+        from .plotting import plot_correlation
+
+        return plot_correlation(self, **kwargs)
+
     # ---- files ---------------------------------------------------------------------
     def save(self, path) -> None:
         """Write the result to a .npz file (arrays + JSON metadata); see `load`."""

@@ -56,6 +56,13 @@ class SweepResult:
     def type_names(self) -> np.ndarray:
         return np.array(TYPES, dtype=object)[self.types]
 
+    def plot(self, **kwargs):
+        """Figure: tracked frequencies against the swept parameter, coloured by type,
+        veering regions marked (`plotting.plot_sweep`)."""
+        from .plotting import plot_sweep
+
+        return plot_sweep(self, **kwargs)
+
     def save(self, path) -> None:
         meta = {"kind": "sweep", "paths": self.paths, "shape": list(self.shape), "config": self.config,
                 "veering": self.veering}
