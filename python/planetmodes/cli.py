@@ -488,24 +488,10 @@ def cmd_sweep(args) -> int:
 
 
 def _study_kind(path: Path) -> str:
-    """"montecarlo" or "sweep": the "kind" of the JSON metadata of a saved result."""
-    import zipfile
+    """"montecarlo" or "sweep": the kind recorded in a saved result (ConfigError otherwise)."""
+    from .studyfile import read
 
-    import numpy as np
-
-    if not zipfile.is_zipfile(path):
-        raise InputError(f"{path}: not a saved planetmodes study (expected an .npz file)")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            if "meta" not in data.files:
-                raise InputError(f"{path}: not a saved planetmodes study (no metadata)")
-            meta = json.loads(str(data["meta"]))
-    except (ValueError, OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not a saved planetmodes study (.npz): {exc}") from None
-    kind = meta.get("kind") if isinstance(meta, dict) else None
-    if kind not in ("montecarlo", "sweep"):
-        raise InputError(f"{path}: unknown study kind {kind!r}, expected 'montecarlo' or 'sweep'")
-    return kind
+    return read(path, arrays=False)[0]
 
 
 def cmd_plot_study(args) -> int:

@@ -14,13 +14,13 @@ or `Lognormal` to keep draws physical instead.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import distributions as dist
+from . import studyfile
 from .batch import STATUS, solve_slots
 from .classify import TYPES, degenerate_groups
 from .config import ConfigError, validate
@@ -334,25 +334,19 @@ class MonteCarloResult:
     # ---- files ---------------------------------------------------------------------
     def save(self, path) -> None:
         """Write the result to a .npz file (arrays + JSON metadata); see `load`."""
-        meta = {"kind": "montecarlo", "config": self.config, "perturbations": self.perturbations,
+        meta = {"config": self.config, "perturbations": self.perturbations,
                 "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
                 "target_labels": self.target_labels, "nominal_types": self.nominal_types,
                 "rejected": self.rejected, "failures": self.failures}
-        np.savez_compressed(path, meta=np.array(json.dumps(meta)), sample_index=self.sample_index,
-                            target_values=self.target_values, parameters=self.parameters,
-                            eigenvalues=self.eigenvalues, types=self.types, purity=self.purity,
-                            order=self.order, mac=self.mac, nominal_frequencies_hz=self.nominal_frequencies_hz,
-                            nominal_multiplicity=self.nominal_multiplicity)
+        arrays = {k: getattr(self, k) for k in ("sample_index", "target_values", "parameters", "eigenvalues",
+                                                 "types", "purity", "order", "mac", "nominal_frequencies_hz",
+                                                 "nominal_multiplicity")}
+        studyfile.save(path, "montecarlo", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "MonteCarloResult":
         """Read a result written by `save`."""
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            if meta.get("kind") != "montecarlo":
-                raise ConfigError(str(path), "not a Monte Carlo result file", meta.get("kind"))
-            arrays = {k: z[k] for k in z.files if k != "meta"}
-        meta.pop("kind")
+        meta, arrays = studyfile.load(path, "montecarlo", "Monte Carlo")
         meta["failures"] = [tuple(f) for f in meta["failures"]]
         return cls(**meta, **arrays)
 

@@ -3,13 +3,13 @@ with modes tracked point to point (MAC) and veering / crossing detection."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
 
+from . import studyfile
 from .batch import solve_slots
 from .classify import TYPES, degenerate_groups
 from .config import ConfigError
@@ -64,18 +64,15 @@ class SweepResult:
         return plot_sweep(self, **kwargs)
 
     def save(self, path) -> None:
-        meta = {"kind": "sweep", "paths": self.paths, "shape": list(self.shape), "config": self.config,
-                "veering": self.veering}
-        np.savez_compressed(path, meta=np.array(json.dumps(meta)), values=self.values,
-                            eigenvalues=self.eigenvalues, order=self.order, types=self.types, purity=self.purity)
+        """Write the result to a .npz file; see `load`."""
+        meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering}
+        arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity")}
+        studyfile.save(path, "sweep", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "SweepResult":
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            if meta.get("kind") != "sweep":
-                raise ConfigError(str(path), "not a sweep result file", meta.get("kind"))
-            arrays = {k: z[k] for k in z.files if k != "meta"}
+        """Read a result written by `save`."""
+        meta, arrays = studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
                    veering=meta["veering"], **arrays)
 
