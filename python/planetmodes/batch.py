@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from .classify import TYPES, degenerate_groups
+from .classify import degenerate_groups
 from .config import ConfigError
 from .paths import Target, resolve_path, slot_name, to_internal
 
@@ -113,5 +113,3 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
             columns.append(c)
     return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads)
 
-
-TYPE_CODES = {name: i for i, name in enumerate(TYPES)}

@@ -22,7 +22,7 @@ import numpy as np
 from . import distributions as dist
 from . import studyfile
 from .batch import STATUS, solve_slots
-from .classify import TYPES, degenerate_groups
+from .classify import degenerate_groups
 from .config import ConfigError, validate
 from .paths import nominal_value, resolve_path, set_config_value
 
@@ -354,5 +354,3 @@ class MonteCarloResult:
         return (f"<MonteCarloResult: {self.accepted} of {self.samples} samples accepted, "
                 f"{len(self.parameter_names)} parameters, rejected {self.rejected or 'none'}>")
 
-
-TYPE_NAMES = TYPES

@@ -13,9 +13,10 @@ Grammar (config units: SI, angles in degrees):
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
+
+import numpy as np
 
 from .config import ConfigError
 
@@ -105,15 +106,10 @@ def slot_name(t: Target) -> str:
     return f"{body}.{rest}"
 
 
-def to_internal(t: Target, value):
-    """Config units -> the core's units (degrees -> rad, exactly as config.resolve does)."""
-    if t.is_angle:
-        try:
-            return math.radians(value)
-        except TypeError:
-            import numpy as np
-            return np.radians(value)
-    return value
+def to_internal(t: Target, values: np.ndarray) -> np.ndarray:
+    """Config units -> the core's units: degrees -> rad by x * (pi / 180), the same
+    product as math.radians in config.resolve, so a sample and `gear(i)` agree exactly."""
+    return np.radians(values) if t.is_angle else values
 
 
 def nominal_value(gear, t: Target) -> float:
