@@ -45,24 +45,21 @@ impl BlockMatrix {
     }
 
     /// Adds `k a a^T` of one element into the blocks of its bodies.
+    #[inline(always)]
     pub(crate) fn add(&mut self, e: &Element) {
         let k = e.stiffness;
         if k == 0.0 {
             return;
         }
-        // element rows are sparse (a rotation row has at most 3 non-zeros): update only
-        // the non-zero rows/columns, each entry with the same (a_i b_j) k as a dense outer product
-        let (ia, na) = nonzeros(&e.row_a);
-        let diag = |m: &mut Self, body: usize, a: &Vector6<f64>, idx: &[usize]| {
-            let blk = if body < 3 { &mut m.central[body] } else { &mut m.planet[body - 3] };
-            outer_into(blk, a, idx, a, idx, k);
-        };
-        diag(self, e.body_a, &e.row_a, &ia[..na]);
-        if let Some(b) = e.body_b {
-            let (ib, nb) = nonzeros(&e.row_b);
-            diag(self, b, &e.row_b, &ib[..nb]);
+        // dense 6x6 outer products with constant bounds: the compiler unrolls and
+        // vectorizes them, which beats skipping the zeros (data-dependent loops)
+        let (a, b) = (e.row_a.as_slice(), e.row_b.as_slice());
+        let blk = if e.body_a < 3 { &mut self.central[e.body_a] } else { &mut self.planet[e.body_a - 3] };
+        outer_into(blk, a, a, k);
+        if let Some(body_b) = e.body_b {
+            outer_into(&mut self.planet[body_b - 3], b, b, k);
             // elements with two bodies always join a central member (a) and a planet (b)
-            outer_into(&mut self.coupling[b - 3][e.body_a], &e.row_a, &ia[..na], &e.row_b, &ib[..nb], k);
+            outer_into(&mut self.coupling[body_b - 3][e.body_a], a, b, k);
         }
     }
 
@@ -114,29 +111,17 @@ impl BlockMatrix {
     }
 }
 
-/// Indices of the non-zero entries of a 6-vector (first `count` of the array).
+/// m[(i, j)] += (a_i b_j) k: the same product in every entry, so zero rows add exact zeros.
 #[inline(always)]
-fn nonzeros(a: &Vector6<f64>) -> ([usize; 6], usize) {
-    let mut idx = [0usize; 6];
-    let mut count = 0;
-    for (i, &v) in a.iter().enumerate() {
-        if v != 0.0 {
-            idx[count] = i;
-            count += 1;
-        }
-    }
-    (idx, count)
-}
-
-/// m[(i, j)] += (a_i b_j) k over the non-zero rows `ia` of a and columns `ib` of b.
-#[inline(always)]
-fn outer_into(m: &mut Matrix6<f64>, a: &Vector6<f64>, ia: &[usize], b: &Vector6<f64>, ib: &[usize], k: f64) {
-    let (a, b) = (a.as_slice(), b.as_slice());
+fn outer_into(m: &mut Matrix6<f64>, a: &[f64], b: &[f64], k: f64) {
+    let a: &[f64; 6] = a.try_into().expect("6-vector");
     let m = m.as_mut_slice();
-    for &j in ib {
-        let bj = b[j];
+    for (j, &bj) in b.iter().enumerate().take(6) {
+        if bj == 0.0 {
+            continue; // most element rows have 2 or 3 non-zeros; a zero column adds nothing
+        }
         let col = &mut m[6 * j..6 * j + 6];
-        for &i in ia {
+        for i in 0..6 {
             col[i] += (a[i] * bj) * k;
         }
     }
@@ -145,6 +130,24 @@ fn outer_into(m: &mut Matrix6<f64>, a: &Vector6<f64>, ia: &[usize], b: &Vector6<
 /// Assembles K of the gear `x` (flat parameters of `layout`) into `k`.
 pub fn assemble(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
     debug_assert_eq!(k.planets(), layout.planets);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time.
+        return unsafe { assemble_avx2(layout, x, k) };
+    }
+    assemble_any(layout, x, k)
+}
+
+/// The same code with 4-wide vectors. No FMA is enabled (Rust never contracts
+/// a * b + c anyway), so both paths give bit-identical matrices.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn assemble_avx2(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
+    assemble_any(layout, x, k)
+}
+
+#[inline(always)]
+fn assemble_any(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
     k.clear();
     for_each_element(layout, x, |e| k.add(&e));
 }
@@ -166,6 +169,20 @@ pub(crate) mod tests {
         let mut out = vec![0.0; n * n];
         k.write_dense(&mut out);
         out
+    }
+
+    #[test]
+    fn vector_paths_are_bit_identical() {
+        let (l, x) = sample_gear(5);
+        let (mut fast, mut plain) = (BlockMatrix::zeros(5), BlockMatrix::zeros(5));
+        assemble(&l, &x, &mut fast);
+        assemble_any(&l, &x, &mut plain);
+        let bits = |k: &BlockMatrix| {
+            let mut d = vec![0.0; l.n_dof() * l.n_dof()];
+            k.write_dense(&mut d);
+            d.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&fast), bits(&plain));
     }
 
     #[test]

@@ -60,10 +60,16 @@ struct PlanetGeometry {
 
 /// Calls `f` once per element, in a fixed order: central bearings (sun, ring,
 /// carrier), then per planet its bearings, sun mesh, sun tilt, ring mesh, ring tilt.
+#[inline(always)]
 pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
     let (phi_sp, phi_rp, psi) = (x[0], x[1], x[2]);
     let s = phi_sp + phi_rp;
     let (cpsi, spsi) = (psi.cos(), psi.sin());
+    // the same for every planet: computed once
+    let (sin_sp, cos_sp) = phi_sp.sin_cos();
+    let tan_sp = phi_sp.tan();
+    let sec_rp = 1.0 / phi_rp.cos();
+    let (sin_s, cos_s) = s.sin_cos();
     let r_s = x[l.body(SUN, 0)];
     let r_r = x[l.body(RING, 0)];
     let e = |b: usize| x[l.body(b, 4)];
@@ -92,7 +98,7 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
         let r_p = x[l.body(b, 0)];
         let d = r_s + r_p;
         let frame = Frame::turned(x[l.planet_angle(i)]);
-        let g = PlanetGeometry { frame, axis: frame.to_global(Vector3::new(d * phi_sp.tan(), -d, 0.0)) };
+        let g = PlanetGeometry { frame, axis: frame.to_global(Vector3::new(d * tan_sp, -d, 0.0)) };
         let c_carrier = centre(CARRIER, Vector3::zeros());
         let c_planet = centre(b, g.axis);
 
@@ -115,7 +121,7 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
 
         // sun-planet mesh: pitch point (r_s tan Phi_sp, -r_s, c) in E^i, normal (cos psi, 0, -sin psi)
         let (ks, kappa_s, c_s) = mesh(x, l.sun_mesh(i, 0));
-        let p = g.frame.to_global(Vector3::new(r_s * phi_sp.tan(), -r_s, c_s));
+        let p = g.frame.to_global(Vector3::new(r_s * tan_sp, -r_s, c_s));
         let n = g.frame.to_global(Vector3::new(cpsi, 0.0, -spsi));
         let (c_sun, planet) = (centre(SUN, Vector3::zeros()), Some(b));
         f(Element { tag: Tag::SunMesh { planet: i }, stiffness: ks, body_a: SUN, row_a: point_along(Frame::FIXED, p - c_sun, n), body_b: planet, row_b: -point_along(g.frame, p - c_planet, n) });
@@ -124,14 +130,14 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
 
         // ring-planet mesh: each body at its own pitch point on the line of centres
         let (kr, kappa_r, c_r) = mesh(x, l.ring_mesh(i, 0));
-        let u = g.frame.to_global(Vector3::new(phi_sp.sin(), -phi_sp.cos(), 0.0));
+        let u = g.frame.to_global(Vector3::new(sin_sp, -cos_sp, 0.0));
         let zc = Vector3::new(0.0, 0.0, c_r);
-        let p_ring = u * (r_r / phi_rp.cos()) + zc;
-        let p_planet = g.axis + u * (r_p / phi_rp.cos()) + zc;
-        let n = g.frame.to_global(Vector3::new(s.cos() * cpsi, s.sin() * cpsi, spsi));
+        let p_ring = u * (r_r * sec_rp) + zc;
+        let p_planet = g.axis + u * (r_p * sec_rp) + zc;
+        let n = g.frame.to_global(Vector3::new(cos_s * cpsi, sin_s * cpsi, spsi));
         let c_ring = centre(RING, Vector3::zeros());
         f(Element { tag: Tag::RingMesh { planet: i }, stiffness: kr, body_a: RING, row_a: point_along(Frame::FIXED, p_ring - c_ring, n), body_b: planet, row_b: -point_along(g.frame, p_planet - c_planet, n) });
-        let ax = g.frame.to_global(Vector3::new(-s.sin(), s.cos(), 0.0));
+        let ax = g.frame.to_global(Vector3::new(-sin_s, cos_s, 0.0));
         f(Element { tag: Tag::RingTilt { planet: i }, stiffness: kappa_r, body_a: RING, row_a: rotation_about(Frame::FIXED, ax), body_b: planet, row_b: -rotation_about(g.frame, ax) });
     }
 }
@@ -144,9 +150,12 @@ pub fn elements(l: &Layout, x: &[f64]) -> Vec<Element> {
 }
 
 fn unit(axis: usize) -> Vector3<f64> {
-    let mut v = Vector3::zeros();
-    v[axis] = 1.0;
-    v
+    // a match, not an indexed store: the store-then-load through the stack stalled assembly
+    match axis {
+        0 => Vector3::x(),
+        1 => Vector3::y(),
+        _ => Vector3::z(),
+    }
 }
 
 fn bearing(l: &Layout, x: &[f64], b: usize, k: usize) -> (f64, f64, f64, f64, f64) {
