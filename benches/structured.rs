@@ -1,12 +1,13 @@
 //! Criterion bench of the structured solver for tuned gears (12x12 RA, 24x24 TT
 //! and 6x6 planet problems) against the full dense solve of the same gear
-//! (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8, 12.
+//! (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8, 12. Both
+//! reuse their buffers across iterations (`StructuredSolver`, `FullSolver`).
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use planetmodes::solve::FullSolver;
-use planetmodes::structured::solve_structured;
+use planetmodes::structured::StructuredSolver;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -17,12 +18,17 @@ fn bench_structured(c: &mut Criterion) {
         let n = l.n_dof();
         for vectors in [false, true] {
             let name = if vectors { "structured_vectors" } else { "structured_values" };
+            let mut st = StructuredSolver::new(&l);
+            let mut vals = vec![0.0; n];
+            let mut types = vec![0u8; n];
+            let mut vecs = vec![0.0; n * n];
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
-                bch.iter(|| black_box(solve_structured(&l, black_box(&x), vectors).unwrap().eigenvalues[0]))
+                bch.iter(|| {
+                    st.solve(black_box(&x), &mut vals, &mut types, vectors.then_some(vecs.as_mut_slice())).unwrap();
+                    black_box(vals[0])
+                })
             });
             let mut s = FullSolver::new(&l, vectors);
-            let mut vals = vec![0.0; n];
-            let mut vecs = vec![0.0; n * n];
             let name = if vectors { "full_vectors" } else { "full_values" };
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                 bch.iter(|| {

@@ -9,6 +9,7 @@ pub mod batch;
 pub mod eigen;
 pub mod elements;
 pub mod error;
+pub mod hermitian;
 pub mod kinematics;
 pub mod mac;
 pub mod model;

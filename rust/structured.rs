@@ -12,6 +12,7 @@
 use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;
 use crate::eigen::{solve_scaled, EigenWorkspace, ZERO_TOL};
+use crate::hermitian::HermEigen;
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
 use std::f64::consts::PI;
@@ -30,21 +31,24 @@ pub fn not_tuned_reason(l: &Layout, x: &[f64]) -> Option<String> {
     if p < 3 {
         return Some(format!("needs at least 3 planets, got {p}"));
     }
-    let same = |a: f64, b: f64| (a - b).abs() <= TUNED_TOL * a.abs().max(b.abs()).max(1e-300);
+    // branch-free over a whole planet; a == b == 0 is the same, NaN differs
+    let differs = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(false, |bad, (&u, &v)| bad | !((u - v).abs() <= TUNED_TOL * u.abs().max(v.abs())));
     let nb = l.bearing_counts[3];
+    // a body's fields and then its bearings' fields are contiguous slots
+    let body_len = BODY_FIELDS.len() + BEARING_FIELDS.len() * nb;
+    let first = &x[l.body(3, 0)..l.body(3, 0) + body_len];
+    let meshes = MESH_FIELDS.len();
+    let (sun0, ring0) = (&x[l.sun_mesh(0, 0)..l.sun_mesh(0, 0) + meshes], &x[l.ring_mesh(0, 0)..l.ring_mesh(0, 0) + meshes]);
     for i in 1..p {
         let b = 3 + i;
         if l.bearing_counts[b] != nb {
             return Some(format!("planet {} has {} bearings, planet 1 has {nb}", i + 1, l.bearing_counts[b]));
         }
-        let pairs = (0..BODY_FIELDS.len())
-            .map(|f| (l.body(3, f), l.body(b, f)))
-            .chain((0..nb).flat_map(|k| (0..BEARING_FIELDS.len()).map(move |f| (l.bearing(3, k, f), l.bearing(b, k, f)))))
-            .chain((0..MESH_FIELDS.len()).flat_map(|f| [(l.sun_mesh(0, f), l.sun_mesh(i, f)), (l.ring_mesh(0, f), l.ring_mesh(i, f))]));
-        for (s0, si) in pairs {
-            if !same(x[s0], x[si]) {
-                return Some(format!("planet {} differs from planet 1 (mistuned)", i + 1));
-            }
+        let body = &x[l.body(b, 0)..l.body(b, 0) + body_len];
+        let sun = &x[l.sun_mesh(i, 0)..l.sun_mesh(i, 0) + meshes];
+        let ring = &x[l.ring_mesh(i, 0)..l.ring_mesh(i, 0) + meshes];
+        if differs(first, body) | differs(sun0, sun) | differs(ring0, ring) {
+            return Some(format!("planet {} differs from planet 1 (mistuned)", i + 1));
         }
         let gap = x[l.planet_angle(i)] - x[l.planet_angle(0)] - 2.0 * PI * i as f64 / p as f64;
         let wrapped = gap - 2.0 * PI * (gap / (2.0 * PI)).round();
@@ -81,6 +85,29 @@ fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
     out
 }
 
+/// The columns of the rotational-axial problem: central beta, z, then planet pattern 1.
+fn ra_columns() -> Vec<Col> {
+    let mut cols: Vec<Col> = (0..3).flat_map(|h| [2, 5].map(|d| Col::Central { body: h, dof: d })).collect();
+    cols.extend((0..6).map(|d| Col::Planet { pattern: 0, dof: d }));
+    cols
+}
+
+/// The columns of the translational-tilting problem in rotation pairs: first
+/// (phi, x of each central member, planet pattern cos), then their partners under
+/// a quarter turn about the axis (theta, y, pattern sin), in the same order. A
+/// quarter turn maps (first, partner) to (-partner, first) in every pair and
+/// commutes with K, so K = [[A, -B], [B, A]] in these columns.
+fn tt_columns() -> Vec<Col> {
+    let half = |(rot, trans, pattern): (usize, usize, usize)| {
+        let mut cols: Vec<Col> = (0..3).flat_map(|h| [rot, trans].map(|d| Col::Central { body: h, dof: d })).collect();
+        cols.extend((0..6).map(|d| Col::Planet { pattern, dof: d }));
+        cols
+    };
+    let mut cols = half((0, 3, 1));
+    cols.extend(half((1, 4, 2)));
+    cols
+}
+
 /// The stiffness of a tuned, equally spaced gear seen through three virtual planets.
 ///
 /// Every entry of the reduced matrices is a sum over the planets of a trigonometric
@@ -90,6 +117,8 @@ fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
 /// spaced angles. So the reduced matrices come from a 3-planet copy of the gear, and
 /// the cost of the eigenvalues does not grow with p.
 struct Virtual {
+    layout: Layout,
+    x: Vec<f64>,
     /// central bearings only (to ground)
     bearings: BlockMatrix,
     /// every element of the three virtual planets (meshes and planet bearings)
@@ -102,11 +131,18 @@ struct Virtual {
 }
 
 impl Virtual {
-    fn new(l: &Layout, x: &[f64]) -> Self {
+    fn new(l: &Layout) -> Self {
         let nb = l.bearing_counts[3];
         let counts = [l.bearing_counts[0], l.bearing_counts[1], l.bearing_counts[2], nb, nb, nb];
-        let lv = Layout::new(3, &counts).expect("3 planets");
-        let mut xv = vec![0.0; lv.len()];
+        let layout = Layout::new(3, &counts).expect("3 planets");
+        let x = vec![0.0; layout.len()];
+        Virtual { layout, x, bearings: BlockMatrix::zeros(0), planets: BlockMatrix::zeros(3), pats: [[0.0; 3]; 3], scale: l.planets as f64 / 3.0 }
+    }
+
+    /// Builds the virtual gear of `x` (a gear of layout `l`, tuned) and its blocks.
+    fn fill(&mut self, l: &Layout, x: &[f64]) {
+        let lv = &self.layout;
+        let xv = &mut self.x;
         xv[..3].copy_from_slice(&x[..3]);
         let a0 = x[l.planet_angle(0)];
         let alpha = [a0, a0 + 2.0 * PI / 3.0, a0 + 4.0 * PI / 3.0];
@@ -114,7 +150,7 @@ impl Virtual {
             xv[lv.planet_angle(k)] = a;
         }
         // a body's fields and bearings are contiguous slots
-        let block = |b: usize| BODY_FIELDS.len() + BEARING_FIELDS.len() * counts[b.min(3)];
+        let block = |b: usize| BODY_FIELDS.len() + BEARING_FIELDS.len() * lv.bearing_counts[b];
         for b in 0..6 {
             let src = l.body(b.min(3), 0);
             xv[lv.body(b, 0)..lv.body(b, 0) + block(b)].copy_from_slice(&x[src..src + block(b)]);
@@ -125,16 +161,18 @@ impl Virtual {
                 xv[lv.ring_mesh(k, f)] = x[l.ring_mesh(0, f)];
             }
         }
-        let (mut bearings, mut planets) = (BlockMatrix::zeros(0), BlockMatrix::zeros(3));
-        for_each_element(&lv, &xv, |e| {
+        self.bearings.clear();
+        self.planets.clear();
+        let (bearings, planets) = (&mut self.bearings, &mut self.planets);
+        for_each_element(lv, xv, |e| {
             if e.body_b.is_none() && e.body_a < 3 {
                 bearings.add(&e)
             } else {
                 planets.add(&e)
             }
         });
-        let (pf, scale) = (l.planets as f64, l.planets as f64 / 3.0);
-        let pats = [0, 1, 2].map(|w| {
+        let (pf, scale) = (l.planets as f64, self.scale);
+        self.pats = [0, 1, 2].map(|w| {
             alpha.map(|a| {
                 scale * match w {
                     0 => 1.0 / pf.sqrt(),
@@ -143,14 +181,11 @@ impl Virtual {
                 }
             })
         });
-        Virtual { bearings, planets, pats, scale }
     }
 
-    /// Reduced K (column-major) and diagonal M of the columns `cols`.
-    fn reduce(&self, m: &[f64], cols: &[Col]) -> (Vec<f64>, Vec<f64>) {
+    /// Reduced K (column-major r*r, r = cols.len()) and diagonal M of the columns `cols`.
+    fn reduce(&self, m: &[f64], cols: &[Col], kr: &mut [f64], mr: &mut [f64]) {
         let r = cols.len();
-        let mut kr = vec![0.0; r * r];
-        let mut mr = vec![0.0; r];
         let coupling = |h: usize, w: usize, d: usize, e: usize| {
             (0..3).map(|v| self.pats[w][v] * self.planets.coupling[v][h][(d, e)]).sum::<f64>()
         };
@@ -174,7 +209,6 @@ impl Virtual {
                 Col::Planet { dof, .. } => m[18 + dof],
             };
         }
-        (kr, mr)
     }
 }
 
@@ -186,102 +220,260 @@ pub struct StructuredModes {
     pub types: Vec<u8>,
 }
 
-pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<StructuredModes, SolveError> {
-    l.check(x)?;
-    if let Some(why) = not_tuned_reason(l, x) {
-        return Err(SolveError::InvalidInput(format!("the structured solver {why}; use method=\"full\"")));
-    }
-    let p = l.planets;
-    let n = l.n_dof();
-    let virt = Virtual::new(l, x);
-    let mut m = vec![0.0; n];
-    mass_diagonal(l, x, &mut m);
+/// Relative departure from the `[[A, -B], [B, A]]` form of the TT matrix that is
+/// still rounding (it is exact by symmetry); larger would be a bug, and is reported.
+const PAIR_TOL: f64 = 1e-12;
 
-    let central = |dofs: &[usize]| (0..3).flat_map(|h| dofs.iter().map(move |&d| Col::Central { body: h, dof: d })).collect::<Vec<_>>();
-    let planet = |w: usize| (0..6).map(move |d| Col::Planet { pattern: w, dof: d });
-    let mut ra = central(&[2, 5]);
-    ra.extend(planet(0));
-    let mut tt = central(&[0, 1, 3, 4]);
-    tt.extend(planet(1));
-    tt.extend(planet(2));
+/// One eigenvalue of a reduced problem and the full modes it stands for.
+#[derive(Clone, Copy)]
+struct Reduced {
+    value: f64,
+    ty: u8,
+    /// index of the eigenvalue in its reduced problem
+    j: usize,
+}
 
-    // (eigenvalue, type, column set, reduced vector) for every full mode
-    let mut found: Vec<(f64, u8, usize, Vec<f64>)> = Vec::with_capacity(n);
-    for (ty, cols) in [(RA, &ra), (TT, &tt)] {
-        let (kr, mr) = virt.reduce(&m, cols);
-        let r = cols.len();
-        let mut ws = EigenWorkspace::new(r, vectors);
-        let mut vals = vec![0.0; r];
-        let mut vecs = vec![0.0; if vectors { r * r } else { 0 }];
-        solve_scaled(&kr, &mr, &mut ws, &mut vals, vectors.then_some(&mut vecs[..]))?;
-        for j in 0..r {
-            let u = if vectors { vecs[j * r..(j + 1) * r].to_vec() } else { Vec::new() };
-            found.push((vals[j], ty, 0, u));
+/// The structured solver with its buffers, for repeated solves of one layout.
+pub struct StructuredSolver {
+    layout: Layout,
+    virt: Virtual,
+    m: Vec<f64>,
+    ra: Vec<Col>,
+    tt: Vec<Col>,
+    ws_ra: EigenWorkspace,
+    ws_p: EigenWorkspace,
+    herm: HermEigen,
+    /// reduced K and M of the largest problem (TT, 24)
+    kr: Vec<f64>,
+    mr: Vec<f64>,
+    /// H = re + i im (12x12 each), TT scaled
+    re: Vec<f64>,
+    im: Vec<f64>,
+    vals: [Vec<f64>; 3],
+    /// reduced vectors: RA 12x12 and P 6x6 (M-orthonormal), TT real and imaginary parts
+    vecs: [Vec<f64>; 4],
+    order: Vec<Reduced>,
+}
+
+impl StructuredSolver {
+    pub fn new(l: &Layout) -> Self {
+        StructuredSolver {
+            layout: l.clone(),
+            virt: Virtual::new(l),
+            m: vec![0.0; l.n_dof()],
+            ra: ra_columns(),
+            tt: tt_columns(),
+            ws_ra: EigenWorkspace::new(12, true),
+            ws_p: EigenWorkspace::new(6, true),
+            herm: HermEigen::new(12),
+            kr: vec![0.0; 24 * 24],
+            mr: vec![0.0; 24],
+            re: vec![0.0; 144],
+            im: vec![0.0; 144],
+            vals: [vec![0.0; 12], vec![0.0; 12], vec![0.0; 6]],
+            vecs: [vec![0.0; 144], vec![0.0; 36], vec![0.0; 144], vec![0.0; 144]],
+            order: Vec::with_capacity(30),
         }
     }
-    if p > 3 {
-        // K_1 and M_1 directly: sum_i w_i^2 K_i = K_1 for a unit pattern of a tuned gear
-        let mut kr = vec![0.0; 36];
-        for a in 0..6 {
-            for b in 0..6 {
-                kr[b * 6 + a] = virt.planets.planet[0][(a, b)];
+
+    /// Eigenvalues (ascending) and types of the tuned gear `x` into `vals` and
+    /// `types` (n each), and with `shapes` (n*n) the M-orthonormal modes.
+    pub fn solve(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>) -> Result<(), SolveError> {
+        let l = &self.layout;
+        let n = l.n_dof();
+        l.check(x)?;
+        if let Some(why) = not_tuned_reason(l, x) {
+            return Err(SolveError::InvalidInput(format!("the structured solver {why}; use method=\"full\"")));
+        }
+        if vals.len() != n || types.len() != n || shapes.as_ref().is_some_and(|s| s.len() != n * n) {
+            return Err(SolveError::InvalidInput(format!("vals, types, shapes: expected lengths {n}, {n}, {}", n * n)));
+        }
+        let p = l.planets;
+        let vectors = shapes.is_some();
+        self.virt.fill(l, x);
+        mass_diagonal(l, x, &mut self.m);
+
+        // rotational-axial, 12x12
+        let (kr, mr) = (&mut self.kr[..144], &mut self.mr[..12]);
+        self.virt.reduce(&self.m, &self.ra, kr, mr);
+        solve_scaled(kr, mr, &mut self.ws_ra, &mut self.vals[0], vectors.then_some(&mut self.vecs[0][..]))?;
+
+        // translational-tilting: 24x24 real = 12x12 Hermitian
+        self.virt.reduce(&self.m, &self.tt, &mut self.kr, &mut self.mr);
+        {
+            let [_, _, vr, vi] = &mut self.vecs;
+            let v = vectors.then_some((&mut vr[..], &mut vi[..]));
+            hermitian_tt(&self.kr, &self.mr, &mut self.re, &mut self.im, &mut self.herm, &mut self.vals[1], v)?;
+        }
+
+        // planet modes: K_1 and M_1 directly (sum_i w_i^2 K_i = K_1 for a unit pattern of a tuned gear)
+        if p > 3 {
+            let kr = &mut self.kr[..36];
+            for a in 0..6 {
+                for b in 0..6 {
+                    kr[b * 6 + a] = self.virt.planets.planet[0][(a, b)];
+                }
+            }
+            solve_scaled(kr, &self.m[18..24], &mut self.ws_p, &mut self.vals[2], vectors.then_some(&mut self.vecs[1][..]))?;
+        }
+
+        // one zero threshold over the whole spectrum, as the full solve does
+        let counts = [12, 12, if p > 3 { 6 } else { 0 }];
+        let big = (0..3).flat_map(|t| self.vals[t][..counts[t]].iter()).fold(0.0f64, |a, v| a.max(v.abs()));
+        let tol = ZERO_TOL * big;
+        self.order.clear();
+        for (ty, &count) in counts.iter().enumerate() {
+            for j in 0..count {
+                let v = &mut self.vals[ty][j];
+                if v.abs() <= tol {
+                    *v = 0.0;
+                }
+                self.order.push(Reduced { value: *v, ty: ty as u8, j });
             }
         }
-        let mut ws = EigenWorkspace::new(6, vectors);
-        let mut vals = vec![0.0; 6];
-        let mut vecs = vec![0.0; if vectors { 36 } else { 0 }];
-        solve_scaled(&kr, &m[18..24], &mut ws, &mut vals, vectors.then_some(&mut vecs[..]))?;
-        for j in 0..6 {
-            for w in 3..p {
-                let u = if vectors { vecs[j * 6..(j + 1) * 6].to_vec() } else { Vec::new() };
-                found.push((vals[j], PLANET, w, u));
+        // (value, type), ties in problem order; expanded below to (value, type, pattern)
+        self.order.sort_by(|a, b| a.value.total_cmp(&b.value).then(a.ty.cmp(&b.ty)));
+
+        let alpha: Vec<f64> = if vectors { (0..p).map(|i| x[l.planet_angle(i)]).collect() } else { Vec::new() };
+        let pats = if vectors { patterns(&alpha) } else { Vec::new() };
+        if let Some(q) = shapes.as_deref_mut() {
+            q.fill(0.0);
+        }
+        let mut out = 0;
+        let mut g = 0;
+        while g < self.order.len() {
+            let head = self.order[g];
+            let mut end = g + 1;
+            while end < self.order.len() && self.order[end].value == head.value && self.order[end].ty == head.ty {
+                end += 1;
             }
-        }
-    }
-
-    // one zero threshold over the whole spectrum, as the full solve does
-    let tol = ZERO_TOL * found.iter().fold(0.0f64, |a, f| a.max(f.0.abs()));
-    for f in found.iter_mut() {
-        if f.0.abs() <= tol {
-            f.0 = 0.0;
-        }
-    }
-    found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-
-    let shapes = vectors.then(|| {
-        // expansion onto the real planets: O(p n) per mode, only when shapes are asked for
-        let alpha: Vec<f64> = (0..p).map(|i| x[l.planet_angle(i)]).collect();
-        let pats = patterns(&alpha);
-        let mut q = vec![0.0; n * n];
-        for (j, (_, ty, w, u)) in found.iter().enumerate() {
-            let col = &mut q[j * n..(j + 1) * n];
-            let cols: &[Col] = match *ty {
-                RA => &ra,
-                TT => &tt,
-                _ => &[],
+            // every planet-mode eigenvalue stands for the patterns 3..p; equal ones interleave by pattern
+            let (copies, patterns_of) = match head.ty {
+                RA => (1, 0..1),
+                TT => (2, 0..1),
+                _ => (1, 3..p),
             };
-            if *ty == PLANET {
-                for i in 0..p {
-                    for d in 0..6 {
-                        col[6 * (3 + i) + d] = pats[*w][i] * u[d];
+            for w in patterns_of {
+                for r in &self.order[g..end] {
+                    for c in 0..copies {
+                        vals[out] = r.value;
+                        types[out] = r.ty;
+                        if let Some(q) = shapes.as_deref_mut() {
+                            self.expand(r, w, c, &pats, &mut q[out * n..(out + 1) * n]);
+                        }
+                        out += 1;
                     }
                 }
-            } else {
-                for (c, &uc) in cols.iter().zip(u) {
-                    match *c {
-                        Col::Central { body, dof } => col[6 * body + dof] += uc,
-                        Col::Planet { pattern, dof } => {
-                            for i in 0..p {
-                                col[6 * (3 + i) + dof] += pats[pattern][i] * uc;
-                            }
+            }
+            g = end;
+        }
+        debug_assert_eq!(out, n);
+        Ok(())
+    }
+
+    /// Full mode of the reduced eigenvector `r` (planet pattern `w`, TT copy `c`) into `col` (zeroed).
+    fn expand(&self, r: &Reduced, w: usize, c: usize, pats: &[Vec<f64>], col: &mut [f64]) {
+        let p = self.layout.planets;
+        let j = r.j;
+        let mut put = |cols: &[Col], u: &dyn Fn(usize) -> f64| {
+            for (k, cc) in cols.iter().enumerate() {
+                let uc = u(k);
+                match *cc {
+                    Col::Central { body, dof } => col[6 * body + dof] += uc,
+                    Col::Planet { pattern, dof } => {
+                        for i in 0..p {
+                            col[6 * (3 + i) + dof] += pats[pattern][i] * uc;
                         }
                     }
                 }
             }
+        };
+        match r.ty {
+            RA => put(&self.ra, &|k| self.vecs[0][j * 12 + k]),
+            TT => {
+                // copy 0: [Re z; Im z]; copy 1, its quarter turn: [-Im z; Re z]
+                let (zr, zi) = (&self.vecs[2][j * 12..(j + 1) * 12], &self.vecs[3][j * 12..(j + 1) * 12]);
+                put(&self.tt, &|k| match (c, k < 12) {
+                    (0, true) => zr[k],
+                    (0, false) => zi[k - 12],
+                    (_, true) => -zi[k],
+                    (_, false) => zr[k - 12],
+                })
+            }
+            _ => {
+                let u = &self.vecs[1][j * 6..(j + 1) * 6];
+                for i in 0..p {
+                    for d in 0..6 {
+                        col[6 * (3 + i) + d] = pats[w][i] * u[d];
+                    }
+                }
+            }
         }
-        q
-    });
-    Ok(StructuredModes { eigenvalues: found.iter().map(|f| f.0).collect(), types: found.iter().map(|f| f.1).collect(), shapes })
+    }
+}
+
+/// TT eigenvalues (and vectors) from the Hermitian form of the scaled reduced matrix.
+fn hermitian_tt(kr: &[f64], mr: &[f64], re: &mut [f64], im: &mut [f64], herm: &mut HermEigen, vals: &mut [f64], vecs: Option<(&mut [f64], &mut [f64])>) -> Result<(), SolveError> {
+    let (r, h) = (24, 12);
+    let s: [f64; 24] = std::array::from_fn(|i| 1.0 / mr[i].sqrt());
+    let a = |i: usize, j: usize| kr[j * r + i] * s[i] * s[j];
+    let mut big = 0.0f64;
+    let mut off = 0.0f64;
+    for j in 0..h {
+        for i in 0..h {
+            let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
+            big = big.max(a11.abs()).max(a21.abs());
+            off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
+            // the nearest matrix of the exact form
+            re[j * h + i] = 0.5 * (a11 + a22);
+            im[j * h + i] = 0.5 * (a21 - a12);
+        }
+    }
+    if !(off <= PAIR_TOL * big) {
+        return Err(SolveError::Eigen(format!("internal: the TT matrix is not rotation-paired (relative departure {:e})", off / big)));
+    }
+    let vectors = vecs.is_some();
+    let (vr, vi) = match vecs {
+        Some((vr, vi)) => (vr, vi),
+        None => (&mut [][..], &mut [][..]),
+    };
+    herm.solve(re, im, vals, vectors.then_some((&mut vr[..], &mut vi[..])))
+        .map_err(|_| SolveError::Eigen("the Hermitian QL/QR iteration did not converge".into()))?;
+    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if let Some(index) = vals.iter().position(|&v| v < -tol) {
+        return Err(SolveError::NotStable { index, eigenvalue: vals[index] });
+    }
+    if vectors {
+        for j in 0..h {
+            let (cr, ci) = (&mut vr[j * h..(j + 1) * h], &mut vi[j * h..(j + 1) * h]);
+            // fix the phase: the first entry within 1e-8 of the largest modulus is real, > 0
+            let m2 = cr.iter().zip(ci.iter()).map(|(a, b)| a * a + b * b).fold(0.0f64, f64::max);
+            let k = cr.iter().zip(ci.iter()).position(|(a, b)| a * a + b * b >= m2 * (1.0 - 2e-8)).unwrap_or(0);
+            let rho = (cr[k] * cr[k] + ci[k] * ci[k]).sqrt();
+            let (c, sn) = (cr[k] / rho, -ci[k] / rho);
+            for (a, b) in cr.iter_mut().zip(ci.iter_mut()) {
+                let (x, y) = (*a, *b);
+                *a = x * c - y * sn;
+                *b = x * sn + y * c;
+            }
+            // M-orthonormal reduced vectors: q = M^-1/2 u
+            for i in 0..h {
+                cr[i] *= s[i];
+                ci[i] *= s[i + h];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One-off structured solve (allocates a [`StructuredSolver`]).
+pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<StructuredModes, SolveError> {
+    let n = l.n_dof();
+    let mut s = StructuredSolver::new(l);
+    let (mut vals, mut types) = (vec![0.0; n], vec![0u8; n]);
+    let mut shapes = vectors.then(|| vec![0.0; n * n]);
+    s.solve(x, &mut vals, &mut types, shapes.as_deref_mut())?;
+    Ok(StructuredModes { eigenvalues: vals, shapes, types })
 }
 
 #[cfg(test)]

@@ -119,6 +119,35 @@ impl SymEigen {
     }
 }
 
+/// Eigenvalues (left in `d`, unordered) of the symmetric tridiagonal matrix with
+/// diagonal `d` and subdiagonal `e[..n-1]` (`e` has length n, overwritten); with
+/// `z` (n*n column-major, n = d.len()), its columns are rotated alike, so starting
+/// from the identity they end as the eigenvectors. For [`crate::hermitian`].
+pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>) -> Result<(), NotConverged> {
+    let n = d.len();
+    assert_eq!(e.len(), n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { tridiagonal_fma(n, d, e, z) };
+        }
+    }
+    match z {
+        Some(z) => steqr::<false, true>(n, d, e, z),
+        None => steqr::<false, false>(n, d, e, &mut []),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tridiagonal_fma(n: usize, d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>) -> Result<(), NotConverged> {
+    match z {
+        Some(z) => steqr::<true, true>(n, d, e, z),
+        None => steqr::<true, false>(n, d, e, &mut []),
+    }
+}
+
 fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
     #[cfg(target_arch = "x86_64")]
     {
