@@ -82,13 +82,38 @@ impl BlockMatrix {
         }
     }
 
-    /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled matrix).
+    /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled
+    /// matrix): one pass over the blocks, each entry `(k_ij s_i) s_j`.
     pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
-        self.write_dense(out);
-        let n = s.len();
-        for j in 0..n {
-            for i in 0..n {
-                out[j * n + i] *= s[i] * s[j];
+        let nb = 3 + self.planets();
+        let n = 6 * nb;
+        assert!(out.len() == n * n && s.len() == n, "dense buffer or scale has the wrong size");
+        out.fill(0.0);
+        for c in 0..nb {
+            for r in 0..nb {
+                let m = match (r < 3, c < 3) {
+                    (true, true) if r == c => &self.central[r],
+                    (true, false) => &self.coupling[c - 3][r],
+                    (false, false) if r == c => &self.planet[r - 3],
+                    // below the central rows: the transpose of a coupling block
+                    (false, true) => {
+                        let m = &self.coupling[r - 3][c];
+                        for j in 0..6 {
+                            let sj = s[6 * c + j];
+                            for i in 0..6 {
+                                out[(6 * c + j) * n + 6 * r + i] = m[(j, i)] * s[6 * r + i] * sj;
+                            }
+                        }
+                        continue;
+                    }
+                    _ => continue,
+                };
+                for j in 0..6 {
+                    let sj = s[6 * c + j];
+                    for i in 0..6 {
+                        out[(6 * c + j) * n + 6 * r + i] = m[(i, j)] * s[6 * r + i] * sj;
+                    }
+                }
             }
         }
     }
@@ -183,6 +208,23 @@ pub(crate) mod tests {
             d.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(bits(&fast), bits(&plain));
+    }
+
+    #[test]
+    fn scaled_dense_is_d_k_d() {
+        let (l, x) = sample_gear(4);
+        let n = l.n_dof();
+        let mut k = BlockMatrix::zeros(4);
+        assemble(&l, &x, &mut k);
+        let s: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.01).collect();
+        let (mut plain, mut scaled) = (vec![0.0; n * n], vec![0.0; n * n]);
+        k.write_dense(&mut plain);
+        k.write_scaled_dense(&s, &mut scaled);
+        for j in 0..n {
+            for i in 0..n {
+                assert_eq!(scaled[j * n + i], plain[j * n + i] * s[i] * s[j]);
+            }
+        }
     }
 
     #[test]

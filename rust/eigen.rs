@@ -207,15 +207,28 @@ pub fn solve_in_place(
             m_inv_sqrt[i]
         )));
     }
-    // Only the lower triangle is read by faer, so only it must be finite.
+    solve_core(ws, Some(m_inv_sqrt), vals, vecs)
+}
+
+/// (max |entry|, all finite) of the lower triangle of the n*n column-major `a`, in
+/// 8 independent lanes so that it vectorizes (x * 0 is 0 unless x is NaN or infinite).
+fn lower_amax(a: &[f64], n: usize) -> (f64, bool) {
+    let (mut big, mut zero) = ([0.0f64; 8], [0.0f64; 8]);
     for j in 0..n {
-        if ws.a[j * n + j..(j + 1) * n].iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite {
-                what: "the scaled stiffness matrix".into(),
-            });
+        let col = &a[j * n + j..(j + 1) * n];
+        let body = col.len() - col.len() % 8;
+        for xs in col[..body].chunks_exact(8) {
+            for l in 0..8 {
+                big[l] = big[l].max(xs[l].abs());
+                zero[l] += xs[l] * 0.0;
+            }
+        }
+        for &x in &col[body..] {
+            big[0] = big[0].max(x.abs());
+            zero[0] += x * 0.0;
         }
     }
-    solve_core(ws, Some(m_inv_sqrt), vals, vecs)
+    (big.iter().fold(0.0f64, |m, &v| m.max(v)), zero.iter().sum::<f64>() == 0.0)
 }
 
 /// EVD of `ws.a`, then ordering, thresholding, back-scaling and sign fixing.
@@ -230,13 +243,16 @@ fn solve_core(
     if n == 0 {
         return Ok(());
     }
+    // only the lower triangle is read, so only it must be finite
+    let (amax, finite) = lower_amax(&ws.a, n);
+    if !finite {
+        return Err(SolveError::NonFinite {
+            what: "the scaled stiffness matrix".into(),
+        });
+    }
     // small n: the dedicated solver, unless an entry is outside its unscaled safe range
     let mut done = false;
     if let Some(fast) = ws.fast.as_mut() {
-        let mut amax = 0.0f64;
-        for j in 0..n {
-            amax = ws.a[j * n + j..(j + 1) * n].iter().fold(amax, |m, v| m.max(v.abs()));
-        }
         if amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN) {
             done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
         }
@@ -291,19 +307,33 @@ fn solve_core(
     if let Some(v) = vecs {
         let s = m_inv_sqrt.unwrap_or(&ws.m_inv_sqrt);
         for col in v.chunks_exact_mut(n) {
-            // q = M^-1/2 u
-            for (x, &si) in col.iter_mut().zip(s) {
+            // q = M^-1/2 u, with the largest |entry| and finiteness (x * 0 is 0 unless
+            // x is NaN or infinite) in the same pass, 8 independent lanes so it vectorizes
+            let (mut big8, mut zero8) = ([0.0f64; 8], [0.0f64; 8]);
+            let body = n - n % 8;
+            for (xs, ss) in col[..body].chunks_exact_mut(8).zip(s[..body].chunks_exact(8)) {
+                for l in 0..8 {
+                    xs[l] *= ss[l];
+                    big8[l] = big8[l].max(xs[l].abs());
+                    zero8[l] += xs[l] * 0.0;
+                }
+            }
+            for (x, &si) in col[body..].iter_mut().zip(&s[body..]) {
                 *x *= si;
+                big8[0] = big8[0].max(x.abs());
+                zero8[0] += *x * 0.0;
+            }
+            let big = big8.iter().fold(0.0f64, |a, &b| a.max(b));
+            if zero8.iter().sum::<f64>() != 0.0 {
+                return Err(SolveError::NonFinite { what: "the computed eigenvectors".to_string() });
             }
             // Sign rule (module docs): first entry within SIGN_TOL of the max |entry| > 0.
-            let big = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             if let Some(p) = col.iter().position(|x| x.abs() >= big * (1.0 - SIGN_TOL)) {
                 if col[p] < 0.0 {
                     col.iter_mut().for_each(|x| *x = -*x);
                 }
             }
         }
-        check_finite("the computed eigenvectors", v)?;
     }
     Ok(())
 }

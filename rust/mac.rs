@@ -29,6 +29,9 @@ pub struct Tracker {
     assigned: Vec<usize>,
     room: Vec<usize>,
     members: Vec<Vec<usize>>,
+    next: Vec<usize>,
+    /// the masses `mq` and `norms` were computed for (most studies keep them fixed)
+    m_of: Vec<f64>,
 }
 
 impl Tracker {
@@ -43,6 +46,8 @@ impl Tracker {
             assigned: vec![usize::MAX; n],
             room: vec![0; nom.groups],
             members: vec![Vec::new(); nom.groups],
+            next: vec![0; nom.groups],
+            m_of: Vec::new(),
         }
     }
 
@@ -50,15 +55,19 @@ impl Tracker {
     /// `q`: sample shapes (n*n column-major, M-orthonormal under `m`).
     pub fn track(&mut self, nom: &Nominal, q: &[f64], m: &[f64], order: &mut [u32], mac: &mut [f64]) {
         let n = nom.n;
-        // M Qn, column norms of Qn under the sample's M
-        for j in 0..n {
-            let mut s = 0.0;
-            for i in 0..n {
-                let v = nom.shapes[j * n + i];
-                self.mq[j * n + i] = m[i] * v;
-                s += m[i] * v * v;
+        // M Qn and 1 / (column norms of Qn under the sample's M), kept while M is unchanged
+        if self.m_of[..] != m[..] {
+            for j in 0..n {
+                let mut s = 0.0;
+                for i in 0..n {
+                    let v = nom.shapes[j * n + i];
+                    self.mq[j * n + i] = m[i] * v;
+                    s += m[i] * v * v;
+                }
+                self.norms[j] = 1.0 / if s > 0.0 { s } else { 1.0 };
             }
-            self.norms[j] = if s > 0.0 { s } else { 1.0 };
+            self.m_of.clear();
+            self.m_of.extend_from_slice(m);
         }
         // cross = Q^T (M Qn), (sample i, nominal j)
         matmul(
@@ -71,10 +80,10 @@ impl Tracker {
         );
         self.score.fill(0.0);
         for j in 0..n {
-            let g = nom.group_of[j];
-            for i in 0..n {
-                let c = self.cross[j * n + i];
-                self.score[g * n + i] += c * c / self.norms[j];
+            let (g, inv) = (nom.group_of[j], self.norms[j]);
+            let (col, score) = (&self.cross[j * n..(j + 1) * n], &mut self.score[g * n..(g + 1) * n]);
+            for (s, &c) in score.iter_mut().zip(col) {
+                *s += c * c * inv;
             }
         }
         self.room.fill(0);
@@ -85,7 +94,13 @@ impl Tracker {
         // fast path: every sample mode to its best group
         let mut fits = true;
         for i in 0..n {
-            let g = (0..nom.groups).max_by(|&a, &b| self.score[a * n + i].total_cmp(&self.score[b * n + i])).unwrap_or(0);
+            // the last best group on ties, as Iterator::max_by chose before
+            let mut g = 0;
+            for h in 1..nom.groups {
+                if self.score[h * n + i] >= self.score[g * n + i] {
+                    g = h;
+                }
+            }
             self.assigned[i] = g;
             self.members[g].push(i);
             if self.members[g].len() > self.room[g] {
@@ -110,8 +125,8 @@ impl Tracker {
             }
         }
         // nominal members of each group, ascending, get the group's sample modes, ascending
-        let mut next = vec![0usize; 0];
-        next.resize(nom.groups, 0);
+        let next = &mut self.next;
+        next.fill(0);
         for g in 0..nom.groups {
             self.members[g].sort_unstable();
         }

@@ -6,7 +6,7 @@
 //! TT (central phi, theta, x, y; patterns cos, sin), P (central still; the best
 //! rank-one part of the planet motion orthogonal to 1, cos, sin).
 
-use nalgebra::{DMatrix, Matrix6, SymmetricEigen};
+use nalgebra::{DMatrix, Matrix2, Matrix3, Matrix6, SymmetricEigen, Vector2, Vector3};
 
 use crate::structured::{PLANET, RA, TT};
 
@@ -18,12 +18,14 @@ pub struct PurityBasis {
     p: usize,
     /// m of planet i, DOF d at [6 i + d]
     w: Vec<f64>,
+    /// sqrt(w)
+    sqrt_w: Vec<f64>,
     /// patterns 1, cos, sin: [k][i]
     pats: [Vec<f64>; 3],
     /// per DOF: pinv(B^T W B) for B = [1], [cos sin], [1 cos sin]
-    pinv_ra: [DMatrix<f64>; 6],
-    pinv_tt: [DMatrix<f64>; 6],
-    pinv_all: [DMatrix<f64>; 6],
+    pinv_ra: [f64; 6],
+    pinv_tt: [Matrix2<f64>; 6],
+    pinv_all: [Matrix3<f64>; 6],
 }
 
 /// numpy.linalg.pinv(g, rcond=1e-12) for a symmetric positive semi-definite g.
@@ -46,57 +48,54 @@ impl PurityBasis {
         let gram = |d: usize, ks: &[usize]| {
             DMatrix::from_fn(ks.len(), ks.len(), |a, b| (0..p).map(|i| pats[ks[a]][i] * pats[ks[b]][i] * w[6 * i + d]).sum())
         };
-        let per_dof = |ks: &[usize]| std::array::from_fn(|d| pinv_psd(gram(d, ks)));
-        PurityBasis { p, pinv_ra: per_dof(&[0]), pinv_tt: per_dof(&[1, 2]), pinv_all: per_dof(&[0, 1, 2]), w, pats }
-    }
-
-    /// W-orthogonal projection of the planet column v (len p, DOF d) onto span(pats[ks]);
-    /// writes it into `out` and returns its energy.
-    fn project(&self, v: &[f64], d: usize, ks: &[usize], pinv: &DMatrix<f64>, out: &mut [f64]) -> f64 {
-        let p = self.p;
-        let mut rhs = [0.0; 3];
-        for (a, &k) in ks.iter().enumerate() {
-            rhs[a] = (0..p).map(|i| self.pats[k][i] * self.w[6 * i + d] * v[i]).sum();
-        }
-        let mut coef = [0.0; 3];
-        for a in 0..ks.len() {
-            coef[a] = (0..ks.len()).map(|b| pinv[(a, b)] * rhs[b]).sum();
-        }
-        let mut e = 0.0;
-        for i in 0..p {
-            out[i] = (0..ks.len()).map(|a| coef[a] * self.pats[ks[a]][i]).sum();
-            e += out[i] * out[i] * self.w[6 * i + d];
-        }
-        e
+        let pinv_ra = std::array::from_fn(|d| pinv_psd(gram(d, &[0]))[(0, 0)]);
+        let pinv_tt = std::array::from_fn(|d| pinv_psd(gram(d, &[1, 2])).fixed_view::<2, 2>(0, 0).into_owned());
+        let pinv_all = std::array::from_fn(|d| pinv_psd(gram(d, &[0, 1, 2])).fixed_view::<3, 3>(0, 0).into_owned());
+        let sqrt_w = w.iter().map(|v| v.sqrt()).collect();
+        PurityBasis { p, pinv_ra, pinv_tt, pinv_all, w, sqrt_w, pats }
     }
 
     /// Kinetic-energy fractions of mode `q` in the RA subspace, the TT subspace and the
-    /// (linear) complement of both, with the weighted complement residual left in
-    /// `scratch[2p..8p]` (DOF-major 6 x p) for the rank-one P part.
-    fn fractions(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (f64, [f64; 3]) {
+    /// (linear) complement of both. Per planet DOF the three W-orthogonal projections
+    /// share their right-hand sides r = B^T W v: the energy of a projection is
+    /// r^T pinv(B^T W B) r, and the complement's is v^T W v minus that of [1 cos sin].
+    fn fractions(&self, q: &[f64], m: &[f64]) -> (f64, [f64; 3]) {
         let p = self.p;
         let total: f64 = q.iter().zip(m).map(|(a, b)| a * a * b).sum();
         let total = if total > 0.0 { total } else { 1.0 };
         let central = |dofs: &[usize]| (0..3).map(|h| dofs.iter().map(|&d| q[6 * h + d].powi(2) * m[6 * h + d]).sum::<f64>()).sum::<f64>();
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
-        scratch.resize(8 * p, 0.0);
-        let (col, rest) = scratch.split_at_mut(p);
-        let (proj, resid) = rest.split_at_mut(p);
         let mut e_rest = 0.0;
         for d in 0..6 {
+            let (mut r, mut vwv) = (Vector3::zeros(), 0.0);
             for i in 0..p {
-                col[i] = q[6 * (3 + i) + d];
+                let v = q[6 * (3 + i) + d];
+                let wv = self.w[6 * i + d] * v;
+                r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * wv;
+                vwv += wv * v;
             }
-            e_ra += self.project(col, d, &[0], &self.pinv_ra[d], proj);
-            e_tt += self.project(col, d, &[1, 2], &self.pinv_tt[d], proj);
-            self.project(col, d, &[0, 1, 2], &self.pinv_all[d], proj);
-            for i in 0..p {
-                let r = (col[i] - proj[i]) * self.w[6 * i + d].sqrt();
-                resid[d * p + i] = r;
-                e_rest += r * r;
-            }
+            let rt = Vector2::new(r.y, r.z);
+            e_ra += r.x * r.x * self.pinv_ra[d];
+            e_tt += rt.dot(&(self.pinv_tt[d] * rt));
+            e_rest += (vwv - r.dot(&(self.pinv_all[d] * r))).max(0.0);
         }
         (total, [e_ra / total, e_tt / total, e_rest / total])
+    }
+
+    /// The weighted complement residual of mode `q` (DOF-major 6 x p) into `resid`.
+    fn residual(&self, q: &[f64], resid: &mut [f64]) {
+        let p = self.p;
+        for d in 0..6 {
+            let mut r = Vector3::zeros();
+            for i in 0..p {
+                r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * (self.w[6 * i + d] * q[6 * (3 + i) + d]);
+            }
+            let c = self.pinv_all[d] * r;
+            for i in 0..p {
+                let proj = c.x * self.pats[0][i] + c.y * self.pats[1][i] + c.z * self.pats[2][i];
+                resid[d * p + i] = (q[6 * (3 + i) + d] - proj) * self.sqrt_w[6 * i + d];
+            }
+        }
     }
 
     /// (best type, its purity) of one mode shape `q` (n) with masses `m` (n).
@@ -104,16 +103,18 @@ impl PurityBasis {
     /// `scratch` is reused between calls (no allocation once grown).
     pub fn best(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (u8, f64) {
         let p = self.p;
-        let (total, [ra, tt, rest]) = self.fractions(q, m, scratch);
+        let (total, [ra, tt, rest]) = self.fractions(q, m);
         let (ty, pur) = if tt > ra { (TT, tt) } else { (RA, ra) };
         // P purity (largest squared singular value of the residual) <= rest: only
         // worth the 6x6 eigen-solve when it can win
         if rest <= pur {
             return (ty, pur.clamp(0.0, 1.0));
         }
-        let resid = &scratch[2 * p..8 * p];
+        scratch.resize(6 * p, 0.0);
+        self.residual(q, scratch);
+        let resid = &scratch[..6 * p];
         let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
-        let sigma1 = SymmetricEigen::new(g).eigenvalues.max() / total;
+        let sigma1 = top_eigenvalue(&g) / total;
         if sigma1 > pur {
             (PLANET, sigma1.clamp(0.0, 1.0))
         } else {
@@ -145,18 +146,17 @@ impl PurityBasis {
                 end += 1;
             }
             if end - start > 1 {
-                self.split_group(start, end, vecs, m, types, purity, scratch);
+                self.split_group(start, end, vecs, m, types, purity);
             }
             start = end;
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn split_group(&self, start: usize, end: usize, vecs: &[f64], m: &[f64], types: &mut [u8], purity: &mut [f64], scratch: &mut Vec<f64>) {
+    fn split_group(&self, start: usize, end: usize, vecs: &[f64], m: &[f64], types: &mut [u8], purity: &mut [f64]) {
         let n = m.len();
         let mut sum = [0.0; 3];
         for j in start..end {
-            let (_, f) = self.fractions(&vecs[j * n..(j + 1) * n], m, scratch);
+            let (_, f) = self.fractions(&vecs[j * n..(j + 1) * n], m);
             for t in 0..3 {
                 sum[t] += f[t];
             }
@@ -178,7 +178,55 @@ impl PurityBasis {
     }
 }
 
+/// Largest eigenvalue of the positive semi-definite `g`. The residual of a planet
+/// mode is nearly rank one, so power iteration converges in a few steps; it stops
+/// when the Rayleigh quotient is certified to 1e-15 relative (its error is at most
+/// res^2 / gap, and no other eigenvalue exceeds trace - lambda), otherwise the
+/// dense symmetric eigenvalues decide.
+fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
+    let trace = g.trace();
+    if !(trace > 0.0) {
+        return g.symmetric_eigenvalues().max();
+    }
+    let k = g.diagonal().imax();
+    let mut x = g.column(k).into_owned();
+    for _ in 0..16 {
+        let norm = x.norm();
+        if !(norm > 0.0) {
+            break;
+        }
+        x /= norm;
+        let y = g * x;
+        let rq = x.dot(&y);
+        let res = (y - x * rq).norm();
+        let gap = 2.0 * rq - trace - 2.0 * res;
+        if gap > 0.0 && res * res <= 1e-15 * rq * gap {
+            return rq;
+        }
+        x = y;
+    }
+    g.symmetric_eigenvalues().max()
+}
+
 /// Relative eigenvalue tolerance of a degenerate group (`classify.DEFAULT_RTOL`).
 pub const GROUP_RTOL: f64 = 1e-8;
 /// How close to whole numbers a group's summed type fractions must be to split it.
 pub const SPLIT_TOL: f64 = 1e-6;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn top_eigenvalue_matches_the_dense_solve() {
+        // nearly rank one (a planet mode), spread (falls back), zero
+        let u = nalgebra::Vector6::new(1.0, -2.0, 0.5, 3.0, 0.1, -1.0);
+        let v = nalgebra::Vector6::new(0.3, 0.2, -1.0, 0.0, 2.0, 0.4);
+        for (a, b) in [(1.0, 1e-6), (1.0, 0.3), (1.0, 1.0), (0.0, 0.0)] {
+            let g: Matrix6<f64> = u * u.transpose() * a + v * v.transpose() * b + Matrix6::identity() * (b * 1e-3);
+            let want = g.symmetric_eigenvalues().max();
+            let got = top_eigenvalue(&g);
+            assert!((got - want).abs() <= 1e-14 * want.abs().max(1e-300), "a={a} b={b}: {got} vs {want}");
+        }
+    }
+}

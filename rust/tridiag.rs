@@ -532,6 +532,42 @@ fn rotate<const F: bool>(z: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
     }
 }
 
+/// `first` on columns (i, i+1) of z, then `second` on (i+1, i+2), in one pass over
+/// the rows: three loads and stores per row instead of four, and no store-to-load
+/// wait between the two. Each entry sees the same operations in the same order as
+/// two calls of [`rotate`], so the result is bit-identical.
+#[inline(always)]
+fn rotate_pair<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
+    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
+    let (b, c) = rest.split_at_mut(n);
+    let ((c1, s1), (c2, s2)) = (first, second);
+    let (ns1, ns2) = (-s1, -s2);
+    for ((x, y), w) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+        let (p, q, r) = (*x, *y, *w);
+        *x = fma::<F>(c1, p, s1 * q);
+        let q1 = fma::<F>(c1, q, ns1 * p);
+        *y = fma::<F>(c2, q1, s2 * r);
+        *w = fma::<F>(c2, r, ns2 * q1);
+    }
+}
+
+/// `first` on columns (i+1, i+2), then `second` on (i, i+1), in one pass (bit-identical
+/// to two calls of [`rotate`]).
+#[inline(always)]
+fn rotate_pair_down<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
+    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
+    let (b, c) = rest.split_at_mut(n);
+    let ((c1, s1), (c2, s2)) = (first, second);
+    let (ns1, ns2) = (-s1, -s2);
+    for ((x, y), w) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+        let (p, q, r) = (*x, *y, *w);
+        let q1 = fma::<F>(c1, q, s1 * r);
+        *w = fma::<F>(c1, r, ns1 * q);
+        *x = fma::<F>(c2, p, s2 * q1);
+        *y = fma::<F>(c2, q1, ns2 * p);
+    }
+}
+
 /// State of one implicit QL/QR bulge chase (LAPACK dsteqr inner loop).
 struct Bulge {
     g: f64,
@@ -549,6 +585,16 @@ impl Bulge {
     /// QL step at row i of a sweep that started at m (dsteqr loop 70).
     #[inline(always)]
     fn ql<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+        let (c, s) = self.ql_step(d, e, i, m);
+        // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
+        if V {
+            rotate::<F>(z, n, i, c, -s);
+        }
+    }
+
+    /// The QL step without the rotation of z; returns the rotation (c, s).
+    #[inline(always)]
+    fn ql_step(&mut self, d: &mut [f64], e: &mut [f64], i: usize, m: usize) -> (f64, f64) {
         let f = self.s * e[i];
         let b = self.c * e[i];
         let (c, s, r) = lartg(self.g, f);
@@ -562,15 +608,22 @@ impl Bulge {
         self.p = s * r;
         d[i + 1] = g + self.p;
         self.g = c * r - b;
-        // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
-        if V {
-            rotate::<F>(z, n, i, c, -s);
-        }
+        (c, s)
     }
 
     /// QR step at row i of a sweep that started at m (dsteqr loop 120).
     #[inline(always)]
     fn qr<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+        let (c, s) = self.qr_step(d, e, i, m);
+        // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
+        if V {
+            rotate::<F>(z, n, i, c, s);
+        }
+    }
+
+    /// The QR step without the rotation of z; returns the rotation (c, s).
+    #[inline(always)]
+    fn qr_step(&mut self, d: &mut [f64], e: &mut [f64], i: usize, m: usize) -> (f64, f64) {
         let f = self.s * e[i];
         let b = self.c * e[i];
         let (c, s, r) = lartg(self.g, f);
@@ -584,10 +637,7 @@ impl Bulge {
         self.p = s * r;
         d[i] = g + self.p;
         self.g = c * r - b;
-        // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
-        if V {
-            rotate::<F>(z, n, i, c, s);
-        }
+        (c, s)
     }
 }
 
@@ -685,8 +735,12 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                 b1.ql::<F, V>(d, e, z, n, m - 1, m);
                 let mut b2 = Bulge::new(d[m] - sigma);
                 for i in (l..m - 1).rev() {
-                    b1.ql::<F, V>(d, e, z, n, i, m);
-                    b2.ql::<F, V>(d, e, z, n, i + 1, m);
+                    let (c1, s1) = b1.ql_step(d, e, i, m);
+                    let (c2, s2) = b2.ql_step(d, e, i + 1, m);
+                    // both rotations in one pass over z: (i, i+1), then (i+1, i+2)
+                    if V {
+                        rotate_pair::<F>(z, n, i, (c1, -s1), (c2, -s2));
+                    }
                 }
                 d[l] -= b1.p;
                 e[l] = b1.g;
@@ -742,8 +796,12 @@ fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z
                 b1.qr::<F, V>(d, e, z, n, m, m);
                 let mut b2 = Bulge::new(d[m] - sigma);
                 for i in m + 1..l {
-                    b1.qr::<F, V>(d, e, z, n, i, m);
-                    b2.qr::<F, V>(d, e, z, n, i - 1, m);
+                    let (c1, s1) = b1.qr_step(d, e, i, m);
+                    let (c2, s2) = b2.qr_step(d, e, i - 1, m);
+                    // both rotations in one pass over z: (i, i+1), then (i-1, i)
+                    if V {
+                        rotate_pair_down::<F>(z, n, i - 1, (c1, s1), (c2, s2));
+                    }
                 }
                 d[l] -= b1.p;
                 e[l - 1] = b1.g;
