@@ -13,6 +13,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{MatMut, MatRef, Par};
 use planetmodes::eigen::{solve_in_place, solve_scaled, EigenWorkspace};
+use planetmodes::tridiag::SymEigen;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -32,6 +33,45 @@ fn bench_eigen(c: &mut Criterion) {
                     ws.scaled_mut().copy_from_slice(black_box(&a));
                     solve_in_place(&s, &mut ws, &mut vals, vectors.then_some(vecs.as_mut_slice())).unwrap();
                     black_box(vals[0])
+                })
+            });
+        }
+    }
+    group.finish();
+
+    // two mistuned samples per iteration, their QL/QR iterations interleaved
+    // (`SymEigen::solve_pair`, what the batch engine does); time per iteration = 2 solves
+    let mut group = c.benchmark_group("eigen_pair");
+    for p in common::PLANETS {
+        let (l, x) = common::sample_gear(p);
+        let n = l.n_dof();
+        let slots = common::mesh_slots(&l);
+        let rows = common::mesh_samples(&l, &x, 2, 7);
+        let sample = |r: usize| {
+            let mut xs = x.clone();
+            for (c, &s) in slots.iter().enumerate() {
+                xs[s] = rows[r * slots.len() + c];
+            }
+            common::scaled_matrix(&l, &xs).0
+        };
+        let (a, b) = (sample(0), sample(1));
+        for vectors in [false, true] {
+            let (mut sa, mut sb) = (SymEigen::new(n, vectors), SymEigen::new(n, vectors));
+            let (mut va, mut vb) = (vec![0.0; n], vec![0.0; n]);
+            let (mut qa, mut qb) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let name = if vectors { "vectors_x2" } else { "values_x2" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    let r = sa.solve_pair(black_box(&a), &mut va, vectors.then_some(qa.as_mut_slice()), &mut sb, black_box(&b), &mut vb, vectors.then_some(qb.as_mut_slice()));
+                    black_box((r[0].is_ok(), va[0], vb[0]))
+                })
+            });
+            let name = if vectors { "vectors_x2_sequential" } else { "values_x2_sequential" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    sa.solve(black_box(&a), &mut va, vectors.then_some(qa.as_mut_slice())).unwrap();
+                    sb.solve(black_box(&b), &mut vb, vectors.then_some(qb.as_mut_slice())).unwrap();
+                    black_box((va[0], vb[0]))
                 })
             });
         }

@@ -15,7 +15,8 @@ for p = 3, 4, 6, 12 on 1 and 2 threads. For p = 4 also:
   shapes M^-1/2 U, and the pure-numpy ``planetmodes.classify.type_purities`` on all
   stacked shapes at once (no tracking), BLAS on 1 thread;
 * the per-sample Python loop of ``planetmodes.reference`` assembly plus
-  ``scipy.linalg.eigh(K, M)`` (the baseline of the 50x target);
+  ``scipy.linalg.eigh(K, M)`` (the baseline of the 50x target; best of the same
+  number of repeats as planetmodes);
 * with ``--million``: peak memory (max RSS, ``resource.getrusage``) and time of a
   10^6-sample study of p = 4 (default classification, all cores), run in a fresh
   subprocess so the RSS is that study's alone.
@@ -110,16 +111,19 @@ def numpy_pipeline(mc: pm.MonteCarlo, samples: int) -> tuple[float, np.ndarray]:
     return samples / dt, pur
 
 
-def reference_loop(mc: pm.MonteCarlo, samples: int) -> float:
+def reference_loop(mc: pm.MonteCarlo, samples: int, repeat: int) -> float:
+    """Samples/s of the per-sample Python loop, best of `repeat` (as for planetmodes)."""
     rg = mc.gear.resolved
     labels = [t.label for t in mc.targets]
     order = [labels.index(f"{kind}.stiffness@{i + 1}") for i in range(mc.gear.planets) for kind in ("sun_mesh", "ring_mesh")]
-    t = time.perf_counter()
-    vals = mc.draw(0, samples)[:, order]
-    for row in vals:
-        gs = compare.sample_resolved(rg, row)
-        scipy.linalg.eigh(reference.stiffness_matrix(gs), reference.mass_matrix(gs))
-    return samples / (time.perf_counter() - t)
+
+    def loop():
+        vals = mc.draw(0, samples)[:, order]
+        for row in vals:
+            gs = compare.sample_resolved(rg, row)
+            scipy.linalg.eigh(reference.stiffness_matrix(gs), reference.mass_matrix(gs))
+
+    return rate(loop, samples, repeat)
 
 
 def million(samples: int) -> dict:
@@ -165,7 +169,7 @@ def main() -> None:
         mc4 = study(4, samples)
         np_rate, pur = numpy_pipeline(mc4, min(samples, 5000))
         ref_count = 20 if args.quick else 100
-        ref_rate = reference_loop(mc4, ref_count)
+        ref_rate = reference_loop(mc4, ref_count, repeat)
         pm_res = mc4.run(threads=1, progress=False)
         # purities agree with Rust's (best type per sorted mode)
         best = pur.max(axis=2)[: min(samples, 5000)]

@@ -83,6 +83,9 @@ pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
 struct Worker {
     solver: FullSolver,
     x: Vec<f64>,
+    /// the second sample of a pair (frequencies only)
+    solver2: FullSolver,
+    x2: Vec<f64>,
     m: Vec<f64>,
     vecs: Vec<f64>,
     scratch: Vec<f64>,
@@ -122,6 +125,8 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
                 || Worker {
                     solver: FullSolver::new(l, vectors),
                     x: nominal.to_vec(),
+                    solver2: FullSolver::new(l, false),
+                    x2: nominal.to_vec(),
                     m: vec![0.0; n],
                     vecs: vec![0.0; if vectors { n * n } else { 0 }],
                     scratch: Vec::new(),
@@ -182,36 +187,45 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
         messages: Vec::new(),
     };
     let vectors = !w.vecs.is_empty();
-    for r in 0..rows {
-        w.x.copy_from_slice(nominal);
-        for (c, &s) in slots.iter().enumerate() {
-            w.x[s] = values[r * k + c];
-        }
-        let fail = |code: u8, msg: String, out: &mut BatchOutput| {
-            out.status[r] = code;
-            out.messages.push((first + r, msg));
-        };
-        if let Err(e) = l.check(&w.x) {
-            fail(INVALID, e.to_string(), &mut out);
+    let fail = |r: usize, (code, msg): (u8, String), out: &mut BatchOutput| {
+        out.status[r] = code;
+        out.messages.push((first + r, msg));
+        out.eigenvalues[r * n..(r + 1) * n].fill(0.0);
+    };
+    let row = |r: usize| &values[r * k..(r + 1) * k];
+    let mut r = 0;
+    while r < rows {
+        if !vectors && r + 1 < rows {
+            // frequencies only: two samples at a time, their QL/QR iterations interleaved
+            let loaded = [load_sample(l, nominal, slots, row(r), &mut w.x), load_sample(l, nominal, slots, row(r + 1), &mut w.x2)];
+            let (head, tail) = out.eigenvalues.split_at_mut((r + 1) * n);
+            let (va, vb) = (&mut head[r * n..], &mut tail[..n]);
+            let solved = match &loaded {
+                [Ok(()), Ok(())] => w.solver.solve_values_pair(&w.x, va, &mut w.solver2, &w.x2, vb),
+                [a, b] => [
+                    if a.is_ok() { w.solver.solve(&w.x, va, None) } else { Ok(()) },
+                    if b.is_ok() { w.solver2.solve(&w.x2, vb, None) } else { Ok(()) },
+                ],
+            };
+            for (j, (ld, sv)) in loaded.into_iter().zip(solved).enumerate() {
+                if let Err(e) = ld.and_then(|_| sv.map_err(solve_failure)) {
+                    fail(r + j, e, &mut out);
+                }
+            }
+            r += 2;
             continue;
         }
-        if let Some(msg) = planets_overlap(l, &w.x) {
-            fail(OVERLAP, msg, &mut out);
+        let this = r;
+        r += 1;
+        if let Err(e) = load_sample(l, nominal, slots, row(this), &mut w.x) {
+            fail(this, e, &mut out);
             continue;
         }
+        let r = this;
         let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
-        match w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])) {
-            Ok(()) => {}
-            Err(e @ SolveError::NotStable { .. }) => {
-                vals.fill(0.0);
-                fail(NOT_STABLE, e.to_string(), &mut out);
-                continue;
-            }
-            Err(e) => {
-                vals.fill(0.0);
-                fail(SOLVER, e.to_string(), &mut out);
-                continue;
-            }
+        if let Err(e) = w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])) {
+            fail(r, solve_failure(e), &mut out);
+            continue;
         }
         if !vectors {
             continue;
@@ -236,6 +250,28 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
         }
     }
     out
+}
+
+/// The sample's parameters (`nominal` with `slots` set to `row`) into `x`; the
+/// status and message when it is not physical.
+fn load_sample(l: &Layout, nominal: &[f64], slots: &[usize], row: &[f64], x: &mut [f64]) -> Result<(), (u8, String)> {
+    x.copy_from_slice(nominal);
+    for (&s, &v) in slots.iter().zip(row) {
+        x[s] = v;
+    }
+    l.check(x).map_err(|e| (INVALID, e.to_string()))?;
+    match planets_overlap(l, x) {
+        Some(msg) => Err((OVERLAP, msg)),
+        None => Ok(()),
+    }
+}
+
+/// Status and message of a failed solve.
+fn solve_failure(e: SolveError) -> (u8, String) {
+    match e {
+        SolveError::NotStable { .. } => (NOT_STABLE, e.to_string()),
+        _ => (SOLVER, e.to_string()),
+    }
 }
 
 #[cfg(test)]
@@ -264,6 +300,30 @@ mod tests {
         }
         // the tuned sample is pure
         assert!(out.purity[..n].iter().all(|&p| p > 1.0 - 1e-9));
+    }
+
+    #[test]
+    fn paired_frequencies_equal_single_solves() {
+        // pairs (0, 1), (2, 3) with a bad sample in the second, then a single one
+        let (l, x) = sample_gear(4);
+        let slot = l.ring_mesh(2, 0);
+        let values = [20e9, 21e9, 22e9, -5.0, 23e9];
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) };
+        let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
+        assert_eq!(out.status, vec![OK, OK, OK, INVALID, OK]);
+        assert_eq!(out.messages.iter().map(|m| m.0).collect::<Vec<_>>(), vec![3]);
+        let n = l.n_dof();
+        let mut s = FullSolver::new(&l, false);
+        for (r, &v) in values.iter().enumerate() {
+            let mut vals = vec![0.0; n];
+            let mut xs = x.clone();
+            xs[slot] = v;
+            if r != 3 {
+                s.solve(&xs, &mut vals, None).unwrap();
+            }
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&out.eigenvalues[r * n..(r + 1) * n]), bits(&vals), "sample {r}");
+        }
     }
 
     #[test]

@@ -197,9 +197,40 @@ pub fn solve_in_place(
     vals: &mut [f64],
     vecs: Option<&mut [f64]>,
 ) -> Result<(), SolveError> {
-    let n = ws.n;
-    check_len("m_inv_sqrt", m_inv_sqrt.len(), n)?;
-    check_outputs(ws, vals, &vecs)?;
+    check_in_place(m_inv_sqrt, ws, vals, &vecs)?;
+    solve_core(ws, Some(m_inv_sqrt), vals, vecs)
+}
+
+/// Eigenvalues only of two prepared problems (as [`solve_in_place`] with `vecs =
+/// None`), their QL/QR iterations interleaved ([`SymEigen::solve_pair`]); results are
+/// bit-identical to two `solve_in_place` calls. The batch engine's frequencies path.
+pub fn solve_in_place_pair(
+    first: (&[f64], &mut EigenWorkspace, &mut [f64]),
+    second: (&[f64], &mut EigenWorkspace, &mut [f64]),
+) -> [Result<(), SolveError>; 2] {
+    let ((sa, wa, va), (sb, wb, vb)) = (first, second);
+    let ready = |s: &[f64], w: &mut EigenWorkspace, v: &mut [f64]| -> Result<bool, SolveError> {
+        check_in_place(s, w, v, &None)?;
+        Ok(w.n > 0 && w.fast.is_some() && fast_range(&w.a, w.n)?)
+    };
+    match (ready(sa, wa, va), ready(sb, wb, vb)) {
+        (Ok(true), Ok(true)) => {}
+        // a check failed or a problem needs faer: no interleaving
+        _ => return [solve_in_place(sa, wa, va, None), solve_in_place(sb, wb, vb, None)],
+    }
+    let (fa, fb) = (wa.fast.as_mut().expect("ready"), wb.fast.as_mut().expect("ready"));
+    let res = fa.solve_pair(&wa.a, va, None, fb, &wb.a, vb, None);
+    let mut out = [Ok(()), Ok(())];
+    for (k, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
+        out[k] = if res[k].is_ok() { finish(w, None, v, None) } else { solve_in_place(if k == 0 { sa } else { sb }, w, v, None) };
+    }
+    out
+}
+
+/// The input checks of [`solve_in_place`].
+fn check_in_place(m_inv_sqrt: &[f64], ws: &EigenWorkspace, vals: &[f64], vecs: &Option<&mut [f64]>) -> Result<(), SolveError> {
+    check_len("m_inv_sqrt", m_inv_sqrt.len(), ws.n)?;
+    check_outputs(ws, vals, vecs)?;
     check_finite("m_inv_sqrt", m_inv_sqrt)?;
     if let Some(i) = m_inv_sqrt.iter().position(|&v| v <= 0.0) {
         return Err(SolveError::InvalidInput(format!(
@@ -207,7 +238,20 @@ pub fn solve_in_place(
             m_inv_sqrt[i]
         )));
     }
-    solve_core(ws, Some(m_inv_sqrt), vals, vecs)
+    Ok(())
+}
+
+/// Whether the scaled matrix `a` (n*n, lower triangle read) is within the small solver's safe
+/// range; an error if it is not finite.
+fn fast_range(a: &[f64], n: usize) -> Result<bool, SolveError> {
+    // only the lower triangle is read, so only it must be finite
+    let (amax, finite) = lower_amax(a, n);
+    if !finite {
+        return Err(SolveError::NonFinite {
+            what: "the scaled stiffness matrix".into(),
+        });
+    }
+    Ok(amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN))
 }
 
 /// (max |entry|, all finite) of the lower triangle of the n*n column-major `a`, in
@@ -243,17 +287,10 @@ fn solve_core(
     if n == 0 {
         return Ok(());
     }
-    // only the lower triangle is read, so only it must be finite
-    let (amax, finite) = lower_amax(&ws.a, n);
-    if !finite {
-        return Err(SolveError::NonFinite {
-            what: "the scaled stiffness matrix".into(),
-        });
-    }
     // small n: the dedicated solver, unless an entry is outside its unscaled safe range
     let mut done = false;
-    if let Some(fast) = ws.fast.as_mut() {
-        if amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN) {
+    if fast_range(&ws.a, n)? {
+        if let Some(fast) = ws.fast.as_mut() {
             done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
         }
     }
@@ -274,6 +311,12 @@ fn solve_core(
         )
         .map_err(|e| SolveError::Eigen(format!("{e:?}")))?;
     }
+    finish(ws, m_inv_sqrt, vals, vecs)
+}
+
+/// Ordering, zero threshold, stability check, back-scaling and sign rule of a solve.
+fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
+    let n = ws.n;
     check_finite("the computed eigenvalues", vals)?;
 
     // faer documents nondecreasing order; enforce it anyway (insertion sort, a

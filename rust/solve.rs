@@ -1,7 +1,7 @@
 //! One gear, assembled and solved: the per-sample path shared by single solves and batches.
 
 use crate::assembly::{assemble, BlockMatrix};
-use crate::eigen::{solve_in_place, EigenWorkspace};
+use crate::eigen::{solve_in_place, solve_in_place_pair, EigenWorkspace};
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout};
 
@@ -38,6 +38,22 @@ impl FullSolver {
     /// Assemble and solve gear `x`: ascending eigenvalues into `vals` (n) and, if
     /// given, M-orthonormal modes into `vecs` (n*n column-major).
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
+        self.prepare(x)?;
+        solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)
+    }
+
+    /// Eigenvalues of gear `x` into `vals` and of gear `y` (same layout) into
+    /// `vals_y` with `other`, the two QL/QR iterations interleaved
+    /// ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
+    pub fn solve_values_pair(&mut self, x: &[f64], vals: &mut [f64], other: &mut FullSolver, y: &[f64], vals_y: &mut [f64]) -> [Result<(), SolveError>; 2] {
+        match (self.prepare(x), other.prepare(y)) {
+            (Ok(()), Ok(())) => solve_in_place_pair((&self.m_inv_sqrt, &mut self.ws, vals), (&other.m_inv_sqrt, &mut other.ws, vals_y)),
+            (a, b) => [a.and_then(|_| solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, None)), b.and_then(|_| solve_in_place(&other.m_inv_sqrt, &mut other.ws, vals_y, None))],
+        }
+    }
+
+    /// Checks `x`, assembles K and M, and writes the scaled matrix.
+    fn prepare(&mut self, x: &[f64]) -> Result<(), SolveError> {
         self.layout.check(x)?;
         assemble(&self.layout, x, &mut self.k);
         mass_diagonal(&self.layout, x, &mut self.m);
@@ -45,7 +61,7 @@ impl FullSolver {
             *s = 1.0 / m.sqrt();
         }
         self.k.write_scaled_dense(&self.m_inv_sqrt, self.ws.scaled_mut());
-        solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)
+        Ok(())
     }
 }
 

@@ -8,6 +8,11 @@
 //! to 1, cos, sin). The reduced matrices are Y^T K Y with orthonormal planet
 //! patterns, so Y^T M Y is diagonal and the reduced vectors expand to
 //! M-orthonormal full modes by q = Y u.
+//!
+//! The TT columns come in rotation pairs, so the 24x24 TT matrix is the real form
+//! `[[A, -B], [B, A]]` of the 12x12 Hermitian `A + iB` and is solved as that
+//! (`hermitian.rs`): a quarter of the QL/QR work, and each complex eigenvector
+//! gives a TT pair (v, Rv) at once.
 
 use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;

@@ -85,22 +85,54 @@ impl SymEigen {
     /// eigenvectors (column j for `vals[j]`). `a` is not modified. Entries must be
     /// finite and within [`SAFE_MIN`, `SAFE_MAX`] in magnitude (or zero).
     pub fn solve(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), NotConverged> {
+        if self.load(a, vals, &vecs) {
+            dispatch(self, vecs.is_some())?;
+            self.gather(vals, vecs);
+        }
+        Ok(())
+    }
+
+    /// [`SymEigen::solve`] of two independent problems (`self` and `other`, each with
+    /// its own matrix and outputs, both with or both without vectors) with their
+    /// QL/QR iterations interleaved, which hides much of the iteration's latency.
+    /// Results are bit-identical to two `solve` calls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_pair(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut SymEigen, b: &[f64], vals_b: &mut [f64], vecs_b: Option<&mut [f64]>) -> [Result<(), NotConverged>; 2] {
+        assert_eq!(vecs.is_some(), vecs_b.is_some(), "solve_pair: both problems with vectors or both without");
+        let (go_a, go_b) = (self.load(a, vals, &vecs), other.load(b, vals_b, &vecs_b));
+        if !(go_a && go_b) {
+            // an empty problem: nothing to interleave
+            return [self.solve(a, vals, vecs), other.solve(b, vals_b, vecs_b)];
+        }
+        let res = dispatch_pair(self, other, vecs.is_some());
+        if res[0].is_ok() {
+            self.gather(vals, vecs);
+        }
+        if res[1].is_ok() {
+            other.gather(vals_b, vecs_b);
+        }
+        res
+    }
+
+    /// Checks the sizes and copies `a` in; false when n = 0 (nothing to do).
+    fn load(&mut self, a: &[f64], vals: &[f64], vecs: &Option<&mut [f64]>) -> bool {
         let n = self.n;
         assert_eq!(a.len(), n * n);
         assert_eq!(vals.len(), n);
-        if let Some(v) = &vecs {
+        if let Some(v) = vecs {
             assert_eq!(v.len(), n * n);
             assert_eq!(self.z.len(), n * n, "SymEigen built without vectors");
-        }
-        if n == 0 {
-            return Ok(());
         }
         let ld = self.ld;
         for j in 0..n {
             self.a[j * ld + j..j * ld + n].copy_from_slice(&a[j * n + j..(j + 1) * n]);
         }
-        dispatch(self, vecs.is_some())?;
-        // ascending order (stable), then gather
+        n > 0
+    }
+
+    /// Ascending order (stable), then gather the eigenvalues and vectors.
+    fn gather(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) {
+        let n = self.n;
         let d = &self.d;
         let perm = &mut self.perm;
         for (i, p) in perm.iter_mut().enumerate() {
@@ -115,7 +147,6 @@ impl SymEigen {
                 col.copy_from_slice(&self.z[p * n..(p + 1) * n]);
             }
         }
-        Ok(())
     }
 }
 
@@ -175,15 +206,61 @@ unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> 
     run::<true>(s, vectors)
 }
 
+/// Householder reduction to tridiagonal form, and Q when vectors are wanted.
 #[inline(always)]
-fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
     let n = s.n;
     tridiagonalize::<F>(n, s.ld, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
     if vectors {
         form_q::<F>(n, s.ld, &s.a, &s.tau, &mut s.z);
-        steqr::<F, true>(n, &mut s.d, &mut s.e, &mut s.z)
+    }
+}
+
+#[inline(always)]
+fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+    reduce::<F>(s, vectors);
+    if vectors {
+        steqr::<F, true>(s.n, &mut s.d, &mut s.e, &mut s.z)
     } else {
-        steqr::<F, false>(n, &mut s.d, &mut s.e, &mut [])
+        steqr::<F, false>(s.n, &mut s.d, &mut s.e, &mut [])
+    }
+}
+
+fn dispatch_pair(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_pair_avx512(a, b, vectors) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_pair_avx2(a, b, vectors) };
+        }
+    }
+    run_pair::<false>(a, b, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn run_pair_avx512(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+    run_pair::<true>(a, b, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+    run_pair::<true>(a, b, vectors)
+}
+
+#[inline(always)]
+fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+    reduce::<F>(a, vectors);
+    reduce::<F>(b, vectors);
+    if vectors {
+        steqr_pair::<F, true>((a.n, &mut a.d, &mut a.e, &mut a.z), (b.n, &mut b.d, &mut b.e, &mut b.z))
+    } else {
+        steqr_pair::<F, false>((a.n, &mut a.d, &mut a.e, &mut []), (b.n, &mut b.d, &mut b.e, &mut []))
     }
 }
 
@@ -542,12 +619,35 @@ fn rotate_pair<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f6
     let (b, c) = rest.split_at_mut(n);
     let ((c1, s1), (c2, s2)) = (first, second);
     let (ns1, ns2) = (-s1, -s2);
-    for ((x, y), w) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+    let kernel =
+    |x: &mut f64, y: &mut f64, w: &mut f64| {
         let (p, q, r) = (*x, *y, *w);
         *x = fma::<F>(c1, p, s1 * q);
         let q1 = fma::<F>(c1, q, ns1 * p);
         *y = fma::<F>(c2, q1, s2 * r);
         *w = fma::<F>(c2, r, ns2 * q1);
+    };
+    three_columns(a, b, c, kernel);
+}
+
+/// Runs `f` on the rows of three columns, 8 rows at a time on local copies (so that
+/// it vectorizes whatever the surrounding code), then the tail.
+#[inline(always)]
+fn three_columns(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: impl Fn(&mut f64, &mut f64, &mut f64)) {
+    let n = a.len();
+    let (b, c) = (&mut b[..n], &mut c[..n]);
+    let body = n - n % 8;
+    for ((xa, xb), xc) in a[..body].chunks_exact_mut(8).zip(b[..body].chunks_exact_mut(8)).zip(c[..body].chunks_exact_mut(8)) {
+        let (xa, xb, xc): (&mut [f64; 8], &mut [f64; 8], &mut [f64; 8]) = (xa.try_into().unwrap(), xb.try_into().unwrap(), xc.try_into().unwrap());
+        // on local copies: no aliasing between the columns for the vectorizer to fear
+        let (mut u, mut v, mut w) = (*xa, *xb, *xc);
+        for l in 0..8 {
+            f(&mut u[l], &mut v[l], &mut w[l]);
+        }
+        (*xa, *xb, *xc) = (u, v, w);
+    }
+    for ((x, y), w) in a[body..].iter_mut().zip(b[body..].iter_mut()).zip(c[body..].iter_mut()) {
+        f(x, y, w);
     }
 }
 
@@ -559,13 +659,15 @@ fn rotate_pair_down<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f6
     let (b, c) = rest.split_at_mut(n);
     let ((c1, s1), (c2, s2)) = (first, second);
     let (ns1, ns2) = (-s1, -s2);
-    for ((x, y), w) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+    let kernel =
+    |x: &mut f64, y: &mut f64, w: &mut f64| {
         let (p, q, r) = (*x, *y, *w);
         let q1 = fma::<F>(c1, q, s1 * r);
         *w = fma::<F>(c1, r, ns1 * q);
         *x = fma::<F>(c2, p, s2 * q1);
         *y = fma::<F>(c2, q1, ns2 * p);
-    }
+    };
+    three_columns(a, b, c, kernel);
 }
 
 /// State of one implicit QL/QR bulge chase (LAPACK dsteqr inner loop).
@@ -641,177 +743,325 @@ impl Bulge {
     }
 }
 
+/// Where a [`Steqr`] iteration stands.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    NewBlock,
+    Ql,
+    Qr,
+    BlockDone,
+    Done,
+}
+
+/// One double sweep: QL or QR, block ends, Wilkinson shift.
+#[derive(Clone, Copy)]
+struct Sweep {
+    ql: bool,
+    l: usize,
+    m: usize,
+    sigma: f64,
+}
+
+/// LAPACK dsteqr's control logic (splitting, deflation, QL or QR per block, shifts)
+/// as a resumable iteration: `advance` runs it until the next double sweep is due.
+/// The sweeps of two problems can then be interleaved ([`steqr_pair`]) so that their
+/// latency-bound rotation chains overlap; each problem sees exactly the operations
+/// of a solo run, so both give bit-identical results.
+struct Steqr {
+    n: usize,
+    nmaxit: usize,
+    jtot: usize,
+    l1: usize,
+    l: usize,
+    lend: usize,
+    phase: Phase,
+}
+
+impl Steqr {
+    fn new(n: usize) -> Self {
+        Steqr { n, nmaxit: n * MAXIT, jtot: 0, l1: 0, l: 0, lend: 0, phase: if n <= 1 { Phase::Done } else { Phase::NewBlock } }
+    }
+
+    /// Runs the control logic (deflations, 2x2 blocks) up to the next sweep; None when done.
+    #[inline(always)]
+    fn advance<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> Result<Option<Sweep>, NotConverged> {
+        let n = self.n;
+        let eps2 = EPS * EPS;
+        loop {
+            match self.phase {
+                Phase::Done => return Ok(None),
+                Phase::NewBlock => {
+                    let l1 = self.l1;
+                    if l1 >= n {
+                        self.phase = Phase::Done;
+                        return Ok(None);
+                    }
+                    if l1 > 0 {
+                        e[l1 - 1] = 0.0;
+                    }
+                    let mut m = n - 1;
+                    for mm in l1..n - 1 {
+                        let tst = e[mm].abs();
+                        if tst == 0.0 {
+                            m = mm;
+                            break;
+                        }
+                        if tst <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
+                            e[mm] = 0.0;
+                            m = mm;
+                            break;
+                        }
+                    }
+                    let (mut l, lsv) = (l1, l1);
+                    let (mut lend, lendsv) = (m, m);
+                    self.l1 = m + 1;
+                    if lend == l || d[l..=lend].iter().chain(&e[l..lend]).all(|&x| x == 0.0) {
+                        continue;
+                    }
+                    if d[lend].abs() < d[l].abs() {
+                        lend = lsv;
+                        l = lendsv;
+                    }
+                    self.l = l;
+                    self.lend = lend;
+                    self.phase = if lend > l { Phase::Ql } else { Phase::Qr };
+                }
+                Phase::Ql => {
+                    let (l, lend) = (self.l, self.lend);
+                    let mut m = lend;
+                    if l != lend {
+                        for mm in l..lend {
+                            let tst = e[mm].abs().powi(2);
+                            if tst <= (eps2 * d[mm].abs()) * d[mm + 1].abs() + SAFMIN {
+                                m = mm;
+                                break;
+                            }
+                        }
+                    }
+                    if m < lend {
+                        e[m] = 0.0;
+                    }
+                    let p = d[l];
+                    if m == l || m == l + 1 {
+                        if m == l + 1 {
+                            let (rt1, rt2, c, s) = laev2(d[l], e[l], d[l + 1]);
+                            if V {
+                                rotate::<F>(z, n, l, c, s);
+                            }
+                            d[l] = rt1;
+                            d[l + 1] = rt2;
+                            e[l] = 0.0;
+                        }
+                        self.l = m + 1;
+                        if self.l > lend {
+                            self.phase = Phase::BlockDone;
+                        }
+                        continue;
+                    }
+                    if self.jtot >= self.nmaxit {
+                        self.phase = Phase::BlockDone;
+                        continue;
+                    }
+                    self.jtot += 2;
+                    // Wilkinson's shift from the leading 2x2, used for two sweeps (see Run)
+                    let g0 = (d[l + 1] - p) / (2.0 * e[l]);
+                    let sigma = p - e[l] / (g0 + pythag1(g0).copysign(g0));
+                    return Ok(Some(Sweep { ql: true, l, m, sigma }));
+                }
+                Phase::Qr => {
+                    let (l, lend) = (self.l, self.lend);
+                    let mut m = lend;
+                    if l != lend {
+                        for mm in (lend + 1..=l).rev() {
+                            let tst = e[mm - 1].abs().powi(2);
+                            if tst <= (eps2 * d[mm].abs()) * d[mm - 1].abs() + SAFMIN {
+                                m = mm;
+                                break;
+                            }
+                        }
+                    }
+                    if m > lend {
+                        e[m - 1] = 0.0;
+                    }
+                    let p = d[l];
+                    if m == l || m + 1 == l {
+                        if m + 1 == l {
+                            let (rt1, rt2, c, s) = laev2(d[l - 1], e[l - 1], d[l]);
+                            if V {
+                                rotate::<F>(z, n, l - 1, c, s);
+                            }
+                            d[l - 1] = rt1;
+                            d[l] = rt2;
+                            e[l - 1] = 0.0;
+                        }
+                        if m < lend + 1 {
+                            self.phase = Phase::BlockDone;
+                        } else {
+                            self.l = m - 1;
+                        }
+                        continue;
+                    }
+                    if self.jtot >= self.nmaxit {
+                        self.phase = Phase::BlockDone;
+                        continue;
+                    }
+                    self.jtot += 2;
+                    let g0 = (d[l - 1] - p) / (2.0 * e[l - 1]);
+                    let sigma = p - e[l - 1] / (g0 + pythag1(g0).copysign(g0));
+                    return Ok(Some(Sweep { ql: false, l, m, sigma }));
+                }
+                Phase::BlockDone => {
+                    if self.jtot >= self.nmaxit {
+                        self.phase = Phase::Done;
+                        return if e[..n - 1].iter().any(|&x| x != 0.0) { Err(NotConverged) } else { Ok(None) };
+                    }
+                    self.phase = Phase::NewBlock;
+                }
+            }
+        }
+    }
+}
+
+/// A double sweep in progress: one shift drives two bulges chased one row apart,
+/// so the two (latency-bound) rotation chains overlap. Exactly two dsteqr sweeps in
+/// a row, except that the second one reuses the first shift (chosen before the sweep).
+struct Run {
+    sw: Sweep,
+    b1: Bulge,
+    b2: Bulge,
+    /// next row of the middle steps
+    i: usize,
+    /// middle steps left
+    left: usize,
+}
+
+impl Run {
+    #[inline(always)]
+    fn start<const F: bool, const V: bool>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) -> Run {
+        let (l, m) = (sw.l, sw.m);
+        let mut b1 = Bulge::new(d[m] - sw.sigma);
+        if sw.ql {
+            b1.ql::<F, V>(d, e, z, n, m - 1, m);
+            Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m - 1, left: m - 1 - l }
+        } else {
+            b1.qr::<F, V>(d, e, z, n, m, m);
+            Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m + 1, left: l - m - 1 }
+        }
+    }
+
+    /// One middle step: b1 at row i, b2 one row behind, both rotations in one pass over z.
+    #[inline(always)]
+    fn step<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) {
+        let m = self.sw.m;
+        if self.sw.ql {
+            let i = self.i - 1;
+            self.i = i;
+            let (c1, s1) = self.b1.ql_step(d, e, i, m);
+            let (c2, s2) = self.b2.ql_step(d, e, i + 1, m);
+            if V {
+                rotate_pair::<F>(z, n, i, (c1, -s1), (c2, -s2));
+            }
+        } else {
+            let i = self.i;
+            self.i = i + 1;
+            let (c1, s1) = self.b1.qr_step(d, e, i, m);
+            let (c2, s2) = self.b2.qr_step(d, e, i - 1, m);
+            if V {
+                rotate_pair_down::<F>(z, n, i - 1, (c1, s1), (c2, s2));
+            }
+        }
+        self.left -= 1;
+    }
+
+    #[inline(always)]
+    fn finish<const F: bool, const V: bool>(mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) {
+        let (l, m) = (self.sw.l, self.sw.m);
+        if self.sw.ql {
+            d[l] -= self.b1.p;
+            e[l] = self.b1.g;
+            self.b2.ql::<F, V>(d, e, z, n, l, m);
+            d[l] -= self.b2.p;
+            e[l] = self.b2.g;
+        } else {
+            d[l] -= self.b1.p;
+            e[l - 1] = self.b1.g;
+            self.b2.qr::<F, V>(d, e, z, n, l - 1, m);
+            d[l] -= self.b2.p;
+            e[l - 1] = self.b2.g;
+        }
+    }
+}
+
 /// Eigenvalues and vectors of the tridiagonal (d, e), rotations applied to z (LAPACK dsteqr, compz = 'V').
 #[inline(always)]
 fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> Result<(), NotConverged> {
-    if n <= 1 {
-        return Ok(());
+    let mut s = Steqr::new(n);
+    while let Some(sw) = s.advance::<F, V>(d, e, z)? {
+        let mut r = Run::start::<F, V>(sw, d, e, z, n);
+        while r.left > 0 {
+            r.step::<F, V>(d, e, z, n);
+        }
+        r.finish::<F, V>(d, e, z, n);
     }
-    let eps2 = EPS * EPS;
-    let nmaxit = n * MAXIT;
-    let mut jtot = 0;
-    let mut l1 = 0;
+    Ok(())
+}
+
+/// One tridiagonal problem of a pair: n, d, e, z.
+type Tri<'a> = (usize, &'a mut [f64], &'a mut [f64], &'a mut [f64]);
+
+/// [`steqr`] of two independent problems with their sweeps interleaved step by step
+/// (four rotation chains in flight instead of two); bit-identical to two solo runs.
+#[inline(always)]
+fn steqr_pair<const F: bool, const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
+    let (na, da, ea, za) = a;
+    let (nb, db, eb, zb) = b;
+    let (mut sa, mut sb) = (Steqr::new(na), Steqr::new(nb));
+    let mut res = [Ok(()), Ok(())];
     loop {
-        if l1 >= n {
-            return Ok(());
-        }
-        if l1 > 0 {
-            e[l1 - 1] = 0.0;
-        }
-        let mut m = n - 1;
-        for mm in l1..n - 1 {
-            let tst = e[mm].abs();
-            if tst == 0.0 {
-                m = mm;
-                break;
+        let next = |s: &mut Steqr, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64], z: &mut [f64]| {
+            if r.is_err() {
+                return None;
             }
-            if tst <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
-                e[mm] = 0.0;
-                m = mm;
-                break;
+            s.advance::<F, V>(d, e, z).unwrap_or_else(|x| {
+                *r = Err(x);
+                None
+            })
+        };
+        let [ra, rb] = &mut res;
+        let wa = next(&mut sa, ra, da, ea, za);
+        let wb = next(&mut sb, rb, db, eb, zb);
+        match (wa, wb) {
+            (None, None) => return res,
+            (Some(x), Some(y)) => {
+                let mut pa = Run::start::<F, V>(x, da, ea, za, na);
+                let mut pb = Run::start::<F, V>(y, db, eb, zb, nb);
+                while pa.left > 0 && pb.left > 0 {
+                    pa.step::<F, V>(da, ea, za, na);
+                    pb.step::<F, V>(db, eb, zb, nb);
+                }
+                while pa.left > 0 {
+                    pa.step::<F, V>(da, ea, za, na);
+                }
+                while pb.left > 0 {
+                    pb.step::<F, V>(db, eb, zb, nb);
+                }
+                pa.finish::<F, V>(da, ea, za, na);
+                pb.finish::<F, V>(db, eb, zb, nb);
             }
-        }
-        let (mut l, lsv) = (l1, l1);
-        let (mut lend, lendsv) = (m, m);
-        l1 = m + 1;
-        if lend == l {
-            continue;
-        }
-        if d[l..=lend].iter().chain(&e[l..lend]).all(|&x| x == 0.0) {
-            continue;
-        }
-        if d[lend].abs() < d[l].abs() {
-            lend = lsv;
-            l = lendsv;
-        }
-        if lend > l {
-            // QL
-            'ql: loop {
-                let mut m = lend;
-                if l != lend {
-                    for mm in l..lend {
-                        let tst = e[mm].abs().powi(2);
-                        if tst <= (eps2 * d[mm].abs()) * d[mm + 1].abs() + SAFMIN {
-                            m = mm;
-                            break;
-                        }
-                    }
+            (Some(x), None) => {
+                let mut pa = Run::start::<F, V>(x, da, ea, za, na);
+                while pa.left > 0 {
+                    pa.step::<F, V>(da, ea, za, na);
                 }
-                if m < lend {
-                    e[m] = 0.0;
-                }
-                let p = d[l];
-                if m == l {
-                    d[l] = p;
-                    l += 1;
-                    if l <= lend {
-                        continue 'ql;
-                    }
-                    break 'ql;
-                }
-                if m == l + 1 {
-                    let (rt1, rt2, c, s) = laev2(d[l], e[l], d[l + 1]);
-                    if V { rotate::<F>(z, n, l, c, s); }
-                    d[l] = rt1;
-                    d[l + 1] = rt2;
-                    e[l] = 0.0;
-                    l += 2;
-                    if l <= lend {
-                        continue 'ql;
-                    }
-                    break 'ql;
-                }
-                if jtot >= nmaxit {
-                    break 'ql;
-                }
-                jtot += 2;
-                // Wilkinson's shift from the leading 2x2, used for two sweeps: the second
-                // bulge is chased one row behind the first, so the two (latency-bound)
-                // rotation chains overlap. Exactly two dsteqr QL sweeps in a row, except
-                // that the second one reuses the first shift (chosen before the sweep).
-                let g0 = (d[l + 1] - p) / (2.0 * e[l]);
-                let sigma = p - e[l] / (g0 + pythag1(g0).copysign(g0));
-                let mut b1 = Bulge::new(d[m] - sigma);
-                b1.ql::<F, V>(d, e, z, n, m - 1, m);
-                let mut b2 = Bulge::new(d[m] - sigma);
-                for i in (l..m - 1).rev() {
-                    let (c1, s1) = b1.ql_step(d, e, i, m);
-                    let (c2, s2) = b2.ql_step(d, e, i + 1, m);
-                    // both rotations in one pass over z: (i, i+1), then (i+1, i+2)
-                    if V {
-                        rotate_pair::<F>(z, n, i, (c1, -s1), (c2, -s2));
-                    }
-                }
-                d[l] -= b1.p;
-                e[l] = b1.g;
-                b2.ql::<F, V>(d, e, z, n, l, m);
-                d[l] -= b2.p;
-                e[l] = b2.g;
+                pa.finish::<F, V>(da, ea, za, na);
             }
-        } else {
-            // QR
-            'qr: loop {
-                let mut m = lend;
-                if l != lend {
-                    for mm in (lend + 1..=l).rev() {
-                        let tst = e[mm - 1].abs().powi(2);
-                        if tst <= (eps2 * d[mm].abs()) * d[mm - 1].abs() + SAFMIN {
-                            m = mm;
-                            break;
-                        }
-                    }
+            (None, Some(y)) => {
+                let mut pb = Run::start::<F, V>(y, db, eb, zb, nb);
+                while pb.left > 0 {
+                    pb.step::<F, V>(db, eb, zb, nb);
                 }
-                if m > lend {
-                    e[m - 1] = 0.0;
-                }
-                let p = d[l];
-                if m == l {
-                    d[l] = p;
-                    if l == lend {
-                        break 'qr;
-                    }
-                    l -= 1;
-                    continue 'qr;
-                }
-                if m + 1 == l {
-                    let (rt1, rt2, c, s) = laev2(d[l - 1], e[l - 1], d[l]);
-                    if V { rotate::<F>(z, n, l - 1, c, s); }
-                    d[l - 1] = rt1;
-                    d[l] = rt2;
-                    e[l - 1] = 0.0;
-                    if l < lend + 2 {
-                        break 'qr;
-                    }
-                    l -= 2;
-                    continue 'qr;
-                }
-                if jtot >= nmaxit {
-                    break 'qr;
-                }
-                jtot += 2;
-                // as in QL: one shift, two bulges one row apart
-                let g0 = (d[l - 1] - p) / (2.0 * e[l - 1]);
-                let sigma = p - e[l - 1] / (g0 + pythag1(g0).copysign(g0));
-                let mut b1 = Bulge::new(d[m] - sigma);
-                b1.qr::<F, V>(d, e, z, n, m, m);
-                let mut b2 = Bulge::new(d[m] - sigma);
-                for i in m + 1..l {
-                    let (c1, s1) = b1.qr_step(d, e, i, m);
-                    let (c2, s2) = b2.qr_step(d, e, i - 1, m);
-                    // both rotations in one pass over z: (i, i+1), then (i-1, i)
-                    if V {
-                        rotate_pair_down::<F>(z, n, i - 1, (c1, s1), (c2, s2));
-                    }
-                }
-                d[l] -= b1.p;
-                e[l - 1] = b1.g;
-                b2.qr::<F, V>(d, e, z, n, l - 1, m);
-                d[l] -= b2.p;
-                e[l - 1] = b2.g;
+                pb.finish::<F, V>(db, eb, zb, nb);
             }
-        }
-        if jtot >= nmaxit {
-            return if e[..n - 1].iter().any(|&x| x != 0.0) { Err(NotConverged) } else { Ok(()) };
         }
     }
 }
@@ -893,6 +1143,32 @@ mod tests {
         out.push(("diagonal".into(), 4, vec![3.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 2.0]));
         out.push(("zero".into(), 3, vec![0.0; 9]));
         out
+    }
+
+    #[test]
+    fn pair_is_bit_identical_to_two_solves() {
+        let cases = cases();
+        // consecutive cases of one size: random with graded, graded with repeated spectra
+        for w in cases.windows(2).filter(|w| w[0].1 == w[1].1) {
+            let ((_, n, a), (_, _, b)) = (&w[0], &w[1]);
+            let n = *n;
+            for vectors in [false, true] {
+                let (mut x, mut y) = (SymEigen::new(n, vectors), SymEigen::new(n, vectors));
+                let (mut va, mut vb, mut qa, mut qb) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
+                x.solve(a, &mut va, vectors.then_some(&mut qa[..])).unwrap();
+                y.solve(b, &mut vb, vectors.then_some(&mut qb[..])).unwrap();
+                let (mut pa, mut pb, mut ra, mut rb) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
+                let res = x.solve_pair(a, &mut pa, vectors.then_some(&mut ra[..]), &mut y, b, &mut pb, vectors.then_some(&mut rb[..]));
+                assert!(res.iter().all(|r| r.is_ok()));
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&va), bits(&pa), "n={n}");
+                assert_eq!(bits(&vb), bits(&pb), "n={n}");
+                if vectors {
+                    assert_eq!(bits(&qa), bits(&ra), "n={n}");
+                    assert_eq!(bits(&qb), bits(&rb), "n={n}");
+                }
+            }
+        }
     }
 
     #[test]
