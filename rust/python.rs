@@ -7,7 +7,9 @@
 //!   `catch_unwind`, so no Rust panic crosses into Python (-> `RuntimeError`);
 //! * `crate::error::SolveError` becomes `planetmodes._core.SolveError(ValueError)`.
 
-use numpy::ndarray::{Array2, ArrayViewD, ShapeBuilder};
+use numpy::ndarray::{Array2, ArrayViewD, Ix2, ShapeBuilder};
+use std::cell::RefCell;
+use std::thread::LocalKey;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods,
 };
@@ -21,7 +23,7 @@ use crate::error;
 use crate::mac::Nominal;
 use crate::model::{self, Layout};
 use crate::solve::FullSolver;
-use crate::structured;
+use crate::structured::{self, StructuredSolver};
 
 pyo3::create_exception!(
     planetmodes._core,
@@ -87,14 +89,11 @@ pub(crate) fn matrix_col_major(
     }
     let view: ArrayViewD<'_, f64> = arr.as_array();
     let (r, c) = (shape[0], shape[1]);
-    // Column-major copy through the strided view: correct for C, F or sliced input.
-    let mut out = Vec::with_capacity(r * c);
-    for j in 0..c {
-        for i in 0..r {
-            out.push(view[[i, j]]);
-        }
-    }
-    Ok((out, r, c))
+    // Column-major copy through the strided 2-D view (the transpose iterated in
+    // logical order): correct for C, F or sliced input, and no per-element
+    // dynamic-dimension indexing (which cost ~10 ns an entry).
+    let view = view.into_dimensionality::<Ix2>().expect("checked 2-D above");
+    Ok((view.t().iter().copied().collect(), r, c))
 }
 
 /// A 1-D array-like -> `Vec<f64>`, optionally of a fixed length.
@@ -113,6 +112,26 @@ pub(crate) fn vector_f64(
         )));
     }
     Ok(arr.as_array().iter().copied().collect())
+}
+
+// One solver of each kind per thread, kept while the problem size or gear layout
+// stays the same: repeated calls from Python then allocate only their outputs.
+// Every solve overwrites all of a solver's buffers, so reuse cannot change results.
+thread_local! {
+    static WORKSPACE: RefCell<Option<EigenWorkspace>> = const { RefCell::new(None) };
+    static FULL: RefCell<Option<(bool, FullSolver)>> = const { RefCell::new(None) };
+    static STRUCTURED: RefCell<Option<StructuredSolver>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` on this thread's cached solver, made anew by `make` unless `fits`.
+fn cached<S, R>(cell: &'static LocalKey<RefCell<Option<S>>>, fits: impl Fn(&S) -> bool, make: impl FnOnce() -> S, f: impl FnOnce(&mut S) -> R) -> R {
+    cell.with(|c| {
+        let mut c = c.borrow_mut();
+        if !c.as_ref().is_some_and(&fits) {
+            *c = Some(make());
+        }
+        f(c.as_mut().expect("made above"))
+    })
 }
 
 /// Run `f` without the GIL, turning a Rust panic into a Python `RuntimeError`.
@@ -152,20 +171,15 @@ fn eigh_scaled<'py>(
     let (k, n, _) = matrix_col_major(k, "k", true, None)?;
     let m = vector_f64(m, "m", Some(n))?;
     let (vals, vecs) = run_detached(py, move || {
-        let mut ws = EigenWorkspace::new(n, vectors);
         let mut vals = vec![0.0; n];
         let mut vecs = if vectors {
             vec![0.0; n * n]
         } else {
             Vec::new()
         };
-        eigen::solve_scaled(
-            &k,
-            &m,
-            &mut ws,
-            &mut vals,
-            vectors.then_some(vecs.as_mut_slice()),
-        )?;
+        cached(&WORKSPACE, |w| w.n() == n && w.vectors() == vectors, || EigenWorkspace::new(n, vectors), |ws| {
+            eigen::solve_scaled(&k, &m, ws, &mut vals, vectors.then_some(vecs.as_mut_slice()))
+        })?;
         Ok((vals, vecs))
     })?;
     let vecs = if vectors {
@@ -252,10 +266,11 @@ fn solve<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, param
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let n = l.n_dof();
     let (vals, vecs) = run_detached(py, move || {
-        let mut s = FullSolver::new(&l, vectors);
         let mut vals = vec![0.0; n];
         let mut vecs = vec![0.0; if vectors { n * n } else { 0 }];
-        s.solve(&x, &mut vals, vectors.then_some(vecs.as_mut_slice()))?;
+        cached(&FULL, |(v, s)| *v == vectors && s.layout() == &l, || (vectors, FullSolver::new(&l, vectors)), |(_, s)| {
+            s.solve(&x, &mut vals, vectors.then_some(vecs.as_mut_slice()))
+        })?;
         Ok((vals, vecs))
     })?;
     Ok((vals.into_pyarray(py), vectors.then(|| col_major_to_py(py, n, vecs))))
@@ -269,7 +284,12 @@ type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArr
 fn solve_structured<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<StructuredResult<'py>> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let n = l.n_dof();
-    let r = run_detached(py, move || structured::solve_structured(&l, &x, vectors))?;
+    let r = run_detached(py, move || {
+        let (mut vals, mut types) = (vec![0.0; n], vec![0u8; n]);
+        let mut shapes = vectors.then(|| vec![0.0; n * n]);
+        cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.solve(&x, &mut vals, &mut types, shapes.as_deref_mut()))?;
+        Ok(structured::StructuredModes { eigenvalues: vals, shapes, types })
+    })?;
     Ok((r.eigenvalues.into_pyarray(py), r.shapes.map(|s| col_major_to_py(py, n, s)), r.types.into_pyarray(py)))
 }
 

@@ -281,6 +281,10 @@ impl StructuredSolver {
         }
     }
 
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
     /// Eigenvalues (ascending) and types of the tuned gear `x` into `vals` and
     /// `types` (n each), and with `shapes` (n*n) the M-orthonormal modes.
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>) -> Result<(), SolveError> {

@@ -16,6 +16,10 @@
 //!
 //! QL or QR is chosen per unreduced block by the size of its end entries (as
 //! LAPACK does), which matters for the strongly graded matrices of stiff gears.
+//! The iteration is resumable ([`Steqr`]), so [`SymEigen::solve_pair`] can interleave
+//! the sweeps of two independent problems (the batch engine's frequencies path):
+//! four rotation chains in flight instead of two, each problem bit-identical to a
+//! solo solve.
 //! The hot loops are compiled three times (AVX-512F + FMA, AVX2 + FMA, and the
 //! baseline x86-64 / other targets) and picked once at run time; the choice
 //! depends only on the CPU, so results are reproducible on one machine.
