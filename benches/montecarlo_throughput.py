@@ -160,9 +160,14 @@ def main() -> None:
             mc = study(p, samples)
             mc.run(threads=1, progress=False)  # warm-up (nominal modes, caches)
             row = {"p": p, "n": mc.gear.n_dof}
-            for threads in (1, 2):
-                row[f"freq_t{threads}"] = rate(lambda: run_frequencies(mc, threads), samples, repeat)
-                row[f"cls_t{threads}"] = rate(lambda: mc.run(threads=threads, progress=False), samples, repeat)
+            # 1 and 2 threads alternate within the repeats, so that a slow phase of the
+            # (shared, noisy) machine does not fall on one side of the 2/1 ratio only
+            for kind, f in (("freq", lambda th: run_frequencies(mc, th)), ("cls", lambda th: mc.run(threads=th, progress=False))):
+                best = {1: 0.0, 2: 0.0}
+                for _ in range(repeat):
+                    for threads in (1, 2):
+                        best[threads] = max(best[threads], rate(lambda: f(threads), samples, 1))
+                row[f"{kind}_t1"], row[f"{kind}_t2"] = best[1], best[2]
             rows.append(row)
             print(f"p={p:2d}: frequencies {row['freq_t1']:.0f}/s (1 thr) {row['freq_t2']:.0f}/s (2 thr); "
                   f"classify {row['cls_t1']:.0f}/s (1 thr) {row['cls_t2']:.0f}/s (2 thr)", flush=True)

@@ -385,17 +385,7 @@ fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut
 mod tests {
     use super::*;
 
-    /// Deterministic LCG in [0, 1) (no rand crate).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::tridiag::tests::Lcg;
 
     /// Random SPD K = B^T B + n I (column-major) and masses in [0.5, 2.5).
     fn random_problem(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {

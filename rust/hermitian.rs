@@ -200,15 +200,8 @@ impl HermEigen {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tridiag::tests::Lcg;
     use crate::tridiag::SymEigen;
-
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
 
     /// Random Hermitian A + iB graded by `scale(i) scale(j)`.
     fn random_hermitian(n: usize, seed: u64, graded: bool) -> (Vec<f64>, Vec<f64>) {

@@ -619,27 +619,36 @@ fn rotate<const F: bool>(z: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
 /// two calls of [`rotate`], so the result is bit-identical.
 #[inline(always)]
 fn rotate_pair<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
-    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
-    let (b, c) = rest.split_at_mut(n);
     let ((c1, s1), (c2, s2)) = (first, second);
-    let (ns1, ns2) = (-s1, -s2);
-    let kernel =
-    |x: &mut f64, y: &mut f64, w: &mut f64| {
+    three_columns(z, n, i, |x: &mut f64, y: &mut f64, w: &mut f64| {
         let (p, q, r) = (*x, *y, *w);
         *x = fma::<F>(c1, p, s1 * q);
-        let q1 = fma::<F>(c1, q, ns1 * p);
+        let q1 = fma::<F>(c1, q, -s1 * p);
         *y = fma::<F>(c2, q1, s2 * r);
-        *w = fma::<F>(c2, r, ns2 * q1);
-    };
-    three_columns(a, b, c, kernel);
+        *w = fma::<F>(c2, r, -s2 * q1);
+    });
 }
 
-/// Runs `f` on the rows of three columns, 8 rows at a time on local copies (so that
-/// it vectorizes whatever the surrounding code), then the tail.
+/// `first` on columns (i+1, i+2), then `second` on (i, i+1), in one pass (bit-identical
+/// to two calls of [`rotate`]).
 #[inline(always)]
-fn three_columns(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: impl Fn(&mut f64, &mut f64, &mut f64)) {
-    let n = a.len();
-    let (b, c) = (&mut b[..n], &mut c[..n]);
+fn rotate_pair_down<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
+    let ((c1, s1), (c2, s2)) = (first, second);
+    three_columns(z, n, i, |x: &mut f64, y: &mut f64, w: &mut f64| {
+        let (p, q, r) = (*x, *y, *w);
+        let q1 = fma::<F>(c1, q, s1 * r);
+        *w = fma::<F>(c1, r, -s1 * q);
+        *x = fma::<F>(c2, p, s2 * q1);
+        *y = fma::<F>(c2, q1, -s2 * p);
+    });
+}
+
+/// Runs `f` on the rows of columns i, i+1, i+2 of z (n rows), 8 rows at a time on
+/// local copies (so that it vectorizes whatever the surrounding code), then the tail.
+#[inline(always)]
+fn three_columns(z: &mut [f64], n: usize, i: usize, f: impl Fn(&mut f64, &mut f64, &mut f64)) {
+    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
+    let (b, c) = rest.split_at_mut(n);
     let body = n - n % 8;
     for ((xa, xb), xc) in a[..body].chunks_exact_mut(8).zip(b[..body].chunks_exact_mut(8)).zip(c[..body].chunks_exact_mut(8)) {
         let (xa, xb, xc): (&mut [f64; 8], &mut [f64; 8], &mut [f64; 8]) = (xa.try_into().unwrap(), xb.try_into().unwrap(), xc.try_into().unwrap());
@@ -653,25 +662,6 @@ fn three_columns(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: impl Fn(&mut f6
     for ((x, y), w) in a[body..].iter_mut().zip(b[body..].iter_mut()).zip(c[body..].iter_mut()) {
         f(x, y, w);
     }
-}
-
-/// `first` on columns (i+1, i+2), then `second` on (i, i+1), in one pass (bit-identical
-/// to two calls of [`rotate`]).
-#[inline(always)]
-fn rotate_pair_down<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
-    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
-    let (b, c) = rest.split_at_mut(n);
-    let ((c1, s1), (c2, s2)) = (first, second);
-    let (ns1, ns2) = (-s1, -s2);
-    let kernel =
-    |x: &mut f64, y: &mut f64, w: &mut f64| {
-        let (p, q, r) = (*x, *y, *w);
-        let q1 = fma::<F>(c1, q, s1 * r);
-        *w = fma::<F>(c1, r, ns1 * q);
-        *x = fma::<F>(c2, p, s2 * q1);
-        *y = fma::<F>(c2, q1, ns2 * p);
-    };
-    three_columns(a, b, c, kernel);
 }
 
 /// State of one implicit QL/QR bulge chase (LAPACK dsteqr inner loop).
@@ -1071,16 +1061,17 @@ fn steqr_pair<const F: bool, const V: bool>(a: Tri, b: Tri) -> [Result<(), NotCo
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use faer::diag::DiagMut;
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{self, ComputeEigenvectors};
     use faer::{MatMut, MatRef, Par};
 
-    struct Lcg(u64);
+    /// Deterministic LCG in [0, 1) for the tests (no rand crate).
+    pub(crate) struct Lcg(pub(crate) u64);
     impl Lcg {
-        fn next(&mut self) -> f64 {
+        pub(crate) fn next(&mut self) -> f64 {
             self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
