@@ -96,3 +96,29 @@ def test_nonpositive_mass_and_asymmetry_rejected():
 
 def test_version():
     assert isinstance(_core.__version__, str) and _core.__version__.count(".") == 2
+
+
+def test_cached_solvers_follow_size_layout_and_vectors():
+    """The bindings keep one solver per thread; alternating sizes, gear layouts and
+    vectors on/off must give exactly what a fresh solve gives."""
+    import planetmodes as pm
+
+    gears = {p: pm.examples.eritenel_parker_2009(planets=p) for p in (3, 4, 5)}
+    first = {(p, v): _core.solve(p, g._counts, g._params, v) for p, g in gears.items() for v in (True, False)}
+    firsts = {p: _core.solve_structured(p, g._counts, g._params, True) for p, g in gears.items()}
+    k, m = random_problem(12, 7)
+    e12 = _core.eigh_scaled(k, m)
+    for p in (5, 3, 4, 3, 5):
+        g = gears[p]
+        for v in (False, True):
+            vals, vecs = _core.solve(p, g._counts, g._params, v)
+            np.testing.assert_array_equal(vals, first[(p, v)][0])
+            if v:
+                np.testing.assert_array_equal(vecs, first[(p, v)][1])
+        st = _core.solve_structured(p, g._counts, g._params, True)
+        for a, b in zip(st, firsts[p]):
+            np.testing.assert_array_equal(a, b)
+        k2, m2 = random_problem(6 + p, p)
+        ref = scipy.linalg.eigh(k2, np.diag(m2), eigvals_only=True)
+        np.testing.assert_allclose(_core.eigh_scaled(k2, m2, vectors=False)[0], ref, rtol=1e-10)
+    np.testing.assert_array_equal(_core.eigh_scaled(k, m)[0], e12[0])
