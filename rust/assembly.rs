@@ -65,53 +65,39 @@ impl BlockMatrix {
 
     /// Writes the dense n x n matrix, column-major, into `out` (len n*n).
     pub fn write_dense(&self, out: &mut [f64]) {
+        self.write_blocks(out, |_| 1.0);
+    }
+
+    /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled
+    /// matrix), each entry `(k_ij s_i) s_j`.
+    pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
+        assert_eq!(s.len(), 6 * (3 + self.planets()), "scale has the wrong size");
+        self.write_blocks(out, |i| s[i]);
+    }
+
+    /// One pass over the blocks: entry (i, j) of K times `scale(i) scale(j)` into `out`
+    /// (n*n column-major; structural zeros written as 0). A scale of 1.0 is exact.
+    #[inline(always)]
+    fn write_blocks(&self, out: &mut [f64], scale: impl Fn(usize) -> f64) {
         let nb = 3 + self.planets();
         let n = 6 * nb;
         assert_eq!(out.len(), n * n, "dense buffer has the wrong size");
         out.fill(0.0);
-        for r in 0..nb {
-            for c in 0..nb {
-                if let Some(m) = self.block(r, c) {
-                    for j in 0..6 {
-                        for i in 0..6 {
-                            out[(6 * c + j) * n + 6 * r + i] = m[(i, j)];
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled
-    /// matrix): one pass over the blocks, each entry `(k_ij s_i) s_j`.
-    pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
-        let nb = 3 + self.planets();
-        let n = 6 * nb;
-        assert!(out.len() == n * n && s.len() == n, "dense buffer or scale has the wrong size");
-        out.fill(0.0);
         for c in 0..nb {
             for r in 0..nb {
-                let m = match (r < 3, c < 3) {
-                    (true, true) if r == c => &self.central[r],
-                    (true, false) => &self.coupling[c - 3][r],
-                    (false, false) if r == c => &self.planet[r - 3],
-                    // below the central rows: the transpose of a coupling block
-                    (false, true) => {
-                        let m = &self.coupling[r - 3][c];
-                        for j in 0..6 {
-                            let sj = s[6 * c + j];
-                            for i in 0..6 {
-                                out[(6 * c + j) * n + 6 * r + i] = m[(j, i)] * s[6 * r + i] * sj;
-                            }
-                        }
-                        continue;
-                    }
+                // (block, transposed): below the central rows K holds the transposed coupling
+                let (m, t) = match (r < 3, c < 3) {
+                    (true, true) if r == c => (&self.central[r], false),
+                    (true, false) => (&self.coupling[c - 3][r], false),
+                    (false, true) => (&self.coupling[r - 3][c], true),
+                    (false, false) if r == c => (&self.planet[r - 3], false),
                     _ => continue,
                 };
                 for j in 0..6 {
-                    let sj = s[6 * c + j];
+                    let sj = scale(6 * c + j);
                     for i in 0..6 {
-                        out[(6 * c + j) * n + 6 * r + i] = m[(i, j)] * s[6 * r + i] * sj;
+                        let k = if t { m[(j, i)] } else { m[(i, j)] };
+                        out[(6 * c + j) * n + 6 * r + i] = k * scale(6 * r + i) * sj;
                     }
                 }
             }

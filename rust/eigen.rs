@@ -220,11 +220,9 @@ pub fn solve_in_place_pair(
     }
     let (fa, fb) = (wa.fast.as_mut().expect("ready"), wb.fast.as_mut().expect("ready"));
     let res = fa.solve_pair(&wa.a, va, None, fb, &wb.a, vb, None);
-    let mut out = [Ok(()), Ok(())];
-    for (k, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
-        out[k] = if res[k].is_ok() { finish(w, None, v, None) } else { solve_in_place(if k == 0 { sa } else { sb }, w, v, None) };
-    }
-    out
+    let [ra, rb] = res;
+    let done = |r: Result<(), _>, s: &[f64], w: &mut EigenWorkspace, v: &mut [f64]| if r.is_ok() { finish(w, None, v, None) } else { solve_in_place(s, w, v, None) };
+    [done(ra, sa, wa, va), done(rb, sb, wb, vb)]
 }
 
 /// The input checks of [`solve_in_place`].
