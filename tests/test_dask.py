@@ -1,24 +1,15 @@
 """The dask backend of `MonteCarlo.run`: the same samples and results as the local backend,
 bit for bit, whatever the chunking."""
 
-import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
 import planetmodes as pm
+from result_checks import assert_same_result
 
 distributed = pytest.importorskip("distributed")
-
-
-def assert_same_result(a, b):
-    for f in dataclasses.fields(a):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(x, np.ndarray):
-            assert x.dtype == y.dtype and np.array_equal(x, y), f.name
-        else:
-            assert x == y, f.name
 
 
 def _cluster(processes):

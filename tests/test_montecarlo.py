@@ -2,7 +2,6 @@
 physics of mistuning, tracking, the rejection rule, bad input, files and configs."""
 
 import copy
-import dataclasses
 import math
 
 import numpy as np
@@ -12,6 +11,7 @@ import planetmodes as pm
 from planetmodes.classify import TYPES, degenerate_groups
 from planetmodes.config import dumps_toml, load_toml
 from planetmodes.montecarlo import BLOCK
+from result_checks import assert_same_result
 
 ARRAYS = ("sample_index", "target_values", "parameters", "eigenvalues", "types", "purity", "order", "mac",
           "nominal_frequencies_hz", "nominal_multiplicity")
@@ -30,15 +30,6 @@ def _mixed(gear, rel=0.05):
             pm.Normal("planet_angles_deg", std=0.2),
             pm.Lognormal("carrier.bearings[1].tilt", sigma=0.2),
             pm.Normal("helix_angle_deg", std=0.3)]
-
-
-def assert_same_result(a, b):
-    for f in dataclasses.fields(a):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(x, np.ndarray):
-            assert x.dtype == y.dtype and np.array_equal(x, y), f.name
-        else:
-            assert x == y, f.name
 
 
 @pytest.fixture(scope="module")

@@ -84,6 +84,13 @@ def _example_names() -> list[str]:
     return sorted(EXAMPLES)
 
 
+def _add_study_args(p: argparse.ArgumentParser) -> None:
+    """The result file and worker threads of a study command (montecarlo, sweep)."""
+    p.add_argument("--out", required=True, metavar="FILE", help="result file (.npz)")
+    p.add_argument("--threads", type=_positive_int, metavar="T",
+                   help="worker threads (default: all cores)")
+
+
 def _add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("config", nargs="?", metavar="CONFIG",
                    help="gear config, a TOML file (or use --example)")
@@ -180,9 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="number of samples (default: the config's)")
     p.add_argument("--seed", type=_nonneg_int, metavar="S",
                    help="random seed (default: the config's)")
-    p.add_argument("--out", required=True, metavar="FILE", help="result file (.npz)")
-    p.add_argument("--threads", type=_positive_int, metavar="T",
-                   help="worker threads (default: all cores)")
+    _add_study_args(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_montecarlo)
 
@@ -195,9 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--values", required=True, nargs=3, metavar=("START", "STOP", "COUNT"),
                    help="COUNT values from START to STOP (inclusive)")
     p.add_argument("--log", action="store_true", help="logarithmic spacing of the values")
-    p.add_argument("--out", required=True, metavar="FILE", help="result file (.npz)")
-    p.add_argument("--threads", type=_positive_int, metavar="T",
-                   help="worker threads (default: all cores)")
+    _add_study_args(p)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("plot-study", parents=[common], help="plot a saved study (.npz)",
