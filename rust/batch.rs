@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use crate::error::SolveError;
 use crate::mac::{Nominal, Tracker};
-use crate::model::{mass_diagonal, Layout, SUN};
+use crate::model::{Layout, SUN};
 use crate::purity::PurityBasis;
 use crate::solve::FullSolver;
 
@@ -86,7 +86,6 @@ struct Worker {
     /// the second sample of a pair (frequencies only)
     solver2: FullSolver,
     x2: Vec<f64>,
-    m: Vec<f64>,
     vecs: Vec<f64>,
     scratch: Vec<f64>,
     tracker: Option<Tracker>,
@@ -127,7 +126,6 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
                     x: nominal.to_vec(),
                     solver2: FullSolver::new(l, false),
                     x2: nominal.to_vec(),
-                    m: vec![0.0; n],
                     vecs: vec![0.0; if vectors { n * n } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
@@ -213,43 +211,46 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
                 }
             }
             r += 2;
-            continue;
-        }
-        let this = r;
-        r += 1;
-        if let Err(e) = load_sample(l, nominal, slots, row(this), &mut w.x) {
-            fail(this, e, &mut out);
-            continue;
-        }
-        let r = this;
-        let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
-        if let Err(e) = w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])) {
-            fail(r, solve_failure(e), &mut out);
-            continue;
-        }
-        if !vectors {
-            continue;
-        }
-        mass_diagonal(l, &w.x, &mut w.m);
-        if opts.shapes {
-            out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(&w.vecs);
-        }
-        if opts.purity {
-            let alpha = &w.x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
-            let masses = &w.m[18..];
-            let fresh = matches!(&w.basis, Some((a, m, _)) if a[..] == alpha[..] && m[..] == masses[..]);
-            if !fresh {
-                w.basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, &w.m)));
+        } else {
+            if let Err(e) = solve_row(w, l, nominal, slots, row(r), opts, n, r, &mut out) {
+                fail(r, e, &mut out);
             }
-            let basis = &w.basis.as_ref().expect("built above").2;
-            let (types, purity) = (&mut out.types[r * n..(r + 1) * n], &mut out.purity[r * n..(r + 1) * n]);
-            basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], &w.vecs, &w.m, types, purity, &mut w.scratch);
-        }
-        if let (Some(nom), Some(tr)) = (opts.track, w.tracker.as_mut()) {
-            tr.track(nom, &w.vecs, &w.m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+            r += 1;
         }
     }
     out
+}
+
+/// One sample, row `r` of the chunk's outputs: load, solve, and with vectors the
+/// shapes, purities and tracking the options ask for.
+#[allow(clippy::too_many_arguments)]
+fn solve_row(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], row: &[f64], opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) -> Result<(), (u8, String)> {
+    load_sample(l, nominal, slots, row, &mut w.x)?;
+    let vectors = !w.vecs.is_empty();
+    let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
+    w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])).map_err(solve_failure)?;
+    if !vectors {
+        return Ok(());
+    }
+    let m = w.solver.masses();
+    if opts.shapes {
+        out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(&w.vecs);
+    }
+    if opts.purity {
+        let alpha = &w.x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
+        let masses = &m[18..];
+        let fresh = matches!(&w.basis, Some((a, pm, _)) if a[..] == alpha[..] && pm[..] == masses[..]);
+        if !fresh {
+            w.basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, m)));
+        }
+        let basis = &w.basis.as_ref().expect("built above").2;
+        let (types, purity) = (&mut out.types[r * n..(r + 1) * n], &mut out.purity[r * n..(r + 1) * n]);
+        basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], &w.vecs, m, types, purity, &mut w.scratch);
+    }
+    if let (Some(nom), Some(tr)) = (opts.track, w.tracker.as_mut()) {
+        tr.track(nom, &w.vecs, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+    }
+    Ok(())
 }
 
 /// The sample's parameters (`nominal` with `slots` set to `row`) into `x`; the

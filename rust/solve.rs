@@ -35,6 +35,11 @@ impl FullSolver {
         &self.k
     }
 
+    /// The diagonal masses M of the last solve (n).
+    pub fn masses(&self) -> &[f64] {
+        &self.m
+    }
+
     /// Assemble and solve gear `x`: ascending eigenvalues into `vals` (n) and, if
     /// given, M-orthonormal modes into `vecs` (n*n column-major).
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
