@@ -60,20 +60,13 @@ impl PurityBasis {
     /// share their right-hand sides r = B^T W v: the energy of a projection is
     /// r^T pinv(B^T W B) r, and the complement's is v^T W v minus that of [1 cos sin].
     fn fractions(&self, q: &[f64], m: &[f64]) -> (f64, [f64; 3]) {
-        let p = self.p;
         let total: f64 = q.iter().zip(m).map(|(a, b)| a * a * b).sum();
         let total = if total > 0.0 { total } else { 1.0 };
         let central = |dofs: &[usize]| (0..3).map(|h| dofs.iter().map(|&d| q[6 * h + d].powi(2) * m[6 * h + d]).sum::<f64>()).sum::<f64>();
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
         let mut e_rest = 0.0;
         for d in 0..6 {
-            let (mut r, mut vwv) = (Vector3::zeros(), 0.0);
-            for i in 0..p {
-                let v = q[6 * (3 + i) + d];
-                let wv = self.w[6 * i + d] * v;
-                r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * wv;
-                vwv += wv * v;
-            }
+            let (r, vwv) = self.rhs(q, d);
             let rt = Vector2::new(r.y, r.z);
             e_ra += r.x * r.x * self.pinv_ra[d];
             e_tt += rt.dot(&(self.pinv_tt[d] * rt));
@@ -82,15 +75,25 @@ impl PurityBasis {
         (total, [e_ra / total, e_tt / total, e_rest / total])
     }
 
+    /// r = B^T W v for the planet column v of DOF `d` of mode `q` (B = [1 cos sin]),
+    /// and v^T W v.
+    #[inline(always)]
+    fn rhs(&self, q: &[f64], d: usize) -> (Vector3<f64>, f64) {
+        let (mut r, mut vwv) = (Vector3::zeros(), 0.0);
+        for i in 0..self.p {
+            let v = q[6 * (3 + i) + d];
+            let wv = self.w[6 * i + d] * v;
+            r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * wv;
+            vwv += wv * v;
+        }
+        (r, vwv)
+    }
+
     /// The weighted complement residual of mode `q` (DOF-major 6 x p) into `resid`.
     fn residual(&self, q: &[f64], resid: &mut [f64]) {
         let p = self.p;
         for d in 0..6 {
-            let mut r = Vector3::zeros();
-            for i in 0..p {
-                r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * (self.w[6 * i + d] * q[6 * (3 + i) + d]);
-            }
-            let c = self.pinv_all[d] * r;
+            let c = self.pinv_all[d] * self.rhs(q, d).0;
             for i in 0..p {
                 let proj = c.x * self.pats[0][i] + c.y * self.pats[1][i] + c.z * self.pats[2][i];
                 resid[d * p + i] = (q[6 * (3 + i) + d] - proj) * self.sqrt_w[6 * i + d];
