@@ -284,12 +284,7 @@ type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArr
 fn solve_structured<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<StructuredResult<'py>> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let n = l.n_dof();
-    let r = run_detached(py, move || {
-        let (mut vals, mut types) = (vec![0.0; n], vec![0u8; n]);
-        let mut shapes = vectors.then(|| vec![0.0; n * n]);
-        cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.solve(&x, &mut vals, &mut types, shapes.as_deref_mut()))?;
-        Ok(structured::StructuredModes { eigenvalues: vals, shapes, types })
-    })?;
+    let r = run_detached(py, move || cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.modes(&x, vectors)))?;
     Ok((r.eigenvalues.into_pyarray(py), r.shapes.map(|s| col_major_to_py(py, n, s)), r.types.into_pyarray(py)))
 }
 

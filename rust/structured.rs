@@ -285,6 +285,15 @@ impl StructuredSolver {
         &self.layout
     }
 
+    /// [`StructuredSolver::solve`] into newly allocated outputs.
+    pub fn modes(&mut self, x: &[f64], vectors: bool) -> Result<StructuredModes, SolveError> {
+        let n = self.layout.n_dof();
+        let (mut vals, mut types) = (vec![0.0; n], vec![0u8; n]);
+        let mut shapes = vectors.then(|| vec![0.0; n * n]);
+        self.solve(x, &mut vals, &mut types, shapes.as_deref_mut())?;
+        Ok(StructuredModes { eigenvalues: vals, shapes, types })
+    }
+
     /// Eigenvalues (ascending) and types of the tuned gear `x` into `vals` and
     /// `types` (n each), and with `shapes` (n*n) the M-orthonormal modes.
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>) -> Result<(), SolveError> {
@@ -477,12 +486,7 @@ fn hermitian_tt(kr: &[f64], mr: &[f64], re: &mut [f64], im: &mut [f64], herm: &m
 
 /// One-off structured solve (allocates a [`StructuredSolver`]).
 pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<StructuredModes, SolveError> {
-    let n = l.n_dof();
-    let mut s = StructuredSolver::new(l);
-    let (mut vals, mut types) = (vec![0.0; n], vec![0u8; n]);
-    let mut shapes = vectors.then(|| vec![0.0; n * n]);
-    s.solve(x, &mut vals, &mut types, shapes.as_deref_mut())?;
-    Ok(StructuredModes { eigenvalues: vals, shapes, types })
+    StructuredSolver::new(l).modes(x, vectors)
 }
 
 #[cfg(test)]
