@@ -83,10 +83,11 @@ pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
 struct Worker {
     solver: FullSolver,
     x: Vec<f64>,
-    /// the second sample of a pair (frequencies only)
+    /// the second sample of a pair
     solver2: FullSolver,
     x2: Vec<f64>,
     vecs: Vec<f64>,
+    vecs2: Vec<f64>,
     scratch: Vec<f64>,
     tracker: Option<Tracker>,
     /// purity basis of the last sample and the planet angles and masses it was built
@@ -124,9 +125,10 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
                 || Worker {
                     solver: FullSolver::new(l, vectors),
                     x: nominal.to_vec(),
-                    solver2: FullSolver::new(l, false),
+                    solver2: FullSolver::new(l, vectors),
                     x2: nominal.to_vec(),
                     vecs: vec![0.0; if vectors { n * n } else { 0 }],
+                    vecs2: vec![0.0; if vectors { n * n } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
                     basis: None,
@@ -193,27 +195,36 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
     let row = |r: usize| &values[r * k..(r + 1) * k];
     let mut r = 0;
     while r < rows {
-        if !vectors && r + 1 < rows {
-            // frequencies only: two samples at a time, their QL/QR iterations interleaved
+        if r + 1 < rows {
+            // two samples at a time, their QL/QR iterations interleaved
             let loaded = [load_sample(l, nominal, slots, row(r), &mut w.x), load_sample(l, nominal, slots, row(r + 1), &mut w.x2)];
             let (head, tail) = out.eigenvalues.split_at_mut((r + 1) * n);
             let (va, vb) = (&mut head[r * n..], &mut tail[..n]);
+            let (qa, qb) = (vectors.then_some(&mut w.vecs[..]), vectors.then_some(&mut w.vecs2[..]));
             let solved = match &loaded {
-                [Ok(()), Ok(())] => w.solver.solve_values_pair(&w.x, va, &mut w.solver2, &w.x2, vb),
+                [Ok(()), Ok(())] => w.solver.solve_pair(&w.x, va, qa, &mut w.solver2, &w.x2, vb, qb),
                 [a, b] => [
-                    if a.is_ok() { w.solver.solve(&w.x, va, None) } else { Ok(()) },
-                    if b.is_ok() { w.solver2.solve(&w.x2, vb, None) } else { Ok(()) },
+                    if a.is_ok() { w.solver.solve(&w.x, va, qa) } else { Ok(()) },
+                    if b.is_ok() { w.solver2.solve(&w.x2, vb, qb) } else { Ok(()) },
                 ],
             };
             for (j, (ld, sv)) in loaded.into_iter().zip(solved).enumerate() {
-                if let Err(e) = ld.and_then(|_| sv.map_err(solve_failure)) {
-                    fail(r + j, e, &mut out);
+                match ld.and_then(|_| sv.map_err(solve_failure)) {
+                    Err(e) => fail(r + j, e, &mut out),
+                    Ok(()) if vectors => post_process(w, j == 1, l, opts, n, r + j, &mut out),
+                    Ok(()) => {}
                 }
             }
             r += 2;
         } else {
-            if let Err(e) = solve_row(w, l, nominal, slots, row(r), opts, n, r, &mut out) {
-                fail(r, e, &mut out);
+            let solved = load_sample(l, nominal, slots, row(r), &mut w.x).and_then(|_| {
+                let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
+                w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])).map_err(solve_failure)
+            });
+            match solved {
+                Err(e) => fail(r, e, &mut out),
+                Ok(()) if vectors => post_process(w, false, l, opts, n, r, &mut out),
+                Ok(()) => {}
             }
             r += 1;
         }
@@ -221,36 +232,28 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
     out
 }
 
-/// One sample, row `r` of the chunk's outputs: load, solve, and with vectors the
-/// shapes, purities and tracking the options ask for.
-#[allow(clippy::too_many_arguments)]
-fn solve_row(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], row: &[f64], opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) -> Result<(), (u8, String)> {
-    load_sample(l, nominal, slots, row, &mut w.x)?;
-    let vectors = !w.vecs.is_empty();
-    let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
-    w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])).map_err(solve_failure)?;
-    if !vectors {
-        return Ok(());
-    }
-    let m = w.solver.masses();
+/// The shapes, purities and tracking the options ask for, of the solved sample in
+/// row `r` of the chunk's outputs (the worker's second sample when `second`).
+fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) {
+    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis } = w;
+    let (x, m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
     if opts.shapes {
-        out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(&w.vecs);
+        out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
     }
     if opts.purity {
-        let alpha = &w.x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
+        let alpha = &x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
         let masses = &m[18..];
-        let fresh = matches!(&w.basis, Some((a, pm, _)) if a[..] == alpha[..] && pm[..] == masses[..]);
+        let fresh = matches!(basis, Some((a, pm, _)) if a[..] == alpha[..] && pm[..] == masses[..]);
         if !fresh {
-            w.basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, m)));
+            *basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, m)));
         }
-        let basis = &w.basis.as_ref().expect("built above").2;
+        let basis = &basis.as_ref().expect("built above").2;
         let (types, purity) = (&mut out.types[r * n..(r + 1) * n], &mut out.purity[r * n..(r + 1) * n]);
-        basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], &w.vecs, m, types, purity, &mut w.scratch);
+        basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], vecs, m, types, purity, scratch);
     }
-    if let (Some(nom), Some(tr)) = (opts.track, w.tracker.as_mut()) {
-        tr.track(nom, &w.vecs, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+    if let (Some(nom), Some(tr)) = (opts.track, tracker.as_mut()) {
+        tr.track(nom, vecs, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
     }
-    Ok(())
 }
 
 /// The sample's parameters (`nominal` with `slots` set to `row`) into `x`; the
@@ -324,6 +327,28 @@ mod tests {
             }
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&out.eigenvalues[r * n..(r + 1) * n]), bits(&vals), "sample {r}");
+        }
+    }
+
+    #[test]
+    fn paired_shapes_equal_single_solves() {
+        // with vectors: pairs (0, 1), (2, 3), then a single one; shapes bit-identical
+        let (l, x) = sample_gear(4);
+        let slot = l.sun_mesh(3, 0);
+        let values = [5.5e9, 6.0e9, 6.5e9, 7.0e9, 7.5e9];
+        let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1) };
+        let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
+        assert!(out.status.iter().all(|&s| s == OK));
+        let n = l.n_dof();
+        let mut s = FullSolver::new(&l, true);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (r, &v) in values.iter().enumerate() {
+            let mut xs = x.clone();
+            xs[slot] = v;
+            let (mut vals, mut vecs) = (vec![0.0; n], vec![0.0; n * n]);
+            s.solve(&xs, &mut vals, Some(&mut vecs)).unwrap();
+            assert_eq!(bits(&out.eigenvalues[r * n..(r + 1) * n]), bits(&vals), "sample {r}");
+            assert_eq!(bits(&out.shapes[r * n * n..(r + 1) * n * n]), bits(&vecs), "sample {r}");
         }
     }
 

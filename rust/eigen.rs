@@ -201,28 +201,29 @@ pub fn solve_in_place(
     solve_core(ws, Some(m_inv_sqrt), vals, vecs)
 }
 
-/// Eigenvalues only of two prepared problems (as [`solve_in_place`] with `vecs =
-/// None`), their QL/QR iterations interleaved ([`SymEigen::solve_pair`]); results are
-/// bit-identical to two `solve_in_place` calls. The batch engine's frequencies path.
-pub fn solve_in_place_pair(
-    first: (&[f64], &mut EigenWorkspace, &mut [f64]),
-    second: (&[f64], &mut EigenWorkspace, &mut [f64]),
-) -> [Result<(), SolveError>; 2] {
-    let ((sa, wa, va), (sb, wb, vb)) = (first, second);
-    let ready = |s: &[f64], w: &mut EigenWorkspace, v: &mut [f64]| -> Result<bool, SolveError> {
-        check_in_place(s, w, v, &None)?;
+/// One prepared problem of [`solve_in_place_pair`]: M^-1/2, workspace, eigenvalues
+/// and (optionally) eigenvectors, as the arguments of [`solve_in_place`].
+pub type Prepared<'a> = (&'a [f64], &'a mut EigenWorkspace, &'a mut [f64], Option<&'a mut [f64]>);
+
+/// Two prepared problems (each as [`solve_in_place`]; both with or both without
+/// vectors), their QL/QR iterations interleaved ([`SymEigen::solve_pair`]); results
+/// are bit-identical to two `solve_in_place` calls. The batch engine's path.
+pub fn solve_in_place_pair(first: Prepared, second: Prepared) -> [Result<(), SolveError>; 2] {
+    let ((sa, wa, va, mut qa), (sb, wb, vb, mut qb)) = (first, second);
+    let ready = |s: &[f64], w: &mut EigenWorkspace, v: &mut [f64], q: &Option<&mut [f64]>| -> Result<bool, SolveError> {
+        check_in_place(s, w, v, q)?;
         Ok(w.n > 0 && w.fast.is_some() && fast_range(&w.a, w.n)?)
     };
-    match (ready(sa, wa, va), ready(sb, wb, vb)) {
-        (Ok(true), Ok(true)) => {}
-        // a check failed or a problem needs faer: no interleaving
-        _ => return [solve_in_place(sa, wa, va, None), solve_in_place(sb, wb, vb, None)],
+    let same = qa.is_some() == qb.is_some();
+    match (ready(sa, wa, va, &qa), ready(sb, wb, vb, &qb)) {
+        (Ok(true), Ok(true)) if same => {}
+        // a check failed, a problem needs faer, or only one wants vectors: no interleaving
+        _ => return [solve_in_place(sa, wa, va, qa), solve_in_place(sb, wb, vb, qb)],
     }
     let (fa, fb) = (wa.fast.as_mut().expect("ready"), wb.fast.as_mut().expect("ready"));
-    let res = fa.solve_pair(&wa.a, va, None, fb, &wb.a, vb, None);
-    let [ra, rb] = res;
-    let done = |r: Result<(), _>, s: &[f64], w: &mut EigenWorkspace, v: &mut [f64]| if r.is_ok() { finish(w, None, v, None) } else { solve_in_place(s, w, v, None) };
-    [done(ra, sa, wa, va), done(rb, sb, wb, vb)]
+    let [ra, rb] = fa.solve_pair(&wa.a, va, qa.as_deref_mut(), fb, &wb.a, vb, qb.as_deref_mut());
+    let done = |r: Result<(), _>, s: &[f64], w: &mut EigenWorkspace, v: &mut [f64], q: Option<&mut [f64]>| if r.is_ok() { finish(w, Some(s), v, q) } else { solve_in_place(s, w, v, q) };
+    [done(ra, sa, wa, va, qa), done(rb, sb, wb, vb, qb)]
 }
 
 /// The input checks of [`solve_in_place`].

@@ -12,7 +12,7 @@
 //! subdiagonal is real), the real QL/QR of [`crate::tridiag`] diagonalizes T, and
 //! the eigenvectors are Q times the real eigenvectors of T.
 
-use crate::tridiag::{tridiagonal_eigen, NotConverged};
+use crate::tridiag::{tridiagonal_eigen, NotConverged, Rot};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -30,6 +30,8 @@ pub struct HermEigen {
     z: Vec<f64>,
     /// Q, n*n complex
     q: Vec<C>,
+    /// the QL/QR rotations (see [`crate::tridiag`])
+    log: Vec<Rot>,
     perm: Vec<usize>,
 }
 
@@ -44,6 +46,7 @@ impl HermEigen {
             w: vec![C::new(0.0, 0.0); n],
             z: vec![0.0; n * n],
             q: vec![C::new(0.0, 0.0); n * n],
+            log: Vec::with_capacity(16 * n),
             perm: vec![0; n],
         }
     }
@@ -71,7 +74,7 @@ impl HermEigen {
                 self.z[i * n + i] = 1.0;
             }
         }
-        tridiagonal_eigen(&mut self.d, &mut self.e, vectors.then_some(&mut self.z[..]))?;
+        tridiagonal_eigen(&mut self.d, &mut self.e, vectors.then_some(&mut self.z[..]), &mut self.log)?;
         let d = &self.d;
         for (i, p) in self.perm.iter_mut().enumerate() {
             *p = i;

@@ -47,13 +47,17 @@ impl FullSolver {
         solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)
     }
 
-    /// Eigenvalues of gear `x` into `vals` and of gear `y` (same layout) into
-    /// `vals_y` with `other`, the two QL/QR iterations interleaved
-    /// ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
-    pub fn solve_values_pair(&mut self, x: &[f64], vals: &mut [f64], other: &mut FullSolver, y: &[f64], vals_y: &mut [f64]) -> [Result<(), SolveError>; 2] {
+    /// [`FullSolver::solve`] of gear `x` (into `vals`, `vecs`) and of gear `y` (same
+    /// layout, with `other`, into `vals_y`, `vecs_y`), the two QL/QR iterations
+    /// interleaved ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_pair(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut FullSolver, y: &[f64], vals_y: &mut [f64], vecs_y: Option<&mut [f64]>) -> [Result<(), SolveError>; 2] {
         match (self.prepare(x), other.prepare(y)) {
-            (Ok(()), Ok(())) => solve_in_place_pair((&self.m_inv_sqrt, &mut self.ws, vals), (&other.m_inv_sqrt, &mut other.ws, vals_y)),
-            (a, b) => [a.and_then(|_| solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, None)), b.and_then(|_| solve_in_place(&other.m_inv_sqrt, &mut other.ws, vals_y, None))],
+            (Ok(()), Ok(())) => solve_in_place_pair((&self.m_inv_sqrt, &mut self.ws, vals, vecs), (&other.m_inv_sqrt, &mut other.ws, vals_y, vecs_y)),
+            (a, b) => [
+                a.and_then(|_| solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)),
+                b.and_then(|_| solve_in_place(&other.m_inv_sqrt, &mut other.ws, vals_y, vecs_y)),
+            ],
         }
     }
 

@@ -1,25 +1,28 @@
 //! Dense symmetric eigensolver for the small matrices of gear models (n ~ 20..150).
 //!
 //! Classic and robust, tuned for matrices that live in L1/L2 cache:
-//! * Householder tridiagonalization of the lower triangle (LAPACK `dsytd2`
-//!   algorithm), with the rank-2 update of step k fused with the symmetric
-//!   matrix-vector product of step k+1, so every step is one pass over the
-//!   trailing triangle (column-major, contiguous);
+//! * Householder tridiagonalization (LAPACK `dsytd2` algorithm) of the full
+//!   symmetric matrix held in aligned 8-row lanes, with the rank-2 update of step k
+//!   fused with the matrix-vector product of step k+1: every step is one pass over
+//!   whole columns, with aligned loads and stores and one dot per column;
 //! * implicit QL/QR with Wilkinson shifts as in LAPACK `dsteqr`, except that each
 //!   shift drives two sweeps whose bulges are chased one row apart (the rotation
 //!   chain is latency-bound: sqrt, division; two independent chains overlap); with vectors,
 //!   Q is formed from the reflectors (`dorg2r`-style backward accumulation) and
-//!   each rotation is applied at once to two contiguous columns of Q.
-//!   Eigenvalues only runs the very same iteration without the rotations, so
+//!   the iteration's rotations are recorded ([`Rot`]) and applied to Q afterwards,
+//!   16 rows at a time with the shared columns of a sweep kept in registers
+//!   ([`replay_lanes`]): the chain then runs as fast as without vectors, and the
+//!   rotations at full FMA throughput.
+//!   Eigenvalues only runs the very same iteration without recording, so
 //!   both paths give bit-identical eigenvalues (the root-free `dsterf` variant
 //!   was measured no faster here, and its eigenvalues differ in the last digits).
 //!
 //! QL or QR is chosen per unreduced block by the size of its end entries (as
 //! LAPACK does), which matters for the strongly graded matrices of stiff gears.
 //! The iteration is resumable ([`Steqr`]), so [`SymEigen::solve_pair`] can interleave
-//! the sweeps of two independent problems (the batch engine's frequencies path):
-//! four rotation chains in flight instead of two, each problem bit-identical to a
-//! solo solve.
+//! the sweeps of two independent problems (what the batch engine does, with or
+//! without vectors): four rotation chains in flight instead of two, each problem
+//! bit-identical to a solo solve.
 //! The hot loops are compiled three times (AVX-512F + FMA, AVX2 + FMA, and the
 //! baseline x86-64 / other targets) and picked once at run time; the choice
 //! depends only on the CPU, so results are reproducible on one machine.
@@ -46,18 +49,26 @@ pub struct SymEigen {
     /// leading dimension of `a` and length of the vectors: n + 7 rounded up to 8, the
     /// rows n..ld zero, so the fused kernel runs on whole chunks of 8 with no tail
     ld: usize,
-    /// working copy of the lower triangle (ld x n); reflectors end up below the subdiagonal
-    a: Vec<f64>,
+    /// working copy of the full symmetric matrix (ld x n, in lanes); reflectors end up
+    /// below the subdiagonal
+    a: Vec<Lane>,
     d: Vec<f64>,
     e: Vec<f64>,
     tau: Vec<f64>,
     /// v, w of the pending rank-2 update; next v; next y = A22 v
-    vv: Vec<f64>,
-    ww: Vec<f64>,
-    vn: Vec<f64>,
+    vv: Vec<Lane>,
+    ww: Vec<Lane>,
+    vn: Vec<Lane>,
     y: Vec<f64>,
-    /// Q, then the eigenvectors in iteration order (n*n when vectors are wanted)
-    z: Vec<f64>,
+    /// Q, then the eigenvectors in iteration order (when vectors are wanted): column j
+    /// is `z[j * ldz / 8..(j + 1) * ldz / 8]`, rows n..ldz zero
+    z: Vec<Lane>,
+    /// rows of z: n rounded up to 16 (whole pairs of 8-row lanes for [`replay_lanes`])
+    ldz: usize,
+    /// one reflector in lanes (scratch of [`form_q`])
+    zv: Vec<Lane>,
+    /// the rotations of one QL/QR run (vectors only)
+    log: Vec<Rot>,
     perm: Vec<usize>,
 }
 
@@ -67,15 +78,18 @@ impl SymEigen {
         SymEigen {
             n,
             ld,
-            a: vec![0.0; ld * n],
+            a: vec![Lane([0.0; 8]); ld / 8 * n],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![0.0; n],
-            vv: vec![0.0; ld],
-            ww: vec![0.0; ld],
-            vn: vec![0.0; ld],
+            vv: vec![Lane([0.0; 8]); ld / 8],
+            ww: vec![Lane([0.0; 8]); ld / 8],
+            vn: vec![Lane([0.0; 8]); ld / 8],
             y: vec![0.0; ld],
-            z: vec![0.0; if vectors { n * n } else { 0 }],
+            z: vec![Lane([0.0; 8]); if vectors { n * n.div_ceil(16) * 2 } else { 0 }],
+            ldz: n.div_ceil(16) * 16,
+            zv: vec![Lane([0.0; 8]); if vectors { n.div_ceil(16) * 2 } else { 0 }],
+            log: Vec::with_capacity(if vectors { 16 * n } else { 0 }),
             perm: vec![0; n],
         }
     }
@@ -125,11 +139,16 @@ impl SymEigen {
         assert_eq!(vals.len(), n);
         if let Some(v) = vecs {
             assert_eq!(v.len(), n * n);
-            assert_eq!(self.z.len(), n * n, "SymEigen built without vectors");
+            assert!(!self.z.is_empty() || n == 0, "SymEigen built without vectors");
         }
         let ld = self.ld;
         for j in 0..n {
-            self.a[j * ld + j..j * ld + n].copy_from_slice(&a[j * n + j..(j + 1) * n]);
+            // the lower triangle, mirrored: column j is row j
+            let col = &mut lanes_as_f64(&mut self.a)[j * ld..j * ld + n];
+            for (i, c) in col[..j].iter_mut().enumerate() {
+                *c = a[i * n + j];
+            }
+            col[j..].copy_from_slice(&a[j * n + j..(j + 1) * n]);
         }
         n > 0
     }
@@ -147,8 +166,10 @@ impl SymEigen {
             *v = d[p];
         }
         if let Some(v) = vecs {
+            let z = lanes_as_f64(&mut self.z);
+            let ldz = self.ldz;
             for (col, &p) in v.chunks_exact_mut(n).zip(perm.iter()) {
-                col.copy_from_slice(&self.z[p * n..(p + 1) * n]);
+                col.copy_from_slice(&z[p * ldz..p * ldz + n]);
             }
         }
     }
@@ -158,28 +179,36 @@ impl SymEigen {
 /// diagonal `d` and subdiagonal `e[..n-1]` (`e` has length n, overwritten); with
 /// `z` (n*n column-major, n = d.len()), its columns are rotated alike, so starting
 /// from the identity they end as the eigenvectors. For [`crate::hermitian`].
-pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>) -> Result<(), NotConverged> {
+pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>, log: &mut Vec<Rot>) -> Result<(), NotConverged> {
     let n = d.len();
     assert_eq!(e.len(), n);
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             // SAFETY: the features were detected at run time.
-            return unsafe { tridiagonal_fma(n, d, e, z) };
+            return unsafe { tridiagonal_fma(n, d, e, z, log) };
         }
     }
     match z {
-        Some(z) => steqr::<false, true>(n, d, e, z),
-        None => steqr::<false, false>(n, d, e, &mut []),
+        Some(z) => {
+            steqr::<true>(n, d, e, log)?;
+            replay::<false>(log, z, n);
+            Ok(())
+        }
+        None => steqr::<false>(n, d, e, log),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn tridiagonal_fma(n: usize, d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>) -> Result<(), NotConverged> {
+unsafe fn tridiagonal_fma(n: usize, d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>, log: &mut Vec<Rot>) -> Result<(), NotConverged> {
     match z {
-        Some(z) => steqr::<true, true>(n, d, e, z),
-        None => steqr::<true, false>(n, d, e, &mut []),
+        Some(z) => {
+            steqr::<true>(n, d, e, log)?;
+            replay::<true>(log, z, n);
+            Ok(())
+        }
+        None => steqr::<false>(n, d, e, log),
     }
 }
 
@@ -214,9 +243,9 @@ unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> 
 #[inline(always)]
 fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
     let n = s.n;
-    tridiagonalize::<F>(n, s.ld, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
+    tridiagonalize_lanes::<F>(n, s.ld / 8, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
     if vectors {
-        form_q::<F>(n, s.ld, &s.a, &s.tau, &mut s.z);
+        form_q::<F>(n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, s.ldz / 8, &mut s.zv);
     }
 }
 
@@ -224,9 +253,11 @@ fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
 fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
     reduce::<F>(s, vectors);
     if vectors {
-        steqr::<F, true>(s.n, &mut s.d, &mut s.e, &mut s.z)
+        steqr::<true>(s.n, &mut s.d, &mut s.e, &mut s.log)?;
+        replay_lanes::<F>(&s.log, &mut s.z, s.ldz / 8);
+        Ok(())
     } else {
-        steqr::<F, false>(s.n, &mut s.d, &mut s.e, &mut [])
+        steqr::<false>(s.n, &mut s.d, &mut s.e, &mut s.log)
     }
 }
 
@@ -262,9 +293,15 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
     reduce::<F>(a, vectors);
     reduce::<F>(b, vectors);
     if vectors {
-        steqr_pair::<F, true>((a.n, &mut a.d, &mut a.e, &mut a.z), (b.n, &mut b.d, &mut b.e, &mut b.z))
+        let res = steqr_pair::<true>((a.n, &mut a.d, &mut a.e, &mut a.log), (b.n, &mut b.d, &mut b.e, &mut b.log));
+        for (s, r) in [a, b].into_iter().zip(&res) {
+            if r.is_ok() {
+                replay_lanes::<F>(&s.log, &mut s.z, s.ldz / 8);
+            }
+        }
+        res
     } else {
-        steqr_pair::<F, false>((a.n, &mut a.d, &mut a.e, &mut []), (b.n, &mut b.d, &mut b.e, &mut []))
+        steqr_pair::<false>((a.n, &mut a.d, &mut a.e, &mut a.log), (b.n, &mut b.d, &mut b.e, &mut b.log))
     }
 }
 
@@ -304,86 +341,6 @@ fn dot<const F: bool>(x: &[f64], y: &[f64]) -> f64 {
     hsum(acc) + tail
 }
 
-/// One column of the fused pass: col -= v wj + w vj (rank-2 update), then
-/// y += col vpj and returns col . vp (the symmetric product with the next v).
-/// The length is a multiple of 8 (zero padding rows beyond n).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn update_symv<const F: bool>(col: &mut [f64], v: &[f64], w: &[f64], vp: &[f64], y: &mut [f64], vj: f64, wj: f64, vpj: f64) -> f64 {
-    let len = col.len();
-    debug_assert_eq!(len % 8, 0);
-    let (v, w, vp, y) = (&v[..len], &w[..len], &vp[..len], &mut y[..len]);
-    let (nwj, nvj) = (-wj, -vj);
-    let mut acc = [0.0f64; 8];
-    for ((((c, yy), a), b), p) in col
-        .chunks_exact_mut(8)
-        .zip(y.chunks_exact_mut(8))
-        .zip(v.chunks_exact(8))
-        .zip(w.chunks_exact(8))
-        .zip(vp.chunks_exact(8))
-    {
-        let c: &mut [f64; 8] = c.try_into().unwrap();
-        let yy: &mut [f64; 8] = yy.try_into().unwrap();
-        let a: &[f64; 8] = a.try_into().unwrap();
-        let b: &[f64; 8] = b.try_into().unwrap();
-        let p: &[f64; 8] = p.try_into().unwrap();
-        for l in 0..8 {
-            let x = fma::<F>(b[l], nvj, fma::<F>(a[l], nwj, c[l]));
-            c[l] = x;
-            yy[l] = fma::<F>(x, vpj, yy[l]);
-            acc[l] = fma::<F>(x, p[l], acc[l]);
-        }
-    }
-    hsum(acc)
-}
-
-/// [`update_symv`] for two neighbouring columns a, b over the same rows (a multiple of 8):
-/// `ja`, `jb` = (v_j, w_j, v'_j) of each column; returns (col_a . v', col_b . v').
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn update_symv2<const F: bool>(ca: &mut [f64], cb: &mut [f64], v: &[f64], w: &[f64], vp: &[f64], y: &mut [f64], ja: [f64; 3], jb: [f64; 3]) -> (f64, f64) {
-    let len = ca.len();
-    debug_assert_eq!(len % 8, 0);
-    let (cb, v, w, vp, y) = (&mut cb[..len], &v[..len], &w[..len], &vp[..len], &mut y[..len]);
-    let (nva, nwa, pa) = (-ja[0], -ja[1], ja[2]);
-    let (nvb, nwb, pb) = (-jb[0], -jb[1], jb[2]);
-    let mut acc_a = [0.0f64; 8];
-    let mut acc_b = [0.0f64; 8];
-    for (((((c1, c2), yy), a), b), p) in ca
-        .chunks_exact_mut(8)
-        .zip(cb.chunks_exact_mut(8))
-        .zip(y.chunks_exact_mut(8))
-        .zip(v.chunks_exact(8))
-        .zip(w.chunks_exact(8))
-        .zip(vp.chunks_exact(8))
-    {
-        let c1: &mut [f64; 8] = c1.try_into().unwrap();
-        let c2: &mut [f64; 8] = c2.try_into().unwrap();
-        let yy: &mut [f64; 8] = yy.try_into().unwrap();
-        let a: &[f64; 8] = a.try_into().unwrap();
-        let b: &[f64; 8] = b.try_into().unwrap();
-        let p: &[f64; 8] = p.try_into().unwrap();
-        for l in 0..8 {
-            let x1 = fma::<F>(b[l], nva, fma::<F>(a[l], nwa, c1[l]));
-            let x2 = fma::<F>(b[l], nvb, fma::<F>(a[l], nwb, c2[l]));
-            c1[l] = x1;
-            c2[l] = x2;
-            yy[l] = fma::<F>(x2, pb, fma::<F>(x1, pa, yy[l]));
-            acc_a[l] = fma::<F>(x1, p[l], acc_a[l]);
-            acc_b[l] = fma::<F>(x2, p[l], acc_b[l]);
-        }
-    }
-    (hsum(acc_a), hsum(acc_b))
-}
-
-/// y += h x (same length).
-#[inline(always)]
-fn axpy<const F: bool>(h: f64, x: &[f64], y: &mut [f64]) {
-    for (yy, xx) in y.iter_mut().zip(x) {
-        *yy = fma::<F>(h, *xx, *yy);
-    }
-}
-
 /// Householder reflector of x (LAPACK dlarfg): on return x[0] = beta, x[1..] = v[1..]
 /// (v[0] = 1 implied); returns tau. tau = 0 when x[1..] is zero.
 #[inline(always)]
@@ -404,115 +361,167 @@ fn reflector<const F: bool>(x: &mut [f64]) -> f64 {
     tau
 }
 
-/// A = Q T Q^T (lower triangle of `a`, column-major with leading dimension ld):
-/// diagonal d, subdiagonal e[..n-1], reflector k in a[k+2.., k] with tau[k] (v[k+1] = 1).
-/// Rows n..ld of `a` and entries n..ld of the vectors are zero and stay zero.
+/// A = Q T Q^T, `a` holding the full symmetric matrix in `la` aligned 8-row lanes per
+/// column (rows n.. zero): diagonal d, subdiagonal e[..n-1], reflector k in rows k+2..n
+/// of column k with tau[k] (v[k+1] = 1). The rank-2 update of step k is fused with the
+/// product of step k+1 in one pass over whole columns: all loads and stores are
+/// aligned lanes and the product is a dot per column (no running sum through memory).
+/// `vo`, `wo`, `vn` (la lanes) and `y` (n) are scratch.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn tridiagonalize<const F: bool>(n: usize, ld: usize, a: &mut [f64], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vv: &mut [f64], ww: &mut [f64], vn: &mut [f64], y: &mut [f64]) {
-    vv.fill(0.0);
-    ww.fill(0.0);
-    vn.fill(0.0);
+fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vo: &mut [Lane], wo: &mut [Lane], vn: &mut [Lane], y: &mut [f64]) {
+    const ZERO: Lane = Lane([0.0; 8]);
+    vo.fill(ZERO);
+    wo.fill(ZERO);
     e.fill(0.0);
     tau.fill(0.0);
+    let ld = la * 8;
     for s in 0..n {
-        // column s: pending update of step s-1 (zero for s = 0) on rows s..n
+        // column s: the pending update of step s-1 (zero for s = 0)
+        let l0 = s / 8;
         {
-            let col = &mut a[s * ld + s..s * ld + n];
-            let (vs, ws) = (vv[s], ww[s]);
-            let (v, w) = (&vv[s..n], &ww[s..n]);
-            for i in 0..col.len() {
-                col[i] = fma::<F>(w[i], -vs, fma::<F>(v[i], -ws, col[i]));
+            let (vs, ws) = (lanes_as_f64_ref(vo)[s], lanes_as_f64_ref(wo)[s]);
+            for l in l0..la {
+                // on local copies: the vectorizer cannot tell that a, vo, wo do not alias
+                let (v, w, mut c) = (vo[l].0, wo[l].0, a[s * la + l].0);
+                for k in 0..8 {
+                    c[k] = fma::<F>(w[k], -vs, fma::<F>(v[k], -ws, c[k]));
+                }
+                a[s * la + l].0 = c;
             }
-            d[s] = col[0];
         }
+        let af = lanes_as_f64(a);
+        d[s] = af[s * ld + s];
         if s + 1 == n {
             break;
         }
-        let t = reflector::<F>(&mut a[s * ld + s + 1..s * ld + n]);
+        let t = reflector::<F>(&mut af[s * ld + s + 1..s * ld + n]);
         tau[s] = t;
-        e[s] = a[s * ld + s + 1];
-        vn[s + 1] = 1.0;
-        vn[s + 2..n].copy_from_slice(&a[s * ld + s + 2..s * ld + n]);
-        y[s + 1..ld].fill(0.0);
-        // one pass over the trailing triangle: update of step s-1, product with v of step s
-        // columns in pairs (the shared loads of v, w, v', y are reused), the odd one alone
+        e[s] = af[s * ld + s + 1];
+        {
+            let vf = lanes_as_f64(vn);
+            vf[s] = 0.0;
+            vf[s + 1] = 1.0;
+            vf[s + 2..n].copy_from_slice(&af[s * ld + s + 2..s * ld + n]);
+        }
+        // columns s+1..n: update of step s-1, then y_j = A_j . v of step s
         let mut j = s + 1;
-        while j + 1 < n {
-            let len = (n - j - 2).div_ceil(8) * 8;
-            let (left, right) = a.split_at_mut((j + 1) * ld);
-            let ca = &mut left[j * ld + j..j * ld + j + 2 + len];
-            let cb = &mut right[j + 1..j + 2 + len];
-            let (va, wa, pa) = (vv[j], ww[j], vn[j]);
-            let (vb, wb, pb) = (vv[j + 1], ww[j + 1], vn[j + 1]);
-            let x0 = fma::<F>(wa, -va, fma::<F>(va, -wa, ca[0]));
-            let x1 = fma::<F>(ww[j + 1], -va, fma::<F>(vb, -wa, ca[1]));
-            let x2 = fma::<F>(wb, -vb, fma::<F>(vb, -wb, cb[0]));
-            ca[0] = x0;
-            ca[1] = x1;
-            cb[0] = x2;
-            let rows = j + 2..j + 2 + len;
-            let (ra, rb) = update_symv2::<F>(&mut ca[2..], &mut cb[1..], &vv[rows.clone()], &ww[rows.clone()], &vn[rows.clone()], &mut y[rows], [va, wa, pa], [vb, wb, pb]);
-            y[j] = fma::<F>(x1, pb, fma::<F>(x0, pa, y[j])) + ra;
-            y[j + 1] = fma::<F>(x1, pa, y[j + 1]);
-            y[j + 1] = fma::<F>(x2, pb, y[j + 1]) + rb;
-            j += 2;
+        while j + 4 <= n {
+            let r = update_dot::<F, 4>(a, la, j, l0, vo, wo, vn);
+            y[j..j + 4].copy_from_slice(&r);
+            j += 4;
         }
-        if j < n {
-            let len = (n - j - 1).div_ceil(8) * 8;
-            let col = &mut a[j * ld + j..j * ld + j + 1 + len];
-            let (vj, wj, vpj) = (vv[j], ww[j], vn[j]);
-            let x = fma::<F>(wj, -vj, fma::<F>(vj, -wj, col[0]));
-            col[0] = x;
-            let r = (j + 1..j + 1 + len, vpj);
-            let r = update_symv::<F>(&mut col[1..], &vv[r.0.clone()], &ww[r.0.clone()], &vn[r.0.clone()], &mut y[r.0], vj, wj, r.1);
-            y[j] = fma::<F>(x, vpj, y[j]) + r;
+        while j < n {
+            y[j] = update_dot::<F, 1>(a, la, j, l0, vo, wo, vn)[0];
+            j += 1;
         }
-        // w = tau y - (tau^2 / 2) (y . v) v
-        let range = s + 1..n;
+        // next pending update: v, w = tau y - (tau^2 / 2) (y . v) v (zero when tau = 0)
+        let (vf, wf) = (lanes_as_f64(vn), lanes_as_f64(wo));
+        wf[s] = 0.0;
         if t == 0.0 {
-            vv[range.clone()].fill(0.0);
-            ww[range].fill(0.0);
+            wf[s + 1..n].fill(0.0);
+            vo.fill(ZERO);
         } else {
-            let yv = dot::<F>(&y[range.clone()], &vn[range.clone()]);
+            let yv = dot::<F>(&y[s + 1..n], &vf[s + 1..n]);
             let alpha = -0.5 * t * t * yv;
-            for i in range {
-                ww[i] = fma::<F>(alpha, vn[i], t * y[i]);
-                vv[i] = vn[i];
+            for i in s + 1..n {
+                wf[i] = fma::<F>(alpha, vf[i], t * y[i]);
             }
+            vo.copy_from_slice(vn);
         }
     }
 }
 
-/// Q = H_0 H_1 ... H_{n-3} into z (n*n column-major).
+/// Columns j..j+G of `a` (lanes l0..): c -= vo w_c + wo v_c with (v_c, w_c) the entries
+/// of vo, wo at row c, then returns c . vn for each column.
 #[inline(always)]
-fn form_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64], z: &mut [f64]) {
-    z.fill(0.0);
+fn update_dot<const F: bool, const G: usize>(a: &mut [Lane], la: usize, j: usize, l0: usize, vo: &[Lane], wo: &[Lane], vn: &[Lane]) -> [f64; G] {
+    let (vf, wf) = (lanes_as_f64_ref(vo), lanes_as_f64_ref(wo));
+    let nv: [f64; G] = std::array::from_fn(|c| -vf[j + c]);
+    let nw: [f64; G] = std::array::from_fn(|c| -wf[j + c]);
+    let mut acc = [[0.0f64; 8]; G];
+    for l in l0..la {
+        let (v, w, p) = (&vo[l].0, &wo[l].0, &vn[l].0);
+        for c in 0..G {
+            let col = &mut a[(j + c) * la + l].0;
+            for k in 0..8 {
+                let x = fma::<F>(w[k], nv[c], fma::<F>(v[k], nw[c], col[k]));
+                col[k] = x;
+                acc[c][k] = fma::<F>(x, p[k], acc[c][k]);
+            }
+        }
+    }
+    std::array::from_fn(|c| hsum(acc[c]))
+}
+
+/// Q = H_0 H_1 ... H_{n-3} into z (`lanes` 8-row lanes per column, rows n.. zero),
+/// backward accumulation (`dorg2r`). `v` (`lanes` long) is scratch for the reflector,
+/// zero-padded so that every column is processed in whole aligned lanes.
+#[inline(always)]
+fn form_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64], z: &mut [Lane], lanes: usize, v: &mut [Lane]) {
+    z.fill(Lane([0.0; 8]));
+    let zf = lanes_as_f64(z);
     for i in 0..n {
-        z[i * n + i] = 1.0;
+        zf[i * lanes * 8 + i] = 1.0;
     }
     if n < 3 {
         return;
     }
+    v.fill(Lane([0.0; 8]));
     for s in (0..n - 2).rev() {
         let t = tau[s];
-        if t == 0.0 {
-            continue;
+        let refl = &a[s * ld + s + 2..s * ld + n];
+        {
+            // v = [1, reflector] on rows s+1..n (row s+2 of the last step's v is overwritten)
+            let vf = lanes_as_f64(v);
+            vf[s + 1] = 1.0;
+            vf[s + 2..n].copy_from_slice(refl);
         }
-        // v = [1, a[s+2.., s]] on rows s+1..n; columns s+2..n of the block
-        let v = &a[s * ld + s + 2..s * ld + n];
-        for j in s + 2..n {
-            let col = &mut z[j * n + s + 1..(j + 1) * n];
-            let (head, rest) = col.split_first_mut().unwrap();
-            let h = -t * (*head + dot::<F>(v, rest));
-            *head += h;
-            axpy::<F>(h, v, rest);
+        if t != 0.0 {
+            // columns s+2..n of the block: z_j -= t (v . z_j) v, four columns at a time
+            let l0 = (s + 1) / 8;
+            let mut j = s + 2;
+            while j + 4 <= n {
+                reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
+                j += 4;
+            }
+            while j < n {
+                reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
+                j += 1;
+            }
         }
         // column s+1 of the block was e_0: becomes e_0 - tau v
-        let col = &mut z[(s + 1) * n + s + 1..(s + 2) * n];
+        let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
         col[0] = 1.0 - t;
-        for (r, &vi) in col[1..].iter_mut().zip(v) {
+        for (r, &vi) in col[1..].iter_mut().zip(refl) {
             *r = -t * vi;
+        }
+        lanes_as_f64(v)[s + 1] = 0.0;
+    }
+}
+
+/// Columns j..j+G of z: z_c -= t (v . z_c) v over lanes l0.. (v zero outside its rows).
+#[inline(always)]
+fn reflect_columns<const F: bool, const G: usize>(z: &mut [Lane], lanes: usize, j: usize, l0: usize, v: &[Lane], t: f64) {
+    let mut acc = [[0.0f64; 8]; G];
+    for l in l0..lanes {
+        let vl = v[l].0;
+        for (c, a) in acc.iter_mut().enumerate() {
+            let zl = z[(j + c) * lanes + l].0;
+            for k in 0..8 {
+                a[k] = fma::<F>(vl[k], zl[k], a[k]);
+            }
+        }
+    }
+    let h: [f64; G] = std::array::from_fn(|c| -t * hsum(acc[c]));
+    for l in l0..lanes {
+        let vl = v[l].0;
+        for (c, &hc) in h.iter().enumerate() {
+            let mut zl = z[(j + c) * lanes + l].0;
+            for k in 0..8 {
+                zl[k] = fma::<F>(hc, vl[k], zl[k]);
+            }
+            z[(j + c) * lanes + l].0 = zl;
         }
     }
 }
@@ -680,11 +689,11 @@ impl Bulge {
 
     /// QL step at row i of a sweep that started at m (dsteqr loop 70).
     #[inline(always)]
-    fn ql<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+    fn ql<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>, i: usize, m: usize) {
         let (c, s) = self.ql_step(d, e, i, m);
         // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
         if V {
-            rotate::<F>(z, n, i, c, -s);
+            z.push(Rot::One { i: i as u32, c, s: -s });
         }
     }
 
@@ -709,11 +718,11 @@ impl Bulge {
 
     /// QR step at row i of a sweep that started at m (dsteqr loop 120).
     #[inline(always)]
-    fn qr<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize, i: usize, m: usize) {
+    fn qr<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>, i: usize, m: usize) {
         let (c, s) = self.qr_step(d, e, i, m);
         // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
         if V {
-            rotate::<F>(z, n, i, c, s);
+            z.push(Rot::One { i: i as u32, c, s });
         }
     }
 
@@ -778,7 +787,7 @@ impl Steqr {
 
     /// Runs the control logic (deflations, 2x2 blocks) up to the next sweep; None when done.
     #[inline(always)]
-    fn advance<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> Result<Option<Sweep>, NotConverged> {
+    fn advance<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) -> Result<Option<Sweep>, NotConverged> {
         let n = self.n;
         let eps2 = EPS * EPS;
         loop {
@@ -840,7 +849,7 @@ impl Steqr {
                         if m == l + 1 {
                             let (rt1, rt2, c, s) = laev2(d[l], e[l], d[l + 1]);
                             if V {
-                                rotate::<F>(z, n, l, c, s);
+                                z.push(Rot::One { i: l as u32, c, s });
                             }
                             d[l] = rt1;
                             d[l + 1] = rt2;
@@ -882,7 +891,7 @@ impl Steqr {
                         if m + 1 == l {
                             let (rt1, rt2, c, s) = laev2(d[l - 1], e[l - 1], d[l]);
                             if V {
-                                rotate::<F>(z, n, l - 1, c, s);
+                                z.push(Rot::One { i: (l - 1) as u32, c, s });
                             }
                             d[l - 1] = rt1;
                             d[l] = rt2;
@@ -931,21 +940,21 @@ struct Run {
 
 impl Run {
     #[inline(always)]
-    fn start<const F: bool, const V: bool>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) -> Run {
+    fn start<const V: bool>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) -> Run {
         let (l, m) = (sw.l, sw.m);
         let mut b1 = Bulge::new(d[m] - sw.sigma);
         if sw.ql {
-            b1.ql::<F, V>(d, e, z, n, m - 1, m);
+            b1.ql::<V>(d, e, z, m - 1, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m - 1, left: m - 1 - l }
         } else {
-            b1.qr::<F, V>(d, e, z, n, m, m);
+            b1.qr::<V>(d, e, z, m, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m + 1, left: l - m - 1 }
         }
     }
 
     /// One middle step: b1 at row i, b2 one row behind, both rotations in one pass over z.
     #[inline(always)]
-    fn step<const F: bool, const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) {
+    fn step<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) {
         let m = self.sw.m;
         if self.sw.ql {
             let i = self.i - 1;
@@ -953,7 +962,7 @@ impl Run {
             let (c1, s1) = self.b1.ql_step(d, e, i, m);
             let (c2, s2) = self.b2.ql_step(d, e, i + 1, m);
             if V {
-                rotate_pair::<F>(z, n, i, (c1, -s1), (c2, -s2));
+                z.push(Rot::Up { i: i as u32, c1, s1: -s1, c2, s2: -s2 });
             }
         } else {
             let i = self.i;
@@ -961,62 +970,214 @@ impl Run {
             let (c1, s1) = self.b1.qr_step(d, e, i, m);
             let (c2, s2) = self.b2.qr_step(d, e, i - 1, m);
             if V {
-                rotate_pair_down::<F>(z, n, i - 1, (c1, s1), (c2, s2));
+                z.push(Rot::Down { i: (i - 1) as u32, c1, s1, c2, s2 });
             }
         }
         self.left -= 1;
     }
 
     #[inline(always)]
-    fn finish<const F: bool, const V: bool>(mut self, d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) {
+    fn finish<const V: bool>(mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) {
         let (l, m) = (self.sw.l, self.sw.m);
         if self.sw.ql {
             d[l] -= self.b1.p;
             e[l] = self.b1.g;
-            self.b2.ql::<F, V>(d, e, z, n, l, m);
+            self.b2.ql::<V>(d, e, z, l, m);
             d[l] -= self.b2.p;
             e[l] = self.b2.g;
         } else {
             d[l] -= self.b1.p;
             e[l - 1] = self.b1.g;
-            self.b2.qr::<F, V>(d, e, z, n, l - 1, m);
+            self.b2.qr::<V>(d, e, z, l - 1, m);
             d[l] -= self.b2.p;
             e[l - 1] = self.b2.g;
         }
     }
 }
 
-/// Eigenvalues and vectors of the tridiagonal (d, e), rotations applied to z (LAPACK dsteqr, compz = 'V').
+/// One plane rotation of the iteration, or two in one pass (on columns i..i+3 of z),
+/// recorded while the latency-bound QL/QR chain runs and applied to z afterwards
+/// ([`replay`]): the chain then runs alone, as fast as without vectors, and the
+/// rotations of z run at full throughput.
+#[derive(Clone, Copy)]
+pub(crate) enum Rot {
+    /// [`rotate`] with (c, s) on columns (i, i+1)
+    One { i: u32, c: f64, s: f64 },
+    /// [`rotate_pair`]: (c1, s1) on (i, i+1), then (c2, s2) on (i+1, i+2)
+    Up { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
+    /// [`rotate_pair_down`]: (c1, s1) on (i+1, i+2), then (c2, s2) on (i, i+1)
+    Down { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
+}
+
+/// Applies the recorded rotations to z (n*n column-major) in order; every entry sees
+/// the operations it would have seen had they been applied during the iteration.
 #[inline(always)]
-fn steqr<const F: bool, const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], z: &mut [f64]) -> Result<(), NotConverged> {
-    let mut s = Steqr::new(n);
-    while let Some(sw) = s.advance::<F, V>(d, e, z)? {
-        let mut r = Run::start::<F, V>(sw, d, e, z, n);
-        while r.left > 0 {
-            r.step::<F, V>(d, e, z, n);
+fn replay<const F: bool>(log: &[Rot], z: &mut [f64], n: usize) {
+    for r in log {
+        match *r {
+            Rot::One { i, c, s } => rotate::<F>(z, n, i as usize, c, s),
+            Rot::Up { i, c1, s1, c2, s2 } => rotate_pair::<F>(z, n, i as usize, (c1, s1), (c2, s2)),
+            Rot::Down { i, c1, s1, c2, s2 } => rotate_pair_down::<F>(z, n, i as usize, (c1, s1), (c2, s2)),
         }
-        r.finish::<F, V>(d, e, z, n);
+    }
+}
+
+/// Eight rows of one column of z, 64-byte aligned (one AVX-512 register).
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+pub(crate) struct Lane([f64; 8]);
+
+/// The lanes as one column-major f64 slice (read only).
+#[inline(always)]
+fn lanes_as_f64_ref(z: &[Lane]) -> &[f64] {
+    // SAFETY: as in lanes_as_f64.
+    unsafe { std::slice::from_raw_parts(z.as_ptr().cast::<f64>(), z.len() * 8) }
+}
+
+/// The lanes as one column-major f64 slice.
+#[inline(always)]
+fn lanes_as_f64(z: &mut [Lane]) -> &mut [f64] {
+    // SAFETY: Lane is repr(C) over [f64; 8] (size 64, no padding), so the lanes are
+    // 8 * len contiguous, initialized f64s; the borrow is carried over.
+    unsafe { std::slice::from_raw_parts_mut(z.as_mut_ptr().cast::<f64>(), z.len() * 8) }
+}
+
+/// (x, y) <- (c x + s y, c y - s x) on 8 rows.
+#[inline(always)]
+fn rot8<const F: bool>(x: &mut [f64; 8], y: &mut [f64; 8], c: f64, s: f64) {
+    for l in 0..8 {
+        let (a, b) = (x[l], y[l]);
+        x[l] = fma::<F>(s, b, c * a);
+        y[l] = fma::<F>(-s, a, c * b);
+    }
+}
+
+/// Applies the recorded rotations to z (`lanes` 8-row lanes per column, an even
+/// number) two lanes (16 rows) at a time. The rows are independent, so each pair of
+/// lanes runs through the whole log; within a run of [`Rot::Up`] (or [`Rot::Down`])
+/// steps the two shared columns stay in registers: one load and one store per step.
+/// The carried column goes into the FMA, not the product, so a run costs one FMA
+/// latency per step and column.
+#[inline(always)]
+fn replay_lanes<const F: bool>(log: &[Rot], z: &mut [Lane], lanes: usize) {
+    debug_assert_eq!(lanes % 2, 0);
+    type B = [[f64; 8]; 2];
+    for b in (0..lanes).step_by(2) {
+        let at = |j: usize| j * lanes + b;
+        let load = |z: &[Lane], j: usize| -> B { [z[at(j)].0, z[at(j) + 1].0] };
+        let store = |z: &mut [Lane], j: usize, v: &B| {
+            z[at(j)].0 = v[0];
+            z[at(j) + 1].0 = v[1];
+        };
+        let mut k = 0;
+        while k < log.len() {
+            match log[k] {
+                Rot::One { i, c, s } => {
+                    let i = i as usize;
+                    let (mut x, mut y) = (load(z, i), load(z, i + 1));
+                    for h in 0..2 {
+                        rot8::<F>(&mut x[h], &mut y[h], c, s);
+                    }
+                    store(z, i, &x);
+                    store(z, i + 1, &y);
+                    k += 1;
+                }
+                Rot::Up { i, .. } => {
+                    // op Up(i) on columns (p, q, r) = (i, i+1, i+2); the next one, Up(i-1),
+                    // on (i-1, i, i+1): carry the new (i, i+1) as its (q, r), store i+2
+                    let mut i = i as usize;
+                    let (mut q, mut r) = (load(z, i + 1), load(z, i + 2));
+                    loop {
+                        let Rot::Up { c1, s1, c2, s2, .. } = log[k] else { unreachable!() };
+                        let p = load(z, i);
+                        let mut w: B = [[0.0; 8]; 2];
+                        for h in 0..2 {
+                            for l in 0..8 {
+                                let (pp, qq, rr) = (p[h][l], q[h][l], r[h][l]);
+                                let q1 = fma::<F>(c1, qq, -s1 * pp);
+                                q[h][l] = fma::<F>(s1, qq, c1 * pp);
+                                r[h][l] = fma::<F>(s2, rr, c2 * q1);
+                                w[h][l] = fma::<F>(c2, rr, -s2 * q1);
+                            }
+                        }
+                        store(z, i + 2, &w);
+                        k += 1;
+                        match log.get(k) {
+                            Some(&Rot::Up { i: next, .. }) if i > 0 && next as usize == i - 1 => i -= 1,
+                            _ => break,
+                        }
+                    }
+                    store(z, i, &q);
+                    store(z, i + 1, &r);
+                }
+                Rot::Down { i, .. } => {
+                    // op Down(i) on columns (p, q, r) = (i, i+1, i+2); the next one, Down(i+1),
+                    // on (i+1, i+2, i+3): carry the new (i+1, i+2) as its (p, q), store i
+                    let mut i = i as usize;
+                    let (mut p, mut q) = (load(z, i), load(z, i + 1));
+                    loop {
+                        let Rot::Down { c1, s1, c2, s2, .. } = log[k] else { unreachable!() };
+                        let r = load(z, i + 2);
+                        let mut x: B = [[0.0; 8]; 2];
+                        for h in 0..2 {
+                            for l in 0..8 {
+                                let (pp, qq, rr) = (p[h][l], q[h][l], r[h][l]);
+                                let q1 = fma::<F>(c1, qq, s1 * rr);
+                                q[h][l] = fma::<F>(-s1, qq, c1 * rr);
+                                x[h][l] = fma::<F>(c2, pp, s2 * q1);
+                                p[h][l] = fma::<F>(-s2, pp, c2 * q1);
+                            }
+                        }
+                        store(z, i, &x);
+                        k += 1;
+                        match log.get(k) {
+                            Some(&Rot::Down { i: next, .. }) if next as usize == i + 1 => i += 1,
+                            _ => break,
+                        }
+                    }
+                    store(z, i + 1, &p);
+                    store(z, i + 2, &q);
+                }
+            }
+        }
+    }
+}
+
+/// Eigenvalues of the tridiagonal (d, e) (LAPACK dsteqr); with V the rotations for
+/// the eigenvectors (compz = 'V') are recorded in `log`.
+#[inline(always)]
+fn steqr<const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], log: &mut Vec<Rot>) -> Result<(), NotConverged> {
+    log.clear();
+    let mut s = Steqr::new(n);
+    while let Some(sw) = s.advance::<V>(d, e, log)? {
+        let mut r = Run::start::<V>(sw, d, e, log);
+        while r.left > 0 {
+            r.step::<V>(d, e, log);
+        }
+        r.finish::<V>(d, e, log);
     }
     Ok(())
 }
 
-/// One tridiagonal problem of a pair: n, d, e, z.
-type Tri<'a> = (usize, &'a mut [f64], &'a mut [f64], &'a mut [f64]);
+/// One tridiagonal problem of a pair: n, d, e, the rotation log.
+type Tri<'a> = (usize, &'a mut [f64], &'a mut [f64], &'a mut Vec<Rot>);
 
 /// [`steqr`] of two independent problems with their sweeps interleaved step by step
 /// (four rotation chains in flight instead of two); bit-identical to two solo runs.
 #[inline(always)]
-fn steqr_pair<const F: bool, const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
+fn steqr_pair<const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
     let (na, da, ea, za) = a;
     let (nb, db, eb, zb) = b;
+    za.clear();
+    zb.clear();
     let (mut sa, mut sb) = (Steqr::new(na), Steqr::new(nb));
     let mut res = [Ok(()), Ok(())];
     loop {
-        let next = |s: &mut Steqr, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64], z: &mut [f64]| {
+        let next = |s: &mut Steqr, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>| {
             if r.is_err() {
                 return None;
             }
-            s.advance::<F, V>(d, e, z).unwrap_or_else(|x| {
+            s.advance::<V>(d, e, z).unwrap_or_else(|x| {
                 *r = Err(x);
                 None
             })
@@ -1027,34 +1188,34 @@ fn steqr_pair<const F: bool, const V: bool>(a: Tri, b: Tri) -> [Result<(), NotCo
         match (wa, wb) {
             (None, None) => return res,
             (Some(x), Some(y)) => {
-                let mut pa = Run::start::<F, V>(x, da, ea, za, na);
-                let mut pb = Run::start::<F, V>(y, db, eb, zb, nb);
+                let mut pa = Run::start::<V>(x, da, ea, za);
+                let mut pb = Run::start::<V>(y, db, eb, zb);
                 while pa.left > 0 && pb.left > 0 {
-                    pa.step::<F, V>(da, ea, za, na);
-                    pb.step::<F, V>(db, eb, zb, nb);
+                    pa.step::<V>(da, ea, za);
+                    pb.step::<V>(db, eb, zb);
                 }
                 while pa.left > 0 {
-                    pa.step::<F, V>(da, ea, za, na);
+                    pa.step::<V>(da, ea, za);
                 }
                 while pb.left > 0 {
-                    pb.step::<F, V>(db, eb, zb, nb);
+                    pb.step::<V>(db, eb, zb);
                 }
-                pa.finish::<F, V>(da, ea, za, na);
-                pb.finish::<F, V>(db, eb, zb, nb);
+                pa.finish::<V>(da, ea, za);
+                pb.finish::<V>(db, eb, zb);
             }
             (Some(x), None) => {
-                let mut pa = Run::start::<F, V>(x, da, ea, za, na);
+                let mut pa = Run::start::<V>(x, da, ea, za);
                 while pa.left > 0 {
-                    pa.step::<F, V>(da, ea, za, na);
+                    pa.step::<V>(da, ea, za);
                 }
-                pa.finish::<F, V>(da, ea, za, na);
+                pa.finish::<V>(da, ea, za);
             }
             (None, Some(y)) => {
-                let mut pb = Run::start::<F, V>(y, db, eb, zb, nb);
+                let mut pb = Run::start::<V>(y, db, eb, zb);
                 while pb.left > 0 {
-                    pb.step::<F, V>(db, eb, zb, nb);
+                    pb.step::<V>(db, eb, zb);
                 }
-                pb.finish::<F, V>(db, eb, zb, nb);
+                pb.finish::<V>(db, eb, zb);
             }
         }
     }
