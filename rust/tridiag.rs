@@ -8,12 +8,10 @@
 //! * implicit QL/QR with Wilkinson shifts as in LAPACK `dsteqr`, except that each
 //!   shift drives two sweeps whose bulges are chased one row apart (the rotation
 //!   chain is latency-bound: sqrt, division; two independent chains overlap); with vectors,
-//!   Q is formed from the reflectors (`dorg2r`-style backward accumulation) and
-//!   the iteration's rotations are recorded ([`Rot`]) and applied to Q afterwards,
-//!   16 rows at a time with the shared columns of a sweep kept in registers
-//!   ([`replay_lanes`]): the chain then runs as fast as without vectors, and the
-//!   rotations at full FMA throughput.
-//!   Eigenvalues only runs the very same iteration without recording, so
+//!   Q is formed from the reflectors (`dorg2r`-style backward accumulation, in
+//!   aligned lanes) and each rotation (or pair of rotations, [`Rot`]) is applied to
+//!   it at once, which overlaps the chain's latency.
+//!   Eigenvalues only runs the very same iteration without the rotations, so
 //!   both paths give bit-identical eigenvalues (the root-free `dsterf` variant
 //!   was measured no faster here, and its eigenvalues differ in the last digits).
 //!
@@ -46,8 +44,8 @@ pub const SAFE_MIN: f64 = 1e-150;
 /// Buffers for one size n (allocation-free once built).
 pub struct SymEigen {
     n: usize,
-    /// leading dimension of `a` and length of the vectors: n + 7 rounded up to 8, the
-    /// rows n..ld zero, so the fused kernel runs on whole chunks of 8 with no tail
+    /// rows of `a` and `z`, and length of the vectors: n rounded up to 8 (whole aligned
+    /// lanes, rows n..ld zero)
     ld: usize,
     /// working copy of the full symmetric matrix (ld x n, in lanes); reflectors end up
     /// below the subdiagonal
@@ -61,20 +59,16 @@ pub struct SymEigen {
     vn: Vec<Lane>,
     y: Vec<f64>,
     /// Q, then the eigenvectors in iteration order (when vectors are wanted): column j
-    /// is `z[j * ldz / 8..(j + 1) * ldz / 8]`, rows n..ldz zero
+    /// is `z[j * ld / 8..(j + 1) * ld / 8]`
     z: Vec<Lane>,
-    /// rows of z: n rounded up to 16 (whole pairs of 8-row lanes for [`replay_lanes`])
-    ldz: usize,
     /// one reflector in lanes (scratch of [`form_q`])
     zv: Vec<Lane>,
-    /// the rotations of one QL/QR run (vectors only)
-    log: Vec<Rot>,
     perm: Vec<usize>,
 }
 
 impl SymEigen {
     pub fn new(n: usize, vectors: bool) -> Self {
-        let ld = (n + 7).div_ceil(8) * 8;
+        let ld = n.div_ceil(8) * 8;
         SymEigen {
             n,
             ld,
@@ -86,10 +80,8 @@ impl SymEigen {
             ww: vec![Lane([0.0; 8]); ld / 8],
             vn: vec![Lane([0.0; 8]); ld / 8],
             y: vec![0.0; ld],
-            z: vec![Lane([0.0; 8]); if vectors { n * n.div_ceil(16) * 2 } else { 0 }],
-            ldz: n.div_ceil(16) * 16,
-            zv: vec![Lane([0.0; 8]); if vectors { n.div_ceil(16) * 2 } else { 0 }],
-            log: Vec::with_capacity(if vectors { 16 * n } else { 0 }),
+            z: vec![Lane([0.0; 8]); if vectors { n * ld / 8 } else { 0 }],
+            zv: vec![Lane([0.0; 8]); if vectors { ld / 8 } else { 0 }],
             perm: vec![0; n],
         }
     }
@@ -167,9 +159,9 @@ impl SymEigen {
         }
         if let Some(v) = vecs {
             let z = lanes_as_f64(&mut self.z);
-            let ldz = self.ldz;
+            let ld = self.ld;
             for (col, &p) in v.chunks_exact_mut(n).zip(perm.iter()) {
-                col.copy_from_slice(&z[p * ldz..p * ldz + n]);
+                col.copy_from_slice(&z[p * ld..p * ld + n]);
             }
         }
     }
@@ -191,11 +183,11 @@ pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f6
     }
     match z {
         Some(z) => {
-            steqr::<true>(n, d, e, log)?;
+            steqr::<true, _>(n, d, e, log)?;
             replay::<false>(log, z, n);
             Ok(())
         }
-        None => steqr::<false>(n, d, e, log),
+        None => steqr::<false, _>(n, d, e, &mut Discard),
     }
 }
 
@@ -204,11 +196,11 @@ pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f6
 unsafe fn tridiagonal_fma(n: usize, d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>, log: &mut Vec<Rot>) -> Result<(), NotConverged> {
     match z {
         Some(z) => {
-            steqr::<true>(n, d, e, log)?;
+            steqr::<true, _>(n, d, e, log)?;
             replay::<true>(log, z, n);
             Ok(())
         }
-        None => steqr::<false>(n, d, e, log),
+        None => steqr::<false, _>(n, d, e, &mut Discard),
     }
 }
 
@@ -245,7 +237,7 @@ fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
     let n = s.n;
     tridiagonalize_lanes::<F>(n, s.ld / 8, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
     if vectors {
-        form_q::<F>(n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, s.ldz / 8, &mut s.zv);
+        form_q::<F>(n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, s.ld / 8, &mut s.zv);
     }
 }
 
@@ -253,11 +245,10 @@ fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
 fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
     reduce::<F>(s, vectors);
     if vectors {
-        steqr::<true>(s.n, &mut s.d, &mut s.e, &mut s.log)?;
-        replay_lanes::<F>(&s.log, &mut s.z, s.ldz / 8);
-        Ok(())
+        let mut sink = Apply::<F> { z: &mut s.z, lanes: s.ld / 8 };
+        steqr::<true, _>(s.n, &mut s.d, &mut s.e, &mut sink)
     } else {
-        steqr::<false>(s.n, &mut s.d, &mut s.e, &mut s.log)
+        steqr::<false, _>(s.n, &mut s.d, &mut s.e, &mut Discard)
     }
 }
 
@@ -293,15 +284,11 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
     reduce::<F>(a, vectors);
     reduce::<F>(b, vectors);
     if vectors {
-        let res = steqr_pair::<true>((a.n, &mut a.d, &mut a.e, &mut a.log), (b.n, &mut b.d, &mut b.e, &mut b.log));
-        for (s, r) in [a, b].into_iter().zip(&res) {
-            if r.is_ok() {
-                replay_lanes::<F>(&s.log, &mut s.z, s.ldz / 8);
-            }
-        }
-        res
+        let mut za = Apply::<F> { z: &mut a.z, lanes: a.ld / 8 };
+        let mut zb = Apply::<F> { z: &mut b.z, lanes: b.ld / 8 };
+        steqr_pair::<true, _>((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
     } else {
-        steqr_pair::<false>((a.n, &mut a.d, &mut a.e, &mut a.log), (b.n, &mut b.d, &mut b.e, &mut b.log))
+        steqr_pair::<false, _>((a.n, &mut a.d, &mut a.e, &mut Discard), (b.n, &mut b.d, &mut b.e, &mut Discard))
     }
 }
 
@@ -689,7 +676,7 @@ impl Bulge {
 
     /// QL step at row i of a sweep that started at m (dsteqr loop 70).
     #[inline(always)]
-    fn ql<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>, i: usize, m: usize) {
+    fn ql<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
         let (c, s) = self.ql_step(d, e, i, m);
         // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
         if V {
@@ -718,7 +705,7 @@ impl Bulge {
 
     /// QR step at row i of a sweep that started at m (dsteqr loop 120).
     #[inline(always)]
-    fn qr<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>, i: usize, m: usize) {
+    fn qr<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
         let (c, s) = self.qr_step(d, e, i, m);
         // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
         if V {
@@ -787,7 +774,7 @@ impl Steqr {
 
     /// Runs the control logic (deflations, 2x2 blocks) up to the next sweep; None when done.
     #[inline(always)]
-    fn advance<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) -> Result<Option<Sweep>, NotConverged> {
+    fn advance<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) -> Result<Option<Sweep>, NotConverged> {
         let n = self.n;
         let eps2 = EPS * EPS;
         loop {
@@ -940,21 +927,21 @@ struct Run {
 
 impl Run {
     #[inline(always)]
-    fn start<const V: bool>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) -> Run {
+    fn start<const V: bool, S: Sink>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut S) -> Run {
         let (l, m) = (sw.l, sw.m);
         let mut b1 = Bulge::new(d[m] - sw.sigma);
         if sw.ql {
-            b1.ql::<V>(d, e, z, m - 1, m);
+            b1.ql::<V, _>(d, e, z, m - 1, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m - 1, left: m - 1 - l }
         } else {
-            b1.qr::<V>(d, e, z, m, m);
+            b1.qr::<V, _>(d, e, z, m, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m + 1, left: l - m - 1 }
         }
     }
 
     /// One middle step: b1 at row i, b2 one row behind, both rotations in one pass over z.
     #[inline(always)]
-    fn step<const V: bool>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) {
+    fn step<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
         let m = self.sw.m;
         if self.sw.ql {
             let i = self.i - 1;
@@ -977,18 +964,18 @@ impl Run {
     }
 
     #[inline(always)]
-    fn finish<const V: bool>(mut self, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>) {
+    fn finish<const V: bool, S: Sink>(mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
         let (l, m) = (self.sw.l, self.sw.m);
         if self.sw.ql {
             d[l] -= self.b1.p;
             e[l] = self.b1.g;
-            self.b2.ql::<V>(d, e, z, l, m);
+            self.b2.ql::<V, _>(d, e, z, l, m);
             d[l] -= self.b2.p;
             e[l] = self.b2.g;
         } else {
             d[l] -= self.b1.p;
             e[l - 1] = self.b1.g;
-            self.b2.qr::<V>(d, e, z, l - 1, m);
+            self.b2.qr::<V, _>(d, e, z, l - 1, m);
             d[l] -= self.b2.p;
             e[l - 1] = self.b2.g;
         }
@@ -1007,6 +994,111 @@ pub(crate) enum Rot {
     Up { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
     /// [`rotate_pair_down`]: (c1, s1) on (i+1, i+2), then (c2, s2) on (i, i+1)
     Down { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
+}
+
+/// Where the iteration's rotations go: recorded ([`Vec<Rot>`], for [`replay`]) or
+/// applied at once to Q in lanes ([`Apply`]).
+pub(crate) trait Sink {
+    fn push(&mut self, r: Rot);
+    fn clear(&mut self) {}
+}
+
+/// No rotations wanted (eigenvalues only: nothing is ever pushed).
+pub(crate) struct Discard;
+
+impl Sink for Discard {
+    #[inline(always)]
+    fn push(&mut self, _: Rot) {}
+}
+
+impl Sink for Vec<Rot> {
+    #[inline(always)]
+    fn push(&mut self, r: Rot) {
+        Vec::push(self, r);
+    }
+    fn clear(&mut self) {
+        Vec::clear(self);
+    }
+}
+
+/// Applies each rotation to z (`lanes` 8-row lanes per column, rows n.. zero) as it
+/// comes, so that the rotations overlap the latency-bound chain. (Recording them and
+/// applying them afterwards, 16 rows at a time with a sweep's shared columns kept in
+/// registers, was measured slower: 57 against 50 us at n = 42, as the rotations then
+/// no longer hide in the chain's latency.)
+pub(crate) struct Apply<'a, const F: bool> {
+    z: &'a mut [Lane],
+    lanes: usize,
+}
+
+impl<const F: bool> Sink for Apply<'_, F> {
+    #[inline(always)]
+    fn push(&mut self, r: Rot) {
+        let (z, lanes) = (&mut *self.z, self.lanes);
+        let col = |j: usize| j * lanes;
+        match r {
+            Rot::One { i, c, s } => {
+                let i = i as usize;
+                for l in 0..lanes {
+                    let (mut x, mut y) = (z[col(i) + l].0, z[col(i + 1) + l].0);
+                    rot8::<F>(&mut x, &mut y, c, s);
+                    z[col(i) + l].0 = x;
+                    z[col(i + 1) + l].0 = y;
+                }
+            }
+            Rot::Up { i, c1, s1, c2, s2 } => {
+                let i = i as usize;
+                for l in 0..lanes {
+                    let (p, mut q, mut r) = (z[col(i) + l].0, z[col(i + 1) + l].0, z[col(i + 2) + l].0);
+                    let mut w = [0.0; 8];
+                    up8::<F>(&p, &mut q, &mut r, &mut w, (c1, s1, c2, s2));
+                    // Up(i) leaves (i, i+1, i+2) = (q, r, w)
+                    z[col(i) + l].0 = q;
+                    z[col(i + 1) + l].0 = r;
+                    z[col(i + 2) + l].0 = w;
+                }
+            }
+            Rot::Down { i, c1, s1, c2, s2 } => {
+                let i = i as usize;
+                for l in 0..lanes {
+                    let (mut p, mut q, r) = (z[col(i) + l].0, z[col(i + 1) + l].0, z[col(i + 2) + l].0);
+                    let mut x = [0.0; 8];
+                    down8::<F>(&mut p, &mut q, &r, &mut x, (c1, s1, c2, s2));
+                    // Down(i) leaves (i, i+1, i+2) = (x, p, q)
+                    z[col(i) + l].0 = x;
+                    z[col(i + 1) + l].0 = p;
+                    z[col(i + 2) + l].0 = q;
+                }
+            }
+        }
+    }
+}
+
+/// [`Rot::Up`] on 8 rows of columns (p, q, r) = (i, i+1, i+2): afterwards column i
+/// is in q, i+1 in r, i+2 in w. The operand that a run of Up steps carries from one
+/// step to the next (q, r) goes into the FMA, not the product.
+#[inline(always)]
+fn up8<const F: bool>(p: &[f64; 8], q: &mut [f64; 8], r: &mut [f64; 8], w: &mut [f64; 8], (c1, s1, c2, s2): (f64, f64, f64, f64)) {
+    for l in 0..8 {
+        let (pp, qq, rr) = (p[l], q[l], r[l]);
+        let q1 = fma::<F>(c1, qq, -s1 * pp);
+        q[l] = fma::<F>(s1, qq, c1 * pp);
+        r[l] = fma::<F>(s2, rr, c2 * q1);
+        w[l] = fma::<F>(c2, rr, -s2 * q1);
+    }
+}
+
+/// [`Rot::Down`] on 8 rows of columns (p, q, r) = (i, i+1, i+2): afterwards column i
+/// is in x, i+1 in p, i+2 in q.
+#[inline(always)]
+fn down8<const F: bool>(p: &mut [f64; 8], q: &mut [f64; 8], r: &[f64; 8], x: &mut [f64; 8], (c1, s1, c2, s2): (f64, f64, f64, f64)) {
+    for l in 0..8 {
+        let (pp, qq, rr) = (p[l], q[l], r[l]);
+        let q1 = fma::<F>(c1, qq, s1 * rr);
+        q[l] = fma::<F>(-s1, qq, c1 * rr);
+        x[l] = fma::<F>(c2, pp, s2 * q1);
+        p[l] = fma::<F>(-s2, pp, c2 * q1);
+    }
 }
 
 /// Applies the recorded rotations to z (n*n column-major) in order; every entry sees
@@ -1052,120 +1144,29 @@ fn rot8<const F: bool>(x: &mut [f64; 8], y: &mut [f64; 8], c: f64, s: f64) {
     }
 }
 
-/// Applies the recorded rotations to z (`lanes` 8-row lanes per column, an even
-/// number) two lanes (16 rows) at a time. The rows are independent, so each pair of
-/// lanes runs through the whole log; within a run of [`Rot::Up`] (or [`Rot::Down`])
-/// steps the two shared columns stay in registers: one load and one store per step.
-/// The carried column goes into the FMA, not the product, so a run costs one FMA
-/// latency per step and column.
-#[inline(always)]
-fn replay_lanes<const F: bool>(log: &[Rot], z: &mut [Lane], lanes: usize) {
-    debug_assert_eq!(lanes % 2, 0);
-    type B = [[f64; 8]; 2];
-    for b in (0..lanes).step_by(2) {
-        let at = |j: usize| j * lanes + b;
-        let load = |z: &[Lane], j: usize| -> B { [z[at(j)].0, z[at(j) + 1].0] };
-        let store = |z: &mut [Lane], j: usize, v: &B| {
-            z[at(j)].0 = v[0];
-            z[at(j) + 1].0 = v[1];
-        };
-        let mut k = 0;
-        while k < log.len() {
-            match log[k] {
-                Rot::One { i, c, s } => {
-                    let i = i as usize;
-                    let (mut x, mut y) = (load(z, i), load(z, i + 1));
-                    for h in 0..2 {
-                        rot8::<F>(&mut x[h], &mut y[h], c, s);
-                    }
-                    store(z, i, &x);
-                    store(z, i + 1, &y);
-                    k += 1;
-                }
-                Rot::Up { i, .. } => {
-                    // op Up(i) on columns (p, q, r) = (i, i+1, i+2); the next one, Up(i-1),
-                    // on (i-1, i, i+1): carry the new (i, i+1) as its (q, r), store i+2
-                    let mut i = i as usize;
-                    let (mut q, mut r) = (load(z, i + 1), load(z, i + 2));
-                    loop {
-                        let Rot::Up { c1, s1, c2, s2, .. } = log[k] else { unreachable!() };
-                        let p = load(z, i);
-                        let mut w: B = [[0.0; 8]; 2];
-                        for h in 0..2 {
-                            for l in 0..8 {
-                                let (pp, qq, rr) = (p[h][l], q[h][l], r[h][l]);
-                                let q1 = fma::<F>(c1, qq, -s1 * pp);
-                                q[h][l] = fma::<F>(s1, qq, c1 * pp);
-                                r[h][l] = fma::<F>(s2, rr, c2 * q1);
-                                w[h][l] = fma::<F>(c2, rr, -s2 * q1);
-                            }
-                        }
-                        store(z, i + 2, &w);
-                        k += 1;
-                        match log.get(k) {
-                            Some(&Rot::Up { i: next, .. }) if i > 0 && next as usize == i - 1 => i -= 1,
-                            _ => break,
-                        }
-                    }
-                    store(z, i, &q);
-                    store(z, i + 1, &r);
-                }
-                Rot::Down { i, .. } => {
-                    // op Down(i) on columns (p, q, r) = (i, i+1, i+2); the next one, Down(i+1),
-                    // on (i+1, i+2, i+3): carry the new (i+1, i+2) as its (p, q), store i
-                    let mut i = i as usize;
-                    let (mut p, mut q) = (load(z, i), load(z, i + 1));
-                    loop {
-                        let Rot::Down { c1, s1, c2, s2, .. } = log[k] else { unreachable!() };
-                        let r = load(z, i + 2);
-                        let mut x: B = [[0.0; 8]; 2];
-                        for h in 0..2 {
-                            for l in 0..8 {
-                                let (pp, qq, rr) = (p[h][l], q[h][l], r[h][l]);
-                                let q1 = fma::<F>(c1, qq, s1 * rr);
-                                q[h][l] = fma::<F>(-s1, qq, c1 * rr);
-                                x[h][l] = fma::<F>(c2, pp, s2 * q1);
-                                p[h][l] = fma::<F>(-s2, pp, c2 * q1);
-                            }
-                        }
-                        store(z, i, &x);
-                        k += 1;
-                        match log.get(k) {
-                            Some(&Rot::Down { i: next, .. }) if next as usize == i + 1 => i += 1,
-                            _ => break,
-                        }
-                    }
-                    store(z, i + 1, &p);
-                    store(z, i + 2, &q);
-                }
-            }
-        }
-    }
-}
-
 /// Eigenvalues of the tridiagonal (d, e) (LAPACK dsteqr); with V the rotations for
 /// the eigenvectors (compz = 'V') are recorded in `log`.
 #[inline(always)]
-fn steqr<const V: bool>(n: usize, d: &mut [f64], e: &mut [f64], log: &mut Vec<Rot>) -> Result<(), NotConverged> {
+fn steqr<const V: bool, S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], log: &mut S) -> Result<(), NotConverged> {
     log.clear();
     let mut s = Steqr::new(n);
-    while let Some(sw) = s.advance::<V>(d, e, log)? {
-        let mut r = Run::start::<V>(sw, d, e, log);
+    while let Some(sw) = s.advance::<V, _>(d, e, log)? {
+        let mut r = Run::start::<V, _>(sw, d, e, log);
         while r.left > 0 {
-            r.step::<V>(d, e, log);
+            r.step::<V, _>(d, e, log);
         }
-        r.finish::<V>(d, e, log);
+        r.finish::<V, _>(d, e, log);
     }
     Ok(())
 }
 
 /// One tridiagonal problem of a pair: n, d, e, the rotation log.
-type Tri<'a> = (usize, &'a mut [f64], &'a mut [f64], &'a mut Vec<Rot>);
+type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
 
 /// [`steqr`] of two independent problems with their sweeps interleaved step by step
 /// (four rotation chains in flight instead of two); bit-identical to two solo runs.
 #[inline(always)]
-fn steqr_pair<const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
+fn steqr_pair<const V: bool, S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
     let (na, da, ea, za) = a;
     let (nb, db, eb, zb) = b;
     za.clear();
@@ -1173,11 +1174,11 @@ fn steqr_pair<const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
     let (mut sa, mut sb) = (Steqr::new(na), Steqr::new(nb));
     let mut res = [Ok(()), Ok(())];
     loop {
-        let next = |s: &mut Steqr, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64], z: &mut Vec<Rot>| {
+        let next = |s: &mut Steqr, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64], z: &mut S| {
             if r.is_err() {
                 return None;
             }
-            s.advance::<V>(d, e, z).unwrap_or_else(|x| {
+            s.advance::<V, _>(d, e, z).unwrap_or_else(|x| {
                 *r = Err(x);
                 None
             })
@@ -1188,34 +1189,34 @@ fn steqr_pair<const V: bool>(a: Tri, b: Tri) -> [Result<(), NotConverged>; 2] {
         match (wa, wb) {
             (None, None) => return res,
             (Some(x), Some(y)) => {
-                let mut pa = Run::start::<V>(x, da, ea, za);
-                let mut pb = Run::start::<V>(y, db, eb, zb);
+                let mut pa = Run::start::<V, _>(x, da, ea, za);
+                let mut pb = Run::start::<V, _>(y, db, eb, zb);
                 while pa.left > 0 && pb.left > 0 {
-                    pa.step::<V>(da, ea, za);
-                    pb.step::<V>(db, eb, zb);
+                    pa.step::<V, _>(da, ea, za);
+                    pb.step::<V, _>(db, eb, zb);
                 }
                 while pa.left > 0 {
-                    pa.step::<V>(da, ea, za);
+                    pa.step::<V, _>(da, ea, za);
                 }
                 while pb.left > 0 {
-                    pb.step::<V>(db, eb, zb);
+                    pb.step::<V, _>(db, eb, zb);
                 }
-                pa.finish::<V>(da, ea, za);
-                pb.finish::<V>(db, eb, zb);
+                pa.finish::<V, _>(da, ea, za);
+                pb.finish::<V, _>(db, eb, zb);
             }
             (Some(x), None) => {
-                let mut pa = Run::start::<V>(x, da, ea, za);
+                let mut pa = Run::start::<V, _>(x, da, ea, za);
                 while pa.left > 0 {
-                    pa.step::<V>(da, ea, za);
+                    pa.step::<V, _>(da, ea, za);
                 }
-                pa.finish::<V>(da, ea, za);
+                pa.finish::<V, _>(da, ea, za);
             }
             (None, Some(y)) => {
-                let mut pb = Run::start::<V>(y, db, eb, zb);
+                let mut pb = Run::start::<V, _>(y, db, eb, zb);
                 while pb.left > 0 {
-                    pb.step::<V>(db, eb, zb);
+                    pb.step::<V, _>(db, eb, zb);
                 }
-                pb.finish::<V>(db, eb, zb);
+                pb.finish::<V, _>(db, eb, zb);
             }
         }
     }
