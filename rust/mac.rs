@@ -25,6 +25,8 @@ pub struct Tracker {
     cross: Vec<f64>,
     score: Vec<f64>,
     norms: Vec<f64>,
+    /// best score of each sample mode so far (fast path)
+    best: Vec<f64>,
     pairs: Vec<(f64, usize, usize)>,
     assigned: Vec<usize>,
     room: Vec<usize>,
@@ -42,6 +44,7 @@ impl Tracker {
             cross: vec![0.0; n * n],
             score: vec![0.0; n * nom.groups],
             norms: vec![0.0; n],
+            best: vec![0.0; n],
             pairs: Vec::with_capacity(n * nom.groups),
             assigned: vec![usize::MAX; n],
             room: vec![0; nom.groups],
@@ -91,21 +94,37 @@ impl Tracker {
             self.room[g] += 1;
         }
         self.members.iter_mut().for_each(|v| v.clear());
-        // fast path: every sample mode to its best group
-        let mut fits = true;
-        for i in 0..n {
-            // the last best group on ties, as Iterator::max_by chose before
-            let mut g = 0;
-            for h in 1..nom.groups {
-                if self.score[h * n + i] >= self.score[g * n + i] {
-                    g = h;
+        // fast path: every sample mode to its best group (the last best on ties), the
+        // groups in the outer loop so that the inner one runs over contiguous scores
+        self.best.copy_from_slice(&self.score[..n]);
+        self.assigned.fill(0);
+        for g in 1..nom.groups {
+            let row = &self.score[g * n..(g + 1) * n];
+            // 8 at a time on local copies, branch-free, so that it vectorizes
+            let body = n - n % 8;
+            let (bh, bt) = self.best.split_at_mut(body);
+            let (ah, at) = self.assigned.split_at_mut(body);
+            for ((b, a), x) in bh.chunks_exact_mut(8).zip(ah.chunks_exact_mut(8)).zip(row[..body].chunks_exact(8)) {
+                let (mut bb, mut aa): ([f64; 8], [usize; 8]) = ((*b).try_into().unwrap(), (*a).try_into().unwrap());
+                for l in 0..8 {
+                    let take = x[l] >= bb[l];
+                    bb[l] = if take { x[l] } else { bb[l] };
+                    aa[l] = if take { g } else { aa[l] };
+                }
+                b.copy_from_slice(&bb);
+                a.copy_from_slice(&aa);
+            }
+            for ((b, a), &x) in bt.iter_mut().zip(at.iter_mut()).zip(&row[body..]) {
+                if x >= *b {
+                    *b = x;
+                    *a = g;
                 }
             }
-            self.assigned[i] = g;
+        }
+        let mut fits = true;
+        for (i, &g) in self.assigned.iter().enumerate() {
             self.members[g].push(i);
-            if self.members[g].len() > self.room[g] {
-                fits = false;
-            }
+            fits &= self.members[g].len() <= self.room[g];
         }
         if !fits {
             self.members.iter_mut().for_each(|v| v.clear());
