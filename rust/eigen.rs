@@ -348,36 +348,80 @@ fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut
 
     if let Some(v) = vecs {
         let s = m_inv_sqrt.unwrap_or(&ws.m_inv_sqrt);
-        for col in v.chunks_exact_mut(n) {
-            // q = M^-1/2 u, with the largest |entry| and finiteness (x * 0 is 0 unless
-            // x is NaN or infinite) in the same pass, 8 independent lanes so it vectorizes
-            let (mut big8, mut zero8) = ([0.0f64; 8], [0.0f64; 8]);
-            let body = n - n % 8;
-            for (xs, ss) in col[..body].chunks_exact_mut(8).zip(s[..body].chunks_exact(8)) {
-                for l in 0..8 {
-                    xs[l] *= ss[l];
-                    big8[l] = big8[l].max(xs[l].abs());
-                    zero8[l] += xs[l] * 0.0;
-                }
-            }
-            for (x, &si) in col[body..].iter_mut().zip(&s[body..]) {
-                *x *= si;
-                big8[0] = big8[0].max(x.abs());
-                zero8[0] += *x * 0.0;
-            }
-            let big = big8.iter().fold(0.0f64, |a, &b| a.max(b));
-            if zero8.iter().sum::<f64>() != 0.0 {
-                return Err(SolveError::NonFinite { what: "the computed eigenvectors".to_string() });
-            }
-            // Sign rule (module docs): first entry within SIGN_TOL of the max |entry| > 0.
-            if let Some(p) = col.iter().position(|x| x.abs() >= big * (1.0 - SIGN_TOL)) {
-                if col[p] < 0.0 {
-                    col.iter_mut().for_each(|x| *x = -*x);
-                }
-            }
+        if !scale_columns(v, s, n) {
+            return Err(SolveError::NonFinite { what: "the computed eigenvectors".to_string() });
         }
     }
     Ok(())
+}
+
+/// Every column q of `v` (n rows) becomes M^-1/2 u (`s` = M^-1/2) with the sign rule
+/// of the module docs; false if an entry is not finite. Compiled for AVX-512 / AVX2
+/// when the CPU has them (chosen once per call; the same results either way, no FMA).
+fn scale_columns(v: &mut [f64], s: &[f64], n: usize) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { scale_columns_avx512(v, s, n) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { scale_columns_avx2(v, s, n) };
+        }
+    }
+    scale_columns_any(v, s, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn scale_columns_avx512(v: &mut [f64], s: &[f64], n: usize) -> bool {
+    scale_columns_any(v, s, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scale_columns_avx2(v: &mut [f64], s: &[f64], n: usize) -> bool {
+    scale_columns_any(v, s, n)
+}
+
+#[inline(always)]
+fn scale_columns_any(v: &mut [f64], s: &[f64], n: usize) -> bool {
+    let body = n - n % 8;
+    for col in v.chunks_exact_mut(n) {
+        // q = M^-1/2 u, with the largest |entry| and finiteness (x * 0 is 0 unless
+        // x is NaN or infinite) in the same pass, 8 independent lanes so it vectorizes
+        let (mut big8, mut zero8) = ([0.0f64; 8], [0.0f64; 8]);
+        for (xs, ss) in col[..body].chunks_exact_mut(8).zip(s[..body].chunks_exact(8)) {
+            for l in 0..8 {
+                xs[l] *= ss[l];
+                big8[l] = big8[l].max(xs[l].abs());
+                zero8[l] += xs[l] * 0.0;
+            }
+        }
+        for (x, &si) in col[body..].iter_mut().zip(&s[body..]) {
+            *x *= si;
+            big8[0] = big8[0].max(x.abs());
+            zero8[0] += *x * 0.0;
+        }
+        let big = big8.iter().fold(0.0f64, |a, &b| a.max(b));
+        if zero8.iter().sum::<f64>() != 0.0 {
+            return false;
+        }
+        // Sign rule: the first entry within SIGN_TOL of the max |entry| > 0, found a
+        // chunk of 8 at a time (one branch per chunk)
+        let thr = big * (1.0 - SIGN_TOL);
+        let first = col.chunks(8).enumerate().find_map(|(k, ch)| {
+            let hit = ch.iter().fold(false, |a, x| a | (x.abs() >= thr));
+            hit.then(|| 8 * k + ch.iter().position(|x| x.abs() >= thr).unwrap_or(0))
+        });
+        if let Some(p) = first {
+            if col[p] < 0.0 {
+                col.iter_mut().for_each(|x| *x = -*x);
+            }
+        }
+    }
+    true
 }
 
 #[cfg(test)]

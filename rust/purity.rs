@@ -60,7 +60,14 @@ impl PurityBasis {
     /// share their right-hand sides r = B^T W v: the energy of a projection is
     /// r^T pinv(B^T W B) r, and the complement's is v^T W v minus that of [1 cos sin].
     fn fractions(&self, q: &[f64], m: &[f64]) -> (f64, [f64; 3]) {
-        let total: f64 = q.iter().zip(m).map(|(a, b)| a * a * b).sum();
+        // 8 independent partial sums (a serial sum would be a 4-cycle add chain per entry)
+        let mut acc = [0.0f64; 8];
+        for (qs, ms) in q.chunks(8).zip(m.chunks(8)) {
+            for ((a, &x), &w) in acc.iter_mut().zip(qs).zip(ms) {
+                *a += x * x * w;
+            }
+        }
+        let total: f64 = acc.iter().sum();
         let total = if total > 0.0 { total } else { 1.0 };
         let central = |dofs: &[usize]| (0..3).map(|h| dofs.iter().map(|&d| q[6 * h + d].powi(2) * m[6 * h + d]).sum::<f64>()).sum::<f64>();
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
