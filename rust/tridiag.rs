@@ -358,7 +358,9 @@ fn reflector<const F: bool>(x: &mut [f64]) -> f64 {
 #[allow(clippy::too_many_arguments)]
 fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vo: &mut [Lane], wo: &mut [Lane], vn: &mut [Lane], y: &mut [f64]) {
     const ZERO: Lane = Lane([0.0; 8]);
+    let (mut vo, mut vn) = (vo, vn);
     vo.fill(ZERO);
+    vn.fill(ZERO);
     wo.fill(ZERO);
     e.fill(0.0);
     tau.fill(0.0);
@@ -386,7 +388,11 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
         tau[s] = t;
         e[s] = af[s * ld + s + 1];
         {
+            // vn held v of step s-2 (rows s-1..n), or zeros
             let vf = lanes_as_f64(vn);
+            if s > 0 {
+                vf[s - 1] = 0.0;
+            }
             vf[s] = 0.0;
             vf[s + 1] = 1.0;
             vf[s + 2..n].copy_from_slice(&af[s * ld + s + 2..s * ld + n]);
@@ -407,14 +413,17 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
         wf[s] = 0.0;
         if t == 0.0 {
             wf[s + 1..n].fill(0.0);
-            vo.fill(ZERO);
         } else {
             let yv = dot::<F>(&y[s + 1..n], &vf[s + 1..n]);
             let alpha = -0.5 * t * t * yv;
             for i in s + 1..n {
                 wf[i] = fma::<F>(alpha, vf[i], t * y[i]);
             }
-            vo.copy_from_slice(vn);
+        }
+        // v of step s becomes the pending one (the buffers trade places, no copy)
+        std::mem::swap(&mut vo, &mut vn);
+        if t == 0.0 {
+            vo.fill(ZERO);
         }
     }
 }
