@@ -16,7 +16,8 @@ for p = 3, 4, 6, 12 on 1 and 2 threads. For p = 4 also:
   stacked shapes at once (no tracking), BLAS on 1 thread;
 * the per-sample Python loop of ``planetmodes.reference`` assembly plus
   ``scipy.linalg.eigh(K, M)`` (the baseline of the 50x target; best of the same
-  number of repeats as planetmodes);
+  number of repeats as planetmodes), and then that loop and ``MonteCarlo.run(threads=1)``
+  measured alternately for five rounds (the target's ratio within one phase of the machine);
 * with ``--million``: peak memory (max RSS, ``resource.getrusage``) and time of a
   10^6-sample study of p = 4 (default classification, all cores), run in a fresh
   subprocess so the RSS is that study's alone.
@@ -126,6 +127,19 @@ def reference_loop(mc: pm.MonteCarlo, samples: int, repeat: int) -> float:
     return rate(loop, samples, repeat)
 
 
+def alternating_ratio(mc: pm.MonteCarlo, ref_count: int, rounds: int) -> tuple[float, float, list[float]]:
+    """The 50x target's two sides measured in turn, `rounds` times: `MonteCarlo.run(threads=1)`
+    and the reference loop. Returns (best samples/s of each, the ratio of each round), so that a
+    slow phase of the (shared, noisy) machine falls on both sides of the ratio."""
+    pm_best, ref_best, ratios = 0.0, 0.0, []
+    for _ in range(rounds):
+        a = rate(lambda: mc.run(threads=1, progress=False), mc.samples, 1)
+        b = reference_loop(mc, ref_count, 1)
+        pm_best, ref_best = max(pm_best, a), max(ref_best, b)
+        ratios.append(a / b)
+    return pm_best, ref_best, ratios
+
+
 def million(samples: int) -> dict:
     """One study in a fresh interpreter: wall time and max RSS."""
     code = f"""
@@ -175,6 +189,7 @@ def main() -> None:
         np_rate, pur = numpy_pipeline(mc4, min(samples, 5000))
         ref_count = 20 if args.quick else 100
         ref_rate = reference_loop(mc4, ref_count, repeat)
+        alt_pm, alt_ref, alt = alternating_ratio(mc4, ref_count, 2 if args.quick else 5)
         pm_res = mc4.run(threads=1, progress=False)
         # purities agree with Rust's (best type per sorted mode)
         best = pur.max(axis=2)[: min(samples, 5000)]
@@ -207,6 +222,12 @@ def main() -> None:
               f"p = 4: reference loop (`planetmodes.reference` + `scipy.linalg.eigh`, per sample): {ref_rate:.1f} samples/s -> "
               f"MonteCarlo end to end (classify) 1 thr {r4['cls_t1'] / ref_rate:.0f}x, 2 thr {r4['cls_t2'] / ref_rate:.0f}x "
               f"(target >= 50x: {'met' if r4['cls_t1'] / ref_rate >= 50 else 'NOT met'} on one core).",
+              f"p = 4, the same two measured alternately ({len(alt)} rounds): best MonteCarlo {alt_pm:.0f}/s, best reference "
+              f"{alt_ref:.1f}/s -> {alt_pm / alt_ref:.1f}x; per round {min(alt):.1f}x to {max(alt):.1f}x, median "
+              f"{float(np.median(alt)):.1f}x. Conservatively, the best MonteCarlo rate of this run over the fastest "
+              f"reference rate of this run ({max(ref_rate, alt_ref):.1f}/s): "
+              f"{max(alt_pm, r4['cls_t1']) / max(ref_rate, alt_ref):.1f}x (target >= 50x on one core: "
+              f"{'met' if max(alt_pm, r4['cls_t1']) / max(ref_rate, alt_ref) >= 50 else 'NOT met'}).",
               f"Batch engine 2 threads / 1 thread at p = 4: frequencies {r4['freq_t2'] / r4['freq_t1']:.2f}x, "
               f"classify {r4['cls_t2'] / r4['cls_t1']:.2f}x (target >= 1.8x)."]
     if mil is not None:
