@@ -254,8 +254,37 @@ fn fast_range(a: &[f64], n: usize) -> Result<bool, SolveError> {
 }
 
 /// (max |entry|, all finite) of the lower triangle of the n*n column-major `a`, in
-/// 8 independent lanes so that it vectorizes (x * 0 is 0 unless x is NaN or infinite).
+/// 8 independent lanes so that it vectorizes (x * 0 is 0 unless x is NaN or infinite);
+/// compiled for AVX-512 / AVX2 when the CPU has them (same result).
 fn lower_amax(a: &[f64], n: usize) -> (f64, bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { lower_amax_avx512(a, n) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { lower_amax_avx2(a, n) };
+        }
+    }
+    lower_amax_any(a, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn lower_amax_avx512(a: &[f64], n: usize) -> (f64, bool) {
+    lower_amax_any(a, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn lower_amax_avx2(a: &[f64], n: usize) -> (f64, bool) {
+    lower_amax_any(a, n)
+}
+
+#[inline(always)]
+fn lower_amax_any(a: &[f64], n: usize) -> (f64, bool) {
     let (mut big, mut zero) = ([0.0f64; 8], [0.0f64; 8]);
     for j in 0..n {
         let col = &a[j * n + j..(j + 1) * n];

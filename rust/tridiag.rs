@@ -149,6 +149,12 @@ impl SymEigen {
     fn gather(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) {
         let n = self.n;
         let d = &self.d;
+        let Some(v) = vecs else {
+            // eigenvalues only: the values themselves, no permutation needed
+            vals.copy_from_slice(d);
+            vals.sort_unstable_by(f64::total_cmp);
+            return;
+        };
         let perm = &mut self.perm;
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
@@ -157,7 +163,7 @@ impl SymEigen {
         for (v, &p) in vals.iter_mut().zip(perm.iter()) {
             *v = d[p];
         }
-        if let Some(v) = vecs {
+        {
             let z = lanes_as_f64(&mut self.z);
             let ld = self.ld;
             for (col, &p) in v.chunks_exact_mut(n).zip(perm.iter()) {
