@@ -12,7 +12,7 @@
 //! subdiagonal is real), the real QL/QR of [`crate::tridiag`] diagonalizes T, and
 //! the eigenvectors are Q times the real eigenvectors of T.
 
-use crate::tridiag::{tridiagonal_eigen, NotConverged, Rot};
+use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -26,12 +26,10 @@ pub struct HermEigen {
     e: Vec<f64>,
     tau: Vec<C>,
     w: Vec<C>,
-    /// eigenvectors of T, n*n real
-    z: Vec<f64>,
+    /// eigenvectors of T
+    z: TriVectors,
     /// Q, n*n complex
     q: Vec<C>,
-    /// the QL/QR rotations (see [`crate::tridiag`])
-    log: Vec<Rot>,
     perm: Vec<usize>,
 }
 
@@ -44,9 +42,8 @@ impl HermEigen {
             e: vec![0.0; n],
             tau: vec![C::new(0.0, 0.0); n],
             w: vec![C::new(0.0, 0.0); n],
-            z: vec![0.0; n * n],
+            z: TriVectors::new(n),
             q: vec![C::new(0.0, 0.0); n * n],
-            log: Vec::with_capacity(16 * n),
             perm: vec![0; n],
         }
     }
@@ -67,14 +64,7 @@ impl HermEigen {
             }
         }
         self.tridiagonalize();
-        let vectors = vecs.is_some();
-        if vectors {
-            self.z.fill(0.0);
-            for i in 0..n {
-                self.z[i * n + i] = 1.0;
-            }
-        }
-        tridiagonal_eigen(&mut self.d, &mut self.e, vectors.then_some(&mut self.z[..]), &mut self.log)?;
+        tridiagonal_eigen(&mut self.d, &mut self.e, vecs.is_some().then_some(&mut self.z))?;
         let d = &self.d;
         for (i, p) in self.perm.iter_mut().enumerate() {
             *p = i;
@@ -88,7 +78,7 @@ impl HermEigen {
             self.form_q();
             // column j of the output = Q z_p
             for (j, &p) in self.perm.iter().enumerate() {
-                let zc = &self.z[p * n..(p + 1) * n];
+                let zc = self.z.column(p);
                 for i in 0..n {
                     let mut s = C::new(0.0, 0.0);
                     for (k, &zk) in zc.iter().enumerate() {

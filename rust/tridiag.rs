@@ -173,41 +173,57 @@ impl SymEigen {
     }
 }
 
+/// Eigenvectors of a symmetric tridiagonal problem of size n ([`tridiagonal_eigen`]),
+/// in 8-row lanes as the QL/QR rotations want them.
+pub(crate) struct TriVectors {
+    n: usize,
+    lanes: usize,
+    z: Vec<Lane>,
+}
+
+impl TriVectors {
+    pub(crate) fn new(n: usize) -> Self {
+        let lanes = n.div_ceil(8);
+        TriVectors { n, lanes, z: vec![Lane([0.0; 8]); n * lanes] }
+    }
+
+    /// Column j (n entries): the eigenvector of `d[j]` after [`tridiagonal_eigen`].
+    pub(crate) fn column(&self, j: usize) -> &[f64] {
+        let at = j * self.lanes * 8;
+        &lanes_as_f64_ref(&self.z)[at..at + self.n]
+    }
+}
+
 /// Eigenvalues (left in `d`, unordered) of the symmetric tridiagonal matrix with
-/// diagonal `d` and subdiagonal `e[..n-1]` (`e` has length n, overwritten); with
-/// `z` (n*n column-major, n = d.len()), its columns are rotated alike, so starting
-/// from the identity they end as the eigenvectors. For [`crate::hermitian`].
-pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>, log: &mut Vec<Rot>) -> Result<(), NotConverged> {
+/// diagonal `d` and subdiagonal `e[..n-1]` (`e` has length n, overwritten); with `z`
+/// (built for n = d.len()) also its eigenvectors, the rotations applied to the
+/// identity. For [`crate::hermitian`].
+pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut TriVectors>) -> Result<(), NotConverged> {
     let n = d.len();
     assert_eq!(e.len(), n);
+    let Some(z) = z else {
+        return steqr::<false, _>(n, d, e, &mut Discard);
+    };
+    assert_eq!(z.n, n, "TriVectors of another size");
+    z.z.fill(Lane([0.0; 8]));
+    let zf = lanes_as_f64(&mut z.z);
+    for i in 0..n {
+        zf[i * z.lanes * 8 + i] = 1.0;
+    }
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             // SAFETY: the features were detected at run time.
-            return unsafe { tridiagonal_fma(n, d, e, z, log) };
+            return unsafe { tridiagonal_vectors_fma(n, d, e, z) };
         }
     }
-    match z {
-        Some(z) => {
-            steqr::<true, _>(n, d, e, log)?;
-            replay::<false>(log, z, n);
-            Ok(())
-        }
-        None => steqr::<false, _>(n, d, e, &mut Discard),
-    }
+    steqr::<true, _>(n, d, e, &mut Apply::<false> { z: &mut z.z, lanes: z.lanes })
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn tridiagonal_fma(n: usize, d: &mut [f64], e: &mut [f64], z: Option<&mut [f64]>, log: &mut Vec<Rot>) -> Result<(), NotConverged> {
-    match z {
-        Some(z) => {
-            steqr::<true, _>(n, d, e, log)?;
-            replay::<true>(log, z, n);
-            Ok(())
-        }
-        None => steqr::<false, _>(n, d, e, &mut Discard),
-    }
+unsafe fn tridiagonal_vectors_fma(n: usize, d: &mut [f64], e: &mut [f64], z: &mut TriVectors) -> Result<(), NotConverged> {
+    steqr::<true, _>(n, d, e, &mut Apply::<true> { z: &mut z.z, lanes: z.lanes })
 }
 
 fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
@@ -612,69 +628,6 @@ fn pythag1(x: f64) -> f64 {
     }
 }
 
-/// Columns i, i+1 of z (n rows): z_i' = c z_i + s z_{i+1}, z_{i+1}' = c z_{i+1} - s z_i.
-#[inline(always)]
-fn rotate<const F: bool>(z: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
-    let (left, right) = z[i * n..(i + 2) * n].split_at_mut(n);
-    let ns = -s;
-    for (x, y) in left.iter_mut().zip(right.iter_mut()) {
-        let (a, b) = (*x, *y);
-        *x = fma::<F>(c, a, s * b);
-        *y = fma::<F>(c, b, ns * a);
-    }
-}
-
-/// `first` on columns (i, i+1) of z, then `second` on (i+1, i+2), in one pass over
-/// the rows: three loads and stores per row instead of four, and no store-to-load
-/// wait between the two. Each entry sees the same operations in the same order as
-/// two calls of [`rotate`], so the result is bit-identical.
-#[inline(always)]
-fn rotate_pair<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
-    let ((c1, s1), (c2, s2)) = (first, second);
-    three_columns(z, n, i, |x: &mut f64, y: &mut f64, w: &mut f64| {
-        let (p, q, r) = (*x, *y, *w);
-        *x = fma::<F>(c1, p, s1 * q);
-        let q1 = fma::<F>(c1, q, -s1 * p);
-        *y = fma::<F>(c2, q1, s2 * r);
-        *w = fma::<F>(c2, r, -s2 * q1);
-    });
-}
-
-/// `first` on columns (i+1, i+2), then `second` on (i, i+1), in one pass (bit-identical
-/// to two calls of [`rotate`]).
-#[inline(always)]
-fn rotate_pair_down<const F: bool>(z: &mut [f64], n: usize, i: usize, first: (f64, f64), second: (f64, f64)) {
-    let ((c1, s1), (c2, s2)) = (first, second);
-    three_columns(z, n, i, |x: &mut f64, y: &mut f64, w: &mut f64| {
-        let (p, q, r) = (*x, *y, *w);
-        let q1 = fma::<F>(c1, q, s1 * r);
-        *w = fma::<F>(c1, r, -s1 * q);
-        *x = fma::<F>(c2, p, s2 * q1);
-        *y = fma::<F>(c2, q1, -s2 * p);
-    });
-}
-
-/// Runs `f` on the rows of columns i, i+1, i+2 of z (n rows), 8 rows at a time on
-/// local copies (so that it vectorizes whatever the surrounding code), then the tail.
-#[inline(always)]
-fn three_columns(z: &mut [f64], n: usize, i: usize, f: impl Fn(&mut f64, &mut f64, &mut f64)) {
-    let (a, rest) = z[i * n..(i + 3) * n].split_at_mut(n);
-    let (b, c) = rest.split_at_mut(n);
-    let body = n - n % 8;
-    for ((xa, xb), xc) in a[..body].chunks_exact_mut(8).zip(b[..body].chunks_exact_mut(8)).zip(c[..body].chunks_exact_mut(8)) {
-        let (xa, xb, xc): (&mut [f64; 8], &mut [f64; 8], &mut [f64; 8]) = (xa.try_into().unwrap(), xb.try_into().unwrap(), xc.try_into().unwrap());
-        // on local copies: no aliasing between the columns for the vectorizer to fear
-        let (mut u, mut v, mut w) = (*xa, *xb, *xc);
-        for l in 0..8 {
-            f(&mut u[l], &mut v[l], &mut w[l]);
-        }
-        (*xa, *xb, *xc) = (u, v, w);
-    }
-    for ((x, y), w) in a[body..].iter_mut().zip(b[body..].iter_mut()).zip(c[body..].iter_mut()) {
-        f(x, y, w);
-    }
-}
-
 /// State of one implicit QL/QR bulge chase (LAPACK dsteqr inner loop).
 struct Bulge {
     g: f64,
@@ -997,25 +950,22 @@ impl Run {
     }
 }
 
-/// One plane rotation of the iteration, or two in one pass (on columns i..i+3 of z),
-/// recorded while the latency-bound QL/QR chain runs and applied to z afterwards
-/// ([`replay`]): the chain then runs alone, as fast as without vectors, and the
-/// rotations of z run at full throughput.
+/// One plane rotation of the iteration, or the two of a double-sweep step (on
+/// columns i..i+3 of z), as the QL/QR chain hands them to a [`Sink`].
 #[derive(Clone, Copy)]
 pub(crate) enum Rot {
-    /// [`rotate`] with (c, s) on columns (i, i+1)
+    /// (c, s) on columns (i, i+1): z_i' = c z_i + s z_{i+1}, z_{i+1}' = c z_{i+1} - s z_i
     One { i: u32, c: f64, s: f64 },
-    /// [`rotate_pair`]: (c1, s1) on (i, i+1), then (c2, s2) on (i+1, i+2)
+    /// (c1, s1) on (i, i+1), then (c2, s2) on (i+1, i+2)
     Up { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
-    /// [`rotate_pair_down`]: (c1, s1) on (i+1, i+2), then (c2, s2) on (i, i+1)
+    /// (c1, s1) on (i+1, i+2), then (c2, s2) on (i, i+1)
     Down { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
 }
 
-/// Where the iteration's rotations go: recorded ([`Vec<Rot>`], for [`replay`]) or
-/// applied at once to Q in lanes ([`Apply`]).
+/// Where the iteration's rotations go: applied at once to Q in lanes ([`Apply`]) or
+/// dropped ([`Discard`]).
 pub(crate) trait Sink {
     fn push(&mut self, r: Rot);
-    fn clear(&mut self) {}
 }
 
 /// No rotations wanted (eigenvalues only: nothing is ever pushed).
@@ -1024,16 +974,6 @@ pub(crate) struct Discard;
 impl Sink for Discard {
     #[inline(always)]
     fn push(&mut self, _: Rot) {}
-}
-
-impl Sink for Vec<Rot> {
-    #[inline(always)]
-    fn push(&mut self, r: Rot) {
-        Vec::push(self, r);
-    }
-    fn clear(&mut self) {
-        Vec::clear(self);
-    }
 }
 
 /// Applies each rotation to z (`lanes` 8-row lanes per column, rows n.. zero) as it
@@ -1116,19 +1056,6 @@ fn down8<const F: bool>(p: &mut [f64; 8], q: &mut [f64; 8], r: &[f64; 8], x: &mu
     }
 }
 
-/// Applies the recorded rotations to z (n*n column-major) in order; every entry sees
-/// the operations it would have seen had they been applied during the iteration.
-#[inline(always)]
-fn replay<const F: bool>(log: &[Rot], z: &mut [f64], n: usize) {
-    for r in log {
-        match *r {
-            Rot::One { i, c, s } => rotate::<F>(z, n, i as usize, c, s),
-            Rot::Up { i, c1, s1, c2, s2 } => rotate_pair::<F>(z, n, i as usize, (c1, s1), (c2, s2)),
-            Rot::Down { i, c1, s1, c2, s2 } => rotate_pair_down::<F>(z, n, i as usize, (c1, s1), (c2, s2)),
-        }
-    }
-}
-
 /// Eight rows of one column of z, 64-byte aligned (one AVX-512 register).
 #[derive(Clone, Copy)]
 #[repr(C, align(64))]
@@ -1160,22 +1087,21 @@ fn rot8<const F: bool>(x: &mut [f64; 8], y: &mut [f64; 8], c: f64, s: f64) {
 }
 
 /// Eigenvalues of the tridiagonal (d, e) (LAPACK dsteqr); with V the rotations for
-/// the eigenvectors (compz = 'V') are recorded in `log`.
+/// the eigenvectors (compz = 'V') go to `sink`.
 #[inline(always)]
-fn steqr<const V: bool, S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], log: &mut S) -> Result<(), NotConverged> {
-    log.clear();
+fn steqr<const V: bool, S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], sink: &mut S) -> Result<(), NotConverged> {
     let mut s = Steqr::new(n);
-    while let Some(sw) = s.advance::<V, _>(d, e, log)? {
-        let mut r = Run::start::<V, _>(sw, d, e, log);
+    while let Some(sw) = s.advance::<V, _>(d, e, sink)? {
+        let mut r = Run::start::<V, _>(sw, d, e, sink);
         while r.left > 0 {
-            r.step::<V, _>(d, e, log);
+            r.step::<V, _>(d, e, sink);
         }
-        r.finish::<V, _>(d, e, log);
+        r.finish::<V, _>(d, e, sink);
     }
     Ok(())
 }
 
-/// One tridiagonal problem of a pair: n, d, e, the rotation log.
+/// One tridiagonal problem of a pair: n, d, e, where its rotations go.
 type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
 
 /// [`steqr`] of two independent problems with their sweeps interleaved step by step
@@ -1184,8 +1110,6 @@ type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
 fn steqr_pair<const V: bool, S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
     let (na, da, ea, za) = a;
     let (nb, db, eb, zb) = b;
-    za.clear();
-    zb.clear();
     let (mut sa, mut sb) = (Steqr::new(na), Steqr::new(nb));
     let mut res = [Ok(()), Ok(())];
     loop {
