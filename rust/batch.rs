@@ -294,12 +294,14 @@ mod tests {
         assert_eq!(out.messages.len(), 1);
         assert!(out.messages[0].1.contains("sun_mesh[1].stiffness: must be >= 0"), "{}", out.messages[0].1);
         let n = l.n_dof();
-        let mut s = FullSolver::new(&l, false);
+        // purity needs the vectors: the batch ran the vectors path, so compare with it
+        let mut s = FullSolver::new(&l, true);
+        let mut vecs = vec![0.0; n * n];
         for (r, &v) in values.iter().enumerate().filter(|(r, _)| *r != 2) {
             let mut xs = x.clone();
             xs[slot] = v;
             let mut vals = vec![0.0; n];
-            s.solve(&xs, &mut vals, None).unwrap();
+            s.solve(&xs, &mut vals, Some(&mut vecs)).unwrap();
             assert_eq!(&out.eigenvalues[r * n..(r + 1) * n], &vals[..]);
         }
         // the tuned sample is pure

@@ -4,8 +4,8 @@
 //! Because `M` is diagonal the problem reduces exactly (no Cholesky needed) to the
 //! standard symmetric problem `A u = lambda u` with `A = M^-1/2 K M^-1/2`, solved
 //! by the small dense solver of [`crate::tridiag`] (Householder tridiagonalization,
-//! then implicit QL/QR with Wilkinson shifts as LAPACK dsteqr, the same iteration
-//! with or without vectors) for n <= [`FAST_MAX_N`]; faer's
+//! then implicit QL/QR with Wilkinson shifts: LAPACK dsteqr with vectors, the
+//! root-free dsterf for eigenvalues only) for n <= [`FAST_MAX_N`]; faer's
 //! self-adjoint EVD handles larger n, entries outside the unscaled safe range and
 //! the (never observed) non-convergence of QL/QR. The modes are `q = M^-1/2 u`,
 //! so `Q^T M Q = I`.

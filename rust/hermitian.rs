@@ -238,7 +238,10 @@ mod tests {
                 h.solve(&a, &b, &mut vals, Some((&mut vr, &mut vi))).unwrap();
                 let mut only = vec![0.0; n];
                 h.solve(&a, &b, &mut only, None).unwrap();
-                assert_eq!(vals, only, "values-only and vectors paths must agree bit for bit");
+                // values only run the root-free iteration (crate::sterf): equal to rounding
+                for (x, y) in vals.iter().zip(&only) {
+                    assert!((x - y).abs() <= 1e-14 * r as f64 * big, "n={n} graded={graded}: values-only {y} vs {x}");
+                }
                 for j in 0..n {
                     for c in [2 * j, 2 * j + 1] {
                         assert!((vals[j] - full[c]).abs() <= 1e-14 * r as f64 * big, "n={n} graded={graded} j={j}: {} vs {}", vals[j], full[c]);

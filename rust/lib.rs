@@ -14,6 +14,7 @@ pub mod kinematics;
 pub mod mac;
 pub mod model;
 pub mod purity;
+mod sterf;
 pub mod solve;
 pub mod structured;
 pub mod tridiag;

@@ -11,13 +11,14 @@
 //!   Q is formed from the reflectors (`dorg2r`-style backward accumulation, in
 //!   aligned lanes) and each rotation (or pair of rotations, [`Rot`]) is applied to
 //!   it at once, which overlaps the chain's latency.
-//!   Eigenvalues only runs the very same iteration without the rotations, so
-//!   both paths give bit-identical eigenvalues (the root-free `dsterf` variant
-//!   was measured no faster here, and its eigenvalues differ in the last digits).
+//! * eigenvalues only: the root-free QL/QR of LAPACK `dsterf` ([`crate::sterf`]),
+//!   with the same two-bulge scheme; no sqrt on its chain, so about 20 % faster
+//!   than the Givens iteration. Its eigenvalues agree with the vectors path's to
+//!   rounding (a few eps * max|lambda|), not bit for bit, as in LAPACK `dsyev`.
 //!
 //! QL or QR is chosen per unreduced block by the size of its end entries (as
 //! LAPACK does), which matters for the strongly graded matrices of stiff gears.
-//! The iteration is resumable ([`Steqr`]), so [`SymEigen::solve_pair`] can interleave
+//! Both iterations are resumable ([`Steqr`]), so [`SymEigen::solve_pair`] can interleave
 //! the sweeps of two independent problems (what the batch engine does, with or
 //! without vectors): four rotation chains in flight instead of two, each problem
 //! bit-identical to a solo solve.
@@ -32,9 +33,9 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NotConverged;
 
-const EPS: f64 = f64::EPSILON * 0.5; // LAPACK dlamch('E')
-const SAFMIN: f64 = f64::MIN_POSITIVE; // dlamch('S')
-const MAXIT: usize = 30;
+pub(crate) const EPS: f64 = f64::EPSILON * 0.5; // LAPACK dlamch('E')
+pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE; // dlamch('S')
+pub(crate) const MAXIT: usize = 30;
 
 /// Largest |entry| for which the unscaled algorithms are safe (no overflow of
 /// squares, no underflow of the rotations); the caller checks the range.
@@ -202,7 +203,7 @@ pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut Tri
     let n = d.len();
     assert_eq!(e.len(), n);
     let Some(z) = z else {
-        return steqr::<false, _>(n, d, e, &mut Discard);
+        return crate::sterf::sterf(n, d, e);
     };
     assert_eq!(z.n, n, "TriVectors of another size");
     z.z.fill(Lane([0.0; 8]));
@@ -217,13 +218,13 @@ pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut Tri
             return unsafe { tridiagonal_vectors_fma(n, d, e, z) };
         }
     }
-    steqr::<true, _>(n, d, e, &mut Apply::<false> { z: &mut z.z, lanes: z.lanes })
+    steqr(n, d, e, &mut Apply::<false> { z: &mut z.z, lanes: z.lanes })
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tridiagonal_vectors_fma(n: usize, d: &mut [f64], e: &mut [f64], z: &mut TriVectors) -> Result<(), NotConverged> {
-    steqr::<true, _>(n, d, e, &mut Apply::<true> { z: &mut z.z, lanes: z.lanes })
+    steqr(n, d, e, &mut Apply::<true> { z: &mut z.z, lanes: z.lanes })
 }
 
 fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
@@ -268,9 +269,9 @@ fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverge
     reduce::<F>(s, vectors);
     if vectors {
         let mut sink = Apply::<F> { z: &mut s.z, lanes: s.ld / 8 };
-        steqr::<true, _>(s.n, &mut s.d, &mut s.e, &mut sink)
+        steqr(s.n, &mut s.d, &mut s.e, &mut sink)
     } else {
-        steqr::<false, _>(s.n, &mut s.d, &mut s.e, &mut Discard)
+        crate::sterf::sterf(s.n, &mut s.d, &mut s.e)
     }
 }
 
@@ -308,9 +309,9 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
     if vectors {
         let mut za = Apply::<F> { z: &mut a.z, lanes: a.ld / 8 };
         let mut zb = Apply::<F> { z: &mut b.z, lanes: b.ld / 8 };
-        steqr_pair::<true, _>((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
+        steqr_pair((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
     } else {
-        steqr_pair::<false, _>((a.n, &mut a.d, &mut a.e, &mut Discard), (b.n, &mut b.d, &mut b.e, &mut Discard))
+        crate::sterf::sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
     }
 }
 
@@ -545,7 +546,7 @@ fn reflect_columns<const F: bool, const G: usize>(z: &mut [Lane], lanes: usize, 
 }
 
 /// Eigenvalues of [[a, b], [b, c]], |rt1| >= |rt2| (LAPACK dlae2), and its square-root term rt.
-fn lae2_rt(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
+pub(crate) fn lae2_rt(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let sm = a + c;
     let df = a - c;
     let adf = df.abs();
@@ -619,7 +620,7 @@ fn lartg(f: f64, g: f64) -> (f64, f64, f64) {
 
 /// sqrt(x^2 + 1) (dlapy2(x, 1)) without overflow.
 #[inline(always)]
-fn pythag1(x: f64) -> f64 {
+pub(crate) fn pythag1(x: f64) -> f64 {
     let ax = x.abs();
     if ax > 1e150 {
         ax
@@ -644,12 +645,10 @@ impl Bulge {
 
     /// QL step at row i of a sweep that started at m (dsteqr loop 70).
     #[inline(always)]
-    fn ql<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
+    fn ql<S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
         let (c, s) = self.ql_step(d, e, i, m);
         // dlasr('R', 'V', 'B') with (c, -s) on columns i, i+1
-        if V {
-            z.push(Rot::One { i: i as u32, c, s: -s });
-        }
+        z.push(Rot::One { i: i as u32, c, s: -s });
     }
 
     /// The QL step without the rotation of z; returns the rotation (c, s).
@@ -673,12 +672,10 @@ impl Bulge {
 
     /// QR step at row i of a sweep that started at m (dsteqr loop 120).
     #[inline(always)]
-    fn qr<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
+    fn qr<S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S, i: usize, m: usize) {
         let (c, s) = self.qr_step(d, e, i, m);
         // dlasr('R', 'V', 'F') with (c, s) on columns i, i+1
-        if V {
-            z.push(Rot::One { i: i as u32, c, s });
-        }
+        z.push(Rot::One { i: i as u32, c, s });
     }
 
     /// The QR step without the rotation of z; returns the rotation (c, s).
@@ -742,7 +739,7 @@ impl Steqr {
 
     /// Runs the control logic (deflations, 2x2 blocks) up to the next sweep; None when done.
     #[inline(always)]
-    fn advance<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) -> Result<Option<Sweep>, NotConverged> {
+    fn advance<S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) -> Result<Option<Sweep>, NotConverged> {
         let n = self.n;
         let eps2 = EPS * EPS;
         loop {
@@ -803,9 +800,7 @@ impl Steqr {
                     if m == l || m == l + 1 {
                         if m == l + 1 {
                             let (rt1, rt2, c, s) = laev2(d[l], e[l], d[l + 1]);
-                            if V {
-                                z.push(Rot::One { i: l as u32, c, s });
-                            }
+                            z.push(Rot::One { i: l as u32, c, s });
                             d[l] = rt1;
                             d[l + 1] = rt2;
                             e[l] = 0.0;
@@ -845,9 +840,7 @@ impl Steqr {
                     if m == l || m + 1 == l {
                         if m + 1 == l {
                             let (rt1, rt2, c, s) = laev2(d[l - 1], e[l - 1], d[l]);
-                            if V {
-                                z.push(Rot::One { i: (l - 1) as u32, c, s });
-                            }
+                            z.push(Rot::One { i: (l - 1) as u32, c, s });
                             d[l - 1] = rt1;
                             d[l] = rt2;
                             e[l - 1] = 0.0;
@@ -895,55 +888,51 @@ struct Run {
 
 impl Run {
     #[inline(always)]
-    fn start<const V: bool, S: Sink>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut S) -> Run {
+    fn start<S: Sink>(sw: Sweep, d: &mut [f64], e: &mut [f64], z: &mut S) -> Run {
         let (l, m) = (sw.l, sw.m);
         let mut b1 = Bulge::new(d[m] - sw.sigma);
         if sw.ql {
-            b1.ql::<V, _>(d, e, z, m - 1, m);
+            b1.ql(d, e, z, m - 1, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m - 1, left: m - 1 - l }
         } else {
-            b1.qr::<V, _>(d, e, z, m, m);
+            b1.qr(d, e, z, m, m);
             Run { sw, b1, b2: Bulge::new(d[m] - sw.sigma), i: m + 1, left: l - m - 1 }
         }
     }
 
     /// One middle step: b1 at row i, b2 one row behind, both rotations in one pass over z.
     #[inline(always)]
-    fn step<const V: bool, S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
+    fn step<S: Sink>(&mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
         let m = self.sw.m;
         if self.sw.ql {
             let i = self.i - 1;
             self.i = i;
             let (c1, s1) = self.b1.ql_step(d, e, i, m);
             let (c2, s2) = self.b2.ql_step(d, e, i + 1, m);
-            if V {
-                z.push(Rot::Up { i: i as u32, c1, s1: -s1, c2, s2: -s2 });
-            }
+            z.push(Rot::Up { i: i as u32, c1, s1: -s1, c2, s2: -s2 });
         } else {
             let i = self.i;
             self.i = i + 1;
             let (c1, s1) = self.b1.qr_step(d, e, i, m);
             let (c2, s2) = self.b2.qr_step(d, e, i - 1, m);
-            if V {
-                z.push(Rot::Down { i: (i - 1) as u32, c1, s1, c2, s2 });
-            }
+            z.push(Rot::Down { i: (i - 1) as u32, c1, s1, c2, s2 });
         }
         self.left -= 1;
     }
 
     #[inline(always)]
-    fn finish<const V: bool, S: Sink>(mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
+    fn finish<S: Sink>(mut self, d: &mut [f64], e: &mut [f64], z: &mut S) {
         let (l, m) = (self.sw.l, self.sw.m);
         if self.sw.ql {
             d[l] -= self.b1.p;
             e[l] = self.b1.g;
-            self.b2.ql::<V, _>(d, e, z, l, m);
+            self.b2.ql(d, e, z, l, m);
             d[l] -= self.b2.p;
             e[l] = self.b2.g;
         } else {
             d[l] -= self.b1.p;
             e[l - 1] = self.b1.g;
-            self.b2.qr::<V, _>(d, e, z, l - 1, m);
+            self.b2.qr(d, e, z, l - 1, m);
             d[l] -= self.b2.p;
             e[l - 1] = self.b2.g;
         }
@@ -962,18 +951,9 @@ pub(crate) enum Rot {
     Down { i: u32, c1: f64, s1: f64, c2: f64, s2: f64 },
 }
 
-/// Where the iteration's rotations go: applied at once to Q in lanes ([`Apply`]) or
-/// dropped ([`Discard`]).
+/// Where the iteration's rotations go (applied at once to Q in lanes: [`Apply`]).
 pub(crate) trait Sink {
     fn push(&mut self, r: Rot);
-}
-
-/// No rotations wanted (eigenvalues only: nothing is ever pushed).
-pub(crate) struct Discard;
-
-impl Sink for Discard {
-    #[inline(always)]
-    fn push(&mut self, _: Rot) {}
 }
 
 /// Applies each rotation to z (`lanes` 8-row lanes per column, rows n.. zero) as it
@@ -1089,14 +1069,14 @@ fn rot8<const F: bool>(x: &mut [f64; 8], y: &mut [f64; 8], c: f64, s: f64) {
 /// Eigenvalues of the tridiagonal (d, e) (LAPACK dsteqr); with V the rotations for
 /// the eigenvectors (compz = 'V') go to `sink`.
 #[inline(always)]
-fn steqr<const V: bool, S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], sink: &mut S) -> Result<(), NotConverged> {
+fn steqr<S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], sink: &mut S) -> Result<(), NotConverged> {
     let mut s = Steqr::new(n);
-    while let Some(sw) = s.advance::<V, _>(d, e, sink)? {
-        let mut r = Run::start::<V, _>(sw, d, e, sink);
+    while let Some(sw) = s.advance(d, e, sink)? {
+        let mut r = Run::start(sw, d, e, sink);
         while r.left > 0 {
-            r.step::<V, _>(d, e, sink);
+            r.step(d, e, sink);
         }
-        r.finish::<V, _>(d, e, sink);
+        r.finish(d, e, sink);
     }
     Ok(())
 }
@@ -1107,7 +1087,7 @@ type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
 /// [`steqr`] of two independent problems with their sweeps interleaved step by step
 /// (four rotation chains in flight instead of two); bit-identical to two solo runs.
 #[inline(always)]
-fn steqr_pair<const V: bool, S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
+fn steqr_pair<S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
     let (na, da, ea, za) = a;
     let (nb, db, eb, zb) = b;
     let (mut sa, mut sb) = (Steqr::new(na), Steqr::new(nb));
@@ -1117,7 +1097,7 @@ fn steqr_pair<const V: bool, S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotCo
             if r.is_err() {
                 return None;
             }
-            s.advance::<V, _>(d, e, z).unwrap_or_else(|x| {
+            s.advance(d, e, z).unwrap_or_else(|x| {
                 *r = Err(x);
                 None
             })
@@ -1128,34 +1108,34 @@ fn steqr_pair<const V: bool, S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotCo
         match (wa, wb) {
             (None, None) => return res,
             (Some(x), Some(y)) => {
-                let mut pa = Run::start::<V, _>(x, da, ea, za);
-                let mut pb = Run::start::<V, _>(y, db, eb, zb);
+                let mut pa = Run::start(x, da, ea, za);
+                let mut pb = Run::start(y, db, eb, zb);
                 while pa.left > 0 && pb.left > 0 {
-                    pa.step::<V, _>(da, ea, za);
-                    pb.step::<V, _>(db, eb, zb);
+                    pa.step(da, ea, za);
+                    pb.step(db, eb, zb);
                 }
                 while pa.left > 0 {
-                    pa.step::<V, _>(da, ea, za);
+                    pa.step(da, ea, za);
                 }
                 while pb.left > 0 {
-                    pb.step::<V, _>(db, eb, zb);
+                    pb.step(db, eb, zb);
                 }
-                pa.finish::<V, _>(da, ea, za);
-                pb.finish::<V, _>(db, eb, zb);
+                pa.finish(da, ea, za);
+                pb.finish(db, eb, zb);
             }
             (Some(x), None) => {
-                let mut pa = Run::start::<V, _>(x, da, ea, za);
+                let mut pa = Run::start(x, da, ea, za);
                 while pa.left > 0 {
-                    pa.step::<V, _>(da, ea, za);
+                    pa.step(da, ea, za);
                 }
-                pa.finish::<V, _>(da, ea, za);
+                pa.finish(da, ea, za);
             }
             (None, Some(y)) => {
-                let mut pb = Run::start::<V, _>(y, db, eb, zb);
+                let mut pb = Run::start(y, db, eb, zb);
                 while pb.left > 0 {
-                    pb.step::<V, _>(db, eb, zb);
+                    pb.step(db, eb, zb);
                 }
-                pb.finish::<V, _>(db, eb, zb);
+                pb.finish(db, eb, zb);
             }
         }
     }

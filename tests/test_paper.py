@@ -25,5 +25,12 @@ def test_figure_captions(caption_hz):
 
 
 def test_eigenvalues_only_path_agrees():
+    # eigenvalues only use the root-free QL (dsterf), the vectors path Givens QL
+    # (dsteqr): both backward stable, so they agree to a few eps * max|lambda|
+    # (the repeated pairs of the tuned gear split differently within that)
     gear = pm.examples.eritenel_parker_2009(planets=4)
-    np.testing.assert_allclose(gear.natural_frequencies_hz(), gear.modes("full").frequencies_hz, rtol=1e-12)
+    f_values, f_full = gear.natural_frequencies_hz(), gear.modes("full").frequencies_hz
+    lam_values, lam_full = (2 * np.pi * f_values) ** 2, (2 * np.pi * f_full) ** 2
+    n = len(lam_full)
+    assert np.abs(lam_values - lam_full).max() <= 4 * n * np.finfo(float).eps * lam_full.max()
+    np.testing.assert_allclose(f_values, f_full, rtol=1e-8)
