@@ -4,7 +4,8 @@
 //! * Householder tridiagonalization (LAPACK `dsytd2` algorithm) of the full
 //!   symmetric matrix held in aligned 8-row lanes, with the rank-2 update of step k
 //!   fused with the matrix-vector product of step k+1: every step is one pass over
-//!   whole columns, with aligned loads and stores and one dot per column;
+//!   whole columns, with aligned loads and stores, and the product accumulates
+//!   as a sum of columns in lanes (no horizontal sums);
 //! * implicit QL/QR with Wilkinson shifts as in LAPACK `dsteqr`, except that each
 //!   shift drives two sweeps whose bulges are chased one row apart (the rotation
 //!   chain is latency-bound: sqrt, division; two independent chains overlap); with vectors,
@@ -58,7 +59,7 @@ pub struct SymEigen {
     vv: Vec<Lane>,
     ww: Vec<Lane>,
     vn: Vec<Lane>,
-    y: Vec<f64>,
+    y: Vec<Lane>,
     /// Q, then the eigenvectors in iteration order (when vectors are wanted): column j
     /// is `z[j * ld / 8..(j + 1) * ld / 8]`
     z: Vec<Lane>,
@@ -80,7 +81,7 @@ impl SymEigen {
             vv: vec![Lane([0.0; 8]); ld / 8],
             ww: vec![Lane([0.0; 8]); ld / 8],
             vn: vec![Lane([0.0; 8]); ld / 8],
-            y: vec![0.0; ld],
+            y: vec![Lane([0.0; 8]); ld / 8],
             z: vec![Lane([0.0; 8]); if vectors { n * ld / 8 } else { 0 }],
             zv: vec![Lane([0.0; 8]); if vectors { ld / 8 } else { 0 }],
             perm: vec![0; n],
@@ -375,11 +376,11 @@ fn reflector<const F: bool>(x: &mut [f64]) -> f64 {
 /// column (rows n.. zero): diagonal d, subdiagonal e[..n-1], reflector k in rows k+2..n
 /// of column k with tau[k] (v[k+1] = 1). The rank-2 update of step k is fused with the
 /// product of step k+1 in one pass over whole columns: all loads and stores are
-/// aligned lanes and the product is a dot per column (no running sum through memory).
-/// `vo`, `wo`, `vn` (la lanes) and `y` (n) are scratch.
+/// aligned lanes, and the product y = A v accumulates in lanes as a sum of columns
+/// times v_j (no horizontal sums). `vo`, `wo`, `vn`, `y` (la lanes) are scratch.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vo: &mut [Lane], wo: &mut [Lane], vn: &mut [Lane], y: &mut [f64]) {
+fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vo: &mut [Lane], wo: &mut [Lane], vn: &mut [Lane], y: &mut [Lane]) {
     const ZERO: Lane = Lane([0.0; 8]);
     let (mut vo, mut vn) = (vo, vn);
     vo.fill(ZERO);
@@ -420,19 +421,20 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
             vf[s + 1] = 1.0;
             vf[s + 2..n].copy_from_slice(&af[s * ld + s + 2..s * ld + n]);
         }
-        // columns s+1..n: update of step s-1, then y_j = A_j . v of step s
+        // columns s+1..n: update of step s-1, then y += A_j v_j (v of step s); rows
+        // of y above s+1 are not used
+        y[l0..la].fill(ZERO);
         let mut j = s + 1;
         while j + 4 <= n {
-            let r = update_dot::<F, 4>(a, la, j, l0, vo, wo, vn);
-            y[j..j + 4].copy_from_slice(&r);
+            update_axpy::<F, 4>(a, la, j, l0, vo, wo, vn, y);
             j += 4;
         }
         while j < n {
-            y[j] = update_dot::<F, 1>(a, la, j, l0, vo, wo, vn)[0];
+            update_axpy::<F, 1>(a, la, j, l0, vo, wo, vn, y);
             j += 1;
         }
         // next pending update: v, w = tau y - (tau^2 / 2) (y . v) v (zero when tau = 0)
-        let (vf, wf) = (lanes_as_f64(vn), lanes_as_f64(wo));
+        let (vf, wf, y) = (lanes_as_f64(vn), lanes_as_f64(wo), lanes_as_f64_ref(y));
         wf[s] = 0.0;
         if t == 0.0 {
             wf[s + 1..n].fill(0.0);
@@ -452,25 +454,27 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
 }
 
 /// Columns j..j+G of `a` (lanes l0..): c -= vo w_c + wo v_c with (v_c, w_c) the entries
-/// of vo, wo at row c, then returns c . vn for each column.
+/// of vo, wo at row c, then y += c vn_c.
 #[inline(always)]
-fn update_dot<const F: bool, const G: usize>(a: &mut [Lane], la: usize, j: usize, l0: usize, vo: &[Lane], wo: &[Lane], vn: &[Lane]) -> [f64; G] {
-    let (vf, wf) = (lanes_as_f64_ref(vo), lanes_as_f64_ref(wo));
+#[allow(clippy::too_many_arguments)]
+fn update_axpy<const F: bool, const G: usize>(a: &mut [Lane], la: usize, j: usize, l0: usize, vo: &[Lane], wo: &[Lane], vn: &[Lane], y: &mut [Lane]) {
+    let (vf, wf, pf) = (lanes_as_f64_ref(vo), lanes_as_f64_ref(wo), lanes_as_f64_ref(vn));
     let nv: [f64; G] = std::array::from_fn(|c| -vf[j + c]);
     let nw: [f64; G] = std::array::from_fn(|c| -wf[j + c]);
-    let mut acc = [[0.0f64; 8]; G];
+    let p: [f64; G] = std::array::from_fn(|c| pf[j + c]);
     for l in l0..la {
-        let (v, w, p) = (&vo[l].0, &wo[l].0, &vn[l].0);
+        let (v, w) = (&vo[l].0, &wo[l].0);
+        let mut acc = y[l].0;
         for c in 0..G {
             let col = &mut a[(j + c) * la + l].0;
             for k in 0..8 {
                 let x = fma::<F>(w[k], nv[c], fma::<F>(v[k], nw[c], col[k]));
                 col[k] = x;
-                acc[c][k] = fma::<F>(x, p[k], acc[c][k]);
+                acc[k] = fma::<F>(x, p[c], acc[k]);
             }
         }
+        y[l].0 = acc;
     }
-    std::array::from_fn(|c| hsum(acc[c]))
 }
 
 /// Q = H_0 H_1 ... H_{n-3} into z (`lanes` 8-row lanes per column, rows n.. zero),
