@@ -98,11 +98,22 @@ def blas_one_thread():
 # ---- timing -----------------------------------------------------------------------------
 def best_of(f, repeat: int) -> tuple[float, object]:
     """Min wall time of `repeat` calls (s) and the last result."""
-    best, out = math.inf, None
+    best, out = interleaved({"f": f}, repeat)
+    return best["f"], out["f"]
+
+
+def interleaved(fns: dict, repeat: int) -> tuple[dict, dict]:
+    """Min wall time (s) of each function over `repeat` rounds, and its last result.
+    The functions take turns within every round, so a slow phase of the machine (this
+    VM's speed swings by tens of percent over seconds) hits planetmodes and numpy alike
+    and cannot decide a ratio by itself."""
+    best = {k: math.inf for k in fns}
+    out: dict = {}
     for _ in range(repeat):
-        t = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t)
+        for k, f in fns.items():
+            t = time.perf_counter()
+            out[k] = f()
+            best[k] = min(best[k], time.perf_counter() - t)
     return best, out
 
 
@@ -174,16 +185,6 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
     paths = mesh_paths(p)
     r: dict = {"p": p, "n": n, "samples": count, "ref_samples": ref_count}
 
-    # planetmodes batch engine, one thread
-    t, res_v = best_of(lambda: pm.solve_batch(gear, paths, vals, threads=1), repeat)
-    r["pm_values"] = t / count
-    t, res_q = best_of(lambda: pm.solve_batch(gear, paths, vals, shapes=True, threads=1), repeat)
-    r["pm_vectors"] = t / count
-    t, res_c = best_of(lambda: pm.solve_batch(gear, paths, vals, purity=True, threads=1), repeat)
-    r["pm_vectors_purity"] = t / count
-    assert res_v.ok.all() and res_q.ok.all() and res_c.ok.all()
-    lam_pm = res_v.eigenvalues
-
     # planetmodes single-gear path: one Rust call per sample from Python
     names = _core.param_names(p, gear._counts)
     slots = [names.index(f"{m}[{i}].stiffness") for i in range(p) for m in ("sun_mesh", "ring_mesh")]
@@ -196,20 +197,12 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
             out = _core.solve(p, gear._counts, row, vectors)
         return out
 
-    r["pm_single_values"] = best_of(lambda: single(False), repeat)[0] / count
-    r["pm_single_vectors"] = best_of(lambda: single(True), repeat)[0] / count
-
     # structured vs full, nominal (tuned) gear, one call each
     reps = max(200, 20000 // n)
 
     def loop(f):
         for _ in range(reps):
             f()
-
-    for vec in (False, True):
-        key = "vectors" if vec else "values"
-        r[f"structured_{key}"] = best_of(lambda: loop(lambda: _core.solve_structured(p, gear._counts, gear._params, vec)), repeat)[0] / reps
-        r[f"full_{key}"] = best_of(lambda: loop(lambda: _core.solve(p, gear._counts, gear._params, vec)), repeat)[0] / reps
 
     # pure-numpy reference assembly + scipy.linalg.eigh per sample (Python loop)
     rg = gear.resolved
@@ -235,12 +228,7 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
     def assemble_all():
         return (a0.reshape(1, n * n) + vals @ g_flat).reshape(count, n, n)
 
-    t, a = best_of(assemble_all, repeat)
-    r["np_assembly"] = t / count
-    t, lam_np = best_of(lambda: np.linalg.eigvalsh(a), repeat)
-    r["np_eigvalsh"] = t / count
-    t, (lam_np2, _) = best_of(lambda: np.linalg.eigh(a), repeat)
-    r["np_eigh"] = t / count
+    a = assemble_all()
 
     # planetmodes eigen-solve alone on the same pre-scaled matrices: one _core.eigh_scaled
     # call per sample (M = I), Python call overhead included (numpy's stacked call has none)
@@ -252,8 +240,34 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
             out = _core.eigh_scaled(ai, ones, vectors=vectors)
         return out
 
-    r["pm_eig_values"] = best_of(lambda: eig_loop(False), repeat)[0] / count
-    r["pm_eig_vectors"] = best_of(lambda: eig_loop(True), repeat)[0] / count
+    # every timed function takes its turn in each round (see `interleaved`)
+    fns = {
+        "pm_values": lambda: pm.solve_batch(gear, paths, vals, threads=1),
+        "np_eigvalsh": lambda: np.linalg.eigvalsh(a),
+        "pm_vectors": lambda: pm.solve_batch(gear, paths, vals, shapes=True, threads=1),
+        "np_eigh": lambda: np.linalg.eigh(a),
+        "pm_vectors_purity": lambda: pm.solve_batch(gear, paths, vals, purity=True, threads=1),
+        "pm_eig_values": lambda: eig_loop(False),
+        "pm_eig_vectors": lambda: eig_loop(True),
+        "np_assembly": assemble_all,
+        "pm_single_values": lambda: single(False),
+        "pm_single_vectors": lambda: single(True),
+    }
+    best, out = interleaved(fns, repeat)
+    for k, t in best.items():
+        r[k] = t / count
+    res_v, res_q, res_c = out["pm_values"], out["pm_vectors"], out["pm_vectors_purity"]
+    assert res_v.ok.all() and res_q.ok.all() and res_c.ok.all()
+    lam_pm, lam_np, (lam_np2, _) = res_v.eigenvalues, out["np_eigvalsh"], out["np_eigh"]
+
+    loops = {}
+    for vec in (False, True):
+        key = "vectors" if vec else "values"
+        loops[f"structured_{key}"] = lambda vec=vec: loop(lambda: _core.solve_structured(p, gear._counts, gear._params, vec))
+        loops[f"full_{key}"] = lambda vec=vec: loop(lambda: _core.solve(p, gear._counts, gear._params, vec))
+    best, _ = interleaved(loops, repeat)
+    for k, t in best.items():
+        r[k] = t / reps
 
     # agreement: eigenvalues relative to the largest, and frequencies of the lowest modes
     top = np.abs(lam_np).max()

@@ -156,7 +156,10 @@ pub fn solve_scaled(
     check_len("k", k.len(), n * n)?;
     check_len("m", m.len(), n)?;
     check_outputs(ws, vals, &vecs)?;
-    check_finite("k", k)?;
+    let (kmax, finite) = amax_finite(k);
+    if !finite {
+        check_finite("k", k)?;
+    }
     check_finite("m", m)?;
     if let Some(i) = m.iter().position(|&v| v <= 0.0) {
         return Err(SolveError::InvalidInput(format!(
@@ -164,25 +167,32 @@ pub fn solve_scaled(
             m[i]
         )));
     }
-    // faer only reads the lower triangle: an asymmetric K would be silently wrong.
-    let kmax = k.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    for j in 0..n {
-        for i in j + 1..n {
-            let (lo, up) = (k[i + j * n], k[j + i * n]);
-            if (lo - up).abs() > SYM_TOL * kmax {
-                return Err(SolveError::InvalidInput(format!(
-                    "k is not symmetric: k[{i},{j}] = {lo:e} but k[{j},{i}] = {up:e}"
-                )));
-            }
-        }
-    }
     for (s, &mi) in ws.m_inv_sqrt.iter_mut().zip(m) {
         *s = 1.0 / mi.sqrt();
     }
+    // the solvers only read the lower triangle (so only it is scaled): an asymmetric K
+    // would be silently wrong, so the check runs in the same pass
+    let tol = SYM_TOL * kmax;
     let s = &ws.m_inv_sqrt;
+    let mut bad = false;
     for j in 0..n {
-        for i in 0..n {
-            ws.a[i + j * n] = k[i + j * n] * s[i] * s[j];
+        let sj = s[j];
+        for i in j..n {
+            let (lo, up) = (k[i + j * n], k[j + i * n]);
+            bad |= (lo - up).abs() > tol;
+            ws.a[i + j * n] = lo * s[i] * sj;
+        }
+    }
+    if bad {
+        for j in 0..n {
+            for i in j + 1..n {
+                let (lo, up) = (k[i + j * n], k[j + i * n]);
+                if (lo - up).abs() > tol {
+                    return Err(SolveError::InvalidInput(format!(
+                        "k is not symmetric: k[{i},{j}] = {lo:e} but k[{j},{i}] = {up:e}"
+                    )));
+                }
+            }
         }
     }
     solve_core(ws, None, vals, vecs)
@@ -251,6 +261,25 @@ fn fast_range(a: &[f64], n: usize) -> Result<bool, SolveError> {
         });
     }
     Ok(amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN))
+}
+
+/// (max |entry|, all finite) of `x`, in 8 independent lanes (vectorizes).
+fn amax_finite(x: &[f64]) -> (f64, bool) {
+    let (mut m, mut z) = ([0.0f64; 8], [0.0f64; 8]);
+    let body = x.len() - x.len() % 8;
+    for c in x[..body].chunks_exact(8) {
+        for l in 0..8 {
+            m[l] = m[l].max(c[l].abs());
+            z[l] += c[l] * 0.0;
+        }
+    }
+    let mut out = m.iter().fold(0.0f64, |a, &b| a.max(b));
+    let mut zero = z.iter().sum::<f64>();
+    for &v in &x[body..] {
+        out = out.max(v.abs());
+        zero += v * 0.0;
+    }
+    (out, zero == 0.0)
 }
 
 /// (max |entry|, all finite) of the lower triangle of the n*n column-major `a`, in

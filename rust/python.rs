@@ -93,6 +93,20 @@ pub(crate) fn matrix_col_major(
     // logical order): correct for C, F or sliced input, and no per-element
     // dynamic-dimension indexing (which cost ~10 ns an entry).
     let view = view.into_dimensionality::<Ix2>().expect("checked 2-D above");
+    if let Some(f) = view.t().as_slice() {
+        // Fortran order: the buffer is already column-major
+        return Ok((f.to_vec(), r, c));
+    }
+    if let Some(rm) = view.as_slice() {
+        // C order (numpy's default): a transpose of the row-major buffer
+        let mut out = vec![0.0; r * c];
+        for (i, row) in rm.chunks_exact(c).enumerate() {
+            for (j, &x) in row.iter().enumerate() {
+                out[i + j * r] = x;
+            }
+        }
+        return Ok((out, r, c));
+    }
     Ok((view.t().iter().copied().collect(), r, c))
 }
 
