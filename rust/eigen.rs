@@ -222,7 +222,8 @@ pub fn solve_in_place_pair(first: Prepared, second: Prepared) -> [Result<(), Sol
     let ((sa, wa, va, mut qa), (sb, wb, vb, mut qb)) = (first, second);
     let ready = |s: &[f64], w: &mut EigenWorkspace, v: &mut [f64], q: &Option<&mut [f64]>| -> Result<bool, SolveError> {
         check_in_place(s, w, v, q)?;
-        Ok(w.n > 0 && w.fast.is_some() && fast_range(&w.a, w.n)?)
+        // the range is checked by the fast solver itself (an Err below: solved alone)
+        Ok(w.n > 0 && w.fast.is_some())
     };
     let same = qa.is_some() == qb.is_some();
     match (ready(sa, wa, va, &qa), ready(sb, wb, vb, &qb)) {
@@ -344,14 +345,14 @@ fn solve_core(
     if n == 0 {
         return Ok(());
     }
-    // small n: the dedicated solver, unless an entry is outside its unscaled safe range
+    // small n: the dedicated solver; it declines entries outside its unscaled safe range
+    // (and non-finite ones, reported below)
     let mut done = false;
-    if fast_range(&ws.a, n)? {
-        if let Some(fast) = ws.fast.as_mut() {
-            done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
-        }
+    if let Some(fast) = ws.fast.as_mut() {
+        done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
     }
     if !done {
+        fast_range(&ws.a, n)?;
         let a = MatRef::from_column_major_slice(&ws.a, n, n);
         let u = vecs
             .as_deref_mut()

@@ -27,12 +27,26 @@
 //! baseline x86-64 / other targets) and picked once at run time; the choice
 //! depends only on the CPU, so results are reproducible on one machine.
 //!
-//! [`SymEigen::solve`] reports `Err(NotConverged)` after 30 n iterations (never
+//! [`SymEigen::solve`] reports `Err(Unsolved::NotConverged)` after 30 n iterations (never
 //! seen in practice); the caller then falls back to faer.
 
 /// `dsteqr` gave up (more than 30 n QL/QR iterations).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NotConverged;
+
+/// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
+/// finite or outside the unscaled safe range (the caller then checks and falls back).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unsolved {
+    NotConverged,
+    OutOfRange,
+}
+
+impl From<NotConverged> for Unsolved {
+    fn from(_: NotConverged) -> Self {
+        Unsolved::NotConverged
+    }
+}
 
 pub(crate) const EPS: f64 = f64::EPSILON * 0.5; // LAPACK dlamch('E')
 pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE; // dlamch('S')
@@ -94,9 +108,10 @@ impl SymEigen {
 
     /// Eigenvalues (ascending) of the symmetric `a` (n*n column-major, only the
     /// lower triangle is read) into `vals`, and if `vecs` is given the orthonormal
-    /// eigenvectors (column j for `vals[j]`). `a` is not modified. Entries must be
-    /// finite and within [`SAFE_MIN`, `SAFE_MAX`] in magnitude (or zero).
-    pub fn solve(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), NotConverged> {
+    /// eigenvectors (column j for `vals[j]`). `a` is not modified. A matrix with a
+    /// non-finite entry, or whose largest |entry| is outside [`SAFE_MIN`, `SAFE_MAX`]
+    /// (and not zero), is declined: `Err(Unsolved::OutOfRange)`.
+    pub fn solve(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), Unsolved> {
         if self.load(a, vals, &vecs) {
             dispatch(self, vecs.is_some())?;
             self.gather(vals, vecs);
@@ -109,7 +124,7 @@ impl SymEigen {
     /// QL/QR iterations interleaved, which hides much of the iteration's latency.
     /// Results are bit-identical to two `solve` calls.
     #[allow(clippy::too_many_arguments)]
-    pub fn solve_pair(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut SymEigen, b: &[f64], vals_b: &mut [f64], vecs_b: Option<&mut [f64]>) -> [Result<(), NotConverged>; 2] {
+    pub fn solve_pair(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut SymEigen, b: &[f64], vals_b: &mut [f64], vecs_b: Option<&mut [f64]>) -> [Result<(), Unsolved>; 2] {
         assert_eq!(vecs.is_some(), vecs_b.is_some(), "solve_pair: both problems with vectors or both without");
         let (go_a, go_b) = (self.load(a, vals, &vecs), other.load(b, vals_b, &vecs_b));
         if !(go_a && go_b) {
@@ -228,7 +243,7 @@ unsafe fn tridiagonal_vectors_fma(n: usize, d: &mut [f64], e: &mut [f64], z: &mu
     steqr(n, d, e, &mut Apply::<true> { z: &mut z.z, lanes: z.lanes })
 }
 
-fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
@@ -245,13 +260,13 @@ fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn run_avx512(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+unsafe fn run_avx512(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
     run::<true>(s, vectors)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
     run::<true>(s, vectors)
 }
 
@@ -266,17 +281,38 @@ fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
 }
 
 #[inline(always)]
-fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), NotConverged> {
+fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
+    if !in_range(&s.a) {
+        return Err(Unsolved::OutOfRange);
+    }
     reduce::<F>(s, vectors);
     if vectors {
         let mut sink = Apply::<F> { z: &mut s.z, lanes: s.ld / 8 };
-        steqr(s.n, &mut s.d, &mut s.e, &mut sink)
+        steqr(s.n, &mut s.d, &mut s.e, &mut sink)?;
     } else {
-        crate::sterf::sterf(s.n, &mut s.d, &mut s.e)
+        crate::sterf::sterf(s.n, &mut s.d, &mut s.e)?;
     }
+    Ok(())
 }
 
-fn dispatch_pair(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+/// Whether every entry (the loaded lanes: the full symmetric matrix, zero padding) is
+/// finite and the largest |entry| within [`SAFE_MIN`, `SAFE_MAX`] (or zero), in 8 lanes
+/// (x * 0 is 0 unless x is NaN or infinite). Checked here, in the dispatched code, on
+/// the aligned copy: cheaper than a separate pass over the caller's matrix.
+#[inline(always)]
+fn in_range(a: &[Lane]) -> bool {
+    let (mut m, mut z) = ([0.0f64; 8], [0.0f64; 8]);
+    for x in a {
+        for k in 0..8 {
+            m[k] = m[k].max(x.0[k].abs());
+            z[k] += x.0[k] * 0.0;
+        }
+    }
+    let amax = m.iter().fold(0.0f64, |a, &b| a.max(b));
+    z.iter().sum::<f64>() == 0.0 && amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN)
+}
+
+fn dispatch_pair(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
@@ -293,27 +329,31 @@ fn dispatch_pair(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn run_pair_avx512(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+unsafe fn run_pair_avx512(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
     run_pair::<true>(a, b, vectors)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
     run_pair::<true>(a, b, vectors)
 }
 
 #[inline(always)]
-fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), NotConverged>; 2] {
+fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
+    if !(in_range(&a.a) && in_range(&b.a)) {
+        return [run::<F>(a, vectors), run::<F>(b, vectors)];
+    }
     reduce::<F>(a, vectors);
     reduce::<F>(b, vectors);
-    if vectors {
+    let r = if vectors {
         let mut za = Apply::<F> { z: &mut a.z, lanes: a.ld / 8 };
         let mut zb = Apply::<F> { z: &mut b.z, lanes: b.ld / 8 };
         steqr_pair((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
     } else {
         crate::sterf::sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
-    }
+    };
+    r.map(|x| x.map_err(Unsolved::from))
 }
 
 /// a * b + c, fused when the target has FMA.
