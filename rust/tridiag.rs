@@ -1326,6 +1326,27 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn declines_what_is_out_of_range() {
+        let n = 5;
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            a[i * (n + 1)] = 1.0 + i as f64;
+        }
+        let mut big = a.clone();
+        big[1] = 1e200;
+        let mut nan = a.clone();
+        nan[2] = f64::NAN;
+        let (mut x, mut y) = (SymEigen::new(n, false), SymEigen::new(n, false));
+        let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
+        assert_eq!(x.solve(&big, &mut v, None), Err(Unsolved::OutOfRange));
+        assert_eq!(x.solve(&nan, &mut v, None), Err(Unsolved::OutOfRange));
+        // in a pair, the other problem is still solved
+        let r = x.solve_pair(&a, &mut v, None, &mut y, &big, &mut w, None);
+        assert_eq!(r, [Ok(()), Err(Unsolved::OutOfRange)]);
+        assert_eq!(v, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+
+    #[test]
     fn reads_only_the_lower_triangle() {
         let n = 9;
         let mut r = Lcg(3);
