@@ -65,29 +65,42 @@ impl BlockMatrix {
 
     /// Writes the dense n x n matrix, column-major, into `out` (len n*n).
     pub fn write_dense(&self, out: &mut [f64]) {
-        self.write_blocks(out, |_| 1.0);
+        self.write_blocks::<false>(out, |_| 1.0);
     }
 
     /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled
     /// matrix), each entry `(k_ij s_i) s_j`.
     pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
         assert_eq!(s.len(), 6 * (3 + self.planets()), "scale has the wrong size");
-        self.write_blocks(out, |i| s[i]);
+        self.write_blocks::<false>(out, |i| s[i]);
+    }
+
+    /// [`BlockMatrix::write_scaled_dense`] of the blocks on and below the diagonal only
+    /// (what the eigen-solvers read), without zeroing: structural zeros and the blocks
+    /// above are left as they are, so `out` must hold zeros there (a buffer that only
+    /// ever receives this call for one layout: the batch engine's).
+    pub fn write_scaled_lower(&self, s: &[f64], out: &mut [f64]) {
+        assert_eq!(s.len(), 6 * (3 + self.planets()), "scale has the wrong size");
+        self.write_blocks::<true>(out, |i| s[i]);
     }
 
     /// One pass over the blocks: entry (i, j) of K times `scale(i) scale(j)` into `out`
-    /// (n*n column-major; structural zeros written as 0). A scale of 1.0 is exact.
+    /// (n*n column-major; structural zeros written as 0 unless LOWER, which also skips
+    /// the blocks above the diagonal). A scale of 1.0 is exact.
     #[inline(always)]
-    fn write_blocks(&self, out: &mut [f64], scale: impl Fn(usize) -> f64) {
+    fn write_blocks<const LOWER: bool>(&self, out: &mut [f64], scale: impl Fn(usize) -> f64) {
         let nb = 3 + self.planets();
         let n = 6 * nb;
         assert_eq!(out.len(), n * n, "dense buffer has the wrong size");
-        out.fill(0.0);
+        if !LOWER {
+            out.fill(0.0);
+        }
         for c in 0..nb {
             for r in 0..nb {
                 // (block, transposed): below the central rows K holds the transposed coupling
                 let (m, t) = match (r < 3, c < 3) {
                     (true, true) if r == c => (&self.central[r], false),
+                    (true, false) if LOWER => continue,
                     (true, false) => (&self.coupling[c - 3][r], false),
                     (false, true) => (&self.coupling[r - 3][c], true),
                     (false, false) if r == c => (&self.planet[r - 3], false),
@@ -209,6 +222,27 @@ pub(crate) mod tests {
         for j in 0..n {
             for i in 0..n {
                 assert_eq!(scaled[j * n + i], plain[j * n + i] * s[i] * s[j]);
+            }
+        }
+    }
+
+    #[test]
+    fn scaled_lower_is_the_lower_triangle_of_d_k_d() {
+        let (l, x) = sample_gear(5);
+        let n = l.n_dof();
+        let mut k = BlockMatrix::zeros(5);
+        assemble(&l, &x, &mut k);
+        let s: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.01).collect();
+        let mut full = vec![0.0; n * n];
+        k.write_scaled_dense(&s, &mut full);
+        // zeros on and below the diagonal, anything above: only the lower part is written
+        let mut lower: Vec<f64> = (0..n * n).map(|q| if q % n < q / n { f64::NAN } else { 0.0 }).collect();
+        for _ in 0..2 {
+            k.write_scaled_lower(&s, &mut lower);
+            for j in 0..n {
+                for i in j..n {
+                    assert_eq!(lower[j * n + i].to_bits(), full[j * n + i].to_bits(), "({i}, {j})");
+                }
             }
         }
     }

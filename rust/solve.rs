@@ -69,7 +69,9 @@ impl FullSolver {
         for (s, &m) in self.m_inv_sqrt.iter_mut().zip(&self.m) {
             *s = 1.0 / m.sqrt();
         }
-        self.k.write_scaled_dense(&self.m_inv_sqrt, self.ws.scaled_mut());
+        // only the lower triangle (what the solvers read); this workspace receives
+        // nothing else, so its structural zeros stay zero
+        self.k.write_scaled_lower(&self.m_inv_sqrt, self.ws.scaled_mut());
         Ok(())
     }
 }
