@@ -33,7 +33,7 @@ use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{MatMut, MatRef, Par};
 
 use crate::error::SolveError;
-use crate::tridiag::{SymEigen, SAFE_MAX, SAFE_MIN};
+use crate::tridiag::SymEigen;
 
 /// Largest n solved by [`crate::tridiag`]; faer above (blocked, divide and conquer).
 pub const FAST_MAX_N: usize = 192;
@@ -251,17 +251,17 @@ fn check_in_place(m_inv_sqrt: &[f64], ws: &EigenWorkspace, vals: &[f64], vecs: &
     Ok(())
 }
 
-/// Whether the scaled matrix `a` (n*n, lower triangle read) is within the small solver's safe
-/// range; an error if it is not finite.
-fn fast_range(a: &[f64], n: usize) -> Result<bool, SolveError> {
-    // only the lower triangle is read, so only it must be finite
-    let (amax, finite) = lower_amax(a, n);
-    if !finite {
-        return Err(SolveError::NonFinite {
+/// An error if the lower triangle of the scaled matrix `a` (n*n; what faer reads) is not
+/// finite. The fast solver checks its own range and finiteness; this runs only when it
+/// declined or is not used (n > FAST_MAX_N).
+fn check_lower_finite(a: &[f64], n: usize) -> Result<(), SolveError> {
+    if (0..n).all(|j| a[j * n + j..(j + 1) * n].iter().all(|v| v.is_finite())) {
+        Ok(())
+    } else {
+        Err(SolveError::NonFinite {
             what: "the scaled stiffness matrix".into(),
-        });
+        })
     }
-    Ok(amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN))
 }
 
 /// (max |entry|, all finite) of `x`, in 8 independent lanes (vectorizes).
@@ -283,56 +283,6 @@ fn amax_finite(x: &[f64]) -> (f64, bool) {
     (out, zero == 0.0)
 }
 
-/// (max |entry|, all finite) of the lower triangle of the n*n column-major `a`, in
-/// 8 independent lanes so that it vectorizes (x * 0 is 0 unless x is NaN or infinite);
-/// compiled for AVX-512 / AVX2 when the CPU has them (same result).
-fn lower_amax(a: &[f64], n: usize) -> (f64, bool) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the feature was detected at run time.
-            return unsafe { lower_amax_avx512(a, n) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the feature was detected at run time.
-            return unsafe { lower_amax_avx2(a, n) };
-        }
-    }
-    lower_amax_any(a, n)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2")]
-unsafe fn lower_amax_avx512(a: &[f64], n: usize) -> (f64, bool) {
-    lower_amax_any(a, n)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn lower_amax_avx2(a: &[f64], n: usize) -> (f64, bool) {
-    lower_amax_any(a, n)
-}
-
-#[inline(always)]
-fn lower_amax_any(a: &[f64], n: usize) -> (f64, bool) {
-    let (mut big, mut zero) = ([0.0f64; 8], [0.0f64; 8]);
-    for j in 0..n {
-        let col = &a[j * n + j..(j + 1) * n];
-        let body = col.len() - col.len() % 8;
-        for xs in col[..body].chunks_exact(8) {
-            for l in 0..8 {
-                big[l] = big[l].max(xs[l].abs());
-                zero[l] += xs[l] * 0.0;
-            }
-        }
-        for &x in &col[body..] {
-            big[0] = big[0].max(x.abs());
-            zero[0] += x * 0.0;
-        }
-    }
-    (big.iter().fold(0.0f64, |m, &v| m.max(v)), zero.iter().sum::<f64>() == 0.0)
-}
-
 /// EVD of `ws.a`, then ordering, thresholding, back-scaling and sign fixing.
 /// `m_inv_sqrt = None` means "use `ws.m_inv_sqrt`".
 fn solve_core(
@@ -352,7 +302,7 @@ fn solve_core(
         done = fast.solve(&ws.a, vals, vecs.as_deref_mut()).is_ok();
     }
     if !done {
-        fast_range(&ws.a, n)?;
+        check_lower_finite(&ws.a, n)?;
         let a = MatRef::from_column_major_slice(&ws.a, n, n);
         let u = vecs
             .as_deref_mut()
