@@ -13,16 +13,7 @@
 //! (the two are different, equally backward-stable algorithms, as LAPACK's `dsyev`
 //! with and without vectors), not bit for bit.
 
-use crate::tridiag::{lae2_rt, pythag1, NotConverged, EPS, MAXIT, SAFMIN};
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    NewBlock,
-    Ql,
-    Qr,
-    BlockDone,
-    Done,
-}
+use crate::tridiag::{lae2_rt, next_block, pythag1, NotConverged, Phase, EPS, MAXIT, SAFMIN};
 
 /// One double sweep: QL or QR, block ends, shift.
 #[derive(Clone, Copy)]
@@ -59,36 +50,14 @@ impl Sterf {
             match self.phase {
                 Phase::Done => return Ok(None),
                 Phase::NewBlock => {
-                    let l1 = self.l1;
-                    if l1 >= n {
+                    let Some((l, lend)) = next_block(d, e, &mut self.l1, n) else {
                         self.phase = Phase::Done;
                         return Ok(None);
-                    }
-                    if l1 > 0 {
-                        e[l1 - 1] = 0.0;
-                    }
-                    let mut m = n - 1;
-                    for mm in l1..n - 1 {
-                        let tst = e[mm].abs();
-                        if tst == 0.0 {
-                            m = mm;
-                            break;
-                        }
-                        if tst <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
-                            e[mm] = 0.0;
-                            m = mm;
-                            break;
-                        }
-                    }
-                    let (l, lend) = (l1, m);
-                    self.l1 = m + 1;
-                    if lend == l || d[l..=lend].iter().chain(&e[l..lend]).all(|&x| x == 0.0) {
-                        continue;
-                    }
-                    for x in &mut e[l..lend] {
+                    };
+                    // dsterf works on the squared off-diagonal, block by block
+                    for x in &mut e[l.min(lend)..l.max(lend)] {
                         *x *= *x;
                     }
-                    let (l, lend) = if d[lend].abs() < d[l].abs() { (lend, l) } else { (l, lend) };
                     self.l = l;
                     self.lend = lend;
                     self.phase = if lend > l { Phase::Ql } else { Phase::Qr };

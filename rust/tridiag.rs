@@ -742,9 +742,44 @@ impl Bulge {
     }
 }
 
-/// Where a [`Steqr`] iteration stands.
+/// The next unreduced block of rows l1.. (the splitting of LAPACK dsteqr and dsterf):
+/// zeroes e[l1-1] and the first negligible e after it, skips blocks of one row or all
+/// zeros, and advances `l1` past the block. Returns its ends oriented for QL (l, lend)
+/// with lend > l, or for QR (lend < l) when |d| is smaller at the far end; None when
+/// no rows are left. Only e of the returned block and before it is touched.
+pub(crate) fn next_block(d: &[f64], e: &mut [f64], l1: &mut usize, n: usize) -> Option<(usize, usize)> {
+    loop {
+        let start = *l1;
+        if start >= n {
+            return None;
+        }
+        if start > 0 {
+            e[start - 1] = 0.0;
+        }
+        let mut m = n - 1;
+        for mm in start..n - 1 {
+            let tst = e[mm].abs();
+            if tst == 0.0 {
+                m = mm;
+                break;
+            }
+            if tst <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
+                e[mm] = 0.0;
+                m = mm;
+                break;
+            }
+        }
+        *l1 = m + 1;
+        if m == start || d[start..=m].iter().chain(&e[start..m]).all(|&x| x == 0.0) {
+            continue;
+        }
+        return Some(if d[m].abs() < d[start].abs() { (m, start) } else { (start, m) });
+    }
+}
+
+/// Where a [`Steqr`] (or [`crate::sterf`]) iteration stands.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Phase {
+pub(crate) enum Phase {
     NewBlock,
     Ql,
     Qr,
@@ -790,37 +825,10 @@ impl Steqr {
             match self.phase {
                 Phase::Done => return Ok(None),
                 Phase::NewBlock => {
-                    let l1 = self.l1;
-                    if l1 >= n {
+                    let Some((l, lend)) = next_block(d, e, &mut self.l1, n) else {
                         self.phase = Phase::Done;
                         return Ok(None);
-                    }
-                    if l1 > 0 {
-                        e[l1 - 1] = 0.0;
-                    }
-                    let mut m = n - 1;
-                    for mm in l1..n - 1 {
-                        let tst = e[mm].abs();
-                        if tst == 0.0 {
-                            m = mm;
-                            break;
-                        }
-                        if tst <= (d[mm].abs().sqrt() * d[mm + 1].abs().sqrt()) * EPS {
-                            e[mm] = 0.0;
-                            m = mm;
-                            break;
-                        }
-                    }
-                    let (mut l, lsv) = (l1, l1);
-                    let (mut lend, lendsv) = (m, m);
-                    self.l1 = m + 1;
-                    if lend == l || d[l..=lend].iter().chain(&e[l..lend]).all(|&x| x == 0.0) {
-                        continue;
-                    }
-                    if d[lend].abs() < d[l].abs() {
-                        lend = lsv;
-                        l = lendsv;
-                    }
+                    };
                     self.l = l;
                     self.lend = lend;
                     self.phase = if lend > l { Phase::Ql } else { Phase::Qr };
