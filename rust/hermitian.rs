@@ -12,7 +12,7 @@
 //! subdiagonal is real), the real QL/QR of [`crate::tridiag`] diagonalizes T, and
 //! the eigenvectors are Q times the real eigenvectors of T.
 
-use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors};
+use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -20,12 +20,18 @@ type C = Complex<f64>;
 /// Buffers for n x n Hermitian problems (allocation-free once built).
 pub struct HermEigen {
     n: usize,
-    /// working copy, column-major n*n; the reflectors end up below the subdiagonal
-    a: Vec<C>,
+    /// column stride of the working copy: n, or for n <= 12 the fixed 8 or 12 of the
+    /// padded full-matrix steps ([`HermEigen::step_fixed`])
+    ld: usize,
+    /// working copy, column-major n*n, real and imaginary parts apart (the loops
+    /// vectorize); the reflectors end up below the subdiagonal
+    ar: Vec<f64>,
+    ai: Vec<f64>,
     d: Vec<f64>,
     e: Vec<f64>,
     tau: Vec<C>,
-    w: Vec<C>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
     /// eigenvectors of T
     z: TriVectors,
     /// Q, n*n complex
@@ -35,13 +41,21 @@ pub struct HermEigen {
 
 impl HermEigen {
     pub fn new(n: usize) -> Self {
+        let ld = match n {
+            0..=8 => 8,
+            9..=12 => 12,
+            _ => n,
+        };
         HermEigen {
             n,
-            a: vec![C::new(0.0, 0.0); n * n],
+            ld,
+            ar: vec![0.0; ld * ld],
+            ai: vec![0.0; ld * ld],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![C::new(0.0, 0.0); n],
-            w: vec![C::new(0.0, 0.0); n],
+            wr: vec![0.0; n],
+            wi: vec![0.0; n],
             z: TriVectors::new(n),
             q: vec![C::new(0.0, 0.0); n * n],
             perm: vec![0; n],
@@ -51,19 +65,14 @@ impl HermEigen {
     /// Eigenvalues (ascending) of `H = re + i im` (n*n column-major each, only the
     /// lower triangle read; `re` symmetric, `im` antisymmetric) into `vals`, and with
     /// `vecs = Some((vr, vi))` the orthonormal eigenvectors, column j for `vals[j]`,
-    /// real and imaginary parts (n*n each). Entries must be finite.
+    /// real and imaginary parts (n*n each). An entry that is not finite is an Err.
     pub fn solve(&mut self, re: &[f64], im: &[f64], vals: &mut [f64], vecs: Option<(&mut [f64], &mut [f64])>) -> Result<(), NotConverged> {
         let n = self.n;
-        assert!(re.len() == n * n && im.len() == n * n && vals.len() == n);
+        assert!(vals.len() == n);
         if n == 0 {
             return Ok(());
         }
-        for j in 0..n {
-            for i in j..n {
-                self.a[j * n + i] = C::new(re[j * n + i], im[j * n + i]);
-            }
-        }
-        self.tridiagonalize();
+        let sigma = self.reduce(re, Some(im)).ok_or(NotConverged)?;
         tridiagonal_eigen(&mut self.d, &mut self.e, vecs.is_some().then_some(&mut self.z))?;
         let d = &self.d;
         for (i, p) in self.perm.iter_mut().enumerate() {
@@ -71,7 +80,7 @@ impl HermEigen {
         }
         self.perm.sort_by(|&x, &y| d[x].total_cmp(&d[y]));
         for (v, &p) in vals.iter_mut().zip(&self.perm) {
-            *v = d[p];
+            *v = d[p] / sigma;
         }
         if let Some((vr, vi)) = vecs {
             assert!(vr.len() == n * n && vi.len() == n * n);
@@ -92,71 +101,314 @@ impl HermEigen {
         Ok(())
     }
 
-    /// `zhetd2` with uplo = 'L': d, e (real), reflector k in a[k+2.., k], tau[k].
-    fn tridiagonalize(&mut self) {
+    /// Reduces `H = re + i im` (as in [`HermEigen::solve`]; `im = None`: a real
+    /// symmetric `re`, reduced as LAPACK `dsytd2` at a quarter of the work) to the
+    /// real symmetric tridiagonal `T = sigma Q^H H Q` ([`HermEigen::tridiagonal`]).
+    /// `sigma` is a power of two, 1 unless the largest |entry| is outside
+    /// [`SAFE_MIN`, `SAFE_MAX`] (as LAPACK `dsyev` scales, so no square overflows or
+    /// underflows); the eigenvalues of H are those of T divided by sigma. Returns
+    /// sigma, or None if an entry is not finite.
+    pub fn reduce(&mut self, re: &[f64], im: Option<&[f64]>) -> Option<f64> {
+        let sigma = self.load(re, im)?;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the features were detected at run time.
+                unsafe {
+                    match im {
+                        Some(_) => tridiagonalize_fma::<true>(self),
+                        None => tridiagonalize_fma::<false>(self),
+                    }
+                }
+                return Some(sigma);
+            }
+        }
+        match im {
+            Some(_) => self.tridiagonalize::<true>(),
+            None => self.tridiagonalize::<false>(),
+        }
+        Some(sigma)
+    }
+
+    /// The lower triangle of `re + i im` into the working copy, scaled by the
+    /// returned sigma (see [`HermEigen::reduce`]); None if an entry is not finite.
+    fn load(&mut self, re: &[f64], im: Option<&[f64]>) -> Option<f64> {
         let n = self.n;
-        let a = &mut self.a;
-        for k in 0..n.saturating_sub(1) {
+        assert!(re.len() == n * n && im.is_none_or(|im| im.len() == n * n));
+        let (mut amax, mut zero) = (0.0f64, 0.0);
+        for j in 0..n {
+            for i in j..n {
+                let (x, y) = (re[j * n + i], im.map_or(0.0, |im| im[j * n + i]));
+                amax = amax.max(x.abs()).max(y.abs());
+                zero += x * 0.0 + y * 0.0;
+            }
+        }
+        if zero != 0.0 {
+            return None;
+        }
+        let mut sigma = 1.0;
+        if amax > SAFE_MAX || (amax > 0.0 && amax < SAFE_MIN) {
+            sigma = 2f64.powi(-(amax.log2().round() as i32).clamp(-1020, 1020));
+        }
+        let ld = self.ld;
+        self.ar.fill(0.0);
+        self.ai.fill(0.0);
+        for j in 0..n {
+            for i in j..n {
+                let (x, y) = (re[j * n + i] * sigma, im.map_or(0.0, |im| im[j * n + i]) * sigma);
+                self.ar[j * ld + i] = x;
+                self.ai[j * ld + i] = y;
+                if n <= 12 {
+                    // the padded steps keep the full matrix
+                    self.ar[i * ld + j] = x;
+                    self.ai[i * ld + j] = -y;
+                }
+            }
+        }
+        Some(sigma)
+    }
+
+    /// Diagonal and off-diagonal of the last [`HermEigen::reduce`] (n each; the last
+    /// off-diagonal entry is unused), for the caller to iterate on.
+    pub fn tridiagonal(&mut self) -> (&mut [f64], &mut [f64]) {
+        (&mut self.d, &mut self.e)
+    }
+
+    /// `zhetd2` with uplo = 'L' (`dsytd2` when not `CPLX`: the imaginary parts are
+    /// zero and stay so): d, e (real), reflector k in a[k+2.., k], tau[k].
+    #[inline(always)]
+    fn tridiagonalize<const CPLX: bool>(&mut self) {
+        for k in 0..self.n.saturating_sub(1) {
+            match self.ld {
+                8 => self.step_fixed::<CPLX, 8>(k),
+                12 => self.step_fixed::<CPLX, 12>(k),
+                _ => self.step::<CPLX>(k),
+            }
+        }
+        self.last();
+    }
+
+    /// Step k of [`HermEigen::tridiagonalize`] on the full Hermitian matrix, zero-padded
+    /// to L x L: the same reflector as [`HermEigen::step`], but every loop runs over
+    /// whole columns of fixed length L (the reflector and w are zero outside rows
+    /// k+1..n), so the loops vectorize and w stays in registers; for tiny n the
+    /// steps are bound by latency, not by the padded flops.
+    #[inline(always)]
+    fn step_fixed<const CPLX: bool, const L: usize>(&mut self, k: usize) {
+        let n = self.n;
+        let col = |a: &[f64], j: usize| -> [f64; L] { a[j * L..(j + 1) * L].try_into().expect("L") };
+        let (xr, xi) = (col(&self.ar, k), col(&self.ai, k));
+        let (alr, ali) = (xr[k + 1], if CPLX { xi[k + 1] } else { 0.0 });
+        let mut xx = 0.0;
+        for i in 0..L {
+            let below = if i > k + 1 { 1.0 } else { 0.0 };
+            xx += below * (xr[i] * xr[i] + if CPLX { xi[i] * xi[i] } else { 0.0 });
+        }
+        let (mut vr, mut vi) = ([0.0; L], [0.0; L]);
+        let tau = if xx == 0.0 && ali == 0.0 {
+            self.e[k] = alr;
+            C::new(0.0, 0.0)
+        } else {
+            // no hypot: load() brought the entries within SAFE_MIN..SAFE_MAX
+            let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
+            let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
+            for i in 0..L {
+                let below = if i > k + 1 { 1.0 } else { 0.0 };
+                vr[i] = below * if CPLX { xr[i] * sc.re - xi[i] * sc.im } else { xr[i] * sc.re };
+                if CPLX {
+                    vi[i] = below * (xr[i] * sc.im + xi[i] * sc.re);
+                }
+            }
+            vr[k + 1] = 1.0;
+            // the reflector below the subdiagonal, for form_q
+            self.ar[k * L + k + 2..(k + 1) * L].copy_from_slice(&vr[k + 2..]);
+            self.ai[k * L + k + 2..(k + 1) * L].copy_from_slice(&vi[k + 2..]);
+            self.e[k] = beta;
+            C::new((beta - alr) / beta, -ali / beta)
+        };
+        self.tau[k] = tau;
+        if tau != C::new(0.0, 0.0) {
+            // w = tau A22 v over whole columns, rows outside k+1.. masked
+            let (mut wr, mut wi) = ([0.0; L], [0.0; L]);
+            for j in k + 1..n {
+                let (cr, ci) = (col(&self.ar, j), col(&self.ai, j));
+                let (vjr, vji) = (vr[j], vi[j]);
+                for i in 0..L {
+                    if CPLX {
+                        wr[i] += cr[i] * vjr - ci[i] * vji;
+                        wi[i] += cr[i] * vji + ci[i] * vjr;
+                    } else {
+                        wr[i] += cr[i] * vjr;
+                    }
+                }
+            }
+            let (mut dr, mut di) = (0.0, 0.0);
+            for i in 0..L {
+                let below = if i > k { 1.0 } else { 0.0 };
+                let (x, y) = (below * wr[i], below * wi[i]);
+                if CPLX {
+                    wr[i] = tau.re * x - tau.im * y;
+                    wi[i] = tau.re * y + tau.im * x;
+                    dr += wr[i] * vr[i] + wi[i] * vi[i];
+                    di += wr[i] * vi[i] - wi[i] * vr[i];
+                } else {
+                    wr[i] = tau.re * x;
+                    dr += wr[i] * vr[i];
+                }
+            }
+            // w += alpha v with alpha = -tau (w^H v) / 2
+            let alpha = -0.5 * tau * C::new(dr, di);
+            for i in 0..L {
+                if CPLX {
+                    wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
+                    wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
+                } else {
+                    wr[i] += alpha.re * vr[i];
+                }
+            }
+            // A22 -= v w^H + w v^H, whole columns
+            for j in k + 1..n {
+                let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
+                let cr: &mut [f64; L] = (&mut self.ar[j * L..(j + 1) * L]).try_into().expect("L");
+                for i in 0..L {
+                    if CPLX {
+                        cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
+                    } else {
+                        cr[i] -= vr[i] * wjr + wr[i] * vjr;
+                    }
+                }
+                if CPLX {
+                    let ci: &mut [f64; L] = (&mut self.ai[j * L..(j + 1) * L]).try_into().expect("L");
+                    for i in 0..L {
+                        ci[i] -= vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji;
+                    }
+                    ci[j] = 0.0;
+                }
+            }
+        } else if CPLX {
+            self.ai[(k + 1) * L + k + 1] = 0.0;
+        }
+        self.d[k] = self.ar[k * L + k];
+    }
+
+    #[inline(always)]
+    fn last(&mut self) {
+        let n = self.n;
+        if n > 0 {
+            self.d[n - 1] = self.ar[(n - 1) * self.ld + n - 1];
+        }
+    }
+
+    /// Step k (< n - 1) of [`HermEigen::tridiagonalize`].
+    #[inline(always)]
+    fn step<const CPLX: bool>(&mut self, k: usize) {
+        let n = self.n;
+        let (ar, ai) = (&mut self.ar, &mut self.ai);
+        {
+            let m = n - k - 1;
+            let top = k * n + k + 1;
             // zlarfg on x = a[k+1.., k]: H^H x = (beta, 0, ..), beta real
-            let alpha = a[k * n + k + 1];
-            let xnorm = a[k * n + k + 2..(k + 1) * n].iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
-            let tau = if xnorm == 0.0 && alpha.im == 0.0 {
-                self.e[k] = alpha.re;
+            let (alr, ali) = (ar[top], if CPLX { ai[top] } else { 0.0 });
+            let tail = top + 1..(k + 1) * n;
+            let mut xx = ar[tail.clone()].iter().map(|v| v * v).sum::<f64>();
+            if CPLX {
+                xx += ai[tail.clone()].iter().map(|v| v * v).sum::<f64>();
+            }
+            let xnorm = xx.sqrt();
+            let tau = if xnorm == 0.0 && ali == 0.0 {
+                self.e[k] = alr;
                 C::new(0.0, 0.0)
             } else {
-                let beta = -(alpha.re.hypot(alpha.im).hypot(xnorm)).copysign(alpha.re);
-                let scale = C::new(1.0, 0.0) / (alpha - beta);
-                for v in a[k * n + k + 2..(k + 1) * n].iter_mut() {
-                    *v *= scale;
+                // no hypot: reduce() brought the entries within SAFE_MIN..SAFE_MAX
+                let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
+                let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
+                for i in tail.clone() {
+                    let (x, y) = (ar[i], ai[i]);
+                    if CPLX {
+                        ar[i] = x * sc.re - y * sc.im;
+                        ai[i] = x * sc.im + y * sc.re;
+                    } else {
+                        ar[i] = x * sc.re;
+                    }
                 }
                 self.e[k] = beta;
-                C::new((beta - alpha.re) / beta, -alpha.im / beta)
+                C::new((beta - alr) / beta, -ali / beta)
             };
             self.tau[k] = tau;
-            let m = n - k - 1;
             if tau != C::new(0.0, 0.0) {
-                a[k * n + k + 1] = C::new(1.0, 0.0);
-                let (head, rest) = a.split_at_mut((k + 1) * n);
-                let v = &head[k * n + k + 1..(k + 1) * n];
-                // w = tau A22 v (A22 Hermitian, lower triangle stored)
-                let w = &mut self.w[..m];
-                w.fill(C::new(0.0, 0.0));
+                ar[top] = 1.0;
+                ai[top] = 0.0;
+                let (hr, rr) = ar.split_at_mut((k + 1) * n);
+                let (hi, ri) = ai.split_at_mut((k + 1) * n);
+                let (vr, vi) = (&hr[top..(k + 1) * n], &hi[top..(k + 1) * n]);
+                // w = A22 v (A22 Hermitian, lower triangle stored)
+                let (wr, wi) = (&mut self.wr[..m], &mut self.wi[..m]);
+                wr.fill(0.0);
+                wi.fill(0.0);
                 for j in 0..m {
-                    let col = &rest[j * n + k + 1..(j + 1) * n];
-                    let vj = v[j];
-                    let mut acc = C::new(0.0, 0.0);
-                    w[j] += col[j].re * vj;
+                    let c = j * n + k + 1;
+                    let (cr, ci) = (&rr[c..c + m], &ri[c..c + m]);
+                    let (vjr, vji) = (vr[j], vi[j]);
+                    let (mut sr, mut si) = (0.0, 0.0);
                     for i in j + 1..m {
-                        w[i] += col[i] * vj;
-                        acc += col[i].conj() * v[i];
+                        if CPLX {
+                            wr[i] += cr[i] * vjr - ci[i] * vji;
+                            wi[i] += cr[i] * vji + ci[i] * vjr;
+                            sr += cr[i] * vr[i] + ci[i] * vi[i];
+                            si += cr[i] * vi[i] - ci[i] * vr[i];
+                        } else {
+                            wr[i] += cr[i] * vjr;
+                            sr += cr[i] * vr[i];
+                        }
                     }
-                    w[j] += acc;
+                    wr[j] += cr[j] * vjr + sr;
+                    if CPLX {
+                        wi[j] += cr[j] * vji + si;
+                    }
                 }
-                for wi in w.iter_mut() {
-                    *wi *= tau;
+                // w = tau A22 v, then w += alpha v with alpha = -tau (w^H v) / 2
+                let (mut dr, mut di) = (0.0, 0.0);
+                for i in 0..m {
+                    let (x, y) = (wr[i], wi[i]);
+                    if CPLX {
+                        wr[i] = tau.re * x - tau.im * y;
+                        wi[i] = tau.re * y + tau.im * x;
+                        dr += wr[i] * vr[i] + wi[i] * vi[i];
+                        di += wr[i] * vi[i] - wi[i] * vr[i];
+                    } else {
+                        wr[i] = tau.re * x;
+                        dr += wr[i] * vr[i];
+                    }
                 }
-                // w += alpha v with alpha = -tau (w^H v) / 2
-                let wv: C = w.iter().zip(v).map(|(wi, vi)| wi.conj() * vi).sum();
-                let alpha = -0.5 * tau * wv;
-                for (wi, &vi) in w.iter_mut().zip(v) {
-                    *wi += alpha * vi;
+                let alpha = -0.5 * tau * C::new(dr, di);
+                for i in 0..m {
+                    if CPLX {
+                        wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
+                        wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
+                    } else {
+                        wr[i] += alpha.re * vr[i];
+                    }
                 }
                 // A22 -= v w^H + w v^H (lower triangle)
                 for j in 0..m {
-                    let col = &mut rest[j * n + k + 1..(j + 1) * n];
-                    let (wj, vj) = (w[j].conj(), v[j].conj());
+                    let c = j * n + k + 1;
+                    let (cr, ci) = (&mut rr[c..c + m], &mut ri[c..c + m]);
+                    let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
                     for i in j..m {
-                        col[i] -= v[i] * wj + w[i] * vj;
+                        if CPLX {
+                            cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
+                            ci[i] -= vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji;
+                        } else {
+                            cr[i] -= vr[i] * wjr + wr[i] * vjr;
+                        }
                     }
-                    col[j].im = 0.0;
+                    ci[j] = 0.0;
                 }
             } else {
-                let c = &mut a[(k + 1) * n + k + 1];
-                c.im = 0.0;
+                ai[(k + 1) * n + k + 1] = 0.0;
             }
-            self.d[k] = a[k * n + k].re;
+            self.d[k] = ar[k * n + k];
         }
-        self.d[n - 1] = a[(n - 1) * n + n - 1].re;
     }
 
     /// Q = H(0) H(1) ... H(n-2) (`zung2l`-free form: Q e_0 = e_0, backward accumulation).
@@ -173,21 +425,28 @@ impl HermEigen {
                 continue;
             }
             // H(k) = I - tau v v^H on rows k+1.., v = [1, a[k+2.., k]]; apply to columns k+1..
-            let v = &self.a[k * n + k + 1..(k + 1) * n];
+            let ld = self.ld;
+            let v = |i: usize| C::new(self.ar[k * ld + k + 1 + i], self.ai[k * ld + k + 1 + i]);
             for j in k + 1..n {
                 let col = &mut q[j * n + k + 1..(j + 1) * n];
                 let mut s = col[0];
-                for (c, vi) in col[1..].iter().zip(&v[1..]) {
-                    s += vi.conj() * c;
+                for (i, c) in col.iter().enumerate().skip(1) {
+                    s += v(i).conj() * c;
                 }
                 let h = -t * s;
                 col[0] += h;
-                for (c, vi) in col[1..].iter_mut().zip(&v[1..]) {
-                    *c += h * vi;
+                for (i, c) in col.iter_mut().enumerate().skip(1) {
+                    *c += h * v(i);
                 }
             }
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tridiagonalize_fma<const CPLX: bool>(h: &mut HermEigen) {
+    h.tridiagonalize::<CPLX>()
 }
 
 #[cfg(test)]
@@ -212,6 +471,36 @@ mod tests {
             }
         }
         (a, b)
+    }
+
+    #[test]
+    fn real_reduction_keeps_the_eigenvalues() {
+        for (n, seed) in [(1, 1), (2, 2), (5, 3), (6, 4), (8, 5), (9, 6), (12, 7), (20, 8)] {
+            for graded in [false, true] {
+                let (mut a, _) = random_hermitian(n, seed, graded);
+                // zero couplings, as in the block-sparse reduced matrices of tuned gears
+                for j in 0..n {
+                    for i in 0..n {
+                        if (i + 2 * j) % 3 == 1 && i != j {
+                            a[j * n + i] = 0.0;
+                            a[i * n + j] = 0.0;
+                        }
+                    }
+                }
+                let mut want = vec![0.0; n];
+                SymEigen::new(n, false).solve(&a, &mut want, None).unwrap();
+                let big = want.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+                let mut h = HermEigen::new(n);
+                let sigma = h.reduce(&a, None).unwrap();
+                let (d, e) = h.tridiagonal();
+                crate::sterf::sterf(n, d, e).unwrap();
+                let mut got: Vec<f64> = d.iter().map(|v| v / sigma).collect();
+                got.sort_by(f64::total_cmp);
+                for (x, y) in got.iter().zip(&want) {
+                    assert!((x - y).abs() <= 1e-14 * n as f64 * big, "n={n} graded={graded}: {x} vs {y}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -18,6 +18,7 @@ use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;
 use crate::eigen::{solve_scaled, EigenWorkspace, ZERO_TOL};
 use crate::hermitian::HermEigen;
+use crate::sterf::sterf_pair;
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
 use std::f64::consts::PI;
@@ -191,29 +192,63 @@ impl Virtual {
     /// Reduced K (column-major r*r, r = cols.len()) and diagonal M of the columns `cols`.
     fn reduce(&self, m: &[f64], cols: &[Col], kr: &mut [f64], mr: &mut [f64]) {
         let r = cols.len();
-        let coupling = |h: usize, w: usize, d: usize, e: usize| {
-            (0..3).map(|v| self.pats[w][v] * self.planets.coupling[v][h][(d, e)]).sum::<f64>()
-        };
-        for (a, ca) in cols.iter().enumerate() {
-            for (b, cb) in cols.iter().enumerate() {
-                kr[b * r + a] = match (*ca, *cb) {
-                    (Col::Central { body: h, dof: d }, Col::Central { body: g, dof: e }) => {
-                        if h == g { self.bearings.central[h][(d, e)] + self.scale * self.planets.central[h][(d, e)] } else { 0.0 }
-                    }
-                    (Col::Central { body: h, dof: d }, Col::Planet { pattern: w, dof: e }) => coupling(h, w, d, e),
-                    (Col::Planet { pattern: w, dof: d }, Col::Central { body: h, dof: e }) => coupling(h, w, e, d),
-                    // orthonormal patterns, identical planet blocks: sum_i w_i v_i K_i = delta_wv K_1
-                    (Col::Planet { pattern: w, dof: d }, Col::Planet { pattern: v, dof: e }) => {
-                        if w == v { self.planets.planet[0][(d, e)] } else { 0.0 }
-                    }
-                };
+        for (a, &ca) in cols.iter().enumerate() {
+            for (b, &cb) in cols.iter().enumerate() {
+                kr[b * r + a] = self.entry(ca, cb);
             }
-            mr[a] = match *ca {
-                Col::Central { body, dof } => m[6 * body + dof],
-                // tuned planets: sum_i w_i^2 m_i = m_1 for a unit pattern
-                Col::Planet { dof, .. } => m[18 + dof],
-            };
+            mr[a] = mass(m, ca);
         }
+    }
+
+    /// The entry of the reduced K in the columns `ca`, `cb`.
+    #[inline(always)]
+    fn entry(&self, ca: Col, cb: Col) -> f64 {
+        let coupling = |h: usize, w: usize, d: usize, e: usize| (0..3).map(|v| self.pats[w][v] * self.planets.coupling[v][h][(d, e)]).sum::<f64>();
+        match (ca, cb) {
+            (Col::Central { body: h, dof: d }, Col::Central { body: g, dof: e }) => {
+                if h == g { self.bearings.central[h][(d, e)] + self.scale * self.planets.central[h][(d, e)] } else { 0.0 }
+            }
+            (Col::Central { body: h, dof: d }, Col::Planet { pattern: w, dof: e }) => coupling(h, w, d, e),
+            (Col::Planet { pattern: w, dof: d }, Col::Central { body: h, dof: e }) => coupling(h, w, e, d),
+            // orthonormal patterns, identical planet blocks: sum_i w_i v_i K_i = delta_wv K_1
+            (Col::Planet { pattern: w, dof: d }, Col::Planet { pattern: v, dof: e }) => {
+                if w == v { self.planets.planet[0][(d, e)] } else { 0.0 }
+            }
+        }
+    }
+
+    /// The Hermitian form `re + i im` (12x12, lower triangles) of the scaled reduced
+    /// TT matrix `[[A, -B], [B, A]]` in the rotation-paired columns `cols` (24);
+    /// returns M^-1/2 of the columns. Only the entries the lower triangles need are
+    /// computed: A from both diagonal blocks and B from both off-diagonal ones, and
+    /// their difference (rounding, by symmetry) is checked.
+    fn tt_hermitian(&self, m: &[f64], cols: &[Col], re: &mut [f64], im: &mut [f64]) -> Result<[f64; 24], SolveError> {
+        let h = 12;
+        let s: [f64; 24] = std::array::from_fn(|i| 1.0 / mass(m, cols[i]).sqrt());
+        let a = |i: usize, j: usize| self.entry(cols[i], cols[j]) * s[i] * s[j];
+        let (mut big, mut off) = (0.0f64, 0.0f64);
+        for j in 0..h {
+            for i in j..h {
+                let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
+                big = big.max(a11.abs()).max(a21.abs());
+                off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
+                // the nearest matrix of the exact form
+                re[j * h + i] = 0.5 * (a11 + a22);
+                im[j * h + i] = 0.5 * (a21 - a12);
+            }
+        }
+        if !(off <= PAIR_TOL * big) {
+            return Err(SolveError::Eigen(format!("internal: the TT matrix is not rotation-paired (relative departure {:e})", off / big)));
+        }
+        Ok(s)
+    }
+}
+
+/// The mass of a reduced column (tuned planets: sum_i w_i^2 m_i = m_1 for a unit pattern).
+fn mass(m: &[f64], c: Col) -> f64 {
+    match c {
+        Col::Central { body, dof } => m[6 * body + dof],
+        Col::Planet { dof, .. } => m[18 + dof],
     }
 }
 
@@ -248,8 +283,16 @@ pub struct StructuredSolver {
     ws_ra: EigenWorkspace,
     ws_p: EigenWorkspace,
     herm: HermEigen,
-    /// reduced K and M of the largest problem (TT, 24)
-    kr: Vec<f64>,
+    /// values only: the RA and planet reductions, and their tridiagonals end to end
+    /// (RA 0..12, planet 12..18, uncoupled) for one QL/QR run paired with TT's
+    herm_ra: HermEigen,
+    herm_p: HermEigen,
+    td: [f64; 18],
+    te: [f64; 18],
+    /// RA (12x12) and planet (6x6) K, scaled in place for values only
+    ka: Vec<f64>,
+    kp: Vec<f64>,
+    /// RA masses
     mr: Vec<f64>,
     /// H = re + i im (12x12 each), TT scaled
     re: Vec<f64>,
@@ -271,8 +314,13 @@ impl StructuredSolver {
             ws_ra: EigenWorkspace::new(12, true),
             ws_p: EigenWorkspace::new(6, true),
             herm: HermEigen::new(12),
-            kr: vec![0.0; 24 * 24],
-            mr: vec![0.0; 24],
+            herm_ra: HermEigen::new(12),
+            herm_p: HermEigen::new(6),
+            td: [0.0; 18],
+            te: [0.0; 18],
+            ka: vec![0.0; 144],
+            kp: vec![0.0; 36],
+            mr: vec![0.0; 12],
             re: vec![0.0; 144],
             im: vec![0.0; 144],
             vals: [vec![0.0; 12], vec![0.0; 12], vec![0.0; 6]],
@@ -311,29 +359,12 @@ impl StructuredSolver {
         self.virt.fill(l, x);
         mass_diagonal(l, x, &mut self.m);
 
-        // rotational-axial, 12x12
-        let (kr, mr) = (&mut self.kr[..144], &mut self.mr[..12]);
-        self.virt.reduce(&self.m, &self.ra, kr, mr);
-        solve_scaled(kr, mr, &mut self.ws_ra, &mut self.vals[0], vectors.then_some(&mut self.vecs[0][..]))?;
-
-        // translational-tilting: 24x24 real = 12x12 Hermitian
-        self.virt.reduce(&self.m, &self.tt, &mut self.kr, &mut self.mr);
-        {
-            let [_, _, vr, vi] = &mut self.vecs;
-            let v = vectors.then_some((&mut vr[..], &mut vi[..]));
-            hermitian_tt(&self.kr, &self.mr, &mut self.re, &mut self.im, &mut self.herm, &mut self.vals[1], v)?;
+        if vectors {
+            self.solve_each(p)?;
+        } else {
+            self.solve_values(p)?;
         }
-
-        // planet modes: K_1 and M_1 directly (sum_i w_i^2 K_i = K_1 for a unit pattern of a tuned gear)
-        if p > 3 {
-            let kr = &mut self.kr[..36];
-            for a in 0..6 {
-                for b in 0..6 {
-                    kr[b * 6 + a] = self.virt.planets.planet[0][(a, b)];
-                }
-            }
-            solve_scaled(kr, &self.m[18..24], &mut self.ws_p, &mut self.vals[2], vectors.then_some(&mut self.vecs[1][..]))?;
-        }
+        let l = &self.layout;
 
         // one zero threshold over the whole spectrum, as the full solve does
         let counts = [12, 12, if p > 3 { 6 } else { 0 }];
@@ -389,6 +420,71 @@ impl StructuredSolver {
         Ok(())
     }
 
+    /// The reduced matrices: RA K and M (`ka`, `mr`), planet K (`kp`; its M is that
+    /// of planet 1) and TT's Hermitian form (`re`, `im`, scaled); returns TT's M^-1/2.
+    fn build(&mut self) -> Result<[f64; 24], SolveError> {
+        self.virt.reduce(&self.m, &self.ra, &mut self.ka, &mut self.mr);
+        // planet modes: K_1 and M_1 directly (sum_i w_i^2 K_i = K_1 for a unit pattern of a tuned gear)
+        for a in 0..6 {
+            for b in 0..6 {
+                self.kp[b * 6 + a] = self.virt.planets.planet[0][(a, b)];
+            }
+        }
+        self.virt.tt_hermitian(&self.m, &self.tt, &mut self.re, &mut self.im)
+    }
+
+    /// The three reduced problems with vectors, each solved alone.
+    fn solve_each(&mut self, p: usize) -> Result<(), SolveError> {
+        let scale = self.build()?;
+        solve_scaled(&self.ka, &self.mr, &mut self.ws_ra, &mut self.vals[0], Some(&mut self.vecs[0][..]))?;
+        // translational-tilting: 24x24 real = 12x12 Hermitian
+        let [_, _, vr, vi] = &mut self.vecs;
+        hermitian_tt(&scale, &self.re, &self.im, &mut self.herm, &mut self.vals[1], Some((&mut vr[..], &mut vi[..])))?;
+        if p > 3 {
+            solve_scaled(&self.kp, &self.m[18..24], &mut self.ws_p, &mut self.vals[2], Some(&mut self.vecs[1][..]))?;
+        }
+        Ok(())
+    }
+
+    /// The three reduced problems, eigenvalues only: the RA, TT and planet matrices
+    /// reduced to tridiagonal form ([`HermEigen::reduce`]), then RA and planet (one
+    /// tridiagonal of two uncoupled blocks) and TT in one interleaved root-free QL/QR
+    /// run ([`sterf_pair`]), so that their dependency chains overlap.
+    fn solve_values(&mut self, p: usize) -> Result<(), SolveError> {
+        let nonfinite = || SolveError::NonFinite { what: "a reduced stiffness matrix".into() };
+        let unconverged = || SolveError::Eigen("the structured QL/QR iteration did not converge".into());
+        self.build()?;
+        scale_by_masses(&mut self.ka, &self.mr);
+        scale_by_masses(&mut self.kp, &self.m[18..24]);
+        let s_tt = self.herm.reduce(&self.re, Some(&self.im)).ok_or_else(nonfinite)?;
+        let s_ra = self.herm_ra.reduce(&self.ka, None).ok_or_else(nonfinite)?;
+        let s_p = if p > 3 { self.herm_p.reduce(&self.kp, None).ok_or_else(nonfinite)? } else { 1.0 };
+        let len = if p > 3 { 18 } else { 12 };
+        let (d, e) = self.herm_ra.tridiagonal();
+        self.td[..12].copy_from_slice(d);
+        self.te[..12].copy_from_slice(e);
+        self.te[11] = 0.0;
+        if p > 3 {
+            let (d, e) = self.herm_p.tridiagonal();
+            self.td[12..].copy_from_slice(d);
+            self.te[12..].copy_from_slice(e);
+        }
+        let (dt, et) = self.herm.tridiagonal();
+        let [r1, r2] = sterf_pair((len, &mut self.td[..len], &mut self.te[..len]), (12, dt, et));
+        r1.map_err(|_| unconverged())?;
+        r2.map_err(|_| unconverged())?;
+        let parts: [(&[f64], f64); 3] = [(&self.td[..12], s_ra), (dt, s_tt), (&self.td[12..len], s_p)];
+        for (t, (d, sigma)) in parts.into_iter().enumerate() {
+            let v = &mut self.vals[t][..d.len()];
+            for (x, &y) in v.iter_mut().zip(d) {
+                *x = y / sigma;
+            }
+            v.sort_by(f64::total_cmp);
+            check_stable(v)?;
+        }
+        Ok(())
+    }
+
     /// Full mode of the reduced eigenvector `r` (planet pattern `w`, TT copy `c`) into `col` (zeroed).
     fn expand(&self, r: &Reduced, w: usize, c: usize, pats: &[Vec<f64>], col: &mut [f64]) {
         let p = self.layout.planets;
@@ -430,26 +526,34 @@ impl StructuredSolver {
     }
 }
 
-/// TT eigenvalues (and vectors) from the Hermitian form of the scaled reduced matrix.
-fn hermitian_tt(kr: &[f64], mr: &[f64], re: &mut [f64], im: &mut [f64], herm: &mut HermEigen, vals: &mut [f64], vecs: Option<(&mut [f64], &mut [f64])>) -> Result<(), SolveError> {
-    let (r, h) = (24, 12);
-    let s: [f64; 24] = std::array::from_fn(|i| 1.0 / mr[i].sqrt());
-    let a = |i: usize, j: usize| kr[j * r + i] * s[i] * s[j];
-    let mut big = 0.0f64;
-    let mut off = 0.0f64;
-    for j in 0..h {
-        for i in 0..h {
-            let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
-            big = big.max(a11.abs()).max(a21.abs());
-            off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
-            // the nearest matrix of the exact form
-            re[j * h + i] = 0.5 * (a11 + a22);
-            im[j * h + i] = 0.5 * (a21 - a12);
+/// `k[i, j] / sqrt(m[i] m[j])` in place (r*r column-major, r = m.len()).
+fn scale_by_masses(k: &mut [f64], m: &[f64]) {
+    let r = m.len();
+    let mut s = [0.0; 12];
+    for (s, &mi) in s.iter_mut().zip(m) {
+        *s = 1.0 / mi.sqrt();
+    }
+    for j in 0..r {
+        for i in 0..r {
+            k[j * r + i] *= s[i] * s[j];
         }
     }
-    if !(off <= PAIR_TOL * big) {
-        return Err(SolveError::Eigen(format!("internal: the TT matrix is not rotation-paired (relative departure {:e})", off / big)));
+}
+
+/// NotStable for an eigenvalue clearly below zero (relative to the largest
+/// |eigenvalue| of its problem, as [`crate::eigen`]); `vals` ascending.
+fn check_stable(vals: &[f64]) -> Result<(), SolveError> {
+    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    match vals.iter().position(|&v| v < -tol) {
+        Some(index) => Err(SolveError::NotStable { index, eigenvalue: vals[index] }),
+        None => Ok(()),
     }
+}
+
+/// TT eigenvalues (and vectors) of the Hermitian form `re + i im` of the scaled
+/// reduced matrix ([`Virtual::tt_hermitian`]; `s`: M^-1/2 of its columns).
+fn hermitian_tt(s: &[f64; 24], re: &[f64], im: &[f64], herm: &mut HermEigen, vals: &mut [f64], vecs: Option<(&mut [f64], &mut [f64])>) -> Result<(), SolveError> {
+    let h = 12;
     let vectors = vecs.is_some();
     let (vr, vi) = match vecs {
         Some((vr, vi)) => (vr, vi),
@@ -457,10 +561,7 @@ fn hermitian_tt(kr: &[f64], mr: &[f64], re: &mut [f64], im: &mut [f64], herm: &m
     };
     herm.solve(re, im, vals, vectors.then_some((&mut vr[..], &mut vi[..])))
         .map_err(|_| SolveError::Eigen("the Hermitian QL/QR iteration did not converge".into()))?;
-    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if let Some(index) = vals.iter().position(|&v| v < -tol) {
-        return Err(SolveError::NotStable { index, eigenvalue: vals[index] });
-    }
+    check_stable(vals)?;
     if vectors {
         for j in 0..h {
             let (cr, ci) = (&mut vr[j * h..(j + 1) * h], &mut vi[j * h..(j + 1) * h]);
