@@ -49,8 +49,9 @@ impl HermEigen {
         HermEigen {
             n,
             ld,
-            ar: vec![0.0; ld * ld],
-            ai: vec![0.0; ld * ld],
+            // a multiple of 4 entries (load's lanes), the padding zero
+            ar: vec![0.0; (ld * ld).next_multiple_of(4)],
+            ai: vec![0.0; (ld * ld).next_multiple_of(4)],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![C::new(0.0, 0.0); n],
@@ -135,33 +136,40 @@ impl HermEigen {
     fn load(&mut self, re: &[f64], im: Option<&[f64]>) -> Option<f64> {
         let n = self.n;
         assert!(re.len() == n * n && im.is_none_or(|im| im.len() == n * n));
-        let (mut amax, mut zero) = (0.0f64, 0.0);
+        let ld = self.ld;
+        self.ar.fill(0.0);
+        self.ai.fill(0.0);
         for j in 0..n {
-            for i in j..n {
-                let (x, y) = (re[j * n + i], im.map_or(0.0, |im| im[j * n + i]));
-                amax = amax.max(x.abs()).max(y.abs());
-                zero += x * 0.0 + y * 0.0;
+            self.ar[j * ld + j..j * ld + n].copy_from_slice(&re[j * n + j..(j + 1) * n]);
+            if let Some(im) = im {
+                self.ai[j * ld + j..j * ld + n].copy_from_slice(&im[j * n + j..(j + 1) * n]);
             }
         }
-        if zero != 0.0 {
+        // only the lower triangle is loaded so far: the whole arrays in 4 lanes
+        let (mut amax, mut zero) = ([0.0f64; 4], [0.0f64; 4]);
+        for (x, y) in self.ar.chunks_exact(4).zip(self.ai.chunks_exact(4)) {
+            for l in 0..4 {
+                amax[l] = amax[l].max(x[l].abs()).max(y[l].abs());
+                zero[l] += x[l] * 0.0 + y[l] * 0.0;
+            }
+        }
+        let amax = amax.iter().fold(0.0f64, |a, &b| a.max(b));
+        if zero.iter().sum::<f64>() != 0.0 {
             return None;
         }
         let mut sigma = 1.0;
         if amax > SAFE_MAX || (amax > 0.0 && amax < SAFE_MIN) {
             sigma = 2f64.powi(-(amax.log2().round() as i32).clamp(-1020, 1020));
+            for x in self.ar.iter_mut().chain(self.ai.iter_mut()) {
+                *x *= sigma;
+            }
         }
-        let ld = self.ld;
-        self.ar.fill(0.0);
-        self.ai.fill(0.0);
-        for j in 0..n {
-            for i in j..n {
-                let (x, y) = (re[j * n + i] * sigma, im.map_or(0.0, |im| im[j * n + i]) * sigma);
-                self.ar[j * ld + i] = x;
-                self.ai[j * ld + i] = y;
-                if n <= 12 {
-                    // the padded steps keep the full matrix
-                    self.ar[i * ld + j] = x;
-                    self.ai[i * ld + j] = -y;
+        if n <= 12 {
+            // the padded steps keep the full matrix
+            for j in 0..n {
+                for i in j + 1..n {
+                    self.ar[i * ld + j] = self.ar[j * ld + i];
+                    self.ai[i * ld + j] = -self.ai[j * ld + i];
                 }
             }
         }
@@ -192,103 +200,131 @@ impl HermEigen {
     /// to L x L: the same reflector as [`HermEigen::step`], but every loop runs over
     /// whole columns of fixed length L (the reflector and w are zero outside rows
     /// k+1..n), so the loops vectorize and w stays in registers; for tiny n the
-    /// steps are bound by latency, not by the padded flops.
+    /// steps are bound by latency, not by the padded flops. In three phases, so that
+    /// [`reduce_together`] can interleave problems.
     #[inline(always)]
     fn step_fixed<const CPLX: bool, const L: usize>(&mut self, k: usize) {
-        let n = self.n;
-        let col = |a: &[f64], j: usize| -> [f64; L] { a[j * L..(j + 1) * L].try_into().expect("L") };
-        let (xr, xi) = (col(&self.ar, k), col(&self.ai, k));
+        let mut st = self.reflect::<CPLX, L>(k);
+        self.multiply::<CPLX, L>(k, &mut st);
+        self.update::<CPLX, L>(k, &mut st);
+    }
+
+    /// Phase 1 of [`HermEigen::step_fixed`]: the reflector of column k (zlarfg), into
+    /// e[k], tau[k], d[k] and below the subdiagonal.
+    #[inline(always)]
+    fn reflect<const CPLX: bool, const L: usize>(&mut self, k: usize) -> Reflector<L> {
+        let (xr, xi) = (column::<L>(&self.ar, k), column::<L>(&self.ai, k));
         let (alr, ali) = (xr[k + 1], if CPLX { xi[k + 1] } else { 0.0 });
         let mut xx = 0.0;
         for i in 0..L {
             let below = if i > k + 1 { 1.0 } else { 0.0 };
             xx += below * (xr[i] * xr[i] + if CPLX { xi[i] * xi[i] } else { 0.0 });
         }
-        let (mut vr, mut vi) = ([0.0; L], [0.0; L]);
-        let tau = if xx == 0.0 && ali == 0.0 {
+        let mut r = Reflector { vr: [0.0; L], vi: [0.0; L], wr: [0.0; L], wi: [0.0; L], tau: C::new(0.0, 0.0) };
+        self.d[k] = xr[k];
+        if xx == 0.0 && ali == 0.0 {
             self.e[k] = alr;
-            C::new(0.0, 0.0)
         } else {
             // no hypot: load() brought the entries within SAFE_MIN..SAFE_MAX
             let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
             let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
             for i in 0..L {
                 let below = if i > k + 1 { 1.0 } else { 0.0 };
-                vr[i] = below * if CPLX { xr[i] * sc.re - xi[i] * sc.im } else { xr[i] * sc.re };
+                r.vr[i] = below * if CPLX { xr[i] * sc.re - xi[i] * sc.im } else { xr[i] * sc.re };
                 if CPLX {
-                    vi[i] = below * (xr[i] * sc.im + xi[i] * sc.re);
+                    r.vi[i] = below * (xr[i] * sc.im + xi[i] * sc.re);
                 }
             }
-            vr[k + 1] = 1.0;
-            // the reflector below the subdiagonal, for form_q
-            self.ar[k * L + k + 2..(k + 1) * L].copy_from_slice(&vr[k + 2..]);
-            self.ai[k * L + k + 2..(k + 1) * L].copy_from_slice(&vi[k + 2..]);
+            r.vr[k + 1] = 1.0;
+            // the reflector below the subdiagonal, for form_q (whole columns, as above)
+            let (cr, ci): (&mut [f64; L], &mut [f64; L]) = ((&mut self.ar[k * L..(k + 1) * L]).try_into().expect("L"), (&mut self.ai[k * L..(k + 1) * L]).try_into().expect("L"));
+            for i in 0..L {
+                if i > k + 1 {
+                    cr[i] = r.vr[i];
+                    ci[i] = r.vi[i];
+                }
+            }
             self.e[k] = beta;
-            C::new((beta - alr) / beta, -ali / beta)
-        };
-        self.tau[k] = tau;
-        if tau != C::new(0.0, 0.0) {
-            // w = tau A22 v over whole columns, rows outside k+1.. masked
-            let (mut wr, mut wi) = ([0.0; L], [0.0; L]);
-            for j in k + 1..n {
-                let (cr, ci) = (col(&self.ar, j), col(&self.ai, j));
-                let (vjr, vji) = (vr[j], vi[j]);
-                for i in 0..L {
-                    if CPLX {
-                        wr[i] += cr[i] * vjr - ci[i] * vji;
-                        wi[i] += cr[i] * vji + ci[i] * vjr;
-                    } else {
-                        wr[i] += cr[i] * vjr;
-                    }
-                }
-            }
-            let (mut dr, mut di) = (0.0, 0.0);
-            for i in 0..L {
-                let below = if i > k { 1.0 } else { 0.0 };
-                let (x, y) = (below * wr[i], below * wi[i]);
-                if CPLX {
-                    wr[i] = tau.re * x - tau.im * y;
-                    wi[i] = tau.re * y + tau.im * x;
-                    dr += wr[i] * vr[i] + wi[i] * vi[i];
-                    di += wr[i] * vi[i] - wi[i] * vr[i];
-                } else {
-                    wr[i] = tau.re * x;
-                    dr += wr[i] * vr[i];
-                }
-            }
-            // w += alpha v with alpha = -tau (w^H v) / 2
-            let alpha = -0.5 * tau * C::new(dr, di);
-            for i in 0..L {
-                if CPLX {
-                    wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
-                    wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
-                } else {
-                    wr[i] += alpha.re * vr[i];
-                }
-            }
-            // A22 -= v w^H + w v^H, whole columns
-            for j in k + 1..n {
-                let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
-                let cr: &mut [f64; L] = (&mut self.ar[j * L..(j + 1) * L]).try_into().expect("L");
-                for i in 0..L {
-                    if CPLX {
-                        cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
-                    } else {
-                        cr[i] -= vr[i] * wjr + wr[i] * vjr;
-                    }
-                }
-                if CPLX {
-                    let ci: &mut [f64; L] = (&mut self.ai[j * L..(j + 1) * L]).try_into().expect("L");
-                    for i in 0..L {
-                        ci[i] -= vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji;
-                    }
-                    ci[j] = 0.0;
-                }
-            }
-        } else if CPLX {
-            self.ai[(k + 1) * L + k + 1] = 0.0;
+            r.tau = C::new((beta - alr) / beta, -ali / beta);
         }
-        self.d[k] = self.ar[k * L + k];
+        self.tau[k] = r.tau;
+        r
+    }
+
+    /// Phase 2: w = A22 v over whole columns (rows outside k+1.. are masked in phase 3).
+    #[inline(always)]
+    fn multiply<const CPLX: bool, const L: usize>(&self, k: usize, r: &mut Reflector<L>) {
+        if r.tau == C::new(0.0, 0.0) {
+            return;
+        }
+        for j in k + 1..self.n {
+            let (cr, ci) = (column::<L>(&self.ar, j), column::<L>(&self.ai, j));
+            let (vjr, vji) = (r.vr[j], r.vi[j]);
+            for i in 0..L {
+                if CPLX {
+                    r.wr[i] += cr[i] * vjr - ci[i] * vji;
+                    r.wi[i] += cr[i] * vji + ci[i] * vjr;
+                } else {
+                    r.wr[i] += cr[i] * vjr;
+                }
+            }
+        }
+    }
+
+    /// Phase 3: w = tau A22 v - (tau (w^H v) / 2) v, then A22 -= v w^H + w v^H.
+    #[inline(always)]
+    fn update<const CPLX: bool, const L: usize>(&mut self, k: usize, r: &mut Reflector<L>) {
+        let tau = r.tau;
+        if tau == C::new(0.0, 0.0) {
+            if CPLX {
+                self.ai[(k + 1) * L + k + 1] = 0.0;
+            }
+            return;
+        }
+        let (vr, vi, wr, wi) = (&r.vr, &r.vi, &mut r.wr, &mut r.wi);
+        let (mut dr, mut di) = (0.0, 0.0);
+        for i in 0..L {
+            let below = if i > k { 1.0 } else { 0.0 };
+            let (x, y) = (below * wr[i], below * wi[i]);
+            if CPLX {
+                wr[i] = tau.re * x - tau.im * y;
+                wi[i] = tau.re * y + tau.im * x;
+                dr += wr[i] * vr[i] + wi[i] * vi[i];
+                di += wr[i] * vi[i] - wi[i] * vr[i];
+            } else {
+                wr[i] = tau.re * x;
+                dr += wr[i] * vr[i];
+            }
+        }
+        let alpha = -0.5 * tau * C::new(dr, di);
+        for i in 0..L {
+            if CPLX {
+                wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
+                wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
+            } else {
+                wr[i] += alpha.re * vr[i];
+            }
+        }
+        for j in k + 1..self.n {
+            let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
+            let cr: &mut [f64; L] = (&mut self.ar[j * L..(j + 1) * L]).try_into().expect("L");
+            for i in 0..L {
+                if CPLX {
+                    cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
+                } else {
+                    cr[i] -= vr[i] * wjr + wr[i] * vjr;
+                }
+            }
+            if CPLX {
+                let ci: &mut [f64; L] = (&mut self.ai[j * L..(j + 1) * L]).try_into().expect("L");
+                for i in 0..L {
+                    // the diagonal stays real; masked in the vector, not stored alone (a
+                    // narrow store under the next step's wide load would stall it)
+                    let off = if i == j { 0.0 } else { 1.0 };
+                    ci[i] = off * (ci[i] - (vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji));
+                }
+            }
+        }
     }
 
     #[inline(always)]
@@ -441,6 +477,74 @@ impl HermEigen {
             }
         }
     }
+}
+
+/// One step's reflector v and w = A v between the phases of [`HermEigen::step_fixed`].
+struct Reflector<const L: usize> {
+    vr: [f64; L],
+    vi: [f64; L],
+    wr: [f64; L],
+    wi: [f64; L],
+    tau: C,
+}
+
+/// Column j (length L) of a column-major L x L matrix.
+#[inline(always)]
+fn column<const L: usize>(a: &[f64], j: usize) -> [f64; L] {
+    a[j * L..(j + 1) * L].try_into().expect("L")
+}
+
+/// [`HermEigen::reduce`] of a 12x12 Hermitian `(solver, re, im)`, a 12x12 real
+/// symmetric `(solver, a)` and optionally a real symmetric one of n <= 8 (the
+/// structured solver's TT, RA and planet problems), their steps interleaved phase
+/// by phase so that the three dependency chains overlap; the same results as three
+/// `reduce` calls. Returns the three sigmas (1 for a missing third problem), or None
+/// if an entry is not finite.
+pub fn reduce_together(h: (&mut HermEigen, &[f64], &[f64]), r: (&mut HermEigen, &[f64]), q: Option<(&mut HermEigen, &[f64])>) -> Option<[f64; 3]> {
+    let ((h, re, im), (r, a)) = (h, r);
+    assert!(h.n == 12 && r.n == 12 && q.as_ref().is_none_or(|q| q.0.n <= 8), "reduce_together: sizes 12, 12, <= 8");
+    let mut none = HermEigen::new(0);
+    let (q, b) = q.unwrap_or((&mut none, &[]));
+    let sigma = [h.load(re, Some(im))?, r.load(a, None)?, q.load(b, None)?];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            unsafe { together_fma(h, r, q) };
+            return Some(sigma);
+        }
+    }
+    together(h, r, q);
+    Some(sigma)
+}
+
+#[inline(always)]
+fn together(h: &mut HermEigen, r: &mut HermEigen, q: &mut HermEigen) {
+    for k in 0..11 {
+        let small = k + 1 < q.n;
+        let mut sh = h.reflect::<true, 12>(k);
+        let mut sr = r.reflect::<false, 12>(k);
+        let mut sq = if small { Some(q.reflect::<false, 8>(k)) } else { None };
+        h.multiply::<true, 12>(k, &mut sh);
+        r.multiply::<false, 12>(k, &mut sr);
+        if let Some(s) = sq.as_mut() {
+            q.multiply::<false, 8>(k, s);
+        }
+        h.update::<true, 12>(k, &mut sh);
+        r.update::<false, 12>(k, &mut sr);
+        if let Some(s) = sq.as_mut() {
+            q.update::<false, 8>(k, s);
+        }
+    }
+    h.last();
+    r.last();
+    q.last();
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn together_fma(h: &mut HermEigen, r: &mut HermEigen, q: &mut HermEigen) {
+    together(h, r, q)
 }
 
 #[cfg(target_arch = "x86_64")]

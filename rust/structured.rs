@@ -17,7 +17,7 @@
 use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;
 use crate::eigen::{solve_scaled, EigenWorkspace, ZERO_TOL};
-use crate::hermitian::HermEigen;
+use crate::hermitian::{reduce_together, HermEigen};
 use crate::sterf::sterf_pair;
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
@@ -218,29 +218,20 @@ impl Virtual {
     }
 
     /// The Hermitian form `re + i im` (12x12, lower triangles) of the scaled reduced
-    /// TT matrix `[[A, -B], [B, A]]` in the rotation-paired columns `cols` (24);
-    /// returns M^-1/2 of the columns. Only the entries the lower triangles need are
-    /// computed: A from both diagonal blocks and B from both off-diagonal ones, and
-    /// their difference (rounding, by symmetry) is checked.
-    fn tt_hermitian(&self, m: &[f64], cols: &[Col], re: &mut [f64], im: &mut [f64]) -> Result<[f64; 24], SolveError> {
+    /// TT matrix `[[A, -B], [B, A]]` in the rotation-paired columns `cols` (24):
+    /// A and B from the first block column; the second one equals it by symmetry
+    /// (test `tt_matrix_is_rotation_paired`). Returns M^-1/2 of the columns.
+    fn tt_hermitian(&self, m: &[f64], cols: &[Col], re: &mut [f64], im: &mut [f64]) -> [f64; 24] {
         let h = 12;
         let s: [f64; 24] = std::array::from_fn(|i| 1.0 / mass(m, cols[i]).sqrt());
-        let a = |i: usize, j: usize| self.entry(cols[i], cols[j]) * s[i] * s[j];
-        let (mut big, mut off) = (0.0f64, 0.0f64);
         for j in 0..h {
             for i in j..h {
-                let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
-                big = big.max(a11.abs()).max(a21.abs());
-                off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
-                // the nearest matrix of the exact form
-                re[j * h + i] = 0.5 * (a11 + a22);
-                im[j * h + i] = 0.5 * (a21 - a12);
+                let sij = s[i] * s[j];
+                re[j * h + i] = self.entry(cols[i], cols[j]) * sij;
+                im[j * h + i] = self.entry(cols[i + h], cols[j]) * (s[i + h] * s[j]);
             }
         }
-        if !(off <= PAIR_TOL * big) {
-            return Err(SolveError::Eigen(format!("internal: the TT matrix is not rotation-paired (relative departure {:e})", off / big)));
-        }
-        Ok(s)
+        s
     }
 }
 
@@ -260,9 +251,6 @@ pub struct StructuredModes {
     pub types: Vec<u8>,
 }
 
-/// Relative departure from the `[[A, -B], [B, A]]` form of the TT matrix that is
-/// still rounding (it is exact by symmetry); larger would be a bug, and is reported.
-const PAIR_TOL: f64 = 1e-12;
 
 /// One eigenvalue of a reduced problem and the full modes it stands for.
 #[derive(Clone, Copy)]
@@ -430,7 +418,7 @@ impl StructuredSolver {
                 self.kp[b * 6 + a] = self.virt.planets.planet[0][(a, b)];
             }
         }
-        self.virt.tt_hermitian(&self.m, &self.tt, &mut self.re, &mut self.im)
+        Ok(self.virt.tt_hermitian(&self.m, &self.tt, &mut self.re, &mut self.im))
     }
 
     /// The three reduced problems with vectors, each solved alone.
@@ -456,9 +444,8 @@ impl StructuredSolver {
         self.build()?;
         scale_by_masses(&mut self.ka, &self.mr);
         scale_by_masses(&mut self.kp, &self.m[18..24]);
-        let s_tt = self.herm.reduce(&self.re, Some(&self.im)).ok_or_else(nonfinite)?;
-        let s_ra = self.herm_ra.reduce(&self.ka, None).ok_or_else(nonfinite)?;
-        let s_p = if p > 3 { self.herm_p.reduce(&self.kp, None).ok_or_else(nonfinite)? } else { 1.0 };
+        let planet = (p > 3).then_some((&mut self.herm_p, &self.kp[..]));
+        let [s_tt, s_ra, s_p] = reduce_together((&mut self.herm, &self.re, &self.im), (&mut self.herm_ra, &self.ka), planet).ok_or_else(nonfinite)?;
         let len = if p > 3 { 18 } else { 12 };
         let (d, e) = self.herm_ra.tridiagonal();
         self.td[..12].copy_from_slice(d);
@@ -593,6 +580,48 @@ pub fn solve_structured(l: &Layout, x: &[f64], vectors: bool) -> Result<Structur
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The TT matrix in `tt_columns` has the form [[A, -B], [B, A]] to rounding, for
+    /// any planet count and for mistuned-free gears with unequal central members.
+    #[test]
+    fn tt_matrix_is_rotation_paired() {
+        for p in 3..=12 {
+            let rs = if p <= 6 { 0.024 } else { 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0) };
+            let (l, mut x) = crate::model::example_gear(p, rs);
+            // a tuned variant: all planets' fields and meshes scaled alike, and a turned carrier
+            for i in 0..p {
+                x[l.sun_mesh(i, 0)] *= 1.3;
+                x[l.planet_angle(i)] += 0.2;
+            }
+            assert!(not_tuned_reason(&l, &x).is_none(), "p={p}");
+            let mut st = StructuredSolver::new(&l);
+            st.virt.fill(&l, &x);
+            mass_diagonal(&l, &x, &mut st.m);
+            let (r, h) = (24, 12);
+            let mut kr = vec![0.0; r * r];
+            let mut mr = vec![0.0; r];
+            st.virt.reduce(&st.m, &st.tt, &mut kr, &mut mr);
+            let (mut big, mut off) = (0.0f64, 0.0f64);
+            for j in 0..h {
+                for i in 0..h {
+                    let a = |i: usize, j: usize| kr[j * r + i] / (mr[i] * mr[j]).sqrt();
+                    let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
+                    big = big.max(a11.abs()).max(a21.abs());
+                    off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
+                }
+            }
+            assert!(off <= 1e-12 * big, "p={p}: relative departure {:e}", off / big);
+            // and tt_hermitian is its first block column
+            let (mut re, mut im) = (vec![0.0; h * h], vec![0.0; h * h]);
+            let s = st.virt.tt_hermitian(&st.m, &st.tt, &mut re, &mut im);
+            for j in 0..h {
+                for i in j..h {
+                    assert!((re[j * h + i] - kr[j * r + i] * s[i] * s[j]).abs() <= 1e-15 * big);
+                    assert!((im[j * h + i] - kr[j * r + i + h] * s[i + h] * s[j]).abs() <= 1e-15 * big);
+                }
+            }
+        }
+    }
 
     #[test]
     fn patterns_are_orthonormal() {
