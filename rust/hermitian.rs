@@ -11,6 +11,12 @@
 //! to a real symmetric tridiagonal T = Q^H H Q (each reflector chosen so that the
 //! subdiagonal is real), the real QL/QR of [`crate::tridiag`] diagonalizes T, and
 //! the eigenvectors are Q times the real eigenvectors of T.
+//!
+//! The same reduction serves real symmetric matrices (`dsytd2`, the imaginary parts
+//! compiled out), and for n <= 12 it runs on the full matrix zero-padded to 8 or 12
+//! rows: fixed-length loops that vectorize, since at these sizes a step is bound by
+//! its latency, not by the padded flops. The structured solver's eigenvalues-only
+//! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
 use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
 use nalgebra::Complex;

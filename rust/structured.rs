@@ -13,6 +13,11 @@
 //! `[[A, -B], [B, A]]` of the 12x12 Hermitian `A + iB` and is solved as that
 //! (`hermitian.rs`): a quarter of the QL/QR work, and each complex eigenvector
 //! gives a TT pair (v, Rv) at once.
+//!
+//! Eigenvalues only, the three problems are reduced to tridiagonal form together
+//! ([`reduce_together`]) and iterated in one paired root-free QL/QR run
+//! (`sterf::sterf_pair`: RA and planet end to end, uncoupled, beside TT), so the small
+//! problems' dependency chains overlap instead of running one after another.
 
 use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;
