@@ -125,7 +125,13 @@ pub(crate) fn vector_f64(
             shape_str(&shape)
         )));
     }
-    Ok(arr.as_array().iter().copied().collect())
+    let view = arr.as_array();
+    // contiguous (the usual case): one copy, not the dynamic-dimension iteration
+    // (about 10 ns an entry)
+    Ok(match view.as_slice() {
+        Some(x) => x.to_vec(),
+        None => view.iter().copied().collect(),
+    })
 }
 
 // One solver of each kind per thread, kept while the problem size or gear layout

@@ -363,18 +363,32 @@ impl StructuredSolver {
         let counts = [12, 12, if p > 3 { 6 } else { 0 }];
         let big = (0..3).flat_map(|t| self.vals[t][..counts[t]].iter()).fold(0.0f64, |a, v| a.max(v.abs()));
         let tol = ZERO_TOL * big;
-        self.order.clear();
-        for (ty, &count) in counts.iter().enumerate() {
-            for j in 0..count {
-                let v = &mut self.vals[ty][j];
+        for (t, &count) in counts.iter().enumerate() {
+            for v in &mut self.vals[t][..count] {
                 if v.abs() <= tol {
                     *v = 0.0;
                 }
-                self.order.push(Reduced { value: *v, ty: ty as u8, j });
             }
         }
-        // (value, type), ties in problem order; expanded below to (value, type, pattern)
-        self.order.sort_by(|a, b| a.value.total_cmp(&b.value).then(a.ty.cmp(&b.ty)));
+        // order by (value, type), ties in problem order: a merge of the three ascending
+        // lists (finite, and the threshold keeps them ascending); expanded below to
+        // (value, type, pattern)
+        self.order.clear();
+        let mut next = [0usize; 3];
+        for _ in 0..counts.iter().sum::<usize>() {
+            let mut pick: Option<(f64, usize)> = None;
+            for t in 0..3 {
+                if next[t] < counts[t] {
+                    let v = self.vals[t][next[t]];
+                    if pick.is_none_or(|(best, _)| v < best) {
+                        pick = Some((v, t));
+                    }
+                }
+            }
+            let (value, t) = pick.expect("one list has entries left");
+            self.order.push(Reduced { value, ty: t as u8, j: next[t] });
+            next[t] += 1;
+        }
 
         let alpha: Vec<f64> = if vectors { (0..p).map(|i| x[l.planet_angle(i)]).collect() } else { Vec::new() };
         let pats = if vectors { patterns(&alpha) } else { Vec::new() };
@@ -532,9 +546,13 @@ fn scale_by_masses(k: &mut [f64], m: &[f64]) {
     }
 }
 
-/// NotStable for an eigenvalue clearly below zero (relative to the largest
-/// |eigenvalue| of its problem, as [`crate::eigen`]); `vals` ascending.
+/// An error for a non-finite eigenvalue, and NotStable for one clearly below zero
+/// (relative to the largest |eigenvalue| of its problem, as [`crate::eigen`]); `vals`
+/// ascending.
 fn check_stable(vals: &[f64]) -> Result<(), SolveError> {
+    if !vals.iter().all(|v| v.is_finite()) {
+        return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
+    }
     let tol = ZERO_TOL * vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     match vals.iter().position(|&v| v < -tol) {
         Some(index) => Err(SolveError::NotStable { index, eigenvalue: vals[index] }),
