@@ -613,6 +613,33 @@ mod tests {
         }
     }
 
+    /// Entries far outside SAFE_MIN..SAFE_MAX are scaled by a power of two, not squared
+    /// into overflow or underflow: the eigenvalues scale exactly with the matrix.
+    #[test]
+    fn extreme_scales_are_exact() {
+        for n in [5, 12, 20] {
+            let (a, b) = random_hermitian(n, 40 + n as u64, false);
+            let mut h = HermEigen::new(n);
+            let mut want = vec![0.0; n];
+            h.solve(&a, &b, &mut want, None).unwrap();
+            let big = want.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+            for f in [2f64.powi(700), 2f64.powi(-700)] {
+                let (fa, fb): (Vec<f64>, Vec<f64>) = (a.iter().map(|x| x * f).collect(), b.iter().map(|x| x * f).collect());
+                let (mut got, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
+                h.solve(&fa, &fb, &mut got, Some((&mut vr, &mut vi))).unwrap();
+                for (x, y) in got.iter().zip(&want) {
+                    assert!((x / f - y).abs() <= 1e-13 * big, "n={n} f={f:e}: {x:e} vs {y:e}");
+                }
+                // and the real path
+                let sigma = h.reduce(&fa, None).unwrap();
+                assert!(sigma != 1.0, "n={n}: no scaling at f={f:e}");
+                let (d, e) = h.tridiagonal();
+                crate::sterf::sterf(n, d, e).unwrap();
+                assert!(d.iter().all(|v| v.is_finite()), "n={n} f={f:e}");
+            }
+        }
+    }
+
     #[test]
     fn matches_the_real_doubled_form() {
         for (n, seed) in [(1, 1), (2, 2), (3, 3), (6, 4), (12, 5), (12, 6), (20, 7)] {
