@@ -8,6 +8,7 @@
 //! output rows are left as zeros: callers must read `status`.
 
 use rayon::prelude::*;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::mac::{Nominal, Tracker};
@@ -142,11 +143,7 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
             .collect::<Vec<Chunk>>()
     };
     let chunks = match opts.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
-            .build()
-            .map_err(|e| SolveError::InvalidInput(format!("threads: {e}")))?
-            .install(run),
+        Some(t) => pool(t.max(1))?.install(run),
         None => run(),
     };
     let mut out = BatchOutput::default();
@@ -170,6 +167,21 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
         out.messages.extend(c.out.messages);
     }
     Ok(out)
+}
+
+/// The rayon pool of `threads` threads, built on first use and kept: building one per
+/// call (threads spawned, their allocator arenas and stacks faulted in) cost about
+/// 1 ms, a fifth of a 256-sample batch on two threads.
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, SolveError> {
+    type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
+    static POOLS: OnceLock<Pools> = OnceLock::new();
+    let mut pools = POOLS.get_or_init(|| Mutex::new(Vec::new())).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(t, _)| *t == threads) {
+        return Ok(p.clone());
+    }
+    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| SolveError::InvalidInput(format!("threads: {e}")))?);
+    pools.push((threads, p.clone()));
+    Ok(p)
 }
 
 #[allow(clippy::too_many_arguments)]
