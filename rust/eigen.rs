@@ -113,7 +113,20 @@ fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
     }
 }
 
-fn check_finite(what: &str, x: &[f64]) -> Result<(), SolveError> {
+/// The zero threshold `ZERO_TOL * max|lambda|` of ascending eigenvalues `vals`, or
+/// NotStable for the first (the most negative) clearly below zero.
+pub(crate) fn stability_tol(vals: &[f64]) -> Result<f64, SolveError> {
+    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    match vals.iter().position(|&l| l < -tol) {
+        Some(index) => Err(SolveError::NotStable {
+            index,
+            eigenvalue: vals[index],
+        }),
+        None => Ok(tol),
+    }
+}
+
+pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), SolveError> {
     if x.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
@@ -341,14 +354,7 @@ fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut
         }
     }
 
-    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    // Ascending order: the first clearly negative one is the most negative.
-    if let Some(index) = vals.iter().position(|&l| l < -tol) {
-        return Err(SolveError::NotStable {
-            index,
-            eigenvalue: vals[index],
-        });
-    }
+    let tol = stability_tol(vals)?;
     for l in vals.iter_mut() {
         if l.abs() <= tol {
             *l = 0.0;

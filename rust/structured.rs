@@ -21,7 +21,7 @@
 
 use crate::assembly::BlockMatrix;
 use crate::elements::for_each_element;
-use crate::eigen::{solve_scaled, EigenWorkspace, ZERO_TOL};
+use crate::eigen::{check_finite, solve_scaled, stability_tol, EigenWorkspace, ZERO_TOL};
 use crate::hermitian::{reduce_together, HermEigen};
 use crate::sterf::sterf_pair;
 use crate::error::SolveError;
@@ -547,17 +547,11 @@ fn scale_by_masses(k: &mut [f64], m: &[f64]) {
 }
 
 /// An error for a non-finite eigenvalue, and NotStable for one clearly below zero
-/// (relative to the largest |eigenvalue| of its problem, as [`crate::eigen`]); `vals`
-/// ascending.
+/// (relative to the largest |eigenvalue| of its problem), as the full solve's checks;
+/// `vals` ascending.
 fn check_stable(vals: &[f64]) -> Result<(), SolveError> {
-    if !vals.iter().all(|v| v.is_finite()) {
-        return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
-    }
-    let tol = ZERO_TOL * vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    match vals.iter().position(|&v| v < -tol) {
-        Some(index) => Err(SolveError::NotStable { index, eigenvalue: vals[index] }),
-        None => Ok(()),
-    }
+    check_finite("the computed eigenvalues", vals)?;
+    stability_tol(vals).map(|_| ())
 }
 
 /// TT eigenvalues (and vectors) of the Hermitian form `re + i im` of the scaled
