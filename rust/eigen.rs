@@ -278,7 +278,7 @@ fn check_lower_finite(a: &[f64], n: usize) -> Result<(), SolveError> {
 }
 
 /// (max |entry|, all finite) of `x`, in 8 independent lanes (vectorizes).
-fn amax_finite(x: &[f64]) -> (f64, bool) {
+pub(crate) fn amax_finite(x: &[f64]) -> (f64, bool) {
     let (mut m, mut z) = ([0.0f64; 8], [0.0f64; 8]);
     let body = x.len() - x.len() % 8;
     for c in x[..body].chunks_exact(8) {

@@ -18,6 +18,7 @@
 //! its latency, not by the padded flops. The structured solver's eigenvalues-only
 //! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
+use crate::eigen::amax_finite;
 use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
 use nalgebra::Complex;
 
@@ -55,9 +56,8 @@ impl HermEigen {
         HermEigen {
             n,
             ld,
-            // a multiple of 4 entries (load's lanes), the padding zero
-            ar: vec![0.0; (ld * ld).next_multiple_of(4)],
-            ai: vec![0.0; (ld * ld).next_multiple_of(4)],
+            ar: vec![0.0; ld * ld],
+            ai: vec![0.0; ld * ld],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![C::new(0.0, 0.0); n],
@@ -151,18 +151,12 @@ impl HermEigen {
                 self.ai[j * ld + j..j * ld + n].copy_from_slice(&im[j * n + j..(j + 1) * n]);
             }
         }
-        // only the lower triangle is loaded so far: the whole arrays in 4 lanes
-        let (mut amax, mut zero) = ([0.0f64; 4], [0.0f64; 4]);
-        for (x, y) in self.ar.chunks_exact(4).zip(self.ai.chunks_exact(4)) {
-            for l in 0..4 {
-                amax[l] = amax[l].max(x[l].abs()).max(y[l].abs());
-                zero[l] += x[l] * 0.0 + y[l] * 0.0;
-            }
-        }
-        let amax = amax.iter().fold(0.0f64, |a, &b| a.max(b));
-        if zero.iter().sum::<f64>() != 0.0 {
+        // only the lower triangle is loaded so far: the whole arrays
+        let ((rmax, rfinite), (imax, ifinite)) = (amax_finite(&self.ar), amax_finite(&self.ai));
+        if !(rfinite && ifinite) {
             return None;
         }
+        let amax = rmax.max(imax);
         let mut sigma = 1.0;
         if amax > SAFE_MAX || (amax > 0.0 && amax < SAFE_MIN) {
             sigma = 2f64.powi(-(amax.log2().round() as i32).clamp(-1020, 1020));
