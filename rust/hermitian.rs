@@ -520,7 +520,7 @@ pub fn reduce_together(h: (&mut HermEigen, &[f64], &[f64]), r: (&mut HermEigen, 
 
 #[inline(always)]
 fn together(h: &mut HermEigen, r: &mut HermEigen, q: &mut HermEigen) {
-    for k in 0..11 {
+    for k in 0..h.n - 1 {
         let small = k + 1 < q.n;
         let mut sh = h.reflect::<true, 12>(k);
         let mut sr = r.reflect::<false, 12>(k);
