@@ -4,8 +4,8 @@
 //! * Householder tridiagonalization (LAPACK `dsytd2` algorithm) of the full
 //!   symmetric matrix held in aligned 8-row lanes, with the rank-2 update of step k
 //!   fused with the matrix-vector product of step k+1: every step is one pass over
-//!   whole columns, with aligned loads and stores, and the product accumulates
-//!   as a sum of columns in lanes (no horizontal sums);
+//!   the trailing columns, lane by lane, with aligned loads and stores, and the
+//!   product accumulates as a sum of columns in registers (no horizontal sums);
 //! * implicit QL/QR with Wilkinson shifts as in LAPACK `dsteqr`, except that each
 //!   shift drives two sweeps whose bulges are chased one row apart (the rotation
 //!   chain is latency-bound: sqrt, division; two independent chains overlap); with vectors,
@@ -368,56 +368,19 @@ fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
 
 #[inline(always)]
 fn hsum(acc: [f64; 8]) -> f64 {
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
-}
-
-/// sum x_i y_i with 8 independent accumulators (vectorizes without fast-math).
-#[inline(always)]
-fn dot<const F: bool>(x: &[f64], y: &[f64]) -> f64 {
-    let len = x.len();
-    let y = &y[..len];
-    let body = len - len % 8;
-    let mut acc = [0.0f64; 8];
-    for (a, b) in x[..body].chunks_exact(8).zip(y[..body].chunks_exact(8)) {
-        let a: &[f64; 8] = a.try_into().unwrap();
-        let b: &[f64; 8] = b.try_into().unwrap();
-        for l in 0..8 {
-            acc[l] = fma::<F>(a[l], b[l], acc[l]);
-        }
-    }
-    let mut tail = 0.0;
-    for (a, b) in x[body..].iter().zip(&y[body..]) {
-        tail = fma::<F>(*a, *b, tail);
-    }
-    hsum(acc) + tail
-}
-
-/// Householder reflector of x (LAPACK dlarfg): on return x[0] = beta, x[1..] = v[1..]
-/// (v[0] = 1 implied); returns tau. tau = 0 when x[1..] is zero.
-#[inline(always)]
-fn reflector<const F: bool>(x: &mut [f64]) -> f64 {
-    let alpha = x[0];
-    let rest = &mut x[1..];
-    let ss = dot::<F>(rest, rest);
-    if ss == 0.0 {
-        return 0.0;
-    }
-    let beta = -(alpha * alpha + ss).sqrt().copysign(alpha);
-    let tau = (beta - alpha) / beta;
-    let scale = 1.0 / (alpha - beta);
-    for r in rest.iter_mut() {
-        *r *= scale;
-    }
-    x[0] = beta;
-    tau
+    // the tree of a vector reduction (halves, then quarters): the other pairing,
+    // (b0 + b1) + (b2 + b3), makes the SLP vectorizer split lanes into even and odd
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 /// A = Q T Q^T, `a` holding the full symmetric matrix in `la` aligned 8-row lanes per
 /// column (rows n.. zero): diagonal d, subdiagonal e[..n-1], reflector k in rows k+2..n
 /// of column k with tau[k] (v[k+1] = 1). The rank-2 update of step k is fused with the
-/// product of step k+1 in one pass over whole columns: all loads and stores are
-/// aligned lanes, and the product y = A v accumulates in lanes as a sum of columns
-/// times v_j (no horizontal sums). `vo`, `wo`, `vn`, `y` (la lanes) are scratch.
+/// product of step k+1 in one pass over the trailing columns, lane by lane
+/// ([`update_lanes`]): all loads and stores are aligned lanes, and the product y = A v
+/// accumulates in registers as a sum of columns times v_j (no horizontal sums). The
+/// reflector and w are formed in whole lanes with 0/1 masks. `vo`, `wo`, `vn`, `y`
+/// (la lanes) are scratch.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &mut [f64], e: &mut [f64], tau: &mut [f64], vo: &mut [Lane], wo: &mut [Lane], vn: &mut [Lane], y: &mut [Lane]) {
@@ -430,8 +393,12 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
     tau.fill(0.0);
     let ld = la * 8;
     for s in 0..n {
-        // column s: the pending update of step s-1 (zero for s = 0)
-        let l0 = s / 8;
+        // column s: the pending update of step s-1 (zero for s = 0), and the squares of
+        // its rows below s+1 (the reflector's norm), all in whole lanes
+        let (l0, r1) = (s / 8, s + 1);
+        // a scalar sum of per-lane sums: an [f64; 8] accumulator carried across lanes
+        // gets vectorized across lanes instead (deinterleaving shuffles), 3x slower
+        let mut ss = 0.0;
         {
             let (vs, ws) = (lanes_as_f64_ref(vo)[s], lanes_as_f64_ref(wo)[s]);
             for l in l0..la {
@@ -442,47 +409,60 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
                 }
                 a[s * la + l].0 = c;
             }
+            // a loop of its own: fused into the one above, the lanes get split in two
+            for l in l0..la {
+                let (c, below) = (&a[s * la + l].0, rows_from(r1 + 1, l));
+                ss += hsum(std::array::from_fn(|k| c[k] * below[k] * c[k]));
+            }
         }
         let af = lanes_as_f64(a);
         d[s] = af[s * ld + s];
         if s + 1 == n {
             break;
         }
-        let t = reflector::<F>(&mut af[s * ld + s + 1..s * ld + n]);
+        // Householder reflector of rows s+1.. (LAPACK dlarfg): v (v[s+1] = 1) into vn
+        // and into the column below beta
+        let alpha = af[s * ld + r1];
+        let (t, beta, scale) = if ss == 0.0 {
+            (0.0, alpha, 0.0)
+        } else {
+            let beta = -(alpha * alpha + ss).sqrt().copysign(alpha);
+            ((beta - alpha) / beta, beta, 1.0 / (alpha - beta))
+        };
         tau[s] = t;
-        e[s] = af[s * ld + s + 1];
-        {
-            // vn held v of step s-2 (rows s-1..n), or zeros
-            let vf = lanes_as_f64(vn);
-            if s > 0 {
-                vf[s - 1] = 0.0;
+        e[s] = beta;
+        for l in l0..la {
+            // 0/1 masks: exact selects (the entries are finite)
+            let (mut c, mut v, below, from) = (a[s * la + l].0, [0.0f64; 8], rows_from(r1 + 1, l), rows_from(r1, l));
+            for k in 0..8 {
+                let (x, at) = (c[k] * scale * below[k], from[k] - below[k]);
+                v[k] = x + at;
+                c[k] = fma::<F>(c[k], 1.0 - from[k], fma::<F>(beta, at, x));
             }
-            vf[s] = 0.0;
-            vf[s + 1] = 1.0;
-            vf[s + 2..n].copy_from_slice(&af[s * ld + s + 2..s * ld + n]);
+            vn[l].0 = v;
+            a[s * la + l].0 = c;
         }
         // columns s+1..n: update of step s-1, then y += A_j v_j (v of step s); rows
         // of y above s+1 are not used
-        y[l0..la].fill(ZERO);
-        let mut j = s + 1;
-        while j + 4 <= n {
-            update_axpy::<F, 4>(a, la, j, l0, vo, wo, vn, y);
-            j += 4;
-        }
-        while j < n {
-            update_axpy::<F, 1>(a, la, j, l0, vo, wo, vn, y);
-            j += 1;
-        }
-        // next pending update: v, w = tau y - (tau^2 / 2) (y . v) v (zero when tau = 0)
-        let (vf, wf, y) = (lanes_as_f64(vn), lanes_as_f64(wo), lanes_as_f64_ref(y));
-        wf[s] = 0.0;
+        update_lanes::<F>(a, la, n, s + 1, l0, vo, wo, vn, y);
+        // next pending update: v, w = tau y - (tau^2 / 2) (y . v) v, rows s+1.. (zero
+        // when tau = 0); v is zero above s+1, so the lanes' other rows add nothing
         if t == 0.0 {
-            wf[s + 1..n].fill(0.0);
+            wo[l0..la].fill(ZERO);
         } else {
-            let yv = dot::<F>(&y[s + 1..n], &vf[s + 1..n]);
+            let mut yv = 0.0;
+            for l in l0..la {
+                let p: [f64; 8] = std::array::from_fn(|k| y[l].0[k] * vn[l].0[k]);
+                yv += hsum(p);
+            }
             let alpha = -0.5 * t * t * yv;
-            for i in s + 1..n {
-                wf[i] = fma::<F>(alpha, vf[i], t * y[i]);
+            for l in l0..la {
+                let (yl, vl) = (y[l].0, vn[l].0);
+                let (mut w, from) = ([0.0f64; 8], rows_from(r1, l));
+                for k in 0..8 {
+                    w[k] = fma::<F>(alpha, vl[k], t * yl[k]) * from[k];
+                }
+                wo[l].0 = w;
             }
         }
         // v of step s becomes the pending one (the buffers trade places, no copy)
@@ -493,27 +473,63 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
     }
 }
 
-/// Columns j..j+G of `a` (lanes l0..): c -= vo w_c + wo v_c with (v_c, w_c) the entries
-/// of vo, wo at row c, then y += c vn_c.
+/// 1.0 for the rows >= r of lane l (rows 8l..8l+8), else 0.0: a mask that selects by
+/// multiplication, which vectorizes (index compares do not, here).
+#[inline(always)]
+fn rows_from(r: usize, l: usize) -> [f64; 8] {
+    const STEP: [[f64; 8]; 9] = {
+        let mut t = [[0.0; 8]; 9];
+        let mut m = 0;
+        while m < 9 {
+            let mut k = m;
+            while k < 8 {
+                t[m][k] = 1.0;
+                k += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+    STEP[r.saturating_sub(8 * l).min(8)]
+}
+
+/// Columns j0..n of `a`, lane by lane from l0: c -= vo w_c + wo v_c with (v_c, w_c)
+/// the entries of vo, wo at row c, and y = sum_c c vn_c. Lane-major, so that each
+/// lane's sum stays in registers (four partial sums, a short chain).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn update_axpy<const F: bool, const G: usize>(a: &mut [Lane], la: usize, j: usize, l0: usize, vo: &[Lane], wo: &[Lane], vn: &[Lane], y: &mut [Lane]) {
-    let (vf, wf, pf) = (lanes_as_f64_ref(vo), lanes_as_f64_ref(wo), lanes_as_f64_ref(vn));
-    let nv: [f64; G] = std::array::from_fn(|c| -vf[j + c]);
-    let nw: [f64; G] = std::array::from_fn(|c| -wf[j + c]);
-    let p: [f64; G] = std::array::from_fn(|c| pf[j + c]);
+fn update_lanes<const F: bool>(a: &mut [Lane], la: usize, n: usize, j0: usize, l0: usize, vo: &[Lane], wo: &[Lane], vn: &[Lane], y: &mut [Lane]) {
+    let (vf, wf, pf) = (&lanes_as_f64_ref(vo)[..n], &lanes_as_f64_ref(wo)[..n], &lanes_as_f64_ref(vn)[..n]);
+    // checked once here, so that the loops below (front-end bound) have no bounds checks
+    assert!(l0 <= la && la <= vo.len() && la <= wo.len() && la <= y.len() && n * la <= a.len());
+    let base = a.as_mut_ptr();
     for l in l0..la {
-        let (v, w) = (&vo[l].0, &wo[l].0);
-        let mut acc = y[l].0;
-        for c in 0..G {
-            let col = &mut a[(j + c) * la + l].0;
+        let (v, w) = (vo[l].0, wo[l].0);
+        let mut acc = [[0.0f64; 8]; 4];
+        let column = |j: usize, acc: &mut [f64; 8]| {
+            // SAFETY: j < n <= the lengths of vf, wf, pf; j * la + l < n * la <= a.len()
+            let (nv, nw, p, col) = unsafe { (-*vf.get_unchecked(j), -*wf.get_unchecked(j), *pf.get_unchecked(j), &mut (*base.add(j * la + l)).0) };
             for k in 0..8 {
-                let x = fma::<F>(w[k], nv[c], fma::<F>(v[k], nw[c], col[k]));
+                let x = fma::<F>(w[k], nv, fma::<F>(v[k], nw, col[k]));
                 col[k] = x;
-                acc[k] = fma::<F>(x, p[c], acc[k]);
+                acc[k] = fma::<F>(x, p, acc[k]);
             }
+        };
+        let mut j = j0;
+        while j + 4 <= n {
+            // unrolled by hand: indexing acc by j % 4 would keep it in memory
+            let [a0, a1, a2, a3] = &mut acc;
+            column(j, a0);
+            column(j + 1, a1);
+            column(j + 2, a2);
+            column(j + 3, a3);
+            j += 4;
         }
-        y[l].0 = acc;
+        while j < n {
+            column(j, &mut acc[0]);
+            j += 1;
+        }
+        y[l].0 = std::array::from_fn(|k| (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]));
     }
 }
 
