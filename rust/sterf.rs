@@ -4,8 +4,10 @@
 //!
 //! Why not `dsteqr` without vectors: a Givens rotation costs a sqrt and a division in
 //! series on the step's critical path (about 50 cycles); the root-free step has no
-//! sqrt, and its two divisions (1/r and r/p) run in parallel, so the chain is about
-//! 35 cycles. As in [`crate::tridiag`], each shift drives two sweeps whose bulges are
+//! sqrt, and written as in [`Bulge::step`] its two divisions (1/r and u/p) start
+//! together, so the chain is about 26 cycles (38 in dsterf's order). Each block is
+//! first normalized by a power of two (exact), which keeps that form's intermediate
+//! u ~ entry^3 in range. As in [`crate::tridiag`], each shift drives two sweeps whose bulges are
 //! chased one row apart (two chains in flight), and [`sterf_pair`] interleaves two
 //! problems (four chains), bit-identical to two solo runs.
 //!
@@ -34,11 +36,15 @@ struct Sterf {
     l: usize,
     lend: usize,
     phase: Phase,
+    // the current block's rows and the power of two that undoes its normalization
+    lo: usize,
+    hi: usize,
+    up: f64,
 }
 
 impl Sterf {
     fn new(n: usize) -> Self {
-        Sterf { n, nmaxit: n * MAXIT, jtot: 0, l1: 0, l: 0, lend: 0, phase: if n <= 1 { Phase::Done } else { Phase::NewBlock } }
+        Sterf { n, nmaxit: n * MAXIT, jtot: 0, l1: 0, l: 0, lend: 0, phase: if n <= 1 { Phase::Done } else { Phase::NewBlock }, lo: 0, hi: 0, up: 1.0 }
     }
 
     /// Runs the control logic up to the next sweep; None when done.
@@ -54,8 +60,19 @@ impl Sterf {
                         self.phase = Phase::Done;
                         return Ok(None);
                     };
+                    // each block scaled by a power of two to a largest entry in [1, 2)
+                    // (exact): Bulge::step forms u ~ entry^3, which would leave the
+                    // range that dsterf's own scaling keeps squares in
+                    let (lo, hi) = (l.min(lend), l.max(lend));
+                    let anorm = d[lo..=hi].iter().chain(&e[lo..hi]).fold(0.0f64, |a, &x| a.max(x.abs()));
+                    let (down, up) = pow2_normalizer(anorm);
+                    (self.lo, self.hi, self.up) = (lo, hi, up);
+                    if down != 1.0 {
+                        d[lo..=hi].iter_mut().for_each(|x| *x *= down);
+                        e[lo..hi].iter_mut().for_each(|x| *x *= down);
+                    }
                     // dsterf works on the squared off-diagonal, block by block
-                    for x in &mut e[l.min(lend)..l.max(lend)] {
+                    for x in &mut e[lo..hi] {
                         *x *= *x;
                     }
                     self.l = l;
@@ -136,6 +153,10 @@ impl Sterf {
                     return Ok(Some(Sweep { ql: false, l, m, sigma }));
                 }
                 Phase::BlockDone => {
+                    if self.up != 1.0 {
+                        d[self.lo..=self.hi].iter_mut().for_each(|x| *x *= self.up);
+                        self.up = 1.0;
+                    }
                     if self.jtot >= self.nmaxit {
                         self.phase = Phase::Done;
                         return if e[..n - 1].iter().any(|&x| x != 0.0) { Err(NotConverged) } else { Ok(None) };
@@ -145,6 +166,18 @@ impl Sterf {
             }
         }
     }
+}
+
+/// (2^-k, 2^k) with 2^k <= x < 2^(k+1), for x > 0 with both powers normal; (1, 1)
+/// otherwise.
+fn pow2_normalizer(x: f64) -> (f64, f64) {
+    let biased = ((x.to_bits() >> 52) & 0x7ff) as i64;
+    if !(2..0x7fe).contains(&biased) || biased == 1023 {
+        return (1.0, 1.0);
+    }
+    let k = biased - 1023;
+    let pow2 = |k: i64| f64::from_bits(((1023 + k) as u64) << 52);
+    (pow2(-k), pow2(k))
 }
 
 /// State of one root-free bulge chase (dsterf's inner loop): c, s of the last
@@ -174,17 +207,20 @@ impl Bulge {
         if let Some(w) = ew {
             e[w] = self.s * r;
         }
-        let oldc = self.c;
-        // 1/r and r/p in parallel: p' = gamma^2 / c = gamma^2 r / p
-        let rinv = 1.0 / r;
-        let t = r / self.p;
-        self.c = self.p * rinv;
-        self.s = bb * rinv;
-        let oldgam = self.gamma;
+        let (oldc, oldgam, p) = (self.c, self.gamma, self.p);
         let alpha = d[far];
-        self.gamma = self.c * (alpha - sigma) - self.s * oldgam;
+        // dsterf's gamma' = c (alpha - sigma) - s gamma with c = p / r and s = bb / r is
+        // u / r with u = p (alpha - sigma) - bb gamma, and its p' = gamma'^2 / c is
+        // gamma' (u / p): the two divisions start from p and u, not one after the
+        // other, so the chain from p to p' is about 26 cycles, not 38. The magnitudes
+        // are dsterf's (u / p = gamma' r / p), so the same range is safe.
+        let u = p * (alpha - sigma) - bb * oldgam;
+        let (rinv, up) = (1.0 / r, u / p);
+        self.c = p * rinv;
+        self.s = bb * rinv;
+        self.gamma = u * rinv;
         d[near] = oldgam + (alpha - self.gamma);
-        self.p = if self.p != 0.0 { (self.gamma * self.gamma) * t } else { oldc * bb };
+        self.p = if p != 0.0 { self.gamma * up } else { oldc * bb };
     }
 
     #[inline(always)]
@@ -346,6 +382,19 @@ mod tests {
         want.sort_by(f64::total_cmp);
         for (x, w) in d.iter().zip(&want) {
             assert!((x - w).abs() < 1e-14 * 50.0, "{x} vs {w}");
+        }
+        // near the ends of the range the callers allow (entries up to 1e150, down to
+        // 1e-150): u ~ entry^3 in Bulge::step only stays finite because each block is
+        // normalized first
+        for scale in [1e-150, 1e-140, 1e140, 1e150] {
+            let n = 42;
+            let (mut d, mut e) = (vec![2.0 * scale; n], vec![-scale; n]);
+            sterf(n, &mut d, &mut e).unwrap();
+            d.sort_by(f64::total_cmp);
+            for (k, x) in d.iter().enumerate() {
+                let want = scale * (2.0 - 2.0 * ((k + 1) as f64 * std::f64::consts::PI / (n + 1) as f64).cos());
+                assert!((x - want).abs() < 1e-14 * 4.0 * n as f64 * scale, "scale={scale:e} k={k}: {x:e} vs {want:e}");
+            }
         }
         // graded, both orientations: trace and sum of squares are kept
         for rev in [false, true] {
