@@ -265,7 +265,9 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
         key = "vectors" if vec else "values"
         loops[f"structured_{key}"] = lambda vec=vec: loop(lambda: _core.solve_structured(p, gear._counts, gear._params, vec))
         loops[f"full_{key}"] = lambda vec=vec: loop(lambda: _core.solve(p, gear._counts, gear._params, vec))
-    best, _ = interleaved(loops, repeat)
+    # five times the rounds: these loops are short (2 ms structured at p = 12), so more
+    # turns give both sides the same better chance of a quiet phase of the VM
+    best, _ = interleaved(loops, 5 * repeat)
     for k, t in best.items():
         r[k] = t / reps
 
