@@ -189,11 +189,14 @@ pub fn solve_scaled(
     let s = &ws.m_inv_sqrt;
     let mut bad = false;
     for j in 0..n {
-        let sj = s[j];
-        for i in j..n {
-            let (lo, up) = (k[i + j * n], k[j + i * n]);
-            bad |= (lo - up).abs() > tol;
-            ws.a[i + j * n] = lo * s[i] * sj;
+        // column j below the diagonal against row j right of it: one contiguous and
+        // one strided iterator (no bounds checks), and the scaling in its own loop,
+        // which vectorizes
+        let (col, sj) = (&k[j * n..(j + 1) * n], s[j]);
+        let row = k[j + j * n..].iter().step_by(n);
+        bad |= col[j..].iter().zip(row).any(|(lo, up)| (lo - up).abs() > tol);
+        for ((o, &x), &si) in ws.a[j * n + j..(j + 1) * n].iter_mut().zip(&col[j..]).zip(&s[j..]) {
+            *o = x * si * sj;
         }
     }
     if bad {
