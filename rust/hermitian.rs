@@ -229,10 +229,13 @@ impl HermEigen {
             let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
             let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
             for i in 0..L {
+                // masked before scaling: a row outside the reflector times a huge sc
+                // could overflow, and inf * 0 is NaN
                 let below = if i > k + 1 { 1.0 } else { 0.0 };
-                r.vr[i] = below * if CPLX { xr[i] * sc.re - xi[i] * sc.im } else { xr[i] * sc.re };
+                let (br, bi) = (below * xr[i], if CPLX { below * xi[i] } else { 0.0 });
+                r.vr[i] = if CPLX { br * sc.re - bi * sc.im } else { br * sc.re };
                 if CPLX {
-                    r.vi[i] = below * (xr[i] * sc.im + xi[i] * sc.re);
+                    r.vi[i] = br * sc.im + bi * sc.re;
                 }
             }
             r.vr[k + 1] = 1.0;
@@ -632,6 +635,31 @@ mod tests {
                 assert!(d.iter().all(|v| v.is_finite()), "n={n} f={f:e}");
             }
         }
+    }
+
+    /// A largest entry at the top of the safe range and a first column of 1e-160 below
+    /// the subdiagonal: the reflector's scale is about 3e159, and rows outside the
+    /// reflector must be masked before they are scaled (inf * 0 would be NaN).
+    #[test]
+    fn tiny_coupling_beside_a_huge_diagonal_stays_finite() {
+        let n = 12;
+        let (mut a, b) = (vec![0.0; n * n], vec![0.0; n * n]);
+        for i in 0..n {
+            a[i * (n + 1)] = 1.0;
+        }
+        a[0] = 1e150;
+        for i in 2..n {
+            (a[i], a[i * n]) = (1e-160, 1e-160);
+        }
+        let mut h = HermEigen::new(n);
+        let (mut v, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
+        h.solve(&a, &b, &mut v, Some((&mut vr, &mut vi))).unwrap();
+        assert!(v.iter().chain(&vr).chain(&vi).all(|x| x.is_finite()), "{v:?}");
+        assert!(v.iter().any(|&x| x == 1e150), "{v:?}");
+        h.reduce(&a, None).unwrap();
+        let (d, e) = h.tridiagonal();
+        crate::sterf::sterf(n, d, e).unwrap();
+        assert!(d.iter().all(|x| x.is_finite()), "{d:?}");
     }
 
     #[test]

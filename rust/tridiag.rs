@@ -432,10 +432,11 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
         tau[s] = t;
         e[s] = beta;
         for l in l0..la {
-            // 0/1 masks: exact selects (the entries are finite)
+            // 0/1 masks: exact selects (the entries are finite), each applied before any
+            // scaling, so that rows outside the reflector cannot overflow into NaN
             let (mut c, mut v, below, from) = (a[s * la + l].0, [0.0f64; 8], rows_from(r1 + 1, l), rows_from(r1, l));
             for k in 0..8 {
-                let (x, at) = (c[k] * scale * below[k], from[k] - below[k]);
+                let (x, at) = ((c[k] * below[k]) * scale, from[k] - below[k]);
                 v[k] = x + at;
                 c[k] = fma::<F>(c[k], 1.0 - from[k], fma::<F>(beta, at, x));
             }
@@ -460,7 +461,7 @@ fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [Lane], d: &
                 let (yl, vl) = (y[l].0, vn[l].0);
                 let (mut w, from) = ([0.0f64; 8], rows_from(r1, l));
                 for k in 0..8 {
-                    w[k] = fma::<F>(alpha, vl[k], t * yl[k]) * from[k];
+                    w[k] = fma::<F>(alpha, vl[k], t * (yl[k] * from[k]));
                 }
                 wo[l].0 = w;
             }
@@ -1368,6 +1369,29 @@ pub(crate) mod tests {
         let r = x.solve_pair(&a, &mut v, None, &mut y, &big, &mut w, None);
         assert_eq!(r, [Ok(()), Err(Unsolved::OutOfRange)]);
         assert_eq!(v, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+
+    #[test]
+    fn tiny_coupling_beside_a_huge_diagonal_stays_finite() {
+        // a largest entry at the top of the range (1e150) and a first column whose
+        // entries below the subdiagonal are 1e-160: the reflector's scale is about
+        // 3e159, so any row scaled before its mask would overflow and turn into NaN
+        let n = 12;
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            a[i * (n + 1)] = 1.0;
+        }
+        a[0] = 1e150;
+        for i in 2..n {
+            (a[i], a[i * n]) = (1e-160, 1e-160);
+        }
+        for vectors in [false, true] {
+            let mut s = SymEigen::new(n, vectors);
+            let (mut v, mut q) = (vec![0.0; n], vec![0.0; n * n]);
+            s.solve(&a, &mut v, vectors.then_some(q.as_mut_slice())).unwrap();
+            assert!(v.iter().chain(&q).all(|x| x.is_finite()), "vectors={vectors}: {v:?}");
+            assert_eq!(v[n - 1], 1e150);
+        }
     }
 
     #[test]
