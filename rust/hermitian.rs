@@ -19,7 +19,7 @@
 //! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
 use crate::eigen::amax_finite;
-use crate::tridiag::{tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
+use crate::tridiag::{pow2_scale, tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -159,7 +159,7 @@ impl HermEigen {
         let amax = rmax.max(imax);
         let mut sigma = 1.0;
         if amax > SAFE_MAX || (amax > 0.0 && amax < SAFE_MIN) {
-            sigma = 2f64.powi(-(amax.log2().round() as i32).clamp(-1020, 1020));
+            sigma = pow2_scale(amax);
             for x in self.ar.iter_mut().chain(self.ai.iter_mut()) {
                 *x *= sigma;
             }
@@ -655,7 +655,7 @@ mod tests {
         let (mut v, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
         h.solve(&a, &b, &mut v, Some((&mut vr, &mut vi))).unwrap();
         assert!(v.iter().chain(&vr).chain(&vi).all(|x| x.is_finite()), "{v:?}");
-        assert!(v.iter().any(|&x| x == 1e150), "{v:?}");
+        assert!(v.contains(&1e150), "{v:?}");
         h.reduce(&a, None).unwrap();
         let (d, e) = h.tridiagonal();
         crate::sterf::sterf(n, d, e).unwrap();

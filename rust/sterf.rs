@@ -15,7 +15,7 @@
 //! (the two are different, equally backward-stable algorithms, as LAPACK's `dsyev`
 //! with and without vectors), not bit for bit.
 
-use crate::tridiag::{lae2_rt, next_block, pythag1, NotConverged, Phase, EPS, MAXIT, SAFMIN};
+use crate::tridiag::{lae2_rt, next_block, pow2_scale, pythag1, NotConverged, Phase, EPS, MAXIT, SAFMIN};
 
 /// One double sweep: QL or QR, block ends, shift.
 #[derive(Clone, Copy)]
@@ -60,13 +60,13 @@ impl Sterf {
                         self.phase = Phase::Done;
                         return Ok(None);
                     };
-                    // each block scaled by a power of two to a largest entry in [1, 2)
+                    // each block scaled by a power of two to a largest entry near 1
                     // (exact): Bulge::step forms u ~ entry^3, which would leave the
                     // range that dsterf's own scaling keeps squares in
                     let (lo, hi) = (l.min(lend), l.max(lend));
                     let anorm = d[lo..=hi].iter().chain(&e[lo..hi]).fold(0.0f64, |a, &x| a.max(x.abs()));
-                    let (down, up) = pow2_normalizer(anorm);
-                    (self.lo, self.hi, self.up) = (lo, hi, up);
+                    let down = pow2_scale(anorm);
+                    (self.lo, self.hi, self.up) = (lo, hi, 1.0 / down);
                     if down != 1.0 {
                         d[lo..=hi].iter_mut().for_each(|x| *x *= down);
                         e[lo..hi].iter_mut().for_each(|x| *x *= down);
@@ -166,18 +166,6 @@ impl Sterf {
             }
         }
     }
-}
-
-/// (2^-k, 2^k) with 2^k <= x < 2^(k+1), for x > 0 with both powers normal; (1, 1)
-/// otherwise.
-fn pow2_normalizer(x: f64) -> (f64, f64) {
-    let biased = ((x.to_bits() >> 52) & 0x7ff) as i64;
-    if !(2..0x7fe).contains(&biased) || biased == 1023 {
-        return (1.0, 1.0);
-    }
-    let k = biased - 1023;
-    let pow2 = |k: i64| f64::from_bits(((1023 + k) as u64) << 52);
-    (pow2(-k), pow2(k))
 }
 
 /// State of one root-free bulge chase (dsterf's inner loop): c, s of the last

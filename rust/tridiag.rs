@@ -57,6 +57,13 @@ pub(crate) const MAXIT: usize = 30;
 pub const SAFE_MAX: f64 = 1e150;
 pub const SAFE_MIN: f64 = 1e-150;
 
+/// The power of two sigma that brings `x` (> 0) nearest to 1 (x sigma within about
+/// [0.71, 1.42]; |log2 sigma| <= 1020, so sigma and 1 / sigma are normal): scaling by
+/// it is exact. Used by `hermitian` (dsyev-style, out of range only) and `sterf`.
+pub(crate) fn pow2_scale(x: f64) -> f64 {
+    2f64.powi(-(x.log2().round() as i32).clamp(-1020, 1020))
+}
+
 /// Buffers for one size n (allocation-free once built).
 pub struct SymEigen {
     n: usize,
