@@ -5,8 +5,8 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use planetmodes::assembly::{assemble, BlockMatrix};
-use planetmodes::model::mass_diagonal;
+use planetmodes::{assemble, BlockMatrix};
+use planetmodes::mass_diagonal;
 use std::hint::black_box;
 use std::time::Duration;
 

@@ -6,7 +6,7 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use planetmodes::batch::{solve_batch, BatchOptions};
+use planetmodes::{solve_batch, BatchOptions};
 use std::hint::black_box;
 use std::time::Duration;
 

@@ -12,8 +12,8 @@ use faer::diag::DiagMut;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{MatMut, MatRef, Par};
-use planetmodes::eigen::{solve_in_place, solve_scaled, EigenWorkspace};
-use planetmodes::tridiag::SymEigen;
+use planetmodes::{solve_in_place, solve_scaled, EigenWorkspace};
+use planetmodes::SymEigen;
 use std::hint::black_box;
 use std::time::Duration;
 

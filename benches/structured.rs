@@ -6,8 +6,8 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use planetmodes::solve::FullSolver;
-use planetmodes::structured::StructuredSolver;
+use planetmodes::FullSolver;
+use planetmodes::StructuredSolver;
 use std::hint::black_box;
 use std::time::Duration;
 

@@ -11,10 +11,10 @@ use rayon::prelude::*;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
-use crate::mac::{Nominal, Tracker};
+use crate::modal::tracking::{Nominal, Tracker};
 use crate::model::{Layout, SUN};
-use crate::purity::PurityBasis;
-use crate::solve::FullSolver;
+use crate::modal::purity::PurityBasis;
+use crate::modal::full::FullSolver;
 
 pub const OK: u8 = 0;
 pub const INVALID: u8 = 1;
@@ -293,7 +293,7 @@ fn solve_failure(e: SolveError) -> (u8, String) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::tests::sample_gear;
+    use crate::model::assembly::tests::sample_gear;
 
     #[test]
     fn batch_equals_single_solves_and_flags_bad_samples() {

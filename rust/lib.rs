@@ -1,23 +1,32 @@
 //! planetmodes: vibration modes of helical planetary gears.
 //!
-//! The Rust core: assembly of the lumped-parameter model and the generalized
-//! symmetric eigen-solve. Python bindings live in `python.rs` behind the
-//! `python` cargo feature, so `cargo test` / `cargo bench` need no interpreter.
+//! The Rust core of the `planetmodes` Python package, in three layers:
+//!
+//! * [`model`](crate::Layout): the gear (parameter layout, kinematics, elements, assembly);
+//! * `linalg`: dense eigen-solvers that know nothing of gears;
+//! * `modal`: full and structured solves, purity, tracking;
+//!
+//! plus the batch engine (rayon) and the errors. The Python bindings (`python`, behind
+//! the `python` cargo feature) are the only code that knows Python, so `cargo test` and
+//! `cargo bench` need no interpreter. The modules are private; this page lists the
+//! public API.
 
-pub mod assembly;
-pub mod batch;
-pub mod eigen;
-pub mod elements;
-pub mod error;
-pub mod hermitian;
-pub mod kinematics;
-pub mod mac;
-pub mod model;
-pub mod purity;
-mod sterf;
-pub mod solve;
-pub mod structured;
-pub mod tridiag;
+mod batch;
+mod error;
+mod linalg;
+mod modal;
+mod model;
 
 #[cfg(feature = "python")]
 mod python;
+
+pub use batch::{solve_batch, BatchOptions, BatchOutput};
+pub use error::SolveError;
+pub use linalg::eigen::{solve_in_place, solve_scaled, EigenWorkspace, FAST_MAX_N};
+pub use linalg::tridiag::SymEigen;
+pub use modal::full::FullSolver;
+pub use modal::structured::{solve_structured, StructuredModes, StructuredSolver};
+pub use modal::tracking::Nominal;
+pub use model::assembly::{assemble, BlockMatrix};
+pub use model::elements::{elements, for_each_element, Element, Tag};
+pub use model::{example_gear, mass_diagonal, Layout};

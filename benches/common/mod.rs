@@ -3,7 +3,7 @@
 //! samples of it (the mistuning a Monte Carlo study draws).
 #![allow(dead_code)]
 
-use planetmodes::model::Layout;
+use planetmodes::Layout;
 
 /// Sun base radius that leaves room for `p` planets of base radius 0.016 m: the
 /// Table 1 value 0.024 m up to p = 6; above, 15 % more than the touching limit
@@ -18,7 +18,7 @@ pub fn sun_radius(p: usize) -> f64 {
 /// The example gear with `p` equally spaced planets (`model::example_gear`), sun and
 /// ring radii from [`sun_radius`] for p > 6.
 pub fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
-    planetmodes::model::example_gear(p, sun_radius(p))
+    planetmodes::example_gear(p, sun_radius(p))
 }
 
 /// Slots of the per-planet mesh stiffnesses (sun and ring), the mistuned parameters.
@@ -67,12 +67,12 @@ pub const PLANETS: [usize; 5] = [3, 4, 6, 8, 12];
 
 /// The dense scaled matrix A = M^-1/2 K M^-1/2 of a gear (column-major) and M^-1/2.
 pub fn scaled_matrix(l: &Layout, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    use planetmodes::assembly::{assemble, BlockMatrix};
+    use planetmodes::{assemble, BlockMatrix};
     let n = l.n_dof();
     let mut k = BlockMatrix::zeros(l.planets);
     assemble(l, x, &mut k);
     let mut m = vec![0.0; n];
-    planetmodes::model::mass_diagonal(l, x, &mut m);
+    planetmodes::mass_diagonal(l, x, &mut m);
     let s: Vec<f64> = m.iter().map(|v| 1.0 / v.sqrt()).collect();
     let mut a = vec![0.0; n * n];
     k.write_scaled_dense(&s, &mut a);
@@ -81,9 +81,9 @@ pub fn scaled_matrix(l: &Layout, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Nominal modes of the gear for MAC tracking, grouped as Python groups them
 /// (`classify.degenerate_groups`, rtol 1e-8).
-pub fn nominal(l: &Layout, x: &[f64]) -> planetmodes::mac::Nominal {
+pub fn nominal(l: &Layout, x: &[f64]) -> planetmodes::Nominal {
     let n = l.n_dof();
-    let mut s = planetmodes::solve::FullSolver::new(l, true);
+    let mut s = planetmodes::FullSolver::new(l, true);
     let (mut vals, mut shapes) = (vec![0.0; n], vec![0.0; n * n]);
     s.solve(x, &mut vals, Some(&mut shapes)).unwrap();
     let atol = 1e-12 * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -93,5 +93,5 @@ pub fn nominal(l: &Layout, x: &[f64]) -> planetmodes::mac::Nominal {
         group_of[j] = group_of[j - 1] + usize::from(!same);
     }
     let groups = group_of[n - 1] + 1;
-    planetmodes::mac::Nominal { n, shapes, group_of, groups }
+    planetmodes::Nominal { n, shapes, group_of, groups }
 }

@@ -19,11 +19,11 @@
 //! (`sterf::sterf_pair`: RA and planet end to end, uncoupled, beside TT), so the small
 //! problems' dependency chains overlap instead of running one after another.
 
-use crate::assembly::BlockMatrix;
-use crate::elements::for_each_element;
-use crate::eigen::{check_finite, solve_scaled, stability_tol, EigenWorkspace, ZERO_TOL};
-use crate::hermitian::{reduce_together, HermEigen};
-use crate::sterf::sterf_pair;
+use crate::model::assembly::BlockMatrix;
+use crate::model::elements::for_each_element;
+use crate::linalg::eigen::{check_finite, solve_scaled, stability_tol, EigenWorkspace, ZERO_TOL};
+use crate::linalg::hermitian::{reduce_together, HermEigen};
+use crate::linalg::sterf::sterf_pair;
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
 use std::f64::consts::PI;

@@ -7,7 +7,7 @@
 //! sqrt, and written as in [`Bulge::step`] its two divisions (1/r and u/p) start
 //! together, so the chain is about 26 cycles (38 in dsterf's order). Each block is
 //! first normalized by a power of two (exact), which keeps that form's intermediate
-//! u ~ entry^3 in range. As in [`crate::tridiag`], each shift drives two sweeps whose bulges are
+//! u ~ entry^3 in range. As in [`crate::linalg::tridiag`], each shift drives two sweeps whose bulges are
 //! chased one row apart (two chains in flight), and [`sterf_pair`] interleaves two
 //! problems (four chains), bit-identical to two solo runs.
 //!
@@ -15,7 +15,7 @@
 //! (the two are different, equally backward-stable algorithms, as LAPACK's `dsyev`
 //! with and without vectors), not bit for bit.
 
-use crate::tridiag::{lae2_rt, next_block, pow2_scale, pythag1, NotConverged, Phase, EPS, MAXIT, SAFMIN};
+use crate::linalg::tridiag::{lae2_rt, next_block, pow2_scale, pythag1, NotConverged, Phase, EPS, MAXIT, SAFMIN};
 
 /// One double sweep: QL or QR, block ends, shift.
 #[derive(Clone, Copy)]

@@ -16,14 +16,14 @@ use numpy::{
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::assembly::{assemble, BlockMatrix};
-use crate::eigen::{self, EigenWorkspace};
+use crate::model::assembly::{assemble, BlockMatrix};
+use crate::linalg::eigen::{self, EigenWorkspace};
 use crate::batch::{self, BatchOptions};
 use crate::error;
-use crate::mac::Nominal;
+use crate::modal::tracking::Nominal;
 use crate::model::{self, Layout};
-use crate::solve::FullSolver;
-use crate::structured::{self, StructuredSolver};
+use crate::modal::full::FullSolver;
+use crate::modal::structured::{self, StructuredSolver};
 
 pyo3::create_exception!(
     planetmodes._core,
@@ -262,7 +262,7 @@ type ElementArrays<'py> = (Vec<String>, Bound<'py, PyArray1<f64>>, Bound<'py, Py
 #[pyfunction]
 fn elements<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>) -> PyResult<ElementArrays<'py>> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
-    let els = crate::elements::elements(&l, &x);
+    let els = crate::model::elements::elements(&l, &x);
     let e = els.len();
     let names = els.iter().map(|el| el.tag.name()).collect();
     let k: Vec<f64> = els.iter().map(|el| el.stiffness).collect();

@@ -5,7 +5,7 @@
 //! the planets, so K has a block-diagonal central part (3 blocks), a 6x6
 //! coupling block per (central member, planet), and a block-diagonal planet part.
 
-use crate::elements::{for_each_element, Element};
+use crate::model::elements::{for_each_element, Element};
 use crate::model::Layout;
 use nalgebra::{Matrix6, Vector6};
 
@@ -262,7 +262,7 @@ pub(crate) mod tests {
 
     /// Rigid motion of the whole set: body b gets t = w x C_b + t0, rotation w.
     fn rigid(l: &Layout, x: &[f64], t0: [f64; 3], w: [f64; 3]) -> Vec<f64> {
-        use crate::kinematics::Frame;
+        use crate::model::kinematics::Frame;
         use nalgebra::Vector3;
         let (t0, w) = (Vector3::from(t0), Vector3::from(w));
         let mut q = vec![0.0; l.n_dof()];
@@ -329,8 +329,8 @@ pub(crate) mod tests {
                 x[s] = 0.0;
             }
         }
-        let els = crate::elements::elements(&l, &x);
-        let e = els.iter().find(|e| e.stiffness > 0.0 && e.tag == crate::elements::Tag::SunMesh { planet: 0 }).unwrap();
+        let els = crate::model::elements::elements(&l, &x);
+        let e = els.iter().find(|e| e.stiffness > 0.0 && e.tag == crate::model::elements::Tag::SunMesh { planet: 0 }).unwrap();
         let k = dense(&l, &x);
         let n = l.n_dof();
         let mut a = vec![0.0; n];

@@ -9,7 +9,7 @@
 //!
 //! Unblocked LAPACK algorithms (the matrices are tiny): `zhetd2` (lower) reduces H
 //! to a real symmetric tridiagonal T = Q^H H Q (each reflector chosen so that the
-//! subdiagonal is real), the real QL/QR of [`crate::tridiag`] diagonalizes T, and
+//! subdiagonal is real), the real QL/QR of [`crate::linalg::tridiag`] diagonalizes T, and
 //! the eigenvectors are Q times the real eigenvectors of T.
 //!
 //! The same reduction serves real symmetric matrices (`dsytd2`, the imaginary parts
@@ -18,8 +18,8 @@
 //! its latency, not by the padded flops. The structured solver's eigenvalues-only
 //! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
-use crate::eigen::amax_finite;
-use crate::tridiag::{pow2_scale, tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
+use crate::linalg::eigen::amax_finite;
+use crate::linalg::tridiag::{pow2_scale, tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -559,8 +559,8 @@ unsafe fn tridiagonalize_fma<const CPLX: bool>(h: &mut HermEigen) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tridiag::tests::Lcg;
-    use crate::tridiag::SymEigen;
+    use crate::linalg::tridiag::tests::Lcg;
+    use crate::linalg::tridiag::SymEigen;
 
     /// Random Hermitian A + iB graded by `scale(i) scale(j)`.
     fn random_hermitian(n: usize, seed: u64, graded: bool) -> (Vec<f64>, Vec<f64>) {
@@ -600,7 +600,7 @@ mod tests {
                 let mut h = HermEigen::new(n);
                 let sigma = h.reduce(&a, None).unwrap();
                 let (d, e) = h.tridiagonal();
-                crate::sterf::sterf(n, d, e).unwrap();
+                crate::linalg::sterf::sterf(n, d, e).unwrap();
                 let mut got: Vec<f64> = d.iter().map(|v| v / sigma).collect();
                 got.sort_by(f64::total_cmp);
                 for (x, y) in got.iter().zip(&want) {
@@ -631,7 +631,7 @@ mod tests {
                 let sigma = h.reduce(&fa, None).unwrap();
                 assert!(sigma != 1.0, "n={n}: no scaling at f={f:e}");
                 let (d, e) = h.tridiagonal();
-                crate::sterf::sterf(n, d, e).unwrap();
+                crate::linalg::sterf::sterf(n, d, e).unwrap();
                 assert!(d.iter().all(|v| v.is_finite()), "n={n} f={f:e}");
             }
         }
@@ -658,7 +658,7 @@ mod tests {
         assert!(v.contains(&1e150), "{v:?}");
         h.reduce(&a, None).unwrap();
         let (d, e) = h.tridiagonal();
-        crate::sterf::sterf(n, d, e).unwrap();
+        crate::linalg::sterf::sterf(n, d, e).unwrap();
         assert!(d.iter().all(|x| x.is_finite()), "{d:?}");
     }
 
@@ -686,7 +686,7 @@ mod tests {
                 h.solve(&a, &b, &mut vals, Some((&mut vr, &mut vi))).unwrap();
                 let mut only = vec![0.0; n];
                 h.solve(&a, &b, &mut only, None).unwrap();
-                // values only run the root-free iteration (crate::sterf): equal to rounding
+                // values only run the root-free iteration (crate::linalg::sterf): equal to rounding
                 for (x, y) in vals.iter().zip(&only) {
                     assert!((x - y).abs() <= 1e-14 * r as f64 * big, "n={n} graded={graded}: values-only {y} vs {x}");
                 }

@@ -4,7 +4,7 @@
 //! connect the planet to the carrier, meshes connect the sun or ring to a planet.
 //! Geometry follows MODEL_NOTES.md (corrections to Eqs. 7, 8 and 12 included).
 
-use crate::kinematics::{point_along, rotation_about, Frame};
+use crate::model::kinematics::{point_along, rotation_about, Frame};
 use crate::model::{Layout, CARRIER, RING, SUN};
 use nalgebra::{Vector3, Vector6};
 

@@ -1,7 +1,7 @@
 //! One gear, assembled and solved: the per-sample path shared by single solves and batches.
 
-use crate::assembly::{assemble, BlockMatrix};
-use crate::eigen::{solve_in_place, solve_in_place_pair, EigenWorkspace};
+use crate::model::assembly::{assemble, BlockMatrix};
+use crate::linalg::eigen::{solve_in_place, solve_in_place_pair, EigenWorkspace};
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout};
 
@@ -79,7 +79,7 @@ impl FullSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::tests::sample_gear;
+    use crate::model::assembly::tests::sample_gear;
 
     #[test]
     fn table2_four_planets() {
@@ -101,14 +101,14 @@ mod tests {
             let mut s = FullSolver::new(&l, false);
             let mut vals = vec![0.0; l.n_dof()];
             s.solve(&x, &mut vals, None).unwrap();
-            let st = crate::structured::solve_structured(&l, &x, false).unwrap();
+            let st = crate::modal::structured::solve_structured(&l, &x, false).unwrap();
             // a dense solve resolves eigenvalues to about eps * max|lambda| (absolute)
             let top = vals[vals.len() - 1];
             for (a, b) in vals.iter().zip(&st.eigenvalues) {
                 assert!((a - b).abs() <= 1e-10 * a.abs() + 1e-13 * top, "p={p}: {a} vs {b}");
             }
             let count = |t| st.types.iter().filter(|&&x| x == t).count();
-            assert_eq!((count(crate::structured::RA), count(crate::structured::TT), count(crate::structured::PLANET)), (12, 24, 6 * (p - 3)));
+            assert_eq!((count(crate::modal::structured::RA), count(crate::modal::structured::TT), count(crate::modal::structured::PLANET)), (12, 24, 6 * (p - 3)));
         }
     }
 

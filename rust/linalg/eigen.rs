@@ -3,7 +3,7 @@
 //!
 //! Because `M` is diagonal the problem reduces exactly (no Cholesky needed) to the
 //! standard symmetric problem `A u = lambda u` with `A = M^-1/2 K M^-1/2`, solved
-//! by the small dense solver of [`crate::tridiag`] (Householder tridiagonalization,
+//! by the small dense solver of [`crate::linalg::tridiag`] (Householder tridiagonalization,
 //! then implicit QL/QR with Wilkinson shifts: LAPACK dsteqr with vectors, the
 //! root-free dsterf for eigenvalues only) for n <= [`FAST_MAX_N`]; faer's
 //! self-adjoint EVD handles larger n, entries outside the unscaled safe range and
@@ -33,9 +33,9 @@ use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{MatMut, MatRef, Par};
 
 use crate::error::SolveError;
-use crate::tridiag::SymEigen;
+use crate::linalg::tridiag::SymEigen;
 
-/// Largest n solved by [`crate::tridiag`]; faer above (blocked, divide and conquer).
+/// Largest n solved by [`crate::linalg::tridiag`]; faer above (blocked, divide and conquer).
 pub const FAST_MAX_N: usize = 192;
 
 /// Relative zero threshold for eigenvalues, relative to the largest |eigenvalue|.
@@ -446,7 +446,7 @@ fn scale_columns_any(v: &mut [f64], s: &[f64], n: usize) -> bool {
 mod tests {
     use super::*;
 
-    use crate::tridiag::tests::Lcg;
+    use crate::linalg::tridiag::tests::Lcg;
 
     /// Random SPD K = B^T B + n I (column-major) and masses in [0.5, 2.5).
     fn random_problem(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
@@ -528,7 +528,7 @@ mod tests {
     #[test]
     fn random_spd_orthonormal_and_residual() {
         for (n, seed) in [(3, 1), (17, 2), (54, 3), (140, 4), (200, 5)] {
-            // n <= FAST_MAX_N: crate::tridiag; n = 200: faer (above its recursion
+            // n <= FAST_MAX_N: crate::linalg::tridiag; n = 200: faer (above its recursion
             // threshold: divide and conquer).
             let (k, m) = random_problem(n, seed);
             let (vals, q) = solve(&k, &m).unwrap();

@@ -8,7 +8,7 @@
 
 use nalgebra::{DMatrix, Matrix2, Matrix3, Matrix6, SymmetricEigen, Vector2, Vector3};
 
-use crate::structured::{PLANET, RA, TT};
+use crate::modal::structured::{PLANET, RA, TT};
 
 const RA_CENTRAL: [usize; 2] = [2, 5];
 const TT_CENTRAL: [usize; 4] = [0, 1, 3, 4];

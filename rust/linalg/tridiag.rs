@@ -12,7 +12,7 @@
 //!   Q is formed from the reflectors (`dorg2r`-style backward accumulation, in
 //!   aligned lanes) and each rotation (or pair of rotations, [`Rot`]) is applied to
 //!   it at once, which overlaps the chain's latency.
-//! * eigenvalues only: the root-free QL/QR of LAPACK `dsterf` ([`crate::sterf`]),
+//! * eigenvalues only: the root-free QL/QR of LAPACK `dsterf` ([`crate::linalg::sterf`]),
 //!   with the same two-bulge scheme; no sqrt on its chain, so about 20 % faster
 //!   than the Givens iteration. Its eigenvalues agree with the vectors path's to
 //!   rounding (a few eps * max|lambda|), not bit for bit, as in LAPACK `dsyev`.
@@ -221,12 +221,12 @@ impl TriVectors {
 /// Eigenvalues (left in `d`, unordered) of the symmetric tridiagonal matrix with
 /// diagonal `d` and subdiagonal `e[..n-1]` (`e` has length n, overwritten); with `z`
 /// (built for n = d.len()) also its eigenvectors, the rotations applied to the
-/// identity. For [`crate::hermitian`].
+/// identity. For [`crate::linalg::hermitian`].
 pub(crate) fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: Option<&mut TriVectors>) -> Result<(), NotConverged> {
     let n = d.len();
     assert_eq!(e.len(), n);
     let Some(z) = z else {
-        return crate::sterf::sterf(n, d, e);
+        return crate::linalg::sterf::sterf(n, d, e);
     };
     assert_eq!(z.n, n, "TriVectors of another size");
     z.z.fill(Lane([0.0; 8]));
@@ -297,7 +297,7 @@ fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
         let mut sink = Apply::<F> { z: &mut s.z, lanes: s.ld / 8 };
         steqr(s.n, &mut s.d, &mut s.e, &mut sink)?;
     } else {
-        crate::sterf::sterf(s.n, &mut s.d, &mut s.e)?;
+        crate::linalg::sterf::sterf(s.n, &mut s.d, &mut s.e)?;
     }
     Ok(())
 }
@@ -358,7 +358,7 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
         let mut zb = Apply::<F> { z: &mut b.z, lanes: b.ld / 8 };
         steqr_pair((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
     } else {
-        crate::sterf::sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
+        crate::linalg::sterf::sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
     };
     r.map(|x| x.map_err(Unsolved::from))
 }
@@ -801,7 +801,7 @@ pub(crate) fn next_block(d: &[f64], e: &mut [f64], l1: &mut usize, n: usize) -> 
     }
 }
 
-/// Where a [`Steqr`] (or [`crate::sterf`]) iteration stands.
+/// Where a [`Steqr`] (or [`crate::linalg::sterf`]) iteration stands.
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Phase {
     NewBlock,

@@ -1,0 +1,12 @@
+//! Modal analysis: from a gear's parameters to its modes.
+//!
+//! * [`full`]: assembly plus the dense generalized eigen-solve, any gear.
+//! * [`structured`]: tuned, equally spaced gears reduced to the rotational-axial,
+//!   translational-tilting and planet problems of the paper's Section 3.
+//! * [`purity`]: how much of each mode lies in each type's ideal subspace.
+//! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
+
+pub(crate) mod full;
+pub(crate) mod purity;
+pub(crate) mod structured;
+pub(crate) mod tracking;
