@@ -3,7 +3,7 @@
 ``eritenel_parker_2009_config`` is the gear of Table 1 of Eritenel & Parker,
 "Modal properties of three-dimensional helical planetary gears", J. Sound Vib.
 325 (2009) 397-420, with the ring mass corrected to 2.512 kg (the printed
-100e-6 kg does not reproduce the paper's Table 2; see the model notes).
+100e-6 kg does not reproduce the paper's Table 2; see docs/model.md).
 All values in SI units (m, kg, kg m^2, N/m, N m/rad), angles in deg.
 """
 

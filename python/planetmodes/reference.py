@@ -1,7 +1,7 @@
 """Pure-numpy reference model: M and K of Eritenel & Parker (2009), Eqs. (5)-(14).
 
 Written independently of the Rust core, straight from the deflection
-definitions with the corrections of MODEL_NOTES.md, so property tests can hold
+definitions with the corrections of docs/model.md, so property tests can hold
 the Rust assembly against it. Slow on purpose: one element at a time, global
 3-vectors, no block tricks.
 

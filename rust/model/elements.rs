@@ -2,7 +2,7 @@
 //!
 //! Bearings of central members connect to ground (one body), planet bearings
 //! connect the planet to the carrier, meshes connect the sun or ring to a planet.
-//! Geometry follows MODEL_NOTES.md (corrections to Eqs. 7, 8 and 12 included).
+//! Geometry follows docs/model.md (corrections to Eqs. 7, 8 and 12 included).
 
 use crate::model::kinematics::{point_along, rotation_about, Frame};
 use crate::model::{Layout, CARRIER, RING, SUN};
