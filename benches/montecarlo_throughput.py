@@ -54,8 +54,8 @@ sys.path.insert(0, str(HERE))
 import compare  # noqa: E402
 import planetmodes as pm  # noqa: E402
 from planetmodes import reference  # noqa: E402
-from planetmodes.batch import solve_slots  # noqa: E402
 from planetmodes.classify import type_purities  # noqa: E402
+from planetmodes.studies.batch import solve_slots  # noqa: E402
 
 PLANETS = (3, 4, 6, 12)
 

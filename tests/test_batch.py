@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import planetmodes as pm
-from planetmodes.batch import STATUS, solve_slots
 from planetmodes.classify import TYPES, classify, degenerate_groups, type_purities
 from planetmodes.config import validate
-from planetmodes.paths import resolve_path, set_config_value
+from planetmodes.studies.batch import STATUS, solve_slots
+from planetmodes.studies.paths import resolve_path, set_config_value
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import pytest
 import planetmodes as pm
 from planetmodes.classify import TYPES, degenerate_groups
 from planetmodes.config import dumps_toml, load_toml
-from planetmodes.montecarlo import BLOCK
+from planetmodes.studies.montecarlo import BLOCK
 from result_checks import assert_same_result
 
 ARRAYS = ("sample_index", "target_values", "parameters", "eigenvalues", "types", "purity", "order", "mac",

@@ -6,23 +6,58 @@ Quick start::
     gear = pm.examples.eritenel_parker_2009(planets=4)
     modes = gear.modes()
     print(modes.frequencies_hz[:10])
+
+Layers: `schema` (shared names, codes, tolerances), `config` and `toml` (configs),
+`gear`, `modes` and `classify` (the model and its modes, on the Rust core `_core`),
+`tracking`, `studies` (batch solves, Monte Carlo, sweeps), `plotting`, `report`, `cli`.
+
+``import planetmodes`` loads the model layer only; the study names (`MonteCarlo`,
+`sweep`, `solve_batch`, `track_modes`, ...) load their modules on first use, and
+matplotlib, scipy and dask are imported by the functions that need them.
 """
+
+from importlib import import_module
+from typing import TYPE_CHECKING
 
 from . import examples
 from ._core import SolveError
-from .batch import BatchResult, solve_batch
 from .config import ConfigError
-from .distributions import Lognormal, Normal, Uniform
 from .gear import PlanetaryGear
 from .modes import Modes
-from .montecarlo import MonteCarlo, MonteCarloResult
-from .sweep import SweepResult, sweep
-from .tracking import TrackResult, track_modes
+
+if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
+    from .studies.batch import BatchResult, solve_batch
+    from .studies.distributions import Lognormal, Normal, Uniform
+    from .studies.montecarlo import MonteCarlo, MonteCarloResult
+    from .studies.sweep import SweepResult, sweep
+    from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
+
+_LAZY = {
+    "BatchResult": ".studies.batch", "solve_batch": ".studies.batch",
+    "Lognormal": ".studies.distributions", "Normal": ".studies.distributions",
+    "Uniform": ".studies.distributions",
+    "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
+    "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
+    "TrackResult": ".tracking", "track_modes": ".tracking",
+}
 
 __all__ = [
     "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
     "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples",
     "solve_batch", "sweep", "track_modes",
 ]
+
+
+def __getattr__(name: str):
+    """The study names of `_LAZY`, imported on first use (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

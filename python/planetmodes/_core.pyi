@@ -6,6 +6,15 @@ import numpy.typing as npt
 __version__: str
 """Version of the compiled core (the crate version)."""
 
+GROUP_RTOL: float
+"""Relative eigenvalue tolerance of a degenerate group: neighbours l_i <= l_{i+1} belong
+together when l_{i+1} - l_i <= GROUP_RTOL |l_{i+1}| + GROUP_ATOL max|l|."""
+GROUP_ATOL: float
+"""Absolute part of the group tolerance, a fraction of the largest |eigenvalue|."""
+SPLIT_TOL: float
+"""How close to whole numbers (of modes) the type content of a degenerate group must be
+for the group to be split into pure-type blocks."""
+
 class SolveError(ValueError):
     """The eigen-solve failed.
 

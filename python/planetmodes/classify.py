@@ -21,22 +21,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA,
+                     TYPES, X, Y, Z)
+
 __all__ = [
     "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "classify",
     "degenerate_groups", "canonical_shapes", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL",
 ]
 
-TYPES = ("rotational-axial", "translational-tilting", "planet")
-SHORT_CODES = {"RA": TYPES[0], "TT": TYPES[1], "P": TYPES[2]}
-MIXED = "mixed"
-
 DEFAULT_MIN_PURITY = 0.9
 """A mode whose best purity is below this is labelled "mixed"."""
-DEFAULT_RTOL = 1e-8
-"""Relative eigenvalue tolerance of a degenerate group."""
+DEFAULT_RTOL = GROUP_RTOL
+"""Relative eigenvalue tolerance of a degenerate group (`schema.GROUP_RTOL`)."""
 
-_RA_CENTRAL = [2, 5]        # beta, z
-_TT_CENTRAL = [0, 1, 3, 4]  # phi, theta, x, y
+_RA_CENTRAL = [BETA, Z]
+_TT_CENTRAL = [PHI, THETA, X, Y]
 # Decimal digits of energy / max compared when breaking ties (entries within ~5e-7 of
 # the largest are equal). A dense solve resolves shapes only to ~1e-13 max|lambda| / gap,
 # often ~1e-9: with 8 digits that noise broke exact symmetry ties (equal planets), so
@@ -131,12 +130,12 @@ def degenerate_groups(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[np.ndarra
     """Index groups of repeated eigenvalues (ascending input).
 
     Neighbours i, i+1 belong together when |l_{i+1} - l_i| <= rtol * |l_{i+1}| +
-    1e-12 * max|l| (the absolute part groups the rigid-body zeros).
+    `schema.GROUP_ATOL` * max|l| (the absolute part groups the rigid-body zeros).
     """
     lam = np.asarray(eigenvalues, dtype=float)
     if lam.size == 0:
         return []
-    atol = 1e-12 * np.max(np.abs(lam))
+    atol = GROUP_ATOL * np.max(np.abs(lam))
     breaks = np.abs(np.diff(lam)) > rtol * np.abs(lam[1:]) + atol
     return np.split(np.arange(lam.size), np.flatnonzero(breaks) + 1)
 
@@ -182,16 +181,13 @@ def _type_parts(gear, u):
     return out.reshape(3, q.shape[0], -1).transpose(0, 2, 1)
 
 
-_SPLIT_TOL = 1e-6
-"""A group splits by type when every type's energy Gram has eigenvalues within this of 0 or 1."""
-
-
 def _type_blocks(gear, u, m):
     """Split an M-orthonormal group basis u (n, g) into pure-type blocks, or None.
 
     For a tuned, equally spaced gear the type subspaces are the isotypic components
     of the cyclic symmetry, so an eigenspace that holds modes of several types
-    (an accidental degeneracy, e.g. spur gears) is the direct sum of its type parts.
+    (an accidental degeneracy, e.g. spur gears) is the direct sum of its type parts: it
+    splits when every type's energy Gram has eigenvalues within `SPLIT_TOL` of 0 or 1.
     The blocks are M-orthonormal combinations of the columns of u (they stay in the
     eigenspace). None when the group is of one type or not split cleanly by type.
     """
@@ -201,7 +197,7 @@ def _type_blocks(gear, u, m):
     dims = []
     for gr in grams:
         ev = np.linalg.eigvalsh(0.5 * (gr + gr.T))
-        if np.any(np.minimum(np.abs(ev), np.abs(1.0 - ev)) > _SPLIT_TOL):
+        if np.any(np.minimum(np.abs(ev), np.abs(1.0 - ev)) > SPLIT_TOL):
             return None
         dims.append(int(np.count_nonzero(ev > 0.5)))
     if sum(dims) != g or sum(d > 0 for d in dims) < 2:

@@ -30,6 +30,8 @@ import sys
 import traceback
 from pathlib import Path
 
+from .schema import short_label
+
 __all__ = ["main", "build_parser"]
 
 PROG = "planetmodes"
@@ -222,8 +224,8 @@ def build_parser() -> argparse.ArgumentParser:
 # ---- shared steps ----------------------------------------------------------------------------
 def _load_config(args) -> tuple[dict, str]:
     """(validated config dict, display name) from CONFIG or --example/--planets."""
-    from .config import load_toml
     from .examples import EXAMPLES
+    from .toml import load_toml
 
     if args.example and args.config:
         raise InputError("give either CONFIG or --example, not both")
@@ -271,15 +273,10 @@ def _figure_path(text: str, allowed=_FIGURE_SUFFIXES) -> Path:
 
 
 def _save(fig, path: Path, dpi: int) -> None:
+    from .plotting.common import close_figure
+
     fig.savefig(path, dpi=dpi)
-    _close(fig)
-
-
-def _close(fig) -> None:
-    if "matplotlib.pyplot" in sys.modules:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+    close_figure(fig)
 
 
 def _show_progress(args) -> bool:
@@ -295,8 +292,8 @@ def _output_path(text: str) -> Path:
 
 # ---- commands --------------------------------------------------------------------------------
 def cmd_example(args) -> int:
-    from .config import dumps_toml
     from .examples import EXAMPLES
+    from .toml import dumps_toml
 
     fn = EXAMPLES[args.name]
     cfg = fn(args.planets) if args.planets is not None else fn()
@@ -404,7 +401,6 @@ def _print_records(records: list, out=None) -> None:
         print("  ".join(c.rjust(w) for c, w in zip(row, widths)), file=out)
 
 
-_SHORT_TYPES = {"rotational-axial": "R-A", "translational-tilting": "T-T", "planet": "P"}
 _SUMMARY_COLUMNS = ("mode", "type", "multiplicity", "nominal_hz", "mean_hz", "std_hz",
                     "q05_hz", "q50_hz", "q95_hz", "purity_min", "ambiguous")
 
@@ -415,7 +411,7 @@ def _compact_summary(rows: list) -> list:
     for r in rows:
         keep = {("mult" if k == "multiplicity" else k): r[k] for k in _SUMMARY_COLUMNS if k in r}
         if "type" in keep:
-            keep["type"] = _SHORT_TYPES.get(keep["type"], keep["type"])
+            keep["type"] = short_label(keep["type"])
         out.append(keep)
     return out
 
@@ -437,7 +433,7 @@ def cmd_montecarlo(args) -> int:
     splitting = res.pair_splitting()
     if splitting:
         print("splitting of degenerate groups, (max - min) / nominal:")
-        _print_records([{"modes": r["modes"], "type": _SHORT_TYPES.get(r["type"], r["type"]),
+        _print_records([{"modes": r["modes"], "type": short_label(r["type"]),
                          "nominal_hz": r["nominal_hz"],
                          **{k: r[k] for k in ("mean", "q50", "q95", "max") if k in r}}
                         for r in splitting])
@@ -492,7 +488,7 @@ def cmd_sweep(args) -> int:
 
 def _study_kind(path: Path) -> str:
     """"montecarlo" or "sweep": the kind recorded in a saved result (ConfigError otherwise)."""
-    from .studyfile import read
+    from .studies.studyfile import read
 
     return read(path, arrays=False)[0]
 

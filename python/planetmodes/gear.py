@@ -9,18 +9,19 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import _core
-from .config import ResolvedGear, dumps_toml, load_toml, resolve, validate
+from .config import ResolvedGear, resolve, validate
+from .schema import CENTRAL_MEMBERS, DOF_NAMES, body_names
+from .toml import dumps_toml, load_toml
 
 __all__ = ["PlanetaryGear", "flat_parameters"]
 
-_DOF_NAMES = ("phi", "theta", "beta", "x", "y", "z")
 _BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
 _BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
 _MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
 
 
 def _body_slot(b: int) -> str:
-    return ("sun", "ring", "carrier")[b] if b < 3 else f"planet[{b - 3}]"
+    return CENTRAL_MEMBERS[b] if b < 3 else f"planet[{b - 3}]"
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
@@ -115,12 +116,11 @@ class PlanetaryGear:
 
     def dof_labels(self) -> list[str]:
         """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z"."""
-        bodies = ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
-        return [f"{b}.{d}" for b in bodies for d in _DOF_NAMES]
+        return [f"{b}.{d}" for b in body_names(self.planets) for d in DOF_NAMES]
 
     def body_names(self) -> list[str]:
         """["sun", "ring", "carrier", "planet1", ...]."""
-        return ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
+        return body_names(self.planets)
 
     # ---- matrices ----------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:

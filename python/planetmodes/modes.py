@@ -8,12 +8,11 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, TYPES, canonical_shapes,
-                       canonical_type, classify, type_purities)
+from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_shapes, canonical_type,
+                       classify, type_purities)
+from .schema import short_label
 
 __all__ = ["Modes", "solve_modes"]
-
-_SHORT = {TYPES[0]: "R-A", TYPES[1]: "T-T", TYPES[2]: "P", "mixed": "mixed"}
 
 
 class Modes:
@@ -80,7 +79,7 @@ class Modes:
     def kinetic_energy_fractions(self) -> np.ndarray:
         """Kinetic energy of each mode per body and DOF, shape (n_modes, p + 3, 6), rows sum to 1.
 
-        Axis 1 follows `gear.body_names()`, axis 2 (phi, theta, beta, x, y, z).
+        Axis 1 follows `gear.body_names()`, axis 2 `schema.DOF_NAMES` (phi, theta, beta, x, y, z).
         """
         m = np.diag(self.gear.mass_matrix())
         e = (self.shapes**2 * m[:, None]).T
@@ -112,7 +111,7 @@ class Modes:
         rows = self.rows(count)
         lines = [f"{'mode':>4}  {'frequency (Hz)':>14}  {'type':<6}  {'mult':>4}  {'purity':>8}"]
         for r in rows:
-            lines.append(f"{r['mode']:>4}  {r['frequency_hz']:>14.1f}  {_SHORT[r['type']]:<6}  "
+            lines.append(f"{r['mode']:>4}  {r['frequency_hz']:>14.1f}  {short_label(r['type']):<6}  "
                          f"{r['multiplicity']:>4}  {r['purity']:>8.6f}")
         return "\n".join(lines)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import ResolvedGear
+from .schema import CENTRAL_MEMBERS
 
 __all__ = ["mass_matrix", "stiffness_matrix", "elements"]
 
@@ -61,7 +62,7 @@ def elements(gear: ResolvedGear):
     """Every spring as (name, stiffness, [(body, row6), ...]); deflection = sum row . q_body."""
     out = []
     p = gear.planets
-    for h, hname in ((SUN, "sun"), (RING, "ring"), (CARRIER, "carrier")):
+    for h, hname in enumerate(CENTRAL_MEMBERS):
         for k, br in enumerate(gear.bodies[h]["bearings"]):
             pt = np.array([0.0, 0.0, br["axial_position"]])
             tag = f"{hname}.bearings[{k}]"

@@ -14,17 +14,18 @@ import datetime
 import html
 import io
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from .classify import degenerate_groups
+from .plotting.common import close_figure
+from .schema import GROUP_RTOL, MIXED, SHORT_CODES, TYPES, short_label
 
 __all__ = ["render_report", "write_report", "report_groups"]
 
-_SHORT = {"rotational-axial": "R-A", "translational-tilting": "T-T", "planet": "P",
-          "mixed": "mixed"}
+_ROW_CLASS = {name: code.lower() for code, name in SHORT_CODES.items()}
+"""CSS class of a table row by type ("ra", "tt", "p"; "mixed" for the rest)."""
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif;
@@ -56,7 +57,7 @@ dl.summary dd { margin: 0; }
 
 
 def _row_class(t: str) -> str:
-    return {"rotational-axial": "ra", "translational-tilting": "tt", "planet": "p"}.get(t, "mixed")
+    return _ROW_CLASS.get(t, MIXED)
 
 
 def report_groups(modes, max_modes: int | None = 20, max_hz: float | None = None) -> list[np.ndarray]:
@@ -64,7 +65,7 @@ def report_groups(modes, max_modes: int | None = 20, max_hz: float | None = None
     lowest `max_modes` modes and at most `max_hz` Hz (None: no limit)."""
     f = modes.frequencies_hz
     out = []
-    for g in degenerate_groups(modes.eigenvalues, getattr(modes, "rtol", 1e-8)):
+    for g in degenerate_groups(modes.eigenvalues, getattr(modes, "rtol", GROUP_RTOL)):
         i = int(g[0])
         if max_modes is not None and i >= max_modes:
             continue
@@ -95,10 +96,7 @@ def _embed(fig, image_format: str, alt: str, css_class: str, dpi: int = 100) -> 
         data = base64.b64encode(buf.getvalue()).decode("ascii")
         out = (f'<img class="{css_class}" alt="{html.escape(alt)}" '
                f'src="data:image/png;base64,{data}">')
-    if "matplotlib.pyplot" in sys.modules:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+    close_figure(fig)
     return out
 
 
@@ -113,7 +111,7 @@ def _mode_table(modes, anchors: dict) -> str:
         rows.append(
             f'<tr class="{_row_class(r["type"])}"><td>{r["mode"]}</td>'
             f'<td>{r["frequency_hz"]:.1f}</td>'
-            f'<td class="type" title="{html.escape(r["type"])}">{_SHORT.get(r["type"], r["type"])}</td>'
+            f'<td class="type" title="{html.escape(r["type"])}">{short_label(r["type"])}</td>'
             f'<td>{r["multiplicity"]}</td><td>{r["purity"]:.6f}</td>'
             f'<td class="type">{cell}</td></tr>')
     rows.append("</tbody></table>")
@@ -125,7 +123,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
                   image_format: str = "png") -> str:
     """The report as one HTML string; see `write_report`."""
     from . import __version__, plotting
-    from .config import dumps_toml
+    from .toml import dumps_toml
 
     if image_format not in ("png", "svg"):
         raise ValueError(f"image_format: must be 'png' or 'svg', got {image_format!r}")
@@ -139,7 +137,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
             anchors[int(i)] = f"mode-{int(g[0]) + 1}"
     f = modes.frequencies_hz
     counts = {t: sum(1 for x in modes.types if x == t) for t in dict.fromkeys(modes.types)}
-    type_text = ", ".join(f"{n} {_SHORT.get(t, t)}" for t, n in counts.items())
+    type_text = ", ".join(f"{n} {short_label(t)}" for t, n in counts.items())
     limit = []
     if max_modes is not None:
         limit.append(f"the lowest {max_modes} modes")
@@ -169,8 +167,9 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         f"<dt>mode types</dt><dd>{html.escape(type_text)}</dd>",
         "</dl>",
         '<h2 id="table">Mode table</h2>',
-        "<p>Frequencies, types (R-A rotational-axial, T-T translational-tilting, P planet; "
-        "mixed below the purity threshold), multiplicity of the degenerate group and purity "
+        "<p>Frequencies, types ("
+        + ", ".join(f"{short_label(t)} {t}" for t in TYPES)
+        + f"; {MIXED} below the purity threshold), multiplicity of the degenerate group and purity "
         "(kinetic-energy fraction in the ideal subspace of the type), as in Table 2 of the paper.</p>",
         _mode_table(modes, anchors),
         '<h2 id="spectrum">Spectrum</h2>',
@@ -189,7 +188,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         i0 = int(g[0])
         members = (f"mode {i0 + 1}" if len(g) == 1 else f"modes {i0 + 1}-{int(g[-1]) + 1}")
         t = modes.types[i0]
-        caption = (f"{members.capitalize()}: {f[i0]:.1f} Hz, {t} ({_SHORT.get(t, t)}), "
+        caption = (f"{members.capitalize()}: {f[i0]:.1f} Hz, {t} ({short_label(t)}), "
                    f"multiplicity {int(modes.multiplicity[i0])}")
         fig = plotting.plot_mode(modes, i0)
         parts += [f'<figure id="mode-{i0 + 1}">', f"<h3>{html.escape(caption)}</h3>",

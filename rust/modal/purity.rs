@@ -148,7 +148,7 @@ impl PurityBasis {
             types[j] = t;
             purity[j] = pu;
         }
-        let atol = 1e-12 * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let atol = GROUP_ATOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut start = 0;
         while start < n {
             let mut end = start + 1;
@@ -218,8 +218,11 @@ fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
     g.symmetric_eigenvalues().max()
 }
 
-/// Relative eigenvalue tolerance of a degenerate group (`classify.DEFAULT_RTOL`).
+/// Relative eigenvalue tolerance of a degenerate group (`planetmodes.schema.GROUP_RTOL`).
 pub const GROUP_RTOL: f64 = 1e-8;
+/// Absolute part of the group tolerance, relative to the largest |eigenvalue| (groups the
+/// rigid-body zeros; `planetmodes.schema.GROUP_ATOL`).
+pub const GROUP_ATOL: f64 = 1e-12;
 /// How close to whole numbers a group's summed type fractions must be to split it.
 pub const SPLIT_TOL: f64 = 1e-6;
 

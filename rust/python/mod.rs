@@ -395,6 +395,10 @@ fn solve_batch<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("SolveError", m.py().get_type::<SolveError>())?;
+    // the tolerances Python shares with the core (read by planetmodes.schema)
+    m.add("GROUP_RTOL", crate::modal::purity::GROUP_RTOL)?;
+    m.add("GROUP_ATOL", crate::modal::purity::GROUP_ATOL)?;
+    m.add("SPLIT_TOL", crate::modal::purity::SPLIT_TOL)?;
     m.add_function(wrap_pyfunction!(eigh_scaled, m)?)?;
     m.add_function(wrap_pyfunction!(param_names, m)?)?;
     m.add_function(wrap_pyfunction!(mass_diagonal, m)?)?;

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .classify import degenerate_groups
-from .config import ConfigError
+from .. import _core
+from ..classify import degenerate_groups
+from ..config import ConfigError
 from .paths import Target, resolve_path, slot_name, to_internal
 
 __all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots"]
@@ -86,7 +86,7 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
                 threads: int | None = None) -> BatchResult:
     """Solve `gear` once per row of `values`, in parallel in Rust.
 
-    paths: k parameter paths (see `planetmodes.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
+    paths: k parameter paths (see `planetmodes.studies.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
         a planet path without '@' sets every planet to the value.
     values: (samples, k) in config units (SI, angles in degrees).
     shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.

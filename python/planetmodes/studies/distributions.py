@@ -1,6 +1,6 @@
 """Perturbations for Monte Carlo studies: Normal, Uniform, Lognormal.
 
-Every perturbation addresses one parameter path (see `planetmodes.paths`) and
+Every perturbation addresses one parameter path (see `planetmodes.studies.paths`) and
 draws values in config units (SI, angles in degrees) around the gear's own
 nominal value of each target. ``per_planet=True`` draws independently for each
 planet; otherwise one draw is shared by all planets (each keeps its own nominal).
@@ -9,9 +9,8 @@ planet; otherwise one draw is shared by all planets (each keeps its own nominal)
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
-from .config import ConfigError
+from ..config import ConfigError
 
 __all__ = ["Perturbation", "Normal", "Uniform", "Lognormal", "from_dict"]
 
@@ -65,7 +64,8 @@ class Normal(Perturbation):
     """value = nominal + std * z (absolute) or nominal * (1 + rel_std * z), z ~ N(0, 1).
 
     low/high (config units, absolute): truncate the distribution to [low, high]
-    (exact truncated normal by inverse CDF, no redraws).
+    (exact truncated normal by inverse CDF, no redraws: z = Phi^-1(Phi(a) + u (Phi(b) - Phi(a))),
+    u ~ U(0, 1), with scipy's `ndtr` / `ndtri` for Phi and Phi^-1).
     """
 
     kind = "normal"
@@ -86,6 +86,8 @@ class Normal(Perturbation):
         if self.low is None and self.high is None:
             z = rng.standard_normal(shape)
             return nominal + np.broadcast_to(z, (rows, nominal.size)) * scale
+        from scipy.special import ndtr, ndtri  # loaded only for truncated draws
+
         u = np.broadcast_to(rng.random(shape), (rows, nominal.size))
         safe = np.where(scale > 0, scale, 1.0)
         a = ndtr((self.low - nominal) / safe) if self.low is not None else np.zeros_like(nominal)

@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..classify import degenerate_groups
+from ..config import ConfigError, validate
 from . import distributions as dist
 from . import studyfile
 from .batch import STATUS, solve_slots
-from .classify import degenerate_groups
-from .config import ConfigError, validate
 from .paths import nominal_value, resolve_path, set_config_value
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
@@ -72,7 +72,7 @@ class MonteCarlo:
             rel_std = 0.05
             per_planet = true
         """
-        from .gear import PlanetaryGear
+        from ..gear import PlanetaryGear
 
         cfg = validate(cfg)
         mc = cfg.get("montecarlo")
@@ -179,7 +179,7 @@ def _solve_chunk(study: MonteCarlo, nominal, start: int, stop: int, threads) -> 
 
 def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
     """One chunk on a dask worker: rebuild the study from plain data, then as local."""
-    from .gear import PlanetaryGear
+    from ..gear import PlanetaryGear
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
                        spec["seed"], spec["chunk_size"])
@@ -299,7 +299,7 @@ class MonteCarloResult:
 
     def gear(self, i: int):
         """The PlanetaryGear of sample number `i` (0-based sample index, accepted samples only)."""
-        from .gear import PlanetaryGear
+        from ..gear import PlanetaryGear
 
         rows = np.flatnonzero(self.sample_index == i)
         if rows.size == 0:
@@ -315,19 +315,19 @@ class MonteCarloResult:
     # ---- pictures (see planetmodes.plotting) -------------------------------------------
     def plot_distributions(self, **kwargs):
         """Figure: per tracked mode, the frequency distribution against the nominal value."""
-        from .plotting import plot_study_distributions
+        from ..plotting import plot_study_distributions
 
         return plot_study_distributions(self, **kwargs)
 
     def plot_pair_splitting(self, **kwargs):
         """Figure: splitting of the degenerate pairs against the perturbation size."""
-        from .plotting import plot_pair_splitting
+        from ..plotting import plot_pair_splitting
 
         return plot_pair_splitting(self, **kwargs)
 
     def plot_correlation(self, **kwargs):
         """Figure: correlation of the sampled parameters with the tracked frequencies."""
-        from .plotting import plot_correlation
+        from ..plotting import plot_correlation
 
         return plot_correlation(self, **kwargs)
 

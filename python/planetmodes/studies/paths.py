@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import ConfigError
+from ..config import ConfigError
+from ..schema import BODY_TABLES, CENTRAL_MEMBERS, body_index
 
 __all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
 
@@ -27,7 +28,7 @@ _ANGLES = {"sun_pressure_angle_deg": "sun_pressure_angle", "ring_pressure_angle_
 _BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
 _BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
 _MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
-_BODY_RE = re.compile(r"^(sun|ring|carrier|planet)\.(?:bearings\[(\d+)\]\.)?(\w+)$")
+_BODY_RE = re.compile(rf"^({'|'.join(BODY_TABLES)})\.(?:bearings\[(\d+)\]\.)?(\w+)$")
 _MESH_RE = re.compile(r"^(sun_mesh|ring_mesh)\.(\w+)$")
 
 
@@ -86,7 +87,7 @@ def resolve_path(gear, path: str) -> list[Target]:
     if k is not None:
         counts = gear._counts
         for pl in planets:
-            b = {"sun": 0, "ring": 1, "carrier": 2}.get(body, 2 + (pl or 0))
+            b = body_index(body, pl)
             if int(k) >= counts[b]:
                 where = body if pl is None else f"planet {pl}"
                 raise ConfigError(path, f"{where} has {counts[b]} bearings", int(k))
@@ -123,8 +124,7 @@ def nominal_value(gear, t: Target) -> float:
     if head in ("sun_mesh", "ring_mesh"):
         meshes = rg.sun_meshes if head == "sun_mesh" else rg.ring_meshes
         return float(meshes[t.planet - 1][rest])
-    b = {"sun": 0, "ring": 1, "carrier": 2}.get(head, 2 + (t.planet or 0))
-    body = rg.bodies[b]
+    body = rg.bodies[body_index(head, t.planet)]
     m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
     return float(body["bearings"][int(m.group(1))][m.group(2)] if m else body[rest])
 
@@ -139,7 +139,7 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
         cfg["planet_angles_deg"][t.planet - 1] = value
         return
     head, _, rest = t.path.partition(".")
-    if head in ("sun", "ring", "carrier"):
+    if head in CENTRAL_MEMBERS:
         m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
         if m:
             cfg[head]["bearings"][int(m.group(1))][m.group(2)] = value
@@ -157,7 +157,7 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
     m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
     if m:
         if "bearings" not in ov:
-            ov["bearings"] = [dict(b) for b in resolved.bodies[2 + t.planet]["bearings"]]
+            ov["bearings"] = [dict(b) for b in resolved.bodies[body_index("planet", t.planet)]["bearings"]]
         ov["bearings"][int(m.group(1))][m.group(2)] = value
     else:
         ov[rest] = value

@@ -8,7 +8,7 @@ import zipfile
 
 import numpy as np
 
-from .config import ConfigError
+from ..config import ConfigError
 
 __all__ = ["save", "read", "load", "KINDS"]
 

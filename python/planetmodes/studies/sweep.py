@@ -9,21 +9,22 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ..classify import degenerate_groups
+from ..config import ConfigError
+from ..schema import GROUP_RTOL, TYPES
+from ..tracking import track_modes
 from . import studyfile
 from .batch import solve_slots
-from .classify import TYPES, degenerate_groups
-from .config import ConfigError
 from .paths import resolve_path
-from .tracking import track_modes
 
 __all__ = ["sweep", "SweepResult"]
 
 VEER_RATIO = 0.5
 """An interior minimum of the gap between neighbouring tracked modes below this
 fraction of the gaps at both ends of the sweep counts as a veering."""
-DEGENERATE_RTOL = 1e-8
+DEGENERATE_RTOL = GROUP_RTOL
 """Gaps below this fraction of the frequency are round-off (degenerate pairs): neither
-side of a crossing nor the start of a veering."""
+side of a crossing nor the start of a veering (`schema.GROUP_RTOL`)."""
 PURE = 1.0 - 1e-6
 """Modes purer than this are taken as exactly of their type (types do not interact)."""
 
@@ -59,7 +60,7 @@ class SweepResult:
     def plot(self, **kwargs):
         """Figure: tracked frequencies against the swept parameter, coloured by type,
         veering regions marked (`plotting.plot_sweep`)."""
-        from .plotting import plot_sweep
+        from ..plotting import plot_sweep
 
         return plot_sweep(self, **kwargs)
 
@@ -80,7 +81,7 @@ class SweepResult:
 def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
     """Solve `gear` along a parameter or over a grid of two.
 
-    paths: one path (see `planetmodes.paths`) or a pair; values: a 1-D array (config units)
+    paths: one path (see `planetmodes.studies.paths`) or a pair; values: a 1-D array (config units)
     or a pair of 1-D arrays (the grid is their outer product, first path slowest).
     """
     if isinstance(paths, str):

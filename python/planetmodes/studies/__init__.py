@@ -1,0 +1,13 @@
+"""Studies on top of the model: many solves of perturbed copies of one gear.
+
+Layers, each using only those before it:
+
+* `paths`: parameter paths ("sun_mesh.stiffness@2") that address config fields;
+* `distributions`: the perturbations of a Monte Carlo study (Normal, Uniform, Lognormal);
+* `batch`: `solve_batch`, one Rust call for many samples (all cores, GIL released);
+* `montecarlo` (`MonteCarlo`, `MonteCarloResult`) and `sweep` (`sweep`, `SweepResult`);
+* `studyfile`: saved results (.npz with JSON metadata).
+
+The public names are re-exported by `planetmodes` itself (`pm.MonteCarlo`, `pm.sweep`, ...);
+this package does not re-export them, so that `planetmodes.studies.sweep` stays the module.
+"""
