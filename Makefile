@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.stamp
 CARGO  ?= cargo
 
-.PHONY: venv build test demo bench clean distclean
+.PHONY: venv build test wheel-check demo bench clean distclean
 
 venv: $(STAMP)
 
@@ -28,6 +28,12 @@ build: $(STAMP)
 test: build
 	$(CARGO) test --release
 	$(PY) -m pytest -q
+	$(MAKE) --no-print-directory wheel-check
+
+# The wheel alone, in a fresh venv in a temporary folder (dependencies from the package
+# index), imports and solves the example gear: see .ci/wheel-check.
+wheel-check: $(STAMP)
+	.ci/wheel-check $(PY)
 
 demo: build
 	$(VENV)/bin/planetmodes modes --example eritenel-parker-2009 --planets 4
