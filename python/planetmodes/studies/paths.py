@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ConfigError
-from ..schema import BODY_TABLES, CENTRAL_MEMBERS, body_index
+from ..schema import CENTRAL_MEMBERS, body_index
 
 __all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
 
@@ -28,7 +28,7 @@ _ANGLES = {"sun_pressure_angle_deg": "sun_pressure_angle", "ring_pressure_angle_
 _BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
 _BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
 _MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
-_BODY_RE = re.compile(rf"^({'|'.join(BODY_TABLES)})\.(?:bearings\[(\d+)\]\.)?(\w+)$")
+_BODY_RE = re.compile(r"^(sun|ring|carrier|planet)\.(?:bearings\[(\d+)\]\.)?(\w+)$")
 _MESH_RE = re.compile(r"^(sun_mesh|ring_mesh)\.(\w+)$")
 
 
