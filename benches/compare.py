@@ -17,8 +17,9 @@ drawn uniformly within +-5 % of nominal (fixed seed). Every sample is solved by
 Also the structured solver against the full solve for the (tuned) nominal gear.
 Everything runs on one core (threads=1, BLAS limited to 1 thread). Prints time
 per sample, ratios and GFLOP/s (dense symmetric EVD: 4/3 n^3 flops for eigenvalues
-only, 9 n^3 with vectors), checks that all frequencies agree, appends a dated
-section to benches/RESULTS.md and draws benches/cost_vs_p.png.
+only, 9 n^3 with vectors), checks that all frequencies agree, writes the report
+section to benches/out/compare.md (overwritten; fold its tables into RESULTS.md)
+and draws benches/cost_vs_p.png.
 
 OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, when set, pin OpenBLAS to another kernel:
 for a fair comparison the script re-executes itself once without both (and with
@@ -401,7 +402,7 @@ def plot(rows: list[dict], path: Path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer samples and repeats (smoke test)")
-    ap.add_argument("--no-write", action="store_true", help="do not touch RESULTS.md / cost_vs_p.png")
+    ap.add_argument("--no-write", action="store_true", help="do not write benches/out/compare.md / cost_vs_p.png")
     ap.add_argument("--samples", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=20090101)
     args = ap.parse_args()
@@ -426,11 +427,11 @@ def main() -> None:
     print()
     print(text)
     if not args.no_write:
-        results = HERE / "RESULTS.md"
-        with results.open("a") as f:
-            f.write("\n" + text)
+        results = HERE / "out" / "compare.md"
+        results.parent.mkdir(exist_ok=True)
+        results.write_text(text)
         plot(rows, HERE / "cost_vs_p.png")
-        print(f"appended to {results}, plot {HERE / 'cost_vs_p.png'}")
+        print(f"wrote {results}, plot {HERE / 'cost_vs_p.png'}")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,8 @@ for p = 3, 4, 6, 12 on 1 and 2 threads. For p = 4 also:
   10^6-sample study of p = 4 (default classification, all cores), run in a fresh
   subprocess so the RSS is that study's alone.
 
-Appends a dated section to benches/RESULTS.md (unless --no-write).
+Writes its report section to benches/out/montecarlo_throughput.md (overwritten,
+unless --no-write); fold its numbers into RESULTS.md.
 Usage: .venv/bin/python benches/montecarlo_throughput.py [--quick] [--million] [--no-write]
 """
 
@@ -239,8 +240,10 @@ def main() -> None:
     print()
     print(text)
     if not args.no_write:
-        with (HERE / "RESULTS.md").open("a") as f:
-            f.write("\n" + text)
+        out = HERE / "out" / "montecarlo_throughput.md"
+        out.parent.mkdir(exist_ok=True)
+        out.write_text(text)
+        print(f"wrote {out}")
 
 
 if __name__ == "__main__":
