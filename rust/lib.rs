@@ -23,7 +23,7 @@ mod python;
 pub use batch::{solve_batch, BatchOptions, BatchOutput};
 pub use error::SolveError;
 pub use linalg::eigen::{solve_in_place, solve_scaled, EigenWorkspace, FAST_MAX_N};
-pub use linalg::tridiag::SymEigen;
+pub use linalg::symmetric::SymEigen;
 pub use modal::full::FullSolver;
 pub use modal::structured::{solve_structured, StructuredModes, StructuredSolver};
 pub use modal::tracking::Nominal;

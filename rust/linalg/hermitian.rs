@@ -1,5 +1,7 @@
 //! Small dense complex Hermitian eigensolver, for the translational-tilting
-//! problem of tuned gears.
+//! problem of tuned gears: LAPACK `zheev`'s contract (eigenvalues ascending,
+//! optionally orthonormal eigenvectors, only the lower triangle read, entries
+//! outside the safe range scaled by a power of two) for tiny n.
 //!
 //! In the rotation-paired basis of `structured.rs` the real 24x24 TT matrix is
 //! `[[A, -B], [B, A]]` (A symmetric, B antisymmetric), the real form of the
@@ -9,8 +11,9 @@
 //!
 //! Unblocked LAPACK algorithms (the matrices are tiny): `zhetd2` (lower) reduces H
 //! to a real symmetric tridiagonal T = Q^H H Q (each reflector chosen so that the
-//! subdiagonal is real), the real QL/QR of [`crate::linalg::tridiag`] diagonalizes T, and
-//! the eigenvectors are Q times the real eigenvectors of T.
+//! subdiagonal is real: [`larfg`], then the rank-2 update [`rank2_w`], [`her2_column`]),
+//! the real QL/QR diagonalizes T ([`tridiagonal_eigen`]: `dsterf` without vectors,
+//! `dsteqr` with them), and the eigenvectors are Q times the real eigenvectors of T.
 //!
 //! The same reduction serves real symmetric matrices (`dsytd2`, the imaginary parts
 //! compiled out), and for n <= 12 it runs on the full matrix zero-padded to 8 or 12
@@ -19,7 +22,9 @@
 //! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
 use crate::linalg::eigen::amax_finite;
-use crate::linalg::tridiag::{pow2_scale, tridiagonal_eigen, NotConverged, TriVectors, SAFE_MAX, SAFE_MIN};
+use crate::linalg::lapack2::{pow2_scale, SAFE_MAX, SAFE_MIN};
+use crate::linalg::qlqr::NotConverged;
+use crate::linalg::steqr::{tridiagonal_eigen, TriVectors};
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -209,7 +214,7 @@ impl HermEigen {
         self.update::<CPLX, L>(k, &mut st);
     }
 
-    /// Phase 1 of [`HermEigen::step_fixed`]: the reflector of column k (zlarfg), into
+    /// Phase 1 of [`HermEigen::step_fixed`]: the reflector of column k ([`larfg`]), into
     /// e[k], tau[k], d[k] and below the subdiagonal.
     #[inline(always)]
     fn reflect<const CPLX: bool, const L: usize>(&mut self, k: usize) -> Reflector<L> {
@@ -222,33 +227,31 @@ impl HermEigen {
         }
         let mut r = Reflector { vr: [0.0; L], vi: [0.0; L], wr: [0.0; L], wi: [0.0; L], tau: C::new(0.0, 0.0) };
         self.d[k] = xr[k];
-        if xx == 0.0 && ali == 0.0 {
-            self.e[k] = alr;
-        } else {
-            // no hypot: load() brought the entries within SAFE_MIN..SAFE_MAX
-            let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
-            let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
-            for i in 0..L {
-                // masked before scaling: a row outside the reflector times a huge sc
-                // could overflow, and inf * 0 is NaN
-                let below = if i > k + 1 { 1.0 } else { 0.0 };
-                let (br, bi) = (below * xr[i], if CPLX { below * xi[i] } else { 0.0 });
-                r.vr[i] = if CPLX { br * sc.re - bi * sc.im } else { br * sc.re };
-                if CPLX {
-                    r.vi[i] = br * sc.im + bi * sc.re;
+        match larfg(alr, ali, xx) {
+            None => self.e[k] = alr,
+            Some((beta, tau, sc)) => {
+                for i in 0..L {
+                    // masked before scaling: a row outside the reflector times a huge sc
+                    // could overflow, and inf * 0 is NaN
+                    let below = if i > k + 1 { 1.0 } else { 0.0 };
+                    let (br, bi) = (below * xr[i], if CPLX { below * xi[i] } else { 0.0 });
+                    r.vr[i] = if CPLX { br * sc.re - bi * sc.im } else { br * sc.re };
+                    if CPLX {
+                        r.vi[i] = br * sc.im + bi * sc.re;
+                    }
                 }
-            }
-            r.vr[k + 1] = 1.0;
-            // the reflector below the subdiagonal, for form_q (whole columns, as above)
-            let (cr, ci): (&mut [f64; L], &mut [f64; L]) = ((&mut self.ar[k * L..(k + 1) * L]).try_into().expect("L"), (&mut self.ai[k * L..(k + 1) * L]).try_into().expect("L"));
-            for i in 0..L {
-                if i > k + 1 {
-                    cr[i] = r.vr[i];
-                    ci[i] = r.vi[i];
+                r.vr[k + 1] = 1.0;
+                // the reflector below the subdiagonal, for form_q (whole columns, as above)
+                let (cr, ci): (&mut [f64; L], &mut [f64; L]) = ((&mut self.ar[k * L..(k + 1) * L]).try_into().expect("L"), (&mut self.ai[k * L..(k + 1) * L]).try_into().expect("L"));
+                for i in 0..L {
+                    if i > k + 1 {
+                        cr[i] = r.vr[i];
+                        ci[i] = r.vi[i];
+                    }
                 }
+                self.e[k] = beta;
+                r.tau = tau;
             }
-            self.e[k] = beta;
-            r.tau = C::new((beta - alr) / beta, -ali / beta);
         }
         self.tau[k] = r.tau;
         r
@@ -274,7 +277,7 @@ impl HermEigen {
         }
     }
 
-    /// Phase 3: w = tau A22 v - (tau (w^H v) / 2) v, then A22 -= v w^H + w v^H.
+    /// Phase 3: the rank-2 update of A22 ([`rank2_w`], then [`her2_column`] on whole columns).
     #[inline(always)]
     fn update<const CPLX: bool, const L: usize>(&mut self, k: usize, r: &mut Reflector<L>) {
         let tau = r.tau;
@@ -284,49 +287,12 @@ impl HermEigen {
             }
             return;
         }
-        let (vr, vi, wr, wi) = (&r.vr, &r.vi, &mut r.wr, &mut r.wi);
-        let (mut dr, mut di) = (0.0, 0.0);
-        for i in 0..L {
-            let below = if i > k { 1.0 } else { 0.0 };
-            let (x, y) = (below * wr[i], below * wi[i]);
-            if CPLX {
-                wr[i] = tau.re * x - tau.im * y;
-                wi[i] = tau.re * y + tau.im * x;
-                dr += wr[i] * vr[i] + wi[i] * vi[i];
-                di += wr[i] * vi[i] - wi[i] * vr[i];
-            } else {
-                wr[i] = tau.re * x;
-                dr += wr[i] * vr[i];
-            }
-        }
-        let alpha = -0.5 * tau * C::new(dr, di);
-        for i in 0..L {
-            if CPLX {
-                wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
-                wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
-            } else {
-                wr[i] += alpha.re * vr[i];
-            }
-        }
+        rank2_w::<CPLX>(tau, (&r.vr, &r.vi), &mut r.wr, &mut r.wi, |i| if i > k { 1.0 } else { 0.0 });
+        let (v, w) = ((&r.vr[..], &r.vi[..]), (&r.wr[..], &r.wi[..]));
         for j in k + 1..self.n {
-            let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
             let cr: &mut [f64; L] = (&mut self.ar[j * L..(j + 1) * L]).try_into().expect("L");
-            for i in 0..L {
-                if CPLX {
-                    cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
-                } else {
-                    cr[i] -= vr[i] * wjr + wr[i] * vjr;
-                }
-            }
-            if CPLX {
-                let ci: &mut [f64; L] = (&mut self.ai[j * L..(j + 1) * L]).try_into().expect("L");
-                for i in 0..L {
-                    // the diagonal stays real; masked in the vector, not stored alone (a
-                    // narrow store under the next step's wide load would stall it)
-                    let off = if i == j { 0.0 } else { 1.0 };
-                    ci[i] = off * (ci[i] - (vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji));
-                }
-            }
+            let ci: &mut [f64; L] = (&mut self.ai[j * L..(j + 1) * L]).try_into().expect("L");
+            her2_column::<CPLX>(cr, ci, 0, j, v, w, (w.0[j], w.1[j], v.0[j], v.1[j]));
         }
     }
 
@@ -338,30 +304,27 @@ impl HermEigen {
         }
     }
 
-    /// Step k (< n - 1) of [`HermEigen::tridiagonalize`].
+    /// Step k (< n - 1) of [`HermEigen::tridiagonalize`] on the lower triangle (stride n).
     #[inline(always)]
     fn step<const CPLX: bool>(&mut self, k: usize) {
         let n = self.n;
         let (ar, ai) = (&mut self.ar, &mut self.ai);
-        {
-            let m = n - k - 1;
-            let top = k * n + k + 1;
-            // zlarfg on x = a[k+1.., k]: H^H x = (beta, 0, ..), beta real
-            let (alr, ali) = (ar[top], if CPLX { ai[top] } else { 0.0 });
-            let tail = top + 1..(k + 1) * n;
-            let mut xx = ar[tail.clone()].iter().map(|v| v * v).sum::<f64>();
-            if CPLX {
-                xx += ai[tail.clone()].iter().map(|v| v * v).sum::<f64>();
-            }
-            let xnorm = xx.sqrt();
-            let tau = if xnorm == 0.0 && ali == 0.0 {
+        let m = n - k - 1;
+        let top = k * n + k + 1;
+        // zlarfg on x = a[k+1.., k]: H^H x = (beta, 0, ..), beta real
+        let (alr, ali) = (ar[top], if CPLX { ai[top] } else { 0.0 });
+        let tail = top + 1..(k + 1) * n;
+        let mut xx = ar[tail.clone()].iter().map(|v| v * v).sum::<f64>();
+        if CPLX {
+            xx += ai[tail.clone()].iter().map(|v| v * v).sum::<f64>();
+        }
+        let tau = match larfg(alr, ali, xx) {
+            None => {
                 self.e[k] = alr;
                 C::new(0.0, 0.0)
-            } else {
-                // no hypot: reduce() brought the entries within SAFE_MIN..SAFE_MAX
-                let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
-                let sc = C::new(1.0, 0.0) / C::new(alr - beta, ali);
-                for i in tail.clone() {
+            }
+            Some((beta, tau, sc)) => {
+                for i in tail {
                     let (x, y) = (ar[i], ai[i]);
                     if CPLX {
                         ar[i] = x * sc.re - y * sc.im;
@@ -371,83 +334,51 @@ impl HermEigen {
                     }
                 }
                 self.e[k] = beta;
-                C::new((beta - alr) / beta, -ali / beta)
-            };
-            self.tau[k] = tau;
-            if tau != C::new(0.0, 0.0) {
-                ar[top] = 1.0;
-                ai[top] = 0.0;
-                let (hr, rr) = ar.split_at_mut((k + 1) * n);
-                let (hi, ri) = ai.split_at_mut((k + 1) * n);
-                let (vr, vi) = (&hr[top..(k + 1) * n], &hi[top..(k + 1) * n]);
-                // w = A22 v (A22 Hermitian, lower triangle stored)
-                let (wr, wi) = (&mut self.wr[..m], &mut self.wi[..m]);
-                wr.fill(0.0);
-                wi.fill(0.0);
-                for j in 0..m {
-                    let c = j * n + k + 1;
-                    let (cr, ci) = (&rr[c..c + m], &ri[c..c + m]);
-                    let (vjr, vji) = (vr[j], vi[j]);
-                    let (mut sr, mut si) = (0.0, 0.0);
-                    for i in j + 1..m {
-                        if CPLX {
-                            wr[i] += cr[i] * vjr - ci[i] * vji;
-                            wi[i] += cr[i] * vji + ci[i] * vjr;
-                            sr += cr[i] * vr[i] + ci[i] * vi[i];
-                            si += cr[i] * vi[i] - ci[i] * vr[i];
-                        } else {
-                            wr[i] += cr[i] * vjr;
-                            sr += cr[i] * vr[i];
-                        }
-                    }
-                    wr[j] += cr[j] * vjr + sr;
-                    if CPLX {
-                        wi[j] += cr[j] * vji + si;
-                    }
-                }
-                // w = tau A22 v, then w += alpha v with alpha = -tau (w^H v) / 2
-                let (mut dr, mut di) = (0.0, 0.0);
-                for i in 0..m {
-                    let (x, y) = (wr[i], wi[i]);
-                    if CPLX {
-                        wr[i] = tau.re * x - tau.im * y;
-                        wi[i] = tau.re * y + tau.im * x;
-                        dr += wr[i] * vr[i] + wi[i] * vi[i];
-                        di += wr[i] * vi[i] - wi[i] * vr[i];
-                    } else {
-                        wr[i] = tau.re * x;
-                        dr += wr[i] * vr[i];
-                    }
-                }
-                let alpha = -0.5 * tau * C::new(dr, di);
-                for i in 0..m {
-                    if CPLX {
-                        wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
-                        wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
-                    } else {
-                        wr[i] += alpha.re * vr[i];
-                    }
-                }
-                // A22 -= v w^H + w v^H (lower triangle)
-                for j in 0..m {
-                    let c = j * n + k + 1;
-                    let (cr, ci) = (&mut rr[c..c + m], &mut ri[c..c + m]);
-                    let (wjr, wji, vjr, vji) = (wr[j], wi[j], vr[j], vi[j]);
-                    for i in j..m {
-                        if CPLX {
-                            cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
-                            ci[i] -= vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji;
-                        } else {
-                            cr[i] -= vr[i] * wjr + wr[i] * vjr;
-                        }
-                    }
-                    ci[j] = 0.0;
-                }
-            } else {
-                ai[(k + 1) * n + k + 1] = 0.0;
+                tau
             }
-            self.d[k] = ar[k * n + k];
+        };
+        self.tau[k] = tau;
+        if tau != C::new(0.0, 0.0) {
+            ar[top] = 1.0;
+            ai[top] = 0.0;
+            let (hr, rr) = ar.split_at_mut((k + 1) * n);
+            let (hi, ri) = ai.split_at_mut((k + 1) * n);
+            let (vr, vi) = (&hr[top..(k + 1) * n], &hi[top..(k + 1) * n]);
+            // w = A22 v (A22 Hermitian, lower triangle stored)
+            let (wr, wi) = (&mut self.wr[..m], &mut self.wi[..m]);
+            wr.fill(0.0);
+            wi.fill(0.0);
+            for j in 0..m {
+                let c = j * n + k + 1;
+                let (cr, ci) = (&rr[c..c + m], &ri[c..c + m]);
+                let (vjr, vji) = (vr[j], vi[j]);
+                let (mut sr, mut si) = (0.0, 0.0);
+                for i in j + 1..m {
+                    if CPLX {
+                        wr[i] += cr[i] * vjr - ci[i] * vji;
+                        wi[i] += cr[i] * vji + ci[i] * vjr;
+                        sr += cr[i] * vr[i] + ci[i] * vi[i];
+                        si += cr[i] * vi[i] - ci[i] * vr[i];
+                    } else {
+                        wr[i] += cr[i] * vjr;
+                        sr += cr[i] * vr[i];
+                    }
+                }
+                wr[j] += cr[j] * vjr + sr;
+                if CPLX {
+                    wi[j] += cr[j] * vji + si;
+                }
+            }
+            rank2_w::<CPLX>(tau, (vr, vi), wr, wi, |_| 1.0);
+            // the lower triangle: rows j.. of column j
+            for j in 0..m {
+                let c = j * n + k + 1;
+                her2_column::<CPLX>(&mut rr[c..c + m], &mut ri[c..c + m], j, j, (vr, vi), (wr, wi), (wr[j], wi[j], vr[j], vi[j]));
+            }
+        } else {
+            ai[(k + 1) * n + k + 1] = 0.0;
         }
+        self.d[k] = ar[k * n + k];
     }
 
     /// Q = H(0) H(1) ... H(n-2) (`zung2l`-free form: Q e_0 = e_0, backward accumulation).
@@ -495,6 +426,76 @@ struct Reflector<const L: usize> {
 #[inline(always)]
 fn column<const L: usize>(a: &[f64], j: usize) -> [f64; L] {
     a[j * L..(j + 1) * L].try_into().expect("L")
+}
+
+/// The Householder reflector H = I - tau v v^H with H^H (alpha, x) = (beta, 0) and
+/// beta real (LAPACK zlarfg, or dlarfg when alpha is real and x real), from alpha =
+/// (alr, ali) and xx = |x|^2: None when H = I (x = 0, alpha real), else (beta, tau,
+/// 1 / (alpha - beta)), the last the factor of x in v = (1, x / (alpha - beta)).
+#[inline(always)]
+fn larfg(alr: f64, ali: f64, xx: f64) -> Option<(f64, C, C)> {
+    if xx == 0.0 && ali == 0.0 {
+        return None;
+    }
+    // no hypot: load() brought the entries within SAFE_MIN..SAFE_MAX
+    let beta = -(alr * alr + ali * ali + xx).sqrt().copysign(alr);
+    Some((beta, C::new((beta - alr) / beta, -ali / beta), C::new(1.0, 0.0) / C::new(alr - beta, ali)))
+}
+
+/// zhetd2 between its zhemv and zher2: w (A22 v on entry, each row times `keep(i)`, 1 or
+/// 0) becomes tau w + alpha v with alpha = -tau ((tau w)^H v) / 2, the second vector of
+/// the rank-2 update. `v` and `w` are on the same rows (w's length).
+#[inline(always)]
+fn rank2_w<const CPLX: bool>(tau: C, (vr, vi): (&[f64], &[f64]), wr: &mut [f64], wi: &mut [f64], keep: impl Fn(usize) -> f64) {
+    let len = wr.len();
+    let (vr, vi, wi) = (&vr[..len], &vi[..len], &mut wi[..len]);
+    let (mut dr, mut di) = (0.0, 0.0);
+    for i in 0..len {
+        let (x, y) = (keep(i) * wr[i], keep(i) * wi[i]);
+        if CPLX {
+            wr[i] = tau.re * x - tau.im * y;
+            wi[i] = tau.re * y + tau.im * x;
+            dr += wr[i] * vr[i] + wi[i] * vi[i];
+            di += wr[i] * vi[i] - wi[i] * vr[i];
+        } else {
+            wr[i] = tau.re * x;
+            dr += wr[i] * vr[i];
+        }
+    }
+    let alpha = -0.5 * tau * C::new(dr, di);
+    for i in 0..len {
+        if CPLX {
+            wr[i] += alpha.re * vr[i] - alpha.im * vi[i];
+            wi[i] += alpha.re * vi[i] + alpha.im * vr[i];
+        } else {
+            wr[i] += alpha.re * vr[i];
+        }
+    }
+}
+
+/// One column of zher2's rank-2 update c -= v w_j^H + w v_j^H, on its rows from..:
+/// (cr, ci) the column, v and w on the same rows, (w_j, v_j) = (wjr, wji, vjr, vji)
+/// their entries at the column's diagonal row `diag`, whose imaginary part is kept zero.
+#[inline(always)]
+fn her2_column<const CPLX: bool>(cr: &mut [f64], ci: &mut [f64], from: usize, diag: usize, (vr, vi): (&[f64], &[f64]), (wr, wi): (&[f64], &[f64]), (wjr, wji, vjr, vji): (f64, f64, f64, f64)) {
+    let len = cr.len();
+    let (vr, vi, wr, wi) = (&vr[..len], &vi[..len], &wr[..len], &wi[..len]);
+    for i in from..len {
+        if CPLX {
+            cr[i] -= vr[i] * wjr + wr[i] * vjr + vi[i] * wji + wi[i] * vji;
+        } else {
+            cr[i] -= vr[i] * wjr + wr[i] * vjr;
+        }
+    }
+    if CPLX {
+        let ci = &mut ci[..len];
+        for i in from..len {
+            // the diagonal stays real; masked in the vector, not stored alone (a
+            // narrow store under the next step's wide load would stall it)
+            let off = if i == diag { 0.0 } else { 1.0 };
+            ci[i] = off * (ci[i] - (vi[i] * wjr - vr[i] * wji + wi[i] * vjr - wr[i] * vji));
+        }
+    }
 }
 
 /// [`HermEigen::reduce`] of a 12x12 Hermitian `(solver, re, im)`, a 12x12 real
@@ -554,164 +555,4 @@ unsafe fn together_fma(h: &mut HermEigen, r: &mut HermEigen, q: &mut HermEigen) 
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tridiagonalize_fma<const CPLX: bool>(h: &mut HermEigen) {
     h.tridiagonalize::<CPLX>()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::linalg::tridiag::tests::Lcg;
-    use crate::linalg::tridiag::SymEigen;
-
-    /// Random Hermitian A + iB graded by `scale(i) scale(j)`.
-    fn random_hermitian(n: usize, seed: u64, graded: bool) -> (Vec<f64>, Vec<f64>) {
-        let mut r = Lcg(seed);
-        let scale = |i: usize| if graded { 10f64.powf((i % 5) as f64) } else { 1.0 };
-        let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
-        for j in 0..n {
-            for i in j..n {
-                let g = scale(i) * scale(j);
-                let (x, y) = ((r.next() - 0.5) * g, if i == j { 0.0 } else { (r.next() - 0.5) * g });
-                a[j * n + i] = x;
-                a[i * n + j] = x;
-                b[j * n + i] = y;
-                b[i * n + j] = -y;
-            }
-        }
-        (a, b)
-    }
-
-    #[test]
-    fn real_reduction_keeps_the_eigenvalues() {
-        for (n, seed) in [(1, 1), (2, 2), (5, 3), (6, 4), (8, 5), (9, 6), (12, 7), (20, 8)] {
-            for graded in [false, true] {
-                let (mut a, _) = random_hermitian(n, seed, graded);
-                // zero couplings, as in the block-sparse reduced matrices of tuned gears
-                for j in 0..n {
-                    for i in 0..n {
-                        if (i + 2 * j) % 3 == 1 && i != j {
-                            a[j * n + i] = 0.0;
-                            a[i * n + j] = 0.0;
-                        }
-                    }
-                }
-                let mut want = vec![0.0; n];
-                SymEigen::new(n, false).solve(&a, &mut want, None).unwrap();
-                let big = want.iter().fold(0.0f64, |x, v| x.max(v.abs()));
-                let mut h = HermEigen::new(n);
-                let sigma = h.reduce(&a, None).unwrap();
-                let (d, e) = h.tridiagonal();
-                crate::linalg::sterf::sterf(n, d, e).unwrap();
-                let mut got: Vec<f64> = d.iter().map(|v| v / sigma).collect();
-                got.sort_by(f64::total_cmp);
-                for (x, y) in got.iter().zip(&want) {
-                    assert!((x - y).abs() <= 1e-14 * n as f64 * big, "n={n} graded={graded}: {x} vs {y}");
-                }
-            }
-        }
-    }
-
-    /// Entries far outside SAFE_MIN..SAFE_MAX are scaled by a power of two, not squared
-    /// into overflow or underflow: the eigenvalues scale exactly with the matrix.
-    #[test]
-    fn extreme_scales_are_exact() {
-        for n in [5, 12, 20] {
-            let (a, b) = random_hermitian(n, 40 + n as u64, false);
-            let mut h = HermEigen::new(n);
-            let mut want = vec![0.0; n];
-            h.solve(&a, &b, &mut want, None).unwrap();
-            let big = want.iter().fold(0.0f64, |x, v| x.max(v.abs()));
-            for f in [2f64.powi(700), 2f64.powi(-700)] {
-                let (fa, fb): (Vec<f64>, Vec<f64>) = (a.iter().map(|x| x * f).collect(), b.iter().map(|x| x * f).collect());
-                let (mut got, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
-                h.solve(&fa, &fb, &mut got, Some((&mut vr, &mut vi))).unwrap();
-                for (x, y) in got.iter().zip(&want) {
-                    assert!((x / f - y).abs() <= 1e-13 * big, "n={n} f={f:e}: {x:e} vs {y:e}");
-                }
-                // and the real path
-                let sigma = h.reduce(&fa, None).unwrap();
-                assert!(sigma != 1.0, "n={n}: no scaling at f={f:e}");
-                let (d, e) = h.tridiagonal();
-                crate::linalg::sterf::sterf(n, d, e).unwrap();
-                assert!(d.iter().all(|v| v.is_finite()), "n={n} f={f:e}");
-            }
-        }
-    }
-
-    /// A largest entry at the top of the safe range and a first column of 1e-160 below
-    /// the subdiagonal: the reflector's scale is about 3e159, and rows outside the
-    /// reflector must be masked before they are scaled (inf * 0 would be NaN).
-    #[test]
-    fn tiny_coupling_beside_a_huge_diagonal_stays_finite() {
-        let n = 12;
-        let (mut a, b) = (vec![0.0; n * n], vec![0.0; n * n]);
-        for i in 0..n {
-            a[i * (n + 1)] = 1.0;
-        }
-        a[0] = 1e150;
-        for i in 2..n {
-            (a[i], a[i * n]) = (1e-160, 1e-160);
-        }
-        let mut h = HermEigen::new(n);
-        let (mut v, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
-        h.solve(&a, &b, &mut v, Some((&mut vr, &mut vi))).unwrap();
-        assert!(v.iter().chain(&vr).chain(&vi).all(|x| x.is_finite()), "{v:?}");
-        assert!(v.contains(&1e150), "{v:?}");
-        h.reduce(&a, None).unwrap();
-        let (d, e) = h.tridiagonal();
-        crate::linalg::sterf::sterf(n, d, e).unwrap();
-        assert!(d.iter().all(|x| x.is_finite()), "{d:?}");
-    }
-
-    #[test]
-    fn matches_the_real_doubled_form() {
-        for (n, seed) in [(1, 1), (2, 2), (3, 3), (6, 4), (12, 5), (12, 6), (20, 7)] {
-            for graded in [false, true] {
-                let (a, b) = random_hermitian(n, seed, graded);
-                // real form [[A, -B], [B, A]]: every eigenvalue of H twice
-                let r = 2 * n;
-                let mut m = vec![0.0; r * r];
-                for j in 0..n {
-                    for i in 0..n {
-                        m[j * r + i] = a[j * n + i];
-                        m[(j + n) * r + i + n] = a[j * n + i];
-                        m[(j + n) * r + i] = -b[j * n + i];
-                        m[j * r + i + n] = b[j * n + i];
-                    }
-                }
-                let mut full = vec![0.0; r];
-                SymEigen::new(r, false).solve(&m, &mut full, None).unwrap();
-                let big = full.iter().fold(0.0f64, |x, v| x.max(v.abs()));
-                let mut h = HermEigen::new(n);
-                let (mut vals, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
-                h.solve(&a, &b, &mut vals, Some((&mut vr, &mut vi))).unwrap();
-                let mut only = vec![0.0; n];
-                h.solve(&a, &b, &mut only, None).unwrap();
-                // values only run the root-free iteration (crate::linalg::sterf): equal to rounding
-                for (x, y) in vals.iter().zip(&only) {
-                    assert!((x - y).abs() <= 1e-14 * r as f64 * big, "n={n} graded={graded}: values-only {y} vs {x}");
-                }
-                for j in 0..n {
-                    for c in [2 * j, 2 * j + 1] {
-                        assert!((vals[j] - full[c]).abs() <= 1e-14 * r as f64 * big, "n={n} graded={graded} j={j}: {} vs {}", vals[j], full[c]);
-                    }
-                }
-                // H z = lambda z and Z^H Z = I
-                for j in 0..n {
-                    for i in 0..n {
-                        let mut hz = C::new(0.0, 0.0);
-                        for k in 0..n {
-                            hz += C::new(a[k * n + i], b[k * n + i]) * C::new(vr[j * n + k], vi[j * n + k]);
-                        }
-                        let res = hz - C::new(vr[j * n + i], vi[j * n + i]) * vals[j];
-                        assert!(res.norm() <= 1e-13 * n as f64 * big, "n={n} residual {}", res.norm());
-                    }
-                    for l in 0..n {
-                        let dot: C = (0..n).map(|k| C::new(vr[l * n + k], -vi[l * n + k]) * C::new(vr[j * n + k], vi[j * n + k])).sum();
-                        let want = if l == j { 1.0 } else { 0.0 };
-                        assert!((dot - want).norm() < 1e-12, "n={n} Z^H Z [{l},{j}] = {dot}");
-                    }
-                }
-            }
-        }
-    }
 }

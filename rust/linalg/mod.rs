@@ -1,13 +1,24 @@
 //! Dense linear algebra that knows nothing of gears.
 //!
-//! * [`tridiag`]: Householder tridiagonalization and the implicit QL/QR iteration
-//!   (LAPACK's dsytrd/dsteqr contracts), one matrix or two interleaved.
-//! * `sterf`: the root-free QL/QR for eigenvalues only (dsterf's contract).
-//! * [`hermitian`]: the Hermitian counterpart for the structured solver's complex blocks.
-//! * [`eigen`]: K q = lambda M q with diagonal M (scaling, the fast kernel up to
-//!   `FAST_MAX_N`, faer beyond), with LAPACK-style checks of inputs and outputs.
+//! * [`eigen`]: K q = lambda M q with diagonal M (scaling, the fast solver or faer, checks).
+//! * [`symmetric`]: the real symmetric driver (`dsyev`'s contract), one matrix or a pair.
+//! * [`householder`]: real tridiagonalization and Q in aligned lanes (`dsytd2`, `dorg2r`).
+//! * [`qlqr`]: the QL/QR block control shared by `dsteqr` and `dsterf`, and paired runs.
+//! * [`steqr`]: Givens QL/QR, rotations applied to Q as they come (`dsteqr`), and `dstev`.
+//! * [`sterf`]: the root-free QL/QR for eigenvalues only (`dsterf`).
+//! * [`hermitian`]: small Hermitian and real eigenproblems (`zhetd2`, then QL/QR).
+//! * [`lapack2`]: 2x2 eigen (`dlae2`, `dlaev2`), `dlartg`, `dlapy2`, exact scaling, constants.
+//! * [`lanes`]: aligned 8-row column storage and the lane kernels' arithmetic.
 
 pub(crate) mod eigen;
 pub(crate) mod hermitian;
+pub(crate) mod householder;
+pub(crate) mod lanes;
+pub(crate) mod lapack2;
+pub(crate) mod qlqr;
+pub(crate) mod steqr;
 pub(crate) mod sterf;
-pub(crate) mod tridiag;
+pub(crate) mod symmetric;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,295 @@
+//! Dense real symmetric eigensolver for the small matrices of gear models (n ~ 20..200):
+//! the driver of LAPACK `dsyev`'s contract (eigenvalues ascending, optionally the
+//! orthonormal eigenvectors; only the lower triangle is read), one matrix or two
+//! interleaved.
+//!
+//! The steps, each in its own module:
+//! * Householder tridiagonalization and, with vectors, Q ([`crate::linalg::householder`],
+//!   `dsytd2` and `dorg2r`), on a copy of the full symmetric matrix in aligned lanes;
+//! * with vectors: the implicit QL/QR with Givens rotations applied to Q as they come
+//!   ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
+//! * eigenvalues only: the root-free QL/QR ([`crate::linalg::sterf`], `dsterf`); no
+//!   sqrt on its chain, so about 20 % faster than the Givens iteration. Its eigenvalues
+//!   agree with the vectors path's to rounding (a few eps * max|lambda|), not bit for
+//!   bit, as in LAPACK `dsyev`.
+//!
+//! Unlike `dsyev` there is no scaling: a matrix whose largest |entry| is outside
+//! [`SAFE_MIN`, `SAFE_MAX`] (or that is not finite) is declined
+//! ([`Unsolved::OutOfRange`]) and the caller falls back (to faer, in
+//! [`crate::linalg::eigen`]), as it does on [`Unsolved::NotConverged`] (more than 30 n
+//! sweeps, never seen in practice).
+//!
+//! Both iterations are resumable, so [`SymEigen::solve_pair`] interleaves the sweeps
+//! of two independent problems (what the batch engine does, with or without vectors):
+//! four rotation chains in flight instead of two, each problem bit-identical to a solo
+//! solve. The hot loops are compiled three times (AVX-512F + FMA, AVX2 + FMA, and the
+//! baseline x86-64 / other targets) and picked once at run time; the choice depends
+//! only on the CPU, so results are reproducible on one machine.
+
+use crate::linalg::householder::{form_q, tridiagonalize_lanes};
+use crate::linalg::lanes::{lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
+use crate::linalg::lapack2::{SAFE_MAX, SAFE_MIN};
+use crate::linalg::qlqr::NotConverged;
+use crate::linalg::steqr::{steqr, steqr_pair, Apply};
+use crate::linalg::sterf::{sterf, sterf_pair};
+
+/// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
+/// finite or outside the unscaled safe range (the caller then checks and falls back).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unsolved {
+    NotConverged,
+    OutOfRange,
+}
+
+impl From<NotConverged> for Unsolved {
+    fn from(_: NotConverged) -> Self {
+        Unsolved::NotConverged
+    }
+}
+
+/// Buffers for one size n (allocation-free once built).
+pub struct SymEigen {
+    n: usize,
+    /// rows of `a` and `z`, and length of the vectors: n rounded up to 8 (whole aligned
+    /// lanes, rows n..ld zero)
+    ld: usize,
+    /// working copy of the full symmetric matrix (ld x n, in lanes); reflectors end up
+    /// below the subdiagonal
+    a: Vec<Lane>,
+    d: Vec<f64>,
+    e: Vec<f64>,
+    tau: Vec<f64>,
+    /// v, w of the pending rank-2 update; next v; next y = A22 v
+    vv: Vec<Lane>,
+    ww: Vec<Lane>,
+    vn: Vec<Lane>,
+    y: Vec<Lane>,
+    /// Q, then the eigenvectors in iteration order (when vectors are wanted): column j
+    /// is `z[j * ld / 8..(j + 1) * ld / 8]`
+    z: Vec<Lane>,
+    /// one reflector in lanes (scratch of [`form_q`])
+    zv: Vec<Lane>,
+    perm: Vec<usize>,
+}
+
+impl SymEigen {
+    pub fn new(n: usize, vectors: bool) -> Self {
+        let ld = n.div_ceil(8) * 8;
+        SymEigen {
+            n,
+            ld,
+            a: vec![ZERO; ld / 8 * n],
+            d: vec![0.0; n],
+            e: vec![0.0; n],
+            tau: vec![0.0; n],
+            vv: vec![ZERO; ld / 8],
+            ww: vec![ZERO; ld / 8],
+            vn: vec![ZERO; ld / 8],
+            y: vec![ZERO; ld / 8],
+            z: vec![ZERO; if vectors { n * ld / 8 } else { 0 }],
+            zv: vec![ZERO; if vectors { ld / 8 } else { 0 }],
+            perm: vec![0; n],
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Eigenvalues (ascending) of the symmetric `a` (n*n column-major, only the
+    /// lower triangle is read) into `vals`, and if `vecs` is given the orthonormal
+    /// eigenvectors (column j for `vals[j]`). `a` is not modified. A matrix with a
+    /// non-finite entry, or whose largest |entry| is outside [`SAFE_MIN`, `SAFE_MAX`]
+    /// (and not zero), is declined: `Err(Unsolved::OutOfRange)`.
+    pub fn solve(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), Unsolved> {
+        if self.load(a, vals, &vecs) {
+            dispatch(self, vecs.is_some())?;
+            self.gather(vals, vecs);
+        }
+        Ok(())
+    }
+
+    /// [`SymEigen::solve`] of two independent problems (`self` and `other`, each with
+    /// its own matrix and outputs, both with or both without vectors) with their
+    /// QL/QR iterations interleaved, which hides much of the iteration's latency.
+    /// Results are bit-identical to two `solve` calls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_pair(&mut self, a: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut SymEigen, b: &[f64], vals_b: &mut [f64], vecs_b: Option<&mut [f64]>) -> [Result<(), Unsolved>; 2] {
+        assert_eq!(vecs.is_some(), vecs_b.is_some(), "solve_pair: both problems with vectors or both without");
+        let (go_a, go_b) = (self.load(a, vals, &vecs), other.load(b, vals_b, &vecs_b));
+        if !(go_a && go_b) {
+            // an empty problem: nothing to interleave
+            return [self.solve(a, vals, vecs), other.solve(b, vals_b, vecs_b)];
+        }
+        let res = dispatch_pair(self, other, vecs.is_some());
+        if res[0].is_ok() {
+            self.gather(vals, vecs);
+        }
+        if res[1].is_ok() {
+            other.gather(vals_b, vecs_b);
+        }
+        res
+    }
+
+    /// Checks the sizes and copies `a` in; false when n = 0 (nothing to do).
+    fn load(&mut self, a: &[f64], vals: &[f64], vecs: &Option<&mut [f64]>) -> bool {
+        let n = self.n;
+        assert_eq!(a.len(), n * n);
+        assert_eq!(vals.len(), n);
+        if let Some(v) = vecs {
+            assert_eq!(v.len(), n * n);
+            assert!(!self.z.is_empty() || n == 0, "SymEigen built without vectors");
+        }
+        let ld = self.ld;
+        for j in 0..n {
+            // the lower triangle, mirrored: column j is row j
+            let col = &mut lanes_as_f64(&mut self.a)[j * ld..j * ld + n];
+            for (i, c) in col[..j].iter_mut().enumerate() {
+                *c = a[i * n + j];
+            }
+            col[j..].copy_from_slice(&a[j * n + j..(j + 1) * n]);
+        }
+        n > 0
+    }
+
+    /// Ascending order (stable), then gather the eigenvalues and vectors.
+    fn gather(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) {
+        let n = self.n;
+        let d = &self.d;
+        let Some(v) = vecs else {
+            // eigenvalues only: the values themselves, no permutation needed
+            vals.copy_from_slice(d);
+            vals.sort_unstable_by(f64::total_cmp);
+            return;
+        };
+        let perm = &mut self.perm;
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        perm.sort_by(|&x, &y| d[x].total_cmp(&d[y]));
+        for (v, &p) in vals.iter_mut().zip(perm.iter()) {
+            *v = d[p];
+        }
+        {
+            let z = lanes_as_f64(&mut self.z);
+            let ld = self.ld;
+            for (col, &p) in v.chunks_exact_mut(n).zip(perm.iter()) {
+                col.copy_from_slice(&z[p * ld..p * ld + n]);
+            }
+        }
+    }
+}
+
+/// The reduction and iteration, compiled for the best instruction set of the CPU.
+fn dispatch(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_avx512(s, vectors) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_avx2(s, vectors) };
+        }
+    }
+    run::<false>(s, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn run_avx512(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
+    run::<true>(s, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
+    run::<true>(s, vectors)
+}
+
+/// Householder reduction to tridiagonal form, and Q when vectors are wanted.
+#[inline(always)]
+fn reduce<const F: bool>(s: &mut SymEigen, vectors: bool) {
+    let n = s.n;
+    tridiagonalize_lanes::<F>(n, s.ld / 8, &mut s.a, &mut s.d, &mut s.e, &mut s.tau, &mut s.vv, &mut s.ww, &mut s.vn, &mut s.y);
+    if vectors {
+        form_q::<F>(n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, s.ld / 8, &mut s.zv);
+    }
+}
+
+#[inline(always)]
+fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
+    if !in_range(&s.a) {
+        return Err(Unsolved::OutOfRange);
+    }
+    reduce::<F>(s, vectors);
+    if vectors {
+        let mut sink = Apply::<F>::new(&mut s.z, s.ld / 8);
+        steqr(s.n, &mut s.d, &mut s.e, &mut sink)?;
+    } else {
+        sterf(s.n, &mut s.d, &mut s.e)?;
+    }
+    Ok(())
+}
+
+/// Whether every entry (the loaded lanes: the full symmetric matrix, zero padding) is
+/// finite and the largest |entry| within [`SAFE_MIN`, `SAFE_MAX`] (or zero), in 8 lanes
+/// (x * 0 is 0 unless x is NaN or infinite). Checked here, in the dispatched code, on
+/// the aligned copy: cheaper than a separate pass over the caller's matrix.
+#[inline(always)]
+fn in_range(a: &[Lane]) -> bool {
+    let (mut m, mut z) = ([0.0f64; 8], [0.0f64; 8]);
+    for x in a {
+        for k in 0..8 {
+            m[k] = m[k].max(x.0[k].abs());
+            z[k] += x.0[k] * 0.0;
+        }
+    }
+    let amax = m.iter().fold(0.0f64, |a, &b| a.max(b));
+    z.iter().sum::<f64>() == 0.0 && amax <= SAFE_MAX && (amax == 0.0 || amax >= SAFE_MIN)
+}
+
+fn dispatch_pair(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_pair_avx512(a, b, vectors) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features were detected at run time.
+            return unsafe { run_pair_avx2(a, b, vectors) };
+        }
+    }
+    run_pair::<false>(a, b, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn run_pair_avx512(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
+    run_pair::<true>(a, b, vectors)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
+    run_pair::<true>(a, b, vectors)
+}
+
+#[inline(always)]
+fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
+    if !(in_range(&a.a) && in_range(&b.a)) {
+        return [run::<F>(a, vectors), run::<F>(b, vectors)];
+    }
+    reduce::<F>(a, vectors);
+    reduce::<F>(b, vectors);
+    let r = if vectors {
+        let mut za = Apply::<F>::new(&mut a.z, a.ld / 8);
+        let mut zb = Apply::<F>::new(&mut b.z, b.ld / 8);
+        steqr_pair((a.n, &mut a.d, &mut a.e, &mut za), (b.n, &mut b.d, &mut b.e, &mut zb))
+    } else {
+        sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
+    };
+    r.map(|x| x.map_err(Unsolved::from))
+}
