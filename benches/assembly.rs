@@ -21,14 +21,14 @@ fn bench_assembly(c: &mut Criterion) {
         let mut a = vec![0.0; n * n];
         group.bench_with_input(BenchmarkId::new("k_and_m", n), &n, |bch, _| {
             bch.iter(|| {
-                assemble(&l, black_box(&x), &mut k);
+                assemble(&l, black_box(&x), &mut k).expect("the example gear assembles");
                 mass_diagonal(&l, black_box(&x), &mut m);
                 black_box((&k, &m));
             })
         });
         group.bench_with_input(BenchmarkId::new("k_m_scaled_dense", n), &n, |bch, _| {
             bch.iter(|| {
-                assemble(&l, black_box(&x), &mut k);
+                assemble(&l, black_box(&x), &mut k).expect("the example gear assembles");
                 mass_diagonal(&l, black_box(&x), &mut m);
                 for (si, &mi) in s.iter_mut().zip(&m) {
                     *si = 1.0 / mi.sqrt();

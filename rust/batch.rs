@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
-use crate::model::{Layout, SUN};
+use crate::model::{BodyField, GearAngle, Layout, SUN};
 use crate::modal::purity::PurityBasis;
 use crate::modal::full::FullSolver;
 
@@ -58,11 +58,12 @@ pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
     if p < 2 {
         return None;
     }
-    let r_s = x[l.body(SUN, 0)];
-    let c = x[0].cos();
+    let r_s = x[l.body(SUN, BodyField::BaseRadius)];
+    let c = x[l.angle(GearAngle::SunPressure)].cos();
+    let radius = |i: usize| x[l.body(Layout::planet_body(i), BodyField::BaseRadius)];
     for i in 0..p {
         for j in i + 1..p {
-            let (ri, rj) = (x[l.body(3 + i, 0)], x[l.body(3 + j, 0)]);
+            let (ri, rj) = (radius(i), radius(j));
             // planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the sun axis
             let (ai, aj) = ((r_s + ri) / c, (r_s + rj) / c);
             let gap = x[l.planet_angle(i)] - x[l.planet_angle(j)];
@@ -253,8 +254,8 @@ fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n
         out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
     }
     if opts.purity {
-        let alpha = &x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
-        let masses = &m[18..];
+        let alpha = &x[l.planet_angles()];
+        let masses = &m[l.planet_dofs()];
         let fresh = matches!(basis, Some((a, pm, _)) if a[..] == alpha[..] && pm[..] == masses[..]);
         if !fresh {
             *basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, m)));
@@ -294,17 +295,18 @@ fn solve_failure(e: SolveError) -> (u8, String) {
 mod tests {
     use super::*;
     use crate::model::assembly::tests::sample_gear;
+    use crate::model::MeshField;
 
     #[test]
     fn batch_equals_single_solves_and_flags_bad_samples() {
         let (l, x) = sample_gear(4);
-        let slot = l.sun_mesh(1, 0);
+        let slot = l.sun_mesh(1, MeshField::Stiffness);
         let values = [6.19e9, 7.0e9, -1.0, 5.0e9];
         let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, INVALID, OK]);
         assert_eq!(out.messages.len(), 1);
-        assert!(out.messages[0].1.contains("sun_mesh[1].stiffness: must be >= 0"), "{}", out.messages[0].1);
+        assert!(out.messages[0].1.contains("sun_mesh.stiffness@2: must be >= 0, got -1.0"), "{}", out.messages[0].1);
         let n = l.n_dof();
         // purity needs the vectors: the batch ran the vectors path, so compare with it
         let mut s = FullSolver::new(&l, true);
@@ -324,7 +326,7 @@ mod tests {
     fn paired_frequencies_equal_single_solves() {
         // pairs (0, 1), (2, 3) with a bad sample in the second, then a single one
         let (l, x) = sample_gear(4);
-        let slot = l.ring_mesh(2, 0);
+        let slot = l.ring_mesh(2, MeshField::Stiffness);
         let values = [20e9, 21e9, 22e9, -5.0, 23e9];
         let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
@@ -348,7 +350,7 @@ mod tests {
     fn paired_shapes_equal_single_solves() {
         // with vectors: pairs (0, 1), (2, 3), then a single one; shapes bit-identical
         let (l, x) = sample_gear(4);
-        let slot = l.sun_mesh(3, 0);
+        let slot = l.sun_mesh(3, MeshField::Stiffness);
         let values = [5.5e9, 6.0e9, 6.5e9, 7.0e9, 7.5e9];
         let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
@@ -378,7 +380,7 @@ mod tests {
     #[test]
     fn thread_count_does_not_change_results() {
         let (l, x) = sample_gear(3);
-        let slot = l.ring_mesh(0, 0);
+        let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
         let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) }).unwrap();
         let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) }).unwrap();

@@ -3,7 +3,7 @@
 //! samples of it (the mistuning a Monte Carlo study draws).
 #![allow(dead_code)]
 
-use planetmodes::Layout;
+use planetmodes::{Layout, MeshField};
 
 /// Sun base radius that leaves room for `p` planets of base radius 0.016 m: the
 /// Table 1 value 0.024 m up to p = 6; above, 15 % more than the touching limit
@@ -23,7 +23,7 @@ pub fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
 
 /// Slots of the per-planet mesh stiffnesses (sun and ring), the mistuned parameters.
 pub fn mesh_slots(l: &Layout) -> Vec<usize> {
-    (0..l.planets).flat_map(|i| [l.sun_mesh(i, 0), l.ring_mesh(i, 0)]).collect()
+    (0..l.planets).flat_map(|i| [l.sun_mesh(i, MeshField::Stiffness), l.ring_mesh(i, MeshField::Stiffness)]).collect()
 }
 
 /// `samples` rows of mesh stiffnesses, each +-5 % uniform around the nominal (fixed LCG).
@@ -70,7 +70,7 @@ pub fn scaled_matrix(l: &Layout, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     use planetmodes::{assemble, BlockMatrix};
     let n = l.n_dof();
     let mut k = BlockMatrix::zeros(l.planets);
-    assemble(l, x, &mut k);
+    assemble(l, x, &mut k).expect("the example gear assembles");
     let mut m = vec![0.0; n];
     planetmodes::mass_diagonal(l, x, &mut m);
     let s: Vec<f64> = m.iter().map(|v| 1.0 / v.sqrt()).collect();

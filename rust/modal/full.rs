@@ -1,6 +1,7 @@
 //! One gear, assembled and solved: the per-sample path shared by single solves and batches.
 
-use crate::model::assembly::{assemble, BlockMatrix};
+use crate::model::assembly::{assemble_with, BlockMatrix};
+use crate::model::elements::Element;
 use crate::linalg::eigen::{solve_in_place, solve_in_place_pair, EigenWorkspace};
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout};
@@ -43,7 +44,12 @@ impl FullSolver {
     /// Assemble and solve gear `x`: ascending eigenvalues into `vals` (n) and, if
     /// given, M-orthonormal modes into `vecs` (n*n column-major).
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
-        self.prepare(x)?;
+        self.solve_with(x, &[], vals, vecs)
+    }
+
+    /// [`FullSolver::solve`] of gear `x` plus the `extra` elements (`assemble_with`).
+    pub fn solve_with(&mut self, x: &[f64], extra: &[Element], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
+        self.prepare(x, extra)?;
         solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)
     }
 
@@ -52,7 +58,7 @@ impl FullSolver {
     /// interleaved ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
     #[allow(clippy::too_many_arguments)]
     pub fn solve_pair(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut FullSolver, y: &[f64], vals_y: &mut [f64], vecs_y: Option<&mut [f64]>) -> [Result<(), SolveError>; 2] {
-        match (self.prepare(x), other.prepare(y)) {
+        match (self.prepare(x, &[]), other.prepare(y, &[])) {
             (Ok(()), Ok(())) => solve_in_place_pair((&self.m_inv_sqrt, &mut self.ws, vals, vecs), (&other.m_inv_sqrt, &mut other.ws, vals_y, vecs_y)),
             (a, b) => [
                 a.and_then(|_| solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)),
@@ -61,10 +67,11 @@ impl FullSolver {
         }
     }
 
-    /// Checks `x`, assembles K and M, and writes the scaled matrix.
-    fn prepare(&mut self, x: &[f64]) -> Result<(), SolveError> {
+    /// Checks `x`, assembles K (with `extra`) and M, and writes the scaled matrix (K
+    /// symmetric and M diagonal by construction: `model::assembly`).
+    fn prepare(&mut self, x: &[f64], extra: &[Element]) -> Result<(), SolveError> {
         self.layout.check(x)?;
-        assemble(&self.layout, x, &mut self.k);
+        assemble_with(&self.layout, x, extra, &mut self.k)?;
         mass_diagonal(&self.layout, x, &mut self.m);
         for (s, &m) in self.m_inv_sqrt.iter_mut().zip(&self.m) {
             *s = 1.0 / m.sqrt();
@@ -115,7 +122,7 @@ mod tests {
     #[test]
     fn bad_parameters_are_errors_not_panics() {
         let (l, mut x) = sample_gear(3);
-        x[l.body(0, 1)] = f64::NAN;
+        x[l.body(crate::model::SUN, crate::model::BodyField::Mass)] = f64::NAN;
         let mut s = FullSolver::new(&l, false);
         let mut vals = vec![0.0; l.n_dof()];
         assert!(s.solve(&x, &mut vals, None).is_err());

@@ -9,9 +9,10 @@
 use nalgebra::{DMatrix, Matrix2, Matrix3, Matrix6, SymmetricEigen, Vector2, Vector3};
 
 use crate::modal::structured::{PLANET, RA, TT};
+use crate::model::{Layout, BETA, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y, Z};
 
-const RA_CENTRAL: [usize; 2] = [2, 5];
-const TT_CENTRAL: [usize; 4] = [0, 1, 3, 4];
+const RA_CENTRAL: [usize; 2] = [BETA, Z];
+const TT_CENTRAL: [usize; 4] = [PHI, THETA, X, Y];
 
 /// Per-gear data for the projections: patterns and per-DOF pseudo-inverse Gram matrices.
 pub struct PurityBasis {
@@ -43,10 +44,10 @@ impl PurityBasis {
     /// `alpha`: planet angles (rad); `m`: the n diagonal masses of the gear.
     pub fn new(alpha: &[f64], m: &[f64]) -> Self {
         let p = alpha.len();
-        let w = m[18..18 + 6 * p].to_vec();
+        let w = m[Layout::dof(FIRST_PLANET, PHI)..Layout::dof(FIRST_PLANET + p, PHI)].to_vec();
         let pats = [vec![1.0; p], alpha.iter().map(|a| a.cos()).collect(), alpha.iter().map(|a| a.sin()).collect()];
         let gram = |d: usize, ks: &[usize]| {
-            DMatrix::from_fn(ks.len(), ks.len(), |a, b| (0..p).map(|i| pats[ks[a]][i] * pats[ks[b]][i] * w[6 * i + d]).sum())
+            DMatrix::from_fn(ks.len(), ks.len(), |a, b| (0..p).map(|i| pats[ks[a]][i] * pats[ks[b]][i] * w[DOFS * i + d]).sum())
         };
         let pinv_ra = std::array::from_fn(|d| pinv_psd(gram(d, &[0]))[(0, 0)]);
         let pinv_tt = std::array::from_fn(|d| pinv_psd(gram(d, &[1, 2])).fixed_view::<2, 2>(0, 0).into_owned());
@@ -69,10 +70,10 @@ impl PurityBasis {
         }
         let total: f64 = acc.iter().sum();
         let total = if total > 0.0 { total } else { 1.0 };
-        let central = |dofs: &[usize]| (0..3).map(|h| dofs.iter().map(|&d| q[6 * h + d].powi(2) * m[6 * h + d]).sum::<f64>()).sum::<f64>();
+        let central = |dofs: &[usize]| CENTRAL.iter().map(|&h| dofs.iter().map(|&d| q[Layout::dof(h, d)].powi(2) * m[Layout::dof(h, d)]).sum::<f64>()).sum::<f64>();
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
         let mut e_rest = 0.0;
-        for d in 0..6 {
+        for d in 0..DOFS {
             let (r, vwv) = self.rhs(q, d);
             let rt = Vector2::new(r.y, r.z);
             e_ra += r.x * r.x * self.pinv_ra[d];
@@ -88,8 +89,8 @@ impl PurityBasis {
     fn rhs(&self, q: &[f64], d: usize) -> (Vector3<f64>, f64) {
         let (mut r, mut vwv) = (Vector3::zeros(), 0.0);
         for i in 0..self.p {
-            let v = q[6 * (3 + i) + d];
-            let wv = self.w[6 * i + d] * v;
+            let v = q[Layout::dof(Layout::planet_body(i), d)];
+            let wv = self.w[DOFS * i + d] * v;
             r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * wv;
             vwv += wv * v;
         }
@@ -99,11 +100,11 @@ impl PurityBasis {
     /// The weighted complement residual of mode `q` (DOF-major 6 x p) into `resid`.
     fn residual(&self, q: &[f64], resid: &mut [f64]) {
         let p = self.p;
-        for d in 0..6 {
+        for d in 0..DOFS {
             let c = self.pinv_all[d] * self.rhs(q, d).0;
             for i in 0..p {
                 let proj = c.x * self.pats[0][i] + c.y * self.pats[1][i] + c.z * self.pats[2][i];
-                resid[d * p + i] = (q[6 * (3 + i) + d] - proj) * self.sqrt_w[6 * i + d];
+                resid[d * p + i] = (q[Layout::dof(Layout::planet_body(i), d)] - proj) * self.sqrt_w[DOFS * i + d];
             }
         }
     }
@@ -120,9 +121,9 @@ impl PurityBasis {
         if rest <= pur {
             return (ty, pur.clamp(0.0, 1.0));
         }
-        scratch.resize(6 * p, 0.0);
+        scratch.resize(DOFS * p, 0.0);
         self.residual(q, scratch);
-        let resid = &scratch[..6 * p];
+        let resid = &scratch[..DOFS * p];
         let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
         let sigma1 = top_eigenvalue(&g) / total;
         if sigma1 > pur {

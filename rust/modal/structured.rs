@@ -20,12 +20,12 @@
 //! problems' dependency chains overlap instead of running one after another.
 
 use crate::model::assembly::BlockMatrix;
-use crate::model::elements::for_each_element;
+use crate::model::elements::{for_each_element, Coupling, Element};
 use crate::linalg::eigen::{check_finite, solve_scaled, stability_tol, EigenWorkspace, ZERO_TOL};
 use crate::linalg::hermitian::{reduce_together, HermEigen};
 use crate::linalg::sterf::sterf_pair;
 use crate::error::SolveError;
-use crate::model::{mass_diagonal, Layout, BEARING_FIELDS, BODY_FIELDS, MESH_FIELDS};
+use crate::model::{mass_diagonal, Layout, MeshField, BETA, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y, Z};
 use std::f64::consts::PI;
 
 /// Mode type codes, shared with Python (`classify.py`).
@@ -36,28 +36,74 @@ pub const PLANET: u8 = 2;
 /// Relative tolerance of "identical" planet parameters and of equal spacing (rad).
 pub const TUNED_TOL: f64 = 1e-12;
 
-/// Why a gear does not qualify for the structured solver, or None if it does.
+/// Why a gear does not qualify for the structured solver, or None if it does: the
+/// parameters ([`parameter_reason`]) and the couplings of its elements
+/// ([`unsupported_coupling`]).
 pub fn not_tuned_reason(l: &Layout, x: &[f64]) -> Option<String> {
+    not_tuned_reason_with(l, x, &[])
+}
+
+/// [`not_tuned_reason`] of the gear `x` with `extra` elements (`assemble_with`): the
+/// structured solver reduces the gear's own elements only, so any extra element is a
+/// reason (the one of its coupling if the reduction has no place for it).
+pub fn not_tuned_reason_with(l: &Layout, x: &[f64], extra: &[Element]) -> Option<String> {
+    if let Some(why) = parameter_reason(l, x) {
+        return Some(why);
+    }
+    let mut why = None;
+    for_each_element(l, x, |e| {
+        if why.is_none() {
+            why = unsupported_coupling(&e);
+        }
+    });
+    why.or_else(|| {
+        extra.first().map(|e| unsupported_coupling(e).unwrap_or_else(|| format!("reduces the gear's own elements only, not the extra element {}", e.tag.name())))
+    })
+}
+
+/// "sun", "ring", "carrier", "planet 2".
+fn body_label(b: usize) -> String {
+    match Layout::planet_of(b) {
+        None => crate::model::params::body_table(b).0.to_string(),
+        Some(i) => format!("planet {}", i + 1),
+    }
+}
+
+/// Why the reduction has no place for element `e`, or None: it holds springs from a
+/// central member to ground and between a central member and a planet (Eq. 18),
+/// nothing else (`Virtual::entry` has no central-central term).
+pub fn unsupported_coupling(e: &Element) -> Option<String> {
+    let central = |b: usize| Layout::planet_of(b).is_none();
+    let what = match e.coupling() {
+        Coupling::Ground(b) if central(b) => return None,
+        Coupling::Pair(a, b) if central(a) != central(b) => return None,
+        Coupling::Ground(b) => format!("{} to ground", body_label(b)),
+        Coupling::Pair(a, b) => format!("{} to {}", body_label(a), body_label(b)),
+    };
+    Some(format!("cannot reduce element {}, which couples {what} (it models central members joined to ground and to the planets only)", e.tag.name()))
+}
+
+/// Why the parameters of `x` do not qualify (fewer than 3 planets, mistuned, not
+/// equally spaced), or None.
+fn parameter_reason(l: &Layout, x: &[f64]) -> Option<String> {
     let p = l.planets;
     if p < 3 {
         return Some(format!("needs at least 3 planets, got {p}"));
     }
     // branch-free over a whole planet; a == b == 0 is the same, NaN differs
     let differs = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(false, |bad, (&u, &v)| bad | !((u - v).abs() <= TUNED_TOL * u.abs().max(v.abs())));
-    let nb = l.bearing_counts[3];
+    let nb = l.bearing_counts[FIRST_PLANET];
     // a body's fields and then its bearings' fields are contiguous slots
-    let body_len = BODY_FIELDS.len() + BEARING_FIELDS.len() * nb;
-    let first = &x[l.body(3, 0)..l.body(3, 0) + body_len];
-    let meshes = MESH_FIELDS.len();
-    let (sun0, ring0) = (&x[l.sun_mesh(0, 0)..l.sun_mesh(0, 0) + meshes], &x[l.ring_mesh(0, 0)..l.ring_mesh(0, 0) + meshes]);
+    let first = &x[l.body_slots(FIRST_PLANET)];
+    let (sun0, ring0) = (&x[l.sun_mesh_slots(0)], &x[l.ring_mesh_slots(0)]);
     for i in 1..p {
-        let b = 3 + i;
+        let b = Layout::planet_body(i);
         if l.bearing_counts[b] != nb {
             return Some(format!("planet {} has {} bearings, planet 1 has {nb}", i + 1, l.bearing_counts[b]));
         }
-        let body = &x[l.body(b, 0)..l.body(b, 0) + body_len];
-        let sun = &x[l.sun_mesh(i, 0)..l.sun_mesh(i, 0) + meshes];
-        let ring = &x[l.ring_mesh(i, 0)..l.ring_mesh(i, 0) + meshes];
+        let body = &x[l.body_slots(b)];
+        let sun = &x[l.sun_mesh_slots(i)];
+        let ring = &x[l.ring_mesh_slots(i)];
         if differs(first, body) | differs(sun0, sun) | differs(ring0, ring) {
             return Some(format!("planet {} differs from planet 1 (mistuned)", i + 1));
         }
@@ -76,6 +122,11 @@ enum Col {
     Central { body: usize, dof: usize },
     Planet { pattern: usize, dof: usize },
 }
+
+/// The planet patterns of the reduction: uniform, cos(alpha_i), sin(alpha_i).
+const ONE: usize = 0;
+const COS: usize = 1;
+const SIN: usize = 2;
 
 /// Orthonormal planet patterns over the p planets: [1, cos, sin, then the rest of the real DFT].
 fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
@@ -98,8 +149,8 @@ fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
 
 /// The columns of the rotational-axial problem: central beta, z, then planet pattern 1.
 fn ra_columns() -> Vec<Col> {
-    let mut cols: Vec<Col> = (0..3).flat_map(|h| [2, 5].map(|d| Col::Central { body: h, dof: d })).collect();
-    cols.extend((0..6).map(|d| Col::Planet { pattern: 0, dof: d }));
+    let mut cols: Vec<Col> = CENTRAL.into_iter().flat_map(|h| [BETA, Z].map(|d| Col::Central { body: h, dof: d })).collect();
+    cols.extend((0..DOFS).map(|d| Col::Planet { pattern: ONE, dof: d }));
     cols
 }
 
@@ -110,12 +161,12 @@ fn ra_columns() -> Vec<Col> {
 /// commutes with K, so K = [[A, -B], [B, A]] in these columns.
 fn tt_columns() -> Vec<Col> {
     let half = |(rot, trans, pattern): (usize, usize, usize)| {
-        let mut cols: Vec<Col> = (0..3).flat_map(|h| [rot, trans].map(|d| Col::Central { body: h, dof: d })).collect();
-        cols.extend((0..6).map(|d| Col::Planet { pattern, dof: d }));
+        let mut cols: Vec<Col> = CENTRAL.into_iter().flat_map(|h| [rot, trans].map(|d| Col::Central { body: h, dof: d })).collect();
+        cols.extend((0..DOFS).map(|d| Col::Planet { pattern, dof: d }));
         cols
     };
-    let mut cols = half((0, 3, 1));
-    cols.extend(half((1, 4, 2)));
+    let mut cols = half((PHI, X, COS));
+    cols.extend(half((THETA, Y, SIN)));
     cols
 }
 
@@ -143,31 +194,30 @@ struct Virtual {
 
 impl Virtual {
     fn new(l: &Layout) -> Self {
-        let nb = l.bearing_counts[3];
+        let nb = l.bearing_counts[FIRST_PLANET];
         let counts = [l.bearing_counts[0], l.bearing_counts[1], l.bearing_counts[2], nb, nb, nb];
         let layout = Layout::new(3, &counts).expect("3 planets");
         let x = vec![0.0; layout.len()];
         Virtual { layout, x, bearings: BlockMatrix::zeros(0), planets: BlockMatrix::zeros(3), pats: [[0.0; 3]; 3], scale: l.planets as f64 / 3.0 }
     }
 
-    /// Builds the virtual gear of `x` (a gear of layout `l`, tuned) and its blocks.
-    fn fill(&mut self, l: &Layout, x: &[f64]) {
+    /// Builds the virtual gear of `x` (a gear of layout `l`, tuned) and its blocks;
+    /// an error for an element the reduction has no place for ([`unsupported_coupling`]).
+    fn fill(&mut self, l: &Layout, x: &[f64]) -> Result<(), SolveError> {
         let lv = &self.layout;
         let xv = &mut self.x;
-        xv[..3].copy_from_slice(&x[..3]);
+        xv[lv.gear_angles()].copy_from_slice(&x[l.gear_angles()]);
         let a0 = x[l.planet_angle(0)];
         let alpha = [a0, a0 + 2.0 * PI / 3.0, a0 + 4.0 * PI / 3.0];
         for (k, &a) in alpha.iter().enumerate() {
             xv[lv.planet_angle(k)] = a;
         }
-        // a body's fields and bearings are contiguous slots
-        let block = |b: usize| BODY_FIELDS.len() + BEARING_FIELDS.len() * lv.bearing_counts[b];
-        for b in 0..6 {
-            let src = l.body(b.min(3), 0);
-            xv[lv.body(b, 0)..lv.body(b, 0) + block(b)].copy_from_slice(&x[src..src + block(b)]);
+        // a body's fields and bearings are contiguous slots; the virtual planets copy planet 1
+        for b in 0..lv.bodies() {
+            xv[lv.body_slots(b)].copy_from_slice(&x[l.body_slots(b.min(FIRST_PLANET))]);
         }
         for k in 0..3 {
-            for f in 0..MESH_FIELDS.len() {
+            for f in MeshField::ALL {
                 xv[lv.sun_mesh(k, f)] = x[l.sun_mesh(0, f)];
                 xv[lv.ring_mesh(k, f)] = x[l.ring_mesh(0, f)];
             }
@@ -175,23 +225,29 @@ impl Virtual {
         self.bearings.clear();
         self.planets.clear();
         let (bearings, planets) = (&mut self.bearings, &mut self.planets);
+        let mut status = Ok(());
         for_each_element(lv, xv, |e| {
-            if e.body_b.is_none() && e.body_a < 3 {
-                bearings.add(&e)
-            } else {
-                planets.add(&e)
+            let added = match unsupported_coupling(&e) {
+                Some(why) => Err(SolveError::InvalidInput(format!("the structured solver {why}; use method=\"full\""))),
+                None if matches!(e.coupling(), Coupling::Ground(_)) => bearings.add(&e),
+                None => planets.add(&e),
+            };
+            if let Err(err) = added {
+                status = Err(err);
             }
         });
+        status?;
         let (pf, scale) = (l.planets as f64, self.scale);
-        self.pats = [0, 1, 2].map(|w| {
+        self.pats = [ONE, COS, SIN].map(|w| {
             alpha.map(|a| {
                 scale * match w {
-                    0 => 1.0 / pf.sqrt(),
-                    1 => (2.0 / pf).sqrt() * a.cos(),
+                    ONE => 1.0 / pf.sqrt(),
+                    COS => (2.0 / pf).sqrt() * a.cos(),
                     _ => (2.0 / pf).sqrt() * a.sin(),
                 }
             })
         });
+        Ok(())
     }
 
     /// Reduced K (column-major r*r, r = cols.len()) and diagonal M of the columns `cols`.
@@ -210,6 +266,8 @@ impl Virtual {
     fn entry(&self, ca: Col, cb: Col) -> f64 {
         let coupling = |h: usize, w: usize, d: usize, e: usize| (0..3).map(|v| self.pats[w][v] * self.planets.coupling[v][h][(d, e)]).sum::<f64>();
         match (ca, cb) {
+            // central members couple only through the planets: `fill` refuses any
+            // element that would join two of them (`unsupported_coupling`)
             (Col::Central { body: h, dof: d }, Col::Central { body: g, dof: e }) => {
                 if h == g { self.bearings.central[h][(d, e)] + self.scale * self.planets.central[h][(d, e)] } else { 0.0 }
             }
@@ -243,8 +301,8 @@ impl Virtual {
 /// The mass of a reduced column (tuned planets: sum_i w_i^2 m_i = m_1 for a unit pattern).
 fn mass(m: &[f64], c: Col) -> f64 {
     match c {
-        Col::Central { body, dof } => m[6 * body + dof],
-        Col::Planet { dof, .. } => m[18 + dof],
+        Col::Central { body, dof } => m[Layout::dof(body, dof)],
+        Col::Planet { dof, .. } => m[Layout::dof(FIRST_PLANET, dof)],
     }
 }
 
@@ -341,7 +399,8 @@ impl StructuredSolver {
         let l = &self.layout;
         let n = l.n_dof();
         l.check(x)?;
-        if let Some(why) = not_tuned_reason(l, x) {
+        // the couplings are checked by `fill`, on the virtual gear's elements
+        if let Some(why) = parameter_reason(l, x) {
             return Err(SolveError::InvalidInput(format!("the structured solver {why}; use method=\"full\"")));
         }
         if vals.len() != n || types.len() != n || shapes.as_ref().is_some_and(|s| s.len() != n * n) {
@@ -349,7 +408,7 @@ impl StructuredSolver {
         }
         let p = l.planets;
         let vectors = shapes.is_some();
-        self.virt.fill(l, x);
+        self.virt.fill(l, x)?;
         mass_diagonal(l, x, &mut self.m);
 
         if vectors {
@@ -448,7 +507,7 @@ impl StructuredSolver {
         let [_, _, vr, vi] = &mut self.vecs;
         hermitian_tt(&scale, &self.re, &self.im, &mut self.herm, &mut self.vals[1], Some((&mut vr[..], &mut vi[..])))?;
         if p > 3 {
-            solve_scaled(&self.kp, &self.m[18..24], &mut self.ws_p, &mut self.vals[2], Some(&mut self.vecs[1][..]))?;
+            solve_scaled(&self.kp, &self.m[Layout::body_dofs(FIRST_PLANET)], &mut self.ws_p, &mut self.vals[2], Some(&mut self.vecs[1][..]))?;
         }
         Ok(())
     }
@@ -462,7 +521,7 @@ impl StructuredSolver {
         let unconverged = || SolveError::Eigen("the structured QL/QR iteration did not converge".into());
         self.build()?;
         scale_by_masses(&mut self.ka, &self.mr);
-        scale_by_masses(&mut self.kp, &self.m[18..24]);
+        scale_by_masses(&mut self.kp, &self.m[Layout::body_dofs(FIRST_PLANET)]);
         let planet = (p > 3).then_some((&mut self.herm_p, &self.kp[..]));
         let [s_tt, s_ra, s_p] = reduce_together((&mut self.herm, &self.re, &self.im), (&mut self.herm_ra, &self.ka), planet).ok_or_else(nonfinite)?;
         let len = if p > 3 { 18 } else { 12 };
@@ -499,10 +558,10 @@ impl StructuredSolver {
             for (k, cc) in cols.iter().enumerate() {
                 let uc = u(k);
                 match *cc {
-                    Col::Central { body, dof } => col[6 * body + dof] += uc,
+                    Col::Central { body, dof } => col[Layout::dof(body, dof)] += uc,
                     Col::Planet { pattern, dof } => {
                         for i in 0..p {
-                            col[6 * (3 + i) + dof] += pats[pattern][i] * uc;
+                            col[Layout::dof(Layout::planet_body(i), dof)] += pats[pattern][i] * uc;
                         }
                     }
                 }
@@ -521,10 +580,10 @@ impl StructuredSolver {
                 })
             }
             _ => {
-                let u = &self.vecs[1][j * 6..(j + 1) * 6];
+                let u = &self.vecs[1][j * DOFS..(j + 1) * DOFS];
                 for i in 0..p {
-                    for d in 0..6 {
-                        col[6 * (3 + i) + d] = pats[w][i] * u[d];
+                    for d in 0..DOFS {
+                        col[Layout::dof(Layout::planet_body(i), d)] = pats[w][i] * u[d];
                     }
                 }
             }
@@ -607,12 +666,12 @@ mod tests {
             let (l, mut x) = crate::model::example_gear(p, rs);
             // a tuned variant: all planets' fields and meshes scaled alike, and a turned carrier
             for i in 0..p {
-                x[l.sun_mesh(i, 0)] *= 1.3;
+                x[l.sun_mesh(i, MeshField::Stiffness)] *= 1.3;
                 x[l.planet_angle(i)] += 0.2;
             }
             assert!(not_tuned_reason(&l, &x).is_none(), "p={p}");
             let mut st = StructuredSolver::new(&l);
-            st.virt.fill(&l, &x);
+            st.virt.fill(&l, &x).unwrap();
             mass_diagonal(&l, &x, &mut st.m);
             let (r, h) = (24, 12);
             let mut kr = vec![0.0; r * r];

@@ -1,31 +1,47 @@
 //! Sparse-block assembly of K from the elements: each adds `k a a^T` into the
-//! 6x6 blocks of its one or two bodies.
+//! 6x6 blocks of the bodies its [`Coupling`] names.
 //!
-//! Structure of K (Eq. 18): central members couple to each other only through
-//! the planets, so K has a block-diagonal central part (3 blocks), a 6x6
-//! coupling block per (central member, planet), and a block-diagonal planet part.
+//! Structure of K (Eq. 18): the gear's own elements couple central members to each
+//! other only through the planets, so K has a central part (3 diagonal blocks, and
+//! 3 central-central blocks that only extra elements fill), a 6x6 coupling block per
+//! (central member, planet), and a block-diagonal planet part. A planet-planet
+//! coupling has no block: [`BlockMatrix::add`] refuses it with a `SolveError`.
+//!
+//! Invariant (what the eigen-solvers assume): K is real and exactly symmetric. Each
+//! diagonal block receives `k a a^T` (entries `(a_i a_j) k`, the same product either
+//! way round), and a block below the diagonal is never stored: it is the transpose
+//! of the one above. M is diagonal ([`crate::model::mass_diagonal`]).
 
-use crate::model::elements::{for_each_element, Element};
-use crate::model::Layout;
+use crate::error::SolveError;
+use crate::model::elements::{for_each_element, Coupling, Element};
+use crate::model::{Layout, FIRST_PLANET};
 use nalgebra::{Matrix6, Vector6};
 
 #[derive(Clone, Debug)]
 pub struct BlockMatrix {
     /// K_s, K_r, K_c
     pub central: [Matrix6<f64>; 3],
+    /// K_{s,r}, K_{s,c}, K_{r,c} (rows the first member): zero unless an extra
+    /// element joins two central members
+    pub central_pairs: [Matrix6<f64>; 3],
     /// coupling[i][h] = K_{h,i}: rows central member h, columns planet i
     pub coupling: Vec<[Matrix6<f64>; 3]>,
     /// K_i
     pub planet: Vec<Matrix6<f64>>,
 }
 
+/// Index into `central_pairs` of central members `h < g`.
+const fn pair_index(h: usize, g: usize) -> usize {
+    h + g - 1
+}
+
 impl BlockMatrix {
     pub fn zeros(planets: usize) -> Self {
-        BlockMatrix { central: [Matrix6::zeros(); 3], coupling: vec![[Matrix6::zeros(); 3]; planets], planet: vec![Matrix6::zeros(); planets] }
+        BlockMatrix { central: [Matrix6::zeros(); 3], central_pairs: [Matrix6::zeros(); 3], coupling: vec![[Matrix6::zeros(); 3]; planets], planet: vec![Matrix6::zeros(); planets] }
     }
 
     pub fn clear(&mut self) {
-        self.central.iter_mut().for_each(|m| m.fill(0.0));
+        self.central.iter_mut().chain(self.central_pairs.iter_mut()).for_each(|m| m.fill(0.0));
         self.coupling.iter_mut().flatten().for_each(|m| m.fill(0.0));
         self.planet.iter_mut().for_each(|m| m.fill(0.0));
     }
@@ -34,33 +50,64 @@ impl BlockMatrix {
         self.planet.len()
     }
 
+    fn bodies(&self) -> usize {
+        FIRST_PLANET + self.planets()
+    }
+
     /// Block (row body, column body); None where K is structurally zero.
     pub fn block(&self, r: usize, c: usize) -> Option<Matrix6<f64>> {
-        match (r < 3, c < 3) {
-            (true, true) => (r == c).then(|| self.central[r]),
-            (true, false) => Some(self.coupling[c - 3][r]),
-            (false, true) => Some(self.coupling[r - 3][c].transpose()),
-            (false, false) => (r == c).then(|| self.planet[r - 3]),
+        match (Layout::planet_of(r), Layout::planet_of(c)) {
+            (None, None) if r == c => Some(self.central[r]),
+            (None, None) if r < c => Some(self.central_pairs[pair_index(r, c)]),
+            (None, None) => Some(self.central_pairs[pair_index(c, r)].transpose()),
+            (None, Some(i)) => Some(self.coupling[i][r]),
+            (Some(i), None) => Some(self.coupling[i][c].transpose()),
+            (Some(i), Some(j)) => (i == j).then(|| self.planet[i]),
         }
     }
 
-    /// Adds `k a a^T` of one element into the blocks of its bodies.
+    fn diagonal_mut(&mut self, b: usize) -> &mut Matrix6<f64> {
+        match Layout::planet_of(b) {
+            None => &mut self.central[b],
+            Some(i) => &mut self.planet[i],
+        }
+    }
+
+    /// Adds `k a a^T` of one element into the blocks of its bodies. Refused (K left
+    /// unchanged): a body out of range, a pair of one body twice, two planets.
     #[inline(always)]
-    pub(crate) fn add(&mut self, e: &Element) {
+    pub fn add(&mut self, e: &Element) -> Result<(), SolveError> {
+        let coupling = e.coupling();
+        let (first, second) = coupling.bodies();
+        let nb = self.bodies();
+        let refuse = |why: &str| Err(SolveError::InvalidInput(format!("element {}: {why} ({coupling:?}, {nb} bodies)", e.tag.name())));
+        if first >= nb || second.is_some_and(|b| b >= nb) {
+            return refuse("couples a body the gear does not have");
+        }
         let k = e.stiffness;
         if k == 0.0 {
-            return;
+            return Ok(());
         }
         // dense 6x6 outer products with constant bounds: the compiler unrolls and
         // vectorizes them, which beats skipping the zeros (data-dependent loops)
         let (a, b) = (e.row_a.as_slice(), e.row_b.as_slice());
-        let blk = if e.body_a < 3 { &mut self.central[e.body_a] } else { &mut self.planet[e.body_a - 3] };
-        outer_into(blk, a, a, k);
-        if let Some(body_b) = e.body_b {
-            outer_into(&mut self.planet[body_b - 3], b, b, k);
-            // elements with two bodies always join a central member (a) and a planet (b)
-            outer_into(&mut self.coupling[body_b - 3][e.body_a], a, b, k);
+        match coupling {
+            Coupling::Ground(body) => outer_into(self.diagonal_mut(body), a, a, k),
+            Coupling::Pair(p, q) if p == q => return refuse("a pair must join two different bodies"),
+            Coupling::Pair(p, q) => {
+                // the off-diagonal block has rows the lower body: K_{pq} = k a b^T
+                let ((lo, row_lo), (hi, row_hi)) = if p < q { ((p, a), (q, b)) } else { ((q, b), (p, a)) };
+                let off = match (Layout::planet_of(lo), Layout::planet_of(hi)) {
+                    (None, None) => &mut self.central_pairs[pair_index(lo, hi)],
+                    (None, Some(i)) => &mut self.coupling[i][lo],
+                    (Some(_), _) => return refuse("planet-planet couplings have no block in K"),
+                };
+                outer_into(off, row_lo, row_hi, k);
+                outer_into(self.diagonal_mut(p), a, a, k);
+                outer_into(self.diagonal_mut(q), b, b, k);
+            }
         }
+        Ok(())
     }
 
     /// Writes the dense n x n matrix, column-major, into `out` (len n*n).
@@ -71,7 +118,7 @@ impl BlockMatrix {
     /// Dense `D K D` with D = diag(s), column-major (assembly straight into the scaled
     /// matrix), each entry `(k_ij s_i) s_j`.
     pub fn write_scaled_dense(&self, s: &[f64], out: &mut [f64]) {
-        assert_eq!(s.len(), 6 * (3 + self.planets()), "scale has the wrong size");
+        assert_eq!(s.len(), 6 * self.bodies(), "scale has the wrong size");
         self.write_blocks::<false>(out, |i| s[i]);
     }
 
@@ -80,7 +127,7 @@ impl BlockMatrix {
     /// above are left as they are, so `out` must hold zeros there (a buffer that only
     /// ever receives this call for one layout: the batch engine's).
     pub fn write_scaled_lower(&self, s: &[f64], out: &mut [f64]) {
-        assert_eq!(s.len(), 6 * (3 + self.planets()), "scale has the wrong size");
+        assert_eq!(s.len(), 6 * self.bodies(), "scale has the wrong size");
         self.write_blocks::<true>(out, |i| s[i]);
     }
 
@@ -89,7 +136,7 @@ impl BlockMatrix {
     /// the blocks above the diagonal). A scale of 1.0 is exact.
     #[inline(always)]
     fn write_blocks<const LOWER: bool>(&self, out: &mut [f64], scale: impl Fn(usize) -> f64) {
-        let nb = 3 + self.planets();
+        let nb = self.bodies();
         let n = 6 * nb;
         assert_eq!(out.len(), n * n, "dense buffer has the wrong size");
         if !LOWER {
@@ -97,13 +144,15 @@ impl BlockMatrix {
         }
         for c in 0..nb {
             for r in 0..nb {
-                // (block, transposed): below the central rows K holds the transposed coupling
-                let (m, t) = match (r < 3, c < 3) {
-                    (true, true) if r == c => (&self.central[r], false),
-                    (true, false) if LOWER => continue,
-                    (true, false) => (&self.coupling[c - 3][r], false),
-                    (false, true) => (&self.coupling[r - 3][c], true),
-                    (false, false) if r == c => (&self.planet[r - 3], false),
+                // (block, transposed): below the diagonal K holds the transposed block above
+                let (m, t) = match (Layout::planet_of(r), Layout::planet_of(c)) {
+                    (None, None) if r == c => (&self.central[r], false),
+                    _ if LOWER && r < c => continue,
+                    (None, None) if r < c => (&self.central_pairs[pair_index(r, c)], false),
+                    (None, None) => (&self.central_pairs[pair_index(c, r)], true),
+                    (None, Some(i)) => (&self.coupling[i][r], false),
+                    (Some(i), None) => (&self.coupling[i][c], true),
+                    (Some(i), Some(j)) if i == j => (&self.planet[i], false),
                     _ => continue,
                 };
                 for j in 0..6 {
@@ -119,15 +168,15 @@ impl BlockMatrix {
 
     /// Symmetric product y = K x over the blocks (x, y of length n).
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        let nb = 3 + self.planets();
+        let nb = self.bodies();
         y.fill(0.0);
         for r in 0..nb {
             for c in 0..nb {
                 if let Some(m) = self.block(r, c) {
-                    let xv = Vector6::from_column_slice(&x[6 * c..6 * c + 6]);
+                    let xv = Vector6::from_column_slice(&x[Layout::body_dofs(c)]);
                     let yv = m * xv;
-                    for i in 0..6 {
-                        y[6 * r + i] += yv[i];
+                    for (yi, v) in y[Layout::body_dofs(r)].iter_mut().zip(yv.iter()) {
+                        *yi += v;
                     }
                 }
             }
@@ -152,34 +201,59 @@ fn outer_into(m: &mut Matrix6<f64>, a: &[f64], b: &[f64], k: f64) {
 }
 
 /// Assembles K of the gear `x` (flat parameters of `layout`) into `k`.
-pub fn assemble(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
-    debug_assert_eq!(k.planets(), layout.planets);
+pub fn assemble(layout: &Layout, x: &[f64], k: &mut BlockMatrix) -> Result<(), SolveError> {
+    assemble_with(layout, x, &[], k)
+}
+
+/// [`assemble`] plus `extra` elements (given, not generated from `x`): the extension
+/// point for a spring the gear's parameters do not describe. Each extra element must
+/// have a finite stiffness >= 0 and finite rows and couple bodies K has blocks for
+/// (ground or any pair but two planets); otherwise a `SolveError` naming it, and `k`
+/// is not to be used.
+pub fn assemble_with(layout: &Layout, x: &[f64], extra: &[Element], k: &mut BlockMatrix) -> Result<(), SolveError> {
+    if k.planets() != layout.planets {
+        return Err(SolveError::InvalidInput(format!("blocks: made for {} planets, the layout has {}", k.planets(), layout.planets)));
+    }
+    for e in extra {
+        let finite = e.row_a.iter().chain(e.row_b.iter()).all(|v| v.is_finite());
+        let stiffness_ok = e.stiffness.is_finite() && e.stiffness >= 0.0;
+        if !stiffness_ok || !finite {
+            return Err(SolveError::InvalidInput(format!("element {}: stiffness must be finite and >= 0 and rows finite, got k = {:?}", e.tag.name(), e.stiffness)));
+        }
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the feature was detected at run time.
-        return unsafe { assemble_avx2(layout, x, k) };
+        return unsafe { assemble_avx2(layout, x, extra, k) };
     }
-    assemble_any(layout, x, k)
+    assemble_any(layout, x, extra, k)
 }
 
 /// The same code with 4-wide vectors. No FMA is enabled (Rust never contracts
 /// a * b + c anyway), so both paths give bit-identical matrices.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn assemble_avx2(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
-    assemble_any(layout, x, k)
+unsafe fn assemble_avx2(layout: &Layout, x: &[f64], extra: &[Element], k: &mut BlockMatrix) -> Result<(), SolveError> {
+    assemble_any(layout, x, extra, k)
 }
 
 #[inline(always)]
-fn assemble_any(layout: &Layout, x: &[f64], k: &mut BlockMatrix) {
+fn assemble_any(layout: &Layout, x: &[f64], extra: &[Element], k: &mut BlockMatrix) -> Result<(), SolveError> {
     k.clear();
-    for_each_element(layout, x, |e| k.add(&e));
+    let mut status = Ok(());
+    for_each_element(layout, x, |e| {
+        if let Err(err) = k.add(&e) {
+            status = Err(err);
+        }
+    });
+    status?;
+    extra.iter().try_for_each(|e| k.add(e))
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::model::{mass_diagonal, Layout};
+    use crate::model::{mass_diagonal, BodyField, Layout, MeshField, SUN};
 
     /// The paper's example gear with `p` planets (flat parameters).
     pub(crate) fn sample_gear(p: usize) -> (Layout, Vec<f64>) {
@@ -188,7 +262,7 @@ pub(crate) mod tests {
 
     fn dense(l: &Layout, x: &[f64]) -> Vec<f64> {
         let mut k = BlockMatrix::zeros(l.planets);
-        assemble(l, x, &mut k);
+        assemble(l, x, &mut k).unwrap();
         let n = l.n_dof();
         let mut out = vec![0.0; n * n];
         k.write_dense(&mut out);
@@ -199,8 +273,8 @@ pub(crate) mod tests {
     fn vector_paths_are_bit_identical() {
         let (l, x) = sample_gear(5);
         let (mut fast, mut plain) = (BlockMatrix::zeros(5), BlockMatrix::zeros(5));
-        assemble(&l, &x, &mut fast);
-        assemble_any(&l, &x, &mut plain);
+        assemble(&l, &x, &mut fast).unwrap();
+        assemble_any(&l, &x, &[], &mut plain).unwrap();
         let bits = |k: &BlockMatrix| {
             let mut d = vec![0.0; l.n_dof() * l.n_dof()];
             k.write_dense(&mut d);
@@ -214,7 +288,7 @@ pub(crate) mod tests {
         let (l, x) = sample_gear(4);
         let n = l.n_dof();
         let mut k = BlockMatrix::zeros(4);
-        assemble(&l, &x, &mut k);
+        assemble(&l, &x, &mut k).unwrap();
         let s: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.01).collect();
         let (mut plain, mut scaled) = (vec![0.0; n * n], vec![0.0; n * n]);
         k.write_dense(&mut plain);
@@ -231,7 +305,7 @@ pub(crate) mod tests {
         let (l, x) = sample_gear(5);
         let n = l.n_dof();
         let mut k = BlockMatrix::zeros(5);
-        assemble(&l, &x, &mut k);
+        assemble(&l, &x, &mut k).unwrap();
         let s: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.01).collect();
         let mut full = vec![0.0; n * n];
         k.write_scaled_dense(&s, &mut full);
@@ -267,16 +341,18 @@ pub(crate) mod tests {
         let (t0, w) = (Vector3::from(t0), Vector3::from(w));
         let mut q = vec![0.0; l.n_dof()];
         for b in 0..l.bodies() {
-            let (frame, c) = if b < 3 {
-                (Frame::FIXED, Vector3::new(0.0, 0.0, x[l.body(b, 4)]))
-            } else {
-                let d = x[l.body(0, 0)] + x[l.body(b, 0)];
-                let f = Frame::turned(x[l.planet_angle(b - 3)]);
-                (f, f.to_global(Vector3::new(d * x[0].tan(), -d, 0.0)) + Vector3::new(0.0, 0.0, x[l.body(b, 4)]))
+            let e = Vector3::new(0.0, 0.0, x[l.body(b, BodyField::MassCenter)]);
+            let (frame, c) = match Layout::planet_of(b) {
+                None => (Frame::FIXED, e),
+                Some(i) => {
+                    let d = x[l.body(SUN, BodyField::BaseRadius)] + x[l.body(b, BodyField::BaseRadius)];
+                    let f = Frame::turned(x[l.planet_angle(i)]);
+                    (f, f.to_global(Vector3::new(d * l.pressure_and_helix_angles(x).0.tan(), -d, 0.0)) + e)
+                }
             };
             let t = frame.to_local(t0 + w.cross(&c));
             let wl = frame.to_local(w);
-            q[6 * b..6 * b + 6].copy_from_slice(&[wl.x, wl.y, wl.z, t.x, t.y, t.z]);
+            q[Layout::body_dofs(b)].copy_from_slice(&[wl.x, wl.y, wl.z, t.x, t.y, t.z]);
         }
         q
     }
@@ -293,11 +369,11 @@ pub(crate) mod tests {
             x[slot] = x0[names0.iter().position(|n| n == name).unwrap()];
         }
         for i in 0..3 {
-            x[l.body(3 + i, 4)] = 0.004 * i as f64; // planet mass centres off the datum
-            x[l.sun_mesh(i, 2)] = 0.002;
+            x[l.body(Layout::planet_body(i), BodyField::MassCenter)] = 0.004 * i as f64; // planet mass centres off the datum
+            x[l.sun_mesh(i, MeshField::StiffnessCenter)] = 0.002;
         }
         let mut k = BlockMatrix::zeros(3);
-        assemble(&l, &x, &mut k);
+        assemble(&l, &x, &mut k).unwrap();
         let n = l.n_dof();
         let mut kq = vec![0.0; n];
         let kmax = k.central.iter().map(|m| m.amax()).fold(0.0, f64::max);
@@ -315,8 +391,8 @@ pub(crate) mod tests {
         let (l, x) = sample_gear(1);
         let mut m = vec![0.0; l.n_dof()];
         mass_diagonal(&l, &x, &mut m);
-        assert_eq!(&m[0..6], &[5e-3, 5e-3, 10e-3, 0.3, 0.3, 0.3]);
-        assert_eq!(&m[18..24], &[50e-6, 50e-6, 100e-6, 0.2, 0.2, 0.2]);
+        assert_eq!(&m[Layout::body_dofs(SUN)], &[5e-3, 5e-3, 10e-3, 0.3, 0.3, 0.3]);
+        assert_eq!(&m[Layout::body_dofs(Layout::planet_body(0))], &[50e-6, 50e-6, 100e-6, 0.2, 0.2, 0.2]);
     }
 
     #[test]
@@ -325,7 +401,7 @@ pub(crate) mod tests {
         // keep only the first sun-planet mesh
         for s in 0..l.len() {
             let name = &l.names()[s];
-            if name.contains("bearings") && !name.ends_with("axial_position") || name.contains("tilt_stiffness") || name.starts_with("ring_mesh[0].stiffness") {
+            if name.contains("bearings") && !name.contains("axial_position") || name.contains("tilt_stiffness") || name.starts_with("ring_mesh.stiffness@") {
                 x[s] = 0.0;
             }
         }
@@ -334,8 +410,9 @@ pub(crate) mod tests {
         let k = dense(&l, &x);
         let n = l.n_dof();
         let mut a = vec![0.0; n];
-        a[..6].copy_from_slice(e.row_a.as_slice());
-        a[18..24].copy_from_slice(e.row_b.as_slice());
+        assert_eq!(e.coupling(), crate::model::elements::Coupling::Pair(SUN, Layout::planet_body(0)));
+        a[Layout::body_dofs(SUN)].copy_from_slice(e.row_a.as_slice());
+        a[Layout::body_dofs(Layout::planet_body(0))].copy_from_slice(e.row_b.as_slice());
         for i in 0..n {
             for j in 0..n {
                 assert!((k[j * n + i] - e.stiffness * a[i] * a[j]).abs() < 1e-6);

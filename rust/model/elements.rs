@@ -5,50 +5,112 @@
 //! Geometry follows docs/model.md (corrections to Eqs. 7, 8 and 12 included).
 
 use crate::model::kinematics::{point_along, rotation_about, Frame};
-use crate::model::{Layout, CARRIER, RING, SUN};
+use crate::model::params::{self, BearingField, BodyField, MeshField};
+use crate::model::{Layout, BETA, CARRIER, CENTRAL, DOF_NAMES, PHI, RING, SUN, THETA, X, Y, Z};
 use nalgebra::{Vector3, Vector6};
 
-/// What an element is, for naming and energy bookkeeping.
+/// The bodies an element's deflection depends on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Tag {
-    /// bearing `k` of body `body`, component 0..6 = x, y, z, phi, theta, beta
-    Bearing { body: usize, k: usize, comp: usize },
-    SunMesh { planet: usize },
-    SunTilt { planet: usize },
-    RingMesh { planet: usize },
-    RingTilt { planet: usize },
+pub enum Coupling {
+    /// a spring from body `b` to ground: deflection `a . q_b`
+    Ground(usize),
+    /// a spring between two different bodies: deflection `a . q_first + b . q_second`
+    Pair(usize, usize),
 }
 
-const COMPONENTS: [&str; 6] = ["x", "y", "z", "phi", "theta", "beta"];
-
-impl Tag {
-    /// User-facing name, planets 1-based: "planet2.bearings[0].theta", "ring_mesh.planet3.tilt".
-    pub fn name(&self) -> String {
-        let body = |b: usize| match b {
-            SUN => "sun".to_string(),
-            RING => "ring".to_string(),
-            CARRIER => "carrier".to_string(),
-            _ => format!("planet{}", b - 2),
-        };
-        match *self {
-            Tag::Bearing { body: b, k, comp } => format!("{}.bearings[{k}].{}", body(b), COMPONENTS[comp]),
-            Tag::SunMesh { planet } => format!("sun_mesh.planet{}", planet + 1),
-            Tag::SunTilt { planet } => format!("sun_mesh.planet{}.tilt", planet + 1),
-            Tag::RingMesh { planet } => format!("ring_mesh.planet{}", planet + 1),
-            Tag::RingTilt { planet } => format!("ring_mesh.planet{}.tilt", planet + 1),
+impl Coupling {
+    /// (first body, second body or None for ground).
+    pub fn bodies(self) -> (usize, Option<usize>) {
+        match self {
+            Coupling::Ground(b) => (b, None),
+            Coupling::Pair(a, b) => (a, Some(b)),
         }
     }
 }
 
-/// One spring. `body_b` is None for a spring to ground.
+/// What an element is, for naming and energy bookkeeping; it also fixes which
+/// bodies the element couples ([`Tag::coupling`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tag {
+    /// bearing `k` of body `body` along or about its DOF `dof` (PHI..Z): a central
+    /// member's bearing goes to ground, a planet's to the carrier
+    Bearing { body: usize, k: usize, dof: usize },
+    SunMesh { planet: usize },
+    SunTilt { planet: usize },
+    RingMesh { planet: usize },
+    RingTilt { planet: usize },
+    /// an element not generated from the gear's parameters (`assemble_with`, tests):
+    /// its name and the bodies it couples
+    Custom { name: &'static str, coupling: Coupling },
+}
+
+/// Bearing components in element order.
+const BEARING_DOFS: [usize; 6] = [X, Y, Z, PHI, THETA, BETA];
+
+impl Tag {
+    /// User-facing element name, planets 1-based: "planet2.bearings[0].theta",
+    /// "ring_mesh.planet3.tilt" (the parameter its stiffness comes from: [`Tag::parameter`]).
+    pub fn name(&self) -> String {
+        let body = |b: usize| match Layout::planet_of(b) {
+            None => params::body_table(b).0.to_string(),
+            Some(i) => format!("planet{}", i + 1),
+        };
+        match *self {
+            Tag::Bearing { body: b, k, dof } => format!("{}.bearings[{k}].{}", body(b), DOF_NAMES[dof]),
+            Tag::SunMesh { planet } => format!("sun_mesh.planet{}", planet + 1),
+            Tag::SunTilt { planet } => format!("sun_mesh.planet{}.tilt", planet + 1),
+            Tag::RingMesh { planet } => format!("ring_mesh.planet{}", planet + 1),
+            Tag::RingTilt { planet } => format!("ring_mesh.planet{}.tilt", planet + 1),
+            Tag::Custom { name, .. } => name.to_string(),
+        }
+    }
+
+    /// Path of the parameter the element's stiffness is ("planet.bearings[0].tilt@2"
+    /// for "planet2.bearings[0].theta", "ring_mesh.tilt_stiffness@3" for
+    /// "ring_mesh.planet3.tilt"); None for a custom element.
+    pub fn parameter(&self) -> Option<String> {
+        Some(match *self {
+            Tag::Bearing { body, k, dof } => params::bearing_path(body, k, BearingField::stiffness_for(dof)),
+            Tag::SunMesh { planet } => params::mesh_path(false, planet, MeshField::Stiffness),
+            Tag::SunTilt { planet } => params::mesh_path(false, planet, MeshField::TiltStiffness),
+            Tag::RingMesh { planet } => params::mesh_path(true, planet, MeshField::Stiffness),
+            Tag::RingTilt { planet } => params::mesh_path(true, planet, MeshField::TiltStiffness),
+            Tag::Custom { .. } => return None,
+        })
+    }
+
+    /// The bodies the element couples: central bearings to ground, planet bearings
+    /// (carrier, planet), meshes (sun or ring, planet).
+    #[inline(always)]
+    pub fn coupling(&self) -> Coupling {
+        match *self {
+            Tag::Bearing { body, .. } => match Layout::planet_of(body) {
+                None => Coupling::Ground(body),
+                Some(_) => Coupling::Pair(CARRIER, body),
+            },
+            Tag::SunMesh { planet } | Tag::SunTilt { planet } => Coupling::Pair(SUN, Layout::planet_body(planet)),
+            Tag::RingMesh { planet } | Tag::RingTilt { planet } => Coupling::Pair(RING, Layout::planet_body(planet)),
+            Tag::Custom { coupling, .. } => coupling,
+        }
+    }
+}
+
+/// One spring `k (a_A . q_A + a_B . q_B)^2`, A and B the bodies of `tag.coupling()`
+/// (`row_b` is zero for a spring to ground). Rows are over the body's DOFs
+/// (PHI..Z) in its own basis; k in N/m for a displacement, N m/rad for a rotation.
 #[derive(Clone, Copy, Debug)]
 pub struct Element {
     pub tag: Tag,
     pub stiffness: f64,
-    pub body_a: usize,
     pub row_a: Vector6<f64>,
-    pub body_b: Option<usize>,
     pub row_b: Vector6<f64>,
+}
+
+impl Element {
+    #[inline(always)]
+    pub fn coupling(&self) -> Coupling {
+        self.tag.coupling()
+    }
 }
 
 /// Geometry of planet i shared by its bearings and meshes.
@@ -59,10 +121,11 @@ struct PlanetGeometry {
 }
 
 /// Calls `f` once per element, in a fixed order: central bearings (sun, ring,
-/// carrier), then per planet its bearings, sun mesh, sun tilt, ring mesh, ring tilt.
+/// carrier), then per planet its bearings, sun mesh, sun tilt, ring mesh, ring tilt;
+/// each bearing's components in the order x, y, z, phi, theta, beta.
 #[inline(always)]
 pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
-    let (phi_sp, phi_rp, psi) = (x[0], x[1], x[2]);
+    let (phi_sp, phi_rp, psi) = l.pressure_and_helix_angles(x);
     let s = phi_sp + phi_rp;
     let (cpsi, spsi) = (psi.cos(), psi.sin());
     // the same for every planet: computed once
@@ -70,32 +133,28 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
     let tan_sp = phi_sp.tan();
     let sec_rp = 1.0 / phi_rp.cos();
     let (sin_s, cos_s) = s.sin_cos();
-    let r_s = x[l.body(SUN, 0)];
-    let r_r = x[l.body(RING, 0)];
-    let e = |b: usize| x[l.body(b, 4)];
+    let r_s = x[l.body(SUN, BodyField::BaseRadius)];
+    let r_r = x[l.body(RING, BodyField::BaseRadius)];
+    let e = |b: usize| x[l.body(b, BodyField::MassCenter)];
     let centre = |b: usize, axis: Vector3<f64>| axis + Vector3::new(0.0, 0.0, e(b));
     let zero = Vector6::zeros();
 
-    for h in [SUN, RING, CARRIER] {
+    for h in CENTRAL {
         for k in 0..l.bearing_counts[h] {
-            let (z, radial, axial, tilt, torsional) = bearing(l, x, h, k);
-            let rho = Vector3::new(0.0, 0.0, z - e(h));
-            for comp in 0..6 {
-                let dir = unit(comp % 3);
-                let (row, stiffness) = match comp {
-                    0 | 1 => (point_along(Frame::FIXED, rho, dir), radial),
-                    2 => (point_along(Frame::FIXED, rho, dir), axial),
-                    3 | 4 => (rotation_about(Frame::FIXED, dir), tilt),
-                    _ => (rotation_about(Frame::FIXED, dir), torsional),
-                };
-                f(Element { tag: Tag::Bearing { body: h, k, comp }, stiffness, body_a: h, row_a: row, body_b: None, row_b: zero });
+            let field = |f: BearingField| x[l.bearing(h, k, f)];
+            let rho = Vector3::new(0.0, 0.0, field(BearingField::AxialPosition) - e(h));
+            for dof in BEARING_DOFS {
+                let dir = unit(dof % 3);
+                let row = if dof >= X { point_along(Frame::FIXED, rho, dir) } else { rotation_about(Frame::FIXED, dir) };
+                let stiffness = field(BearingField::stiffness_for(dof));
+                f(Element { tag: Tag::Bearing { body: h, k, dof }, stiffness, row_a: row, row_b: zero });
             }
         }
     }
 
     for i in 0..l.planets {
-        let b = 3 + i;
-        let r_p = x[l.body(b, 0)];
+        let b = Layout::planet_body(i);
+        let r_p = x[l.body(b, BodyField::BaseRadius)];
         let d = r_s + r_p;
         let frame = Frame::turned(x[l.planet_angle(i)]);
         let g = PlanetGeometry { frame, axis: frame.to_global(Vector3::new(d * tan_sp, -d, 0.0)) };
@@ -103,42 +162,43 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
         let c_planet = centre(b, g.axis);
 
         for k in 0..l.bearing_counts[b] {
-            let (z, radial, axial, tilt, torsional) = bearing(l, x, b, k);
-            let p = g.axis + Vector3::new(0.0, 0.0, z);
-            for comp in 0..6 {
-                let dir = g.frame.to_global(unit(comp % 3));
-                let (ra, rb, stiffness) = if comp < 3 {
-                    let kk = if comp < 2 { radial } else { axial };
-                    (point_along(Frame::FIXED, p - c_carrier, dir), point_along(g.frame, p - c_planet, dir), kk)
+            let field = |f: BearingField| x[l.bearing(b, k, f)];
+            let p = g.axis + Vector3::new(0.0, 0.0, field(BearingField::AxialPosition));
+            for dof in BEARING_DOFS {
+                let dir = g.frame.to_global(unit(dof % 3));
+                let (ra, rb) = if dof >= X {
+                    (point_along(Frame::FIXED, p - c_carrier, dir), point_along(g.frame, p - c_planet, dir))
                 } else {
-                    let kk = if comp < 5 { tilt } else { torsional };
-                    (rotation_about(Frame::FIXED, dir), rotation_about(g.frame, dir), kk)
+                    (rotation_about(Frame::FIXED, dir), rotation_about(g.frame, dir))
                 };
-                // deflection = planet point minus carrier point
-                f(Element { tag: Tag::Bearing { body: b, k, comp }, stiffness, body_a: CARRIER, row_a: -ra, body_b: Some(b), row_b: rb });
+                let stiffness = field(BearingField::stiffness_for(dof));
+                // deflection = planet point minus carrier point (Coupling::Pair(CARRIER, planet))
+                f(Element { tag: Tag::Bearing { body: b, k, dof }, stiffness, row_a: -ra, row_b: rb });
             }
         }
 
         // sun-planet mesh: pitch point (r_s tan Phi_sp, -r_s, c) in E^i, normal (cos psi, 0, -sin psi)
-        let (ks, kappa_s, c_s) = mesh(x, l.sun_mesh(i, 0));
+        let sun = |f: MeshField| x[l.sun_mesh(i, f)];
+        let (ks, kappa_s, c_s) = (sun(MeshField::Stiffness), sun(MeshField::TiltStiffness), sun(MeshField::StiffnessCenter));
         let p = g.frame.to_global(Vector3::new(r_s * tan_sp, -r_s, c_s));
         let n = g.frame.to_global(Vector3::new(cpsi, 0.0, -spsi));
-        let (c_sun, planet) = (centre(SUN, Vector3::zeros()), Some(b));
-        f(Element { tag: Tag::SunMesh { planet: i }, stiffness: ks, body_a: SUN, row_a: point_along(Frame::FIXED, p - c_sun, n), body_b: planet, row_b: -point_along(g.frame, p - c_planet, n) });
+        let c_sun = centre(SUN, Vector3::zeros());
+        f(Element { tag: Tag::SunMesh { planet: i }, stiffness: ks, row_a: point_along(Frame::FIXED, p - c_sun, n), row_b: -point_along(g.frame, p - c_planet, n) });
         let ax = g.frame.to_global(Vector3::y());
-        f(Element { tag: Tag::SunTilt { planet: i }, stiffness: kappa_s, body_a: SUN, row_a: rotation_about(Frame::FIXED, ax), body_b: planet, row_b: -rotation_about(g.frame, ax) });
+        f(Element { tag: Tag::SunTilt { planet: i }, stiffness: kappa_s, row_a: rotation_about(Frame::FIXED, ax), row_b: -rotation_about(g.frame, ax) });
 
         // ring-planet mesh: each body at its own pitch point on the line of centres
-        let (kr, kappa_r, c_r) = mesh(x, l.ring_mesh(i, 0));
+        let ring = |f: MeshField| x[l.ring_mesh(i, f)];
+        let (kr, kappa_r, c_r) = (ring(MeshField::Stiffness), ring(MeshField::TiltStiffness), ring(MeshField::StiffnessCenter));
         let u = g.frame.to_global(Vector3::new(sin_sp, -cos_sp, 0.0));
         let zc = Vector3::new(0.0, 0.0, c_r);
         let p_ring = u * (r_r * sec_rp) + zc;
         let p_planet = g.axis + u * (r_p * sec_rp) + zc;
         let n = g.frame.to_global(Vector3::new(cos_s * cpsi, sin_s * cpsi, spsi));
         let c_ring = centre(RING, Vector3::zeros());
-        f(Element { tag: Tag::RingMesh { planet: i }, stiffness: kr, body_a: RING, row_a: point_along(Frame::FIXED, p_ring - c_ring, n), body_b: planet, row_b: -point_along(g.frame, p_planet - c_planet, n) });
+        f(Element { tag: Tag::RingMesh { planet: i }, stiffness: kr, row_a: point_along(Frame::FIXED, p_ring - c_ring, n), row_b: -point_along(g.frame, p_planet - c_planet, n) });
         let ax = g.frame.to_global(Vector3::new(-sin_s, cos_s, 0.0));
-        f(Element { tag: Tag::RingTilt { planet: i }, stiffness: kappa_r, body_a: RING, row_a: rotation_about(Frame::FIXED, ax), body_b: planet, row_b: -rotation_about(g.frame, ax) });
+        f(Element { tag: Tag::RingTilt { planet: i }, stiffness: kappa_r, row_a: rotation_about(Frame::FIXED, ax), row_b: -rotation_about(g.frame, ax) });
     }
 }
 
@@ -158,11 +218,34 @@ fn unit(axis: usize) -> Vector3<f64> {
     }
 }
 
-fn bearing(l: &Layout, x: &[f64], b: usize, k: usize) -> (f64, f64, f64, f64, f64) {
-    let s = l.bearing(b, k, 0);
-    (x[s], x[s + 1], x[s + 2], x[s + 3], x[s + 4])
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-fn mesh(x: &[f64], s: usize) -> (f64, f64, f64) {
-    (x[s], x[s + 1], x[s + 2])
+    #[test]
+    fn every_stiffness_is_the_slot_its_tag_names() {
+        let (l, mut x) = crate::model::example_gear(4, 0.024);
+        // distinct values, so a wrong slot cannot match by accident
+        for (s, v) in x.iter_mut().enumerate() {
+            if *v > 1e3 {
+                *v *= 1.0 + 1e-3 * s as f64;
+            }
+        }
+        let names = l.names();
+        let els = elements(&l, &x);
+        assert_eq!(els.len(), 6 * l.bearing_counts.iter().sum::<usize>() + 4 * l.planets);
+        for e in &els {
+            let path = e.tag.parameter().unwrap();
+            let slot = names.iter().position(|n| *n == path).unwrap_or_else(|| panic!("{path}"));
+            assert_eq!(e.stiffness, x[slot], "{} <- {path}", e.tag.name());
+        }
+        let tilt = els.iter().find(|e| e.tag.name() == "planet2.bearings[0].theta").unwrap();
+        assert_eq!(tilt.tag.parameter().unwrap(), "planet.bearings[0].tilt@2");
+        assert_eq!(tilt.coupling(), Coupling::Pair(CARRIER, Layout::planet_body(1)));
+        let ring = els.iter().find(|e| e.tag.name() == "ring_mesh.planet3.tilt").unwrap();
+        assert_eq!(ring.tag.parameter().unwrap(), "ring_mesh.tilt_stiffness@3");
+        assert_eq!(ring.coupling(), Coupling::Pair(RING, Layout::planet_body(2)));
+        let z = els.iter().find(|e| e.tag.name() == "carrier.bearings[1].z").unwrap();
+        assert_eq!((z.coupling(), z.tag.parameter().unwrap().as_str()), (Coupling::Ground(CARRIER), "carrier.bearings[1].axial"));
+    }
 }

@@ -25,6 +25,8 @@ use crate::model::{self, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod schema;
+
 pyo3::create_exception!(
     planetmodes._core,
     SolveError,
@@ -248,7 +250,7 @@ fn stiffness_matrix<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<us
     let n = l.n_dof();
     let k = run_detached(py, move || {
         let mut blocks = BlockMatrix::zeros(l.planets);
-        assemble(&l, &x, &mut blocks);
+        assemble(&l, &x, &mut blocks)?;
         let mut k = vec![0.0; n * n];
         blocks.write_dense(&mut k);
         Ok(k)
@@ -269,8 +271,9 @@ fn elements<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, pa
     let mut bodies = numpy::ndarray::Array2::<i64>::zeros((e, 2));
     let mut rows = numpy::ndarray::Array3::<f64>::zeros((e, 2, 6));
     for (i, el) in els.iter().enumerate() {
-        bodies[[i, 0]] = el.body_a as i64;
-        bodies[[i, 1]] = el.body_b.map_or(-1, |b| b as i64);
+        let (a, b) = el.coupling().bodies();
+        bodies[[i, 0]] = a as i64;
+        bodies[[i, 1]] = b.map_or(-1, |b| b as i64);
         for d in 0..6 {
             rows[[i, 0, d]] = el.row_a[d];
             rows[[i, 1, d]] = el.row_b[d];
@@ -404,5 +407,5 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
-    Ok(())
+    schema::register(m)
 }
