@@ -165,13 +165,14 @@ def unit_element_matrices(gear) -> tuple[np.ndarray, np.ndarray]:
     els = reference.elements(gear.resolved)
     k0 = np.zeros((n, n))
     g = np.zeros((2 * gear.planets, n, n))
-    for name, k, rows in els:
+    for _, param, k, rows in els:
         a = np.zeros(n)
         for body, row in rows:
             a[6 * body:6 * body + 6] += row
-        if name.endswith(".stiffness") and (name.startswith("sun_mesh") or name.startswith("ring_mesh")):
-            i = int(name.split(".")[0].removeprefix("sun_mesh").removeprefix("ring_mesh")) - 1
-            g[2 * i + (0 if name.startswith("sun") else 1)] = np.outer(a, a)
+        base, _, planet = param.partition("@")
+        if base in ("sun_mesh.stiffness", "ring_mesh.stiffness"):
+            i = int(planet) - 1
+            g[2 * i + (0 if base.startswith("sun") else 1)] = np.outer(a, a)
         else:
             k0 += k * np.outer(a, a)
     return k0, g
@@ -187,7 +188,7 @@ def run_p(p: int, count: int, ref_count: int, repeat: int, seed: int) -> dict:
 
     # planetmodes single-gear path: one Rust call per sample from Python
     names = _core.param_names(p, gear._counts)
-    slots = [names.index(f"{m}[{i}].stiffness") for i in range(p) for m in ("sun_mesh", "ring_mesh")]
+    slots = [names.index(f"{m}.stiffness@{i + 1}") for i in range(p) for m in ("sun_mesh", "ring_mesh")]
     params = np.repeat(gear._params[None, :], count, axis=0)
     params[:, slots] = vals
 

@@ -53,10 +53,24 @@ def eigh_scaled(
 # ---- the gear model: a flat parameter vector (see docs/INTERNAL_INTERFACES.md) ----
 # Every function below takes (planets, bearing_counts, params): p >= 1, bearings per
 # body (sun, ring, carrier, planet 1..p) and the flat parameters in slot order
-# (`param_names`), SI units, angles in rad. Invalid values raise ValueError naming the slot.
+# (`param_names`), SI units, angles in rad. Invalid values raise ValueError naming the slot
+# by its parameter path, the value in config units: "sun_mesh.stiffness@2: must be >= 0, got -1.0".
 
 def param_names(planets: int, bearing_counts: list[int]) -> list[str]:
-    """Names of the flat parameter slots, e.g. "planet[0].bearings[1].radial"."""
+    """Names of the flat parameter slots: their parameter paths, planets 1-based, e.g.
+    "planet.bearings[1].radial@1", "sun_mesh.stiffness@2", "helix_angle_deg" (the slot
+    holds rad). The carrier's unused base radius slot is "carrier.base_radius"."""
+
+def parameter_table() -> list[dict[str, object]]:
+    """Every numeric field of a gear config (rust/model/params.rs), in slot order.
+
+    Each dict: "name" (the config key), "group" ("gear", "planet_angle", "body",
+    "bearing", "mesh"), "unit" (config unit, SI; "deg" for angles), "bound"
+    ("positive", "nonneg", "finite" or "range"), "low" and "high" (the open range of
+    "range", else None), "default" (float, or None when required or, for planet
+    angles, equally spaced), "required" (bool), "tables" (list of the config tables
+    having the field) and "description" (one line).
+    """
 
 def mass_diagonal(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Diagonal of M, shape (n,), n = 6 (p + 3): (J^x, J^x, J^z, m, m, m) per body."""

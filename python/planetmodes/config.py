@@ -35,6 +35,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from . import parameters
+
 __all__ = [
     "ConfigError",
     "ResolvedGear",
@@ -52,26 +54,19 @@ BODY_NAMES = ("sun", "ring", "carrier", "planet")
 
 _MISSING = object()
 
-# Field kinds: "positive" (> 0), "nonneg" (>= 0), "finite" (any finite number).
-_BODY_FIELDS = {  # name -> (kind, default or _MISSING when required)
-    "base_radius": ("positive", _MISSING),
-    "mass": ("positive", _MISSING),
-    "tilt_inertia": ("positive", _MISSING),
-    "polar_inertia": ("positive", _MISSING),
-    "mass_center": ("finite", 0.0),
-}
-_BEARING_FIELDS = {
-    "axial_position": ("finite", _MISSING),
-    "radial": ("nonneg", 0.0),
-    "axial": ("nonneg", 0.0),
-    "tilt": ("nonneg", 0.0),
-    "torsional": ("nonneg", 0.0),
-}
-_MESH_FIELDS = {
-    "stiffness": ("nonneg", _MISSING),
-    "tilt_stiffness": ("nonneg", 0.0),
-    "stiffness_center": ("finite", 0.0),
-}
+
+
+def _spec(fields: Mapping[str, parameters.Parameter]) -> dict:
+    """name -> (kind, default or _MISSING when required), from the parameter table.
+
+    Field kinds: "positive" (> 0), "nonneg" (>= 0), "finite" (any finite number).
+    """
+    return {p.name: (p.bound, _MISSING if p.required else p.default) for p in fields.values()}
+
+
+_BODY_FIELDS = _spec(parameters.BODY)
+_BEARING_FIELDS = _spec(parameters.BEARING)
+_MESH_FIELDS = _spec(parameters.MESH)
 _TOP_KEYS = (
     "name",
     "planets",
@@ -228,9 +223,7 @@ def _body(value: Any, name: str) -> dict:
     The carrier has no ``base_radius``; for it the key is unknown.
     """
     table = _table(value, name)
-    spec = dict(_BODY_FIELDS)
-    if name == "carrier":
-        del spec["base_radius"]
+    spec = {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
     _check_keys(table, (*spec, "bearings"), name)
     out = _fields(table, spec, name)
     out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))
@@ -325,8 +318,7 @@ def validate(d: Mapping) -> dict:
     """
     _table(d, "config")
     _check_keys(d, _TOP_KEYS, "")
-    for key in ("planets", "sun_pressure_angle_deg", "ring_pressure_angle_deg",
-                "helix_angle_deg", *BODY_NAMES, "sun_mesh", "ring_mesh"):
+    for key in ("planets", *parameters.GEAR_ANGLES, *BODY_NAMES, "sun_mesh", "ring_mesh"):
         if key not in d:
             raise ConfigError(key, "required field is missing")
     out: dict = {}
@@ -339,9 +331,8 @@ def validate(d: Mapping) -> dict:
         raise ConfigError("planets", "must be >= 1", planets)
     out["planets"] = planets
     out["planet_angles_deg"] = _planet_angles(d.get("planet_angles_deg", _MISSING), planets)
-    out["sun_pressure_angle_deg"] = _angle(d["sun_pressure_angle_deg"], "sun_pressure_angle_deg", 0, 90)
-    out["ring_pressure_angle_deg"] = _angle(d["ring_pressure_angle_deg"], "ring_pressure_angle_deg", 0, 90)
-    out["helix_angle_deg"] = _angle(d["helix_angle_deg"], "helix_angle_deg", -90, 90)
+    for key, p in parameters.GEAR_ANGLES.items():
+        out[key] = _angle(d[key], key, p.low, p.high)
     for name in BODY_NAMES:
         out[name] = _body(d[name], name)
     out["sun_mesh"] = _mesh(d["sun_mesh"], "sun_mesh")
@@ -467,23 +458,7 @@ _ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
 _COMMENTS = {
     "name": "label of this configuration",
     "planets": "number of planets",
-    "planet_angles_deg": "deg, planet positions about the axis, planet 1 first",
-    "sun_pressure_angle_deg": "deg, sun-planet pressure angle",
-    "ring_pressure_angle_deg": "deg, ring-planet pressure angle",
-    "helix_angle_deg": "deg, base helix angle",
-    "base_radius": "m, base circle radius",
-    "mass": "kg",
-    "tilt_inertia": "kg m^2, moment of inertia about a diameter",
-    "polar_inertia": "kg m^2, moment of inertia about the gear axis",
-    "mass_center": "m, axial position of the mass centre",
-    "axial_position": "m, axial position of the bearing",
-    "radial": "N/m, radial stiffness (each in-plane direction)",
-    "axial": "N/m, axial stiffness",
-    "tilt": "N m/rad, tilt stiffness (about each diameter)",
-    "torsional": "N m/rad, torsional stiffness (about the axis)",
-    "stiffness": "N/m, mesh stiffness along the line of action",
-    "tilt_stiffness": "N m/rad, mesh tilt stiffness",
-    "stiffness_center": "m, axial position of the mesh stiffness centre",
+    **{p.name: parameters.comment(p) for p in parameters.TABLE},
     "planet": "which planet (1-based)",
     "bearings": "no bearings",
 }

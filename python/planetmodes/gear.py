@@ -8,44 +8,36 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import _core
-from .config import ResolvedGear, dumps_toml, load_toml, resolve, validate
+from . import _core, parameters
+from .config import BODY_NAMES, ResolvedGear, dumps_toml, load_toml, resolve, validate
 
 __all__ = ["PlanetaryGear", "flat_parameters"]
 
 _DOF_NAMES = ("phi", "theta", "beta", "x", "y", "z")
-_BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
-_BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
-_MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
-
-
-def _body_slot(b: int) -> str:
-    return ("sun", "ring", "carrier")[b] if b < 3 else f"planet[{b - 3}]"
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
     """The Rust core's flat view of a resolved gear: (bearing counts, params).
 
-    Slots follow `_core.param_names` (docs/INTERNAL_INTERFACES.md); angles in rad.
+    Slots are named by their parameter paths (`_core.param_names`,
+    docs/INTERNAL_INTERFACES.md); angles in rad.
     """
-    values: dict[str, float] = {
-        "sun_pressure_angle": rg.phi_sp,
-        "ring_pressure_angle": rg.phi_rp,
-        "helix_angle": rg.psi,
-    }
+    path = parameters.path
+    angles = dict(zip(parameters.GEAR_ANGLES, (rg.phi_sp, rg.phi_rp, rg.psi)))
+    values: dict[str, float] = dict(angles)
     for i, a in enumerate(rg.alpha):
-        values[f"planet_angle[{i}]"] = a
+        values[path(parameters.PLANET_ANGLES.name, i + 1)] = a
     for b, body in enumerate(rg.bodies):
-        name = _body_slot(b)
-        for f in _BODY_FIELDS:
-            values[f"{name}.{f}"] = body[f]
+        table, planet = (BODY_NAMES[b], None) if b < 3 else ("planet", b - 2)
+        for f in parameters.BODY:
+            values[path(f"{table}.{f}", planet)] = body[f]
         for k, br in enumerate(body["bearings"]):
-            for f in _BEARING_FIELDS:
-                values[f"{name}.bearings[{k}].{f}"] = br[f]
+            for f in parameters.BEARING:
+                values[path(f"{table}.bearings[{k}].{f}", planet)] = br[f]
     for i in range(rg.planets):
-        for f in _MESH_FIELDS:
-            values[f"sun_mesh[{i}].{f}"] = rg.sun_meshes[i][f]
-            values[f"ring_mesh[{i}].{f}"] = rg.ring_meshes[i][f]
+        for f in parameters.MESH:
+            values[path(f"sun_mesh.{f}", i + 1)] = rg.sun_meshes[i][f]
+            values[path(f"ring_mesh.{f}", i + 1)] = rg.ring_meshes[i][f]
     counts = [len(b["bearings"]) for b in rg.bodies]
     names = _core.param_names(rg.planets, counts)
     return counts, np.array([values[n] for n in names], dtype=float)

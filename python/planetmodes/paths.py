@@ -18,15 +18,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import parameters
 from .config import ConfigError
 
 __all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
 
-_ANGLES = {"sun_pressure_angle_deg": "sun_pressure_angle", "ring_pressure_angle_deg": "ring_pressure_angle",
-           "helix_angle_deg": "helix_angle"}
-_BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
-_BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
-_MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
+_ANGLES = tuple(parameters.GEAR_ANGLES)
+_PLANET_ANGLES = parameters.PLANET_ANGLES.name
+_BODY_FIELDS = tuple(parameters.BODY)
+_BEARING_FIELDS = tuple(parameters.BEARING)
+_MESH_FIELDS = tuple(parameters.MESH)
 _BODY_RE = re.compile(r"^(sun|ring|carrier|planet)\.(?:bearings\[(\d+)\]\.)?(\w+)$")
 _MESH_RE = re.compile(r"^(sun_mesh|ring_mesh)\.(\w+)$")
 
@@ -40,11 +41,11 @@ class Target:
 
     @property
     def label(self) -> str:
-        return self.path if self.planet is None else f"{self.path}@{self.planet}"
+        return parameters.path(self.path, self.planet)
 
     @property
     def is_angle(self) -> bool:
-        return self.path.endswith("_deg")
+        return self.path in _ANGLES or self.path == _PLANET_ANGLES
 
 
 def resolve_path(gear, path: str) -> list[Target]:
@@ -66,7 +67,7 @@ def resolve_path(gear, path: str) -> list[Target]:
         if planet is not None:
             raise ConfigError(path, "'@planet' only applies to planet items", path)
         return [Target(base, None)]
-    if base == "planet_angles_deg":
+    if base == _PLANET_ANGLES:
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
     m = _MESH_RE.match(base)
     if m:
@@ -78,7 +79,8 @@ def resolve_path(gear, path: str) -> list[Target]:
         raise ConfigError(path, "unknown parameter path", path)
     body, k, field = m.group(1), m.group(2), m.group(3)
     fields = _BEARING_FIELDS if k is not None else _BODY_FIELDS
-    if field not in fields or (body == "carrier" and field == "base_radius"):
+    table = parameters.BEARING if k is not None else parameters.BODY
+    if field not in fields or body not in table[field].tables:
         raise ConfigError(path, f"unknown field of {body}{'.bearings[k]' if k else ''}", field)
     planets = ([planet] if planet else list(range(1, p + 1))) if body == "planet" else [None]
     if body != "planet" and planet is not None:
@@ -94,16 +96,9 @@ def resolve_path(gear, path: str) -> list[Target]:
 
 
 def slot_name(t: Target) -> str:
-    """The Rust core's flat parameter slot of a target (docs/INTERNAL_INTERFACES.md)."""
-    if t.path in _ANGLES:
-        return _ANGLES[t.path]
-    if t.path == "planet_angles_deg":
-        return f"planet_angle[{t.planet - 1}]"
-    head, _, rest = t.path.partition(".")
-    if head in ("sun_mesh", "ring_mesh"):
-        return f"{head}[{t.planet - 1}].{rest}"
-    body = head if head != "planet" else f"planet[{t.planet - 1}]"
-    return f"{body}.{rest}"
+    """The Rust core's flat parameter slot of a target: its path, `t.label`
+    (docs/INTERNAL_INTERFACES.md)."""
+    return t.label
 
 
 def to_internal(t: Target, values: np.ndarray) -> np.ndarray:
@@ -117,8 +112,8 @@ def nominal_value(gear, t: Target) -> float:
     cfg, rg = gear.to_dict(), gear.resolved
     if t.path in _ANGLES:
         return float(cfg[t.path])
-    if t.path == "planet_angles_deg":
-        return float(cfg["planet_angles_deg"][t.planet - 1])
+    if t.path == _PLANET_ANGLES:
+        return float(cfg[_PLANET_ANGLES][t.planet - 1])
     head, _, rest = t.path.partition(".")
     if head in ("sun_mesh", "ring_mesh"):
         meshes = rg.sun_meshes if head == "sun_mesh" else rg.ring_meshes
@@ -135,8 +130,8 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
     if t.path in _ANGLES:
         cfg[t.path] = value
         return
-    if t.path == "planet_angles_deg":
-        cfg["planet_angles_deg"][t.planet - 1] = value
+    if t.path == _PLANET_ANGLES:
+        cfg[_PLANET_ANGLES][t.planet - 1] = value
         return
     head, _, rest = t.path.partition(".")
     if head in ("sun", "ring", "carrier"):

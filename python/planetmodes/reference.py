@@ -8,6 +8,11 @@ the Rust assembly against it. Slow on purpose: one element at a time, global
 DOF order (Eqs. 15-16): bodies sun, ring, carrier, planet 1..p; per body
 (phi, theta, beta, x, y, z). Central members use the fixed basis E, planet i
 the basis E^i (E turned by alpha_i about E3).
+
+Every spring is named as the Rust core names its elements ("sun_mesh.planet1",
+"planet3.bearings[1].z", planets 1-based) and carries the parameter path of its
+stiffness ("sun_mesh.stiffness@1", "planet.bearings[1].axial@3"), the syntax of the
+studies and of the core's slot names.
 """
 
 from __future__ import annotations
@@ -58,7 +63,8 @@ def _rotation_row(gear, body, axis):
 
 
 def elements(gear: ResolvedGear):
-    """Every spring as (name, stiffness, [(body, row6), ...]); deflection = sum row . q_body."""
+    """Every spring as (name, parameter, stiffness, [(body, row6), ...]), in the core's
+    element order; deflection = sum row . q_body."""
     out = []
     p = gear.planets
     for h, hname in ((SUN, "sun"), (RING, "ring"), (CARRIER, "carrier")):
@@ -67,10 +73,10 @@ def elements(gear: ResolvedGear):
             tag = f"{hname}.bearings[{k}]"
             for comp, axis, stiff in (("x", 0, "radial"), ("y", 1, "radial"), ("z", 2, "axial")):
                 e = np.eye(3)[axis]
-                out.append((f"{tag}.{stiff}.{comp}", br[stiff], [(h, _point_row(gear, h, pt, e))]))
+                out.append((f"{tag}.{comp}", f"{tag}.{stiff}", br[stiff], [(h, _point_row(gear, h, pt, e))]))
             for comp, axis, stiff in (("phi", 0, "tilt"), ("theta", 1, "tilt"), ("beta", 2, "torsional")):
                 e = np.eye(3)[axis]
-                out.append((f"{tag}.{stiff}.{comp}", br[stiff], [(h, _rotation_row(gear, h, e))]))
+                out.append((f"{tag}.{comp}", f"{tag}.{stiff}", br[stiff], [(h, _rotation_row(gear, h, e))]))
     r_s = gear.bodies[SUN]["base_radius"]
     r_r = gear.bodies[RING]["base_radius"]
     S = gear.phi_sp + gear.phi_rp
@@ -85,22 +91,23 @@ def elements(gear: ResolvedGear):
         for k, br in enumerate(body["bearings"]):
             pt = centre + np.array([0.0, 0.0, br["axial_position"]])
             tag = f"planet{i + 1}.bearings[{k}]"
+            param = f"planet.bearings[{k}].{{}}@{i + 1}"
             for comp, axis, stiff in (("x", 0, "radial"), ("y", 1, "radial"), ("z", 2, "axial")):
                 e = Ei[:, axis]
-                out.append((f"{tag}.{stiff}.{comp}", br[stiff],
+                out.append((f"{tag}.{comp}", param.format(stiff), br[stiff],
                             [(b, _point_row(gear, b, pt, e)), (CARRIER, -_point_row(gear, CARRIER, pt, e))]))
             for comp, axis, stiff in (("phi", 0, "tilt"), ("theta", 1, "tilt"), ("beta", 2, "torsional")):
                 e = Ei[:, axis]
-                out.append((f"{tag}.{stiff}.{comp}", br[stiff],
+                out.append((f"{tag}.{comp}", param.format(stiff), br[stiff],
                             [(b, _rotation_row(gear, b, e)), (CARRIER, -_rotation_row(gear, CARRIER, e))]))
         # sun-planet mesh: pitch point (r_s tan Phi_sp, -r_s, c) in E^i, normal (cos psi, 0, -sin psi)
         sm = gear.sun_meshes[i]
         pt = Ei @ np.array([r_s * np.tan(gear.phi_sp), -r_s, sm["stiffness_center"]])
         n = Ei @ np.array([cpsi, 0.0, -spsi])
-        out.append((f"sun_mesh{i + 1}.stiffness", sm["stiffness"],
+        out.append((f"sun_mesh.planet{i + 1}", f"sun_mesh.stiffness@{i + 1}", sm["stiffness"],
                     [(SUN, _point_row(gear, SUN, pt, n)), (b, -_point_row(gear, b, pt, n))]))
         ax = Ei[:, 1]
-        out.append((f"sun_mesh{i + 1}.tilt_stiffness", sm["tilt_stiffness"],
+        out.append((f"sun_mesh.planet{i + 1}.tilt", f"sun_mesh.tilt_stiffness@{i + 1}", sm["tilt_stiffness"],
                     [(SUN, _rotation_row(gear, SUN, ax)), (b, -_rotation_row(gear, b, ax))]))
         # ring-planet mesh: each body at its own pitch point on the line of centres
         rm = gear.ring_meshes[i]
@@ -109,10 +116,10 @@ def elements(gear: ResolvedGear):
         pt_ring = r_r / np.cos(gear.phi_rp) * u + z
         pt_planet = centre + r_p / np.cos(gear.phi_rp) * u + z
         n = Ei @ np.array([np.cos(S) * cpsi, np.sin(S) * cpsi, spsi])
-        out.append((f"ring_mesh{i + 1}.stiffness", rm["stiffness"],
+        out.append((f"ring_mesh.planet{i + 1}", f"ring_mesh.stiffness@{i + 1}", rm["stiffness"],
                     [(RING, _point_row(gear, RING, pt_ring, n)), (b, -_point_row(gear, b, pt_planet, n))]))
         ax = Ei @ np.array([-np.sin(S), np.cos(S), 0.0])
-        out.append((f"ring_mesh{i + 1}.tilt_stiffness", rm["tilt_stiffness"],
+        out.append((f"ring_mesh.planet{i + 1}.tilt", f"ring_mesh.tilt_stiffness@{i + 1}", rm["tilt_stiffness"],
                     [(RING, _rotation_row(gear, RING, ax)), (b, -_rotation_row(gear, b, ax))]))
     return out
 
@@ -121,7 +128,7 @@ def stiffness_matrix(gear: ResolvedGear) -> np.ndarray:
     """K, shape (n, n) with n = 6 (p + 3), in N/m, N/rad and N m/rad."""
     n = 6 * (gear.planets + 3)
     K = np.zeros((n, n))
-    for _, k, rows in elements(gear):
+    for _, _, k, rows in elements(gear):
         a = np.zeros(n)
         for body, row in rows:
             a[6 * body:6 * body + 6] += row
