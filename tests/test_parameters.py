@@ -10,8 +10,9 @@ import pytest
 
 import planetmodes as pm
 from planetmodes import _core, parameters, reference
-from planetmodes.config import ConfigError, dumps_toml, validate
-from planetmodes.paths import nominal_value, resolve_path
+from planetmodes.config import ConfigError, validate
+from planetmodes.toml import dumps_toml
+from planetmodes.studies.paths import nominal_value, resolve_path, set_config_value
 
 
 def _config():
@@ -92,8 +93,6 @@ def test_core_errors_read_as_config_errors(path, value):
     gear = pm.examples.eritenel_parker_2009(4)
     (target, *_) = resolve_path(gear, path)
     cfg = gear.to_dict()
-    from planetmodes.paths import set_config_value
-
     set_config_value(cfg, target, value, gear.resolved)
     with pytest.raises(ConfigError) as info:
         validate(cfg)

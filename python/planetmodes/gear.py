@@ -9,11 +9,11 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import _core, parameters
-from .config import BODY_NAMES, ResolvedGear, dumps_toml, load_toml, resolve, validate
+from .config import ResolvedGear, resolve, validate
+from .schema import BODY_TABLES, DOF_NAMES, body_names
+from .toml import dumps_toml, load_toml
 
 __all__ = ["PlanetaryGear", "flat_parameters"]
-
-_DOF_NAMES = ("phi", "theta", "beta", "x", "y", "z")
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
@@ -28,7 +28,7 @@ def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
     for i, a in enumerate(rg.alpha):
         values[path(parameters.PLANET_ANGLES.name, i + 1)] = a
     for b, body in enumerate(rg.bodies):
-        table, planet = (BODY_NAMES[b], None) if b < 3 else ("planet", b - 2)
+        table, planet = (BODY_TABLES[b], None) if b < 3 else ("planet", b - 2)
         for f in parameters.BODY:
             values[path(f"{table}.{f}", planet)] = body[f]
         for k, br in enumerate(body["bearings"]):
@@ -107,12 +107,11 @@ class PlanetaryGear:
 
     def dof_labels(self) -> list[str]:
         """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z"."""
-        bodies = ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
-        return [f"{b}.{d}" for b in bodies for d in _DOF_NAMES]
+        return [f"{b}.{d}" for b in body_names(self.planets) for d in DOF_NAMES]
 
     def body_names(self) -> list[str]:
         """["sun", "ring", "carrier", "planet1", ...]."""
-        return ["sun", "ring", "carrier"] + [f"planet{i + 1}" for i in range(self.planets)]
+        return body_names(self.planets)
 
     # ---- matrices ----------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:

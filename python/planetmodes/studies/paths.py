@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import parameters
-from .config import ConfigError
+from .. import parameters
+from ..config import ConfigError
+from ..schema import CENTRAL_MEMBERS, body_index
 
 __all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
 
@@ -88,7 +89,7 @@ def resolve_path(gear, path: str) -> list[Target]:
     if k is not None:
         counts = gear._counts
         for pl in planets:
-            b = {"sun": 0, "ring": 1, "carrier": 2}.get(body, 2 + (pl or 0))
+            b = body_index(body, pl)
             if int(k) >= counts[b]:
                 where = body if pl is None else f"planet {pl}"
                 raise ConfigError(path, f"{where} has {counts[b]} bearings", int(k))
@@ -118,8 +119,7 @@ def nominal_value(gear, t: Target) -> float:
     if head in ("sun_mesh", "ring_mesh"):
         meshes = rg.sun_meshes if head == "sun_mesh" else rg.ring_meshes
         return float(meshes[t.planet - 1][rest])
-    b = {"sun": 0, "ring": 1, "carrier": 2}.get(head, 2 + (t.planet or 0))
-    body = rg.bodies[b]
+    body = rg.bodies[body_index(head, t.planet)]
     m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
     return float(body["bearings"][int(m.group(1))][m.group(2)] if m else body[rest])
 
@@ -134,7 +134,7 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
         cfg[_PLANET_ANGLES][t.planet - 1] = value
         return
     head, _, rest = t.path.partition(".")
-    if head in ("sun", "ring", "carrier"):
+    if head in CENTRAL_MEMBERS:
         m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
         if m:
             cfg[head]["bearings"][int(m.group(1))][m.group(2)] = value
@@ -152,7 +152,7 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
     m = re.match(r"bearings\[(\d+)\]\.(\w+)", rest)
     if m:
         if "bearings" not in ov:
-            ov["bearings"] = [dict(b) for b in resolved.bodies[2 + t.planet]["bearings"]]
+            ov["bearings"] = [dict(b) for b in resolved.bodies[body_index("planet", t.planet)]["bearings"]]
         ov["bearings"][int(m.group(1))][m.group(2)] = value
     else:
         ov[rest] = value
