@@ -261,7 +261,9 @@ def test_negative_draws_are_counted_as_invalid_never_dropped(gear):
     # messages name the sample and the slot; all failures are counted, the first kept
     assert 0 < len(res.failures) <= 20
     for i, msg in res.failures:
-        assert bad[i] and "stiffness: must be >= 0" in msg
+        # the path of the first negative draw, as the study names it
+        first = study.targets[np.flatnonzero(drawn[i] < 0)[0]].label
+        assert bad[i] and f"{first}: must be >= 0, got -" in msg and first.startswith("sun_mesh.stiffness@")
     with pytest.raises(pm.ConfigError, match="rejected"):
         res.gear(int(res.failures[0][0]))
     with pytest.raises(pm.ConfigError, match="does not exist"):
