@@ -11,12 +11,12 @@ CARGO  ?= cargo
 
 venv: $(STAMP)
 
-# Redone only when pyproject.toml changes. dask[distributed] is included because
-# the tests of the dask backend need it.
+# Redone only when pyproject.toml changes. dask[distributed] and pandas are included
+# because the tests of the dask backend and of the to_pandas tables need them.
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q -U pip
-	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm hypothesis pytest "dask[distributed]"
+	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm pint hypothesis pytest "dask[distributed]" pandas
 	touch $@
 
 # Builds the extension (feature "python") and installs the package into the venv

@@ -128,7 +128,9 @@ def sun_radius(p: int) -> float:
 
 def bench_gear(p: int):
     """The example gear with p planets; sun and ring radii widened for p > 6 (ring = sun + 2 r_p)."""
-    cfg = pm.examples.eritenel_parker_2009_config(planets=p)
+    cfg = pm.examples.eritenel_parker_2009_config(planets=min(p, pm.examples.max_planets()))
+    cfg["planets"] = p                  # equally spaced (the default angles)
+    cfg.pop("planet_angles_deg", None)
     rs = sun_radius(p)
     cfg["sun"]["base_radius"] = rs
     cfg["ring"]["base_radius"] = rs + 0.032

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import math
 
 from hypothesis import strategies as st
 
@@ -28,12 +29,31 @@ def bearings(draw, max_count=3, planet=False):
     return out
 
 
+def _clear_planets(cfg, margin=1.02):
+    """Widen the sun (and the ring with it) until no two pitch circles intersect: planet
+    centres at (r_s + r_p) / cos(Phi_sp) need 2 (r_s + r_p) sin(gap / 2) >= 2 r_p for the
+    smallest gap between two planets (the overlap rule of planetmodes.overlap)."""
+    angles = sorted(a % 360.0 for a in cfg["planet_angles_deg"])
+    if len(angles) < 2:
+        return
+    gaps = [b - a for a, b in zip(angles, angles[1:])] + [360.0 - angles[-1] + angles[0]]
+    r_p = cfg["planet"]["base_radius"]
+    need = margin * (r_p / math.sin(math.radians(min(gaps)) / 2) - r_p)
+    if cfg["sun"]["base_radius"] < need:
+        grow = need - cfg["sun"]["base_radius"]
+        cfg["sun"]["base_radius"] += grow
+        cfg["ring"]["base_radius"] += grow
+
+
 @st.composite
 def gear_configs(draw, min_planets=1, max_planets=12, tuned=False, equal_spacing=False,
                  overrides=True):
     """A random gear: planet count, angles, e, c, bearings and per-planet overrides."""
     p = draw(st.integers(min_planets, max_planets))
-    cfg = eritenel_parker_2009_config(planets=p)
+    # the Table 1 gear fits 7 planets; more get a wider sun below (planets must not overlap)
+    cfg = eritenel_parker_2009_config(planets=min(p, 7))
+    cfg["planets"] = p
+    del cfg["planet_angles_deg"]
     for body in ("sun", "ring", "carrier", "planet"):
         b = cfg[body]
         for key in ("mass", "tilt_inertia", "polar_inertia"):
@@ -62,6 +82,7 @@ def gear_configs(draw, min_planets=1, max_planets=12, tuned=False, equal_spacing
         jitter = [draw(st.floats(-10.0, 10.0)) for _ in range(p)]
         cfg["planet_angles_deg"] = [offset + 360.0 * i / p + (j if p > 1 else 0.0) * min(1.0, 18.0 / p)
                                     for i, j in enumerate(jitter)]
+    _clear_planets(cfg)
     if overrides and not tuned and p > 1:
         chosen = draw(st.sets(st.integers(1, p), max_size=min(p, 3)))
         ovs = []

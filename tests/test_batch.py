@@ -157,10 +157,11 @@ def test_invalid_samples_are_flagged_with_a_message_naming_the_slot(gear):
     assert res.status.tolist() == [0, 1, 1, 1, 1, 0]
     assert res.counts() == {"ok": 2, "invalid parameter": 4}
     assert sorted(res.failures) == [1, 2, 3, 4]
-    assert "sun_mesh[1].stiffness: must be >= 0" in res.failures[1]
-    assert "planet[0].mass: must be > 0" in res.failures[2]
-    assert "planet[0].mass: must be > 0" in res.failures[3]
-    assert "sun_mesh[1].stiffness: must be finite" in res.failures[4]
+    # the messages name the paths as the user wrote them, values in config units
+    assert "sun_mesh.stiffness@2: must be >= 0, got -1.0" in res.failures[1]
+    assert "planet.mass@1: must be > 0, got 0.0" in res.failures[2]
+    assert "planet.mass@1: must be > 0, got -0.1" in res.failures[3]
+    assert "sun_mesh.stiffness@2: must be finite" in res.failures[4]
     # failed rows are zeros, never NaN; good rows are solved
     bad = ~res.ok
     assert not np.isnan(res.frequencies_hz).any()

@@ -306,7 +306,7 @@ def test_to_pandas_is_the_table_or_a_clear_import_error(monkeypatch):
     try:
         import pandas  # noqa: F401
     except ImportError:
-        with pytest.raises(ImportError, match="pip install pandas"):
+        with pytest.raises(ImportError, match=r"pip install planetmodes\[pandas\]"):
             modes.to_pandas()
         # and with a stand-in pandas, the frame is built from rows()
         import sys

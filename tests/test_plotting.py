@@ -131,7 +131,10 @@ def test_planet_group_draws_its_basis_capped_at_four():
         assert len(fig.axes) == 4 and "multiplicity 2" in fig._suptitle.get_text()
     finally:
         _close(fig)
-    m8 = pm.examples.eritenel_parker_2009(planets=8).modes()
+    cfg8 = pm.examples.eritenel_parker_2009_config(planets=4)   # 8 planets need a wider sun
+    cfg8.update(planets=8, planet_angles_deg=[45.0 * i for i in range(8)])
+    cfg8["sun"]["base_radius"], cfg8["ring"]["base_radius"] = 0.028, 0.060
+    m8 = pm.PlanetaryGear.from_dict(cfg8).modes()
     i = int(m8.indices("P")[0])
     assert m8.multiplicity[i] == 5
     fig = plotting.plot_mode(m8, i)
@@ -222,7 +225,7 @@ def test_library_figures_do_not_need_pyplot():
 
 # ---- spectrum --------------------------------------------------------------------------------
 def test_spectrum_stems_legend_and_multiplicity(modes4):
-    fig = plotting.plot_spectrum(modes4)
+    fig = plotting.plot_spectrum(modes4, max_hz=None)   # every mode
     try:
         ax = fig.axes[0]
         groups = degenerate_groups(modes4.eigenvalues)

@@ -81,7 +81,7 @@ def test_types_per_point_of_a_tuned_sweep(gear, ring_sweep):
     assert res.purity.min() > 1 - 1e-9
     nominal = np.array([TYPES.index(t) for t in _with(_ring_k, k[0]).modes().types])
     assert np.array_equal(res.types, np.tile(nominal, (31, 1)))
-    assert list(res.type_names()[0]) == [TYPES[c] for c in nominal]
+    assert list(res.type_names[0]) == [TYPES[c] for c in nominal]
     # types per point match single solves of that point (tracked columns)
     i = 17
     single = _with(_ring_k, k[i]).modes(method="full")
@@ -114,7 +114,7 @@ def test_crossing_of_an_ra_mode_and_a_tt_pair(crossing_sweep):
     events = [e for e in res.veering if e["modes"] == [2, 3]]
     assert len(events) == 1
     e = events[0]
-    assert e["kind"] == "crossing" and e["point"] == 9
+    assert e["kind"] == "crossing" and e["point"] == 9 + 1     # points count from 1
     assert e["value"] == res.values[9, 0] and 3.1e8 < e["value"] < 3.3e8
     assert e["gap_hz"] == pytest.approx(abs(d[9]))
 
@@ -157,7 +157,7 @@ def test_veering_of_two_tt_pairs(veering_sweep):
     assert events and events[0]["modes"] == [19, 21] and events[0]["same_type"]
     assert len(events) == 1
     e = events[0]
-    assert e["kind"] == "veering" and e["point"] == k
+    assert e["kind"] == "veering" and e["point"] == k + 1     # points count from 1
     assert e["value"] == x[k] and 2e7 < e["value"] < 3e7
     assert e["gap_hz"] == pytest.approx(d[k])
 
@@ -176,7 +176,7 @@ def test_different_pure_types_never_veer(gear):
     for e in res.veering:
         a, b = (m - 1 for m in e["modes"])
         if e["kind"] == "veering":
-            assert res.types[e["point"], a] == res.types[e["point"], b], e
+            assert res.types[e["point"] - 1, a] == res.types[e["point"] - 1, b], e
 
 
 def test_events_never_pair_members_of_a_degenerate_group(gear, veering_sweep, crossing_sweep):

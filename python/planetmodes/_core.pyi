@@ -112,3 +112,11 @@ def solve_batch(
     uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
     (S, n) int64 and "mac" (S, n). Rows of failed samples are zeros. The GIL is released.
     """
+
+def planet_overlap(
+    planets: int, bearing_counts: list[int], params: npt.ArrayLike
+) -> tuple[int, int, float, float, float] | None:
+    """The batch engine's overlap rule: the first two planets whose pitch circles intersect,
+    as (i, j) 1-based, their centre distance and the sum of their pitch radii (m), and the
+    smallest angle between them that clears (rad); None when no two planets overlap.
+    Planet centres sit at (r_s + r_p) / cos(Phi_sp) from the axis, pitch radii r_p / cos(Phi_sp)."""

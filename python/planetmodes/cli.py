@@ -3,15 +3,20 @@
 Commands::
 
     planetmodes example eritenel-parker-2009 [--planets 5] > gear.toml
-    planetmodes modes CONFIG [--format table|json|csv] [--count N] [--method auto|full|structured]
+    planetmodes modes CONFIG [--format table|json|csv] [--shapes] [--count N] [--digits D]
+                      [--method auto|full|structured]
     planetmodes plot-mode CONFIG --mode 8 -o mode8.png      (.png, .svg, .pdf, or .gif: animation)
-    planetmodes plot-spectrum CONFIG -o spectrum.png [--max-hz F]
+    planetmodes plot-spectrum CONFIG -o spectrum.png [--max-hz F|all]
     planetmodes report CONFIG -o report.html [--max-modes N] [--max-hz F]
     planetmodes montecarlo CONFIG --out study.npz [--samples N] [--seed S] [--threads T] [--quiet]
-    planetmodes sweep CONFIG --path ring_mesh.stiffness --values START STOP COUNT [--log] --out sweep.npz
-                      [--threads T]
+                      [--format table|csv|json] [--table summary|splitting|samples|parameters]
+    planetmodes sweep CONFIG [--path PATH --values START STOP COUNT [--log] [--relative]]
+                      --out sweep.npz [--threads T] [--format table|csv|json] [--table points|veering]
     planetmodes plot-study study.npz -o study.png [--kind distributions|splitting|correlation|sweep]
+    planetmodes export study.npz [--table T] [--format csv|json] [-o FILE]
 
+Mode numbers (--mode, every table) count from 1, as in the paper's Table 2.
+The study commands are in `planetmodes.cli_studies`.
 CONFIG is a TOML file, or ``--example NAME [--planets N]`` for a built-in gear.
 Errors in the input (invalid config, missing file, unstable gear) print one line,
 ``planetmodes: error: <message>``, and exit with status 2; ``--debug`` adds the
@@ -21,8 +26,6 @@ traceback.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import math
 import os
@@ -30,7 +33,7 @@ import sys
 import traceback
 from pathlib import Path
 
-from .schema import short_label
+from .export import DIGITS
 
 __all__ = ["main", "build_parser"]
 
@@ -78,6 +81,13 @@ def _positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
+
+
+def _max_hz(text: str):
+    """--max-hz: a frequency > 0, "all" (None: every mode) or "auto"."""
+    if text in ("all", "auto"):
+        return None if text == "all" else "auto"
+    return _positive_float(text)
 
 
 def _example_names() -> list[str]:
@@ -139,6 +149,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only the lowest N modes (default: all)")
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto",
                    help="solver (default: auto = structured for tuned gears, else full)")
+    p.add_argument("--shapes", action="store_true",
+                   help="with --format csv: the mode shapes in long form (mode, dof, value); "
+                   "with --format json: each mode's shape by DOF")
+    p.add_argument("--digits", type=_positive_int, default=DIGITS, metavar="D",
+                   help=f"significant digits of the frequencies in the table (default {DIGITS}, "
+                   "never finer than 0.1 Hz)")
     p.set_defaults(func=cmd_modes)
 
     p = sub.add_parser("plot-mode", parents=[common], help="draw a mode shape",
@@ -161,8 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(p)
     p.add_argument("-o", "--output", required=True, metavar="FILE",
                    help="output file (.png, .svg or .pdf)")
-    p.add_argument("--max-hz", type=_positive_float, metavar="F",
-                   help="only frequencies up to F Hz")
+    p.add_argument("--max-hz", type=_max_hz, default="auto", metavar="F",
+                   help="only frequencies up to F Hz; 'all' for every mode (default: the band "
+                   "below the first wide gap of the spectrum, see plot_spectrum)")
     p.add_argument("--dpi", type=_positive_int, default=150)
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_plot_spectrum)
@@ -181,43 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_report)
 
-    p = sub.add_parser("montecarlo", parents=[common], help="run the config's [montecarlo] study",
-                       description="Run the Monte Carlo study described by the config's "
-                       "[montecarlo] table and save the result (.npz).")
-    _add_config_args(p)
-    p.add_argument("--samples", type=_positive_int, metavar="N",
-                   help="number of samples (default: the config's)")
-    p.add_argument("--seed", type=_nonneg_int, metavar="S",
-                   help="random seed (default: the config's)")
-    _add_study_args(p)
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_montecarlo)
+    from .cli_studies import add_study_parsers
 
-    p = sub.add_parser("sweep", parents=[common], help="sweep one parameter",
-                       description="Track the modes while one parameter runs over a range "
-                       "and save the result (.npz).")
-    _add_config_args(p)
-    p.add_argument("--path", required=True, metavar="PATH",
-                   help="parameter path, e.g. ring_mesh.stiffness")
-    p.add_argument("--values", required=True, nargs=3, metavar=("START", "STOP", "COUNT"),
-                   help="COUNT values from START to STOP (inclusive)")
-    p.add_argument("--log", action="store_true", help="logarithmic spacing of the values")
-    _add_study_args(p)
-    p.set_defaults(func=cmd_sweep)
-
-    p = sub.add_parser("plot-study", parents=[common], help="plot a saved study (.npz)",
-                       description="Plot a Monte Carlo or sweep result saved by the "
-                       "montecarlo/sweep commands (the kind is read from the file).")
-    p.add_argument("study", metavar="STUDY", help="result file (.npz)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE",
-                   help="output file (.png, .svg or .pdf)")
-    p.add_argument("--kind", choices=("auto", "distributions", "splitting", "correlation", "sweep"),
-                   default="auto", help="which picture (default: distributions for a Monte "
-                   "Carlo result, sweep for a sweep)")
-    p.add_argument("--max-hz", type=_positive_float, metavar="F",
-                   help="sweep plot: only modes up to F Hz")
-    p.add_argument("--dpi", type=_positive_int, default=150)
-    p.set_defaults(func=cmd_plot_study)
+    add_study_parsers(sub, common)
     return parser
 
 
@@ -247,11 +230,18 @@ def _load_config(args) -> tuple[dict, str]:
 
 
 def _gear_and_modes(args):
+    from . import _core
     from .gear import PlanetaryGear
 
     cfg, name = _load_config(args)
     gear = PlanetaryGear.from_dict(cfg)
-    modes = gear.modes(method=getattr(args, "method", "auto"))
+    method = getattr(args, "method", "auto")
+    if method == "structured":
+        why = _core.tuned_reason(gear.planets, gear._counts, gear._params)
+        if why is not None:
+            raise InputError(f"--method structured: the structured solver {why}; use --method full "
+                             "(or --method auto, which picks the solver)")
+    modes = gear.modes(method=method)
     return cfg, name, gear, modes
 
 
@@ -305,7 +295,9 @@ def cmd_example(args) -> int:
     if args.name == "eritenel-parker-2009":
         header += ("\nThe gear of Table 1 of Eritenel & Parker, J. Sound Vib. 325 (2009) 397-420,\n"
                    "with the ring mass corrected to 2.512 kg (see the model notes).")
-    sys.stdout.write(dumps_toml(cfg, header_comment=header, comments=True))
+    from .examples import STUDY_TEMPLATES
+
+    sys.stdout.write(dumps_toml(cfg, header_comment=header, comments=True) + "\n" + STUDY_TEMPLATES)
     return 0
 
 
@@ -313,20 +305,28 @@ def cmd_modes(args) -> int:
     _cfg, name, gear, modes = _gear_and_modes(args)
     rows = modes.rows(args.count)
     if args.format == "json":
+        if args.shapes:
+            labels = gear.dof_labels()
+            for r in rows:
+                r["shape"] = dict(zip(labels, modes.shapes[:, r["mode"] - 1].tolist()))
         doc = {"gear": name, "planets": gear.planets, "method": modes.method, "modes": rows}
+        if args.shapes:
+            doc["shape_units"] = SHAPE_UNITS
         sys.stdout.write(json.dumps(doc, indent=2) + "\n")
     elif args.format == "csv":
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=["mode", "frequency_hz", "type", "multiplicity", "purity"],
-                           lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({**r, "frequency_hz": repr(r["frequency_hz"]), "purity": repr(r["purity"])})
-        sys.stdout.write(buf.getvalue())
+        from .export import records_to_csv
+
+        sys.stdout.write(records_to_csv(modes.shape_rows(args.count) if args.shapes else rows))
     else:
+        if args.shapes:
+            raise InputError("--shapes: only with --format csv or --format json")
         print(f"{name}: {gear.planets} planets, {gear.n_dof} DOFs, {modes.method} solver")
-        print(modes.table(args.count))
+        print(modes.table(args.count, digits=args.digits))
     return 0
+
+
+SHAPE_UNITS = ("mass-normalized (q^T M q = 1): translations in m/sqrt(kg), rotations in "
+               "rad/sqrt(kg m^2)")
 
 
 def _mode_index(modes, k: int) -> int:
@@ -371,154 +371,6 @@ def cmd_report(args) -> int:
     write_report(modes, path, config=cfg, title=name, max_modes=args.max_modes,
                  max_hz=args.max_hz, image_format=args.image_format)
     print(f"wrote {path}")
-    return 0
-
-
-def _print_records(records: list, out=None) -> None:
-    """A compact fixed-width table of a list of dicts (numbers to 6 significant digits)."""
-    out = out or sys.stdout
-    if not records:
-        print("(empty)", file=out)
-        return
-    keys = list(dict.fromkeys(k for r in records for k in r))
-
-    def cell(v):
-        if isinstance(v, bool) or v is None:
-            return str(v)
-        if isinstance(v, float) or (hasattr(v, "dtype") and getattr(v, "ndim", 1) == 0):
-            try:
-                return f"{float(v):.6g}"
-            except (TypeError, ValueError):
-                return str(v)
-        if isinstance(v, (list, tuple)):
-            return ",".join(cell(x) for x in v)
-        return str(v)
-
-    table = [[cell(r.get(k, "")) for k in keys] for r in records]
-    widths = [max(len(k), *(len(row[j]) for row in table)) for j, k in enumerate(keys)]
-    print("  ".join(k.rjust(w) for k, w in zip(keys, widths)), file=out)
-    for row in table:
-        print("  ".join(c.rjust(w) for c, w in zip(row, widths)), file=out)
-
-
-_SUMMARY_COLUMNS = ("mode", "type", "multiplicity", "nominal_hz", "mean_hz", "std_hz",
-                    "q05_hz", "q50_hz", "q95_hz", "purity_min", "ambiguous")
-
-
-def _compact_summary(rows: list) -> list:
-    """Monte Carlo summary rows with the main columns and short type codes."""
-    out = []
-    for r in rows:
-        keep = {("mult" if k == "multiplicity" else k): r[k] for k in _SUMMARY_COLUMNS if k in r}
-        if "type" in keep:
-            keep["type"] = short_label(keep["type"])
-        out.append(keep)
-    return out
-
-
-def cmd_montecarlo(args) -> int:
-    out = _output_path(args.out)
-    cfg, name = _load_config(args)
-    import planetmodes as pm
-
-    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed)
-    res = study.run(threads=args.threads, progress=_show_progress(args))
-    res.save(out)
-    rejected = dict(res.rejected or {})
-    print(f"{name}: Monte Carlo, {res.accepted} of {res.samples} samples accepted "
-          f"(seed {res.seed}); rejected: "
-          + (", ".join(f"{k} {v}" for k, v in rejected.items()) if rejected else "none"))
-    print("parameters: " + ", ".join(res.parameter_names))
-    _print_records(_compact_summary(res.summary()))
-    splitting = res.pair_splitting()
-    if splitting:
-        print("splitting of degenerate groups, (max - min) / nominal:")
-        _print_records([{"modes": r["modes"], "type": short_label(r["type"]),
-                         "nominal_hz": r["nominal_hz"],
-                         **{k: r[k] for k in ("mean", "q50", "q95", "max") if k in r}}
-                        for r in splitting])
-    print(f"wrote {out}")
-    return 0
-
-
-def _sweep_values(args):
-    import numpy as np
-
-    start_s, stop_s, count_s = args.values
-    try:
-        start, stop = float(start_s), float(stop_s)
-    except ValueError:
-        raise InputError(f"--values: START and STOP must be numbers, got {start_s!r} {stop_s!r}") from None
-    try:
-        count = int(count_s)
-    except ValueError:
-        raise InputError(f"--values: COUNT must be an integer, got {count_s!r}") from None
-    if count < 2:
-        raise InputError(f"--values: COUNT must be >= 2, got {count}")
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise InputError(f"--values: START and STOP must be finite, got {start_s} {stop_s}")
-    if args.log:
-        if start <= 0 or stop <= 0:
-            raise InputError(f"--values: START and STOP must be > 0 with --log, got {start_s} {stop_s}")
-        return np.geomspace(start, stop, count)
-    return np.linspace(start, stop, count)
-
-
-def cmd_sweep(args) -> int:
-    out = _output_path(args.out)
-    values = _sweep_values(args)
-    cfg, name = _load_config(args)
-    import planetmodes as pm
-    from .gear import PlanetaryGear
-
-    gear = PlanetaryGear.from_dict({k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")})
-    res = pm.sweep(gear, args.path, values, threads=args.threads)
-    res.save(out)
-    print(f"{name}: swept {args.path} over {len(values)} values from {values[0]:g} to {values[-1]:g}"
-          + (" (log spacing)" if args.log else ""))
-    events = list(res.veering or [])
-    if events:
-        print(f"{len(events)} veering/crossing event(s) between neighbouring tracked modes:")
-        _print_records(events)
-    else:
-        print("no veering or crossing found")
-    print(f"wrote {out}")
-    return 0
-
-
-def _study_kind(path: Path) -> str:
-    """"montecarlo" or "sweep": the kind recorded in a saved result (ConfigError otherwise)."""
-    from .studies.studyfile import read
-
-    return read(path, arrays=False)[0]
-
-
-def cmd_plot_study(args) -> int:
-    path = Path(args.study)
-    if not path.exists():
-        raise InputError(f"{args.study}: no such file")
-    figure_path = _figure_path(args.output)
-    kind = _study_kind(path)
-    import planetmodes as pm
-
-    _use_agg()
-    from . import plotting
-
-    if kind == "montecarlo":
-        res = pm.MonteCarloResult.load(path)
-        which = "distributions" if args.kind == "auto" else args.kind
-        if which == "sweep":
-            raise InputError(f"--kind sweep: {args.study} is a Monte Carlo result")
-        fig = {"distributions": plotting.plot_study_distributions,
-               "splitting": plotting.plot_pair_splitting,
-               "correlation": plotting.plot_correlation}[which](res)
-    else:
-        res = pm.SweepResult.load(path)
-        if args.kind not in ("auto", "sweep"):
-            raise InputError(f"--kind {args.kind}: {args.study} is a sweep result")
-        fig = plotting.plot_sweep(res, max_hz=args.max_hz)
-    _save(fig, figure_path, args.dpi)
-    print(f"wrote {figure_path}")
     return 0
 
 

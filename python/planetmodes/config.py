@@ -318,9 +318,15 @@ def validate(d: Mapping) -> dict:
     ``montecarlo`` and ``sweep`` are copied unchanged (not validated here).
     Validating a normalized dict again returns an equal dict.
 
+    Numeric fields may be quantity strings ("6.19 kN/um", "24 mm"): they are converted to
+    the field's unit (SI, angles in deg) first, by `planetmodes.units` (pint).
+
     Raises ``ConfigError`` naming the first offending field.
     """
     _table(d, "config")
+    from .units import convert_quantities  # pint is imported only for a string value
+
+    d = convert_quantities(d)
     _check_keys(d, _TOP_KEYS, "")
     for key in ("planets", "sun_pressure_angle_deg", "ring_pressure_angle_deg",
                 "helix_angle_deg", *BODY_NAMES, "sun_mesh", "ring_mesh"):

@@ -9,9 +9,12 @@ All values in SI units (m, kg, kg m^2, N/m, N m/rad), angles in deg.
 
 from __future__ import annotations
 
-from .config import validate
+from functools import lru_cache
 
-__all__ = ["eritenel_parker_2009_config", "eritenel_parker_2009", "EXAMPLES"]
+from .config import ConfigError, validate
+
+__all__ = ["eritenel_parker_2009_config", "eritenel_parker_2009", "max_planets", "EXAMPLES",
+           "STUDY_TEMPLATES"]
 
 
 def _two_bearings(tilt: float, torsional: float) -> list[dict]:
@@ -26,13 +29,9 @@ def _two_bearings(tilt: float, torsional: float) -> list[dict]:
     ]
 
 
-def eritenel_parker_2009_config(planets: int = 4) -> dict:
-    """Normalized config dict of the Eritenel & Parker (2009) Table 1 gear.
-
-    ``planets`` (integer >= 1) equally spaced planets, planet 1 at 0 deg.
-    Raises ``ConfigError`` (path ``planets``) for an invalid planet count.
-    """
-    raw = {
+def _table1(planets) -> dict:
+    """The raw (unvalidated) config of the Table 1 gear with `planets` planets."""
+    return {
         "name": "eritenel-parker-2009",
         "planets": planets,
         "sun_pressure_angle_deg": 21.3,
@@ -55,7 +54,31 @@ def eritenel_parker_2009_config(planets: int = 4) -> dict:
         "ring_mesh": {"stiffness": 22.3e9, "tilt_stiffness": 2.31e6,
                       "stiffness_center": 0.0},
     }
-    return validate(raw)
+
+
+def eritenel_parker_2009_config(planets: int = 4) -> dict:
+    """Normalized config dict of the Eritenel & Parker (2009) Table 1 gear.
+
+    ``planets`` (integer >= 1) equally spaced planets, planet 1 at 0 deg; at most
+    7 fit (`max_planets()`): more and the pitch circles of neighbouring planets intersect
+    (the overlap rule of `planetmodes.overlap`).
+    Raises ``ConfigError`` (path ``planets``) for an invalid planet count.
+    """
+    cfg = validate(_table1(planets))
+    most = max_planets()
+    if cfg["planets"] > most:
+        raise ConfigError("planets", f"the Eritenel & Parker (2009) gear fits at most {most} "
+                          "equally spaced planets (with more, the pitch circles of neighbouring "
+                          "planets intersect)", cfg["planets"])
+    return cfg
+
+
+@lru_cache(maxsize=1)
+def max_planets() -> int:
+    """The most planets of the Table 1 gear that fit equally spaced (the overlap rule)."""
+    from .overlap import max_equally_spaced_planets
+
+    return max_equally_spaced_planets(validate(_table1(1)))
 
 
 def eritenel_parker_2009(planets: int = 4):
@@ -67,3 +90,43 @@ def eritenel_parker_2009(planets: int = 4):
 
 #: Example name -> function(planets) returning a normalized config dict.
 EXAMPLES = {"eritenel-parker-2009": eritenel_parker_2009_config}
+
+#: The study tables that `planetmodes example` appends to a config: a working
+#: [montecarlo] study and [sweep], commented, to edit (TOML text).
+STUDY_TEMPLATES = '''\
+# ---- studies --------------------------------------------------------------------------
+# `planetmodes montecarlo THIS_FILE --out study.npz` runs [montecarlo];
+# `planetmodes sweep THIS_FILE --out sweep.npz` runs [sweep] (--path/--values override it).
+# Parameter paths: sun.mass, ring.bearings[1].tilt, planet.bearings[0].radial@2 (planet 2),
+# sun.bearings[*].radial (every bearing), "sun_mesh.stiffness + ring_mesh.stiffness" (tied:
+# moved together). Numbers in the path's unit (SI, angles in deg) or quantities ("0.1 mm").
+
+[montecarlo]  # Monte Carlo mistuning study
+samples = 2000  # number of samples (--samples overrides)
+seed = 7  # random seed (--seed overrides); the same seed gives the same samples
+
+[[montecarlo.perturbations]]  # one random parameter
+path = "sun_mesh.stiffness"  # which parameter (every planet's sun mesh)
+distribution = "normal"  # normal (std or rel_std; low, high), uniform (half_width or rel), lognormal (sigma)
+rel_std = 0.05  # 5 % standard deviation, relative to the nominal value
+per_planet = true  # an independent draw for every planet (false: one draw shared by all)
+
+[[montecarlo.perturbations]]
+path = "ring_mesh.stiffness"
+distribution = "normal"
+rel_std = 0.05
+per_planet = true
+
+[[montecarlo.perturbations]]
+path = "planet_angles_deg"  # planet position errors, independent per planet
+distribution = "normal"
+std = 0.1  # deg
+
+[sweep]  # parameter sweep with the modes tracked from point to point
+path = "ring_mesh.stiffness"  # a path or tied paths "a + b"
+start = 5e9  # first value, in the path's unit or a quantity ("5 kN/um")
+stop = 5e10  # last value
+count = 40  # number of values
+spacing = "log"  # "log" or "linear"
+relative = false  # true: start and stop are factors of each nominal value
+'''

@@ -10,6 +10,7 @@ import numpy as np
 
 from . import _core
 from .config import ResolvedGear, resolve, validate
+from .overlap import check_planets
 from .schema import CENTRAL_MEMBERS, DOF_NAMES, body_names
 from .toml import dumps_toml, load_toml
 
@@ -56,13 +57,16 @@ class PlanetaryGear:
     """A single-stage helical planetary gear (Eritenel & Parker 2009 model).
 
     Build it with `from_dict`, `from_toml` or `planetmodes.examples`. Immutable:
-    the config is validated once and every method works on that copy.
+    the config is validated once and every method works on that copy. A gear whose
+    planets' pitch circles intersect is refused (`planetmodes.overlap`: `ConfigError`
+    naming ``planet_angles_deg`` or ``planets`` and the two planets).
     """
 
     def __init__(self, config: Mapping[str, Any]):
         self._config = validate(config)
         self._resolved = resolve(self._config)
         self._counts, self._params = flat_parameters(self._resolved)
+        check_planets(self._config, self._counts, self._params)
 
     # ---- construction and round trip -------------------------------------------------
     @classmethod

@@ -10,13 +10,18 @@ import numpy as np
 from . import _core
 from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_shapes, canonical_type,
                        classify, type_purities)
-from .schema import short_label
+from .export import DIGITS, TableExport, format_hz
+from .schema import DOF_NAMES, short_label
 
 __all__ = ["Modes", "solve_modes"]
 
 
-class Modes:
+class Modes(TableExport):
     """Natural modes of a gear, ascending in frequency.
+
+    Numbering: arrays and the indices into them are 0-based (`shapes[:, i]`,
+    `indices(...)`, `plot_shape(i)`); the printed table, its records (`rows`, `records`)
+    and every label count modes from 1 (``mode``): mode k is index k - 1.
 
     Attributes
     ----------
@@ -28,7 +33,14 @@ class Modes:
     types : list of n str, "rotational-axial", "translational-tilting", "planet" or "mixed"
     purity : (n,) float64, kinetic-energy fraction in the ideal subspace of the best type
     method : "full" or "structured", the solver that produced them
+
+    Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "modes" (the mode table) and
+    "shapes" (long form: mode, frequency_hz, dof, body, coordinate, value; the shapes are
+    M-normalized, translations in m / sqrt(kg), rotations in rad / sqrt(kg m^2)).
     """
+
+    TABLES = ("modes", "shapes")
+    _INDEX = {"modes": "mode"}
 
     def __init__(self, gear, eigenvalues, shapes, method: str,
                  rtol: float = DEFAULT_RTOL, min_purity: float = DEFAULT_MIN_PURITY):
@@ -65,7 +77,8 @@ class Modes:
         return type_purities(self.gear, self.shapes)
 
     def indices(self, mode_type: str) -> np.ndarray:
-        """Indices of the modes of one type ("RA", "TT", "P", full names or "mixed")."""
+        """0-based indices (into the arrays) of the modes of one type ("RA", "TT", "P",
+        full names or "mixed"); the mode numbers of the table are these + 1."""
         t = canonical_type(mode_type)
         return np.array([i for i, x in enumerate(self.types) if x == t], dtype=int)
 
@@ -106,13 +119,15 @@ class Modes:
         return list(names), np.divide(energy, total, out=np.zeros_like(energy), where=strained)
 
     # ---- tables --------------------------------------------------------------------
-    def table(self, count: int | None = None) -> str:
-        """The mode table in the layout of the paper's Table 2 (index, Hz, type, multiplicity, purity)."""
+    def table(self, count: int | None = None, digits: int = DIGITS) -> str:
+        """The mode table in the layout of the paper's Table 2 (mode number from 1, Hz, type,
+        multiplicity, purity); frequencies to `digits` significant digits but at most
+        0.1 Hz (`export.format_hz`)."""
         rows = self.rows(count)
         lines = [f"{'mode':>4}  {'frequency (Hz)':>14}  {'type':<6}  {'mult':>4}  {'purity':>8}"]
         for r in rows:
-            lines.append(f"{r['mode']:>4}  {r['frequency_hz']:>14.1f}  {short_label(r['type']):<6}  "
-                         f"{r['multiplicity']:>4}  {r['purity']:>8.6f}")
+            lines.append(f"{r['mode']:>4}  {format_hz(r['frequency_hz'], digits):>14}  "
+                         f"{short_label(r['type']):<6}  {r['multiplicity']:>4}  {r['purity']:>8.6f}")
         return "\n".join(lines)
 
     def rows(self, count: int | None = None) -> list[dict]:
@@ -122,17 +137,29 @@ class Modes:
         return [{"mode": i + 1, "frequency_hz": float(f[i]), "type": t[i],
                  "multiplicity": int(mu[i]), "purity": float(pu[i])} for i in range(n)]
 
-    def to_pandas(self):
-        """The table as a pandas DataFrame (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError as exc:  # optional dependency
-            raise ImportError("Modes.to_pandas needs pandas: pip install pandas") from exc
-        return pd.DataFrame(self.rows()).set_index("mode")
+    def shape_rows(self, count: int | None = None) -> list[dict]:
+        """The mode shapes in long form: one record per mode and DOF, with mode (1-based),
+        frequency_hz, dof ("sun.phi", ...), body, coordinate and value (M-normalized)."""
+        n = len(self) if count is None else max(0, min(int(count), len(self)))
+        labels = self.gear.dof_labels()
+        bodies = self.gear.body_names()
+        f = self.frequencies_hz
+        out = []
+        for i in range(n):
+            for d, label in enumerate(labels):
+                out.append({"mode": i + 1, "frequency_hz": float(f[i]), "dof": label,
+                            "body": bodies[d // len(DOF_NAMES)],
+                            "coordinate": DOF_NAMES[d % len(DOF_NAMES)],
+                            "value": float(self.shapes[d, i])})
+        return out
+
+    def _records(self, table: str) -> list[dict]:
+        return self.rows() if table == "modes" else self.shape_rows()
 
     # ---- pictures (see planetmodes.plotting) -----------------------------------------
     def plot_shape(self, index: int, **kwargs):
-        """Figure of mode `index` (0-based) and its degenerate group; `plotting.plot_mode`."""
+        """Figure of mode `index` (0-based: mode number index + 1) and its degenerate group;
+        `plotting.plot_mode`."""
         from .plotting import plot_mode
 
         return plot_mode(self, index, **kwargs)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .classify import degenerate_groups
+from .export import format_hz
 from .plotting.common import close_figure
 from .schema import GROUP_RTOL, MIXED, SHORT_CODES, TYPES, short_label
 
@@ -110,7 +111,7 @@ def _mode_table(modes, anchors: dict) -> str:
         cell = f'<a href="#{link}">figure</a>' if link else ""
         rows.append(
             f'<tr class="{_row_class(r["type"])}"><td>{r["mode"]}</td>'
-            f'<td>{r["frequency_hz"]:.1f}</td>'
+            f'<td>{format_hz(r["frequency_hz"])}</td>'
             f'<td class="type" title="{html.escape(r["type"])}">{short_label(r["type"])}</td>'
             f'<td>{r["multiplicity"]}</td><td>{r["purity"]:.6f}</td>'
             f'<td class="type">{cell}</td></tr>')
@@ -163,7 +164,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         f"<dt>solver</dt><dd>{html.escape(modes.method)}"
         + (" (tuned, equally spaced planets)" if gear.is_tuned() else " (mistuned or unequally spaced)")
         + "</dd>",
-        f"<dt>frequency range</dt><dd>{f.min():.1f} Hz to {f.max():.1f} Hz</dd>",
+        f"<dt>frequency range</dt><dd>{format_hz(f.min())} Hz to {format_hz(f.max())} Hz</dd>",
         f"<dt>mode types</dt><dd>{html.escape(type_text)}</dd>",
         "</dl>",
         '<h2 id="table">Mode table</h2>',
@@ -188,7 +189,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         i0 = int(g[0])
         members = (f"mode {i0 + 1}" if len(g) == 1 else f"modes {i0 + 1}-{int(g[-1]) + 1}")
         t = modes.types[i0]
-        caption = (f"{members.capitalize()}: {f[i0]:.1f} Hz, {t} ({short_label(t)}), "
+        caption = (f"{members.capitalize()}: {format_hz(f[i0])} Hz, {t} ({short_label(t)}), "
                    f"multiplicity {int(modes.multiplicity[i0])}")
         fig = plotting.plot_mode(modes, i0)
         parts += [f'<figure id="mode-{i0 + 1}">', f"<h3>{html.escape(caption)}</h3>",

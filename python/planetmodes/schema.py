@@ -10,6 +10,10 @@
   `BODY_TABLES` the body tables of a config; `body_names(p)`.
 * Tolerances of degenerate groups, read from the Rust core so that both sides agree:
   `GROUP_RTOL`, `GROUP_ATOL`, `SPLIT_TOL`.
+* Units: `FIELD_UNITS`, the unit of every numeric config field in the config (SI; angles
+  in deg), and `UNIT_QUANTITIES`, what each unit measures; `field_unit(path)`.
+* Mode numbering: `mode_number(index)` (0-based index -> the 1-based mode number of
+  every table, record, label and CLI argument).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ __all__ = [
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
+    "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
 ]
 
 # ---- mode types ----------------------------------------------------------------------------
@@ -78,3 +83,37 @@ groups the rigid-body zeros)."""
 SPLIT_TOL: float = _core.SPLIT_TOL
 """A degenerate group is split into pure-type blocks only when its type content is this
 close to whole numbers of modes."""
+
+
+# ---- units of the config fields ------------------------------------------------------------
+FIELD_UNITS = {
+    "planet_angles_deg": "deg", "sun_pressure_angle_deg": "deg",
+    "ring_pressure_angle_deg": "deg", "helix_angle_deg": "deg",
+    "base_radius": "m", "mass": "kg", "tilt_inertia": "kg m^2", "polar_inertia": "kg m^2",
+    "mass_center": "m",
+    "axial_position": "m", "radial": "N/m", "axial": "N/m", "tilt": "N m/rad",
+    "torsional": "N m/rad",
+    "stiffness": "N/m", "tilt_stiffness": "N m/rad", "stiffness_center": "m",
+}
+"""Unit of each numeric config field as the config holds it (SI, angles in degrees), by
+field name (the last part of its path). Quantity strings in a config ("6.19 kN/um") are
+converted to these units (`planetmodes.units`)."""
+UNIT_QUANTITIES = {
+    "deg": "angle", "m": "length", "kg": "mass", "kg m^2": "moment of inertia",
+    "N/m": "translational stiffness", "N m/rad": "rotational stiffness",
+}
+"""What each unit of `FIELD_UNITS` measures, for messages."""
+
+
+def field_unit(path: str) -> str:
+    """The config unit of a field or parameter path ("sun.bearings[0].radial@2" -> "N/m");
+    "" for anything else."""
+    field = str(path).partition("@")[0].rsplit(".", 1)[-1]
+    return FIELD_UNITS.get(field, "")
+
+
+# ---- mode numbering --------------------------------------------------------------------------
+def mode_number(index: int) -> int:
+    """The mode number (1-based: tables, records, labels, CLI arguments) of a 0-based array
+    index; mode k is column k - 1 of `Modes.shapes` and entry k - 1 of every array."""
+    return int(index) + 1

@@ -29,7 +29,7 @@ from ..classify import degenerate_groups
 from ..schema import BETA, BODY_TABLES, CENTRAL_MEMBERS, GROUP_RTOL, PHI, THETA, X, Y, Z
 from .common import BODY_STYLES, GREY, close_figure, fmt_hz, new_figure, type_label, type_style
 
-__all__ = ["mode_group", "plot_mode", "animate_mode"]
+__all__ = ["mode_group", "plot_mode", "animate_mode", "MAGNIFICATION_NOTE"]
 
 _FRONT_TRANSLATION = 0.12   # largest in-plane translation drawn as this fraction of r_ring
 _SIDE_TRANSLATION = 0.25    # largest axial translation drawn as this fraction of the station pitch
@@ -37,6 +37,10 @@ _MAX_ROTATION = math.radians(25.0)   # largest rotation beta drawn as this angle
 _MAX_TILT = math.radians(20.0)       # largest tilt drawn as this angle
 _NEGLIGIBLE = 1e-6          # a kind of motion below this (relative, energy-weighted) is not drawn
 _MM = 1e3
+MAGNIFICATION_NOTE = ("Shapes are mass-normalized (q^T M q = 1). Each kind of motion is drawn "
+                      "magnified by the factor written in its view (drawn mm or rad per modal "
+                      "unit); 0 (none): that motion is negligible and not drawn.")
+"""The note under a mode-shape figure that says what the magnification factors mean."""
 
 
 # ---- geometry ----------------------------------------------------------------------------
@@ -102,10 +106,12 @@ class _Scales:
     tilt: float            # side view, phi/theta -> drawn rad
 
     def front_text(self) -> str:
-        return f"translations x {_sci(self.translation)}, rotations x {_sci(self.rotation)}"
+        return (f"translations x {_sci(self.translation)}, rotations x {_sci(self.rotation)}\n"
+                "(magnifications of the mass-normalized shape)")
 
     def side_text(self) -> str:
-        return f"axial x {_sci(self.axial)}, tilts x {_sci(self.tilt)}"
+        return (f"axial x {_sci(self.axial)}, tilts x {_sci(self.tilt)}\n"
+                "(magnifications of the mass-normalized shape)")
 
 
 def _sci(s: float) -> str:
@@ -296,7 +302,7 @@ def _draw_side(ax, lay: _Layout, v: np.ndarray, sc: _Scales, factor: float = 1.0
     ax.set_xlim(x0.min() - 0.75 * pitch, x0.max() + 0.75 * pitch)
     ax.set_ylim(-1.22 * lay.r_ring, 1.22 * lay.r_ring)
     ax.set_aspect("equal")
-    ax.set_xlabel("body at its axial station (axial direction z →)")
+    ax.set_xlabel("bodies side by side, each bar a diameter (axial motion z →)")
     ax.set_ylabel("radial extent (mm)")
     ax.tick_params(axis="y", labelsize=8)
     ax.text(0.02, 0.02, sc.side_text(), transform=ax.transAxes, fontsize=7.5,
@@ -372,7 +378,7 @@ def plot_mode(modes, index: int, ax=None, *, group: bool = True, max_rows: int =
 
 
 _ROW_HEIGHT = 3.9      # inches per row of views
-_LEGEND_HEIGHT = 0.45  # inches for the figure legend
+_LEGEND_HEIGHT = 0.7   # inches for the figure legend and its note
 _TITLE_HEIGHT = 0.32   # inches for the figure title
 
 
@@ -395,7 +401,8 @@ def _finish_two_view(fig, lay: _Layout, rows: int) -> None:
     bottom = _LEGEND_HEIGHT / height
     top = 1.0 - _TITLE_HEIGHT / height
     fig.legend(handles=_front_handles(lay) + _side_handles(), loc="lower center",
-               ncol=8, fontsize=8, frameon=False, handlelength=2.4)
+               ncol=8, fontsize=8, frameon=False, handlelength=2.4, title_fontsize=7.5,
+               title=MAGNIFICATION_NOTE)
     fig.tight_layout(rect=(0, bottom, 1, top), h_pad=1.2, w_pad=1.5)
 
 

@@ -10,11 +10,39 @@ from ..classify import degenerate_groups
 from ..schema import GROUP_RTOL, MIXED, TYPES
 from .common import new_figure, type_label, type_style
 
-__all__ = ["plot_spectrum"]
+__all__ = ["plot_spectrum", "default_max_hz", "SPECTRUM_GAP"]
+
+SPECTRUM_GAP = 3.0
+"""`default_max_hz` ends the axis below the first jump of more than this factor between
+neighbouring frequencies in the upper half of the spectrum."""
 
 
-def plot_spectrum(modes, ax=None, max_hz: float | None = None, *, xscale: str = "auto"):
+def default_max_hz(modes) -> float | None:
+    """The default top of the spectrum axis: the band of interest.
+
+    The highest frequency below the first gap of more than `SPECTRUM_GAP` times between two
+    neighbouring distinct frequencies above the median; None (every mode) when there is no
+    such gap. Above it sit the stiff-direction modes of light parts, far from any mesh
+    frequency: on the example gear the ring's tilt and torsion modes at 0.5-15 MHz (its
+    tilt inertia is 1e-5 kg m^2), beside a band of interest that ends near 81 kHz."""
+    f = np.asarray(modes.frequencies_hz, dtype=float)
+    groups = degenerate_groups(modes.eigenvalues, getattr(modes, "rtol", GROUP_RTOL))
+    top = sorted(float(f[g[0]]) for g in groups if f[g[0]] > 0)
+    if len(top) < 4:
+        return None
+    median = top[len(top) // 2]
+    for lo, hi in zip(top, top[1:]):
+        if lo >= median and hi > SPECTRUM_GAP * lo:
+            return lo
+    return None
+
+
+def plot_spectrum(modes, ax=None, max_hz: float | str | None = "auto", *, xscale: str = "auto"):
     """Natural frequencies as stems, one lane per mode type: a Figure.
+
+    max_hz: the top of the axis in Hz; "auto" (default) the band of interest
+    (`default_max_hz`: the modes beyond a wide gap at the top are left out, and their
+    count is written on the figure); None every mode.
 
     Each distinct frequency is one stem (a degenerate group drawn once) in the lane
     of its type, coloured, marked and line-styled by type; multiplicity > 1 is
@@ -28,7 +56,13 @@ def plot_spectrum(modes, ax=None, max_hz: float | None = None, *, xscale: str = 
 
     f = np.asarray(modes.frequencies_hz, dtype=float)
     groups = degenerate_groups(modes.eigenvalues, getattr(modes, "rtol", GROUP_RTOL))
+    auto = isinstance(max_hz, str)
+    if auto:
+        if max_hz != "auto":
+            raise ValueError(f"max_hz: must be a number, 'auto' or None, got {max_hz!r}")
+        max_hz = default_max_hz(modes)
     firsts = [int(g[0]) for g in groups if max_hz is None or f[g[0]] <= max_hz]
+    left_out = sum(len(g) for g in groups if max_hz is not None and f[g[0]] > max_hz)
     if ax is None:
         fig = new_figure((10.5, 4.0))
         ax = fig.add_subplot(1, 1, 1)
@@ -89,6 +123,9 @@ def plot_spectrum(modes, ax=None, max_hz: float | None = None, *, xscale: str = 
     gear = modes.gear
     name = gear.to_dict().get("name", "gear")
     limit = f" up to {max_hz:g} Hz" if max_hz is not None else ""
+    if auto and left_out:
+        ax.text(0.99, 0.98, f"{left_out} mode(s) above {max_hz:.4g} Hz not shown "
+                "(max_hz=None shows all)", transform=ax.transAxes, fontsize=8, va="top", ha="right")
     count = sum(int(modes.multiplicity[i]) for i in firsts)
     ax.set_title(f"Natural frequencies of {name}: {gear.planets} planets, {count} modes{limit}",
                  fontsize=10)

@@ -56,14 +56,38 @@ def _study_axes(ax, figsize):
 
 
 def _unit(path: str) -> str:
-    """Unit of a config field from its parameter path ("" when unknown)."""
-    from ..config import _COMMENTS
+    """Unit of a config field from its parameter path ("" when unknown or mixed)."""
+    from ..schema import field_unit
+    from ..studies.paths import tie_members
 
-    field = path.partition("@")[0].rsplit(".", 1)[-1]
-    if field.endswith("_deg"):
-        return "deg"
-    unit = _COMMENTS.get(field, "").split(",", 1)[0].strip()
-    return unit if len(unit.split()) <= 2 else ""
+    units = {field_unit(m) for m in tie_members(path)}
+    return units.pop() if len(units) == 1 else ""
+
+
+def _axis_label(res, axis: int) -> str:
+    """The x label of a sweep axis: its path and unit, or "(factor of nominal)"."""
+    paths = list(getattr(res, "paths", ["parameter"]))
+    relative = getattr(res, "is_relative", lambda a: False)(axis)
+    if relative:
+        return f"{paths[axis]} (factor of nominal)"
+    unit = _unit(paths[axis])
+    return f"{paths[axis]}" + (f" ({unit})" if unit else "")
+
+
+def _default_sweep_modes(res, freq: np.ndarray, limit: int = 12) -> list[int]:
+    """The lowest `limit` tracked modes, extended so that no degenerate group of the first
+    point is cut (a T-T pair is drawn whole or not at all)."""
+    from ..classify import degenerate_groups
+
+    n = freq.shape[1]
+    first = np.sort(freq[0]) ** 2
+    order = np.argsort(freq[0], kind="stable")
+    out = []
+    for g in degenerate_groups(first):
+        if len(out) >= limit:
+            break
+        out += [int(order[i]) for i in g]
+    return sorted(out) if out else list(range(min(n, limit)))
 
 
 def plot_study_distributions(res, modes=None, ax=None):
@@ -267,9 +291,11 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
     """Tracked natural frequencies vs the swept parameter, coloured and styled by type;
     veering regions shaded, crossings marked.
 
-    modes: 0-based indices of the tracked modes (those of the first point) to draw;
-    default all below `max_hz`, else the lowest 12. A two-parameter sweep is drawn
-    against the first path, one panel per value of the second (at most 6)."""
+    modes: 0-based indices of the tracked modes (those of the first point; mode number
+    index + 1) to draw; default all below `max_hz`, else the lowest 12 (with the rest of a
+    degenerate group cut at 12). Crossings and veerings are marked only between two
+    drawn modes. A two-parameter sweep is drawn against the first path, one panel per
+    value of the second (at most 6)."""
     freq = np.asarray(res.tracked_frequencies_hz, dtype=float)
     values = np.asarray(res.values, dtype=float)
     shape = tuple(getattr(res, "shape", (values.shape[0],)))
@@ -280,12 +306,15 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
         if max_hz is not None:
             modes = [i for i in range(n) if np.nanmin(freq[:, i]) <= max_hz]
         else:
-            modes = list(range(min(n, 12)))
+            modes = _default_sweep_modes(res, freq)
     modes = _default_modes(n, modes, limit=n)
+    drawn = set(modes)
     if len(shape) == 2:
         cols = np.unique(np.linspace(0, shape[1] - 1, min(6, shape[1])).round().astype(int))
         panels = [(np.ravel_multi_index((np.arange(shape[0]), np.full(shape[0], c)), shape),
-                   f"{paths[1]} = {values[np.ravel_multi_index((0, c), shape), 1]:.4g}") for c in cols]
+                   f"{paths[1]} = {values[np.ravel_multi_index((0, c), shape), 1]:.4g}"
+                   + (" x nominal" if getattr(res, "is_relative", lambda a: False)(1) else ""))
+                  for c in cols]
     else:
         panels = [(np.arange(freq.shape[0]), None)]
     if ax is None:
@@ -313,12 +342,13 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
         if subtitle is None:   # events are found on 1-D sweeps
             for ev in getattr(res, "veering", []) or []:
                 pair = [int(m) - 1 for m in ev.get("modes", [])]
-                if pair and not set(pair) & set(modes):
-                    continue
-                k = int(ev.get("point", np.argmin(np.abs(x - ev.get("value", x[0])))))
+                if not pair or not set(pair) <= drawn:
+                    continue   # mark only what is drawn
+                k = (int(ev["point"]) - 1 if "point" in ev
+                     else int(np.argmin(np.abs(x - ev.get("value", x[0])))))
                 if ev.get("kind") == "crossing":
                     cross_any = True
-                    ys = [freq[k, m] for m in pair if m in modes]
+                    ys = [freq[k, m] for m in pair]
                     a.plot([x[k]] * len(ys), ys, linestyle="none", marker="x", color="k",
                            markersize=7, zorder=5)
                 else:
@@ -327,8 +357,7 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
                     a.axvspan(lo, hi, color="#F0E442", alpha=0.45, linewidth=0, zorder=0)
         if x.size and np.all(x > 0) and x.max() / x.min() > 9.99:
             a.set_xscale("log")
-        unit = _unit(paths[0])
-        a.set_xlabel(f"{paths[0]}" + (f" ({unit})" if unit else ""))
+        a.set_xlabel(_axis_label(res, 0))
         a.grid(True, color="#DDDDDD", linewidth=0.6)
         if subtitle:
             a.set_title(subtitle, fontsize=9)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,9 +11,11 @@ import numpy as np
 from .. import _core
 from ..classify import degenerate_groups
 from ..config import ConfigError
+from ..export import TableExport
+from ..schema import TYPES
 from .paths import Target, resolve_path, slot_name, to_internal
 
-__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots"]
+__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots", "user_message"]
 
 STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
 """Status codes of a sample. Invalid: a drawn value breaks a physical bound (negative
@@ -21,14 +24,21 @@ pitch circles intersect; not stable: a clearly negative eigenvalue."""
 
 
 @dataclass
-class BatchResult:
+class BatchResult(TableExport):
     """Per-sample results, rows in sample order (failed rows are zeros: read `status`).
 
     eigenvalues (S, n) rad^2/s^2 ascending; shapes (S, n, n) or None (columns are modes);
-    types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None; purity (S, n)
-    or None; order, mac (S, n) or None: sample mode matched to each nominal mode and
-    its MAC; status (S,) int; failures {sample index: message}.
+    types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None, `type_names`
+    the same as names; purity (S, n) or None; order, mac (S, n) or None: sample mode
+    matched to each nominal mode and its MAC; status (S,) int; failures {sample index:
+    message}, the message in the user's parameter paths and config units.
+
+    Table "samples" (`records`, `to_csv`, `to_json`, `to_pandas`), long form: sample_index
+    (0-based row), status, mode (1-based, ascending within the sample), frequency_hz and,
+    with purity, type and purity.
     """
+
+    TABLES = ("samples",)
 
     eigenvalues: np.ndarray
     status: np.ndarray
@@ -51,6 +61,50 @@ class BatchResult:
         """Samples per status name."""
         codes, n = np.unique(self.status, return_counts=True)
         return {STATUS[int(c)]: int(k) for c, k in zip(codes, n)}
+
+    @property
+    def type_names(self) -> np.ndarray | None:
+        """(S, n) object array of the type names of `types` (None without purity)."""
+        return None if self.types is None else np.array(TYPES, dtype=object)[self.types]
+
+    def _records(self, table: str) -> list[dict]:
+        f = self.frequencies_hz
+        names = self.type_names
+        out = []
+        for s_, status in enumerate(self.status.tolist()):
+            for j in range(f.shape[1]):
+                row = {"sample_index": s_, "status": STATUS[int(status)], "mode": j + 1,
+                       "frequency_hz": float(f[s_, j])}
+                if names is not None:
+                    row.update(type=names[s_, j], purity=float(self.purity[s_, j]))
+                out.append(row)
+        return out
+
+    def __repr__(self) -> str:
+        s_, n = self.eigenvalues.shape
+        return f"<BatchResult: {s_} samples of {n} modes, {self.counts()}>"
+
+
+_CHECK_RE = re.compile(r"^(?:invalid input: )?(?P<slot>[^:]+): (?P<rule>.+?), got (?P<value>\S+)$")
+_OVERLAP_RE = re.compile(r"^(?P<pair>planets \d+ and \d+ overlap): centres (?P<d>\S+) m apart, "
+                         r"pitch circles need (?P<need>\S+) m$")
+
+
+def user_message(message: str, targets: list[Target], row) -> str:
+    """A core failure message in the user's terms: the slot named by its parameter path
+    and its value in config units (`row`: the sample's values, one per target), lengths of
+    the overlap rule in mm. Other messages are returned unchanged."""
+    m = _CHECK_RE.match(message)
+    if m:
+        for c, t in enumerate(targets):
+            if slot_name(t) == m.group("slot"):
+                return f"{t.label}: {m.group('rule')}, got {float(row[c])!r}"
+        return f"{m.group('slot')}: {m.group('rule')}, got {m.group('value')}"
+    m = _OVERLAP_RE.match(message)
+    if m:
+        return (f"{m.group('pair')}: their centres are {float(m.group('d')) * 1e3:.2f} mm apart, "
+                f"their pitch circles need {float(m.group('need')) * 1e3:.2f} mm")
+    return message
 
 
 def _slots(gear, targets: list[Target]) -> list[int]:
@@ -76,7 +130,8 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
         kwargs = {"nominal_shapes": track.shapes, "group_of": group_of.tolist()}
     out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
                             shapes=shapes, purity=purity, threads=threads, **kwargs)
-    failures = dict(zip(out["failed_index"].tolist(), out["failed_message"]))
+    failures = {i: user_message(msg, targets, values[i])
+                for i, msg in zip(out["failed_index"].tolist(), out["failed_message"])}
     return BatchResult(out["eigenvalues"], out["status"], failures, out.get("shapes"),
                        out["types"].astype(np.int8) if purity else None, out.get("purity"),
                        out.get("order"), out.get("mac"))

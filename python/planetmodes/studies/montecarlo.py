@@ -21,10 +21,12 @@ import numpy as np
 
 from ..classify import degenerate_groups
 from ..config import ConfigError, validate
+from ..export import TableExport
+from ..schema import TYPES, UNIT_QUANTITIES, field_unit
 from . import distributions as dist
 from . import studyfile
 from .batch import STATUS, solve_slots
-from .paths import nominal_value, resolve_path, set_config_value
+from .paths import nominal_value, resolve_path, set_config_value, tie_members
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
 
@@ -54,6 +56,7 @@ class MonteCarlo:
         self.targets, self._groups, self.parameter_names = [], [], []
         for p in self.perturbations:
             ts = resolve_path(gear, p.path)
+            _check_units(p, ts)
             self._groups.append(slice(len(self.targets), len(self.targets) + len(ts)))
             self.targets += ts
             self.parameter_names += [t.label for t in ts] if p.per_planet else [p.path]
@@ -77,12 +80,16 @@ class MonteCarlo:
         cfg = validate(cfg)
         mc = cfg.get("montecarlo")
         if mc is None:
-            raise ConfigError("montecarlo", "required table is missing")
+            raise ConfigError("montecarlo", "required table is missing: add a [montecarlo] table "
+                              "(samples, seed) with [[montecarlo.perturbations]] (path, distribution, "
+                              "rel_std, ...), as in the config `planetmodes example eritenel-parker-2009` "
+                              "writes")
         unknown = set(mc) - {"samples", "seed", "chunk_size", "perturbations"}
         if unknown:
             key = sorted(unknown)[0]
             raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
-        pert = [dist.from_dict(d, f"montecarlo.perturbations[{i}]") for i, d in enumerate(mc.get("perturbations", []))]
+        pert = [dist.from_dict(_quantities(d, f"montecarlo.perturbations[{i}]"), f"montecarlo.perturbations[{i}]")
+                for i, d in enumerate(mc.get("perturbations", []))]
         if not pert:
             raise ConfigError("montecarlo.perturbations", "needs at least one perturbation", [])
         samples = _integer(samples if samples is not None else mc.get("samples", 1000),
@@ -147,6 +154,34 @@ class MonteCarlo:
                 "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size}
 
 
+_ABSOLUTE = ("std", "half_width")
+"""Spreads in the parameter's own unit (the others are relative)."""
+
+
+def _check_units(p, targets) -> None:
+    """Tied paths of different units can only share a relative draw."""
+    units = sorted({field_unit(t.path) for t in targets})
+    if len(units) > 1 and any(getattr(p, a, None) is not None for a in _ABSOLUTE):
+        raise ConfigError(p.path, "tied paths of different units ("
+                          + ", ".join(f"{u}: {UNIT_QUANTITIES.get(u, u)}" for u in units)
+                          + ") need a relative spread (rel_std, rel or a lognormal sigma)", p.path)
+
+
+def _quantities(d, where: str):
+    """A perturbation table with quantity strings ("0.1 mm") in its absolute spreads and
+    bounds (std, half_width, low, high) converted to the path's config unit."""
+    if not isinstance(d, dict) or not isinstance(d.get("path"), str):
+        return d
+    units = {field_unit(m) for m in tie_members(d["path"])}
+    if len(units) != 1 or not units <= set(UNIT_QUANTITIES):
+        return d
+    from ..units import to_si
+
+    unit = units.pop()
+    return {k: to_si(v, unit, f"{where}.{k}") if k in ("std", "half_width", "low", "high") else v
+            for k, v in d.items()}
+
+
 def _integer(value, path: str, low: int) -> int:
     """An integer >= low (bools rejected), or ConfigError naming `path`."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
@@ -170,7 +205,7 @@ def _solve_chunk(study: MonteCarlo, nominal, start: int, stop: int, threads) -> 
     values = study.draw(start, stop)
     res = solve_slots(study.gear, study.targets, values, purity=True, track=nominal, threads=threads)
     ok = res.status == 0
-    failures = sorted(res.failures.items())[:KEEP_MESSAGES]
+    failures = sorted(res.failures.items())[:KEEP_MESSAGES]   # in the user's paths (batch.user_message)
     return {"count": stop - start, "index": np.arange(start, stop)[ok], "values": values[ok],
             "eigenvalues": res.eigenvalues[ok], "types": res.types[ok], "purity": res.purity[ok],
             "order": res.order[ok].astype(np.int16), "mac": res.mac[ok].astype(np.float32),
@@ -187,16 +222,26 @@ def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
 
 
 @dataclass
-class MonteCarloResult:
+class MonteCarloResult(TableExport):
     """Results of a `MonteCarlo` study; rows are the accepted samples.
 
     frequencies_hz (S_ok, n): natural frequencies of each sample, each row ascending (Hz).
     order (S_ok, n): order[s, j] = column of frequencies_hz tracked to nominal mode j (MAC).
     mac (S_ok, n): the (subspace) MAC of that match; purity, types (S_ok, n): best-type
-    purity and type code (0 RA, 1 TT, 2 P) of each sorted mode.
+    purity and type code (0 RA, 1 TT, 2 P; `type_names` the names) of each sorted mode.
     parameters (S_ok, k): the sampled values, columns `parameter_names` (config units).
-    sample_index (S_ok,): sample number of each row; rejected: {reason: count}.
+    sample_index (S_ok,): 0-based sample number of each row (as `gear(i)` and `failures`
+    take it); rejected: {reason: count}.
+
+    Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "summary" (per nominal mode, as
+    `summary()`), "splitting" (per degenerate group, as `pair_splitting()`), "samples"
+    (long form: sample_index, mode 1-based nominal mode, frequency_hz, type and purity of the
+    sample mode tracked to it, mac) and "parameters" (sample_index and one column per
+    parameter, config units).
     """
+
+    TABLES = ("summary", "splitting", "samples", "parameters")
+    _INDEX = {"summary": "mode"}
 
     config: dict
     perturbations: list
@@ -251,6 +296,27 @@ class MonteCarloResult:
     @property
     def tracked_purity(self) -> np.ndarray:
         return np.take_along_axis(self.purity, self.order.astype(np.intp), axis=1)
+
+    @property
+    def type_names(self) -> np.ndarray:
+        """(S_ok, n) object array: the type names of `types` (each sorted sample mode)."""
+        return np.array(TYPES, dtype=object)[self.types]
+
+    def _records(self, table: str) -> list[dict]:
+        if table == "summary":
+            return self.summary()
+        if table == "splitting":
+            return self.pair_splitting()
+        index = self.sample_index.tolist()
+        if table == "parameters":
+            return [{"sample_index": s_, **{name: float(v) for name, v in zip(self.parameter_names, row)}}
+                    for s_, row in zip(index, self.parameters)]
+        f, order = self.tracked_frequencies_hz, self.order.astype(np.intp)
+        names = np.take_along_axis(self.type_names, order, axis=1)
+        purity, mac = self.tracked_purity, self.mac
+        return [{"sample_index": s_, "mode": j + 1, "frequency_hz": float(f[r, j]), "type": names[r, j],
+                 "purity": float(purity[r, j]), "mac": float(mac[r, j])}
+                for r, s_ in enumerate(index) for j in range(f.shape[1])]
 
     def summary(self, quantiles=(0.05, 0.5, 0.95), ambiguous_mac: float = 0.8) -> list[dict]:
         """Per nominal mode: nominal Hz, type, mean, std and quantiles of the tracked frequency,

@@ -8,7 +8,13 @@ Grammar (config units: SI, angles in degrees):
   ``"ring_mesh.tilt_stiffness"``, ``"planet_angles_deg"``;
 * for a planet item, ``@i`` (1-based) picks one planet: ``"sun_mesh.stiffness@2"``,
   ``"planet.mass@3"``, ``"planet_angles_deg@2"``. Without it the path means
-  every planet at once.
+  every planet at once;
+* ``bearings[*]`` means every bearing of the body (of each planet, for a planet item):
+  ``"sun.bearings[*].radial"``, ``"planet.bearings[*].tilt@2"``;
+* tied paths, several paths moved together as one parameter, are joined by ``+``:
+  ``"sun.bearings[*].radial + ring.bearings[*].radial"``. A sweep sets all their targets
+  to each value (or scales each by a factor, ``relative=True``); a Monte Carlo
+  perturbation draws once for all of them (unless ``per_planet``).
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import numpy as np
 from ..config import ConfigError
 from ..schema import CENTRAL_MEMBERS, body_index
 
-__all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
+__all__ = ["Target", "resolve_path", "slot_name", "set_config_value", "tie_members", "join_tie"]
 
 _ANGLES = {"sun_pressure_angle_deg": "sun_pressure_angle", "ring_pressure_angle_deg": "ring_pressure_angle",
            "helix_angle_deg": "helix_angle"}
@@ -48,14 +54,90 @@ class Target:
         return self.path.endswith("_deg")
 
 
+_STAR_RE = re.compile(r"^(sun|ring|carrier|planet)\.bearings\[\*\]\.(\w+)(?:@(.*))?$")
+_NO_INDEX_RE = re.compile(r"^(sun|ring|carrier|planet)\.bearings\.(\w+)(@.*)?$")
+
+
+def tie_members(path: str) -> list[str]:
+    """The member paths of a tied path ("a + b" -> ["a", "b"]); one member otherwise."""
+    return [m.strip() for m in str(path).split("+")]
+
+
+def join_tie(paths) -> str:
+    """One path string for a path or a list of tied paths: ["a", "b"] -> "a + b"."""
+    if isinstance(paths, str):
+        return " + ".join(tie_members(paths))
+    return " + ".join(str(p).strip() for p in paths)
+
+
 def resolve_path(gear, path: str) -> list[Target]:
-    """The targets a path addresses on `gear` (one per planet for planet items without '@').
+    """The targets a path addresses on `gear`: one per planet for planet items without
+    '@', one per bearing for ``bearings[*]``, those of every member of tied paths.
 
     Raises ConfigError naming the path for an unknown field, a bearing the body
-    does not have, or a planet that does not exist.
+    does not have, a planet that does not exist, or tied paths that address a field twice.
     """
     if not isinstance(path, str):
         raise ConfigError("path", "must be a string", path)
+    members = tie_members(path)
+    if len(members) > 1:
+        if not all(members):
+            raise ConfigError(path, "tied paths: an empty path beside '+'", path)
+        out, seen = [], {}
+        for member in members:
+            for t in resolve_path(gear, member):
+                if t in seen:
+                    raise ConfigError(path, f"tied paths address {t.label} twice (in "
+                                      f"{seen[t]} and {member})", path)
+                seen[t] = member
+                out.append(t)
+        return out
+    path = members[0]
+    m = _STAR_RE.match(path)
+    if m:
+        return _every_bearing(gear, path, m.group(1), m.group(2), m.group(3))
+    m = _NO_INDEX_RE.match(path)
+    if m:
+        raise ConfigError(path, f"a bearing field needs the bearing: {m.group(1)}.bearings[*]."
+                          f"{m.group(2)} for every bearing, or {m.group(1)}.bearings[k]."
+                          f"{m.group(2)} (k from 0) for one", path)
+    return _resolve_one(gear, path)
+
+
+def _every_bearing(gear, path: str, body: str, field: str, at: str | None) -> list[Target]:
+    """The targets of ``body.bearings[*].field`` (every bearing; of each planet or of @at)."""
+    if at is not None and body != "planet":
+        raise ConfigError(path, "'@planet' only applies to planet items", path)
+    if body != "planet":
+        planets = [None]
+    elif at is not None:
+        if not at.isdigit() or not 1 <= int(at) <= gear.planets:
+            raise ConfigError(path, f"no such planet (gear has {gear.planets} planets)", at)
+        planets = [int(at)]
+    else:
+        planets = list(range(1, gear.planets + 1))
+    out = []
+    for pl in planets:
+        count = gear._counts[body_index(body, pl)]
+        if count == 0:
+            where = body if pl is None else f"planet {pl}"
+            raise ConfigError(path, f"{where} has no bearings", path)
+        for k in range(count):
+            out += _resolve_one(gear, f"{body}.bearings[{k}].{field}" + (f"@{pl}" if pl else ""))
+    return out
+
+
+def _bearing_indices(count: int) -> str:
+    """ "has 2 bearings: valid indices 0 and 1, or [*] for all" and the like."""
+    if count == 0:
+        return "has no bearings"
+    valid = "0" if count == 1 else "0 and 1" if count == 2 else f"0 to {count - 1}"
+    return (f"has {count} bearing{'s' if count > 1 else ''}: valid {'index' if count == 1 else 'indices'}"
+            f" {valid}, or [*] for all")
+
+
+def _resolve_one(gear, path: str) -> list[Target]:
+    """The targets of one path without ties or ``[*]``."""
     base, _, at = path.partition("@")
     p = gear.planets
     planet = None
@@ -90,7 +172,8 @@ def resolve_path(gear, path: str) -> list[Target]:
             b = body_index(body, pl)
             if int(k) >= counts[b]:
                 where = body if pl is None else f"planet {pl}"
-                raise ConfigError(path, f"{where} has {counts[b]} bearings", int(k))
+                raise ConfigError(path, f"no bearing {k}: {where} {_bearing_indices(counts[b])}",
+                                  int(k))
     return [Target(base, pl) for pl in planets]
 
 

@@ -1,5 +1,10 @@
 """Parameter sweeps: frequencies along one parameter or over a two-parameter grid,
-with modes tracked point to point (MAC) and veering / crossing detection."""
+with modes tracked point to point (MAC) and veering / crossing detection.
+
+An axis of a sweep is one parameter path or several tied paths ("a + b", see
+`studies.paths`) moved together: every target is set to the swept value, or, with
+``relative=True``, scaled by it (value = factor * the target's nominal value), which ties
+parameters of different sizes or units. Points and modes in records count from 1."""
 
 from __future__ import annotations
 
@@ -11,13 +16,14 @@ import numpy as np
 
 from ..classify import degenerate_groups
 from ..config import ConfigError
-from ..schema import GROUP_RTOL, TYPES
+from ..export import TableExport, format_hz
+from ..schema import GROUP_RTOL, TYPES, UNIT_QUANTITIES, field_unit
 from ..tracking import track_modes
 from . import studyfile
 from .batch import solve_slots
-from .paths import resolve_path
+from .paths import join_tie, nominal_value, resolve_path
 
-__all__ = ["sweep", "SweepResult"]
+__all__ = ["sweep", "SweepResult", "sweep_spec", "SWEEP_KEYS"]
 
 VEER_RATIO = 0.5
 """An interior minimum of the gap between neighbouring tracked modes below this
@@ -30,11 +36,18 @@ PURE = 1.0 - 1e-6
 
 
 @dataclass
-class SweepResult:
-    """A sweep. values (points, d) config units on a grid of `shape`; frequencies_hz (points, n)
-    ascending; order (points, n): column of frequencies_hz tracked to mode j of the first point;
-    types (points, n) codes (0 RA, 1 TT, 2 P) and purity (points, n) of the tracked modes;
-    veering: list of dicts (modes, kind "veering"/"crossing", point, value, gap_hz)."""
+class SweepResult(TableExport):
+    """A sweep. paths: one string per axis (tied paths joined by " + "); relative: per axis,
+    True when its values are factors of the nominal values; values (points, d) in config
+    units (or factors) on a grid of `shape`; frequencies_hz (points, n) ascending; order
+    (points, n): column of frequencies_hz tracked to mode j of the first point; types
+    (points, n) codes (0 RA, 1 TT, 2 P; `type_names` the names) and purity (points, n) of
+    the tracked modes; veering: list of dicts (modes and groups 1-based, kind
+    "veering"/"crossing", point 1-based, value, gap_hz, same_type) of a 1-D sweep.
+
+    Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "points" (long form: point
+    1-based, the value of each axis, mode 1-based as tracked from the first point,
+    frequency_hz, type, purity) and "veering" (the events)."""
 
     paths: list
     shape: tuple
@@ -45,6 +58,9 @@ class SweepResult:
     purity: np.ndarray
     config: dict = field(default_factory=dict)
     veering: list = field(default_factory=list)
+    relative: list = field(default_factory=list)
+
+    TABLES = ("points", "veering")
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -54,8 +70,14 @@ class SweepResult:
     def tracked_frequencies_hz(self) -> np.ndarray:
         return np.take_along_axis(self.frequencies_hz, self.order, axis=1)
 
+    @property
     def type_names(self) -> np.ndarray:
+        """(points, n) object array: the type names of `types` (the tracked modes)."""
         return np.array(TYPES, dtype=object)[self.types]
+
+    def is_relative(self, axis: int = 0) -> bool:
+        """True when the values of `axis` are factors of the nominal values."""
+        return bool(self.relative[axis]) if axis < len(self.relative) else False
 
     def plot(self, **kwargs):
         """Figure: tracked frequencies against the swept parameter, coloured by type,
@@ -64,9 +86,34 @@ class SweepResult:
 
         return plot_sweep(self, **kwargs)
 
+    def _records(self, table: str) -> list[dict]:
+        if table == "veering":
+            return [dict(e) for e in self.veering]
+        f = self.tracked_frequencies_hz
+        names = self.type_names
+        keys = [f"{p} (factor)" if self.is_relative(a) else p for a, p in enumerate(self.paths)]
+        out = []
+        for k in range(f.shape[0]):
+            at = {key: float(v) for key, v in zip(keys, self.values[k])}
+            for j in range(f.shape[1]):
+                out.append({"point": k + 1, **at, "mode": j + 1, "frequency_hz": float(f[k, j]),
+                            "type": names[k, j], "purity": float(self.purity[k, j])})
+        return out
+
+    def __repr__(self) -> str:
+        axes = " x ".join(f"{p}{' (factor)' if self.is_relative(a) else ''} "
+                          f"{self.values[:, a].min():g} to {self.values[:, a].max():g}"
+                          for a, p in enumerate(self.paths))
+        shape = " x ".join(str(n) for n in self.shape)
+        f = self.frequencies_hz
+        events = f", {len(self.veering)} veering/crossing events" if len(self.shape) == 1 else ""
+        return (f"<SweepResult: {axes}, {shape} points, {f.shape[1]} modes "
+                f"({format_hz(f.min())} to {format_hz(f.max())} Hz){events}>")
+
     def save(self, path) -> None:
         """Write the result to a .npz file; see `load`."""
-        meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering}
+        meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering,
+                "relative": [bool(r) for r in self.relative]}
         arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity")}
         studyfile.save(path, "sweep", meta, arrays)
 
@@ -75,20 +122,36 @@ class SweepResult:
         """Read a result written by `save`."""
         meta, arrays = studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
-                   veering=meta["veering"], **arrays)
+                   veering=meta["veering"], relative=list(meta.get("relative", [])), **arrays)
 
 
-def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
+def _axis_paths(paths, values) -> tuple[list[str], list]:
+    """(one path string per axis, one value array per axis) from sweep's arguments."""
+    if isinstance(paths, str):
+        return [join_tie(paths)], [values]
+    paths = list(paths)
+    return [join_tie(p) for p in paths], values
+
+
+def sweep(gear, paths, values, threads: int | None = None, relative=False) -> SweepResult:
     """Solve `gear` along a parameter or over a grid of two.
 
-    paths: one path (see `planetmodes.studies.paths`) or a pair; values: a 1-D array (config units)
-    or a pair of 1-D arrays (the grid is their outer product, first path slowest).
+    paths: one axis or a pair of axes; an axis is a parameter path (see
+        `planetmodes.studies.paths`), tied paths "a + b" or a list of tied paths
+        (["a", "b"] inside the pair: ``[["a", "b"]]`` is one tied axis).
+    values: a 1-D array per axis (config units, or factors with `relative`); a grid is the
+        outer product, first axis slowest.
+    relative: True (every axis) or one bool per axis: the values are factors on each
+        target's nominal value instead of the value itself.
+    Raises ConfigError naming the path or value for an unknown path, tied paths of
+    different units swept by value, or a point that is not physical.
     """
-    if isinstance(paths, str):
-        paths, values = [paths], [values]
-    paths = list(paths)
+    paths, values = _axis_paths(paths, values)
     if not 1 <= len(paths) <= 2 or len(values) != len(paths):
         raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
+    rel = [bool(relative)] * len(paths) if isinstance(relative, (bool, np.bool_)) else [bool(r) for r in relative]
+    if len(rel) != len(paths):
+        raise ConfigError("relative", f"give one bool or one per axis ({len(paths)})", relative)
     axes = []
     for p, v in zip(paths, values):
         v = np.asarray(v, dtype=float)
@@ -97,23 +160,88 @@ def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
         axes.append(v)
     grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     shape = tuple(a.size for a in axes)
-    targets, cols = [], []
+    targets, cols, scale, owner = [], [], [], {}
     for c, p in enumerate(paths):
-        for t in resolve_path(gear, p):
+        ts = resolve_path(gear, p)
+        units = sorted({field_unit(t.path) for t in ts})
+        if not rel[c] and len(units) > 1:
+            raise ConfigError(p, "tied paths of different units ("
+                              + ", ".join(f"{u}: {UNIT_QUANTITIES.get(u, u)}" for u in units)
+                              + ") cannot take one value: sweep them by a factor (relative=True)", p)
+        for t in ts:
+            if t in owner:
+                raise ConfigError("paths", f"{t.label} is swept by two axes ({owner[t]} and {p})", paths)
+            owner[t] = p
             targets.append(t)
             cols.append(c)
-    res = solve_slots(gear, targets, grid[:, cols], shapes=True, purity=True, threads=threads)
+            scale.append(nominal_value(gear, t) if rel[c] else 1.0)
+    target_values = grid[:, cols] * np.array(scale)[None, :]
+    res = solve_slots(gear, targets, target_values, shapes=True, purity=True, threads=threads)
     if not np.all(res.ok):
         bad = int(np.flatnonzero(~res.ok)[0])
-        raise ConfigError(f"values[{bad}]", f"sweep point is not physical: {res.failures[bad]}", grid[bad].tolist())
+        if len(shape) == 1:
+            raise ConfigError(f"values[{bad}]", res.failures[bad])
+        i, j = np.unravel_index(bad, shape)
+        raise ConfigError("values", f"{res.failures[bad]} (at values[0][{i}] and values[1][{j}])")
     m_diag = np.diag(gear.mass_matrix())
     order = _track(res, shape, gear, m_diag)
     types = np.take_along_axis(res.types, order, axis=1)
     purity = np.take_along_axis(res.purity, order, axis=1)
-    out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict())
+    out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict(), relative=rel)
     if len(shape) == 1:
         out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
     return out
+
+
+SWEEP_KEYS = ("path", "start", "stop", "count", "spacing", "relative")
+"""The keys of a config's [sweep] table (path, start, stop and count required)."""
+
+
+def sweep_spec(table, where: str = "sweep") -> dict:
+    """A config's [sweep] table checked: {"path", "values" (1-D array), "relative", "log"}.
+
+    start/stop are numbers in the path's unit or quantity strings ("5 kN/um"), or factors
+    with ``relative = true``; spacing "linear" (default) or "log"; count >= 2.
+    """
+    from ..units import to_si
+
+    if not isinstance(table, dict):
+        raise ConfigError(where, "must be a table", table)
+    for key in table:
+        if key not in SWEEP_KEYS:
+            raise ConfigError(f"{where}.{key}", f"unknown key (one of {', '.join(SWEEP_KEYS)})", table[key])
+    for key in ("path", "start", "stop", "count"):
+        if key not in table:
+            raise ConfigError(f"{where}.{key}", "required field is missing")
+    path = table["path"]
+    if isinstance(path, list) and all(isinstance(p, str) for p in path):
+        path = join_tie(path)
+    if not isinstance(path, str) or not path.strip():
+        raise ConfigError(f"{where}.path", "must be a parameter path (a string)", path)
+    relative = table.get("relative", False)
+    if not isinstance(relative, bool):
+        raise ConfigError(f"{where}.relative", "must be true or false", relative)
+    spacing = table.get("spacing", "linear")
+    if spacing not in ("linear", "log"):
+        raise ConfigError(f"{where}.spacing", "must be 'linear' or 'log'", spacing)
+    count = table["count"]
+    if isinstance(count, bool) or not isinstance(count, int) or count < 2:
+        raise ConfigError(f"{where}.count", "must be an integer >= 2", count)
+    units = {field_unit(m) for m in path.split("+")}
+    unit = units.pop() if len(units) == 1 else ""
+    ends = []
+    for key in ("start", "stop"):
+        v = table[key]
+        if isinstance(v, str) and not relative and unit:
+            v = to_si(v, unit, f"{where}.{key}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{where}.{key}", "must be a finite number" + ("" if relative else
+                              " or a quantity string"), v)
+        ends.append(float(v))
+    if spacing == "log" and min(ends) <= 0:
+        raise ConfigError(f"{where}.start", "start and stop must be > 0 with spacing = \"log\"", ends)
+    values = np.geomspace(*ends, count) if spacing == "log" else np.linspace(*ends, count)
+    return {"path": path, "values": values, "relative": relative, "log": spacing == "log"}
 
 
 def _track(res, shape, gear, m_diag) -> np.ndarray:
@@ -142,7 +270,8 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     so a veering sampled more coarsely than its width shows as a crossing of two modes of
     the same type: events carry `same_type` so such a case can be told apart. Degenerate
     groups of the first point (TT pairs, planet groups) count once: `modes` names the first
-    member of each, `groups` all members."""
+    member of each, `groups` all members. Mode numbers and `point` count from 1 (the
+    event at point k is at row k - 1 of the result's arrays)."""
     events = []
     pts = f.shape[0]
     if pts < 3:
@@ -175,7 +304,7 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         nz = np.flatnonzero(sign)
         flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
         for k in flips:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k),
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k) + 1,
                            "value": float(x[k]), "gap_hz": float(abs(d[k])), "same_type": same(k),
                            "groups": [members[group_of[a]], members[group_of[b]]]})
         if flips.size or sign[0] == 0 or sign[-1] == 0:
@@ -189,7 +318,7 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         if between.any():
             continue  # not neighbours where they come closest
         if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k,
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k + 1,
                            "value": float(x[k]), "gap_hz": float(g[k]), "same_type": same(k),
                            "groups": [members[group_of[a]], members[group_of[b]]]})
     events.sort(key=lambda e: (e["point"], e["modes"]))

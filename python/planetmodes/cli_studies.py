@@ -1,0 +1,322 @@
+"""The study commands of the command line: ``montecarlo``, ``sweep``, ``plot-study`` and
+``export`` (the rest is in `planetmodes.cli`).
+
+Output: a short text report (default), or with ``--format csv|json`` one table of the
+result on stdout (``--table`` picks it; see `MonteCarloResult.TABLES` and
+`SweepResult.TABLES`), the status lines then going to stderr so that stdout stays a
+clean table. Mode numbers and sweep points in every table count from 1.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from .export import DIGITS, format_hz
+from .schema import field_unit, short_label
+
+__all__ = ["add_study_parsers", "print_records"]
+
+
+def _cli():
+    from . import cli
+
+    return cli
+
+
+def add_study_parsers(sub, common) -> None:
+    """The montecarlo, sweep, plot-study and export sub-commands."""
+    cli = _cli()
+    formats = ("table", "csv", "json")
+
+    def output_args(p, tables):
+        p.add_argument("--format", choices=formats, default="table",
+                       help="table: a text report (default); csv or json: one table of the result "
+                       "on stdout (see --table), status lines on stderr")
+        p.add_argument("--table", choices=tables, default=None,
+                       help=f"which table csv/json write (default: {tables[0]})")
+        p.add_argument("--digits", type=cli._positive_int, default=DIGITS, metavar="N",
+                       help=f"significant digits of frequencies in text tables (default {DIGITS}, "
+                       "never finer than 0.1 Hz)")
+
+    p = sub.add_parser("montecarlo", parents=[common], help="run the config's [montecarlo] study",
+                       description="Run the Monte Carlo study described by the config's "
+                       "[montecarlo] table and save the result (.npz). `planetmodes example` "
+                       "writes a config with a [montecarlo] table to start from.")
+    cli._add_config_args(p)
+    p.add_argument("--samples", type=cli._positive_int, metavar="N",
+                   help="number of samples (default: the config's)")
+    p.add_argument("--seed", type=cli._nonneg_int, metavar="S",
+                   help="random seed (default: the config's)")
+    cli._add_study_args(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    output_args(p, ("summary", "splitting", "samples", "parameters"))
+    p.set_defaults(func=cmd_montecarlo)
+
+    p = sub.add_parser("sweep", parents=[common], help="sweep one parameter (or tied parameters)",
+                       description="Track the modes while one parameter (or several tied "
+                       "parameters, 'a + b') runs over a range and save the result (.npz). "
+                       "Without --path the config's [sweep] table is used.")
+    cli._add_config_args(p)
+    p.add_argument("--path", metavar="PATH",
+                   help="parameter path, e.g. ring_mesh.stiffness, sun.bearings[*].radial, "
+                   "'sun_mesh.stiffness + ring_mesh.stiffness' (default: the config's [sweep])")
+    p.add_argument("--values", nargs=3, metavar=("START", "STOP", "COUNT"),
+                   help="COUNT values from START to STOP (inclusive); numbers in the path's unit "
+                   "or quantities such as '5 kN/um'")
+    p.add_argument("--log", action="store_true", help="logarithmic spacing of the values")
+    p.add_argument("--relative", action="store_true",
+                   help="START and STOP are factors of the nominal values (ties of different units)")
+    cli._add_study_args(p)
+    output_args(p, ("points", "veering"))
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("plot-study", parents=[common], help="plot a saved study (.npz)",
+                       description="Plot a Monte Carlo or sweep result saved by the "
+                       "montecarlo/sweep commands (the kind is read from the file).")
+    p.add_argument("study", metavar="STUDY", help="result file (.npz)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="output file (.png, .svg or .pdf)")
+    p.add_argument("--kind", choices=("auto", "distributions", "splitting", "correlation", "sweep"),
+                   default="auto", help="which picture (default: distributions for a Monte "
+                   "Carlo result, sweep for a sweep)")
+    p.add_argument("--max-hz", type=cli._positive_float, metavar="F",
+                   help="sweep plot: only modes up to F Hz")
+    p.add_argument("--dpi", type=cli._positive_int, default=150)
+    p.set_defaults(func=cmd_plot_study)
+
+    p = sub.add_parser("export", parents=[common], help="write a table of a saved study as CSV or JSON",
+                       description="Write one table of a saved Monte Carlo or sweep result "
+                       "(.npz) as CSV or JSON: Monte Carlo summary, splitting, samples (long form) "
+                       "or parameters; sweep points (long form) or veering.")
+    p.add_argument("study", metavar="STUDY", help="result file (.npz)")
+    p.add_argument("--table", metavar="TABLE", default=None,
+                   help="Monte Carlo: summary (default), splitting, samples, parameters; "
+                   "sweep: points (default), veering")
+    p.add_argument("--format", choices=("csv", "json"), default="csv", help="default: csv")
+    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p.set_defaults(func=cmd_export)
+
+
+# ---- printing --------------------------------------------------------------------------------
+def print_records(records: list, out=None, digits: int = DIGITS) -> None:
+    """A compact fixed-width table of a list of dicts: columns ending in ``_hz`` by
+    `export.format_hz` (`digits` significant digits, at most 0.1 Hz), other numbers to 6
+    significant digits."""
+    out = out or sys.stdout
+    if not records:
+        print("(empty)", file=out)
+        return
+    keys = list(dict.fromkeys(k for r in records for k in r))
+
+    def cell(v, key=""):
+        if isinstance(v, bool) or v is None:
+            return str(v)
+        if isinstance(v, float) or (hasattr(v, "dtype") and getattr(v, "ndim", 1) == 0):
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                return str(v)
+            return format_hz(x, digits) if key.endswith("_hz") else f"{x:.6g}"
+        if isinstance(v, (list, tuple)):
+            return ",".join(cell(x, key) for x in v)
+        return str(v)
+
+    table = [[cell(r.get(k, ""), k) for k in keys] for r in records]
+    widths = [max(len(k), *(len(row[j]) for row in table)) for j, k in enumerate(keys)]
+    print("  ".join(k.rjust(w) for k, w in zip(keys, widths)), file=out)
+    for row in table:
+        print("  ".join(c.rjust(w) for c, w in zip(row, widths)), file=out)
+
+
+_SUMMARY_COLUMNS = ("mode", "type", "multiplicity", "nominal_hz", "mean_hz", "std_hz",
+                    "q05_hz", "q50_hz", "q95_hz", "purity_min", "ambiguous")
+
+
+def _compact_summary(rows: list) -> list:
+    """Monte Carlo summary rows with the main columns and short type codes."""
+    out = []
+    for r in rows:
+        keep = {("mult" if k == "multiplicity" else k): r[k] for k in _SUMMARY_COLUMNS if k in r}
+        if "type" in keep:
+            keep["type"] = short_label(keep["type"])
+        out.append(keep)
+    return out
+
+
+def _write_table(res, args) -> None:
+    """The --format csv/json table of a result on stdout."""
+    text = res.to_csv(table=args.table) if args.format == "csv" else res.to_json(table=args.table)
+    sys.stdout.write(text)
+
+
+# ---- commands --------------------------------------------------------------------------------
+def cmd_montecarlo(args) -> int:
+    cli = _cli()
+    out = cli._output_path(args.out)
+    cfg, name = cli._load_config(args)
+    import planetmodes as pm
+
+    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed)
+    res = study.run(threads=args.threads, progress=cli._show_progress(args))
+    res.save(out)
+    info = sys.stdout if args.format == "table" else sys.stderr
+    rejected = dict(res.rejected or {})
+    print(f"{name}: Monte Carlo, {res.accepted} of {res.samples} samples accepted "
+          f"(seed {res.seed}); rejected: "
+          + (", ".join(f"{k} {v}" for k, v in rejected.items()) if rejected else "none"), file=info)
+    if args.format != "table":
+        _write_table(res, args)
+        print(f"wrote {out}", file=info)
+        return 0
+    print("parameters: " + ", ".join(res.parameter_names))
+    print_records(_compact_summary(res.summary()), digits=args.digits)
+    splitting = res.pair_splitting()
+    if splitting:
+        print("splitting of degenerate groups, (max - min) / nominal:")
+        print_records([{"modes": r["modes"], "type": short_label(r["type"]),
+                        "nominal_hz": r["nominal_hz"],
+                        **{k: r[k] for k in ("mean", "q50", "q95", "max") if k in r}}
+                       for r in splitting], digits=args.digits)
+    print(f"wrote {out}")
+    return 0
+
+
+def _value(text: str, path: str, relative: bool, what: str) -> float:
+    """A --values START/STOP: a number, or a quantity string in the path's unit."""
+    cli = _cli()
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    unit = field_unit(path.split("+")[0].strip())
+    if relative or not unit:
+        raise cli.InputError(f"--values: {what} must be a number, got {text!r}")
+    from .units import to_si
+
+    return float(to_si(text, unit, f"--values {what}"))
+
+
+def _sweep_values(args):
+    import numpy as np
+
+    cli = _cli()
+    start_s, stop_s, count_s = args.values
+    start = _value(start_s, args.path, args.relative, "START")
+    stop = _value(stop_s, args.path, args.relative, "STOP")
+    try:
+        count = int(count_s)
+    except ValueError:
+        raise cli.InputError(f"--values: COUNT must be an integer, got {count_s!r}") from None
+    if count < 2:
+        raise cli.InputError(f"--values: COUNT must be >= 2, got {count}")
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise cli.InputError(f"--values: START and STOP must be finite, got {start_s} {stop_s}")
+    if args.log:
+        if start <= 0 or stop <= 0:
+            raise cli.InputError(f"--values: START and STOP must be > 0 with --log, got {start_s} {stop_s}")
+        return np.geomspace(start, stop, count)
+    return np.linspace(start, stop, count)
+
+
+def cmd_sweep(args) -> int:
+    cli = _cli()
+    out = cli._output_path(args.out)
+    cfg, name = cli._load_config(args)
+    import planetmodes as pm
+    from .gear import PlanetaryGear
+    from .studies.sweep import sweep_spec
+
+    if args.path is not None:
+        if args.values is None:
+            raise cli.InputError("--values: give START STOP COUNT with --path")
+        path, values, relative, log = args.path, _sweep_values(args), args.relative, args.log
+    elif args.values is not None:
+        raise cli.InputError("--path: give the parameter path of --values")
+    elif "sweep" in cfg:
+        spec = sweep_spec(cfg["sweep"])
+        path, values, relative, log = spec["path"], spec["values"], spec["relative"], spec["log"]
+    else:
+        raise cli.InputError("--path: give --path and --values, or a [sweep] table in the config "
+                             "(`planetmodes example eritenel-parker-2009` writes one)")
+    gear = PlanetaryGear.from_dict({k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")})
+    res = pm.sweep(gear, path, values, threads=args.threads, relative=relative)
+    res.save(out)
+    info = sys.stdout if args.format == "table" else sys.stderr
+    what = "factors of the nominal values" if relative else "values"
+    print(f"{name}: swept {res.paths[0]} over {len(values)} {what} from {values[0]:g} to {values[-1]:g}"
+          + (" (log spacing)" if log else ""), file=info)
+    if args.format != "table":
+        _write_table(res, args)
+        print(f"wrote {out}", file=info)
+        return 0
+    events = list(res.veering or [])
+    if events:
+        print(f"{len(events)} veering/crossing event(s) between neighbouring tracked modes "
+              "(modes and points from 1):")
+        print_records(events, digits=args.digits)
+    else:
+        print("no veering or crossing found")
+    print(f"wrote {out}")
+    return 0
+
+
+def _study_kind(path: Path) -> str:
+    """"montecarlo" or "sweep": the kind recorded in a saved result (ConfigError otherwise)."""
+    from .studies.studyfile import read
+
+    return read(path, arrays=False)[0]
+
+
+def _load_study(text: str):
+    cli = _cli()
+    path = Path(text)
+    if not path.exists():
+        raise cli.InputError(f"{text}: no such file")
+    kind = _study_kind(path)
+    import planetmodes as pm
+
+    cls = pm.MonteCarloResult if kind == "montecarlo" else pm.SweepResult
+    return kind, cls.load(path)
+
+
+def cmd_plot_study(args) -> int:
+    cli = _cli()
+    if not Path(args.study).exists():
+        raise cli.InputError(f"{args.study}: no such file")
+    figure_path = cli._figure_path(args.output)
+    kind, res = _load_study(args.study)
+    cli._use_agg()
+    from . import plotting
+
+    if kind == "montecarlo":
+        which = "distributions" if args.kind == "auto" else args.kind
+        if which == "sweep":
+            raise cli.InputError(f"--kind sweep: {args.study} is a Monte Carlo result")
+        fig = {"distributions": plotting.plot_study_distributions,
+               "splitting": plotting.plot_pair_splitting,
+               "correlation": plotting.plot_correlation}[which](res)
+    else:
+        if args.kind not in ("auto", "sweep"):
+            raise cli.InputError(f"--kind {args.kind}: {args.study} is a sweep result")
+        fig = plotting.plot_sweep(res, max_hz=args.max_hz)
+    cli._save(fig, figure_path, args.dpi)
+    print(f"wrote {figure_path}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    cli = _cli()
+    _kind, res = _load_study(args.study)
+    if args.table is not None and args.table not in res.TABLES:
+        raise cli.InputError(f"--table: {args.study} has the tables {', '.join(res.TABLES)}, "
+                             f"got {args.table!r}")
+    path = cli._output_path(args.output) if args.output else None
+    text = res.to_csv(table=args.table) if args.format == "csv" else res.to_json(table=args.table)
+    if path is None:
+        sys.stdout.write(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+        print(f"wrote {path}", file=sys.stderr)
+    return 0
