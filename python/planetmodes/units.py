@@ -17,6 +17,7 @@ whole config (a copy with every quantity string replaced by its number).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from functools import lru_cache
 
@@ -26,6 +27,9 @@ from .schema import FIELD_UNITS, UNIT_QUANTITIES
 __all__ = ["to_si", "convert_quantities", "PINT_HINT"]
 
 PINT_HINT = "pip install pint"
+
+_NUMBER_FIRST = re.compile(r"^[+-]?(\d|\.\d)")
+"""A quantity string starts with its number ("24 mm"; "mm" alone is not a value)."""
 
 # the pint spelling of the config units of schema.FIELD_UNITS
 _PINT_UNITS = {"deg": "degree", "m": "meter", "kg": "kilogram", "kg m^2": "kilogram * meter ** 2",
@@ -56,6 +60,8 @@ def to_si(value, unit: str, path: str) -> float:
     import pint
 
     text = value.strip()
+    if not _NUMBER_FIRST.match(text):
+        raise ConfigError(path, f"not a number with a unit: expected {_expected(unit)}", value)
     try:
         q = ureg.Quantity(text)
     except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError,
