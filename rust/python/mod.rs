@@ -25,6 +25,7 @@ use crate::model::{self, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod overlap;
 mod schema;
 
 pyo3::create_exception!(
@@ -411,5 +412,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     schema::register(m)
 }
