@@ -10,3 +10,4 @@ pub(crate) mod full;
 pub(crate) mod purity;
 pub(crate) mod structured;
 pub(crate) mod tracking;
+pub(crate) mod tuned;

@@ -20,7 +20,7 @@
 //! problems' dependency chains overlap instead of running one after another.
 
 use crate::model::assembly::BlockMatrix;
-use crate::model::elements::{for_each_element, Coupling, Element};
+use crate::model::elements::{for_each_element, Coupling};
 use crate::linalg::eigen::{check_finite, solve_scaled, stability_tol, EigenWorkspace, ZERO_TOL};
 use crate::linalg::hermitian::{reduce_together, HermEigen};
 use crate::linalg::sterf::sterf_pair;
@@ -33,88 +33,8 @@ pub const RA: u8 = 0;
 pub const TT: u8 = 1;
 pub const PLANET: u8 = 2;
 
-/// Relative tolerance of "identical" planet parameters and of equal spacing (rad).
-pub const TUNED_TOL: f64 = 1e-12;
-
-/// Why a gear does not qualify for the structured solver, or None if it does: the
-/// parameters ([`parameter_reason`]) and the couplings of its elements
-/// ([`unsupported_coupling`]).
-pub fn not_tuned_reason(l: &Layout, x: &[f64]) -> Option<String> {
-    not_tuned_reason_with(l, x, &[])
-}
-
-/// [`not_tuned_reason`] of the gear `x` with `extra` elements (`assemble_with`): the
-/// structured solver reduces the gear's own elements only, so any extra element is a
-/// reason (the one of its coupling if the reduction has no place for it).
-pub fn not_tuned_reason_with(l: &Layout, x: &[f64], extra: &[Element]) -> Option<String> {
-    if let Some(why) = parameter_reason(l, x) {
-        return Some(why);
-    }
-    let mut why = None;
-    for_each_element(l, x, |e| {
-        if why.is_none() {
-            why = unsupported_coupling(&e);
-        }
-    });
-    why.or_else(|| {
-        extra.first().map(|e| unsupported_coupling(e).unwrap_or_else(|| format!("reduces the gear's own elements only, not the extra element {}", e.tag.name())))
-    })
-}
-
-/// "sun", "ring", "carrier", "planet 2".
-fn body_label(b: usize) -> String {
-    match Layout::planet_of(b) {
-        None => crate::model::params::body_table(b).0.to_string(),
-        Some(i) => format!("planet {}", i + 1),
-    }
-}
-
-/// Why the reduction has no place for element `e`, or None: it holds springs from a
-/// central member to ground and between a central member and a planet (Eq. 18),
-/// nothing else (`Virtual::entry` has no central-central term).
-pub fn unsupported_coupling(e: &Element) -> Option<String> {
-    let central = |b: usize| Layout::planet_of(b).is_none();
-    let what = match e.coupling() {
-        Coupling::Ground(b) if central(b) => return None,
-        Coupling::Pair(a, b) if central(a) != central(b) => return None,
-        Coupling::Ground(b) => format!("{} to ground", body_label(b)),
-        Coupling::Pair(a, b) => format!("{} to {}", body_label(a), body_label(b)),
-    };
-    Some(format!("cannot reduce element {}, which couples {what} (it models central members joined to ground and to the planets only)", e.tag.name()))
-}
-
-/// Why the parameters of `x` do not qualify (fewer than 3 planets, mistuned, not
-/// equally spaced), or None.
-fn parameter_reason(l: &Layout, x: &[f64]) -> Option<String> {
-    let p = l.planets;
-    if p < 3 {
-        return Some(format!("needs at least 3 planets, got {p}"));
-    }
-    // branch-free over a whole planet; a == b == 0 is the same, NaN differs
-    let differs = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(false, |bad, (&u, &v)| bad | !((u - v).abs() <= TUNED_TOL * u.abs().max(v.abs())));
-    let nb = l.bearing_counts[FIRST_PLANET];
-    // a body's fields and then its bearings' fields are contiguous slots
-    let first = &x[l.body_slots(FIRST_PLANET)];
-    let (sun0, ring0) = (&x[l.sun_mesh_slots(0)], &x[l.ring_mesh_slots(0)]);
-    for i in 1..p {
-        let b = Layout::planet_body(i);
-        if l.bearing_counts[b] != nb {
-            return Some(format!("planet {} has {} bearings, planet 1 has {nb}", i + 1, l.bearing_counts[b]));
-        }
-        let body = &x[l.body_slots(b)];
-        let sun = &x[l.sun_mesh_slots(i)];
-        let ring = &x[l.ring_mesh_slots(i)];
-        if differs(first, body) | differs(sun0, sun) | differs(ring0, ring) {
-            return Some(format!("planet {} differs from planet 1 (mistuned)", i + 1));
-        }
-        let gap = x[l.planet_angle(i)] - x[l.planet_angle(0)] - 2.0 * PI * i as f64 / p as f64;
-        let wrapped = gap - 2.0 * PI * (gap / (2.0 * PI)).round();
-        if wrapped.abs() > 1e-9 {
-            return Some(format!("planet {} is not equally spaced", i + 1));
-        }
-    }
-    None
-}
+pub use super::tuned::{not_tuned_reason, not_tuned_reason_with, unsupported_coupling};
+use super::tuned::parameter_reason;
 
 /// A column of the reduction Y: one central DOF, or one planet DOF times a pattern over planets.
 #[derive(Clone, Copy)]
