@@ -55,12 +55,18 @@ def table_rows(text):
     return rows
 
 
+def _gear_part(cfg):
+    """A config without its study tables (the example config carries [montecarlo], [sweep])."""
+    return {k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")}
+
+
 @pytest.fixture(scope="module")
 def gear_toml(tmp_path_factory):
     path = tmp_path_factory.mktemp("cfg") / "gear.toml"
     proc = run("example", "eritenel-parker-2009")
     assert proc.returncode == 0, proc.stderr
-    path.write_text(proc.stdout)
+    # the gear alone: these tests add their own study tables
+    path.write_text(proc.stdout.split("# ---- studies")[0])
     return path
 
 
@@ -91,7 +97,7 @@ def test_example_prints_a_commented_config_that_loads_back(launcher, tmp_path):
     assert "# kg" in text and "N/m" in text        # per-field unit comments
     path = tmp_path / "gear.toml"
     path.write_text(text)
-    assert load_toml(path) == pm.examples.eritenel_parker_2009_config(4)
+    assert _gear_part(load_toml(path)) == pm.examples.eritenel_parker_2009_config(4)
 
 
 def test_example_planets_option(tmp_path):
@@ -101,7 +107,7 @@ def test_example_planets_option(tmp_path):
     path.write_text(proc.stdout)
     cfg = load_toml(path)
     assert cfg["planets"] == 5 and len(cfg["planet_angles_deg"]) == 5
-    assert cfg == pm.examples.eritenel_parker_2009_config(5)
+    assert _gear_part(cfg) == pm.examples.eritenel_parker_2009_config(5)
 
 
 def test_example_unknown_name_is_a_usage_error():
@@ -473,7 +479,8 @@ def test_montecarlo_is_reproducible(mc_toml, study_npz, tmp_path):
 def test_montecarlo_without_table_is_bad_input(tmp_path):
     proc = run("montecarlo", *EXAMPLE, "--out", tmp_path / "x.npz")
     assert proc.returncode == 2
-    assert proc.stderr.strip() == "planetmodes: error: montecarlo: required table is missing"
+    assert proc.stderr.startswith("planetmodes: error: montecarlo: required table is missing")
+    assert "[[montecarlo.perturbations]]" in proc.stderr and proc.stderr.count("\n") == 1
 
 
 def test_montecarlo_bad_perturbation_names_the_field(gear_toml, tmp_path):

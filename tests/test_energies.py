@@ -264,7 +264,8 @@ def test_table_and_rows(planets):
     for i, line in enumerate(lines[1:]):
         idx, freq, code, mult, pur = line.split()
         assert int(idx) == i + 1
-        assert float(freq) == pytest.approx(modes.frequencies_hz[i], abs=0.051)
+        # 0.1 Hz, or 6 significant digits above 100 kHz (export.format_hz)
+        assert float(freq) == pytest.approx(modes.frequencies_hz[i], abs=0.051, rel=5.1e-6)
         assert code == short[modes.types[i]]
         assert int(mult) == modes.multiplicity[i]
         assert float(pur) == pytest.approx(modes.purity[i], abs=1e-6)

@@ -13,7 +13,7 @@ import math
 import sys
 from pathlib import Path
 
-from .export import DIGITS, format_hz
+from .export import DIGITS
 from .schema import field_unit, short_label
 
 __all__ = ["add_study_parsers", "print_records"]
@@ -37,8 +37,7 @@ def add_study_parsers(sub, common) -> None:
         p.add_argument("--table", choices=tables, default=None,
                        help=f"which table csv/json write (default: {tables[0]})")
         p.add_argument("--digits", type=cli._positive_int, default=DIGITS, metavar="N",
-                       help=f"significant digits of frequencies in text tables (default {DIGITS}, "
-                       "never finer than 0.1 Hz)")
+                       help=f"significant digits of the numbers in text tables (default {DIGITS})")
 
     p = sub.add_parser("montecarlo", parents=[common], help="run the config's [montecarlo] study",
                        description="Run the Monte Carlo study described by the config's "
@@ -101,9 +100,8 @@ def add_study_parsers(sub, common) -> None:
 
 # ---- printing --------------------------------------------------------------------------------
 def print_records(records: list, out=None, digits: int = DIGITS) -> None:
-    """A compact fixed-width table of a list of dicts: columns ending in ``_hz`` by
-    `export.format_hz` (`digits` significant digits, at most 0.1 Hz), other numbers to 6
-    significant digits."""
+    """A compact fixed-width table of a list of dicts, numbers to `digits` significant
+    digits (study statistics: a spread of 0.4 Hz keeps its digits)."""
     out = out or sys.stdout
     if not records:
         print("(empty)", file=out)
@@ -118,7 +116,7 @@ def print_records(records: list, out=None, digits: int = DIGITS) -> None:
                 x = float(v)
             except (TypeError, ValueError):
                 return str(v)
-            return format_hz(x, digits) if key.endswith("_hz") else f"{x:.6g}"
+            return f"{x:.{digits}g}"
         if isinstance(v, (list, tuple)):
             return ",".join(cell(x, key) for x in v)
         return str(v)
@@ -191,8 +189,10 @@ def _value(text: str, path: str, relative: bool, what: str) -> float:
     except ValueError:
         pass
     unit = field_unit(path.split("+")[0].strip())
-    if relative or not unit:
-        raise cli.InputError(f"--values: {what} must be a number, got {text!r}")
+    if relative or not unit or not text.strip()[:1].isdigit() and not text.strip()[:2].lstrip("+-.")[:1].isdigit():
+        raise cli.InputError(f"--values: START and STOP must be numbers"
+                             + ("" if relative or not unit else " or quantities such as '5 kN/um'")
+                             + f", got {text!r} for {what}")
     from .units import to_si
 
     return float(to_si(text, unit, f"--values {what}"))

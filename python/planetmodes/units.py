@@ -61,22 +61,22 @@ def to_si(value, unit: str, path: str) -> float:
 
     text = value.strip()
     if not _NUMBER_FIRST.match(text):
-        raise ConfigError(path, f"not a number with a unit: expected {_expected(unit)}", value)
+        raise ConfigError(path, f"must be a number, or a quantity with its unit: {_expected(unit)}", value)
     try:
         q = ureg.Quantity(text)
     except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError,
             AssertionError, KeyError, IndexError):
-        raise ConfigError(path, f"not a number with a unit: expected {_expected(unit)}",
+        raise ConfigError(path, f"must be a number, or a quantity with its unit: {_expected(unit)}",
                           value) from None
     if not isinstance(q, ureg.Quantity) or not hasattr(q, "magnitude"):
-        raise ConfigError(path, f"not a number with a unit: expected {_expected(unit)}", value)
+        raise ConfigError(path, f"must be a number, or a quantity with its unit: {_expected(unit)}", value)
     target = ureg.Unit(_PINT_UNITS[unit])
     if q.unitless and not target.dimensionless:
-        raise ConfigError(path, f"the string has no unit: expected {_expected(unit)} (plain "
-                          f"numbers are in {unit})", value)
+        raise ConfigError(path, f"must be a number, or a quantity with its unit: this string has "
+                          f"no unit (plain numbers are in {unit})", value)
     if q.unitless and unit == "deg":
-        raise ConfigError(path, f"the string has no unit: expected {_expected(unit)} (plain "
-                          "numbers are in deg)", value)
+        raise ConfigError(path, "must be a number, or a quantity with its unit: this string has "
+                          "no unit (plain numbers are in deg)", value)
     try:
         out = q.to(target).magnitude
     except pint.errors.DimensionalityError:
@@ -85,7 +85,7 @@ def to_si(value, unit: str, path: str) -> float:
     try:
         return float(out)
     except (TypeError, ValueError):
-        raise ConfigError(path, f"not a number with a unit: expected {_expected(unit)}",
+        raise ConfigError(path, f"must be a number, or a quantity with its unit: {_expected(unit)}",
                           value) from None
 
 

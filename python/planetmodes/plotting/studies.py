@@ -74,22 +74,6 @@ def _axis_label(res, axis: int) -> str:
     return f"{paths[axis]}" + (f" ({unit})" if unit else "")
 
 
-def _default_sweep_modes(res, freq: np.ndarray, limit: int = 12) -> list[int]:
-    """The lowest `limit` tracked modes, extended so that no degenerate group of the first
-    point is cut (a T-T pair is drawn whole or not at all)."""
-    from ..classify import degenerate_groups
-
-    n = freq.shape[1]
-    first = np.sort(freq[0]) ** 2
-    order = np.argsort(freq[0], kind="stable")
-    out = []
-    for g in degenerate_groups(first):
-        if len(out) >= limit:
-            break
-        out += [int(order[i]) for i in g]
-    return sorted(out) if out else list(range(min(n, limit)))
-
-
 def plot_study_distributions(res, modes=None, ax=None):
     """Monte Carlo frequency scatter: per tracked mode a violin of the deviation from the
     nominal frequency (%), coloured by the nominal type, the nominal value as the zero line.
@@ -292,9 +276,8 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
     veering regions shaded, crossings marked.
 
     modes: 0-based indices of the tracked modes (those of the first point; mode number
-    index + 1) to draw; default all below `max_hz`, else the lowest 12 (with the rest of a
-    degenerate group cut at 12). Crossings and veerings are marked only between two
-    drawn modes. A two-parameter sweep is drawn against the first path, one panel per
+    index + 1) to draw; default all below `max_hz`, else the lowest 12. Crossings and
+    veerings are marked only between two drawn modes. A two-parameter sweep is drawn against the first path, one panel per
     value of the second (at most 6)."""
     freq = np.asarray(res.tracked_frequencies_hz, dtype=float)
     values = np.asarray(res.values, dtype=float)
@@ -306,7 +289,7 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
         if max_hz is not None:
             modes = [i for i in range(n) if np.nanmin(freq[:, i]) <= max_hz]
         else:
-            modes = _default_sweep_modes(res, freq)
+            modes = list(range(min(n, 12)))
     modes = _default_modes(n, modes, limit=n)
     drawn = set(modes)
     if len(shape) == 2:
