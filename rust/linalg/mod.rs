@@ -9,5 +9,6 @@
 
 pub(crate) mod eigen;
 pub(crate) mod hermitian;
+pub(crate) mod jacobi;
 pub(crate) mod sterf;
 pub(crate) mod tridiag;
