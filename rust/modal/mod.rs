@@ -6,6 +6,7 @@
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 
+pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;
 pub(crate) mod structured;

@@ -1,0 +1,226 @@
+//! Every mode to high relative accuracy, from the springs themselves: K is never formed.
+//!
+//! With one row per spring, `K = B^T diag(k) B`, so `A = M^-1/2 K M^-1/2 = F^T F` with
+//! the factor `F = diag(sqrt k) B M^-1/2` (the rows of the springs with `k > 0`). The
+//! eigenvalues are `lambda = sigma^2` of the singular values of `F`, the M-orthonormal
+//! shapes `q = M^-1/2 v` of its right singular vectors, computed by the Jacobi SVD of
+//! [`crate::linalg::jacobi`], which keeps the relative accuracy of the small singular
+//! values of a row- and column-graded factor. Forming K, as the fast path does, loses
+//! everything below `eps * lambda_max`.
+//!
+//! Rigid-body modes come from structure, not from a threshold on eigenvalues: the zero
+//! modes are the null space of `F`, whose dimension does not depend on the stiffnesses.
+//! `F = D1 G D2` with `D1 = diag(sqrt(k_e) ||a_e S||)`, `D2 = S^-1 M^-1/2` positive
+//! diagonal and the geometry matrix `G` of the active rows `a_e S` normalized, where `S`
+//! scales the rotation columns by `1/L`, `L` the largest moment arm among the active
+//! rows (so `G` is O(1) and dimensionless). The structural rank `r` is the number of
+//! singular values of `G` above `RANK_TOL_FACTOR * max(m, n) * eps * sigma_1(G)`;
+//! exactly `n - r` eigenvalues are reported as `0.0` (the `n - r` smallest computed,
+//! which are of order `eps sigma_max`), with their shapes an M-orthonormal basis of the
+//! free motions, and every other mode keeps its computed value however small.
+//!
+//! Error bound, per eigenvalue: `F = D1 G D2` with `G` well conditioned on its row
+//! space, and the Jacobi SVD is accurate to `c n eps kappa(G)` relatively
+//! (`kappa(G) = sigma_1(G) / sigma_r(G)`), `lambda = sigma^2` doubles it; the rounding of
+//! the null directions couples to a mode at second order, at most
+//! `(eps sigma_max)^2 / lambda`. So for a non-zero eigenvalue
+//! `|lambda~ - lambda| / lambda <= BOUND_FACTOR * n * eps * kappa(G) + eps^2 lambda_max / lambda`,
+//! and the zero eigenvalues are exact (bound 0). The fast path's bound is
+//! [`fast_path_bound`], `eps lambda_max / lambda`.
+
+use crate::error::SolveError;
+use crate::linalg::jacobi::JacobiSvd;
+use crate::model::elements::for_each_element;
+use crate::model::{mass_diagonal, Layout};
+
+/// Structural rank threshold: singular values of `G` at most
+/// `RANK_TOL_FACTOR * max(m, n) * eps * sigma_1(G)` are structural zeros.
+pub const RANK_TOL_FACTOR: f64 = 16.0;
+
+/// The constant `c` of the error bound `c n eps kappa(G)` (relative, on lambda).
+pub const BOUND_FACTOR: f64 = 4.0;
+
+/// Modes of one gear by the factored path.
+#[derive(Clone, Debug)]
+pub struct FactoredModes {
+    /// ascending, rad^2/s^2, n; the first `n_zero` are exactly 0.0
+    pub eigenvalues: Vec<f64>,
+    /// M-orthonormal shapes, n x n column-major (column j belongs to eigenvalue j)
+    pub shapes: Option<Vec<f64>>,
+    /// the dimension of the null space of the springs (rigid-body modes)
+    pub n_zero: usize,
+    /// relative error bound of each eigenvalue (0 for the structural zeros)
+    pub bounds: Vec<f64>,
+}
+
+/// Reusable buffers for factored solves of gears of one layout (one per thread).
+pub struct FactoredSolver {
+    layout: Layout,
+    m: Vec<f64>,
+    m_inv_sqrt: Vec<f64>,
+    /// F and G, row-major, one row per active spring
+    f: Vec<f64>,
+    g: Vec<f64>,
+    svd: JacobiSvd,
+    sigma: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl FactoredSolver {
+    pub fn new(layout: &Layout) -> Self {
+        let n = layout.n_dof();
+        let rows = 6 * layout.bearing_counts.iter().sum::<usize>() + 4 * layout.planets;
+        FactoredSolver {
+            layout: layout.clone(),
+            m: vec![0.0; n],
+            m_inv_sqrt: vec![0.0; n],
+            f: vec![0.0; rows * n],
+            g: vec![0.0; rows * n],
+            svd: JacobiSvd::new(n),
+            sigma: vec![0.0; n],
+            v: vec![0.0; n * n],
+        }
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Modes of gear `x`: ascending eigenvalues into `vals` (n), relative error bounds
+    /// into `bounds` (n) and, if given, M-orthonormal shapes into `vecs` (n*n
+    /// column-major, sign rule of [`crate::linalg::eigen`]). Returns the number of
+    /// structural zero eigenvalues (the first ones, exactly 0.0).
+    pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, bounds: &mut [f64]) -> Result<usize, SolveError> {
+        let n = self.layout.n_dof();
+        for (what, len, want) in [("vals", vals.len(), n), ("bounds", bounds.len(), n), ("vecs", vecs.as_deref().map_or(n * n, |v| v.len()), n * n)] {
+            if len != want {
+                return Err(SolveError::InvalidInput(format!("{what}: expected length {want}, got {len}")));
+            }
+        }
+        self.layout.check(x)?;
+        mass_diagonal(&self.layout, x, &mut self.m);
+        for (s, &m) in self.m_inv_sqrt.iter_mut().zip(&self.m) {
+            *s = 1.0 / m.sqrt();
+        }
+        let rows = self.build_rows(x);
+
+        // structural rank and conditioning from the geometry alone
+        self.svd.values(&self.g[..rows * n], rows, &mut self.sigma)?;
+        let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON * self.sigma[0];
+        let rank = self.sigma.iter().take_while(|&&s| s > tol).count();
+        let kappa = if rank == 0 { 1.0 } else { self.sigma[0] / self.sigma[rank - 1] };
+        let n_zero = n - rank;
+
+        // the modes from the stiffness-weighted factor
+        match vecs {
+            Some(q) => {
+                self.svd.with_vectors(&self.f[..rows * n], rows, &mut self.sigma, &mut self.v)?;
+                // ascending: column j of q is right singular vector n-1-j, q = M^-1/2 v
+                for j in 0..n {
+                    let src = &self.v[(n - 1 - j) * n..(n - j) * n];
+                    let dst = &mut q[j * n..(j + 1) * n];
+                    for ((d, &s), &w) in dst.iter_mut().zip(src).zip(&self.m_inv_sqrt) {
+                        *d = s * w;
+                    }
+                    fix_sign(dst);
+                }
+            }
+            None => {
+                self.svd.values(&self.f[..rows * n], rows, &mut self.sigma)?;
+            }
+        }
+        let lambda_max = self.sigma[0] * self.sigma[0];
+        let rel = BOUND_FACTOR * n as f64 * f64::EPSILON * kappa;
+        for j in 0..n {
+            let s = self.sigma[n - 1 - j];
+            if j < n_zero {
+                vals[j] = 0.0;
+                bounds[j] = 0.0;
+            } else {
+                vals[j] = s * s;
+                let null = if n_zero > 0 { f64::EPSILON * f64::EPSILON * lambda_max / vals[j] } else { 0.0 };
+                bounds[j] = rel + null;
+            }
+        }
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
+        }
+        Ok(n_zero)
+    }
+
+    /// [`FactoredSolver::solve`] into new buffers.
+    pub fn modes(&mut self, x: &[f64], vectors: bool) -> Result<FactoredModes, SolveError> {
+        let n = self.layout.n_dof();
+        let (mut vals, mut bounds) = (vec![0.0; n], vec![0.0; n]);
+        let mut shapes = vectors.then(|| vec![0.0; n * n]);
+        let n_zero = self.solve(x, &mut vals, shapes.as_deref_mut(), &mut bounds)?;
+        Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds })
+    }
+
+    /// Writes the rows of F and G of the active springs; returns their number.
+    fn build_rows(&mut self, x: &[f64]) -> usize {
+        let n = self.layout.n_dof();
+        // the largest moment arm: rotation entries of the rows that move a point
+        let mut arm = 0.0f64;
+        for_each_element(&self.layout, x, |e| {
+            if e.stiffness > 0.0 {
+                for r in [&e.row_a, &e.row_b] {
+                    if r[3] != 0.0 || r[4] != 0.0 || r[5] != 0.0 {
+                        arm = arm.max(r[0].abs()).max(r[1].abs()).max(r[2].abs());
+                    }
+                }
+            }
+        });
+        let inv_l = if arm > 0.0 { 1.0 / arm } else { 1.0 };
+        let (f, g, w) = (&mut self.f, &mut self.g, &self.m_inv_sqrt);
+        let mut rows = 0;
+        for_each_element(&self.layout, x, |e| {
+            if e.stiffness <= 0.0 {
+                return;
+            }
+            let sk = e.stiffness.sqrt();
+            let (fr, gr) = (&mut f[rows * n..(rows + 1) * n], &mut g[rows * n..(rows + 1) * n]);
+            fr.fill(0.0);
+            gr.fill(0.0);
+            for (body, a) in [(Some(e.body_a), &e.row_a), (e.body_b, &e.row_b)] {
+                let Some(b) = body else { continue };
+                for d in 0..6 {
+                    let c = 6 * b + d;
+                    fr[c] = (sk * a[d]) * w[c];
+                    gr[c] = if d < 3 { a[d] * inv_l } else { a[d] };
+                }
+            }
+            let norm = gr.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm > 0.0 {
+                gr.iter_mut().for_each(|v| *v /= norm);
+            }
+            rows += 1;
+        });
+        rows
+    }
+}
+
+/// The fast path's relative error bound `eps * lambda_max / lambda` of each of the
+/// eigenvalues `vals` (infinite for a zero eigenvalue).
+pub fn fast_path_bound(vals: &[f64], out: &mut [f64]) {
+    let top = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for (o, &l) in out.iter_mut().zip(vals) {
+        *o = f64::EPSILON * top / l.abs();
+    }
+}
+
+/// The sign rule of [`crate::linalg::eigen`]: the first entry whose magnitude is within
+/// a relative 1e-8 of the largest is made positive.
+fn fix_sign(q: &mut [f64]) {
+    const SIGN_TOL: f64 = 1e-8;
+    let big = q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if let Some(&first) = q.iter().find(|v| v.abs() >= big * (1.0 - SIGN_TOL)) {
+        if first < 0.0 {
+            q.iter_mut().for_each(|v| *v = -*v);
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "factored_tests.rs"]
+mod tests;

@@ -1,0 +1,186 @@
+//! The factored path on the example gear and on the graded gears the fast path gets
+//! wrong. Reference frequencies: the same spring rows in 40-digit arithmetic
+//! (tests/test_accuracy.py computes them with mpmath).
+
+use super::*;
+use crate::model::{example_gear, CARRIER, RING, SUN};
+use crate::modal::full::FullSolver;
+
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
+
+/// The example gear with the ring held by 5e12 N m/rad bearings and a 250 N m/rad
+/// carrier shaft (ring inertias 7.9e-3, 4e-3 kg m^2): first mode 10.143 Hz.
+pub(crate) fn ring_held() -> (Layout, Vec<f64>) {
+    let (l, mut x) = example_gear(4, 0.024);
+    x[l.body(RING, 3)] = 7.9e-3;
+    x[l.body(RING, 2)] = 4e-3;
+    for k in 0..2 {
+        x[l.bearing(RING, k, 4)] = 5e12;
+        x[l.bearing(CARRIER, k, 4)] = 250.0;
+    }
+    (l, x)
+}
+
+/// The example gear, 5 planets, with the sun held by 1e13 N/m (radial and axial)
+/// bearings and a 10 N m/rad carrier shaft: first mode 2.021 Hz.
+pub(crate) fn sun_held() -> (Layout, Vec<f64>) {
+    let (l, mut x) = example_gear(5, 0.024);
+    for k in 0..2 {
+        x[l.bearing(SUN, k, 1)] = 1e13;
+        x[l.bearing(SUN, k, 2)] = 1e13;
+        x[l.bearing(CARRIER, k, 4)] = 10.0;
+    }
+    (l, x)
+}
+
+fn hz(l: f64) -> f64 {
+    l.sqrt() / TWO_PI
+}
+
+fn factored(l: &Layout, x: &[f64], vectors: bool) -> FactoredModes {
+    FactoredSolver::new(l).modes(x, vectors).unwrap()
+}
+
+#[test]
+fn graded_gears_keep_their_low_modes() {
+    // 40-digit references of the same rows (tests/test_accuracy.py)
+    for ((l, x), f0, f1) in [(ring_held(), 10.143291225759715, 2749.9952932876513), (sun_held(), 2.020620668629156, 2754.690106199102)] {
+        let r = factored(&l, &x, false);
+        assert_eq!(r.n_zero, 0);
+        let (a, b) = (hz(r.eigenvalues[0]), hz(r.eigenvalues[1]));
+        assert!((a - f0).abs() < 1e-10 * f0, "{a} vs {f0}");
+        assert!((b - f1).abs() < 1e-10 * f1, "{b} vs {f1}");
+        assert!(r.bounds[0] < 1e-11, "bound {:e}", r.bounds[0]);
+        // the fast path reports 0 Hz for the same mode
+        let mut full = FullSolver::new(&l, false);
+        let mut vals = vec![0.0; l.n_dof()];
+        full.solve(&x, &mut vals, None).unwrap();
+        assert_eq!(vals[0], 0.0);
+    }
+}
+
+#[test]
+fn table2_unchanged_and_fast_path_agrees() {
+    let (l, x) = example_gear(4, 0.024);
+    let r = factored(&l, &x, true);
+    let table2 = [953.0, 3120.0, 3120.0, 3251.0, 3743.0, 5426.0, 5426.0, 8177.0, 8537.0, 8537.0];
+    for (a, b) in r.eigenvalues.iter().map(|&v| hz(v)).zip(table2) {
+        assert!((a - b).abs() / b < 1e-3, "{a} vs {b}");
+    }
+    let mut full = FullSolver::new(&l, false);
+    let mut vals = vec![0.0; l.n_dof()];
+    full.solve(&x, &mut vals, None).unwrap();
+    let mut fast = vec![0.0; l.n_dof()];
+    fast_path_bound(&vals, &mut fast);
+    for ((a, b), (fb, bb)) in r.eigenvalues.iter().zip(&vals).zip(fast.iter().zip(&r.bounds)) {
+        // both within their bounds of each other
+        assert!((a - b).abs() <= 4.0 * (fb + bb) * b, "{a} vs {b}");
+    }
+}
+
+/// max |Q^T M Q - I| and max ||K q - lambda M q|| / (||K|| ||q||) over the modes.
+fn checks(l: &Layout, x: &[f64], r: &FactoredModes) -> (f64, f64) {
+    let n = l.n_dof();
+    let q = r.shapes.as_ref().unwrap();
+    let mut m = vec![0.0; n];
+    mass_diagonal(l, x, &mut m);
+    let mut k = crate::model::assembly::BlockMatrix::zeros(l.planets);
+    crate::model::assembly::assemble(l, x, &mut k);
+    let mut dense = vec![0.0; n * n];
+    k.write_dense(&mut dense);
+    let knorm = dense.iter().fold(0.0f64, |a, v| a.max(v.abs())) * n as f64;
+    let (mut orth, mut res) = (0.0f64, 0.0f64);
+    let mut kq = vec![0.0; n];
+    for i in 0..n {
+        let qi = &q[i * n..(i + 1) * n];
+        for j in 0..n {
+            let qj = &q[j * n..(j + 1) * n];
+            let d: f64 = (0..n).map(|t| qi[t] * m[t] * qj[t]).sum();
+            orth = orth.max((d - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+        k.mul_vec(qi, &mut kq);
+        let qn = qi.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rn = (0..n).map(|t| (kq[t] - r.eigenvalues[i] * m[t] * qi[t]).powi(2)).sum::<f64>().sqrt();
+        res = res.max(rn / (knorm * qn));
+    }
+    (orth, res)
+}
+
+#[test]
+fn free_gear_has_structural_zeros_and_orthonormal_shapes() {
+    // no torsional bearing anywhere: a differential, two rotations are free (the fast
+    // path's threshold finds the same two here)
+    let (l, mut x) = example_gear(4, 0.024);
+    for b in [RING, CARRIER] {
+        for k in 0..2 {
+            x[l.bearing(b, k, 4)] = 0.0;
+        }
+    }
+    let r = factored(&l, &x, true);
+    assert_eq!(r.n_zero, 2);
+    assert_eq!(r.eigenvalues[..2], [0.0, 0.0]);
+    assert!(r.eigenvalues[2] > 1e5);
+    let mut full = FullSolver::new(&l, false);
+    let mut vals = vec![0.0; l.n_dof()];
+    full.solve(&x, &mut vals, None).unwrap();
+    assert_eq!(vals.iter().filter(|&&v| v == 0.0).count(), 2);
+    let (orth, res) = checks(&l, &x, &r);
+    assert!(orth < 1e-12 && res < 1e-13, "{orth:e} {res:e}");
+    // no bearing at all: 6 rigid motions of the whole gear, at least
+    let l0 = Layout::new(3, &[0; 6]).unwrap();
+    let (lf, xf) = example_gear(3, 0.024);
+    let mut x0 = vec![0.0; l0.len()];
+    for (s, name) in l0.names().iter().enumerate() {
+        x0[s] = xf[lf.names().iter().position(|t| t == name).unwrap()];
+    }
+    let r = factored(&l0, &x0, true);
+    assert!(r.n_zero >= 6, "{}", r.n_zero);
+    assert!(r.eigenvalues[r.n_zero] > 1.0);
+    let (orth, res) = checks(&l0, &x0, &r);
+    assert!(orth < 1e-12 && res < 1e-13, "{orth:e} {res:e}");
+    // the same count whatever the stiffnesses
+    let mut x1 = x0.clone();
+    for i in 0..3 {
+        x1[l0.sun_mesh(i, 0)] *= 1e6;
+        x1[l0.ring_mesh(i, 1)] *= 1e-6;
+    }
+    assert_eq!(factored(&l0, &x1, false).n_zero, r.n_zero);
+}
+
+#[test]
+fn values_and_vectors_agree_and_solver_is_reusable() {
+    let (l, x) = ring_held();
+    let a = factored(&l, &x, false);
+    let mut s = FactoredSolver::new(&l);
+    let b = s.modes(&x, true).unwrap();
+    assert_eq!(a.eigenvalues, b.eigenvalues);
+    assert_eq!(s.modes(&x, true).unwrap().shapes, b.shapes);
+    let (orth, res) = checks(&l, &x, &b);
+    assert!(orth < 1e-12 && res < 1e-13, "{orth:e} {res:e}");
+    let mut bad = x.clone();
+    bad[l.body(SUN, 1)] = -1.0;
+    assert!(s.modes(&bad, true).is_err());
+}
+
+/// What faer's SVD of the same factor gives for the low modes (printed, for the record).
+#[test]
+#[ignore]
+fn faer_svd_of_the_factor() {
+    for (name, (l, x), f0) in [("ring held", ring_held(), 10.143291225759715), ("sun held", sun_held(), 2.020620668629156), ("paper", example_gear(4, 0.024), 952.7743664488837)] {
+        let mut s = FactoredSolver::new(&l);
+        let n = l.n_dof();
+        let r = s.modes(&x, false).unwrap();
+        mass_diagonal(&l, &x, &mut s.m);
+        for (w, &m) in s.m_inv_sqrt.iter_mut().zip(&s.m) {
+            *w = 1.0 / m.sqrt();
+        }
+        let rows = s.build_rows(&x);
+        let f = faer::Mat::<f64>::from_fn(rows, n, |i, j| s.f[i * n + j]);
+        let sv = f.singular_values().unwrap();
+        let faer0 = hz(sv[n - 1] * sv[n - 1]);
+        let mut full = FullSolver::new(&l, false);
+        let mut vals = vec![0.0; n];
+        full.solve(&x, &mut vals, None).unwrap();
+        println!("{name}: reference {f0} Hz; jacobi {} (rel {:.1e}); faer svd {} (rel {:.1e}); fast {} Hz; top {} Hz", hz(r.eigenvalues[0]), (hz(r.eigenvalues[0]) - f0).abs() / f0, faer0, (faer0 - f0).abs() / f0, hz(vals[0]), hz(vals[n - 1]));
+    }
+}
