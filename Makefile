@@ -16,7 +16,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q -U pip
-	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm hypothesis pytest "dask[distributed]"
+	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm hypothesis pytest mpmath "dask[distributed]"
 	touch $@
 
 # Builds the extension (feature "python") and installs the package into the venv

@@ -80,6 +80,33 @@ def solve_structured(
     """Structured solve of a tuned, equally spaced gear (p >= 3): eigenvalues, modes or None,
     and type codes (0 RA, 1 TT, 2 P). SolveError if the gear does not qualify."""
 
+def solve_factored(
+    planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None, int, npt.NDArray[np.float64]]:
+    """Every mode to high relative accuracy, K never formed (any gear).
+
+    Singular values of the factor ``F = diag(sqrt k) B M^-1/2`` (one row per spring with
+    k > 0) by a one-sided Jacobi SVD after a pivoted QR of the norm-sorted rows.
+
+    Returns
+    -------
+    eigenvalues : (n,) float64 array
+        Ascending, rad^2/s^2. The first ``n_zero`` are exactly 0.0; every other mode keeps
+        its computed value however small.
+    shapes : (n, n) float64 array or None
+        M-orthonormal modes (columns), sign rule of `eigh_scaled`; the first ``n_zero``
+        columns are a basis of the free motions. None if ``vectors`` is False.
+    n_zero : int
+        Dimension of the null space of the springs (rigid-body modes): ``n`` minus the
+        structural rank of the geometry of the springs with k > 0, whatever their stiffness.
+    bounds : (n,) float64 array
+        Relative error bound of each eigenvalue, ``4 n eps kappa(G) + eps^2 lambda_max /
+        lambda`` (G the normalized spring geometry); 0 for the structural zeros. The fast
+        path (`solve`) only guarantees ``eps * lambda_max / lambda``.
+
+    The GIL is released during the solve.
+    """
+
 def tuned_reason(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> str | None:
     """Why the structured solver does not apply, or None if it does."""
 

@@ -25,6 +25,8 @@ use crate::model::{self, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod factored;
+
 pyo3::create_exception!(
     planetmodes._core,
     SolveError,
@@ -404,5 +406,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    factored::register(m)?;
     Ok(())
 }

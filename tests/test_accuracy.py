@@ -1,0 +1,173 @@
+"""Every mode exact: the factored solve (`_core.solve_factored`) against a 40-digit
+reference computed here from the same spring rows (`gear.elements()`, mpmath).
+
+The reference is the eigenvalues of F^T F, F = diag(sqrt k) B M^-1/2 built in 40-digit
+arithmetic from the double-precision rows, stiffnesses and masses: exact for the model
+as the core evaluates it, to ~1e-40 lambda_max absolute (our gears span less than 1e22).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import planetmodes as pm
+from planetmodes import _core
+from gear_strategies import gear_configs
+
+DPS = 40
+# a reference eigenvalue below this fraction of the largest belongs to the null space of
+# the springs: the double-precision rows make it ~1e-32 lambda_max, not exactly 0, while
+# the gears below have no mode under ~1e-24 lambda_max
+NULL_FRACTION = 1e-27
+EPS = np.finfo(float).eps
+
+
+def factored(gear, vectors=True):
+    return _core.solve_factored(gear.planets, gear._counts, gear._params, vectors)
+
+
+def reference(gear) -> list:
+    """Eigenvalues of F^T F (ascending, mpf) of the active springs of `gear`, DPS digits."""
+    with mp.workdps(DPS):
+        _, k, bodies, rows = gear.elements()
+        m = np.diag(gear.mass_matrix())
+        n = gear.n_dof
+        inv_sqrt_m = [1 / mp.sqrt(mp.mpf(float(x))) for x in m]
+        active = [e for e in range(len(k)) if k[e] > 0]
+        f = mp.zeros(len(active), n)
+        for r, e in enumerate(active):
+            sk = mp.sqrt(mp.mpf(float(k[e])))
+            for side in range(2):
+                b = int(bodies[e, side])
+                if b < 0:
+                    continue
+                for d in range(6):
+                    if rows[e, side, d] != 0.0:
+                        c = 6 * b + d
+                        f[r, c] += sk * mp.mpf(float(rows[e, side, d])) * inv_sqrt_m[c]
+        return sorted(mp.eigsy(f.T * f, eigvals_only=True))
+
+
+def hz(lam) -> float:
+    return float(mp.sqrt(max(lam, 0))) / (2 * math.pi)
+
+
+def check_against_reference(gear, tol=1e-12):
+    """Eigenvalues, zero count, bounds and shapes of the factored solve of `gear`."""
+    lam, q, n_zero, bounds = factored(gear)
+    ref = reference(gear)
+    top = ref[-1]
+    assert n_zero == sum(1 for r in ref if r < NULL_FRACTION * top)
+    assert np.all(lam[:n_zero] == 0.0) and np.all(bounds[:n_zero] == 0.0)
+    assert np.all(lam[n_zero:] > 0.0)
+    for j in range(n_zero, len(lam)):
+        err = float(abs((mp.mpf(float(lam[j])) - ref[j]) / ref[j]))
+        assert err <= tol, f"mode {j}: {lam[j]!r} vs {mp.nstr(ref[j], 20)}, relative {err:.2e}"
+        assert err <= bounds[j], f"mode {j}: error {err:.2e} above its bound {bounds[j]:.2e}"
+    m = np.diag(gear.mass_matrix())
+    k = gear.stiffness_matrix()
+    np.testing.assert_allclose(q.T @ (m[:, None] * q), np.eye(len(lam)), atol=1e-12)
+    residual = k @ q - (m[:, None] * q) * lam
+    scale = np.linalg.norm(k) * np.linalg.norm(q, axis=0)
+    assert np.all(np.linalg.norm(residual, axis=0) <= 1e-13 * scale)
+    return lam, ref
+
+
+# ---- the gears the fast path gets wrong ---------------------------------------------
+
+
+def ring_held_gear():
+    """Ring held by 5e12 N m/rad bearings, 250 N m/rad carrier shaft: first mode 10.143 Hz."""
+    cfg = pm.examples.eritenel_parker_2009_config(planets=4)
+    cfg["ring"]["polar_inertia"] = 7.9e-3
+    cfg["ring"]["tilt_inertia"] = 4e-3
+    for b in cfg["ring"]["bearings"]:
+        b["torsional"] = 5e12
+    for b in cfg["carrier"]["bearings"]:
+        b["torsional"] = 250.0
+    return pm.PlanetaryGear.from_dict(cfg)
+
+
+def sun_held_gear():
+    """5 planets, sun held by 1e13 N/m radial and axial bearings, 10 N m/rad carrier
+    shaft: first mode 2.021 Hz."""
+    cfg = pm.examples.eritenel_parker_2009_config(planets=5)
+    for b in cfg["sun"]["bearings"]:
+        b["radial"] = b["axial"] = 1e13
+    for b in cfg["carrier"]["bearings"]:
+        b["torsional"] = 10.0
+    return pm.PlanetaryGear.from_dict(cfg)
+
+
+@pytest.mark.parametrize("make, first_hz", [(ring_held_gear, 10.143), (sun_held_gear, 2.021)])
+def test_graded_gear_keeps_its_lowest_mode(make, first_hz):
+    gear = make()
+    lam, ref = check_against_reference(gear)
+    assert abs(hz(lam[0]) - hz(ref[0])) <= 1e-10 * hz(ref[0])
+    assert round(hz(ref[0]), 3) == first_hz
+    # the fast path reports the same mode as 0 Hz: below its zero threshold
+    assert gear.natural_frequencies_hz()[0] == 0.0
+
+
+def test_paper_gear_every_mode_and_table2():
+    gear = pm.examples.eritenel_parker_2009(planets=4)
+    lam, ref = check_against_reference(gear)
+    table2 = [953, 3120, 3120, 3251, 3743, 5426, 5426, 8177, 8537, 8537]
+    np.testing.assert_allclose(np.sqrt(lam[:10]) / (2 * math.pi), table2, rtol=1e-3)
+    # the fast path resolves its 952 Hz mode only to about eps lambda_max / lambda
+    fast = (2 * math.pi * gear.natural_frequencies_hz()) ** 2
+    assert abs(fast[0] - float(ref[0])) <= EPS * fast[-1]
+
+
+def test_values_only_and_free_gear():
+    gear = ring_held_gear()
+    lam, q, n_zero, bounds = factored(gear, vectors=False)
+    assert q is None
+    np.testing.assert_array_equal(lam, factored(gear)[0])
+    cfg = pm.examples.eritenel_parker_2009_config(planets=3)
+    for body in ("ring", "carrier"):
+        for b in cfg[body]["bearings"]:
+            b["torsional"] = 0.0
+    # a differential: two free rotations, whatever the stiffnesses
+    lam, q, n_zero, _ = factored(pm.PlanetaryGear.from_dict(cfg))
+    assert n_zero == 2 and lam[1] == 0.0 and lam[2] > 1e5
+    with pytest.raises(ValueError, match="params"):
+        _core.solve_factored(3, [2] * 6, [1.0, 2.0])
+
+
+# ---- random graded gears --------------------------------------------------------------
+
+
+@st.composite
+def graded_gears(draw):
+    """A random gear (gear_strategies) made graded: a member held by very stiff
+    bearings, a soft shaft, meshes spread over decades; stiffness spread up to 1e13."""
+    cfg = draw(gear_configs(overrides=False))
+    bodies = ("sun", "ring", "carrier", "planet")
+    held = draw(st.sampled_from((None,) + bodies[:3]))
+    if held is not None:
+        f = 10.0 ** draw(st.floats(2.0, 4.0))
+        for b in cfg[held]["bearings"]:
+            for key in ("radial", "axial", "tilt"):
+                b[key] *= f
+            b["torsional"] = draw(st.sampled_from([0.0, 1e13]))
+    soft = draw(st.sampled_from((None,) + bodies[:3]))
+    if soft is not None:
+        for b in cfg[soft]["bearings"]:
+            b["torsional"] = 10.0 ** draw(st.floats(0.0, 3.0))
+    for mesh in ("sun_mesh", "ring_mesh"):
+        cfg[mesh]["stiffness"] *= 10.0 ** draw(st.floats(-2.0, 1.0))
+        cfg[mesh]["tilt_stiffness"] *= 10.0 ** draw(st.floats(-2.0, 2.0))
+    return pm.PlanetaryGear.from_dict(cfg)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(gear=graded_gears())
+def test_random_graded_gears_match_the_reference(gear):
+    check_against_reference(gear)
