@@ -16,7 +16,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q -U pip
-	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm pint hypothesis pytest "dask[distributed]" pandas
+	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm pint hypothesis pytest mpmath "dask[distributed]" pandas
 	touch $@
 
 # Builds the extension (feature "python") and installs the package into the venv

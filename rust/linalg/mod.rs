@@ -13,6 +13,7 @@
 pub(crate) mod eigen;
 pub(crate) mod hermitian;
 pub(crate) mod householder;
+pub(crate) mod jacobi;
 pub(crate) mod lanes;
 pub(crate) mod lapack2;
 pub(crate) mod qlqr;

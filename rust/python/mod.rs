@@ -25,6 +25,7 @@ use crate::model::{self, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod factored;
 mod overlap;
 mod schema;
 
@@ -412,6 +413,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    factored::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     schema::register(m)
 }
