@@ -572,12 +572,12 @@ def test_round_trip_floats_exact():
     raw["sun"]["mass"] = 0.1 + 0.2
     raw["sun"]["mass_center"] = -1.0 / 3.0
     raw["sun_mesh"]["stiffness"] = 6.19e9
-    raw["planet"]["tilt_inertia"] = 5e-324
+    raw["planet"]["mass_center"] = 5e-324  # subnormal (an inertia must be >= 1e-12)
     cfg = validate(raw)
     back = loads_toml(dumps_toml(cfg))
     assert back["sun"]["mass"] == 0.1 + 0.2
     assert back["sun"]["mass_center"] == -1.0 / 3.0
-    assert back["planet"]["tilt_inertia"] == 5e-324
+    assert back["planet"]["mass_center"] == 5e-324
 
 
 def test_round_trip_special_keys_and_strings():

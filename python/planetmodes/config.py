@@ -23,13 +23,15 @@ Public API
 from __future__ import annotations
 
 import copy
+import datetime
 import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .schema import BODY_TABLES, CENTRAL_MEMBERS
+from .schema import (BODY_TABLES, CENTRAL_MEMBERS, MAX_BEARINGS, MAX_NESTING, MAX_PLANETS,
+                     field_range)
 
 __all__ = [
     "ConfigError",
@@ -40,6 +42,10 @@ __all__ = [
     "loads_toml",
     "dumps_toml",
     "BODY_NAMES",
+    "number",
+    "integer",
+    "boolean",
+    "text",
 ]
 
 #: The body tables of a configuration, in the resolved body order
@@ -122,7 +128,8 @@ class ConfigError(ValueError):
 
 
 # --------------------------------------------------------------------------
-# Scalar checks
+# Scalar checks: the one implementation of each rule, also used by the studies
+# (perturbations, study options) so that a value gets the same message everywhere
 # --------------------------------------------------------------------------
 
 
@@ -131,10 +138,11 @@ def _join(prefix: str, key: Any) -> str:
     return f"{prefix}.{key}" if prefix else str(key)
 
 
-def _number(value: Any, path: str, kind: str = "finite") -> float:
-    """Check a real number (bool rejected, finite) of the given kind; return it as float.
+def number(value: Any, path: str, kind: str = "finite", limits: tuple | None = None) -> float:
+    """Check a real number (bool and text rejected, finite) of the given kind; return a float.
 
     ``kind`` is "finite" (any finite value), "nonneg" (>= 0) or "positive" (> 0).
+    ``limits`` (low, high, unit) also bounds it to [low, high] (`schema.QUANTITIES`).
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigError(path, "must be a number", value)
@@ -148,19 +156,61 @@ def _number(value: Any, path: str, kind: str = "finite") -> float:
         raise ConfigError(path, "must be > 0", x)
     if kind == "nonneg" and not x >= 0.0:
         raise ConfigError(path, "must be >= 0", x)
+    if limits is not None and not limits[0] <= x <= limits[1]:
+        raise ConfigError(path, f"must be in [{limits[0]:g}, {limits[1]:g}] {limits[2]} "
+                          "(the representable range)", x)
     return x
+
+
+def integer(value: Any, path: str, low: int | None = None, high: int | None = None) -> int:
+    """Check an integer (bool, float and text rejected) in [low, high]; return an int."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(path, "must be an integer", value)
+    x = int(value)
+    if low is not None and x < low:
+        raise ConfigError(path, f"must be >= {low}", x)
+    if high is not None and x > high:
+        raise ConfigError(path, f"must be <= {high}", x)
+    return x
+
+
+def boolean(value: Any, path: str) -> bool:
+    """Check a boolean (true/false; 0, 1 and text such as "no" rejected); return it."""
+    if isinstance(value, bool):
+        return value
+    if type(value).__name__ == "bool_" and type(value).__module__ == "numpy":
+        return bool(value)
+    raise ConfigError(path, "must be true or false", value)
+
+
+def text(value: Any, path: str, nonempty: bool = False) -> str:
+    """Check a string of valid Unicode (no lone surrogates: it must encode as UTF-8); return it."""
+    if not isinstance(value, str):
+        raise ConfigError(path, "must be a string", value)
+    if nonempty and not value:
+        raise ConfigError(path, "must be a non-empty string", value)
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ConfigError(path, "must be valid Unicode text (it holds a lone surrogate)", value) from None
+    return value
+
+
+def _number(value: Any, path: str, kind: str = "finite") -> float:
+    """`number` of a config field: the representable range of the field's kind applies
+    (the field's key is the last part of `path`, `schema.FIELD_QUANTITY`)."""
+    key = path.rsplit(".", 1)[-1].split("[", 1)[0]
+    return number(value, path, kind, field_range(key))
 
 
 def _integer(value: Any, path: str) -> int:
     """Check an integer (bool and float rejected); return it as int."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ConfigError(path, "must be an integer", value)
-    return int(value)
+    return integer(value, path)
 
 
 def _angle(value: Any, path: str, low: float, high: float) -> float:
     """Check an angle in deg strictly inside (low, high); return it as float."""
-    x = _number(value, path)
+    x = number(value, path)
     if not low < x < high:
         raise ConfigError(path, f"must be in ({low:g}, {high:g})", x)
     return x
@@ -213,9 +263,11 @@ def _bearing(value: Any, path: str) -> dict:
 
 
 def _bearings(value: Any, path: str) -> list:
-    """Validate a list of bearing tables."""
+    """Validate a list of bearing tables (at most `schema.MAX_BEARINGS`)."""
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
         raise ConfigError(path, "must be a list of tables", value)
+    if len(value) > MAX_BEARINGS:
+        raise ConfigError(path, f"at most {MAX_BEARINGS} bearings per body", f"{len(value)} bearings")
     return [_bearing(b, f"{path}[{k}]") for k, b in enumerate(value)]
 
 
@@ -242,25 +294,36 @@ def _mesh(value: Any, path: str, partial: bool = False) -> dict:
 
 
 def _planet_angles(value: Any, planets: int) -> list:
-    """Validate planet angles (deg): one per planet, distinct modulo 360."""
+    """Validate planet angles (deg): one per planet, within `schema.QUANTITIES`' planet-angle
+    range, distinct modulo 360 (sorted on the circle: O(p log p))."""
     path = "planet_angles_deg"
     if value is _MISSING:
         return [360.0 * i / planets for i in range(planets)]
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
         raise ConfigError(path, "must be a list of numbers", value)
-    angles = [_number(a, f"{path}[{i}]") for i, a in enumerate(value)]
-    if len(angles) != planets:
+    if len(value) != planets:
         raise ConfigError(
-            path, f"must have {planets} entries (one per planet), has {len(angles)}", angles
+            path, f"must have {planets} entries (one per planet), has {len(value)}", _short(value)
         )
-    for i in range(planets):
-        for j in range(i + 1, planets):
-            d = (angles[i] - angles[j]) % 360.0
-            if min(d, 360.0 - d) < _ANGLE_TOL_DEG:
-                raise ConfigError(
-                    path, f"planets {i + 1} and {j + 1} are at the same angle", angles
-                )
+    angles = [_number(a, f"{path}[{i}]") for i, a in enumerate(value)]
+    order = sorted(range(planets), key=lambda i: angles[i] % 360.0)
+    for a, b in zip(order, order[1:] + order[:1]):
+        if a == b:
+            continue
+        d = (angles[b] - angles[a]) % 360.0
+        if min(d, 360.0 - d) < _ANGLE_TOL_DEG:
+            i, j = sorted((a, b))
+            raise ConfigError(
+                path, f"planets {i + 1} and {j + 1} are at the same angle", _short(angles)
+            )
     return angles
+
+
+def _short(values: list, keep: int = 12) -> Any:
+    """A list for an error message: whole when short, else its first entries and a count."""
+    if len(values) <= keep:
+        return list(values)
+    return f"[{', '.join(repr(v) for v in values[:keep])}, ... ({len(values)} entries)]"
 
 
 def _override(value: Any, path: str, planets: int, seen: set) -> dict:
@@ -294,17 +357,39 @@ def _overrides(value: Any, planets: int) -> list:
     path = "planet_overrides"
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
         raise ConfigError(path, "must be a list of tables", value)
+    if len(value) > planets:
+        raise ConfigError(path, f"at most one override per planet ({planets})", f"{len(value)} overrides")
     seen: set = set()
     return [_override(o, f"{path}[{k}]", planets, seen) for k, o in enumerate(value)]
 
 
-def _plain_copy(value: Any) -> Any:
-    """Deep copy with mappings as dict and tuples as list (TOML-like structure)."""
+def _plain_copy(value: Any, path: str, depth: int = 0) -> Any:
+    """Deep copy with mappings as dict and tuples as list (TOML-like structure).
+
+    Only what TOML can hold is accepted (tables with string keys, arrays, strings, numbers,
+    booleans, dates), nested at most `schema.MAX_NESTING` deep; else ConfigError naming
+    the entry."""
+    if depth > MAX_NESTING:
+        raise ConfigError(path, f"nested more than {MAX_NESTING} levels deep")
     if isinstance(value, Mapping):
-        return {k: _plain_copy(v) for k, v in value.items()}
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ConfigError(_join(path, k), "keys must be strings", k)
+            text(k, _join(path, repr(k)))
+            out[k] = _plain_copy(v, _join(path, k), depth + 1)
+        return out
     if isinstance(value, (list, tuple)):
-        return [_plain_copy(v) for v in value]
-    return copy.deepcopy(value)
+        return [_plain_copy(v, f"{path}[{i}]", depth + 1) for i, v in enumerate(value)]
+    if isinstance(value, str):
+        return text(value, path)
+    if isinstance(value, (bool, numbers.Integral, numbers.Real, datetime.date, datetime.time)):
+        if isinstance(value, numbers.Integral) and not isinstance(value, bool) \
+                and not -2**63 <= int(value) < 2**63:
+            raise ConfigError(path, "integers must fit in 64 bits (TOML)", value)
+        return copy.deepcopy(value)
+    raise ConfigError(path, "must be a TOML value (table, array, string, number, boolean "
+                      "or date)", value)
 
 
 def validate(d: Mapping) -> dict:
@@ -315,8 +400,11 @@ def validate(d: Mapping) -> dict:
     present (default equally spaced, planet 1 at 0 deg), every bearing and mesh
     field present, ``planet_overrides`` always present (possibly empty; the
     override tables keep only the fields given).  ``name`` is kept when given;
-    ``montecarlo`` and ``sweep`` are copied unchanged (not validated here).
-    Validating a normalized dict again returns an equal dict.
+    ``montecarlo`` and ``sweep`` are copied as plain TOML data (only checked to be
+    representable in TOML; the studies check their meaning).  Every numeric field is
+    also bounded to the representable range of its kind (`schema.QUANTITIES`), and
+    ``planets`` to `schema.MAX_PLANETS`.  Validating a normalized dict again returns an
+    equal dict.
 
     Raises ``ConfigError`` naming the first offending field.
     """
@@ -328,12 +416,11 @@ def validate(d: Mapping) -> dict:
             raise ConfigError(key, "required field is missing")
     out: dict = {}
     if "name" in d:
-        if not isinstance(d["name"], str):
-            raise ConfigError("name", "must be a string", d["name"])
-        out["name"] = d["name"]
-    planets = _integer(d["planets"], "planets")
-    if planets < 1:
-        raise ConfigError("planets", "must be >= 1", planets)
+        out["name"] = text(d["name"], "name")
+    planets = integer(d["planets"], "planets", 1)
+    if planets > MAX_PLANETS:
+        raise ConfigError("planets", f"must be <= {MAX_PLANETS} (no planetary gear has more; "
+                          "the limit keeps a solve within memory and minutes)", planets)
     out["planets"] = planets
     out["planet_angles_deg"] = _planet_angles(d.get("planet_angles_deg", _MISSING), planets)
     out["sun_pressure_angle_deg"] = _angle(d["sun_pressure_angle_deg"], "sun_pressure_angle_deg", 0, 90)
@@ -346,7 +433,7 @@ def validate(d: Mapping) -> dict:
     out["planet_overrides"] = _overrides(d.get("planet_overrides", []), planets)
     for key in ("montecarlo", "sweep"):
         if key in d:
-            out[key] = _plain_copy(_table(d[key], key))
+            out[key] = _plain_copy(_table(d[key], key), key)
     return out
 
 

@@ -10,6 +10,10 @@
   `BODY_TABLES` the body tables of a config; `body_names(p)`.
 * Tolerances of degenerate groups, read from the Rust core so that both sides agree:
   `GROUP_RTOL`, `GROUP_ATOL`, `SPLIT_TOL`.
+* Limits (the one place of every bound on a size or a value): the representable range
+  of each kind of field (`QUANTITIES`, `FIELD_QUANTITY`, `field_range`), the planet and
+  bearing counts, sample and sweep point counts, threads, picture resolution, file sizes
+  and the memory budget of a result (`memory_budget`).
 """
 
 from __future__ import annotations
@@ -21,6 +25,9 @@ __all__ = [
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
+    "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
+    "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
+    "MAX_NESTING", "MEMORY_FRACTION", "machine_threads", "memory_budget",
 ]
 
 # ---- mode types ----------------------------------------------------------------------------
@@ -78,3 +85,102 @@ groups the rigid-body zeros)."""
 SPLIT_TOL: float = _core.SPLIT_TOL
 """A degenerate group is split into pure-type blocks only when its type content is this
 close to whole numbers of modes."""
+
+
+# ---- limits --------------------------------------------------------------------------------
+# The bounds below are far outside any real planetary gear and keep every product the
+# solvers form finite: the scaled stiffness K_ij / sqrt(M_i M_j) is at most about
+# 1e20 N/m * (1e3 m)^2 / 1e-12 kg m^2 = 1e38, its square 1e76 (double precision ends
+# near 1e308), and no mass or inertia is small enough to divide into an overflow.
+QUANTITIES = {  # kind of field -> (low, high, unit); both ends included
+    "mass": (1e-12, 1e12, "kg"),
+    "inertia": (1e-12, 1e12, "kg m^2"),
+    "radius": (1e-6, 1e3, "m"),
+    "position": (-1e3, 1e3, "m"),
+    "stiffness": (0.0, 1e20, "N/m"),
+    "rotational stiffness": (0.0, 1e20, "N m/rad"),
+    "planet angle": (-720.0, 720.0, "deg"),
+}
+"""The representable range of each kind of numeric field. Planet angles are bounded to two
+turns either way so that every angle keeps ~1e-13 deg of resolution (at 1e20 deg a double
+cannot tell 0 from 280 deg): the model and the tuned test then see the same geometry."""
+FIELD_QUANTITY = {
+    "base_radius": "radius", "mass": "mass", "tilt_inertia": "inertia",
+    "polar_inertia": "inertia", "mass_center": "position", "axial_position": "position",
+    "radial": "stiffness", "axial": "stiffness", "tilt": "rotational stiffness",
+    "torsional": "rotational stiffness", "stiffness": "stiffness",
+    "tilt_stiffness": "rotational stiffness", "stiffness_center": "position",
+    "planet_angles_deg": "planet angle",
+}
+"""The kind (a key of `QUANTITIES`) of every numeric config field by its key; the pressure
+and helix angles have their own open ranges, (0, 90) and (-90, 90) deg."""
+
+
+def field_range(name: str) -> tuple[float, float, str] | None:
+    """(low, high, unit) of the config field `name` ("mass", "stiffness", ...), or None."""
+    kind = FIELD_QUANTITY.get(name)
+    return QUANTITIES[kind] if kind is not None else None
+
+
+MAX_PLANETS = 256
+"""Planets of one gear: real planetary gears have 3 to a few tens; at 256 a full solve
+(n = 1554 DOFs) takes seconds and its shapes ~20 MB."""
+MAX_BEARINGS = 64
+"""Bearings of one body (real shafts have one to four)."""
+MAX_SAMPLES = 10**9
+"""Samples of one Monte Carlo study (the result is also checked against `memory_budget`)."""
+MAX_SWEEP_POINTS = 10**6
+"""Points of one sweep (the result is also checked against `memory_budget`)."""
+MAX_DPI = 1200
+"""Resolution of a written picture, dots per inch (print quality is 300-600)."""
+MAX_CONFIG_BYTES = 10 * 2**20
+"""Size of a TOML config file (a config with 256 planets overridden is ~100 kB)."""
+MAX_STUDY_META_BYTES = 64 * 2**20
+"""Size of the JSON metadata of a saved study."""
+MAX_NESTING = 32
+"""Nesting depth of the free-form tables ([montecarlo], [sweep]) and of study metadata."""
+MEMORY_FRACTION = 0.5
+"""A study's result may use at most this fraction of the memory available when it starts."""
+
+
+def machine_threads() -> int:
+    """Cores this process may run on (the cap of every `threads` argument)."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def memory_budget() -> int:
+    """Bytes a result may take: `MEMORY_FRACTION` of the memory available now (the least of
+    Linux MemAvailable, the cgroup's limit less its usage, and RLIMIT_AS less this process's
+    address space), 4 GiB where none is known."""
+    import os
+
+    def read(path: str) -> str:
+        try:
+            with open(path) as fh:
+                return fh.read()
+        except OSError:
+            return ""
+
+    avail = []
+    for line in read("/proc/meminfo").splitlines():
+        if line.startswith("MemAvailable:") and line.split()[1].isdigit():
+            avail.append(int(line.split()[1]) * 1024)
+    limit, used = read("/sys/fs/cgroup/memory.max").strip(), read("/sys/fs/cgroup/memory.current").strip()
+    if limit.isdigit():
+        avail.append(int(limit) - (int(used) if used.isdigit() else 0))
+    try:
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+        if soft != resource.RLIM_INFINITY and soft > 0:
+            size = read("/proc/self/statm").split()
+            pages = int(size[0]) if size and size[0].isdigit() else 0
+            avail.append(int(soft) - pages * os.sysconf("SC_PAGE_SIZE"))
+    except (ImportError, OSError, ValueError):
+        pass
+    return int(MEMORY_FRACTION * max(0, min(avail) if avail else 4 * 2**30))

@@ -26,7 +26,9 @@ import tomllib
 from collections.abc import Mapping
 from typing import Any, Callable
 
+from ._files import read_regular
 from .config import _COMMENTS, _HEADER_COMMENTS, BODY_NAMES, ConfigError, validate
+from .schema import MAX_CONFIG_BYTES
 
 __all__ = ["load_toml", "loads_toml", "dumps_toml"]
 
@@ -39,12 +41,17 @@ __all__ = ["load_toml", "loads_toml", "dumps_toml"]
 def loads_toml(text: str, source: str = "<string>") -> dict:
     """Parse TOML text and return the validated, normalized configuration.
 
-    A TOML syntax error becomes a ``ConfigError`` whose path is ``source``.
+    A TOML syntax error (or nesting too deep for the parser) becomes a ``ConfigError``
+    whose path is ``source``.
     """
+    if not isinstance(text, str):
+        raise ConfigError(source, "TOML text must be a string", type(text).__name__)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(source, f"invalid TOML ({exc})") from exc
+    except RecursionError:
+        raise ConfigError(source, "invalid TOML (arrays or tables nested too deeply)") from None
     return validate(data)
 
 
@@ -52,10 +59,11 @@ def load_toml(path: str | os.PathLike) -> dict:
     """Read a TOML configuration file and return the validated, normalized dict.
 
     A TOML syntax error becomes a ``ConfigError`` whose path is the file name
-    (as given); errors opening the file (``OSError``) propagate unchanged.
+    (as given), and so does a path that is not a regular file (a FIFO or a device is
+    refused at once, never read) or a file above `schema.MAX_CONFIG_BYTES`; errors
+    opening the file (``OSError``) propagate unchanged.
     """
-    with open(path, "rb") as fh:
-        raw = fh.read()
+    raw = read_regular(path, "TOML config file", MAX_CONFIG_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
