@@ -193,7 +193,7 @@ def _type_blocks(gear, u, m):
     """
     g = u.shape[1]
     parts = _type_parts(gear, u)
-    grams = [pt.T @ (m[:, None] * pt) for pt in parts]
+    grams = [pt.T @ (m[:, None] * pt) for pt in np.ascontiguousarray(parts)]
     dims = []
     for gr in grams:
         ev = np.linalg.eigvalsh(0.5 * (gr + gr.T))
@@ -213,17 +213,31 @@ def _type_blocks(gear, u, m):
 
 
 def _canonical_block(u, m, sm):
-    """Deterministic M-orthonormal basis of span(u) (u M-orthonormal): the pivot rule."""
+    """Deterministic M-orthonormal basis of span(u) (u M-orthonormal): the pivot rule.
+
+    Pivoted Gram-Schmidt in the group's own coordinates: with W = sqrt(M) u (orthonormal
+    columns), the energy of DOF d in what remains of the group is the squared norm of row
+    d of the residual R (R = W at the start); the pivot row r = R[d] gives the next vector
+    u r / |r| (the projection of e_d, its entry d positive), and R loses its component
+    along r (a rank-one update). Each step costs O(n g), the group O(n g^2): the cost of
+    one QR of the group, with no per-vector decomposition.
+    """
+    g = u.shape[1]
+    rem = sm[:, None] * u                       # (n, g) residual rows, the group's coordinates
+    basis = np.zeros((g, g))                    # coefficient vectors chosen so far (rows)
     out = []
-    size = u.shape[1]
-    for _ in range(size):
-        d = _pivot(m * np.sum(u**2, axis=1))
-        v = u @ (m[d] * u[d])
-        v /= np.sqrt(v @ (m * v))
-        out.append(v)
-        rem = u - np.outer(v, v @ (m[:, None] * u))
-        left, _, _ = np.linalg.svd(sm[:, None] * rem, full_matrices=False)
-        u = left[:, :size - len(out)] / sm[:, None]
+    for k in range(g):
+        d = _pivot(np.einsum("ij,ij->i", rem, rem))
+        r = rem[d].copy()
+        r -= basis[:k].T @ (basis[:k] @ r)      # re-orthogonalize against the chosen ones
+        norm = np.linalg.norm(r)
+        if not norm > 0.0:                       # round-off only: finish with any complement
+            r = np.linalg.svd(np.eye(g) - basis[:k].T @ basis[:k])[0][:, 0]
+            norm = 1.0
+        r /= norm
+        basis[k] = r
+        out.append(u @ r)
+        rem -= np.outer(rem @ r, r)
     return out
 
 
