@@ -6,8 +6,13 @@
 //! `Layout::check` fails, or two planets overlap) or whose solve fails (a
 //! clearly negative eigenvalue) gets a non-zero status and a message, and its
 //! output rows are left as zeros: callers must read `status`.
+//!
+//! A run can be cancelled from another thread (`solve_batch_cancellable`): every
+//! worker checks the flag before each sample (pair), so a cancel takes effect
+//! within one solve; the Python binding sets it on Ctrl-C.
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
@@ -29,7 +34,7 @@ pub struct BatchOptions<'a> {
     pub shapes: bool,
     pub purity: bool,
     pub track: Option<&'a Nominal>,
-    /// worker threads; None = rayon's default (all cores)
+    /// worker threads; None = rayon's default (all cores); capped at the machine's cores
     pub threads: Option<usize>,
 }
 
@@ -103,6 +108,15 @@ struct Chunk {
 
 /// Solve every sample. `values`: (samples, slots.len()) row-major.
 pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions) -> Result<BatchOutput, SolveError> {
+    solve_batch_cancellable(l, nominal, slots, values, opts, &AtomicBool::new(false))
+}
+
+/// The message of the error a cancelled run returns.
+pub const CANCELLED: &str = "the batch was cancelled";
+
+/// `solve_batch` that stops early, with `SolveError::InvalidInput(CANCELLED)`, once
+/// `cancel` is set (checked before every sample or pair of samples).
+pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, cancel: &AtomicBool) -> Result<BatchOutput, SolveError> {
     l.check(nominal)?;
     let k = slots.len();
     if let Some(&s) = slots.iter().find(|&&s| s >= l.len()) {
@@ -137,15 +151,20 @@ pub fn solve_batch(l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64],
                 |w, t| {
                     let start = t * TASK;
                     let end = (start + TASK).min(samples);
-                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, n, start) }
+                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, n, start, cancel) }
                 },
             )
             .collect::<Vec<Chunk>>()
     };
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     let chunks = match opts.threads {
-        Some(t) => pool(t.max(1))?.install(run),
+        // more threads than cores only add overhead (and 1e5 OS threads exhaust the machine)
+        Some(t) => pool(t.clamp(1, cores))?.install(run),
         None => run(),
     };
+    if cancel.load(Ordering::Relaxed) {
+        return Err(SolveError::InvalidInput(CANCELLED.into()));
+    }
     let mut out = BatchOutput::default();
     let total = |f: fn(&BatchOutput) -> usize| chunks.iter().map(|c| f(&c.out)).sum::<usize>();
     out.eigenvalues.reserve_exact(total(|o| o.eigenvalues.len()));
@@ -185,7 +204,7 @@ fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, SolveError> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, n: usize, first: usize) -> BatchOutput {
+fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, n: usize, first: usize, cancel: &AtomicBool) -> BatchOutput {
     let k = slots.len();
     let rows = values.len() / k;
     let mut out = BatchOutput {
@@ -207,6 +226,9 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
     let row = |r: usize| &values[r * k..(r + 1) * k];
     let mut r = 0;
     while r < rows {
+        if cancel.load(Ordering::Relaxed) {
+            break; // the whole output is discarded
+        }
         if r + 1 < rows {
             // two samples at a time, their QL/QR iterations interleaved
             let loaded = [load_sample(l, nominal, slots, row(r), &mut w.x), load_sample(l, nominal, slots, row(r + 1), &mut w.x2)];
@@ -373,6 +395,19 @@ mod tests {
         assert!(planets_overlap(&l, &x).is_some());
         let (l, x) = sample_gear(4);
         assert!(planets_overlap(&l, &x).is_none());
+    }
+
+    #[test]
+    fn a_set_cancel_flag_stops_the_batch() {
+        let (l, x) = sample_gear(3);
+        let slot = l.ring_mesh(0, 0);
+        let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) };
+        let err = solve_batch_cancellable(&l, &x, &[slot], &values, &opts, &AtomicBool::new(true)).err();
+        assert_eq!(err, Some(SolveError::InvalidInput(CANCELLED.into())));
+        // a huge thread count is capped at the machine's cores
+        let opts = BatchOptions { threads: Some(1 << 40), ..opts };
+        assert_eq!(solve_batch(&l, &x, &[slot], &values, &opts).unwrap().status, vec![OK; 70]);
     }
 
     #[test]

@@ -356,7 +356,8 @@ def test_negative_spread_in_a_config_table_names_the_field(gear):
     ({"path": "sun.mass", "distribution": "cauchy", "std": 1.0}, "montecarlo.perturbations[0].distribution"),
     ({"path": "sun.mass", "std": 1.0}, "montecarlo.perturbations[0].distribution"),
     ({"distribution": "normal", "std": 1.0}, "montecarlo.perturbations[0].path"),
-    ({"path": "sun.mass", "distribution": "normal", "sd": 1.0}, "montecarlo.perturbations[0]"),
+    # an unknown key is named like an unknown config key
+    ({"path": "sun.mass", "distribution": "normal", "sd": 1.0}, "montecarlo.perturbations[0].sd"),
     ({"path": "sun.colour", "distribution": "normal", "std": 1.0}, "sun.colour"),
     ({"path": "sun.mass", "distribution": "normal", "std": 1.0, "rel_std": 0.1}, "montecarlo.perturbations[0]"),
 ])

@@ -70,6 +70,25 @@ _positive_int = _int_at_least(1)
 _nonneg_int = _int_at_least(0)
 
 
+def _int_in(low: int, high: int):
+    """An argparse type: an integer in [low, high] (`schema` limits)."""
+    at_least = _int_at_least(low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be <= {high}, got {value}")
+        return value
+
+    return parse
+
+
+def _dpi():
+    from .schema import MAX_DPI
+
+    return _int_in(1, MAX_DPI)
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -78,6 +97,12 @@ def _positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
+
+
+def _max_frames() -> int:
+    from .schema import MAX_FRAMES
+
+    return MAX_FRAMES
 
 
 def _example_names() -> list[str]:
@@ -150,8 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="mode number, 1-based as in the mode table (default: 1)")
     p.add_argument("-o", "--output", required=True, metavar="FILE",
                    help="output file (.png, .svg, .pdf or .gif)")
-    p.add_argument("--dpi", type=_positive_int, default=150, help="resolution of PNG/GIF output")
-    p.add_argument("--frames", type=_positive_int, default=24,
+    p.add_argument("--dpi", type=_dpi(), default=150, help="resolution of PNG/GIF output")
+    p.add_argument("--frames", type=_int_in(1, _max_frames()), default=24,
                    help="frames of a .gif animation (default: 24)")
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_plot_mode)
@@ -163,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output file (.png, .svg or .pdf)")
     p.add_argument("--max-hz", type=_positive_float, metavar="F",
                    help="only frequencies up to F Hz")
-    p.add_argument("--dpi", type=_positive_int, default=150)
+    p.add_argument("--dpi", type=_dpi(), default=150)
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_plot_spectrum)
 
@@ -216,7 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "Carlo result, sweep for a sweep)")
     p.add_argument("--max-hz", type=_positive_float, metavar="F",
                    help="sweep plot: only modes up to F Hz")
-    p.add_argument("--dpi", type=_positive_int, default=150)
+    p.add_argument("--dpi", type=_dpi(), default=150)
     p.set_defaults(func=cmd_plot_study)
     return parser
 
@@ -263,13 +288,13 @@ def _use_agg() -> None:
 
 
 def _figure_path(text: str, allowed=_FIGURE_SUFFIXES) -> Path:
+    from ._files import check_writable
+
     path = Path(text)
     if path.suffix.lower() not in allowed:
         raise InputError(f"{text}: unknown picture format {path.suffix or '(none)'!r}, "
                          f"use one of {', '.join(allowed)}")
-    if path.parent and not path.parent.exists():
-        raise InputError(f"{text}: directory {str(path.parent)!r} does not exist")
-    return path
+    return check_writable(path, "picture file")
 
 
 def _save(fig, path: Path, dpi: int) -> None:
@@ -284,10 +309,10 @@ def _show_progress(args) -> bool:
 
 
 def _output_path(text: str) -> Path:
-    path = Path(text)
-    if path.parent and not path.parent.exists():
-        raise InputError(f"{text}: directory {str(path.parent)!r} does not exist")
-    return path
+    """An output path checked before any work: its directory exists and can be written."""
+    from ._files import check_writable
+
+    return check_writable(text)
 
 
 # ---- commands --------------------------------------------------------------------------------
@@ -423,7 +448,7 @@ def cmd_montecarlo(args) -> int:
 
     study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed)
     res = study.run(threads=args.threads, progress=_show_progress(args))
-    res.save(out)
+    out = res.save(out)
     rejected = dict(res.rejected or {})
     print(f"{name}: Monte Carlo, {res.accepted} of {res.samples} samples accepted "
           f"(seed {res.seed}); rejected: "
@@ -455,6 +480,10 @@ def _sweep_values(args):
         raise InputError(f"--values: COUNT must be an integer, got {count_s!r}") from None
     if count < 2:
         raise InputError(f"--values: COUNT must be >= 2, got {count}")
+    from .schema import MAX_SWEEP_POINTS
+
+    if count > MAX_SWEEP_POINTS:
+        raise InputError(f"--values: COUNT must be <= {MAX_SWEEP_POINTS}, got {count}")
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise InputError(f"--values: START and STOP must be finite, got {start_s} {stop_s}")
     if args.log:
@@ -473,7 +502,7 @@ def cmd_sweep(args) -> int:
 
     gear = PlanetaryGear.from_dict({k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")})
     res = pm.sweep(gear, args.path, values, threads=args.threads)
-    res.save(out)
+    out = res.save(out)
     print(f"{name}: swept {args.path} over {len(values)} values from {values[0]:g} to {values[-1]:g}"
           + (" (log spacing)" if args.log else ""))
     events = list(res.veering or [])

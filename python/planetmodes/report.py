@@ -211,9 +211,12 @@ def write_report(modes, path, config: dict | None = None, title: str | None = No
     config: the config dict to show (default the gear's normalized config);
     max_modes / max_hz: which mode shapes to draw (groups whose first mode is among
     the lowest `max_modes` and at most `max_hz` Hz); image_format: "png" (base64)
-    or "svg" (inline).
+    or "svg" (inline). The path is checked first (`_files.check_writable`: an existing
+    directory that can be written to), so a bad one fails before the figures are drawn.
     """
-    path = Path(path)
+    from ._files import check_writable
+
+    path = check_writable(path, "report file")
     text = render_report(modes, config=config, title=title, max_modes=max_modes,
                          max_hz=max_hz, image_format=image_format)
     path.write_text(text, encoding="utf-8")

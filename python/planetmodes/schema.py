@@ -26,7 +26,7 @@ __all__ = [
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
     "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
-    "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
+    "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_FRAMES", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
     "MAX_NESTING", "MEMORY_FRACTION", "machine_threads", "memory_budget",
 ]
 
@@ -133,6 +133,8 @@ MAX_SWEEP_POINTS = 10**6
 """Points of one sweep (the result is also checked against `memory_budget`)."""
 MAX_DPI = 1200
 """Resolution of a written picture, dots per inch (print quality is 300-600)."""
+MAX_FRAMES = 600
+"""Frames of a mode animation (50 s at 12 frames per second)."""
 MAX_CONFIG_BYTES = 10 * 2**20
 """Size of a TOML config file (a config with 256 planets overridden is ~100 kB)."""
 MAX_STUDY_META_BYTES = 64 * 2**20

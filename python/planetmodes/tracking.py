@@ -47,7 +47,9 @@ def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
     individual MACs (an exact relabelling of `modes_a` maps every mode to itself).
     `modes_b` need not be sorted: its groups are found on the sorted eigenvalues.
     """
-    qa, qb = modes_a.shapes, modes_b.shapes
+    _check_modes(modes_a, "modes_a")
+    _check_modes(modes_b, "modes_b")
+    qa, qb = np.asarray(modes_a.shapes, dtype=float), np.asarray(modes_b.shapes, dtype=float)
     if qa.shape[0] != qb.shape[0]:
         raise ValueError(f"modes_b: expected {qa.shape[0]} DOFs like modes_a, got {qb.shape[0]}")
     m = 0.5 * (np.diag(modes_a.gear.mass_matrix()) + np.diag(modes_b.gear.mass_matrix()))
@@ -69,3 +71,18 @@ def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
             perm[members[r]] = targets[c]
     value = np.clip(score[np.arange(len(perm)), perm], 0.0, 1.0)
     return TrackResult(perm, value, value < AMBIGUOUS_MAC)
+
+
+def _check_modes(modes, name: str) -> None:
+    """ConfigError naming `name` unless `modes` is a `Modes` (shapes (n, N) of its gear's n
+    DOFs, N eigenvalues, no NaN)."""
+    from .config import ConfigError
+
+    shapes, lam, gear = (getattr(modes, k, None) for k in ("shapes", "eigenvalues", "gear"))
+    if shapes is None or lam is None or not callable(getattr(gear, "mass_matrix", None)):
+        raise ConfigError(name, "must be a Modes (from gear.modes())", type(modes).__name__)
+    q, lam = np.asarray(shapes), np.asarray(lam)
+    if q.ndim != 2 or lam.shape != (q.shape[1],) or q.shape[1] > q.shape[0]:
+        raise ConfigError(name, "shapes (n, N) and N eigenvalues expected", (q.shape, lam.shape))
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(lam))):
+        raise ConfigError(name, "shapes and eigenvalues must be finite")

@@ -5,6 +5,8 @@
 //!   memory order, cast to float64), with `ValueError`s that name the argument;
 //! * numerical work runs with the GIL released (`py.detach`) and inside
 //!   `catch_unwind`, so no Rust panic crosses into Python (-> `RuntimeError`);
+//! * the batch runs on a helper thread while the calling thread checks for signals
+//!   every `POLL`: Ctrl-C cancels it within one solve and raises `KeyboardInterrupt`;
 //! * `crate::error::SolveError` becomes `planetmodes._core.SolveError(ValueError)`.
 
 use numpy::ndarray::{Array2, ArrayViewD, Ix2, ShapeBuilder};
@@ -163,17 +165,71 @@ where
     let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
     match r {
         Ok(res) => res.map_err(PyErr::from),
-        Err(payload) => {
-            let msg = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".to_string());
-            Err(PyRuntimeError::new_err(format!(
-                "internal error in the Rust core (panic): {msg}"
-            )))
-        }
+        Err(payload) => Err(PyRuntimeError::new_err(format!(
+            "internal error in the Rust core (panic): {}",
+            panic_message(payload.as_ref())
+        ))),
     }
+}
+
+/// How often a running batch checks for Ctrl-C (Python's pending signals).
+const POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// The text of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+/// Run `f` on a helper thread without the GIL while this thread checks Python's
+/// signals every `POLL`. On a pending signal whose handler raises (Ctrl-C:
+/// `KeyboardInterrupt`), the flag given to `f` is set, `f` is waited for (it stops at
+/// its next sample) and the handler's exception is returned. Panics -> `RuntimeError`.
+fn run_interruptible<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    F: FnOnce(&std::sync::atomic::AtomicBool) -> Result<T, error::SolveError> + Send,
+    T: Send,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let cancel = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let (tx, rx) = channel();
+        let flag = &cancel;
+        scope.spawn(move || {
+            let _ = tx.send(std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(flag))));
+        });
+        let mut rx = rx;
+        loop {
+            let (back, got) = py.detach(move || {
+                let got = rx.recv_timeout(POLL);
+                (rx, got)
+            });
+            rx = back;
+            match got {
+                Ok(Ok(res)) => return res.map_err(PyErr::from),
+                Ok(Err(payload)) => {
+                    return Err(PyRuntimeError::new_err(format!(
+                        "internal error in the Rust core (panic): {}",
+                        panic_message(payload.as_ref())
+                    )))
+                }
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(signal) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        let _ = py.detach(move || rx.recv());
+                        return Err(signal);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(PyRuntimeError::new_err("internal error in the Rust core: the batch thread ended without a result"))
+                }
+            }
+        }
+    })
 }
 
 /// `(eigenvalues, eigenvectors or None)` as returned to Python.
@@ -362,9 +418,9 @@ fn solve_batch<'py>(
         _ => return Err(PyValueError::new_err("nominal_shapes and group_of: give both or neither")),
     };
     let tracking = track.is_some();
-    let out = run_detached(py, move || {
+    let out = run_interruptible(py, move |cancel| {
         let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads };
-        batch::solve_batch(&l, &x, &slots, &v, &opts)
+        batch::solve_batch_cancellable(&l, &x, &slots, &v, &opts, cancel)
     })?;
     let d = pyo3::types::PyDict::new(py);
     let s = out.status.len();

@@ -411,9 +411,12 @@ def animate_mode(modes, index: int, path, frames: int = 24, fps: int = 12, dpi: 
         from matplotlib.animation import FuncAnimation, PillowWriter
     except ImportError as exc:
         raise ImportError("animate_mode needs Pillow to write GIFs: pip install pillow") from exc
-    frames = int(frames)
-    if frames < 2:
-        raise ValueError(f"frames: must be >= 2, got {frames}")
+    from ..config import integer
+    from ..schema import MAX_DPI, MAX_FRAMES
+
+    frames = integer(frames, "frames", 2, MAX_FRAMES)
+    fps = integer(fps, "fps", 1, 1000)
+    dpi = integer(dpi, "dpi", 1, MAX_DPI)
     gear = modes.gear
     lay = _layout(gear)
     index = _mode_index(modes, index)

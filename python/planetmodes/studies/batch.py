@@ -7,12 +7,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from collections.abc import Mapping
+
 from .. import _core
 from ..classify import degenerate_groups
-from ..config import ConfigError
+from ..config import ConfigError, integer
+from ..schema import FIELD_QUANTITY, QUANTITIES, machine_threads, memory_budget
 from .paths import Target, resolve_path, slot_name, to_internal
 
-__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots"]
+__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots", "as_gear", "threads_arg",
+           "check_memory"]
 
 STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
 """Status codes of a sample. Invalid: a drawn value breaks a physical bound (negative
@@ -53,6 +57,56 @@ class BatchResult:
         return {STATUS[int(c)]: int(k) for c, k in zip(codes, n)}
 
 
+def as_gear(gear, name: str = "gear"):
+    """A `PlanetaryGear` from a gear or a config dict (validated); ConfigError naming
+    `name` for anything else."""
+    from ..gear import PlanetaryGear
+
+    if isinstance(gear, PlanetaryGear):
+        return gear
+    if isinstance(gear, Mapping):
+        return PlanetaryGear.from_dict({k: v for k, v in gear.items() if k not in ("montecarlo", "sweep")})
+    raise ConfigError(name, "must be a PlanetaryGear or a config dict", type(gear).__name__)
+
+
+def threads_arg(threads, name: str = "threads") -> int | None:
+    """Worker threads: None (all cores) or an integer >= 1, capped at the cores this process
+    may use (`schema.machine_threads`): more threads than cores only add overhead."""
+    if threads is None:
+        return None
+    return min(integer(threads, name, 1), machine_threads())
+
+
+def check_memory(what: str, nbytes: float, value) -> None:
+    """ConfigError naming `what` when a result of `nbytes` would not fit `schema.memory_budget`."""
+    budget = memory_budget()
+    if nbytes > budget:
+        raise ConfigError(what, f"the result would need about {nbytes / 2**30:.3g} GiB, more than the "
+                          f"{budget / 2**30:.3g} GiB available to it (half the free memory): use fewer",
+                          value)
+
+
+def _out_of_range(targets: list[Target], values: np.ndarray) -> dict:
+    """{row: message} of the samples with a value outside its field's representable range
+    (`schema.QUANTITIES`) that the core's own checks (sign, finiteness) would let through."""
+    bad: dict = {}
+    for c, t in enumerate(targets):
+        kind = FIELD_QUANTITY.get(t.path.rsplit(".", 1)[-1])
+        if kind is None:
+            continue
+        low, high, unit = QUANTITIES[kind]
+        v = values[:, c]
+        with np.errstate(invalid="ignore"):
+            # leave non-finite values, non-positive lower-bounded ones and negative stiffnesses
+            # to the core (its messages)
+            core = ~np.isfinite(v) | ((v <= 0) if low > 0 else (v < 0) if low == 0 else False)
+            rows = np.flatnonzero(~core & ((v < low) | (v > high)))
+        for r in rows.tolist():
+            bad.setdefault(r, f"{slot_name(t)}: must be in [{low:g}, {high:g}] {unit} "
+                              f"(the representable range), got {float(v[r])!r}")
+    return bad
+
+
 def _slots(gear, targets: list[Target]) -> list[int]:
     names = _core.param_names(gear.planets, gear._counts)
     index = {n: i for i, n in enumerate(names)}
@@ -66,6 +120,13 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
     track: a nominal `Modes` to track against (MAC), or None.
     """
     values = np.asarray(values, dtype=float)
+    threads = threads_arg(threads)
+    bad = _out_of_range(targets, values)
+    if bad:  # solve the nominal values in their place, flag them below
+        values = values.copy()
+        rows = np.array(sorted(bad))
+        for c, t in enumerate(targets):
+            values[rows, c] = _nominal_slot(gear, t)
     internal = np.column_stack([to_internal(t, values[:, c]) for c, t in enumerate(targets)]) \
         if targets else np.zeros((values.shape[0], 0))
     kwargs = {}
@@ -77,9 +138,23 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
     out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
                             shapes=shapes, purity=purity, threads=threads, **kwargs)
     failures = dict(zip(out["failed_index"].tolist(), out["failed_message"]))
+    if bad:
+        rows = np.array(sorted(bad))
+        for key in ("eigenvalues", "shapes", "types", "purity", "order", "mac"):
+            if key in out:
+                out[key][rows] = 0
+        out["status"][rows] = 1
+        failures = dict(sorted({**failures, **bad}.items()))
     return BatchResult(out["eigenvalues"], out["status"], failures, out.get("shapes"),
                        out["types"].astype(np.int8) if purity else None, out.get("purity"),
                        out.get("order"), out.get("mac"))
+
+
+def _nominal_slot(gear, t: Target) -> float:
+    """The gear's value of a target, config units (a stand-in for a flagged sample)."""
+    from .paths import nominal_value
+
+    return nominal_value(gear, t)
 
 
 def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
@@ -91,21 +166,30 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     values: (samples, k) in config units (SI, angles in degrees).
     shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.
     threads: worker threads (default: all cores).
-    Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped.
+    Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped
+    (a value outside its field's representable range, `schema.QUANTITIES`, too).
+    Raises ConfigError for a bad argument, or when the result would not fit in memory.
     """
+    gear = as_gear(gear)
     if isinstance(paths, str):
         paths = [paths]
+    if not isinstance(paths, (list, tuple)):
+        raise ConfigError("paths", "must be a parameter path or a list of them", paths)
     paths = list(paths)
     if not paths:
         # with no columns the core cannot tell how many samples there are (it would return none)
         raise ConfigError("paths", "needs at least one parameter path", paths)
-    values = np.asarray(values, dtype=float)
+    values = _float_array(values, "values")
     if values.ndim == 1 and len(paths) == 1:
         values = values[:, None]
     if values.ndim != 2 or values.shape[1] != len(paths):
         raise ConfigError("values", f"expected shape (samples, {len(paths)})", values.shape)
     if values.shape[0] == 0:
         raise ConfigError("values", "needs at least one sample", values.shape)
+    shapes, purity = _flag(shapes, "shapes"), _flag(purity, "purity")
+    n = gear.n_dof
+    check_memory("values", values.shape[0] * n * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
+                 f"{values.shape[0]} samples")
     targets, columns = [], []
     for c, p in enumerate(paths):
         for t in resolve_path(gear, p):
@@ -113,3 +197,20 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
             columns.append(c)
     return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads)
 
+
+
+def _float_array(values, name: str) -> np.ndarray:
+    """`values` as a float array; ConfigError naming `name` when it holds anything else."""
+    if isinstance(values, (str, bytes, Mapping)):
+        raise ConfigError(name, "must be an array of numbers", values)
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ConfigError(name, f"must be an array of numbers ({exc})", type(values).__name__) from None
+    return arr
+
+
+def _flag(value, name: str) -> bool:
+    from ..config import boolean
+
+    return boolean(value, name)

@@ -8,9 +8,12 @@ planet; otherwise one draw is shared by all planets (each keeps its own nominal)
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Mapping
+
 import numpy as np
 
-from ..config import ConfigError
+from ..config import ConfigError, boolean, number, text
 
 __all__ = ["Perturbation", "Normal", "Uniform", "Lognormal", "from_dict"]
 
@@ -21,11 +24,10 @@ class Perturbation:
     kind = ""
 
     def __init__(self, path: str, per_planet: bool | None = None):
-        if not isinstance(path, str) or not path:
-            raise ConfigError("perturbation.path", "must be a non-empty string", path)
-        self.path = path
+        self.path = text(path, "perturbation.path", nonempty=True)
         # planet positions are errors of each planet, not of the whole set
-        self.per_planet = path.startswith("planet_angles_deg") if per_planet is None else bool(per_planet)
+        self.per_planet = (path.startswith("planet_angles_deg") if per_planet is None
+                           else boolean(per_planet, f"{path}.per_planet"))
 
     def draw(self, rng: np.random.Generator, nominal: np.ndarray, rows: int) -> np.ndarray:
         """Values (rows, len(nominal)) for targets with these nominal values."""
@@ -46,12 +48,13 @@ class Perturbation:
 
 
 def _spread(name, value, path):
-    if value is None:
-        return None
-    v = float(value)
-    if not np.isfinite(v) or v < 0:
-        raise ConfigError(f"{path}.{name}", "must be >= 0", value)
-    return v
+    """A spread (std, rel_std, half_width, rel, sigma): a finite number >= 0, or None."""
+    return None if value is None else number(value, f"{path}.{name}", "nonneg")
+
+
+def _bound(name, value, path):
+    """A truncation bound (low, high), config units: a finite number, or None."""
+    return None if value is None else number(value, f"{path}.{name}")
 
 
 def _one_of(path, **kw):
@@ -74,8 +77,7 @@ class Normal(Perturbation):
         super().__init__(path, per_planet)
         _one_of(path, std=std, rel_std=rel_std)
         self.std, self.rel_std = _spread("std", std, path), _spread("rel_std", rel_std, path)
-        self.low = None if low is None else float(low)
-        self.high = None if high is None else float(high)
+        self.low, self.high = _bound("low", low, path), _bound("high", high, path)
         if self.low is not None and self.high is not None and not self.low < self.high:
             raise ConfigError(f"{path}.low", f"must be < high ({self.high})", self.low)
 
@@ -133,24 +135,36 @@ class Lognormal(Perturbation):
 
 
 _KINDS = {"normal": Normal, "uniform": Uniform, "lognormal": Lognormal}
+_FIELDS = {kind: tuple(inspect.signature(cls.__init__).parameters)[1:] for kind, cls in _KINDS.items()}
+"""The fields of each kind's table (its constructor's arguments)."""
 
 
 def from_dict(d: dict, where: str = "perturbation") -> Perturbation:
-    """A perturbation from a config table: {path=..., distribution="normal", rel_std=0.05, ...}."""
-    if not isinstance(d, dict):
+    """A perturbation from a config table: {path=..., distribution="normal", rel_std=0.05, ...}.
+
+    The fields are checked with the config's rules and messages (`config.number`,
+    `config.boolean`), named by their place: ``montecarlo.perturbations[0].rel_std``.
+    """
+    if not isinstance(d, Mapping):
         raise ConfigError(where, "must be a table", d)
     d = dict(d)
     kind = d.pop("distribution", None)
-    if kind not in _KINDS:
+    if not isinstance(kind, str) or kind not in _KINDS:
         raise ConfigError(f"{where}.distribution", f"must be one of {', '.join(_KINDS)}", kind)
     if "path" not in d:
         raise ConfigError(f"{where}.path", "required field is missing")
+    path = text(d["path"], f"{where}.path", nonempty=True)
+    fields = _FIELDS[kind]
+    for key, value in d.items():
+        if key not in fields:
+            raise ConfigError(f"{where}.{key}", f"unknown key for a {kind} perturbation "
+                              f"(one of {', '.join(fields)})", value)
     try:
         return _KINDS[kind](**d)
-    except TypeError as exc:
-        raise ConfigError(where, f"bad fields for a {kind} perturbation ({exc})", sorted(d)) from None
     except ConfigError as exc:  # name the field by its place in the config
-        path = exc.path
-        if path == d["path"] or path.startswith(d["path"] + "."):
-            path = where + path[len(d["path"]):]
-        raise ConfigError(path + exc.message[len(exc.path):]) from None
+        name = exc.path
+        if name == path or name.startswith(path + "."):
+            name = where + name[len(path):]
+        elif name == "perturbation.path":
+            name = f"{where}.path"
+        raise ConfigError(name + exc.message[len(exc.path):]) from None

@@ -19,11 +19,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from collections.abc import Mapping
+
 from ..classify import degenerate_groups
-from ..config import ConfigError, validate
+from ..config import ConfigError, boolean, integer, number, validate
+from ..schema import MAX_SAMPLES
 from . import distributions as dist
 from . import studyfile
-from .batch import STATUS, solve_slots
+from .batch import STATUS, as_gear, check_memory, solve_slots, threads_arg
 from .paths import nominal_value, resolve_path, set_config_value
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
@@ -37,15 +40,21 @@ KEEP_MESSAGES = 20
 class MonteCarlo:
     """A study: perturb `gear` `samples` times and solve every sample.
 
+    gear: a `PlanetaryGear` or a config dict.
     perturbations: list of `Normal`, `Uniform`, `Lognormal` (or dicts for `distributions.from_dict`).
+    samples: 1 to `schema.MAX_SAMPLES` (the result must also fit in memory: checked by `run`).
     chunk_size: samples per Rust call (bounds memory: shapes are never kept).
     """
 
     def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096):
-        _integer(samples, "samples", 1)
+        _integer(samples, "samples", 1, MAX_SAMPLES)
         _integer(chunk_size, "chunk_size", 1)
         _integer(seed, "seed", 0)
-        self.gear = gear
+        self.gear = gear = as_gear(gear)
+        if isinstance(perturbations, (dist.Perturbation, Mapping)):
+            perturbations = [perturbations]
+        if not isinstance(perturbations, (list, tuple)):
+            raise ConfigError("perturbations", "must be a list of perturbations", perturbations)
         self.perturbations = [p if isinstance(p, dist.Perturbation) else dist.from_dict(p, f"perturbations[{i}]")
                               for i, p in enumerate(perturbations)]
         if not self.perturbations:
@@ -82,11 +91,14 @@ class MonteCarlo:
         if unknown:
             key = sorted(unknown)[0]
             raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
-        pert = [dist.from_dict(d, f"montecarlo.perturbations[{i}]") for i, d in enumerate(mc.get("perturbations", []))]
+        tables = mc.get("perturbations", [])
+        if not isinstance(tables, list):
+            raise ConfigError("montecarlo.perturbations", "must be a list of tables", tables)
+        pert = [dist.from_dict(d, f"montecarlo.perturbations[{i}]") for i, d in enumerate(tables)]
         if not pert:
             raise ConfigError("montecarlo.perturbations", "needs at least one perturbation", [])
         samples = _integer(samples if samples is not None else mc.get("samples", 1000),
-                           "samples" if samples is not None else "montecarlo.samples", 1)
+                           "samples" if samples is not None else "montecarlo.samples", 1, MAX_SAMPLES)
         seed = _integer(seed if seed is not None else mc.get("seed", 0),
                         "seed" if seed is not None else "montecarlo.seed", 0)
         chunk_size = _integer(mc.get("chunk_size", 4096), "montecarlo.chunk_size", 1)
@@ -101,7 +113,9 @@ class MonteCarlo:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(b,)))
             block = np.empty((BLOCK, len(self.targets)))
             for p, g in zip(self.perturbations, self._groups):
-                block[:, g] = p.draw(rng, self.nominal_values[g], BLOCK)
+                # an overflow is a non-finite draw: a sample rejected as invalid, not a warning
+                with np.errstate(over="ignore", invalid="ignore"):
+                    block[:, g] = p.draw(rng, self.nominal_values[g], BLOCK)
             lo, hi = max(start, b * BLOCK), min(stop, (b + 1) * BLOCK)
             out[lo - start:hi - start] = block[lo - b * BLOCK:hi - b * BLOCK]
         return out
@@ -118,20 +132,28 @@ class MonteCarlo:
             progress: bool | None = None) -> "MonteCarloResult":
         """Run the study: backend "local" (all cores, or `threads`) or "dask" (chunks on `client`).
 
-        progress: a tqdm bar (default: on when stderr is a terminal).
+        threads: 1 or more, capped at the machine's cores. progress: a tqdm bar (default: on
+        when stderr is a terminal). Ctrl-C stops a local run within one sample's solve.
+        Raises ConfigError for a bad argument or when the result would not fit in memory.
         """
+        if backend not in ("local", "dask"):
+            raise ConfigError("backend", "must be 'local' or 'dask'", backend)
+        if backend == "dask" and client is None:
+            raise ConfigError("client", "the dask backend needs a distributed.Client", None)
+        if backend == "dask" and not callable(getattr(client, "submit", None)):
+            raise ConfigError("client", "must be a distributed.Client (it has no submit method)",
+                              type(client).__name__)
+        threads = threads_arg(threads)
+        progress = None if progress is None else boolean(progress, "progress")
+        check_memory("samples", self.samples * self._bytes_per_sample(), self.samples)
         # the same (full) solver as the samples: a zero spread reproduces the nominal exactly
         nominal = self.gear.modes(method="full")
-        chunks = [(s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size)]
+        chunks = ((s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size))
         if backend == "local":
             parts = (_solve_chunk(self, nominal, a, b, threads) for a, b in chunks)
-        elif backend == "dask":
-            if client is None:
-                raise ConfigError("client", "the dask backend needs a distributed.Client", None)
+        else:
             futures = [client.submit(_dask_chunk, self._spec(), a, b, threads, pure=False) for a, b in chunks]
             parts = (f.result() for f in futures)
-        else:
-            raise ConfigError("backend", "must be 'local' or 'dask'", backend)
         bar = _progress(progress, self.samples)
         results = []
         for part in parts:
@@ -142,16 +164,20 @@ class MonteCarlo:
             bar.close()
         return MonteCarloResult._assemble(self, nominal, results)
 
+    def _bytes_per_sample(self) -> int:
+        """Memory of one accepted sample in the result: eigenvalues and purity (float64),
+        types (int8), order (int16), MAC (float32), index and the sampled values."""
+        n = self.gear.n_dof
+        return n * (8 + 8 + 1 + 2 + 4) + 8 + 8 * (len(self.targets) + len(self.parameter_names))
+
     def _spec(self) -> dict:
         return {"gear": self.gear.to_dict(), "perturbations": [p.to_dict() for p in self.perturbations],
                 "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size}
 
 
-def _integer(value, path: str, low: int) -> int:
-    """An integer >= low (bools rejected), or ConfigError naming `path`."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ConfigError(path, f"must be an integer >= {low}", value)
-    return int(value)
+def _integer(value, path: str, low: int, high: int | None = None) -> int:
+    """An integer in [low, high] (bools rejected), or ConfigError naming `path` (`config.integer`)."""
+    return integer(value, path, low, high)
 
 
 def _progress(progress, total):
@@ -254,7 +280,12 @@ class MonteCarloResult:
 
     def summary(self, quantiles=(0.05, 0.5, 0.95), ambiguous_mac: float = 0.8) -> list[dict]:
         """Per nominal mode: nominal Hz, type, mean, std and quantiles of the tracked frequency,
-        mean and min purity, and the fraction of samples whose tracking MAC < `ambiguous_mac`."""
+        mean and min purity, and the fraction of samples whose tracking MAC < `ambiguous_mac`.
+
+        quantiles: numbers in [0, 1]; quantile q is the column "q<100 q>_hz" ("q05_hz",
+        "q50_hz"; "q05_1_hz" for 0.051). Two quantiles with the same column are an error."""
+        names = _quantile_names(quantiles)
+        ambiguous_mac = number(ambiguous_mac, "ambiguous_mac")
         f, pur = self.tracked_frequencies_hz, self.tracked_purity
         rows = []
         for j, f0 in enumerate(self.nominal_frequencies_hz):
@@ -263,7 +294,7 @@ class MonteCarloResult:
                    "multiplicity": int(self.nominal_multiplicity[j]), "samples": int(col.size)}
             if col.size:
                 row.update(mean_hz=float(col.mean()), std_hz=float(col.std()),
-                           **{f"q{int(round(100 * q)):02d}_hz": float(np.quantile(col, q)) for q in quantiles},
+                           **{name: float(np.quantile(col, q)) for name, q in names.items()},
                            purity_mean=float(pur[:, j].mean()), purity_min=float(pur[:, j].min()),
                            ambiguous=float(np.mean(self.mac[:, j] < ambiguous_mac)))
             rows.append(row)
@@ -301,6 +332,7 @@ class MonteCarloResult:
         """The PlanetaryGear of sample number `i` (0-based sample index, accepted samples only)."""
         from ..gear import PlanetaryGear
 
+        i = integer(i, "sample")
         rows = np.flatnonzero(self.sample_index == i)
         if rows.size == 0:
             why = "was rejected" if 0 <= i < self.samples else "does not exist"
@@ -332,8 +364,9 @@ class MonteCarloResult:
         return plot_correlation(self, **kwargs)
 
     # ---- files ---------------------------------------------------------------------
-    def save(self, path) -> None:
-        """Write the result to a .npz file (arrays + JSON metadata); see `load`."""
+    def save(self, path):
+        """Write the result to a .npz file (arrays + JSON metadata); see `load`. Returns the
+        path written (".npz" is added to a name without it)."""
         meta = {"config": self.config, "perturbations": self.perturbations,
                 "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
                 "target_labels": self.target_labels, "nominal_types": self.nominal_types,
@@ -341,11 +374,12 @@ class MonteCarloResult:
         arrays = {k: getattr(self, k) for k in ("sample_index", "target_values", "parameters", "eigenvalues",
                                                  "types", "purity", "order", "mac", "nominal_frequencies_hz",
                                                  "nominal_multiplicity")}
-        studyfile.save(path, "montecarlo", meta, arrays)
+        return studyfile.save(path, "montecarlo", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "MonteCarloResult":
-        """Read a result written by `save`."""
+        """Read a result written by `save`; its content is checked (`studies.filecheck`) and any
+        problem is a ConfigError naming the file and the entry."""
         meta, arrays = studyfile.load(path, "montecarlo", "Monte Carlo")
         meta["failures"] = [tuple(f) for f in meta["failures"]]
         return cls(**meta, **arrays)
@@ -354,3 +388,24 @@ class MonteCarloResult:
         return (f"<MonteCarloResult: {self.accepted} of {self.samples} samples accepted, "
                 f"{len(self.parameter_names)} parameters, rejected {self.rejected or 'none'}>")
 
+
+
+def _quantile_names(quantiles) -> dict:
+    """{column name: q} of summary quantiles (ConfigError for a bad or duplicate one)."""
+    if isinstance(quantiles, (str, bytes)) or not hasattr(quantiles, "__iter__"):
+        raise ConfigError("quantiles", "must be a list of numbers in [0, 1]", quantiles)
+    names: dict = {}
+    for i, q in enumerate(quantiles):
+        q = number(q, f"quantiles[{i}]")
+        if not 0.0 <= q <= 1.0:
+            raise ConfigError(f"quantiles[{i}]", "must be in [0, 1]", q)
+        pct = 100.0 * q
+        if abs(pct - round(pct)) < 1e-9:
+            name = f"q{int(round(pct)):02d}_hz"
+        else:
+            whole, frac = f"{pct:.10f}".rstrip("0").split(".")
+            name = f"q{int(whole):02d}_{frac}_hz"
+        if name in names:
+            raise ConfigError(f"quantiles[{i}]", f"gives the same column {name!r} as {names[name]!r}", q)
+        names[name] = q
+    return names

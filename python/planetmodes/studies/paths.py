@@ -60,7 +60,7 @@ def resolve_path(gear, path: str) -> list[Target]:
     p = gear.planets
     planet = None
     if at:
-        if not at.isdigit() or not 1 <= int(at) <= p:
+        if not (at.isascii() and at.isdigit()) or not 1 <= int(at) <= p:
             raise ConfigError(path, f"no such planet (gear has {p} planets)", at)
         planet = int(at)
     if base in _ANGLES:
@@ -69,15 +69,18 @@ def resolve_path(gear, path: str) -> list[Target]:
         return [Target(base, None)]
     if base == "planet_angles_deg":
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
-    m = _MESH_RE.match(base)
+    m = _MESH_RE.fullmatch(base)  # fullmatch: "$" would let a trailing newline through
     if m:
         if m.group(2) not in _MESH_FIELDS:
             raise ConfigError(path, f"unknown mesh field (one of {', '.join(_MESH_FIELDS)})", m.group(2))
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
-    m = _BODY_RE.match(base)
-    if not m:
+    m = _BODY_RE.fullmatch(base)
+    if not m or not base.isascii():
         raise ConfigError(path, "unknown parameter path", path)
     body, k, field = m.group(1), m.group(2), m.group(3)
+    if k is not None and k != str(int(k)):  # "bearings[01]" is bearing 1: one spelling per slot
+        k = str(int(k))
+        base = f"{body}.bearings[{k}].{field}"
     fields = _BEARING_FIELDS if k is not None else _BODY_FIELDS
     if field not in fields or (body == "carrier" and field == "base_radius"):
         raise ConfigError(path, f"unknown field of {body}{'.bearings[k]' if k else ''}", field)

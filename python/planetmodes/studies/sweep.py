@@ -11,10 +11,10 @@ import numpy as np
 
 from ..classify import degenerate_groups
 from ..config import ConfigError
-from ..schema import GROUP_RTOL, TYPES
+from ..schema import GROUP_RTOL, MAX_SWEEP_POINTS, TYPES
 from ..tracking import track_modes
 from . import studyfile
-from .batch import solve_slots
+from .batch import _float_array, as_gear, check_memory, solve_slots, threads_arg
 from .paths import resolve_path
 
 __all__ = ["sweep", "SweepResult"]
@@ -27,6 +27,9 @@ DEGENERATE_RTOL = GROUP_RTOL
 side of a crossing nor the start of a veering (`schema.GROUP_RTOL`)."""
 PURE = 1.0 - 1e-6
 """Modes purer than this are taken as exactly of their type (types do not interact)."""
+CALL_BYTES = 2**27
+"""Shapes solved per Rust call (bytes): the points are solved in calls of this size and
+tracked as they come, so a sweep holds the shapes of a few points, never of all."""
 
 
 @dataclass
@@ -64,15 +67,17 @@ class SweepResult:
 
         return plot_sweep(self, **kwargs)
 
-    def save(self, path) -> None:
-        """Write the result to a .npz file; see `load`."""
+    def save(self, path):
+        """Write the result to a .npz file; see `load`. Returns the path written (".npz" is
+        added to a name without it)."""
         meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering}
         arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity")}
-        studyfile.save(path, "sweep", meta, arrays)
+        return studyfile.save(path, "sweep", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "SweepResult":
-        """Read a result written by `save`."""
+        """Read a result written by `save`; its content is checked (`studies.filecheck`) and any
+        problem is a ConfigError naming the file and the entry."""
         meta, arrays = studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
                    veering=meta["veering"], **arrays)
@@ -81,56 +86,98 @@ class SweepResult:
 def sweep(gear, paths, values, threads: int | None = None) -> SweepResult:
     """Solve `gear` along a parameter or over a grid of two.
 
-    paths: one path (see `planetmodes.studies.paths`) or a pair; values: a 1-D array (config units)
-    or a pair of 1-D arrays (the grid is their outer product, first path slowest).
+    gear: a `PlanetaryGear` or a config dict. paths: one path (see `planetmodes.studies.paths`)
+    or a pair; values: a 1-D array (config units) or a pair of 1-D arrays (the grid is their
+    outer product, first path slowest), at most `schema.MAX_SWEEP_POINTS` points whose result
+    fits in memory. threads: 1 or more, capped at the machine's cores.
+    The points are solved in calls of `CALL_BYTES` of shapes and tracked as they come.
     """
+    gear = as_gear(gear)
     if isinstance(paths, str):
         paths, values = [paths], [values]
+    if not isinstance(paths, (list, tuple)) or isinstance(values, (str, bytes)) \
+            or not hasattr(values, "__len__"):
+        raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
     paths = list(paths)
     if not 1 <= len(paths) <= 2 or len(values) != len(paths):
         raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
+    threads = threads_arg(threads)
     axes = []
     for p, v in zip(paths, values):
-        v = np.asarray(v, dtype=float)
+        v = _float_array(v, f"values[{p}]")
         if v.ndim != 1 or v.size < 1:
             raise ConfigError(f"values[{p}]", "must be a non-empty 1-D array", v.shape)
+        if not np.all(np.isfinite(v)):
+            raise ConfigError(f"values[{p}]", "must be finite", float(v[~np.isfinite(v)][0]))
         axes.append(v)
-    grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     shape = tuple(a.size for a in axes)
+    points = math.prod(shape)
+    if points > MAX_SWEEP_POINTS:
+        raise ConfigError("values", f"at most {MAX_SWEEP_POINTS} points", points)
+    n = gear.n_dof
+    # kept: values, eigenvalues, order, types, purity, and the raw types and purity per point
+    check_memory("values", points * (8 * len(paths) + n * (8 + 8 + 1 + 8 + 1 + 8)), f"{points} points")
     targets, cols = [], []
     for c, p in enumerate(paths):
         for t in resolve_path(gear, p):
             targets.append(t)
             cols.append(c)
-    res = solve_slots(gear, targets, grid[:, cols], shapes=True, purity=True, threads=threads)
-    if not np.all(res.ok):
-        bad = int(np.flatnonzero(~res.ok)[0])
-        raise ConfigError(f"values[{bad}]", f"sweep point is not physical: {res.failures[bad]}", grid[bad].tolist())
-    m_diag = np.diag(gear.mass_matrix())
-    order = _track(res, shape, gear, m_diag)
-    types = np.take_along_axis(res.types, order, axis=1)
-    purity = np.take_along_axis(res.purity, order, axis=1)
-    out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict())
+    grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    eigenvalues = np.zeros((points, n))
+    raw_types = np.zeros((points, n), dtype=np.int8)
+    raw_purity = np.zeros((points, n))
+    order = np.zeros((points, n), dtype=np.intp)
+    tracker = _Tracker(shape, np.diag(gear.mass_matrix()))
+    step = max(1, CALL_BYTES // (8 * n * n))
+    for start in range(0, points, step):
+        stop = min(points, start + step)
+        res = solve_slots(gear, targets, grid[start:stop][:, cols], shapes=True, purity=True,
+                          threads=threads)
+        if not np.all(res.ok):
+            bad = int(np.flatnonzero(~res.ok)[0])
+            raise ConfigError(f"values[{start + bad}]", f"sweep point is not physical: {res.failures[bad]}",
+                              grid[start + bad].tolist())
+        eigenvalues[start:stop], raw_types[start:stop], raw_purity[start:stop] = \
+            res.eigenvalues, res.types, res.purity
+        for k in range(start, stop):
+            order[k] = tracker.add(k, res.eigenvalues[k - start], res.shapes[k - start])
+    types = np.take_along_axis(raw_types, order, axis=1)
+    purity = np.take_along_axis(raw_purity, order, axis=1)
+    out = SweepResult(paths, shape, grid, eigenvalues, order, types, purity, gear.to_dict())
     if len(shape) == 1:
         out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
     return out
 
 
-def _track(res, shape, gear, m_diag) -> np.ndarray:
-    """Chain MAC tracking point to point: along the last axis, rows linked on the first column."""
-    pts = res.eigenvalues.shape[0]
-    n = res.eigenvalues.shape[1]
-    order = np.zeros((pts, n), dtype=np.intp)
-    order[0] = np.arange(n)
-    fake = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
-    modes = lambda k: SimpleNamespace(gear=fake, shapes=res.shapes[k], eigenvalues=res.eigenvalues[k])  # noqa: E731
-    idx = np.arange(pts).reshape(shape)
-    for k in range(1, pts):
-        pos = np.unravel_index(k, shape)
-        prev = idx[(pos[0] - 1, 0)] if len(shape) == 2 and pos[1] == 0 else k - 1
-        perm = track_modes(modes(prev), modes(k)).permutation
-        order[k] = perm[order[prev]]
-    return order
+class _Tracker:
+    """Chain MAC tracking point to point, fed one point at a time: along the last axis,
+    rows linked on their first point. Keeps only the shapes later points are tracked
+    against (the previous point, and in a grid the first point of the previous row)."""
+
+    def __init__(self, shape: tuple, m_diag: np.ndarray):
+        self.shape = shape
+        self.gear = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
+        self.kept: dict = {}     # point -> (modes, order)
+
+    def previous(self, k: int) -> int:
+        if len(self.shape) == 2 and k % self.shape[1] == 0:
+            return k - self.shape[1]  # first point of a row: the first point of the row before
+        return k - 1
+
+    def add(self, k: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+        """The order of point k (column tracked to each mode of the first point)."""
+        modes = SimpleNamespace(gear=self.gear, shapes=np.array(shapes), eigenvalues=eigenvalues)
+        if k == 0:
+            order = np.arange(len(eigenvalues))
+        else:
+            prev_modes, prev_order = self.kept[self.previous(k)]
+            order = track_modes(prev_modes, modes).permutation[prev_order]
+        self.kept[k] = (modes, order)
+        # later points need this point and, in a grid, the first point of this row
+        need = {k, k - k % self.shape[1]} if len(self.shape) == 2 else {k}
+        for old in [j for j in self.kept if j not in need]:
+            del self.kept[old]
+        return order
 
 
 def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
