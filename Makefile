@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.stamp
 CARGO  ?= cargo
 
-.PHONY: venv build test wheel-check demo bench clean distclean
+.PHONY: venv build test fuzz wheel-check demo bench clean distclean
 
 venv: $(STAMP)
 
@@ -29,6 +29,12 @@ test: build
 	$(CARGO) test --release
 	$(PY) -m pytest -q
 	$(MAKE) --no-print-directory wheel-check
+
+# The fuzzer of tests/test_fuzz.py with FUZZ_EXAMPLES random examples per test (make test
+# runs a few deterministic ones). A failure prints the example and a reproduction blob.
+FUZZ_EXAMPLES ?= 2000
+fuzz: build
+	PLANETMODES_FUZZ=$(FUZZ_EXAMPLES) $(PY) -m pytest -q tests/test_fuzz.py
 
 # The wheel alone, in a fresh venv in a temporary folder (dependencies from the package
 # index), imports and solves the example gear: see .ci/wheel-check.

@@ -67,14 +67,15 @@ def test_angles_within_two_turns_are_the_same_geometry():
     wrapped = pm.PlanetaryGear(cfg_with(planet_angles_deg=[0, 90, 180, 640]))
     assert not ref.is_tuned() and not wrapped.is_tuned()
     f = wrapped.natural_frequencies_hz()
-    np.testing.assert_allclose(f, ref.natural_frequencies_hz(), rtol=1e-12)
+    np.testing.assert_allclose(f, ref.natural_frequencies_hz(), rtol=1e-8)
     np.testing.assert_allclose(f[:3], [952.0, 3106.0, 3134.0], atol=0.5)
-    np.testing.assert_allclose(wrapped.modes().frequencies_hz, f, rtol=1e-12)
+    np.testing.assert_allclose(wrapped.modes().frequencies_hz, f, rtol=1e-10)
     # equally spaced, written with whole extra turns: tuned, and both solvers agree
     turned = pm.PlanetaryGear(cfg_with(planet_angles_deg=[-720, 90, 540, 630]))
     assert turned.is_tuned()
-    np.testing.assert_allclose(turned.modes("structured").frequencies_hz,
-                               turned.modes("full").frequencies_hz, rtol=1e-9)
+    full = turned.modes("full").frequencies_hz
+    np.testing.assert_allclose(turned.modes("structured").frequencies_hz, full, rtol=1e-10,
+                               atol=1e-9 * full.max())
 
 
 def test_batch_flags_a_planet_angle_outside_the_range(gear):

@@ -564,7 +564,13 @@ def _input_errors() -> tuple:
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 ok, 2 bad input, 1 other failure)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # usage errors (2), --help and --version (0): a status, not an exit
+        return exc.code if isinstance(exc.code, int) else 2
+    if argv is not None and not all(isinstance(a, str) for a in argv):
+        print(f"{PROG}: error: arguments must be strings", file=sys.stderr)
+        return 2
     debug = bool(getattr(args, "debug", False))
     try:
         return int(args.func(args) or 0)

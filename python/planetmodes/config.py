@@ -178,7 +178,7 @@ def boolean(value: Any, path: str) -> bool:
     """Check a boolean (true/false; 0, 1 and text such as "no" rejected); return it."""
     if isinstance(value, bool):
         return value
-    if type(value).__name__ == "bool_" and type(value).__module__ == "numpy":
+    if type(value).__module__ == "numpy" and type(value).__name__ in ("bool", "bool_"):
         return bool(value)
     raise ConfigError(path, "must be true or false", value)
 

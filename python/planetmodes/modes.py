@@ -12,7 +12,10 @@ from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_shapes, canon
                        classify, type_purities)
 from .schema import short_label
 
-__all__ = ["Modes", "solve_modes"]
+__all__ = ["Modes", "solve_modes", "NORM_TOL"]
+
+NORM_TOL = 1e-6
+"""Largest |q^T M q - 1| of a returned mode shape; beyond it the solve is an error."""
 
 
 class Modes:
@@ -165,4 +168,10 @@ def solve_modes(gear, method: str = "auto") -> Modes:
         lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
     else:
         lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
+    # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
+    norms = np.einsum("ij,i,ij->j", shapes, np.diag(gear.mass_matrix()), shapes)
+    if not np.all(np.abs(norms - 1.0) <= NORM_TOL):
+        bad = int(np.argmax(np.abs(norms - 1.0)))
+        raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "
+                               f"{norms[bad]:.6g} (expected 1): the shapes are not usable")
     return Modes(gear, lam, shapes, method)

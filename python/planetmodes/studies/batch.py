@@ -20,7 +20,8 @@ __all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots", "as_gear", "th
 
 STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
 """Status codes of a sample. Invalid: a drawn value breaks a physical bound (negative
-stiffness, non-positive mass, inertia or radius, non-finite); overlap: two planets'
+stiffness, non-positive mass, inertia or radius, non-finite, outside the representable
+range of `schema.QUANTITIES`); overlap: two planets'
 pitch circles intersect; not stable: a clearly negative eigenvalue."""
 
 

@@ -5,7 +5,8 @@ from ``SeedSequence(seed, spawn_key=(b,))``, so sample i is the same whatever
 the chunk size, thread count or backend. A chunk is one Rust call.
 
 Rejection rule: a sample whose drawn values break a physical bound (a stiffness
-< 0; a mass, inertia or radius <= 0; a non-finite value), whose planets overlap
+< 0; a mass, inertia or radius <= 0; a non-finite value; a value outside its field's
+representable range, `schema.QUANTITIES`), whose planets overlap
 (pitch circles intersect), or whose solve finds a clearly negative eigenvalue is
 not used; it is counted by reason in `MonteCarloResult.rejected` and the first
 messages are kept in `failures`. Use truncated distributions (``Normal(low=...)``)

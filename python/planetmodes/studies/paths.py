@@ -54,8 +54,8 @@ def resolve_path(gear, path: str) -> list[Target]:
     Raises ConfigError naming the path for an unknown field, a bearing the body
     does not have, or a planet that does not exist.
     """
-    if not isinstance(path, str):
-        raise ConfigError("path", "must be a string", path)
+    if not isinstance(path, str) or not path:
+        raise ConfigError("path", "must be a non-empty string (a parameter path)", path)
     base, _, at = path.partition("@")
     p = gear.planets
     planet = None

@@ -1,0 +1,319 @@
+"""A fuzzer over everything a user hands planetmodes: mutated configs (dicts and TOML text),
+study definitions, `solve_batch` arguments, command lines and saved study files.
+
+The contract checked on every example: the outcome is a valid result (a gear that
+solves to finite, ascending, non-negative eigenvalues; a study whose samples all add up;
+a command that exits 0) or a `ConfigError` naming a field (its message starts with the
+field's path), and for the command line an exit status 2 with one error line: never
+another exception, a Rust panic, an abort, a hang (`bounded`) or a NaN.
+
+`make test` runs a few deterministic examples per test; `make fuzz` (PLANETMODES_FUZZ=N)
+runs N random ones per test. Strategies: tests/fuzz_strategies.py.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import zipfile
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import planetmodes as pm
+from fuzz_strategies import (BAD_PATHS, PATHS, batch_values, bounded, cli_arguments, fuzz_settings,
+                             hostile, montecarlo_tables, mutated, nodes, param_path, text_mutations)
+from gear_strategies import gear_configs
+from planetmodes.config import _TOP_KEYS, dumps_toml, loads_toml
+
+P4 = pm.examples.eritenel_parker_2009_config(4)
+_P4_OVERRIDES = {**P4, "planet_overrides": [
+    {"planet": 2, "mass": 0.21, "sun_mesh": {"stiffness": 6.5e9},
+     "bearings": [{"axial_position": 0.0, "radial": 1e8}]}]}
+BASES = [P4, _P4_OVERRIDES, pm.examples.eritenel_parker_2009_config(1),
+         pm.examples.eritenel_parker_2009_config(3)]
+CONFIG_ROOTS = set(_TOP_KEYS) | {"config"}
+
+
+def assert_names_field(err: pm.ConfigError, roots=None, exact=()):
+    """The error's message starts with its path, and the path is a field under one of
+    `roots` (first segment) or one of `exact`."""
+    assert err.path and str(err).startswith(err.path + ":"), str(err)
+    if err.path in exact:
+        return
+    if str(err).startswith(err.path + ": unknown key") and "." not in err.path:
+        return  # a key at the top level that is not a field: named by itself
+    root = err.path.split(".", 1)[0].split("[", 1)[0]
+    assert roots is None or root in roots, f"{err.path!r} names no field: {err}"
+
+
+def check_gear(gear: pm.PlanetaryGear) -> None:
+    """A valid gear solves: finite, ascending, non-negative frequencies, M-orthonormal shapes."""
+    f = gear.natural_frequencies_hz()
+    assert f.shape == (gear.n_dof,) and np.all(np.isfinite(f)) and np.all(f >= 0)
+    assert np.all(np.diff(f) >= 0)
+    if gear.planets > 8:
+        return
+    modes = gear.modes()
+    m = np.diag(gear.mass_matrix())
+    assert np.all(np.isfinite(modes.shapes)) and np.all(np.isfinite(modes.purity))
+    assert np.abs(np.einsum("ij,i,ij->j", modes.shapes, m, modes.shapes) - 1).max() < 1e-6
+    np.testing.assert_allclose(modes.frequencies_hz, f, rtol=1e-6, atol=1e-6 * f.max())
+    assert loads_toml(gear.to_toml()) == gear.to_dict()
+
+
+def check_config(cfg) -> None:
+    try:
+        gear = pm.PlanetaryGear(cfg)
+    except pm.ConfigError as err:
+        assert_names_field(err, CONFIG_ROOTS)
+        return
+    check_gear(gear)
+
+
+# ---- configs ------------------------------------------------------------------------------
+
+@fuzz_settings(60)
+@given(st.data())
+def test_fuzz_config_dicts(data):
+    base = data.draw(st.one_of(st.sampled_from(BASES), gear_configs(max_planets=6)))
+    cfg = data.draw(mutated(base))
+    with bounded():
+        check_config(cfg)
+
+
+@fuzz_settings(15)
+@given(hostile)
+def test_fuzz_config_not_a_table(value):
+    with bounded(), pytest.raises(pm.ConfigError) as err:
+        pm.PlanetaryGear(value)
+    assert_names_field(err.value, CONFIG_ROOTS)
+
+
+@fuzz_settings(50)
+@given(st.data())
+def test_fuzz_toml_text(data):
+    text = data.draw(text_mutations(dumps_toml(data.draw(st.sampled_from(BASES)), comments=True)))
+    with bounded():
+        try:
+            cfg = loads_toml(text)
+        except pm.ConfigError as err:
+            assert_names_field(err, CONFIG_ROOTS, exact=("<string>",))
+            return
+        check_config(cfg)
+
+
+# ---- study definitions ---------------------------------------------------------------------
+
+@fuzz_settings(40)
+@given(montecarlo_tables())
+def test_fuzz_montecarlo_tables(table):
+    cfg = {**P4, "montecarlo": table}
+    given_paths = {p.get("path") for p in table.get("perturbations", []) if isinstance(p, dict)} \
+        if isinstance(table.get("perturbations"), list) else set()
+    with bounded():
+        try:
+            study = pm.MonteCarlo.from_config(cfg)
+        except pm.ConfigError as err:
+            assert_names_field(err, CONFIG_ROOTS | {"samples", "seed"},
+                               exact={p for p in given_paths if isinstance(p, str)})
+            return
+        res = study.run(progress=False)
+    assert res.accepted + sum(res.rejected.values()) == res.samples == study.samples
+    assert np.all(np.isfinite(res.eigenvalues)) and np.all(res.eigenvalues >= 0)
+    assert np.all(np.isfinite(res.parameters))
+    for row in res.summary():
+        assert all(np.isfinite(v) for k, v in row.items() if isinstance(v, float))
+
+
+@fuzz_settings(40)
+@given(st.data())
+def test_fuzz_solve_batch(data):
+    paths = data.draw(st.one_of(st.lists(st.one_of(st.sampled_from(PATHS), param_path), min_size=1, max_size=3),
+                                st.sampled_from(PATHS + BAD_PATHS), hostile))
+    columns = max(1, len(paths)) if isinstance(paths, list) else 1
+    values = data.draw(batch_values(columns))
+    kwargs = data.draw(st.fixed_dictionaries({}, optional={
+        "threads": st.one_of(st.sampled_from([None, 1, 2, 10**6]), hostile),
+        "purity": st.one_of(st.booleans(), hostile), "shapes": st.one_of(st.booleans(), hostile)}))
+    names = {p for p in (paths if isinstance(paths, list) else [paths]) if isinstance(p, str)}
+    with bounded():
+        try:
+            res = pm.solve_batch(P4, paths, values, **kwargs)
+        except pm.ConfigError as err:
+            assert_names_field(err, {"paths", "values", "threads", "purity", "shapes", "gear", "path"},
+                               exact=names)
+            return
+    assert set(np.unique(res.status)) <= set(pm.studies.batch.STATUS)
+    assert sorted(res.failures) == np.flatnonzero(res.status).tolist()
+    assert np.all(np.isfinite(res.eigenvalues)) and np.all(res.eigenvalues >= 0)
+    assert np.all(res.eigenvalues[~res.ok] == 0)
+
+
+# ---- the command line ----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Inputs and outputs the command lines refer to."""
+    d = tmp_path_factory.mktemp("cli")
+    good = d / "gear.toml"
+    good.write_text(dumps_toml(P4))
+    bad = d / "bad.toml"
+    bad.write_text("planets = = 4\n")
+    mc = d / "mc.toml"
+    mc.write_text(dumps_toml({**P4, "montecarlo": {"samples": 6, "perturbations": [
+        {"path": "sun_mesh.stiffness", "distribution": "normal", "rel_std": 0.05, "per_planet": True}]}}))
+    gear = pm.PlanetaryGear(P4)
+    mc_study = pm.MonteCarlo(gear, [pm.Normal("sun.mass", rel_std=0.05)], 12).run(progress=False).save(d / "mc.npz")
+    sweep_study = pm.sweep(gear, "sun.mass", [0.25, 0.3, 0.35]).save(d / "sweep.npz")
+    corrupt = d / "corrupt.npz"
+    corrupt.write_bytes(mc_study.read_bytes()[: mc_study.stat().st_size // 2])
+    out, out_dir = d / "out", d / "out" / "a_dir"
+    out_dir.mkdir(parents=True)
+    paths = {"good": good, "bad": bad, "mc_config": mc, "missing": d / "nope.toml", "dir": d,
+             "devnull": os.devnull, "study": mc_study, "mc_study": mc_study, "sweep_study": sweep_study,
+             "corrupt_study": corrupt, "out": out, "out_dir": out_dir, "missing_out": d / "no" / "x.png"}
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(d / "fifo")
+        paths["fifo"] = d / "fifo"
+    else:
+        paths["fifo"] = d / "nope.toml"
+    return {k: str(v) for k, v in paths.items()}
+
+
+@fuzz_settings(25)
+@given(st.data())
+def test_fuzz_command_line(files, data):
+    from planetmodes.cli import main
+
+    argv = data.draw(cli_arguments(files))
+    err, out = io.StringIO(), io.StringIO()
+    with bounded(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse: usage errors (2) and --help (0)
+            code = exc.code
+    stderr = err.getvalue()
+    assert code in (0, 2), f"{argv}: exit {code}: {stderr}"
+    if code == 2:
+        assert "error:" in stderr, f"{argv}: {stderr}"
+        assert "Traceback" not in stderr or "--debug" in argv, stderr
+        assert "run with --debug" not in stderr, f"{argv}: an unexpected failure: {stderr}"
+
+
+# ---- saved study files ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    d = tmp_path_factory.mktemp("studies")
+    gear = pm.PlanetaryGear(P4)
+    mc = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.5, per_planet=True)], 20).run(progress=False)
+    return {"montecarlo": mc.save(d / "mc.npz"),
+            "sweep": pm.sweep(gear, "ring_mesh.stiffness", np.linspace(1e10, 3e10, 5)).save(d / "sw.npz"),
+            "dir": d}
+
+
+class _Trap:
+    """Unpickling it creates a file: proof that a loader unpickled."""
+
+    def __init__(self, flag):
+        self.flag = flag
+
+    def __reduce__(self):
+        return (open, (self.flag, "w"))
+
+
+def _json_mutation(data, meta):
+    for _ in range(data.draw(st.integers(1, 3))):
+        path, node = data.draw(st.sampled_from(nodes(meta)))
+        op = data.draw(st.sampled_from(["set", "delete", "add"]))
+        value = data.draw(st.one_of(st.none(), st.booleans(), st.integers(-10, 10**20), st.text(max_size=4),
+                                    st.floats(allow_nan=False, allow_infinity=False), st.just([]),
+                                    st.just({}), st.just([[0, "x"]])))
+        if op == "add" and isinstance(node, dict):
+            node[data.draw(st.text(max_size=5))] = value
+        elif op == "delete" and path:
+            parent = meta
+            for k in path[:-1]:
+                parent = parent[k]
+            parent.pop(path[-1])
+        elif path:
+            parent = meta
+            for k in path[:-1]:
+                parent = parent[k]
+            parent[path[-1]] = value
+    return meta
+
+
+@fuzz_settings(40)
+@given(st.data())
+def test_fuzz_study_files(studies, data):
+    kind = data.draw(st.sampled_from(["montecarlo", "sweep"]))
+    src = studies[kind]
+    path = studies["dir"] / f"fuzzed_{kind}.npz"
+    flag = str(studies["dir"] / "unpickled")
+    how = data.draw(st.sampled_from(["bytes", "meta", "array", "pickle", "foreign"]))
+    if how == "bytes":
+        raw = bytearray(src.read_bytes())
+        for _ in range(data.draw(st.integers(1, 4))):
+            i = data.draw(st.integers(0, len(raw) - 1))
+            op = data.draw(st.sampled_from(["flip", "cut", "insert", "zero"]))
+            if op == "flip":
+                raw[i] ^= data.draw(st.integers(1, 255))
+            elif op == "cut":
+                del raw[i:]
+                if not raw:
+                    break
+            elif op == "insert":
+                raw[i:i] = data.draw(st.binary(min_size=1, max_size=16))
+            else:
+                raw[i:i + 32] = bytes(len(raw[i:i + 32]))
+        path.write_bytes(bytes(raw))
+    else:
+        with np.load(src, allow_pickle=False) as z:
+            meta, arrays = json.loads(str(z["meta"])), {k: z[k] for k in z.files if k != "meta"}
+        if how == "meta":
+            meta = _json_mutation(data, meta)
+        elif how == "array":
+            name = data.draw(st.sampled_from(sorted(arrays)))
+            a = arrays[name]
+            op = data.draw(st.sampled_from(["value", "dtype", "shape", "drop"]))
+            if op == "value" and a.size:
+                a = a.astype(float)
+                a.flat[data.draw(st.integers(0, a.size - 1))] = data.draw(st.sampled_from(
+                    [np.nan, np.inf, -1.0, 1e30, 999.0, -0.0, 0.5]))
+            elif op == "dtype":
+                a = a.astype(data.draw(st.sampled_from([np.int8, np.float32, bool, np.uint64, str])))
+            elif op == "shape":
+                a = a.reshape(-1)[: max(0, a.size - data.draw(st.integers(0, 3)))]
+            if op == "drop":
+                del arrays[name]
+            else:
+                arrays[name] = a
+        elif how == "pickle":
+            arrays[data.draw(st.sampled_from(sorted(arrays)))] = np.array([_Trap(flag)], dtype=object)
+        if how == "foreign":
+            with zipfile.ZipFile(path, "w") as zf:
+                zf.writestr(data.draw(st.sampled_from(["meta.npy", "x.txt", "../evil.npy"])),
+                            data.draw(st.binary(max_size=64)))
+        else:
+            np.savez(path, meta=np.array(json.dumps(meta)), **arrays)
+    loader = data.draw(st.sampled_from([pm.MonteCarloResult.load, pm.SweepResult.load]))
+    with bounded():
+        try:
+            res = loader(path)
+        except pm.ConfigError as err:
+            assert str(err).startswith(str(path)), str(err)
+            return
+        finally:
+            assert not os.path.exists(flag), "a loader unpickled"
+    assert np.all(np.isfinite(res.eigenvalues)) and np.all(res.eigenvalues >= 0)
+    if isinstance(res, pm.MonteCarloResult):
+        res.summary(), res.pair_splitting()
+        assert np.all(np.isfinite(res.tracked_frequencies_hz))
+    else:
+        assert np.all(np.isfinite(res.tracked_frequencies_hz))
