@@ -53,14 +53,16 @@ def canonical_type(name: str) -> str:
     raise ValueError(f"type: must be one of {list(TYPES) + list(SHORT_CODES)}, got {name!r}")
 
 
-def _layout(gear, shapes):
+def _layout(gear, shapes, m=None):
+    """Shapes as (N, bodies, 6) and the masses as (bodies, 6); `m` the mass diagonal (n,)
+    if the caller has it (else read from the gear)."""
     q = np.asarray(shapes, dtype=float)
     if q.ndim == 1:
         q = q[:, None]
     nb = gear.planets + 3
     if q.shape[0] != 6 * nb:
         raise ValueError(f"shapes: expected {6 * nb} rows for this gear, got shape {q.shape}")
-    m = np.diag(gear.mass_matrix()).reshape(nb, 6)
+    m = (np.diag(gear.mass_matrix()) if m is None else np.asarray(m)).reshape(nb, 6)
     return q.T.reshape(-1, nb, 6), m
 
 
@@ -84,12 +86,12 @@ def _projected_energy(v, w, basis):
     return np.einsum("npd,pd->n", proj**2, w), proj
 
 
-def type_purities(gear, shapes) -> np.ndarray:
+def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
     """Purity of each mode for each type, shape (N, 3), columns RA, TT, P, in [0, 1].
 
-    shapes: (n, N) mode shapes (columns) of `gear`.
+    shapes: (n, N) mode shapes (columns) of `gear`; mass_diagonal: diag(M) (n,), optional.
     """
-    q, m = _layout(gear, shapes)
+    q, m = _layout(gear, shapes, mass_diagonal)
     energy = q**2 * m
     total = energy.sum(axis=(1, 2))
     total = np.where(total > 0, total, 1.0)
@@ -161,14 +163,14 @@ def _tt_partner(gear, q):
     return out.ravel()
 
 
-def _type_parts(gear, u):
+def _type_parts(gear, u, m=None):
     """The three type projections (RA, TT, P) of columns u (n, N): shape (3, n, N).
 
     RA: central beta, z and the planet part in span{1}; TT: central phi, theta, x, y
     and the planet part in span{cos alpha, sin alpha}; P: the planet part
     orthogonal to span{1, cos, sin} (per DOF, planet-mass weighted).
     """
-    q, m = _layout(gear, u)
+    q, m = _layout(gear, u, m)
     planets, mp = q[:, 3:, :], m[3:, :]
     alpha = gear.planet_angles_rad
     _, in_ra = _projected_energy(planets, mp, _pattern_basis(alpha, "RA"))
@@ -192,7 +194,7 @@ def _type_blocks(gear, u, m):
     eigenspace). None when the group is of one type or not split cleanly by type.
     """
     g = u.shape[1]
-    parts = _type_parts(gear, u)
+    parts = _type_parts(gear, u, m)
     grams = [pt.T @ (m[:, None] * pt) for pt in np.ascontiguousarray(parts)]
     dims = []
     for gr in grams:
@@ -215,29 +217,39 @@ def _type_blocks(gear, u, m):
 def _canonical_block(u, m, sm):
     """Deterministic M-orthonormal basis of span(u) (u M-orthonormal): the pivot rule.
 
-    Pivoted Gram-Schmidt in the group's own coordinates: with W = sqrt(M) u (orthonormal
-    columns), the energy of DOF d in what remains of the group is the squared norm of row
-    d of the residual R (R = W at the start); the pivot row r = R[d] gives the next vector
-    u r / |r| (the projection of e_d, its entry d positive), and R loses its component
-    along r (a rank-one update). Each step costs O(n g), the group O(n g^2): the cost of
-    one QR of the group, with no per-vector decomposition.
+    Pivoted Gram-Schmidt in the group's coordinates (a pivoted Cholesky of the rows):
+    with W = sqrt(M) u (orthonormal columns) and B the coefficient vectors chosen so far
+    (orthonormal rows), the energy of DOF d in what remains of the group is
+    |W[d] (I - B^T B)|^2. The pivot's residual r = W[d] (I - B^T B), normalized, gives the
+    next vector u r (the projection of e_d, its entry d positive); the energies lose
+    (W r)^2 (r is orthogonal to B, so W r is the residual's component along r). One
+    matrix-vector product W r per vector, O(n g) each and O(n g^2) for the group, the
+    cost of one QR of it; the energies are recomputed exactly whenever they have
+    fallen by 1e3, so the tie rule `_pivot` never compares cancellation noise.
     """
     g = u.shape[1]
-    rem = sm[:, None] * u                       # (n, g) residual rows, the group's coordinates
-    basis = np.zeros((g, g))                    # coefficient vectors chosen so far (rows)
+    w = sm[:, None] * u                          # (n, g)
+    basis = np.zeros((g, g))                     # chosen coefficient vectors (rows)
+    energy = np.einsum("ij,ij->i", w, w)
+    scale = energy.max(initial=0.0)
     out = []
     for k in range(g):
-        d = _pivot(np.einsum("ij,ij->i", rem, rem))
-        r = rem[d].copy()
-        r -= basis[:k].T @ (basis[:k] @ r)      # re-orthogonalize against the chosen ones
+        if energy.max(initial=0.0) < 1e-3 * scale:   # downdates cancelled: recompute
+            rest = w - (w @ basis[:k].T) @ basis[:k]
+            energy = np.einsum("ij,ij->i", rest, rest)
+            scale = energy.max(initial=0.0)
+        d = _pivot(energy)
+        r = w[d].copy()
+        for _ in range(2):                       # twice is enough (Gram-Schmidt)
+            r -= basis[:k].T @ (basis[:k] @ r)
         norm = np.linalg.norm(r)
-        if not norm > 0.0:                       # round-off only: finish with any complement
+        if not norm > 0.0:                       # round-off only: any unit vector of the rest
             r = np.linalg.svd(np.eye(g) - basis[:k].T @ basis[:k])[0][:, 0]
             norm = 1.0
         r /= norm
         basis[k] = r
         out.append(u @ r)
-        rem -= np.outer(rem @ r, r)
+        energy = energy - (w @ r) ** 2
     return out
 
 
@@ -267,7 +279,7 @@ def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
         for u in blocks:
             vecs = _canonical_block(u, m, sm)
             if len(vecs) == 2:
-                pur = type_purities(gear, np.stack(vecs, axis=1))
+                pur = type_purities(gear, np.stack(vecs, axis=1), m)
                 if np.all(np.argmax(pur, axis=1) == 1) and vecs[1] @ (m * _tt_partner(gear, vecs[0])) < 0:
                     vecs[1] = -vecs[1]
             out.extend(vecs)
