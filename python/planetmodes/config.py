@@ -227,7 +227,9 @@ def _check_keys(table: Mapping, allowed, path: str) -> None:
     """Reject any key of ``table`` that is not in ``allowed``."""
     for key, value in table.items():
         if key not in allowed:
-            raise ConfigError(_join(path, key), "unknown key", value)
+            # an empty, blank, unprintable or non-text key is named by its repr
+            shown = key if isinstance(key, str) and key.strip() and key.isprintable() else repr(key)
+            raise ConfigError(_join(path, shown), "unknown key", value)
 
 
 def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> dict:
