@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
-use crate::model::{Layout, SUN};
+use crate::model::{BodyField, GearAngle, Layout, SUN};
 use crate::modal::purity::PurityBasis;
 use crate::modal::full::FullSolver;
 
@@ -56,34 +56,60 @@ pub struct BatchOutput {
     pub messages: Vec<(usize, String)>,
 }
 
-/// Two planets closer than their tip circles allow: centre distance below the sum
-/// of the planets' pitch radii (r_p / cos Phi_sp) times 2 sin(gap/2) geometry.
-pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
+/// The first two planets (0-based, i < j) whose pitch circles intersect, with the
+/// numbers of the rule: planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the
+/// axis, and planets i and j overlap when their centre distance (law of cosines over
+/// the angle between them) is below the sum of their pitch radii r_p / cos(Phi_sp).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overlap {
+    pub i: usize,
+    pub j: usize,
+    /// centre distance, m
+    pub distance: f64,
+    /// the sum of the two pitch radii, m
+    pub needed: f64,
+    /// the smallest angle between the two planets at which they clear, rad
+    pub min_angle: f64,
+}
+
+/// The overlap rule (see [`Overlap`]) on a flat parameter vector: the first pair of
+/// planets that overlap, in the order (1, 2), (1, 3), ..., (2, 3), ..., or None.
+pub fn planet_overlap(l: &Layout, x: &[f64]) -> Option<Overlap> {
     let p = l.planets;
     if p < 2 {
         return None;
     }
-    let r_s = x[l.body(SUN, 0)];
-    let c = x[0].cos();
+    let r_s = x[l.body(SUN, BodyField::BaseRadius)];
+    let c = x[l.angle(GearAngle::SunPressure)].cos();
+    let radius = |i: usize| x[l.body(Layout::planet_body(i), BodyField::BaseRadius)];
     for i in 0..p {
         for j in i + 1..p {
-            let (ri, rj) = (x[l.body(3 + i, 0)], x[l.body(3 + j, 0)]);
+            let (ri, rj) = (radius(i), radius(j));
             // planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the sun axis
             let (ai, aj) = ((r_s + ri) / c, (r_s + rj) / c);
             let gap = x[l.planet_angle(i)] - x[l.planet_angle(j)];
-            let dist = (ai * ai + aj * aj - 2.0 * ai * aj * gap.cos()).max(0.0).sqrt();
-            if dist < (ri + rj) / c {
-                return Some(format!(
-                    "planets {} and {} overlap: centres {:.6e} m apart, pitch circles need {:.6e} m",
-                    i + 1,
-                    j + 1,
-                    dist,
-                    (ri + rj) / c
-                ));
+            let distance = (ai * ai + aj * aj - 2.0 * ai * aj * gap.cos()).max(0.0).sqrt();
+            let needed = (ri + rj) / c;
+            if distance < needed {
+                let cos_min = ((ai * ai + aj * aj - needed * needed) / (2.0 * ai * aj)).clamp(-1.0, 1.0);
+                return Some(Overlap { i, j, distance, needed, min_angle: cos_min.acos() });
             }
         }
     }
     None
+}
+
+/// The batch engine's rejection message of [`planet_overlap`].
+pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
+    planet_overlap(l, x).map(|o| {
+        format!(
+            "planets {} and {} overlap: centres {:.6e} m apart, pitch circles need {:.6e} m",
+            o.i + 1,
+            o.j + 1,
+            o.distance,
+            o.needed
+        )
+    })
 }
 
 struct Worker {
@@ -275,8 +301,8 @@ fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n
         out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
     }
     if opts.purity {
-        let alpha = &x[l.planet_angle(0)..l.planet_angle(0) + l.planets];
-        let masses = &m[18..];
+        let alpha = &x[l.planet_angles()];
+        let masses = &m[l.planet_dofs()];
         let fresh = matches!(basis, Some((a, pm, _)) if a[..] == alpha[..] && pm[..] == masses[..]);
         if !fresh {
             *basis = Some((alpha.to_vec(), masses.to_vec(), PurityBasis::new(alpha, m)));
@@ -316,17 +342,18 @@ fn solve_failure(e: SolveError) -> (u8, String) {
 mod tests {
     use super::*;
     use crate::model::assembly::tests::sample_gear;
+    use crate::model::MeshField;
 
     #[test]
     fn batch_equals_single_solves_and_flags_bad_samples() {
         let (l, x) = sample_gear(4);
-        let slot = l.sun_mesh(1, 0);
+        let slot = l.sun_mesh(1, MeshField::Stiffness);
         let values = [6.19e9, 7.0e9, -1.0, 5.0e9];
         let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, INVALID, OK]);
         assert_eq!(out.messages.len(), 1);
-        assert!(out.messages[0].1.contains("sun_mesh[1].stiffness: must be >= 0"), "{}", out.messages[0].1);
+        assert!(out.messages[0].1.contains("sun_mesh.stiffness@2: must be >= 0, got -1.0"), "{}", out.messages[0].1);
         let n = l.n_dof();
         // purity needs the vectors: the batch ran the vectors path, so compare with it
         let mut s = FullSolver::new(&l, true);
@@ -346,7 +373,7 @@ mod tests {
     fn paired_frequencies_equal_single_solves() {
         // pairs (0, 1), (2, 3) with a bad sample in the second, then a single one
         let (l, x) = sample_gear(4);
-        let slot = l.ring_mesh(2, 0);
+        let slot = l.ring_mesh(2, MeshField::Stiffness);
         let values = [20e9, 21e9, 22e9, -5.0, 23e9];
         let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
@@ -370,7 +397,7 @@ mod tests {
     fn paired_shapes_equal_single_solves() {
         // with vectors: pairs (0, 1), (2, 3), then a single one; shapes bit-identical
         let (l, x) = sample_gear(4);
-        let slot = l.sun_mesh(3, 0);
+        let slot = l.sun_mesh(3, MeshField::Stiffness);
         let values = [5.5e9, 6.0e9, 6.5e9, 7.0e9, 7.5e9];
         let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1) };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
@@ -400,7 +427,7 @@ mod tests {
     #[test]
     fn a_set_cancel_flag_stops_the_batch() {
         let (l, x) = sample_gear(3);
-        let slot = l.ring_mesh(0, 0);
+        let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
         let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) };
         let err = solve_batch_cancellable(&l, &x, &[slot], &values, &opts, &AtomicBool::new(true)).err();
@@ -411,9 +438,23 @@ mod tests {
     }
 
     #[test]
+    fn overlap_reports_the_pair_and_the_clearing_angle() {
+        let (l, mut x) = sample_gear(4);
+        x[l.planet_angle(2)] = x[l.planet_angle(1)] + 0.05;
+        let o = planet_overlap(&l, &x).expect("planets 2 and 3 overlap");
+        assert_eq!((o.i, o.j), (1, 2));
+        assert!(o.distance < o.needed);
+        // at the clearing angle the centre distance is exactly the pitch-circle sum
+        x[l.planet_angle(2)] = x[l.planet_angle(1)] + o.min_angle * (1.0 + 1e-9);
+        assert!(planet_overlap(&l, &x).is_none());
+        x[l.planet_angle(2)] = x[l.planet_angle(1)] + o.min_angle * (1.0 - 1e-9);
+        assert_eq!(planet_overlap(&l, &x).map(|o| (o.i, o.j)), Some((1, 2)));
+    }
+
+    #[test]
     fn thread_count_does_not_change_results() {
         let (l, x) = sample_gear(3);
-        let slot = l.ring_mesh(0, 0);
+        let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
         let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) }).unwrap();
         let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) }).unwrap();

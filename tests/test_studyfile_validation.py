@@ -96,6 +96,7 @@ def test_tampered_montecarlo_metadata(saved, tmp_path, change, entry):
     (lambda m: m.update(paths=["sun.colour"]), "paths[0]"),
     (lambda m: m.update(paths=[]), "paths: must hold one or two"),
     (lambda m: m.pop("config"), "metadata 'config': missing"),
+    (lambda m: m.update(relative=["yes"]), "relative: must be a list of 1 booleans"),
 ])
 def test_tampered_sweep_metadata(saved, tmp_path, change, entry):
     meta, arrays = contents(saved[1])
@@ -107,7 +108,7 @@ def test_veering_events_are_checked_field_by_field(saved, tmp_path):
     meta, arrays = contents(saved[1])
     event = {"modes": [1, 2], "kind": "veering", "point": 2, "value": 2e10, "gap_hz": 1.0,
              "same_type": True, "groups": [[1], [2]]}
-    for key, bad in (("modes", [1, 999]), ("kind", "x"), ("point", 6), ("value", float("nan")),
+    for key, bad in (("modes", [1, 999]), ("kind", "x"), ("point", 7), ("value", float("nan")),
                      ("gap_hz", -1.0), ("same_type", "yes"), ("groups", [[1]])):
         meta["veering"] = [{**event, key: bad}]
         expect_bad(write(tmp_path / "sw_ev.npz", meta, arrays), f"veering[0].{key}")

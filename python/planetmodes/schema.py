@@ -10,6 +10,10 @@
   `BODY_TABLES` the body tables of a config; `body_names(p)`.
 * Tolerances of degenerate groups, read from the Rust core so that both sides agree:
   `GROUP_RTOL`, `GROUP_ATOL`, `SPLIT_TOL`.
+* Units: `FIELD_UNITS`, the unit of every numeric config field in the config (SI; angles
+  in deg), and `UNIT_QUANTITIES`, what each unit measures; `field_unit(path)`.
+* Mode numbering: `mode_number(index)` (0-based index -> the 1-based mode number of
+  every table, record, label and CLI argument).
 * Limits (the one place of every bound on a size or a value): the representable range
   of each kind of field (`QUANTITIES`, `FIELD_QUANTITY`, `field_range`), the planet and
   bearing counts, sample and sweep point counts, threads, picture resolution, file sizes
@@ -25,6 +29,7 @@ __all__ = [
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
+    "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
     "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
     "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_FRAMES", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
     "MAX_NESTING", "MEMORY_FRACTION", "machine_threads", "memory_budget",
@@ -87,23 +92,58 @@ SPLIT_TOL: float = _core.SPLIT_TOL
 close to whole numbers of modes."""
 
 
+# ---- units of the config fields ------------------------------------------------------------
+FIELD_UNITS = {
+    "planet_angles_deg": "deg", "sun_pressure_angle_deg": "deg",
+    "ring_pressure_angle_deg": "deg", "helix_angle_deg": "deg",
+    "base_radius": "m", "mass": "kg", "tilt_inertia": "kg m^2", "polar_inertia": "kg m^2",
+    "mass_center": "m",
+    "axial_position": "m", "radial": "N/m", "axial": "N/m", "tilt": "N m/rad",
+    "torsional": "N m/rad",
+    "stiffness": "N/m", "tilt_stiffness": "N m/rad", "stiffness_center": "m",
+}
+"""Unit of each numeric config field as the config holds it (SI, angles in degrees), by
+field name (the last part of its path). Quantity strings in a config ("6.19 kN/um") are
+converted to these units (`planetmodes.units`)."""
+UNIT_QUANTITIES = {
+    "deg": "angle", "m": "length", "kg": "mass", "kg m^2": "moment of inertia",
+    "N/m": "translational stiffness", "N m/rad": "rotational stiffness",
+}
+"""What each unit of `FIELD_UNITS` measures, for messages."""
+
+
+def field_unit(path: str) -> str:
+    """The config unit of a field or parameter path ("sun.bearings[0].radial@2" -> "N/m");
+    "" for anything else."""
+    field = str(path).partition("@")[0].rsplit(".", 1)[-1]
+    return FIELD_UNITS.get(field, "")
+
+
+# ---- mode numbering --------------------------------------------------------------------------
+def mode_number(index: int) -> int:
+    """The mode number (1-based: tables, records, labels, CLI arguments) of a 0-based array
+    index; mode k is column k - 1 of `Modes.shapes` and entry k - 1 of every array."""
+    return int(index) + 1
+
+
 # ---- limits --------------------------------------------------------------------------------
 # The bounds below are far outside any real planetary gear and keep every product the
 # solvers form finite: the scaled stiffness K_ij / sqrt(M_i M_j) is at most about
 # 1e20 N/m * (1e3 m)^2 / 1e-12 kg m^2 = 1e38, its square 1e76 (double precision ends
 # near 1e308), and no mass or inertia is small enough to divide into an overflow.
-QUANTITIES = {  # kind of field -> (low, high, unit); both ends included
-    "mass": (1e-12, 1e12, "kg"),
-    "inertia": (1e-12, 1e12, "kg m^2"),
-    "radius": (1e-6, 1e3, "m"),
-    "position": (-1e3, 1e3, "m"),
-    "stiffness": (0.0, 1e20, "N/m"),
-    "rotational stiffness": (0.0, 1e20, "N m/rad"),
-    "planet angle": (-720.0, 720.0, "deg"),
+QUANTITIES = {  # kind of field -> (low, high), both ends included, in the field's unit
+    "mass": (1e-12, 1e12),                  # kg
+    "inertia": (1e-12, 1e12),               # kg m^2
+    "radius": (1e-6, 1e3),                  # m
+    "position": (-1e3, 1e3),                # m
+    "stiffness": (0.0, 1e20),               # N/m
+    "rotational stiffness": (0.0, 1e20),    # N m/rad
+    "planet angle": (-720.0, 720.0),        # deg
 }
-"""The representable range of each kind of numeric field. Planet angles are bounded to two
-turns either way so that every angle keeps ~1e-13 deg of resolution (at 1e20 deg a double
-cannot tell 0 from 280 deg): the model and the tuned test then see the same geometry."""
+"""The representable range of each kind of numeric field (units: `FIELD_UNITS`). Planet
+angles are bounded to two turns either way so that every angle keeps ~1e-13 deg of
+resolution (at 1e20 deg a double cannot tell 0 from 280 deg): the model and the tuned
+test then see the same geometry."""
 FIELD_QUANTITY = {
     "base_radius": "radius", "mass": "mass", "tilt_inertia": "inertia",
     "polar_inertia": "inertia", "mass_center": "position", "axial_position": "position",
@@ -113,13 +153,14 @@ FIELD_QUANTITY = {
     "planet_angles_deg": "planet angle",
 }
 """The kind (a key of `QUANTITIES`) of every numeric config field by its key; the pressure
-and helix angles have their own open ranges, (0, 90) and (-90, 90) deg."""
+and helix angles have their own open ranges, (0, 90) and (-90, 90) deg (the parameter
+table)."""
 
 
 def field_range(name: str) -> tuple[float, float, str] | None:
     """(low, high, unit) of the config field `name` ("mass", "stiffness", ...), or None."""
     kind = FIELD_QUANTITY.get(name)
-    return QUANTITIES[kind] if kind is not None else None
+    return (*QUANTITIES[kind], FIELD_UNITS[name]) if kind is not None else None
 
 
 MAX_PLANETS = 256

@@ -10,8 +10,9 @@ config's DOF count n = 6 (p + 3) and with the other arrays) and range:
 * Monte Carlo: the perturbations rebuild the study (`MonteCarlo`), whose target labels and
   parameter names must be the file's; sample indices strictly increasing below `samples`;
   accepted plus rejected samples make `samples`;
-* sweep: 1 or 2 paths with a grid `shape` whose product is the number of points; veering
-  events with the fields `sweep._veering` writes.
+* sweep: 1 or 2 axes (paths or tied paths) with a grid `shape` whose product is the number
+  of points, one `relative` flag per axis; veering events with the fields `sweep._veering`
+  writes (modes and points from 1).
 
 `check(file, kind, meta, arrays)` raises one `ConfigError` whose path is the file and whose
 message names the entry: ``"study.npz: eigenvalues: must be finite and >= 0, ..."``.
@@ -33,7 +34,7 @@ _MC_META = ("config", "perturbations", "seed", "samples", "parameter_names", "ta
             "nominal_types", "rejected", "failures")
 _MC_ARRAYS = ("sample_index", "target_values", "parameters", "eigenvalues", "types", "purity",
               "order", "mac", "nominal_frequencies_hz", "nominal_multiplicity")
-_SWEEP_META = ("paths", "shape", "config", "veering")
+_SWEEP_META = ("paths", "shape", "config", "veering", "relative")
 _SWEEP_ARRAYS = ("values", "eigenvalues", "order", "types", "purity")
 _EVENT_KEYS = ("modes", "kind", "point", "value", "gap_hz", "same_type", "groups")
 _PURITY_TOL = 1e-9
@@ -207,6 +208,8 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
 def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
     from .paths import resolve_path
 
+    if "relative" not in meta:
+        meta["relative"] = []   # files written before relative sweeps: every axis by value
     c.keys("metadata", meta, _SWEEP_META)
     gear = c.gear(meta["config"])
     n = gear.n_dof
@@ -218,6 +221,10 @@ def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
             resolve_path(gear, p)
         except ConfigError as exc:
             c.fail(f"paths[{i}]", str(exc))
+    relative = meta["relative"]
+    if not isinstance(relative, list) or len(relative) not in (0, len(paths)) \
+            or not all(isinstance(r, bool) for r in relative):
+        c.fail("relative", f"must be a list of {len(paths)} booleans (one per axis)", relative)
     shape = meta["shape"]
     if not isinstance(shape, list) or len(shape) != len(paths):
         c.fail("shape", f"must be a list of {len(paths)} sizes (one per path)", shape)
@@ -251,7 +258,7 @@ def _check_event(c: _Checker, where: str, e, n: int, points: int) -> None:
         c.fail(f"{where}.modes", "must be a pair of mode numbers", modes)
     for m in modes:
         c.integer(f"{where}.modes", m, 1, n)
-    c.integer(f"{where}.point", e["point"], 0, points - 1)
+    c.integer(f"{where}.point", e["point"], 1, points)
     for key, low in (("value", None), ("gap_hz", 0.0)):
         v = e[key]
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v) \

@@ -8,7 +8,13 @@ Grammar (config units: SI, angles in degrees):
   ``"ring_mesh.tilt_stiffness"``, ``"planet_angles_deg"``;
 * for a planet item, ``@i`` (1-based) picks one planet: ``"sun_mesh.stiffness@2"``,
   ``"planet.mass@3"``, ``"planet_angles_deg@2"``. Without it the path means
-  every planet at once.
+  every planet at once;
+* ``bearings[*]`` means every bearing of the body (of each planet, for a planet item):
+  ``"sun.bearings[*].radial"``, ``"planet.bearings[*].tilt@2"``;
+* tied paths, several paths moved together as one parameter, are joined by ``+``:
+  ``"sun.bearings[*].radial + ring.bearings[*].radial"``. A sweep sets all their targets
+  to each value (or scales each by a factor, ``relative=True``); a Monte Carlo
+  perturbation draws once for all of them (unless ``per_planet``).
 """
 
 from __future__ import annotations
@@ -18,16 +24,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import parameters
 from ..config import ConfigError
 from ..schema import CENTRAL_MEMBERS, body_index
 
-__all__ = ["Target", "resolve_path", "slot_name", "set_config_value"]
+__all__ = ["Target", "resolve_path", "slot_name", "set_config_value", "tie_members", "join_tie"]
 
-_ANGLES = {"sun_pressure_angle_deg": "sun_pressure_angle", "ring_pressure_angle_deg": "ring_pressure_angle",
-           "helix_angle_deg": "helix_angle"}
-_BODY_FIELDS = ("base_radius", "mass", "tilt_inertia", "polar_inertia", "mass_center")
-_BEARING_FIELDS = ("axial_position", "radial", "axial", "tilt", "torsional")
-_MESH_FIELDS = ("stiffness", "tilt_stiffness", "stiffness_center")
+_ANGLES = tuple(parameters.GEAR_ANGLES)
+_PLANET_ANGLES = parameters.PLANET_ANGLES.name
+_BODY_FIELDS = tuple(parameters.BODY)
+_BEARING_FIELDS = tuple(parameters.BEARING)
+_MESH_FIELDS = tuple(parameters.MESH)
 _BODY_RE = re.compile(r"^(sun|ring|carrier|planet)\.(?:bearings\[(\d+)\]\.)?(\w+)$")
 _MESH_RE = re.compile(r"^(sun_mesh|ring_mesh)\.(\w+)$")
 
@@ -41,21 +48,97 @@ class Target:
 
     @property
     def label(self) -> str:
-        return self.path if self.planet is None else f"{self.path}@{self.planet}"
+        return parameters.path(self.path, self.planet)
 
     @property
     def is_angle(self) -> bool:
-        return self.path.endswith("_deg")
+        return self.path in _ANGLES or self.path == _PLANET_ANGLES
+
+
+_STAR_RE = re.compile(r"^(sun|ring|carrier|planet)\.bearings\[\*\]\.(\w+)(?:@(.*))?$")
+_NO_INDEX_RE = re.compile(r"^(sun|ring|carrier|planet)\.bearings\.(\w+)(@.*)?$")
+
+
+def tie_members(path: str) -> list[str]:
+    """The member paths of a tied path ("a + b" -> ["a", "b"]); one member otherwise."""
+    return [m.strip() for m in str(path).split("+")]
+
+
+def join_tie(paths) -> str:
+    """One path string for a path or a list of tied paths: ["a", "b"] -> "a + b"."""
+    if isinstance(paths, str):
+        return " + ".join(tie_members(paths))
+    return " + ".join(str(p).strip() for p in paths)
 
 
 def resolve_path(gear, path: str) -> list[Target]:
-    """The targets a path addresses on `gear` (one per planet for planet items without '@').
+    """The targets a path addresses on `gear`: one per planet for planet items without
+    '@', one per bearing for ``bearings[*]``, those of every member of tied paths.
 
     Raises ConfigError naming the path for an unknown field, a bearing the body
-    does not have, or a planet that does not exist.
+    does not have, a planet that does not exist, or tied paths that address a field twice.
     """
     if not isinstance(path, str) or not path:
         raise ConfigError("path", "must be a non-empty string (a parameter path)", path)
+    members = tie_members(path)
+    if len(members) > 1:
+        if not all(members):
+            raise ConfigError(path, "tied paths: an empty path beside '+'", path)
+        out, seen = [], {}
+        for member in members:
+            for t in resolve_path(gear, member):
+                if t in seen:
+                    raise ConfigError(path, f"tied paths address {t.label} twice (in "
+                                      f"{seen[t]} and {member})", path)
+                seen[t] = member
+                out.append(t)
+        return out
+    path = members[0]
+    m = _STAR_RE.fullmatch(path)
+    if m:
+        return _every_bearing(gear, path, m.group(1), m.group(2), m.group(3))
+    m = _NO_INDEX_RE.fullmatch(path)
+    if m:
+        raise ConfigError(path, f"a bearing field needs the bearing: {m.group(1)}.bearings[*]."
+                          f"{m.group(2)} for every bearing, or {m.group(1)}.bearings[k]."
+                          f"{m.group(2)} (k from 0) for one", path)
+    return _resolve_one(gear, path)
+
+
+def _every_bearing(gear, path: str, body: str, field: str, at: str | None) -> list[Target]:
+    """The targets of ``body.bearings[*].field`` (every bearing; of each planet or of @at)."""
+    if at is not None and body != "planet":
+        raise ConfigError(path, "'@planet' only applies to planet items", path)
+    if body != "planet":
+        planets = [None]
+    elif at is not None:
+        if not (at.isascii() and at.isdigit()) or not 1 <= int(at) <= gear.planets:
+            raise ConfigError(path, f"no such planet (gear has {gear.planets} planets)", at)
+        planets = [int(at)]
+    else:
+        planets = list(range(1, gear.planets + 1))
+    out = []
+    for pl in planets:
+        count = gear._counts[body_index(body, pl)]
+        if count == 0:
+            where = body if pl is None else f"planet {pl}"
+            raise ConfigError(path, f"{where} has no bearings", path)
+        for k in range(count):
+            out += _resolve_one(gear, f"{body}.bearings[{k}].{field}" + (f"@{pl}" if pl else ""))
+    return out
+
+
+def _bearing_indices(count: int) -> str:
+    """ "has 2 bearings: valid indices 0 and 1, or [*] for all" and the like."""
+    if count == 0:
+        return "has no bearings"
+    valid = "0" if count == 1 else "0 and 1" if count == 2 else f"0 to {count - 1}"
+    return (f"has {count} bearing{'s' if count > 1 else ''}: valid {'index' if count == 1 else 'indices'}"
+            f" {valid}, or [*] for all")
+
+
+def _resolve_one(gear, path: str) -> list[Target]:
+    """The targets of one path without ties or ``[*]``."""
     base, _, at = path.partition("@")
     p = gear.planets
     planet = None
@@ -67,7 +150,7 @@ def resolve_path(gear, path: str) -> list[Target]:
         if planet is not None:
             raise ConfigError(path, "'@planet' only applies to planet items", path)
         return [Target(base, None)]
-    if base == "planet_angles_deg":
+    if base == _PLANET_ANGLES:
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
     m = _MESH_RE.fullmatch(base)  # fullmatch: "$" would let a trailing newline through
     if m:
@@ -82,7 +165,8 @@ def resolve_path(gear, path: str) -> list[Target]:
         k = str(int(k))
         base = f"{body}.bearings[{k}].{field}"
     fields = _BEARING_FIELDS if k is not None else _BODY_FIELDS
-    if field not in fields or (body == "carrier" and field == "base_radius"):
+    table = parameters.BEARING if k is not None else parameters.BODY
+    if field not in fields or body not in table[field].tables:
         raise ConfigError(path, f"unknown field of {body}{'.bearings[k]' if k else ''}", field)
     planets = ([planet] if planet else list(range(1, p + 1))) if body == "planet" else [None]
     if body != "planet" and planet is not None:
@@ -93,21 +177,15 @@ def resolve_path(gear, path: str) -> list[Target]:
             b = body_index(body, pl)
             if int(k) >= counts[b]:
                 where = body if pl is None else f"planet {pl}"
-                raise ConfigError(path, f"{where} has {counts[b]} bearings", int(k))
+                raise ConfigError(path, f"no bearing {k}: {where} {_bearing_indices(counts[b])}",
+                                  int(k))
     return [Target(base, pl) for pl in planets]
 
 
 def slot_name(t: Target) -> str:
-    """The Rust core's flat parameter slot of a target (docs/INTERNAL_INTERFACES.md)."""
-    if t.path in _ANGLES:
-        return _ANGLES[t.path]
-    if t.path == "planet_angles_deg":
-        return f"planet_angle[{t.planet - 1}]"
-    head, _, rest = t.path.partition(".")
-    if head in ("sun_mesh", "ring_mesh"):
-        return f"{head}[{t.planet - 1}].{rest}"
-    body = head if head != "planet" else f"planet[{t.planet - 1}]"
-    return f"{body}.{rest}"
+    """The Rust core's flat parameter slot of a target: its path, `t.label`
+    (docs/INTERNAL_INTERFACES.md)."""
+    return t.label
 
 
 def to_internal(t: Target, values: np.ndarray) -> np.ndarray:
@@ -121,8 +199,8 @@ def nominal_value(gear, t: Target) -> float:
     cfg, rg = gear.to_dict(), gear.resolved
     if t.path in _ANGLES:
         return float(cfg[t.path])
-    if t.path == "planet_angles_deg":
-        return float(cfg["planet_angles_deg"][t.planet - 1])
+    if t.path == _PLANET_ANGLES:
+        return float(cfg[_PLANET_ANGLES][t.planet - 1])
     head, _, rest = t.path.partition(".")
     if head in ("sun_mesh", "ring_mesh"):
         meshes = rg.sun_meshes if head == "sun_mesh" else rg.ring_meshes
@@ -138,8 +216,8 @@ def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
     if t.path in _ANGLES:
         cfg[t.path] = value
         return
-    if t.path == "planet_angles_deg":
-        cfg["planet_angles_deg"][t.planet - 1] = value
+    if t.path == _PLANET_ANGLES:
+        cfg[_PLANET_ANGLES][t.planet - 1] = value
         return
     head, _, rest = t.path.partition(".")
     if head in CENTRAL_MEMBERS:
