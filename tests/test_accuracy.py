@@ -111,8 +111,13 @@ def test_graded_gear_keeps_its_lowest_mode(make, first_hz):
     lam, ref = check_against_reference(gear)
     assert abs(hz(lam[0]) - hz(ref[0])) <= 1e-10 * hz(ref[0])
     assert round(hz(ref[0]), 3) == first_hz
-    # the fast path reports the same mode as 0 Hz: below its zero threshold
-    assert gear.natural_frequencies_hz()[0] == 0.0
+    # the fast path (K formed) reports the same mode as 0 Hz: below its zero threshold
+    fast, _ = _core.solve(gear.planets, gear._counts, gear._params, False)
+    assert fast[0] == 0.0
+    # the public single-gear calls take the accurate path
+    for f in (gear.natural_frequencies_hz()[0], gear.modes().frequencies_hz[0]):
+        assert abs(f - hz(ref[0])) <= 1e-10 * hz(ref[0])
+    assert gear.modes().error_bounds[0] <= 1e-12
 
 
 def test_paper_gear_every_mode_and_table2():

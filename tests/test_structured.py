@@ -95,14 +95,18 @@ def test_structured_raw_types_agree_with_classification():
 
 
 @pytest.mark.parametrize("planets", [3, 4, 5, 8])
-def test_auto_uses_structured_for_tuned_gears(planets):
+def test_auto_is_the_accurate_path_and_structured_agrees_within_its_bound(planets):
     gear = pm.examples.eritenel_parker_2009(planets)
     assert gear.is_tuned()
     auto = gear.modes()
-    assert auto.method == "structured"
-    full = gear.modes("full")
-    np.testing.assert_allclose(auto.frequencies_hz, full.frequencies_hz, rtol=1e-10,
-                               atol=1e-9 * full.frequencies_hz.max())
+    assert auto.method == "full"
+    struct = gear.modes("structured")
+    assert struct.method == "structured"
+    np.testing.assert_allclose(struct.frequencies_hz, auto.frequencies_hz, rtol=1e-10,
+                               atol=1e-9 * auto.frequencies_hz.max())
+    # the structured (fast-path) eigenvalues are within their stated bound of the accurate ones
+    rel = np.abs(struct.eigenvalues - auto.eigenvalues) / auto.eigenvalues
+    assert np.all(rel <= 4 * len(rel) * struct.error_bounds)
 
 
 def _variant(planets, change):

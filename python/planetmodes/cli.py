@@ -73,6 +73,25 @@ _positive_int = _int_at_least(1)
 _nonneg_int = _int_at_least(0)
 
 
+def _int_in(low: int, high: int):
+    """An argparse type: an integer in [low, high] (`schema` limits)."""
+    at_least = _int_at_least(low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be <= {high}, got {value}")
+        return value
+
+    return parse
+
+
+def _dpi():
+    from .schema import MAX_DPI
+
+    return _int_in(1, MAX_DPI)
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -81,6 +100,12 @@ def _positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
+
+
+def _max_frames() -> int:
+    from .schema import MAX_FRAMES
+
+    return MAX_FRAMES
 
 
 def _max_hz(text: str):
@@ -166,8 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="mode number, 1-based as in the mode table (default: 1)")
     p.add_argument("-o", "--output", required=True, metavar="FILE",
                    help="output file (.png, .svg, .pdf or .gif)")
-    p.add_argument("--dpi", type=_positive_int, default=150, help="resolution of PNG/GIF output")
-    p.add_argument("--frames", type=_positive_int, default=24,
+    p.add_argument("--dpi", type=_dpi(), default=150, help="resolution of PNG/GIF output")
+    p.add_argument("--frames", type=_int_in(1, _max_frames()), default=24,
                    help="frames of a .gif animation (default: 24)")
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_plot_mode)
@@ -180,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-hz", type=_max_hz, default="auto", metavar="F",
                    help="only frequencies up to F Hz; 'all' for every mode (default: the band "
                    "below the first wide gap of the spectrum, see plot_spectrum)")
-    p.add_argument("--dpi", type=_positive_int, default=150)
+    p.add_argument("--dpi", type=_dpi(), default=150)
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_plot_spectrum)
 
@@ -253,13 +278,13 @@ def _use_agg() -> None:
 
 
 def _figure_path(text: str, allowed=_FIGURE_SUFFIXES) -> Path:
+    from ._files import check_writable
+
     path = Path(text)
     if path.suffix.lower() not in allowed:
         raise InputError(f"{text}: unknown picture format {path.suffix or '(none)'!r}, "
                          f"use one of {', '.join(allowed)}")
-    if path.parent and not path.parent.exists():
-        raise InputError(f"{text}: directory {str(path.parent)!r} does not exist")
-    return path
+    return check_writable(path, "picture file")
 
 
 def _save(fig, path: Path, dpi: int) -> None:
@@ -274,10 +299,10 @@ def _show_progress(args) -> bool:
 
 
 def _output_path(text: str) -> Path:
-    path = Path(text)
-    if path.parent and not path.parent.exists():
-        raise InputError(f"{text}: directory {str(path.parent)!r} does not exist")
-    return path
+    """An output path checked before any work: its directory exists and can be written."""
+    from ._files import check_writable
+
+    return check_writable(text)
 
 
 # ---- commands --------------------------------------------------------------------------------
@@ -387,7 +412,13 @@ def _input_errors() -> tuple:
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 ok, 2 bad input, 1 other failure)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # usage errors (2), --help and --version (0): a status, not an exit
+        return exc.code if isinstance(exc.code, int) else 2
+    if argv is not None and not all(isinstance(a, str) for a in argv):
+        print(f"{PROG}: error: arguments must be strings", file=sys.stderr)
+        return 2
     debug = bool(getattr(args, "debug", False))
     try:
         return int(args.func(args) or 0)

@@ -82,7 +82,7 @@ def add_study_parsers(sub, common) -> None:
                    "Carlo result, sweep for a sweep)")
     p.add_argument("--max-hz", type=cli._positive_float, metavar="F",
                    help="sweep plot: only modes up to F Hz")
-    p.add_argument("--dpi", type=cli._positive_int, default=150)
+    p.add_argument("--dpi", type=cli._dpi(), default=150)
     p.set_defaults(func=cmd_plot_study)
 
     p = sub.add_parser("export", parents=[common], help="write a table of a saved study as CSV or JSON",
@@ -158,7 +158,7 @@ def cmd_montecarlo(args) -> int:
 
     study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed)
     res = study.run(threads=args.threads, progress=cli._show_progress(args))
-    res.save(out)
+    out = res.save(out)
     info = sys.stdout if args.format == "table" else sys.stderr
     rejected = dict(res.rejected or {})
     print(f"{name}: Monte Carlo, {res.accepted} of {res.samples} samples accepted "
@@ -211,6 +211,10 @@ def _sweep_values(args):
         raise cli.InputError(f"--values: COUNT must be an integer, got {count_s!r}") from None
     if count < 2:
         raise cli.InputError(f"--values: COUNT must be >= 2, got {count}")
+    from .schema import MAX_SWEEP_POINTS
+
+    if count > MAX_SWEEP_POINTS:
+        raise cli.InputError(f"--values: COUNT must be <= {MAX_SWEEP_POINTS}, got {count}")
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise cli.InputError(f"--values: START and STOP must be finite, got {start_s} {stop_s}")
     if args.log:
@@ -242,7 +246,7 @@ def cmd_sweep(args) -> int:
                              "(`planetmodes example eritenel-parker-2009` writes one)")
     gear = PlanetaryGear.from_dict({k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")})
     res = pm.sweep(gear, path, values, threads=args.threads, relative=relative)
-    res.save(out)
+    out = res.save(out)
     info = sys.stdout if args.format == "table" else sys.stderr
     what = "factors of the nominal values" if relative else "values"
     print(f"{name}: swept {res.paths[0]} over {len(values)} {what} from {values[0]:g} to {values[-1]:g}"

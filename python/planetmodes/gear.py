@@ -150,6 +150,16 @@ class PlanetaryGear:
         return solve_modes(self, method)
 
     def natural_frequencies_hz(self) -> np.ndarray:
-        """Natural frequencies, shape (n,), Hz, ascending (eigenvalues only, no shapes)."""
-        lam, _ = _core.solve(self.planets, self._counts, self._params, False)
+        """Natural frequencies, shape (n,), Hz, ascending (eigenvalues only, no shapes),
+        from the accurate factored solve: every frequency to high relative accuracy, the
+        rigid-body modes exact zeros by structure."""
+        lam, _, _, _ = _core.solve_factored(self.planets, self._counts, self._params, False)
         return np.sqrt(lam) / (2.0 * math.pi)
+
+    def free_motions(self) -> np.ndarray:
+        """The free rigid motions of the gear: an M-orthonormal basis of the null space of
+        K, shape (n, r) with r the structural count of rigid-body modes (0 for a gear held
+        by its bearings). Whole-gear translations or rotations when bearings are missing,
+        a free rotation of a member without torsional support, ..."""
+        _, shapes, n_zero, _ = _core.solve_factored(self.planets, self._counts, self._params, True)
+        return np.ascontiguousarray(shapes[:, :n_zero])

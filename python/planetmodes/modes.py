@@ -13,7 +13,10 @@ from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_shapes, canon
 from .export import DIGITS, TableExport, format_hz
 from .schema import DOF_NAMES, short_label
 
-__all__ = ["Modes", "solve_modes"]
+__all__ = ["Modes", "solve_modes", "NORM_TOL"]
+
+NORM_TOL = 1e-6
+"""Largest |q^T M q - 1| of a returned mode shape; beyond it the solve is an error."""
 
 
 class Modes(TableExport):
@@ -32,7 +35,11 @@ class Modes(TableExport):
     multiplicity : (n,) int, size of each mode's degenerate group
     types : list of n str, "rotational-axial", "translational-tilting", "planet" or "mixed"
     purity : (n,) float64, kinetic-energy fraction in the ideal subspace of the best type
-    method : "full" or "structured", the solver that produced them
+    method : "full" (the accurate factored solve), "fast" (K formed, dense solve) or
+        "structured", the solver that produced them
+    error_bounds : (n,) float64, a bound on the relative error of each eigenvalue (0 for
+        the rigid-body modes, which are exact zeros by structure); see the README's
+        accuracy contract
 
     Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "modes" (the mode table) and
     "shapes" (long form: mode, frequency_hz, dof, body, coordinate, value; the shapes are
@@ -43,12 +50,15 @@ class Modes(TableExport):
     _INDEX = {"modes": "mode"}
 
     def __init__(self, gear, eigenvalues, shapes, method: str,
-                 rtol: float = DEFAULT_RTOL, min_purity: float = DEFAULT_MIN_PURITY):
+                 rtol: float = DEFAULT_RTOL, min_purity: float = DEFAULT_MIN_PURITY,
+                 error_bounds=None):
         self.gear = gear
         self.method = method
         self.rtol = rtol
         self.min_purity = min_purity
         self.eigenvalues = np.asarray(eigenvalues, dtype=float)
+        self.error_bounds = (fast_path_bounds(self.eigenvalues) if error_bounds is None
+                             else np.asarray(error_bounds, dtype=float))
         self.shapes, self.multiplicity = canonical_shapes(gear, self.eigenvalues, shapes, rtol)
 
     @property
@@ -177,19 +187,42 @@ class Modes(TableExport):
         return animate_mode(self, index, path, **kwargs)
 
 
+def fast_path_bounds(eigenvalues) -> np.ndarray:
+    """Relative error bound of eigenvalues computed from K formed in floating point:
+    eps * max(lambda) / lambda for every non-zero lambda (0 for exact zeros), shape (n,)."""
+    lam = np.asarray(eigenvalues, dtype=float)
+    out = np.zeros_like(lam)
+    nz = lam > 0
+    out[nz] = np.finfo(float).eps * lam.max(initial=0.0) / lam[nz]
+    return out
+
+
 def solve_modes(gear, method: str = "auto") -> Modes:
     """Solve K q = lambda M q for `gear`.
 
-    method: "full" (dense faer solve), "structured" (tuned, equally spaced gears,
-    p >= 3: three small problems, Section 3.3) or "auto" (structured when the gear
-    qualifies, else full).
+    method: "full" (the accurate factored solve: every eigenvalue to high relative
+    accuracy, rigid-body modes exact zeros by structure), "fast" (K formed, dense
+    symmetric solve: eigenvalues to eps * max(lambda) absolutely), "structured" (tuned,
+    equally spaced gears, p >= 3: three small problems, Section 3.3; the fast path's
+    accuracy) or "auto" (the accurate full solve: the structured solver does not yet
+    factor its reduced problems, so it keeps the fast path's accuracy and is chosen
+    explicitly).
     """
-    if method not in ("auto", "full", "structured"):
-        raise ValueError(f"method: must be 'auto', 'full' or 'structured', got {method!r}")
+    if method not in ("auto", "full", "fast", "structured"):
+        raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
     if method == "auto":
-        method = "structured" if gear.is_tuned() else "full"
+        method = "full"
+    bounds = None
     if method == "structured":
         lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
-    else:
+    elif method == "fast":
         lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
-    return Modes(gear, lam, shapes, method)
+    else:
+        lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params, True)
+    # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
+    norms = np.einsum("ij,i,ij->j", shapes, np.diag(gear.mass_matrix()), shapes)
+    if not np.all(np.abs(norms - 1.0) <= NORM_TOL):
+        bad = int(np.argmax(np.abs(norms - 1.0)))
+        raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "
+                               f"{norms[bad]:.6g} (expected 1): the shapes are not usable")
+    return Modes(gear, lam, shapes, method, error_bounds=bounds)

@@ -78,8 +78,8 @@ def resolve_path(gear, path: str) -> list[Target]:
     Raises ConfigError naming the path for an unknown field, a bearing the body
     does not have, a planet that does not exist, or tied paths that address a field twice.
     """
-    if not isinstance(path, str):
-        raise ConfigError("path", "must be a string", path)
+    if not isinstance(path, str) or not path:
+        raise ConfigError("path", "must be a non-empty string (a parameter path)", path)
     members = tie_members(path)
     if len(members) > 1:
         if not all(members):
@@ -94,10 +94,10 @@ def resolve_path(gear, path: str) -> list[Target]:
                 out.append(t)
         return out
     path = members[0]
-    m = _STAR_RE.match(path)
+    m = _STAR_RE.fullmatch(path)
     if m:
         return _every_bearing(gear, path, m.group(1), m.group(2), m.group(3))
-    m = _NO_INDEX_RE.match(path)
+    m = _NO_INDEX_RE.fullmatch(path)
     if m:
         raise ConfigError(path, f"a bearing field needs the bearing: {m.group(1)}.bearings[*]."
                           f"{m.group(2)} for every bearing, or {m.group(1)}.bearings[k]."
@@ -112,7 +112,7 @@ def _every_bearing(gear, path: str, body: str, field: str, at: str | None) -> li
     if body != "planet":
         planets = [None]
     elif at is not None:
-        if not at.isdigit() or not 1 <= int(at) <= gear.planets:
+        if not (at.isascii() and at.isdigit()) or not 1 <= int(at) <= gear.planets:
             raise ConfigError(path, f"no such planet (gear has {gear.planets} planets)", at)
         planets = [int(at)]
     else:
@@ -143,7 +143,7 @@ def _resolve_one(gear, path: str) -> list[Target]:
     p = gear.planets
     planet = None
     if at:
-        if not at.isdigit() or not 1 <= int(at) <= p:
+        if not (at.isascii() and at.isdigit()) or not 1 <= int(at) <= p:
             raise ConfigError(path, f"no such planet (gear has {p} planets)", at)
         planet = int(at)
     if base in _ANGLES:
@@ -152,15 +152,18 @@ def _resolve_one(gear, path: str) -> list[Target]:
         return [Target(base, None)]
     if base == _PLANET_ANGLES:
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
-    m = _MESH_RE.match(base)
+    m = _MESH_RE.fullmatch(base)  # fullmatch: "$" would let a trailing newline through
     if m:
         if m.group(2) not in _MESH_FIELDS:
             raise ConfigError(path, f"unknown mesh field (one of {', '.join(_MESH_FIELDS)})", m.group(2))
         return [Target(base, i) for i in ([planet] if planet else range(1, p + 1))]
-    m = _BODY_RE.match(base)
-    if not m:
+    m = _BODY_RE.fullmatch(base)
+    if not m or not base.isascii():
         raise ConfigError(path, "unknown parameter path", path)
     body, k, field = m.group(1), m.group(2), m.group(3)
+    if k is not None and k != str(int(k)):  # "bearings[01]" is bearing 1: one spelling per slot
+        k = str(int(k))
+        base = f"{body}.bearings[{k}].{field}"
     fields = _BEARING_FIELDS if k is not None else _BODY_FIELDS
     table = parameters.BEARING if k is not None else parameters.BODY
     if field not in fields or body not in table[field].tables:

@@ -17,10 +17,10 @@ import numpy as np
 from ..classify import degenerate_groups
 from ..config import ConfigError
 from ..export import TableExport, format_hz
-from ..schema import GROUP_RTOL, TYPES, UNIT_QUANTITIES, field_unit
+from ..schema import GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
 from ..tracking import track_modes
 from . import studyfile
-from .batch import solve_slots
+from .batch import _float_array, as_gear, check_memory, solve_slots, threads_arg
 from .paths import join_tie, nominal_value, resolve_path
 
 __all__ = ["sweep", "SweepResult", "sweep_spec", "SWEEP_KEYS"]
@@ -33,6 +33,9 @@ DEGENERATE_RTOL = GROUP_RTOL
 side of a crossing nor the start of a veering (`schema.GROUP_RTOL`)."""
 PURE = 1.0 - 1e-6
 """Modes purer than this are taken as exactly of their type (types do not interact)."""
+CALL_BYTES = 2**27
+"""Shapes solved per Rust call (bytes): the points are solved in calls of this size and
+tracked as they come, so a sweep holds the shapes of a few points, never of all."""
 
 
 @dataclass
@@ -110,16 +113,18 @@ class SweepResult(TableExport):
         return (f"<SweepResult: {axes}, {shape} points, {f.shape[1]} modes "
                 f"({format_hz(f.min())} to {format_hz(f.max())} Hz){events}>")
 
-    def save(self, path) -> None:
-        """Write the result to a .npz file; see `load`."""
+    def save(self, path):
+        """Write the result to a .npz file; see `load`. Returns the path written (".npz" is
+        added to a name without it)."""
         meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering,
                 "relative": [bool(r) for r in self.relative]}
         arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity")}
-        studyfile.save(path, "sweep", meta, arrays)
+        return studyfile.save(path, "sweep", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "SweepResult":
-        """Read a result written by `save`."""
+        """Read a result written by `save`; its content is checked (`studies.filecheck`) and any
+        problem is a ConfigError naming the file and the entry."""
         meta, arrays = studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
                    veering=meta["veering"], relative=list(meta.get("relative", [])), **arrays)
@@ -129,7 +134,13 @@ def _axis_paths(paths, values) -> tuple[list[str], list]:
     """(one path string per axis, one value array per axis) from sweep's arguments."""
     if isinstance(paths, str):
         return [join_tie(paths)], [values]
+    if not isinstance(paths, (list, tuple)) or isinstance(values, (str, bytes)) \
+            or not hasattr(values, "__len__"):
+        raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
     paths = list(paths)
+    for p in paths:
+        if not (isinstance(p, str) or (isinstance(p, (list, tuple)) and all(isinstance(q, str) for q in p))):
+            raise ConfigError("paths", "every axis is a parameter path or a list of tied paths", p)
     return [join_tie(p) for p in paths], values
 
 
@@ -140,26 +151,44 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
         `planetmodes.studies.paths`), tied paths "a + b" or a list of tied paths
         (["a", "b"] inside the pair: ``[["a", "b"]]`` is one tied axis).
     values: a 1-D array per axis (config units, or factors with `relative`); a grid is the
-        outer product, first axis slowest.
+        outer product, first axis slowest; at most `schema.MAX_SWEEP_POINTS` points whose
+        result fits in memory.
+    gear: a `PlanetaryGear` or a config dict. threads: 1 or more, capped at the machine's
+        cores. The points are solved in calls of `CALL_BYTES` of shapes and tracked as they come.
     relative: True (every axis) or one bool per axis: the values are factors on each
         target's nominal value instead of the value itself.
     Raises ConfigError naming the path or value for an unknown path, tied paths of
     different units swept by value, or a point that is not physical.
     """
+    gear = as_gear(gear)
     paths, values = _axis_paths(paths, values)
     if not 1 <= len(paths) <= 2 or len(values) != len(paths):
         raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
-    rel = [bool(relative)] * len(paths) if isinstance(relative, (bool, np.bool_)) else [bool(r) for r in relative]
+    threads = threads_arg(threads)
+    if isinstance(relative, (bool, np.bool_)):
+        rel = [bool(relative)] * len(paths)
+    elif isinstance(relative, (list, tuple)) and all(isinstance(r, (bool, np.bool_)) for r in relative):
+        rel = [bool(r) for r in relative]
+    else:
+        raise ConfigError("relative", f"give one bool or one per axis ({len(paths)})", relative)
     if len(rel) != len(paths):
         raise ConfigError("relative", f"give one bool or one per axis ({len(paths)})", relative)
     axes = []
     for p, v in zip(paths, values):
-        v = np.asarray(v, dtype=float)
+        v = _float_array(v, f"values[{p}]")
         if v.ndim != 1 or v.size < 1:
             raise ConfigError(f"values[{p}]", "must be a non-empty 1-D array", v.shape)
+        if not np.all(np.isfinite(v)):
+            raise ConfigError(f"values[{p}]", "must be finite", float(v[~np.isfinite(v)][0]))
         axes.append(v)
-    grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     shape = tuple(a.size for a in axes)
+    points = math.prod(shape)
+    if points > MAX_SWEEP_POINTS:
+        raise ConfigError("values", f"at most {MAX_SWEEP_POINTS} points", points)
+    n = gear.n_dof
+    # kept: values, eigenvalues, order, types, purity, and the raw types and purity per point
+    check_memory("values", points * (8 * len(paths) + n * (8 + 8 + 1 + 8 + 1 + 8)), f"{points} points")
+    grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     targets, cols, scale, owner = [], [], [], {}
     for c, p in enumerate(paths):
         ts = resolve_path(gear, p)
@@ -176,18 +205,29 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
             cols.append(c)
             scale.append(nominal_value(gear, t) if rel[c] else 1.0)
     target_values = grid[:, cols] * np.array(scale)[None, :]
-    res = solve_slots(gear, targets, target_values, shapes=True, purity=True, threads=threads)
-    if not np.all(res.ok):
-        bad = int(np.flatnonzero(~res.ok)[0])
-        if len(shape) == 1:
-            raise ConfigError(f"values[{bad}]", res.failures[bad])
-        i, j = np.unravel_index(bad, shape)
-        raise ConfigError("values", f"{res.failures[bad]} (at values[0][{i}] and values[1][{j}])")
-    m_diag = np.diag(gear.mass_matrix())
-    order = _track(res, shape, gear, m_diag)
-    types = np.take_along_axis(res.types, order, axis=1)
-    purity = np.take_along_axis(res.purity, order, axis=1)
-    out = SweepResult(paths, shape, grid, res.eigenvalues, order, types, purity, gear.to_dict(), relative=rel)
+    eigenvalues = np.zeros((points, n))
+    raw_types = np.zeros((points, n), dtype=np.int8)
+    raw_purity = np.zeros((points, n))
+    order = np.zeros((points, n), dtype=np.intp)
+    tracker = _Tracker(shape, np.diag(gear.mass_matrix()))
+    step = max(1, CALL_BYTES // (8 * n * n))
+    for start in range(0, points, step):
+        stop = min(points, start + step)
+        res = solve_slots(gear, targets, target_values[start:stop], shapes=True, purity=True,
+                          threads=threads)
+        if not np.all(res.ok):
+            bad = int(np.flatnonzero(~res.ok)[0])
+            if len(shape) == 1:
+                raise ConfigError(f"values[{start + bad}]", res.failures[bad])
+            i, j = np.unravel_index(start + bad, shape)
+            raise ConfigError("values", f"{res.failures[bad]} (at values[0][{i}] and values[1][{j}])")
+        eigenvalues[start:stop], raw_types[start:stop], raw_purity[start:stop] = \
+            res.eigenvalues, res.types, res.purity
+        for k in range(start, stop):
+            order[k] = tracker.add(k, res.eigenvalues[k - start], res.shapes[k - start])
+    types = np.take_along_axis(raw_types, order, axis=1)
+    purity = np.take_along_axis(raw_purity, order, axis=1)
+    out = SweepResult(paths, shape, grid, eigenvalues, order, types, purity, gear.to_dict(), relative=rel)
     if len(shape) == 1:
         out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
     return out
@@ -227,6 +267,8 @@ def sweep_spec(table, where: str = "sweep") -> dict:
     count = table["count"]
     if isinstance(count, bool) or not isinstance(count, int) or count < 2:
         raise ConfigError(f"{where}.count", "must be an integer >= 2", count)
+    if count > MAX_SWEEP_POINTS:
+        raise ConfigError(f"{where}.count", f"must be <= {MAX_SWEEP_POINTS}", count)
     units = {field_unit(m) for m in path.split("+")}
     unit = units.pop() if len(units) == 1 else ""
     ends = []
@@ -244,21 +286,35 @@ def sweep_spec(table, where: str = "sweep") -> dict:
     return {"path": path, "values": values, "relative": relative, "log": spacing == "log"}
 
 
-def _track(res, shape, gear, m_diag) -> np.ndarray:
-    """Chain MAC tracking point to point: along the last axis, rows linked on the first column."""
-    pts = res.eigenvalues.shape[0]
-    n = res.eigenvalues.shape[1]
-    order = np.zeros((pts, n), dtype=np.intp)
-    order[0] = np.arange(n)
-    fake = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
-    modes = lambda k: SimpleNamespace(gear=fake, shapes=res.shapes[k], eigenvalues=res.eigenvalues[k])  # noqa: E731
-    idx = np.arange(pts).reshape(shape)
-    for k in range(1, pts):
-        pos = np.unravel_index(k, shape)
-        prev = idx[(pos[0] - 1, 0)] if len(shape) == 2 and pos[1] == 0 else k - 1
-        perm = track_modes(modes(prev), modes(k)).permutation
-        order[k] = perm[order[prev]]
-    return order
+class _Tracker:
+    """Chain MAC tracking point to point, fed one point at a time: along the last axis,
+    rows linked on their first point. Keeps only the shapes later points are tracked
+    against (the previous point, and in a grid the first point of the current row)."""
+
+    def __init__(self, shape: tuple, m_diag: np.ndarray):
+        self.shape = shape
+        self.gear = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
+        self.kept: dict = {}     # point -> (modes, order)
+
+    def previous(self, k: int) -> int:
+        if len(self.shape) == 2 and k % self.shape[1] == 0:
+            return k - self.shape[1]  # first point of a row: the first point of the row before
+        return k - 1
+
+    def add(self, k: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+        """The order of point k (column tracked to each mode of the first point)."""
+        modes = SimpleNamespace(gear=self.gear, shapes=np.array(shapes), eigenvalues=eigenvalues)
+        if k == 0:
+            order = np.arange(len(eigenvalues))
+        else:
+            prev_modes, prev_order = self.kept[self.previous(k)]
+            order = track_modes(prev_modes, modes).permutation[prev_order]
+        self.kept[k] = (modes, order)
+        # later points need this point and, in a grid, the first point of this row
+        need = {k, k - k % self.shape[1]} if len(self.shape) == 2 else {k}
+        for old in [j for j in self.kept if j not in need]:
+            del self.kept[old]
+        return order
 
 
 def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
