@@ -2,7 +2,7 @@
 //! pre-scaled A = M^-1/2 K M^-1/2 of the example gear, and `solve_scaled` on a
 //! random SPD problem of the same size), eigenvalues only and with vectors, for
 //! p = 3, 4, 6, 8, 12 planets (n = 36, 42, 54, 66, 90). The group `faer_evd` runs
-//! faer's self-adjoint EVD (the solver eigen.rs used before crate::tridiag, still
+//! faer's self-adjoint EVD (the solver `linalg::eigen` used before `SymEigen`, still
 //! its fallback) on the same gear matrices, for the before/after ratio.
 
 mod common;

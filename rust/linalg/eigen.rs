@@ -1,5 +1,6 @@
 //! Generalized symmetric eigenproblem `K q = lambda M q` with a diagonal,
-//! positive mass matrix `M`.
+//! positive mass matrix `M`: LAPACK `dsygv`'s contract (itype = 1, B = M; ascending
+//! eigenvalues, M-orthonormal eigenvectors), plus the conventions below.
 //!
 //! Because `M` is diagonal the problem reduces exactly (no Cholesky needed) to the
 //! standard symmetric problem `A u = lambda u` with `A = M^-1/2 K M^-1/2`, solved

@@ -121,8 +121,11 @@ struct Chase {
 
 /// The control logic (splitting, deflation, QL or QR per block, 2x2 blocks, shifts)
 /// as a resumable iteration: [`QlQr::advance`] runs it until the next double sweep
-/// is due.
-struct QlQr {
+/// is due. It owns its sweep (one struct with the sweep's block state, as LAPACK's
+/// local variables: measured faster than a separate one, which the register
+/// allocator then keeps live through the chase).
+struct QlQr<S> {
+    sweep: S,
     n: usize,
     nmaxit: usize,
     jtot: usize,
@@ -132,15 +135,15 @@ struct QlQr {
     phase: Phase,
 }
 
-impl QlQr {
-    fn new(n: usize) -> Self {
-        QlQr { n, nmaxit: n * MAXIT, jtot: 0, l1: 0, l: 0, lend: 0, phase: if n <= 1 { Phase::Done } else { Phase::NewBlock } }
+impl<S: Sweep> QlQr<S> {
+    fn new(n: usize, sweep: S) -> Self {
+        QlQr { sweep, n, nmaxit: n * MAXIT, jtot: 0, l1: 0, l: 0, lend: 0, phase: if n <= 1 { Phase::Done } else { Phase::NewBlock } }
     }
 
     /// Runs the control logic (deflations, 2x2 blocks) up to the next double sweep;
     /// None when done.
     #[inline(always)]
-    fn advance<S: Sweep>(&mut self, s: &mut S, d: &mut [f64], e: &mut [f64]) -> Result<Option<Chase>, NotConverged> {
+    fn advance(&mut self, d: &mut [f64], e: &mut [f64]) -> Result<Option<Chase>, NotConverged> {
         let n = self.n;
         let eps2 = EPS * EPS;
         loop {
@@ -151,7 +154,7 @@ impl QlQr {
                         self.phase = Phase::Done;
                         return Ok(None);
                     };
-                    s.begin_block(d, e, l.min(lend), l.max(lend));
+                    self.sweep.begin_block(d, e, l.min(lend), l.max(lend));
                     self.l = l;
                     self.lend = lend;
                     self.phase = if lend > l { Phase::Ql } else { Phase::Qr };
@@ -171,7 +174,7 @@ impl QlQr {
                     let p = d[l];
                     if m == l || m == l + 1 {
                         if m == l + 1 {
-                            s.split2(d, e, l, true);
+                            self.sweep.split2(d, e, l, true);
                             e[l] = 0.0;
                         }
                         self.l = m + 1;
@@ -206,7 +209,7 @@ impl QlQr {
                     let p = d[l];
                     if m == l || m + 1 == l {
                         if m + 1 == l {
-                            s.split2(d, e, l - 1, false);
+                            self.sweep.split2(d, e, l - 1, false);
                             e[l - 1] = 0.0;
                         }
                         if m < lend + 1 {
@@ -227,7 +230,7 @@ impl QlQr {
                     return Ok(Some(Chase { ql: false, l, m, sigma }));
                 }
                 Phase::BlockDone => {
-                    s.end_block(d);
+                    self.sweep.end_block(d);
                     if self.jtot >= self.nmaxit {
                         self.phase = Phase::Done;
                         return if e[..n - 1].iter().any(|&x| x != 0.0) { Err(NotConverged) } else { Ok(None) };
@@ -308,16 +311,17 @@ impl<B: Bulge> Run<B> {
 /// The iteration on the tridiagonal (d, e[..n-1]) with the sweep `s`: the
 /// eigenvalues (unordered) end up in d, e is destroyed.
 #[inline(always)]
-pub(crate) fn iterate<S: Sweep>(n: usize, d: &mut [f64], e: &mut [f64], s: &mut S) -> Result<(), NotConverged> {
-    let mut q = QlQr::new(n);
-    while let Some(c) = q.advance(s, d, e)? {
-        solo(c, s, d, e);
+pub(crate) fn iterate<S: Sweep>(n: usize, d: &mut [f64], e: &mut [f64], s: S) -> Result<(), NotConverged> {
+    let mut q = QlQr::new(n, s);
+    while let Some(c) = q.advance(d, e)? {
+        solo(c, &mut q.sweep, d, e);
     }
     Ok(())
 }
 
-/// One tridiagonal problem of a pair: n, d, e, its sweep.
-pub(crate) type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
+/// One tridiagonal problem of a pair: n, d, e, and `X`: its sweep, or where its
+/// rotations go.
+pub(crate) type Tri<'a, X> = (usize, &'a mut [f64], &'a mut [f64], X);
 
 /// [`iterate`] of two independent problems with their double sweeps interleaved
 /// step by step (four chains in flight instead of two); bit-identical to two solo
@@ -326,21 +330,22 @@ pub(crate) type Tri<'a, S> = (usize, &'a mut [f64], &'a mut [f64], &'a mut S);
 pub(crate) fn iterate_pair<S: Sweep>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
     let (na, da, ea, sa) = a;
     let (nb, db, eb, sb) = b;
-    let (mut qa, mut qb) = (QlQr::new(na), QlQr::new(nb));
+    let (mut qa, mut qb) = (QlQr::new(na, sa), QlQr::new(nb, sb));
     let mut res = [Ok(()), Ok(())];
-    let next = |q: &mut QlQr, r: &mut Result<(), NotConverged>, s: &mut S, d: &mut [f64], e: &mut [f64]| {
+    let next = |q: &mut QlQr<S>, r: &mut Result<(), NotConverged>, d: &mut [f64], e: &mut [f64]| {
         if r.is_err() {
             return None;
         }
-        q.advance(s, d, e).unwrap_or_else(|x| {
+        q.advance(d, e).unwrap_or_else(|x| {
             *r = Err(x);
             None
         })
     };
     loop {
         let [ra, rb] = &mut res;
-        let ca = next(&mut qa, ra, sa, da, ea);
-        let cb = next(&mut qb, rb, sb, db, eb);
+        let ca = next(&mut qa, ra, da, ea);
+        let cb = next(&mut qb, rb, db, eb);
+        let (sa, sb) = (&mut qa.sweep, &mut qb.sweep);
         match (ca, cb) {
             (None, None) => return res,
             (Some(x), Some(y)) => {

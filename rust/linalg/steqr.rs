@@ -260,16 +260,15 @@ fn rot8<const F: bool>(x: &mut [f64; 8], y: &mut [f64; 8], c: f64, s: f64) {
 /// eigenvectors (compz = 'V') go to `sink`.
 #[inline(always)]
 pub(crate) fn steqr<S: Sink>(n: usize, d: &mut [f64], e: &mut [f64], sink: &mut S) -> Result<(), NotConverged> {
-    qlqr::iterate(n, d, e, &mut Givens(sink))
+    qlqr::iterate(n, d, e, Givens(sink))
 }
 
 /// [`steqr`] of two independent problems (n, d, e, where the rotations go) with their
 /// sweeps interleaved step by step (four rotation chains in flight instead of two);
 /// bit-identical to two solo runs.
 #[inline(always)]
-pub(crate) fn steqr_pair<S: Sink>(a: Tri<S>, b: Tri<S>) -> [Result<(), NotConverged>; 2] {
-    let (mut ga, mut gb) = (Givens(a.3), Givens(b.3));
-    qlqr::iterate_pair((a.0, a.1, a.2, &mut ga), (b.0, b.1, b.2, &mut gb))
+pub(crate) fn steqr_pair<S: Sink>(a: Tri<&mut S>, b: Tri<&mut S>) -> [Result<(), NotConverged>; 2] {
+    qlqr::iterate_pair((a.0, a.1, a.2, Givens(a.3)), (b.0, b.1, b.2, Givens(b.3)))
 }
 
 /// Eigenvectors of a symmetric tridiagonal problem of size n ([`tridiagonal_eigen`]),

@@ -157,13 +157,12 @@ impl qlqr::Bulge for Bulge {
 /// Eigenvalues (unsorted, into `d`) of the tridiagonal (d, e[..n-1]); e is destroyed.
 #[inline(always)]
 pub(crate) fn sterf(n: usize, d: &mut [f64], e: &mut [f64]) -> Result<(), NotConverged> {
-    qlqr::iterate(n, d, e, &mut RootFree::new())
+    qlqr::iterate(n, d, e, RootFree::new())
 }
 
 /// [`sterf`] of two independent problems (n, d, e), their sweeps interleaved step by
 /// step; bit-identical to two solo runs.
 #[inline(always)]
 pub(crate) fn sterf_pair(a: (usize, &mut [f64], &mut [f64]), b: (usize, &mut [f64], &mut [f64])) -> [Result<(), NotConverged>; 2] {
-    let (mut sa, mut sb) = (RootFree::new(), RootFree::new());
-    qlqr::iterate_pair((a.0, a.1, a.2, &mut sa), (b.0, b.1, b.2, &mut sb))
+    qlqr::iterate_pair((a.0, a.1, a.2, RootFree::new()), (b.0, b.1, b.2, RootFree::new()))
 }
