@@ -24,6 +24,7 @@ pub use batch::{solve_batch, BatchOptions, BatchOutput};
 pub use error::SolveError;
 pub use linalg::eigen::{solve_in_place, solve_scaled, EigenWorkspace, FAST_MAX_N};
 pub use linalg::tridiag::SymEigen;
+pub use modal::factored::{FactoredModes, FactoredSolver};
 pub use modal::full::FullSolver;
 pub use modal::structured::{solve_structured, StructuredModes, StructuredSolver};
 pub use modal::tracking::Nominal;

@@ -7,18 +7,22 @@
 //! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major;
 //! 3. Householder QR with column pivoting `A P = Q R` (LAPACK `dlaqp2`, with the
 //!    Drmac-Bujanovic test for recomputing the downdated column norms);
-//! 4. one-sided (Hestenes) Jacobi on the columns of `X = R^T` (`n x k`, `k = min(m, n)`):
+//! 4. Householder QR without pivoting of the transpose, `R^T = Q1 R1` (Drmac-Veselic's
+//!    second preconditioning step: one step of the QR algorithm on the Gram matrix, so
+//!    the columns of `R1^T` are much closer to orthogonal than those of `R^T`);
+//! 5. one-sided (Hestenes) Jacobi on the columns of `X = R1^T` (`k x k`, `k = min(m, n)`):
 //!    cyclic sweeps over the pairs (p, q), de Rijk's pivoting (before each p the column of
 //!    largest norm among p..k moves to p), a rotation whenever
 //!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a sweep
-//!    without rotation. Then `X J = U S` with orthogonal columns, and since
-//!    `A P = Q R = Q J S^T U^T`, the singular values of `A` are the column norms of `X J`
-//!    and its right singular vectors are `P U`: no rotation is accumulated.
+//!    without rotation. Then `X V = U S` with orthogonal columns, and since
+//!    `A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T`, the singular values of `A` are the column
+//!    norms of `X V` and its right singular vectors are `P Q1 V` (the rotations are
+//!    accumulated into `V` only when vectors are wanted).
 //!
 //! Accuracy (Demmel-Veselic 1992, Drmac 1997, Drmac-Veselic 2008): write `A = D1 C D2`
 //! with `D1`, `D2` diagonal and `C` of full column rank. The QR step is backward stable
-//! row-wise (sorted rows, pivoted columns) and column-wise, Jacobi on `X` is backward
-//! stable column-wise, so the computed singular values satisfy
+//! row-wise (sorted rows, pivoted columns), the second QR column-wise and Jacobi on `X`
+//! row-wise, so the computed singular values satisfy
 //! `|sigma~_i - sigma_i| <= c n eps kappa(C) sigma_i` (c a modest constant, kappa the
 //! 2-norm condition number) however large the spread of `D1` and `D2`. A solver
 //! that forms `A^T A`, or any normwise backward stable SVD, only guarantees
@@ -35,7 +39,7 @@
 
 use crate::error::SolveError;
 
-/// At most this many Jacobi sweeps (about 5 to 10 are typical after the QR step).
+/// At most this many Jacobi sweeps (2 to 6 are typical after the two QR steps).
 pub const MAX_SWEEPS: usize = 40;
 
 /// Reusable buffers of the Jacobi SVD of matrices with `n` columns.
@@ -44,8 +48,14 @@ pub struct JacobiSvd {
     /// the sorted, scaled matrix and then its QR factor in the upper triangle, column-major, `cap x n`
     a: Vec<f64>,
     cap: usize,
-    /// `X = R^T`, column-major `n x n` (the first `k` columns used)
+    /// `R^T` (n x k) and then its QR factor `R1` (upper k x k) and reflectors, column-major
+    y: Vec<f64>,
+    tau: Vec<f64>,
+    /// `X = R1^T`, column-major `k x k`, and the accumulated rotations `V` (k x k)
     x: Vec<f64>,
+    v: Vec<f64>,
+    /// a column of `Q1 [V; 0]`
+    w: Vec<f64>,
     /// column permutation of the QR: column j of `A P` is column `perm[j]` of `A`
     perm: Vec<usize>,
     /// row order (sorting) and row norms
@@ -73,7 +83,11 @@ impl JacobiSvd {
             n,
             a: vec![0.0; cap * n],
             cap,
+            y: vec![0.0; n * n],
+            tau: vec![0.0; n],
             x: vec![0.0; n * n],
+            v: vec![0.0; n * n],
+            w: vec![0.0; n],
             perm: vec![0; n],
             order: Vec::with_capacity(cap),
             rnorm: vec![0.0; cap],
@@ -81,10 +95,6 @@ impl JacobiSvd {
             cn0: vec![0.0; n],
             sq: vec![0.0; n],
         }
-    }
-
-    pub fn n(&self) -> usize {
-        self.n
     }
 
     /// Singular values of the row-major `m x n` matrix `a`, descending, into `sigma` (n;
@@ -101,6 +111,70 @@ impl JacobiSvd {
         self.solve(a, m, sigma, Some(v))
     }
 
+    /// Numerical rank and a condition bound of the row-major `m x n` matrix `a` from the
+    /// same sorted-row pivoted QR `A P = Q R`: `rank` = the number of `|r_ii|` above
+    /// `tol * |r_11|`, and `kappa >= sigma_1(A) / sigma_rank(A)` computed as
+    /// `||A||_F ||R11^-1||_F` (`R11` the leading `rank x rank` block: `sigma_rank(A) >=
+    /// sigma_min(R11)` up to the size of the discarded block, and the Frobenius norms
+    /// overestimate by at most `sqrt(rank) sqrt(n)`). For a rank gap as wide as that of a
+    /// structural null space (`|r_ii|` of order eps beyond the rank) this is reliable.
+    pub fn rank_and_condition(&mut self, a: &[f64], m: usize, tol: f64) -> Result<(usize, f64), SolveError> {
+        check_len("a", a.len(), m * self.n)?;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { self.rank_avx2(a, m, tol) };
+        }
+        self.rank_core(a, m, tol)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rank_avx2(&mut self, a: &[f64], m: usize, tol: f64) -> Result<(usize, f64), SolveError> {
+        self.rank_core(a, m, tol)
+    }
+
+    #[inline(always)]
+    fn rank_core(&mut self, a: &[f64], m: usize, tol: f64) -> Result<(usize, f64), SolveError> {
+        let n = self.n;
+        let mut amax = 0.0f64;
+        for &e in a {
+            if !e.is_finite() {
+                return Err(SolveError::NonFinite { what: "the matrix of the rank-revealing QR".into() });
+            }
+            amax = amax.max(e.abs());
+        }
+        let k = m.min(n);
+        if amax == 0.0 || k == 0 {
+            return Ok((0, 1.0));
+        }
+        let scale = 2f64.powi(-amax.log2().ceil() as i32);
+        self.sort_rows(a, m, scale);
+        let frob = self.a[..m * n].iter().map(|e| e * e).sum::<f64>().sqrt();
+        self.qr_pivoted(m);
+        let r = &self.a[..m * n];
+        let r11 = r[0].abs();
+        let rank = (0..k).take_while(|&i| r[i * m + i].abs() > tol * r11).count();
+        // ||R11^-1||_F by back substitution, one column of the inverse at a time
+        let z = &mut self.w;
+        let mut inv2 = 0.0;
+        for j in 0..rank {
+            z[..rank].fill(0.0);
+            z[j] = 1.0;
+            for i in (0..=j).rev() {
+                let mut t = z[i];
+                for c in i + 1..=j {
+                    t -= r[c * m + i] * z[c];
+                }
+                z[i] = t / r[i * m + i];
+            }
+            inv2 += z[..=j].iter().map(|x| x * x).sum::<f64>();
+        }
+        Ok((rank, if rank == 0 { 1.0 } else { frob * inv2.sqrt() }))
+    }
+
+    /// Checks, then the core compiled for AVX2 when the CPU has it (no FMA: the same
+    /// bits either way).
     fn solve(&mut self, a: &[f64], m: usize, sigma: &mut [f64], v: Option<&mut [f64]>) -> Result<SvdInfo, SolveError> {
         let n = self.n;
         check_len("a", a.len(), m * n)?;
@@ -108,6 +182,23 @@ impl JacobiSvd {
         if let Some(v) = v.as_deref() {
             check_len("v", v.len(), n * n)?;
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { self.solve_avx2(a, m, sigma, v) };
+        }
+        self.solve_core(a, m, sigma, v)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_avx2(&mut self, a: &[f64], m: usize, sigma: &mut [f64], v: Option<&mut [f64]>) -> Result<SvdInfo, SolveError> {
+        self.solve_core(a, m, sigma, v)
+    }
+
+    #[inline(always)]
+    fn solve_core(&mut self, a: &[f64], m: usize, sigma: &mut [f64], v: Option<&mut [f64]>) -> Result<SvdInfo, SolveError> {
+        let n = self.n;
         let mut amax = 0.0f64;
         for &e in a {
             if !e.is_finite() {
@@ -130,44 +221,65 @@ impl JacobiSvd {
         let scale = 2f64.powi(-amax.log2().ceil() as i32);
         self.sort_rows(a, m, scale);
         self.qr_pivoted(m);
-        // X = R^T: column i of X is row i of R
-        let x = &mut self.x;
-        x.fill(0.0);
+        // Y = R^T (n x k): column i of Y is row i of R; then Y = Q1 R1
+        let y = &mut self.y[..n * k];
+        y.fill(0.0);
         for i in 0..k {
             for j in i..n {
-                x[i * n + j] = self.a[j * m + i];
+                y[i * n + j] = self.a[j * m + i];
             }
         }
-        let sweeps = jacobi(&mut self.x, n, k, &mut self.sq)?;
+        householder_qr(y, n, k, &mut self.tau[..k]);
+        // X = R1^T (k x k): column i of X is row i of R1
+        let x = &mut self.x[..k * k];
+        x.fill(0.0);
+        for i in 0..k {
+            for j in i..k {
+                x[i * k + j] = y[j * n + i];
+            }
+        }
+        let vk = &mut self.v[..k * k];
+        if v.is_some() {
+            identity(vk, k);
+        }
+        let sweeps = jacobi(x, k, k, &mut self.sq[..k], v.is_some().then_some(vk))?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
-            let c = &self.x[j * n..(j + 1) * n];
+            let c = &x[j * k..(j + 1) * k];
             self.sq[j] = dot(c, c);
         }
-        sort_desc(&mut self.sq[..k], &mut self.x, n);
+        sort_desc(&mut self.sq[..k], x, k, v.is_some().then_some(&mut self.v[..k * k]));
         for j in 0..k {
             sigma[j] = self.sq[j].sqrt() / scale;
         }
         if let Some(v) = v {
-            let mut filled = 0;
+            // A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T: the right singular vectors are P Q1 V
             for j in 0..k {
-                let s = self.sq[j].sqrt();
-                if s == 0.0 {
-                    break;
+                let w = &mut self.w;
+                w[..k].copy_from_slice(&self.v[j * k..(j + 1) * k]);
+                w[k..].fill(0.0);
+                for i in (0..k).rev() {
+                    let tau = self.tau[i];
+                    if tau == 0.0 {
+                        continue;
+                    }
+                    let refl = &self.y[i * n + i + 1..(i + 1) * n];
+                    let h = tau * (w[i] + dot(refl, &w[i + 1..]));
+                    w[i] -= h;
+                    axpy(-h, refl, &mut w[i + 1..]);
                 }
-                let col = &self.x[j * n..(j + 1) * n];
                 let out = &mut v[j * n..(j + 1) * n];
-                for (r, &e) in col.iter().enumerate() {
-                    out[self.perm[r]] = e / s;
+                for (r, &e) in w.iter().enumerate() {
+                    out[self.perm[r]] = e;
                 }
-                filled = j + 1;
             }
-            complete_basis(v, n, filled);
+            complete_basis(v, n, k);
         }
         Ok(SvdInfo { sweeps })
     }
 
     /// Row norms, the order by decreasing norm, and the scaled sorted copy (column-major).
+    #[inline(always)]
     fn sort_rows(&mut self, a: &[f64], m: usize, scale: f64) {
         let n = self.n;
         if m > self.cap {
@@ -184,7 +296,7 @@ impl JacobiSvd {
         self.order.clear();
         self.order.extend(0..m);
         let rn = &self.rnorm;
-        // stable in ties, so the result does not depend on the sort's internals
+        // ties by index, so the result does not depend on the sort's internals
         self.order.sort_unstable_by(|&i, &j| rn[j].total_cmp(&rn[i]).then(i.cmp(&j)));
         for (dst, &src) in self.order.iter().enumerate() {
             let row = &a[src * n..(src + 1) * n];
@@ -196,6 +308,7 @@ impl JacobiSvd {
 
     /// Householder QR with column pivoting of the `m x n` column-major `self.a` (lda = m):
     /// R in the upper triangle, the permutation in `self.perm`.
+    #[inline(always)]
     fn qr_pivoted(&mut self, m: usize) {
         let n = self.n;
         let a = &mut self.a[..m * n];
@@ -214,9 +327,8 @@ impl JacobiSvd {
                 }
             }
             if pvt != i {
-                for r in 0..m {
-                    a.swap(pvt * m + r, i * m + r);
-                }
+                let (lo, hi) = a.split_at_mut(pvt * m);
+                lo[i * m..(i + 1) * m].swap_with_slice(&mut hi[..m]);
                 self.perm.swap(pvt, i);
                 self.cn.swap(pvt, i);
                 self.cn0.swap(pvt, i);
@@ -224,30 +336,17 @@ impl JacobiSvd {
             if self.cn[i] == 0.0 {
                 // the trailing block is exactly zero: R's remaining rows are zero
                 for j in i..n {
-                    for r in i..m {
-                        a[j * m + r] = 0.0;
-                    }
+                    a[j * m + i..(j + 1) * m].fill(0.0);
                 }
                 break;
             }
-            // reflector H = I - tau v v^T with v = (1, a[i+1..m, i]) and H x = beta e_1
             let (left, right) = a.split_at_mut((i + 1) * m);
             let col = &mut left[i * m + i..(i + 1) * m];
-            let alpha = col[0];
-            let xnorm = dot(&col[1..], &col[1..]).sqrt();
-            let tau = if xnorm == 0.0 {
-                0.0
-            } else {
-                let beta = -alpha.signum() * alpha.hypot(xnorm);
-                let inv = 1.0 / (alpha - beta);
-                col[1..].iter_mut().for_each(|e| *e *= inv);
-                col[0] = beta;
-                (beta - alpha) / beta
-            };
+            let tau = reflector(col);
             if tau != 0.0 {
                 let v = &col[1..];
-                for j in 0..n - i - 1 {
-                    let c = &mut right[j * m + i..(j + 1) * m];
+                for c in right.chunks_exact_mut(m) {
+                    let c = &mut c[i..];
                     let w = tau * (c[0] + dot(v, &c[1..]));
                     c[0] -= w;
                     axpy(-w, v, &mut c[1..]);
@@ -274,15 +373,56 @@ impl JacobiSvd {
     }
 }
 
-/// One-sided Jacobi on the `k` columns (length `n`) of `x` (column-major); `sq` receives
-/// squared column norms. Returns the number of sweeps.
-fn jacobi(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> Result<usize, SolveError> {
-    let tol = (n as f64).sqrt() * f64::EPSILON;
-    for j in 0..k {
-        let c = &x[j * n..(j + 1) * n];
-        sq[j] = dot(c, c);
+/// Householder reflector `H = I - tau v v^T`, `v = (1, col[1..])`, with `H col = beta e_1`:
+/// `col` becomes `(beta, v[1..])`; returns tau (0 when `col[1..]` is zero).
+#[inline(always)]
+fn reflector(col: &mut [f64]) -> f64 {
+    let alpha = col[0];
+    let xnorm = dot(&col[1..], &col[1..]).sqrt();
+    if xnorm == 0.0 {
+        return 0.0;
     }
+    let beta = -alpha.signum() * alpha.hypot(xnorm);
+    let inv = 1.0 / (alpha - beta);
+    col[1..].iter_mut().for_each(|e| *e *= inv);
+    col[0] = beta;
+    (beta - alpha) / beta
+}
+
+/// Householder QR without pivoting of the `rows x cols` column-major `y` (rows >= cols):
+/// R in the upper triangle, the reflectors below it, their factors in `tau`.
+#[inline(always)]
+fn householder_qr(y: &mut [f64], rows: usize, cols: usize, tau: &mut [f64]) {
+    for i in 0..cols {
+        let (left, right) = y.split_at_mut((i + 1) * rows);
+        let col = &mut left[i * rows + i..(i + 1) * rows];
+        tau[i] = reflector(col);
+        if tau[i] != 0.0 {
+            let v = &col[1..];
+            for c in right.chunks_exact_mut(rows).take(cols - i - 1) {
+                let c = &mut c[i..];
+                let w = tau[i] * (c[0] + dot(v, &c[1..]));
+                c[0] -= w;
+                axpy(-w, v, &mut c[1..]);
+            }
+        }
+    }
+}
+
+/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
+/// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
+/// squared column norms. Sweeps until every pair has
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
+#[inline(always)]
+fn jacobi(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
+    let (n, k) = (rows, cols);
+    let tol = (n as f64).sqrt() * f64::EPSILON;
     for sweep in 1..=MAX_SWEEPS {
+        // exact norms at the start of every sweep (the updates below drift by ~eps)
+        for j in 0..k {
+            let c = &x[j * n..(j + 1) * n];
+            sq[j] = dot(c, c);
+        }
         let mut rotated = false;
         for p in 0..k.saturating_sub(1) {
             // de Rijk: the largest remaining column first
@@ -293,8 +433,10 @@ fn jacobi(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> Result<usize, So
                 }
             }
             if big != p {
-                let (lo, hi) = x.split_at_mut(big * n);
-                lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
+                swap_cols(x, n, p, big);
+                if let Some(v) = v.as_deref_mut() {
+                    swap_cols(v, k, p, big);
+                }
                 sq.swap(p, big);
             }
             if sq[p] == 0.0 {
@@ -309,7 +451,7 @@ fn jacobi(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> Result<usize, So
                 let xq = &mut hi[..n];
                 let g = dot(xp, xq);
                 let (alpha, beta) = (sq[p], sq[q]);
-                if g.abs() <= tol * alpha.sqrt() * beta.sqrt() {
+                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
                     continue;
                 }
                 rotated = true;
@@ -322,15 +464,23 @@ fn jacobi(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> Result<usize, So
                 };
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
-                rotate(xp, xq, c, s);
-                // the growing norm by the update formula (no cancellation: t g > 0 for
-                // the larger column), the other one recomputed
-                if alpha >= beta {
-                    sq[p] = alpha - t * g;
-                    sq[q] = dot(xq, xq);
+                if c == 1.0 {
+                    rotate_small(xp, xq, s);
                 } else {
-                    sq[q] = beta + t * g;
-                    sq[p] = dot(xp, xp);
+                    rotate(xp, xq, c, s);
+                }
+                // norms by the update formulas (exact in exact arithmetic); the shrinking
+                // one is recomputed when cancellation could cost more than a few eps
+                let (new_p, new_q) = (alpha - t * g, beta + t * g);
+                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
+                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
+                if let Some(v) = v.as_deref_mut() {
+                    let (lo, hi) = v.split_at_mut(q * k);
+                    if c == 1.0 {
+                        rotate_small(&mut lo[p * k..(p + 1) * k], &mut hi[..k], s);
+                    } else {
+                        rotate(&mut lo[p * k..(p + 1) * k], &mut hi[..k], c, s);
+                    }
                 }
             }
         }
@@ -341,8 +491,14 @@ fn jacobi(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> Result<usize, So
     Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
 }
 
+#[inline(always)]
+fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
+    let (lo, hi) = x.split_at_mut(q * n);
+    lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
+}
+
 /// x_p <- c x_p - s x_q, x_q <- s x_p + c x_q.
-#[inline]
+#[inline(always)]
 fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
     for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
         let (u, w) = (*a, *b);
@@ -351,35 +507,51 @@ fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
     }
 }
 
-/// Dot product with four accumulators (vectorizes without reassociation by the compiler).
-#[inline]
+/// [`rotate`] with `c == 1` (the rounded cosine of a tiny angle): two axpys.
+#[inline(always)]
+fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
+    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+        let (u, w) = (*a, *b);
+        *a = u - s * w;
+        *b = s * u + w;
+    }
+}
+
+/// Dot product with eight accumulators (two 4-wide vectors: vectorizes without
+/// reassociation by the compiler and halves the latency chain), in a fixed order.
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let mut acc = [0.0; 4];
+    let mut acc = [0.0; 8];
     for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
+        for l in 0..8 {
             acc[l] += x[l] * y[l];
         }
     }
-    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+    let four = [acc[0] + acc[4], acc[1] + acc[5], acc[2] + acc[6], acc[3] + acc[7]];
+    (four[0] + four[2]) + (four[1] + four[3]) + tail
 }
 
-#[inline]
+#[inline(always)]
 fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (b, &a) in y.iter_mut().zip(x) {
         *b += alpha * a;
     }
 }
 
-/// Insertion sort of `sq` descending, moving the columns (length n) of `x` alike.
-fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize) {
-    for i in 1..sq.len() {
+/// Insertion sort of `sq` descending, moving the columns (length n) of `x` and, if
+/// given, of `v` (length `sq.len()`) alike.
+fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&mut [f64]>) {
+    let k = sq.len();
+    for i in 1..k {
         let mut j = i;
         while j > 0 && sq[j - 1] < sq[j] {
             sq.swap(j - 1, j);
-            let (lo, hi) = x.split_at_mut(j * n);
-            lo[(j - 1) * n..].swap_with_slice(&mut hi[..n]);
+            swap_cols(x, n, j - 1, j);
+            if let Some(v) = v.as_deref_mut() {
+                swap_cols(v, k, j - 1, j);
+            }
             j -= 1;
         }
     }

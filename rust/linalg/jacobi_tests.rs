@@ -139,6 +139,13 @@ fn rank_deficient_graded_matrix() {
         let asym = (0..n).map(|i| (c[i] + c[n + i]).abs()).fold(0.0, f64::max);
         assert!(asym < 1e-12, "null vector {j}: {asym:e}");
     }
+    // the rank-revealing QR sees rank n whatever the grading, and bounds the condition
+    let unit: Vec<f64> = (0..n * 2 * n).map(|e| q[(e / (2 * n)) * n + e % (2 * n) % n]).collect();
+    let mut ws = JacobiSvd::new(2 * n);
+    let (rank, kappa) = ws.rank_and_condition(&unit, n, 1e-12).unwrap();
+    assert_eq!(rank, n);
+    assert!((1.0..=2.0 * n as f64).contains(&kappa), "{kappa}");
+    assert_eq!(ws.rank_and_condition(&a, n, 1e-12).unwrap().0, n);
     // fewer rows than columns: the basis is completed, the missing values are 0
     let wide: Vec<f64> = a[..3 * 2 * n].to_vec();
     let (s, v, _) = svd(&wide, 3, 2 * n);

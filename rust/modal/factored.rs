@@ -13,16 +13,19 @@
 //! `F = D1 G D2` with `D1 = diag(sqrt(k_e) ||a_e S||)`, `D2 = S^-1 M^-1/2` positive
 //! diagonal and the geometry matrix `G` of the active rows `a_e S` normalized, where `S`
 //! scales the rotation columns by `1/L`, `L` the largest moment arm among the active
-//! rows (so `G` is O(1) and dimensionless). The structural rank `r` is the number of
-//! singular values of `G` above `RANK_TOL_FACTOR * max(m, n) * eps * sigma_1(G)`;
+//! rows (so `G` is O(1) and dimensionless). The structural rank `r` comes from the
+//! rank-revealing QR of `G` (sorted rows, column pivoting): the number of `|r_ii|` above
+//! `RANK_TOL_FACTOR * max(m, n) * eps * |r_11|` (the structural zeros are of order eps,
+//! the others geometric quantities, far apart);
 //! exactly `n - r` eigenvalues are reported as `0.0` (the `n - r` smallest computed,
 //! which are of order `eps sigma_max`), with their shapes an M-orthonormal basis of the
 //! free motions, and every other mode keeps its computed value however small.
 //!
 //! Error bound, per eigenvalue: `F = D1 G D2` with `G` well conditioned on its row
-//! space, and the Jacobi SVD is accurate to `c n eps kappa(G)` relatively
-//! (`kappa(G) = sigma_1(G) / sigma_r(G)`), `lambda = sigma^2` doubles it; the rounding of
-//! the null directions couples to a mode at second order, at most
+//! space, and the Jacobi SVD is accurate to `c n eps kappa(G)` relatively, with
+//! `kappa(G) = sigma_1(G) / sigma_r(G)` bounded above by `||G||_F ||R11^-1||_F` from the
+//! same QR ([`JacobiSvd::rank_and_condition`]); `lambda = sigma^2` doubles it. The rounding
+//! of the null directions couples to a mode at second order, at most
 //! `(eps sigma_max)^2 / lambda`. So for a non-zero eigenvalue
 //! `|lambda~ - lambda| / lambda <= BOUND_FACTOR * n * eps * kappa(G) + eps^2 lambda_max / lambda`,
 //! and the zero eigenvalues are exact (bound 0). The fast path's bound is
@@ -33,12 +36,13 @@ use crate::linalg::jacobi::JacobiSvd;
 use crate::model::elements::for_each_element;
 use crate::model::{mass_diagonal, Layout};
 
-/// Structural rank threshold: singular values of `G` at most
-/// `RANK_TOL_FACTOR * max(m, n) * eps * sigma_1(G)` are structural zeros.
+/// Structural rank threshold: pivots of the QR of `G` at most
+/// `RANK_TOL_FACTOR * max(m, n) * eps * |r_11|` are structural zeros.
 pub const RANK_TOL_FACTOR: f64 = 16.0;
 
 /// The constant `c` of the error bound `c n eps kappa(G)` (relative, on lambda).
 pub const BOUND_FACTOR: f64 = 4.0;
+
 
 /// Modes of one gear by the factored path.
 #[derive(Clone, Debug)]
@@ -51,6 +55,8 @@ pub struct FactoredModes {
     pub n_zero: usize,
     /// relative error bound of each eigenvalue (0 for the structural zeros)
     pub bounds: Vec<f64>,
+    /// for comparison, the fast path's bound of the same eigenvalues ([`fast_path_bound`])
+    pub fast_bounds: Vec<f64>,
 }
 
 /// Reusable buffers for factored solves of gears of one layout (one per thread).
@@ -64,6 +70,10 @@ pub struct FactoredSolver {
     svd: JacobiSvd,
     sigma: Vec<f64>,
     v: Vec<f64>,
+    /// G of the last rank computation and its (rows, rank, kappa): a gear with the same
+    /// geometry (a stiffness or mass study) reuses them
+    g_last: Vec<f64>,
+    rank_last: Option<(usize, usize, f64)>,
 }
 
 impl FactoredSolver {
@@ -79,6 +89,8 @@ impl FactoredSolver {
             svd: JacobiSvd::new(n),
             sigma: vec![0.0; n],
             v: vec![0.0; n * n],
+            g_last: vec![0.0; rows * n],
+            rank_last: None,
         }
     }
 
@@ -105,10 +117,17 @@ impl FactoredSolver {
         let rows = self.build_rows(x);
 
         // structural rank and conditioning from the geometry alone
-        self.svd.values(&self.g[..rows * n], rows, &mut self.sigma)?;
-        let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON * self.sigma[0];
-        let rank = self.sigma.iter().take_while(|&&s| s > tol).count();
-        let kappa = if rank == 0 { 1.0 } else { self.sigma[0] / self.sigma[rank - 1] };
+        let g = &self.g[..rows * n];
+        let (rank, kappa) = match self.rank_last {
+            Some((r, rank, kappa)) if r == rows && same_bits(&self.g_last[..rows * n], g) => (rank, kappa),
+            _ => {
+                let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON;
+                let (rank, kappa) = self.svd.rank_and_condition(g, rows, tol)?;
+                self.g_last[..rows * n].copy_from_slice(g);
+                self.rank_last = Some((rows, rank, kappa));
+                (rank, kappa)
+            }
+        };
         let n_zero = n - rank;
 
         // the modes from the stiffness-weighted factor
@@ -154,7 +173,9 @@ impl FactoredSolver {
         let (mut vals, mut bounds) = (vec![0.0; n], vec![0.0; n]);
         let mut shapes = vectors.then(|| vec![0.0; n * n]);
         let n_zero = self.solve(x, &mut vals, shapes.as_deref_mut(), &mut bounds)?;
-        Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds })
+        let mut fast_bounds = vec![0.0; n];
+        fast_path_bound(&vals, &mut fast_bounds);
+        Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds, fast_bounds })
     }
 
     /// Writes the rows of F and G of the active springs; returns their number.
@@ -207,6 +228,10 @@ pub fn fast_path_bound(vals: &[f64], out: &mut [f64]) {
     for (o, &l) in out.iter_mut().zip(vals) {
         *o = f64::EPSILON * top / l.abs();
     }
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// The sign rule of [`crate::linalg::eigen`]: the first entry whose magnitude is within

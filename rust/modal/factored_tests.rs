@@ -157,6 +157,10 @@ fn values_and_vectors_agree_and_solver_is_reusable() {
     assert_eq!(s.modes(&x, true).unwrap().shapes, b.shapes);
     let (orth, res) = checks(&l, &x, &b);
     assert!(orth < 1e-12 && res < 1e-13, "{orth:e} {res:e}");
+    // another geometry through the same solver (its rank cache) and back
+    let (_, other) = example_gear(4, 0.024);
+    assert_eq!(s.modes(&other, false).unwrap().eigenvalues, factored(&l, &other, false).eigenvalues);
+    assert_eq!(s.modes(&x, false).unwrap().eigenvalues, a.eigenvalues);
     let mut bad = x.clone();
     bad[l.body(SUN, 1)] = -1.0;
     assert!(s.modes(&bad, true).is_err());
@@ -182,5 +186,32 @@ fn faer_svd_of_the_factor() {
         let mut vals = vec![0.0; n];
         full.solve(&x, &mut vals, None).unwrap();
         println!("{name}: reference {f0} Hz; jacobi {} (rel {:.1e}); faer svd {} (rel {:.1e}); fast {} Hz; top {} Hz", hz(r.eigenvalues[0]), (hz(r.eigenvalues[0]) - f0).abs() / f0, faer0, (faer0 - f0).abs() / f0, hz(vals[0]), hz(vals[n - 1]));
+    }
+}
+
+/// Mean time of the factored solve (printed; a profiling aid, no criterion).
+#[test]
+#[ignore]
+fn profile_time() {
+    for p in [4, 12] {
+        let (l, x) = example_gear(p, if p > 6 { 0.05 } else { 0.024 });
+        let n = l.n_dof();
+        let mut s = FactoredSolver::new(&l);
+        let (mut vals, mut bounds, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n]);
+        for vectors in [false, true] {
+            let reps = if p == 4 { 400 } else { 40 };
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                s.solve(&x, &mut vals, vectors.then_some(q.as_mut_slice()), &mut bounds).unwrap();
+            }
+            let tf = t.elapsed() / reps;
+            let mut full = FullSolver::new(&l, vectors);
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                full.solve(&x, &mut vals, vectors.then_some(q.as_mut_slice())).unwrap();
+            }
+            let tq = t.elapsed() / reps;
+            println!("p={p} vectors={vectors}: factored {tf:?}, full {tq:?} per solve, ratio {:.1}", tf.as_secs_f64() / tq.as_secs_f64());
+        }
     }
 }
