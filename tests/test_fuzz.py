@@ -287,7 +287,8 @@ def test_fuzz_study_files(studies, data):
                 a.flat[data.draw(st.integers(0, a.size - 1))] = data.draw(st.sampled_from(
                     [np.nan, np.inf, -1.0, 1e30, 999.0, -0.0, 0.5]))
             elif op == "dtype":
-                a = a.astype(data.draw(st.sampled_from([np.int8, np.float32, bool, np.uint64, str])))
+                with np.errstate(invalid="ignore", over="ignore"):
+                    a = a.astype(data.draw(st.sampled_from([np.int8, np.float32, bool, np.uint64, str])))
             elif op == "shape":
                 a = a.reshape(-1)[: max(0, a.size - data.draw(st.integers(0, 3)))]
             if op == "drop":

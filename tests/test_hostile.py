@@ -28,6 +28,18 @@ def gear():
     return pm.examples.eritenel_parker_2009(4)
 
 
+def wide_config(planets: int) -> dict:
+    """The example gear with a sun large enough for `planets` equally spaced planets
+    (15 % more than the touching limit r_s = r_p (1 / sin(pi / p) - 1), as the benches)."""
+    d = pm.examples.eritenel_parker_2009_config(1)
+    r_p = d["planet"]["base_radius"]
+    d["sun"]["base_radius"] = max(0.024, 1.15 * r_p * (1.0 / math.sin(math.pi / planets) - 1.0))
+    d["ring"]["base_radius"] = d["sun"]["base_radius"] + 2 * r_p
+    d["planets"] = planets
+    d.pop("planet_angles_deg")
+    return d
+
+
 def cfg_with(**changes) -> dict:
     """The 4-planet example with "a.b.0.c" style keys (written a__b__0__c) changed."""
     d = copy.deepcopy(P4)
@@ -90,19 +102,20 @@ def test_batch_flags_a_planet_angle_outside_the_range(gear):
 @pytest.mark.parametrize("planets", [257, 6000, 99999999999999999999999])
 def test_planet_counts_no_gear_has_are_config_errors(planets):
     t = time.perf_counter()
-    raises_field("planets", pm.PlanetaryGear, cfg_with(planets=planets))
+    err = raises_field("planets", pm.PlanetaryGear, wide_config(8) | {"planets": planets})
+    assert f"must be <= {schema.MAX_PLANETS}" in str(err)
     raises_field("planets", pm.examples.eritenel_parker_2009_config, planets)
     assert time.perf_counter() - t < 1.0
 
 
 def test_the_largest_planet_count_builds_fast_and_duplicate_angles_are_found():
     t = time.perf_counter()
-    gear = pm.examples.eritenel_parker_2009(planets=schema.MAX_PLANETS)
+    wide = wide_config(schema.MAX_PLANETS)
+    gear = pm.PlanetaryGear(wide)
     assert gear.planets == schema.MAX_PLANETS and gear.is_tuned()
     angles = [360.0 * i / 256 for i in range(256)]
     angles[200] = angles[3] + 360.0
-    err = raises_field("planet_angles_deg", pm.PlanetaryGear,
-                       cfg_with(planets=256, planet_angles_deg=angles))
+    err = raises_field("planet_angles_deg", pm.PlanetaryGear, wide | {"planet_angles_deg": angles})
     assert "planets 4 and 201 are at the same angle" in str(err)
     assert time.perf_counter() - t < 10.0
 
@@ -235,7 +248,7 @@ def test_canonical_shapes_cost_does_not_grow_with_the_group_size(monkeypatch):
     monkeypatch.setattr(np.linalg, "svd", lambda *a, **k: (calls.append(1), svd(*a, **k))[1])
     counts = {}
     for p in (8, 24):
-        g = pm.examples.eritenel_parker_2009(p)
+        g = pm.PlanetaryGear(wide_config(p))
         lam, q = pm._core.solve(g.planets, g._counts, g._params, True)
         calls.clear()
         classify.canonical_shapes(g, lam, q)
@@ -246,10 +259,20 @@ def test_canonical_shapes_cost_does_not_grow_with_the_group_size(monkeypatch):
 
 # ---- 5. exception types that should be field-named errors ---------------------------------
 
-@pytest.mark.parametrize("path", ["ring_mesh.stiffness\n", "sun.mass\n", "sun.bearings[1].radial\n",
-                                  "sun_mesh.stiffness@²", "sun_mesh.stiffness@٣", "sun.maſs"])
+@pytest.mark.parametrize("path", ["ring_mesh.stiffness\nx", "sun.ma\nss", "sun.bearings[1].radial\n.x",
+                                  "sun.bearings[*].radial\nx", "sun_mesh.stiffness@²",
+                                  "sun_mesh.stiffness@٣", "sun.maſs", "planet.bearings[*].tilt@²"])
 def test_bad_paths_name_themselves(gear, path):
     raises_field(path, pm.solve_batch, gear, path, [1.0])
+
+
+@pytest.mark.parametrize("path", ["ring_mesh.stiffness\n", " sun.mass", "sun.bearings[1].radial\n"])
+def test_surrounding_whitespace_of_a_path_is_ignored(gear, path):
+    # no KeyError from a slot that does not exist: the path is the one without the blanks
+    got = pm.solve_batch(gear, path, [[2e9]])
+    want = pm.solve_batch(gear, path.strip(), [[2e9]])
+    assert got.status.tolist() == want.status.tolist()
+    assert np.array_equal(got.eigenvalues, want.eigenvalues)
 
 
 def test_a_bearing_index_with_a_leading_zero_is_that_bearing(gear):
@@ -313,8 +336,8 @@ def test_extreme_values_name_the_field_and_the_range(key, value, unit):
 
 @pytest.mark.parametrize("corner", ["stiff-light", "soft-heavy", "mixed"])
 def test_gears_at_the_ends_of_the_ranges_solve(corner):
-    lo_m, hi_m, _ = schema.QUANTITIES["mass"]
-    _, hi_k, _ = schema.QUANTITIES["stiffness"]
+    lo_m, hi_m = schema.QUANTITIES["mass"]
+    _, hi_k = schema.QUANTITIES["stiffness"]
     d = copy.deepcopy(P4)
     for name in schema.BODY_TABLES:
         body = d[name]
@@ -351,10 +374,17 @@ def test_gears_at_the_ends_of_the_ranges_solve(corner):
 def test_perturbation_fields_follow_the_config_rules(kwargs, field, problem):
     err = raises_field(field, pm.Normal, "sun_mesh.stiffness", **kwargs)
     assert problem in str(err)
+    # in a config table the value gets exactly the message the config field itself gets
+    # (strings are quantity strings there: "0.1" has no unit)
     table = {"path": "sun_mesh.stiffness", "distribution": "normal", **kwargs}
-    where = "montecarlo.perturbations[0]" + field[len("sun_mesh.stiffness"):]
+    key = field.rsplit(".", 1)[1]
+    where = f"montecarlo.perturbations[0].{key}"
     err = raises_field(where, pm.MonteCarlo.from_config, cfg_with(montecarlo={"perturbations": [table]}))
-    assert problem in str(err)
+    if key == "per_planet":
+        assert problem in str(err)
+    else:
+        same = raises_field("sun_mesh.stiffness", pm.PlanetaryGear, cfg_with(sun_mesh__stiffness=kwargs[key]))
+        assert str(err)[len(where):] == str(same)[len("sun_mesh.stiffness"):]
 
 
 def test_a_perturbation_path_with_a_superscript_planet(gear):

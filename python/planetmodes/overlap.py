@@ -17,11 +17,13 @@ from __future__ import annotations
 import math
 from . import _core
 from .config import ConfigError
+from .schema import MAX_PLANETS
 
 __all__ = ["check_planets", "max_equally_spaced_planets", "MAX_PLANETS_SEARCHED"]
 
-MAX_PLANETS_SEARCHED = 360
-"""`max_equally_spaced_planets` looks no further than this many planets."""
+MAX_PLANETS_SEARCHED = MAX_PLANETS
+"""`max_equally_spaced_planets` looks no further than this many planets (no config may
+have more: `schema.MAX_PLANETS`)."""
 
 _MM = 1e3
 
