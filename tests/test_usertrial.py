@@ -292,6 +292,8 @@ def test_to_pandas_on_every_result(gear, modes):
     batch = pm.solve_batch(gear, "sun_mesh.stiffness", [[6e9], [6.5e9]], purity=True)
     assert set(batch.to_pandas().columns) >= {"sample_index", "mode", "frequency_hz", "type"}
     assert modes.to_pandas("shapes").shape == (42 * 42, 6)
+    match = pm.track_modes(modes, modes).to_pandas()
+    assert list(match["matched_mode"][:3]) == [1, 2, 3] and match["mode"].iloc[0] == 1
 
 
 # ---- 8. quantity strings -------------------------------------------------------------------------
@@ -415,3 +417,12 @@ def test_frequencies_print_to_meaningful_digits(modes):
     last = modes.table().splitlines()[-1].split()
     assert len(last[1].replace(".", "").strip("0")) <= 6          # 15107800: six digits
     assert modes.table(count=3, digits=3).splitlines()[1].split()[1] == "953"
+
+
+def test_every_config_unit_is_known_to_the_quantity_conversion():
+    """The units come from the parameter table; each must have a name and a pint spelling."""
+    from planetmodes import parameters, schema, units
+
+    for p in parameters.TABLE:
+        assert schema.FIELD_UNITS[p.name] == p.unit
+        assert p.unit in schema.UNIT_QUANTITIES and p.unit in units._PINT_UNITS, p.name

@@ -11,14 +11,15 @@
 * Tolerances of degenerate groups, read from the Rust core so that both sides agree:
   `GROUP_RTOL`, `GROUP_ATOL`, `SPLIT_TOL`.
 * Units: `FIELD_UNITS`, the unit of every numeric config field in the config (SI; angles
-  in deg), and `UNIT_QUANTITIES`, what each unit measures; `field_unit(path)`.
+  in deg; from the parameter table), and `UNIT_QUANTITIES`, what each unit measures;
+  `field_unit(path)`.
 * Mode numbering: `mode_number(index)` (0-based index -> the 1-based mode number of
   every table, record, label and CLI argument).
 """
 
 from __future__ import annotations
 
-from . import _core
+from . import _core, parameters
 
 __all__ = [
     "TYPES", "MIXED", "SHORT_CODES", "SHORT_LABELS", "short_label",
@@ -86,18 +87,11 @@ close to whole numbers of modes."""
 
 
 # ---- units of the config fields ------------------------------------------------------------
-FIELD_UNITS = {
-    "planet_angles_deg": "deg", "sun_pressure_angle_deg": "deg",
-    "ring_pressure_angle_deg": "deg", "helix_angle_deg": "deg",
-    "base_radius": "m", "mass": "kg", "tilt_inertia": "kg m^2", "polar_inertia": "kg m^2",
-    "mass_center": "m",
-    "axial_position": "m", "radial": "N/m", "axial": "N/m", "tilt": "N m/rad",
-    "torsional": "N m/rad",
-    "stiffness": "N/m", "tilt_stiffness": "N m/rad", "stiffness_center": "m",
-}
+FIELD_UNITS = {p.name: p.unit for p in parameters.TABLE}
 """Unit of each numeric config field as the config holds it (SI, angles in degrees), by
-field name (the last part of its path). Quantity strings in a config ("6.19 kN/um") are
-converted to these units (`planetmodes.units`)."""
+field name (the last part of its path), from the parameter table (`parameters.TABLE`).
+Quantity strings in a config ("6.19 kN/um") are converted to these units
+(`planetmodes.units`)."""
 UNIT_QUANTITIES = {
     "deg": "angle", "m": "length", "kg": "mass", "kg m^2": "moment of inertia",
     "N/m": "translational stiffness", "N m/rad": "rotational stiffness",

@@ -8,6 +8,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .classify import DEFAULT_RTOL, degenerate_groups
+from .export import TableExport
 
 __all__ = ["TrackResult", "track_modes", "mac_matrix"]
 
@@ -16,13 +17,22 @@ AMBIGUOUS_MAC = 0.8
 
 
 @dataclass(frozen=True)
-class TrackResult:
+class TrackResult(TableExport):
     """permutation[i]: index in modes_b of mode i of modes_a; mac[i]: its (subspace) MAC in [0, 1];
-    ambiguous[i]: True where mac[i] < AMBIGUOUS_MAC."""
+    ambiguous[i]: True where mac[i] < AMBIGUOUS_MAC (all arrays 0-based).
+
+    Table "matches" (`records`, `to_csv`, `to_json`, `to_pandas`): mode (of modes_a) and
+    matched_mode (of modes_b), both 1-based, mac, ambiguous."""
 
     permutation: np.ndarray
     mac: np.ndarray
     ambiguous: np.ndarray
+
+    TABLES = ("matches",)
+
+    def _records(self, table: str) -> list[dict]:
+        return [{"mode": i + 1, "matched_mode": int(j) + 1, "mac": float(m), "ambiguous": bool(a)}
+                for i, (j, m, a) in enumerate(zip(self.permutation, self.mac, self.ambiguous))]
 
 
 def mac_matrix(shapes_a, shapes_b, mass_diag) -> np.ndarray:
