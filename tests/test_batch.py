@@ -68,7 +68,7 @@ def test_rows_equal_single_solves_of_gears_built_from_the_config(gear):
     n = gear.n_dof
     assert res.eigenvalues.shape == (len(VALUES), n) and res.shapes.shape == (len(VALUES), n, n)
     for r, row in enumerate(VALUES):
-        single = _gear_by_hand(row).modes(method="full")
+        single = _gear_by_hand(row).modes(method="fast")
         # the same flat parameters reach the same dense solver: bit for bit
         assert np.array_equal(res.eigenvalues[r], single.eigenvalues), r
         assert np.array_equal(res.frequencies_hz[r], single.frequencies_hz), r
@@ -91,7 +91,7 @@ def test_planet_path_without_index_sets_every_planet(gear):
     for r, v in enumerate(values[:, 0]):
         cfg = _cfg()
         cfg["sun_mesh"]["stiffness"] = v
-        single = pm.PlanetaryGear.from_dict(cfg).modes(method="full")
+        single = pm.PlanetaryGear.from_dict(cfg).modes(method="fast")
         assert np.array_equal(res.eigenvalues[r], single.eigenvalues)
     # still a tuned, equally spaced gear: every mode is pure
     assert res.purity.min() > 1 - 1e-9
@@ -142,7 +142,7 @@ def test_rust_purity_and_best_type_equal_classify(planets):
 
 
 def test_tuned_gear_modes_are_pure_and_typed_like_modes(gear):
-    nominal = gear.modes(method="full")
+    nominal = gear.modes(method="fast")
     res = pm.solve_batch(gear, "sun_mesh.stiffness", [[6.19e9]], purity=True)
     assert np.array_equal(res.eigenvalues[0], nominal.eigenvalues)
     assert res.purity.min() > 1 - 1e-9
@@ -251,7 +251,7 @@ def test_batch_types_split_accidental_degeneracies_like_modes(planets):
     cfg = pm.examples.eritenel_parker_2009_config(planets)
     cfg["helix_angle_deg"] = 0.0
     g = pm.PlanetaryGear.from_dict(cfg)
-    modes = g.modes(method="full")
+    modes = g.modes(method="fast")
     groups = [grp for grp in degenerate_groups(modes.eigenvalues) if len(grp) > 1]
     assert any(len({modes.types[i] for i in grp}) > 1 for grp in groups), "no mixed-type group to test"
     r = pm.solve_batch(g, ["ring_mesh.stiffness"], [[cfg["ring_mesh"]["stiffness"]]], purity=True)

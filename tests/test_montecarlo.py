@@ -92,7 +92,7 @@ def test_rows_equal_single_solves_of_the_sample_gears(mixed_run):
     for row in rows:
         i = int(mixed_run.sample_index[row])
         g = mixed_run.gear(i)
-        single = g.modes(method="full")
+        single = g.modes(method="fast")
         # bit for bit: the same flat parameters reach the same dense solver
         assert np.array_equal(single.frequencies_hz, mixed_run.frequencies_hz[row]), i
         assert np.array_equal(single.eigenvalues, mixed_run.eigenvalues[row]), i
@@ -119,7 +119,7 @@ def test_zero_spread_reproduces_the_nominal_gear(gear):
     res = pm.MonteCarlo(gear, [pm.Normal("sun_mesh.stiffness", rel_std=0.0, per_planet=True),
                                pm.Normal("planet.mass", std=0.0), pm.Uniform("ring.mass", rel=0.0),
                                pm.Lognormal("planet_angles_deg", sigma=0.0)], 40, seed=1).run()
-    full = gear.modes(method="full")
+    full = gear.modes(method="fast")
     assert res.accepted == 40
     assert np.array_equal(res.frequencies_hz, np.tile(full.frequencies_hz, (40, 1)))
     # tracked against the nominal modes (same full solver): every mode to itself
@@ -188,7 +188,7 @@ def test_order_rows_are_permutations(small_spread, mixed_run):
 
 
 def test_summary_has_one_row_per_nominal_mode_with_statistics(gear, small_spread):
-    nominal = gear.modes(method="full")  # the study's nominal: the samples' solver
+    nominal = gear.modes(method="fast")  # the study's nominal: the samples' solver
     summary = small_spread.summary()
     assert len(summary) == gear.n_dof
     f = small_spread.tracked_frequencies_hz

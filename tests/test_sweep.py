@@ -50,7 +50,7 @@ def test_points_equal_single_solves(ring_sweep):
     assert res.paths == ["ring_mesh.stiffness"] and res.shape == (31,)
     assert np.array_equal(res.values[:, 0], k)
     for i in (0, 7, 30):
-        single = _with(_ring_k, k[i]).modes(method="full")
+        single = _with(_ring_k, k[i]).modes(method="fast")
         assert np.array_equal(res.frequencies_hz[i], single.frequencies_hz)
 
 
@@ -84,7 +84,7 @@ def test_types_per_point_of_a_tuned_sweep(gear, ring_sweep):
     assert list(res.type_names[0]) == [TYPES[c] for c in nominal]
     # types per point match single solves of that point (tracked columns)
     i = 17
-    single = _with(_ring_k, k[i]).modes(method="full")
+    single = _with(_ring_k, k[i]).modes(method="fast")
     assert [TYPES[c] for c in res.types[i]] == [single.best_types[j] for j in res.order[i]]
 
 
@@ -148,8 +148,8 @@ def test_veering_of_two_tt_pairs(veering_sweep):
     # the lower pair flattens, the upper one takes over the rise
     assert f[-1, 19] - f[k, 19] < 0.02 * f[k, 19] and f[-1, 20] > 1.4 * f[0, 20]
     # shape exchange: the lower pair at the start is the upper pair at the end (subspace MAC)
-    lo = _with(_carrier_tilt, x[0]).modes(method="full").shapes
-    hi = _with(_carrier_tilt, x[-1]).modes(method="full").shapes
+    lo = _with(_carrier_tilt, x[0]).modes(method="fast").shapes
+    hi = _with(_carrier_tilt, x[-1]).modes(method="fast").shapes
     mac = mac_matrix(lo[:, 18:22], hi[:, 18:22], np.diag(pm.examples.eritenel_parker_2009(4).mass_matrix()))
     assert mac[0:2, 2:4].sum() / 2 > 0.9 and mac[2:4, 0:2].sum() / 2 > 0.9
     # one event per pair of degenerate groups: TT pair 19-20 against TT pair 21-22
@@ -213,7 +213,7 @@ def test_grid_points_equal_single_solves(grid):
     for i, j in [(0, 0), (2, 3), (5, 4)]:
         cfg = copy.deepcopy(pm.examples.eritenel_parker_2009_config(4))
         cfg["sun_mesh"]["stiffness"], cfg["ring_mesh"]["stiffness"] = v1[i], v2[j]
-        single = pm.PlanetaryGear.from_dict(cfg).modes(method="full")
+        single = pm.PlanetaryGear.from_dict(cfg).modes(method="fast")
         assert np.array_equal(res.frequencies_hz[i * 5 + j], single.frequencies_hz)
 
 

@@ -4,7 +4,7 @@ Commands::
 
     planetmodes example eritenel-parker-2009 [--planets 5] > gear.toml
     planetmodes modes CONFIG [--format table|json|csv] [--shapes] [--count N] [--digits D]
-                      [--method auto|full|structured]
+                      [--method auto|full|fast|structured]
     planetmodes plot-mode CONFIG --mode 8 -o mode8.png      (.png, .svg, .pdf, or .gif: animation)
     planetmodes plot-spectrum CONFIG -o spectrum.png [--max-hz F|all]
     planetmodes report CONFIG -o report.html [--max-modes N] [--max-hz F]
@@ -172,8 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output format (default: table)")
     p.add_argument("--count", type=_nonneg_int, metavar="N",
                    help="only the lowest N modes (default: all)")
-    p.add_argument("--method", choices=("auto", "full", "structured"), default="auto",
-                   help="solver (default: auto = structured for tuned gears, else full)")
+    p.add_argument("--method", choices=("auto", "full", "fast", "structured"), default="auto",
+                   help="solver (default: auto = full, the accurate factored solve; fast: K "
+                        "formed; structured: tuned gears, the fast path's accuracy)")
     p.add_argument("--shapes", action="store_true",
                    help="with --format csv: the mode shapes in long form (mode, dof, value); "
                    "with --format json: each mode's shape by DOF")

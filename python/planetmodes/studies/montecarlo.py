@@ -154,7 +154,7 @@ class MonteCarlo:
         progress = None if progress is None else boolean(progress, "progress")
         check_memory("samples", self.samples * self._bytes_per_sample(), self.samples)
         # the same (full) solver as the samples: a zero spread reproduces the nominal exactly
-        nominal = self.gear.modes(method="full")
+        nominal = self.gear.modes(method="fast")  # the samples' solver
         chunks = ((s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size))
         if backend == "local":
             parts = (_solve_chunk(self, nominal, a, b, threads) for a, b in chunks)
@@ -244,7 +244,7 @@ def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
                        spec["seed"], spec["chunk_size"])
-    return _solve_chunk(study, study.gear.modes(method="full"), start, stop, threads)
+    return _solve_chunk(study, study.gear.modes(method="fast"), start, stop, threads)
 
 
 @dataclass
