@@ -553,6 +553,5 @@ def test_main_returns_exit_codes(capsys):
     assert "952.8" in out
     assert main(["modes", "/nonexistent/gear.toml"]) == 2
     assert "planetmodes: error:" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as exc:
-        main(["modes", *EXAMPLE, "--format", "yaml"])
-    assert exc.value.code == 2
+    # usage errors are a status too: main returns argparse's 2 instead of exiting
+    assert main(["modes", *EXAMPLE, "--format", "yaml"]) == 2

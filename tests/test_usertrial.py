@@ -148,7 +148,7 @@ def test_every_bearing_of_a_body(gear):
         return edit
 
     for i, v in enumerate(k):
-        np.testing.assert_allclose(res.frequencies_hz[i], _with(gear, both(v)).natural_frequencies_hz(),
+        np.testing.assert_allclose(res.frequencies_hz[i], _with(gear, both(v)).modes("fast").frequencies_hz,
                                    rtol=1e-9, atol=1e-6)
 
 
@@ -170,7 +170,7 @@ def test_tied_paths_move_together_by_value(gear):
         return f
 
     for i, v in enumerate(k):
-        np.testing.assert_allclose(res.frequencies_hz[i], _with(gear, edit(v)).natural_frequencies_hz(),
+        np.testing.assert_allclose(res.frequencies_hz[i], _with(gear, edit(v)).modes("fast").frequencies_hz,
                                    rtol=1e-9, atol=1e-6)
     # the list form is the same axis
     again = pm.sweep(gear, [["sun.bearings[*].radial", "ring.bearings[*].radial"]], [k])
@@ -189,7 +189,7 @@ def test_tied_paths_move_together_by_a_factor_with_tracking(gear, modes):
         cfg["sun_mesh"]["stiffness"] *= factors[-1]
         cfg["ring_mesh"]["stiffness"] *= factors[-1]
 
-    np.testing.assert_allclose(res.frequencies_hz[-1], _with(gear, scaled).natural_frequencies_hz(),
+    np.testing.assert_allclose(res.frequencies_hz[-1], _with(gear, scaled).modes("fast").frequencies_hz,
                                rtol=1e-9, atol=1e-6)
     # tracking kept: every row of order is a permutation, and the types stay pure
     assert all(sorted(r) == list(range(42)) for r in res.order)
