@@ -94,7 +94,7 @@ def test_structured_raw_types_agree_with_classification():
         assert list(codes).count(2) == 6 * (planets - 3)
 
 
-@pytest.mark.parametrize("planets", [3, 4, 5, 8])
+@pytest.mark.parametrize("planets", [3, 4, 5, 7])
 def test_auto_is_the_accurate_path_and_structured_agrees_within_its_bound(planets):
     gear = pm.examples.eritenel_parker_2009(planets)
     assert gear.is_tuned()

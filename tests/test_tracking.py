@@ -79,7 +79,7 @@ def _stepped(planets, path_scale):
     return a, pm.PlanetaryGear.from_dict(cfg).modes()
 
 
-@pytest.mark.parametrize("planets", [3, 4, 5, 8])
+@pytest.mark.parametrize("planets", [3, 4, 5, 7])
 def test_small_step_tracks_through_tt_pairs(planets):
     a, b = _stepped(planets, ("ring_mesh", "stiffness", 1.001))
     assert not np.array_equal(a.eigenvalues, b.eigenvalues)
