@@ -154,7 +154,9 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     let samples = if k == 0 { 0 } else { values.len() / k };
     let n = l.n_dof();
     if let Some(nom) = opts.track {
-        nom.check(n)?;
+        if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
+            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
+        }
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
     let run = || {

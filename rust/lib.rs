@@ -28,7 +28,7 @@ pub use linalg::symmetric::SymEigen;
 pub use modal::factored::{fast_path_bound, FactoredModes, FactoredSolver};
 pub use modal::full::FullSolver;
 pub use modal::structured::{not_tuned_reason, not_tuned_reason_with, solve_structured, StructuredModes, StructuredSolver};
-pub use modal::tracking::{track, Nominal};
+pub use modal::tracking::Nominal;
 pub use model::assembly::{assemble, assemble_with, BlockMatrix};
 pub use model::elements::{elements, for_each_element, Coupling, Element, Tag};
 pub use model::params::{table as parameter_table, Bound, Group, Omitted, Param};

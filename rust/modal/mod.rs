@@ -6,9 +6,7 @@
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
-//! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
 
-pub(crate) mod assignment;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;

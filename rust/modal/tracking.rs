@@ -1,231 +1,37 @@
-//! Mode tracking against nominal modes by the mass-weighted MAC: the one algorithm
-//! of the batch engine ([`Tracker`]) and of Python (`_core.track`, through [`track`]).
-//!
-//! MAC(i, j) = (a_i^T M b_j)^2 / ((a_i^T M a_i)(b_j^T M b_j)) for sample mode a_i,
-//! nominal mode b_j and diagonal M (a zero-norm mode has MAC 0 with everything).
+//! Mode tracking against nominal modes by the mass-weighted MAC.
 //!
 //! Degenerate nominal groups are matched as subspaces: the score of sample mode i
-//! against group g is the sum of its MACs with the group's members, which does not
-//! depend on the basis chosen inside the group (for M-orthogonal members it is the
-//! fraction of a_i's M-norm in the group's span). Then, both times optimally
-//! ([`assignment`](super::assignment), Jonker-Volgenant, O(n^3)):
-//!
-//! 1. every sample mode gets a distinct nominal mode, the cost of (i, j) being minus
-//!    the score of i against j's group: this maximizes the total subspace score and
-//!    fixes which group each sample mode goes to;
-//! 2. inside each group, the sample modes matched to it get the group's members by
-//!    their individual MACs (maximum total MAC), so an exact relabelling of the
-//!    nominal modes maps every mode to itself.
-//!
-//! The reported score of a match is the subspace score, clamped to [0, 1].
-//!
-//! The only shortcut is the assignment's own warm start (each sample mode takes a
-//! free member of its best group): when no group is over-subscribed that assignment
-//! is optimal, every sample mode having its largest score, and no search runs. Ties
-//! are broken by index as the assignment module states (lowest free index first);
-//! the result depends on the inputs only, never on threads or reused buffers.
+//! against group g is the sum of its MACs with the group's members (basis
+//! independent). Assignment is greedy by descending score, which is exact when
+//! every sample mode's best group has room (the common case) and a documented
+//! approximation of the optimal assignment otherwise.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-
-use super::assignment::Assignment;
-use crate::error::SolveError;
 
 /// Nominal modes to track against.
 pub struct Nominal {
     pub n: usize,
     /// n*n column-major nominal shapes
     pub shapes: Vec<f64>,
-    /// group label of each nominal mode, each below `groups` (any order: members of a
-    /// group need not be neighbours)
+    /// group index of each nominal mode (groups are contiguous, ascending)
     pub group_of: Vec<usize>,
     pub groups: usize,
 }
 
-impl Nominal {
-    /// Checks sizes (n modes of `n` DOFs), labels (below `groups` <= n) and that every
-    /// shape entry is finite; errors name the Python argument.
-    pub fn check(&self, n: usize) -> Result<(), SolveError> {
-        if self.n != n || self.shapes.len() != n * n || self.group_of.len() != n {
-            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
-        }
-        if self.groups > n {
-            return Err(SolveError::InvalidInput(format!("group_of: {} groups for {n} modes", self.groups)));
-        }
-        check_labels(&self.group_of, self.groups)?;
-        check_finite("nominal_shapes", &self.shapes, n)
-    }
-}
-
-/// Every label below `bound`.
-fn check_labels(group_of: &[usize], bound: usize) -> Result<(), SolveError> {
-    match group_of.iter().position(|&g| g >= bound) {
-        Some(j) => Err(SolveError::InvalidInput(format!("group_of[{j}]: must be below {bound}, got {}", group_of[j]))),
-        None => Ok(()),
-    }
-}
-
-/// Every entry of the column-major `a` (`rows` rows) finite; the error names the entry.
-fn check_finite(name: &str, a: &[f64], rows: usize) -> Result<(), SolveError> {
-    match a.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(k) if name == "mass" => Err(SolveError::NonFinite { what: format!("{name}[{k}] ({})", a[k]) }),
-        Some(k) => Err(SolveError::NonFinite { what: format!("{name}[{}, {}] ({})", k % rows, k / rows, a[k]) }),
-    }
-}
-
-/// The two-stage optimal assignment on a MAC matrix, with reusable buffers.
-#[derive(Default)]
-pub struct Matcher {
-    /// subspace scores, (samples, groups) column-major
-    score: Vec<f64>,
-    samples: usize,
-    lap: Assignment,
-    col: Vec<usize>,
-    /// nominal modes sorted by group (ascending inside): group g is members[start[g]..start[g + 1]]
-    start: Vec<usize>,
-    members: Vec<usize>,
-    /// sample modes matched to each group, ascending, in the same slots
-    rows: Vec<usize>,
-    fill: Vec<usize>,
-    sub: Vec<usize>,
-}
-
-/// The cost of a score (maximize the score); a NaN score (never from finite inputs)
-/// costs as a score of -1, below every real one.
-#[inline]
-fn cost(score: f64) -> f64 {
-    if score.is_nan() {
-        1.0
-    } else {
-        -score
-    }
-}
-
-impl Matcher {
-    /// Matches `ns` sample modes to distinct ones of `nn >= ns` nominal modes:
-    /// `nominal_of[i]` = the nominal mode of sample mode i. `mac`: (ns, nn)
-    /// column-major; `group_of` (nn,): group labels, each below `groups`.
-    pub fn assign(&mut self, ns: usize, nn: usize, mac: &[f64], group_of: &[usize], groups: usize, nominal_of: &mut [usize]) {
-        debug_assert!(ns <= nn && mac.len() == ns * nn && group_of.len() == nn && nominal_of.len() == ns);
-        let Matcher { score, samples, lap, col, start, members, rows, fill, sub } = self;
-        *samples = ns;
-        score.clear();
-        score.resize(ns * groups, 0.0);
-        for (j, &g) in group_of.iter().enumerate() {
-            for (s, &c) in score[g * ns..(g + 1) * ns].iter_mut().zip(&mac[j * ns..(j + 1) * ns]) {
-                *s += c;
-            }
-        }
-        // counting sort of the nominal modes by group
-        start.clear();
-        start.resize(groups + 1, 0);
-        for &g in group_of {
-            start[g + 1] += 1;
-        }
-        for g in 0..groups {
-            start[g + 1] += start[g];
-        }
-        fill.clear();
-        fill.resize(groups, 0);
-        members.resize(nn, 0);
-        for (j, &g) in group_of.iter().enumerate() {
-            members[start[g] + fill[g]] = j;
-            fill[g] += 1;
-        }
-        // 1. sample modes to groups, through their columns
-        col.resize(ns, 0);
-        let score = &*score;
-        lap.solve(ns, nn, |i, j| cost(score[group_of[j] * ns + i]), col);
-        // 2. inside each group, by the individual MACs
-        fill.fill(0);
-        rows.resize(nn, 0);
-        for (i, &j) in col.iter().enumerate() {
-            let g = group_of[j];
-            rows[start[g] + fill[g]] = i;
-            fill[g] += 1;
-        }
-        for g in 0..groups {
-            let (mem, rs) = (&members[start[g]..start[g + 1]], &rows[start[g]..start[g] + fill[g]]);
-            if let ([i], [j]) = (rs, mem) {
-                nominal_of[*i] = *j;
-            } else if !rs.is_empty() {
-                sub.resize(rs.len(), 0);
-                lap.solve(rs.len(), mem.len(), |a, b| cost(mac[mem[b] * ns + rs[a]]), sub);
-                for (&i, &b) in rs.iter().zip(sub.iter()) {
-                    nominal_of[i] = mem[b];
-                }
-            }
-        }
-    }
-
-    /// Subspace score of sample mode `i` against group `g` (after [`Matcher::assign`]).
-    pub fn score(&self, i: usize, g: usize) -> f64 {
-        self.score[g * self.samples + i]
-    }
-}
-
-/// MAC tracking of `ns` sample modes against `nn >= ns` nominal modes of `n` DOFs.
-///
-/// `sample` (n, ns) and `nominal` (n, nn): column-major shapes, columns are modes, any
-/// scaling; `m` (n,): the mass diagonal of the MAC (kg, kg m^2); `group_of` (nn,):
-/// group label of each nominal mode, each below nn. Returns `nominal_of` (ns,), the
-/// nominal mode matched to each sample mode, and its subspace score (ns,) in [0, 1].
-#[cfg_attr(not(feature = "python"), allow(dead_code))] // the binding's, and the tests'
-pub fn track(n: usize, ns: usize, nn: usize, sample: &[f64], nominal: &[f64], m: &[f64], group_of: &[usize]) -> Result<(Vec<usize>, Vec<f64>), SolveError> {
-    let size = |name: &str, got: usize, want: usize| match got == want {
-        true => Ok(()),
-        false => Err(SolveError::InvalidInput(format!("{name}: expected {want} entries, got {got}"))),
-    };
-    size("shapes_a", sample.len(), n * ns)?;
-    size("shapes_b", nominal.len(), n * nn)?;
-    size("mass", m.len(), n)?;
-    size("group_of", group_of.len(), nn)?;
-    if ns > nn {
-        return Err(SolveError::InvalidInput(format!("shapes_a: {ns} modes cannot each get a distinct one of the {nn} modes of shapes_b")));
-    }
-    check_finite("shapes_a", sample, n)?;
-    check_finite("shapes_b", nominal, n)?;
-    check_finite("mass", m, n)?;
-    check_labels(group_of, nn)?;
-    let groups = group_of.iter().max().map_or(0, |g| g + 1);
-    // cross = A^T (M B), (sample i, nominal j)
-    let mb: Vec<f64> = nominal.chunks_exact(n.max(1)).flat_map(|b| b.iter().zip(m).map(|(x, w)| w * x)).collect();
-    let mut mac = vec![0.0; ns * nn];
-    if n > 0 {
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut mac, ns, nn),
-            Accum::Replace,
-            MatRef::from_column_major_slice(sample, n, ns).transpose(),
-            MatRef::from_column_major_slice(&mb, n, nn),
-            1.0,
-            Par::Seq,
-        );
-    }
-    let norm = |q: &[f64]| -> Vec<f64> {
-        q.chunks_exact(n.max(1)).map(|c| c.iter().zip(m).map(|(x, w)| w * x * x).sum::<f64>()).map(|s| if s > 0.0 { s } else { 1.0 }).collect()
-    };
-    let (na, nb) = if n > 0 { (norm(sample), norm(nominal)) } else { (vec![1.0; ns], vec![1.0; nn]) };
-    for (j, column) in mac.chunks_exact_mut(ns.max(1)).enumerate().take(nn) {
-        for (i, c) in column.iter_mut().enumerate() {
-            *c = *c * *c / (na[i] * nb[j]);
-        }
-    }
-    let mut matcher = Matcher::default();
-    let mut nominal_of = vec![0; ns];
-    matcher.assign(ns, nn, &mac, group_of, groups, &mut nominal_of);
-    let score = nominal_of.iter().enumerate().map(|(i, &j)| matcher.score(i, group_of[j]).clamp(0.0, 1.0)).collect();
-    Ok((nominal_of, score))
-}
-
-/// Per-thread buffers for tracking in the batch engine.
+/// Per-thread buffers for tracking.
 pub struct Tracker {
     mq: Vec<f64>,
-    /// cross products, then MACs (sample i, nominal j) column-major
-    mac: Vec<f64>,
+    cross: Vec<f64>,
+    score: Vec<f64>,
     norms: Vec<f64>,
-    matcher: Matcher,
-    nominal_of: Vec<usize>,
+    /// best score of each sample mode so far (fast path)
+    best: Vec<f64>,
+    pairs: Vec<(f64, usize, usize)>,
+    assigned: Vec<usize>,
+    room: Vec<usize>,
+    members: Vec<Vec<usize>>,
+    next: Vec<usize>,
     /// the masses `mq` and `norms` were computed for (most studies keep them fixed)
     m_of: Vec<f64>,
 }
@@ -233,12 +39,23 @@ pub struct Tracker {
 impl Tracker {
     pub fn new(nom: &Nominal) -> Self {
         let n = nom.n;
-        Tracker { mq: vec![0.0; n * n], mac: vec![0.0; n * n], norms: vec![0.0; n], matcher: Matcher::default(), nominal_of: vec![0; n], m_of: Vec::new() }
+        Tracker {
+            mq: vec![0.0; n * n],
+            cross: vec![0.0; n * n],
+            score: vec![0.0; n * nom.groups],
+            norms: vec![0.0; n],
+            best: vec![0.0; n],
+            pairs: Vec::with_capacity(n * nom.groups),
+            assigned: vec![usize::MAX; n],
+            room: vec![0; nom.groups],
+            members: vec![Vec::new(); nom.groups],
+            next: vec![0; nom.groups],
+            m_of: Vec::new(),
+        }
     }
 
     /// Writes `order[j]` = sample mode matched to nominal mode j and `mac[j]` its score.
-    /// `q`: sample shapes (n*n column-major, M-orthonormal under `m`, so only the
-    /// nominal modes are normalized).
+    /// `q`: sample shapes (n*n column-major, M-orthonormal under `m`).
     pub fn track(&mut self, nom: &Nominal, q: &[f64], m: &[f64], order: &mut [u32], mac: &mut [f64]) {
         let n = nom.n;
         // M Qn and 1 / (column norms of Qn under the sample's M), kept while M is unchanged
@@ -255,28 +72,89 @@ impl Tracker {
             self.m_of.clear();
             self.m_of.extend_from_slice(m);
         }
-        // cross = Q^T (M Qn), (sample i, nominal j), squared and normalized in place
+        // cross = Q^T (M Qn), (sample i, nominal j)
         matmul(
-            MatMut::from_column_major_slice_mut(&mut self.mac, n, n),
+            MatMut::from_column_major_slice_mut(&mut self.cross, n, n),
             Accum::Replace,
             MatRef::from_column_major_slice(q, n, n).transpose(),
             MatRef::from_column_major_slice(&self.mq, n, n),
             1.0,
             Par::Seq,
         );
-        for (column, &inv) in self.mac.chunks_exact_mut(n).zip(&self.norms) {
-            for c in column {
-                *c = *c * *c * inv;
+        self.score.fill(0.0);
+        for j in 0..n {
+            let (g, inv) = (nom.group_of[j], self.norms[j]);
+            let (col, score) = (&self.cross[j * n..(j + 1) * n], &mut self.score[g * n..(g + 1) * n]);
+            for (s, &c) in score.iter_mut().zip(col) {
+                *s += c * c * inv;
             }
         }
-        self.matcher.assign(n, n, &self.mac, &nom.group_of, nom.groups, &mut self.nominal_of);
-        for (i, &j) in self.nominal_of.iter().enumerate() {
+        self.room.fill(0);
+        for &g in &nom.group_of {
+            self.room[g] += 1;
+        }
+        self.members.iter_mut().for_each(|v| v.clear());
+        // fast path: every sample mode to its best group (the last best on ties), the
+        // groups in the outer loop so that the inner one runs over contiguous scores
+        self.best.copy_from_slice(&self.score[..n]);
+        self.assigned.fill(0);
+        for g in 1..nom.groups {
+            let row = &self.score[g * n..(g + 1) * n];
+            // 8 at a time on local copies, branch-free, so that it vectorizes
+            let body = n - n % 8;
+            let (bh, bt) = self.best.split_at_mut(body);
+            let (ah, at) = self.assigned.split_at_mut(body);
+            for ((b, a), x) in bh.chunks_exact_mut(8).zip(ah.chunks_exact_mut(8)).zip(row[..body].chunks_exact(8)) {
+                let (mut bb, mut aa): ([f64; 8], [usize; 8]) = ((*b).try_into().unwrap(), (*a).try_into().unwrap());
+                for l in 0..8 {
+                    let take = x[l] >= bb[l];
+                    bb[l] = if take { x[l] } else { bb[l] };
+                    aa[l] = if take { g } else { aa[l] };
+                }
+                b.copy_from_slice(&bb);
+                a.copy_from_slice(&aa);
+            }
+            for ((b, a), &x) in bt.iter_mut().zip(at.iter_mut()).zip(&row[body..]) {
+                if x >= *b {
+                    *b = x;
+                    *a = g;
+                }
+            }
+        }
+        let mut fits = true;
+        for (i, &g) in self.assigned.iter().enumerate() {
+            self.members[g].push(i);
+            fits &= self.members[g].len() <= self.room[g];
+        }
+        if !fits {
+            self.members.iter_mut().for_each(|v| v.clear());
+            self.pairs.clear();
+            for g in 0..nom.groups {
+                for i in 0..n {
+                    self.pairs.push((self.score[g * n + i], i, g));
+                }
+            }
+            self.pairs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            self.assigned.fill(usize::MAX);
+            for &(_, i, g) in &self.pairs {
+                if self.assigned[i] == usize::MAX && self.members[g].len() < self.room[g] {
+                    self.assigned[i] = g;
+                    self.members[g].push(i);
+                }
+            }
+        }
+        // nominal members of each group, ascending, get the group's sample modes, ascending
+        let next = &mut self.next;
+        next.fill(0);
+        for g in 0..nom.groups {
+            self.members[g].sort_unstable();
+        }
+        for j in 0..n {
+            let g = nom.group_of[j];
+            let i = self.members[g][next[g]];
+            next[g] += 1;
             order[j] = i as u32;
-            mac[j] = self.matcher.score(i, nom.group_of[j]).clamp(0.0, 1.0);
+            mac[j] = self.score[g * n + i].clamp(0.0, 1.0);
         }
     }
 }
-
-#[cfg(test)]
-#[path = "tracking_tests.rs"]
-mod tests;
