@@ -7,6 +7,16 @@
 //! clearly negative eigenvalue) gets a non-zero status and a message, and its
 //! output rows are left as zeros: callers must read `status`.
 //!
+//! Accuracy, per sample (the README's accuracy contract): every sample is first solved
+//! by the fast path (K formed, dense solve, two samples interleaved). Its zero count is
+//! the structural one ([`FactoredSolver::structural_zeros`], from the geometry of the
+//! springs, never a threshold on eigenvalues), and its bound for the smallest non-zero
+//! eigenvalue is `eps * lambda_max / lambda_min`. When that bound is at most
+//! `BatchOptions::rtol` the fast result stands; otherwise (or when the fast solve fails
+//! on round-off: a negative or zeroed real mode) the sample is solved again by the
+//! accurate factored path. `BatchOutput::path` records which path ran and
+//! `BatchOutput::bound` the largest relative error bound of the sample's eigenvalues.
+//!
 //! A run can be cancelled from another thread (`solve_batch_cancellable`): every
 //! worker checks the flag before each sample (pair), so a cancel takes effect
 //! within one solve; the Python binding sets it on Ctrl-C.
@@ -17,8 +27,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
-use crate::model::{BodyField, GearAngle, Layout, SUN};
+use crate::model::overlap::planets_overlap;
+use crate::model::Layout;
 use crate::modal::purity::PurityBasis;
+use crate::modal::factored::FactoredSolver;
 use crate::modal::full::FullSolver;
 
 pub const OK: u8 = 0;
@@ -26,6 +38,14 @@ pub const INVALID: u8 = 1;
 pub const OVERLAP: u8 = 2;
 pub const NOT_STABLE: u8 = 3;
 pub const SOLVER: u8 = 4;
+
+/// [`BatchOutput::path`]: the fast path's result stands (its bound is within `rtol`).
+pub const FAST: u8 = 0;
+/// [`BatchOutput::path`]: the sample was solved by the accurate factored path.
+pub const ACCURATE: u8 = 1;
+
+/// The default relative accuracy a batch asks of every eigenvalue.
+pub const DEFAULT_RTOL: f64 = 1e-6;
 
 /// Samples handled by one task (one output chunk).
 const TASK: usize = 32;
@@ -36,6 +56,15 @@ pub struct BatchOptions<'a> {
     pub track: Option<&'a Nominal>,
     /// worker threads; None = rayon's default (all cores); capped at the machine's cores
     pub threads: Option<usize>,
+    /// the relative error bound every eigenvalue must meet (see the module doc): the fast
+    /// path's result stands only within it; `DEFAULT_RTOL` unless the study says otherwise
+    pub rtol: f64,
+}
+
+impl Default for BatchOptions<'_> {
+    fn default() -> Self {
+        BatchOptions { shapes: false, purity: false, track: None, threads: None, rtol: DEFAULT_RTOL }
+    }
 }
 
 /// Row-major per-sample outputs (s = sample, n = DOFs).
@@ -54,62 +83,10 @@ pub struct BatchOutput {
     /// (s,) status code, and a message for every failed sample
     pub status: Vec<u8>,
     pub messages: Vec<(usize, String)>,
-}
-
-/// The first two planets (0-based, i < j) whose pitch circles intersect, with the
-/// numbers of the rule: planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the
-/// axis, and planets i and j overlap when their centre distance (law of cosines over
-/// the angle between them) is below the sum of their pitch radii r_p / cos(Phi_sp).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Overlap {
-    pub i: usize,
-    pub j: usize,
-    /// centre distance, m
-    pub distance: f64,
-    /// the sum of the two pitch radii, m
-    pub needed: f64,
-    /// the smallest angle between the two planets at which they clear, rad
-    pub min_angle: f64,
-}
-
-/// The overlap rule (see [`Overlap`]) on a flat parameter vector: the first pair of
-/// planets that overlap, in the order (1, 2), (1, 3), ..., (2, 3), ..., or None.
-pub fn planet_overlap(l: &Layout, x: &[f64]) -> Option<Overlap> {
-    let p = l.planets;
-    if p < 2 {
-        return None;
-    }
-    let r_s = x[l.body(SUN, BodyField::BaseRadius)];
-    let c = x[l.angle(GearAngle::SunPressure)].cos();
-    let radius = |i: usize| x[l.body(Layout::planet_body(i), BodyField::BaseRadius)];
-    for i in 0..p {
-        for j in i + 1..p {
-            let (ri, rj) = (radius(i), radius(j));
-            // planet centres sit at radius (r_s + r_p) / cos(Phi_sp) from the sun axis
-            let (ai, aj) = ((r_s + ri) / c, (r_s + rj) / c);
-            let gap = x[l.planet_angle(i)] - x[l.planet_angle(j)];
-            let distance = (ai * ai + aj * aj - 2.0 * ai * aj * gap.cos()).max(0.0).sqrt();
-            let needed = (ri + rj) / c;
-            if distance < needed {
-                let cos_min = ((ai * ai + aj * aj - needed * needed) / (2.0 * ai * aj)).clamp(-1.0, 1.0);
-                return Some(Overlap { i, j, distance, needed, min_angle: cos_min.acos() });
-            }
-        }
-    }
-    None
-}
-
-/// The batch engine's rejection message of [`planet_overlap`].
-pub fn planets_overlap(l: &Layout, x: &[f64]) -> Option<String> {
-    planet_overlap(l, x).map(|o| {
-        format!(
-            "planets {} and {} overlap: centres {:.6e} m apart, pitch circles need {:.6e} m",
-            o.i + 1,
-            o.j + 1,
-            o.distance,
-            o.needed
-        )
-    })
+    /// (s,) the path that solved each sample ([`FAST`] or [`ACCURATE`]; [`FAST`] for a
+    /// failed sample) and the largest relative error bound of its eigenvalues (0 when failed)
+    pub path: Vec<u8>,
+    pub bound: Vec<f64>,
 }
 
 struct Worker {
@@ -122,6 +99,10 @@ struct Worker {
     vecs2: Vec<f64>,
     scratch: Vec<f64>,
     tracker: Option<Tracker>,
+    /// the accurate path, for the structural zero count and the samples the fast path
+    /// cannot resolve to `rtol`
+    accurate: FactoredSolver,
+    bounds: Vec<f64>,
     /// purity basis of the last sample and the planet angles and masses it was built
     /// from: rebuilt only when those change (most studies perturb stiffnesses only)
     basis: Option<(Vec<f64>, Vec<f64>, PurityBasis)>,
@@ -153,6 +134,9 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     }
     let samples = if k == 0 { 0 } else { values.len() / k };
     let n = l.n_dof();
+    if !(opts.rtol > 0.0) {
+        return Err(SolveError::InvalidInput(format!("rtol: must be > 0, got {:?}", opts.rtol)));
+    }
     if let Some(nom) = opts.track {
         if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
             return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
@@ -172,6 +156,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
                     vecs2: vec![0.0; if vectors { n * n } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
+                    accurate: FactoredSolver::new(l),
+                    bounds: vec![0.0; n],
                     basis: None,
                 },
                 |w, t| {
@@ -200,6 +186,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     out.order.reserve_exact(total(|o| o.order.len()));
     out.mac.reserve_exact(total(|o| o.mac.len()));
     out.status.reserve_exact(samples);
+    out.path.reserve_exact(samples);
+    out.bound.reserve_exact(samples);
     for c in chunks {
         debug_assert_eq!(c.start, out.status.len());
         out.eigenvalues.extend(c.out.eigenvalues);
@@ -209,6 +197,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
         out.order.extend(c.out.order);
         out.mac.extend(c.out.mac);
         out.status.extend(c.out.status);
+        out.path.extend(c.out.path);
+        out.bound.extend(c.out.bound);
         out.messages.extend(c.out.messages);
     }
     Ok(out)
@@ -242,6 +232,8 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
         mac: vec![0.0; if opts.track.is_some() { rows * n } else { 0 }],
         status: vec![OK; rows],
         messages: Vec::new(),
+        path: vec![FAST; rows],
+        bound: vec![0.0; rows],
     };
     let vectors = !w.vecs.is_empty();
     let fail = |r: usize, (code, msg): (u8, String), out: &mut BatchOutput| {
@@ -255,47 +247,72 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
         if cancel.load(Ordering::Relaxed) {
             break; // the whole output is discarded
         }
-        if r + 1 < rows {
-            // two samples at a time, their QL/QR iterations interleaved
-            let loaded = [load_sample(l, nominal, slots, row(r), &mut w.x), load_sample(l, nominal, slots, row(r + 1), &mut w.x2)];
+        // one sample, or two at a time with their QL/QR iterations interleaved
+        let count = if r + 1 < rows { 2 } else { 1 };
+        let loaded = [load_sample(l, nominal, slots, row(r), &mut w.x), if count == 2 { load_sample(l, nominal, slots, row(r + 1), &mut w.x2) } else { Ok(()) }];
+        let fast = {
             let (head, tail) = out.eigenvalues.split_at_mut((r + 1) * n);
-            let (va, vb) = (&mut head[r * n..], &mut tail[..n]);
+            let va = &mut head[r * n..];
             let (qa, qb) = (vectors.then_some(&mut w.vecs[..]), vectors.then_some(&mut w.vecs2[..]));
-            let solved = match &loaded {
-                [Ok(()), Ok(())] => w.solver.solve_pair(&w.x, va, qa, &mut w.solver2, &w.x2, vb, qb),
+            match &loaded {
+                [Ok(()), Ok(())] if count == 2 => w.solver.solve_pair(&w.x, va, qa, &mut w.solver2, &w.x2, &mut tail[..n], qb),
                 [a, b] => [
                     if a.is_ok() { w.solver.solve(&w.x, va, qa) } else { Ok(()) },
-                    if b.is_ok() { w.solver2.solve(&w.x2, vb, qb) } else { Ok(()) },
+                    if b.is_ok() && count == 2 { w.solver2.solve(&w.x2, &mut tail[..n], qb) } else { Ok(()) },
                 ],
-            };
-            for (j, (ld, sv)) in loaded.into_iter().zip(solved).enumerate() {
-                match ld.and_then(|_| sv.map_err(solve_failure)) {
-                    Err(e) => fail(r + j, e, &mut out),
-                    Ok(()) if vectors => post_process(w, j == 1, l, opts, n, r + j, &mut out),
-                    Ok(()) => {}
+            }
+        };
+        for (j, (ld, fast)) in loaded.into_iter().zip(fast).enumerate().take(count) {
+            let i = r + j;
+            let settled = ld.and_then(|_| {
+                let x = if j == 1 { &w.x2 } else { &w.x };
+                let q = vectors.then_some(if j == 1 { &mut w.vecs2[..] } else { &mut w.vecs[..] });
+                settle(&mut w.accurate, &mut w.bounds, x, fast, opts.rtol, &mut out.eigenvalues[i * n..(i + 1) * n], q).map_err(solve_failure)
+            });
+            match settled {
+                Err(e) => fail(i, e, &mut out),
+                Ok((path, bound)) => {
+                    out.path[i] = path;
+                    out.bound[i] = bound;
+                    if vectors {
+                        post_process(w, j == 1, l, opts, n, i, &mut out);
+                    }
                 }
             }
-            r += 2;
-        } else {
-            let solved = load_sample(l, nominal, slots, row(r), &mut w.x).and_then(|_| {
-                let vals = &mut out.eigenvalues[r * n..(r + 1) * n];
-                w.solver.solve(&w.x, vals, vectors.then_some(&mut w.vecs[..])).map_err(solve_failure)
-            });
-            match solved {
-                Err(e) => fail(r, e, &mut out),
-                Ok(()) if vectors => post_process(w, false, l, opts, n, r, &mut out),
-                Ok(()) => {}
-            }
-            r += 1;
         }
+        r += count;
     }
     out
+}
+
+/// The path of a sample solved by the fast path into `vals` (and `vecs`), `fast` its
+/// outcome: the structural zeros set to exactly 0 and `(FAST, bound)` when the fast
+/// path's bound `eps * lambda_max / lambda_min` (lambda_min the smallest non-zero
+/// eigenvalue) is within `rtol`; otherwise the sample solved again by the accurate path
+/// into `vals` and `vecs`, and `(ACCURATE, its largest bound)`.
+fn settle(acc: &mut FactoredSolver, bounds: &mut [f64], x: &[f64], fast: Result<(), SolveError>, rtol: f64, vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(u8, f64), SolveError> {
+    let n = vals.len();
+    let n_zero = acc.structural_zeros(x)?;
+    if fast.is_ok() {
+        if n_zero >= n {
+            vals.fill(0.0);
+            return Ok((FAST, 0.0));
+        }
+        let (low, top) = (vals[n_zero], vals[n - 1]);
+        let bound = f64::EPSILON * top / low;
+        if low > 0.0 && bound <= rtol {
+            vals[..n_zero].fill(0.0);
+            return Ok((FAST, bound));
+        }
+    }
+    acc.solve(x, vals, vecs, bounds)?;
+    Ok((ACCURATE, bounds.iter().fold(0.0f64, |a, &b| a.max(b))))
 }
 
 /// The shapes, purities and tracking the options ask for, of the solved sample in
 /// row `r` of the chunk's outputs (the worker's second sample when `second`).
 fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) {
-    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis } = w;
+    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis, .. } = w;
     let (x, m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
     if opts.shapes {
         out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
@@ -349,7 +366,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.sun_mesh(1, MeshField::Stiffness);
         let values = [6.19e9, 7.0e9, -1.0, 5.0e9];
-        let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2) };
+        let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2), ..Default::default() };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, INVALID, OK]);
         assert_eq!(out.messages.len(), 1);
@@ -375,7 +392,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.ring_mesh(2, MeshField::Stiffness);
         let values = [20e9, 21e9, 22e9, -5.0, 23e9];
-        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) };
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1), ..Default::default() };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, OK, INVALID, OK]);
         assert_eq!(out.messages.iter().map(|m| m.0).collect::<Vec<_>>(), vec![3]);
@@ -399,7 +416,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.sun_mesh(3, MeshField::Stiffness);
         let values = [5.5e9, 6.0e9, 6.5e9, 7.0e9, 7.5e9];
-        let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1) };
+        let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1), ..Default::default() };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert!(out.status.iter().all(|&s| s == OK));
         let n = l.n_dof();
@@ -416,20 +433,11 @@ mod tests {
     }
 
     #[test]
-    fn overlapping_planets_are_rejected() {
-        let (l, mut x) = sample_gear(4);
-        x[l.planet_angle(1)] = x[l.planet_angle(0)] + 0.01;
-        assert!(planets_overlap(&l, &x).is_some());
-        let (l, x) = sample_gear(4);
-        assert!(planets_overlap(&l, &x).is_none());
-    }
-
-    #[test]
     fn a_set_cancel_flag_stops_the_batch() {
         let (l, x) = sample_gear(3);
         let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
-        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) };
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2), ..Default::default() };
         let err = solve_batch_cancellable(&l, &x, &[slot], &values, &opts, &AtomicBool::new(true)).err();
         assert_eq!(err, Some(SolveError::InvalidInput(CANCELLED.into())));
         // a huge thread count is capped at the machine's cores
@@ -438,17 +446,48 @@ mod tests {
     }
 
     #[test]
-    fn overlap_reports_the_pair_and_the_clearing_angle() {
+    fn each_sample_takes_the_path_its_bound_allows() {
+        // the ring held by stiff torsional bearings beside a soft carrier shaft: the fast
+        // path cannot resolve the 10.14 Hz mode (its bound is far above rtol), the stock
+        // gear it resolves to ~1e-10
+        use crate::model::{BearingField, BodyField, CARRIER, RING};
         let (l, mut x) = sample_gear(4);
-        x[l.planet_angle(2)] = x[l.planet_angle(1)] + 0.05;
-        let o = planet_overlap(&l, &x).expect("planets 2 and 3 overlap");
-        assert_eq!((o.i, o.j), (1, 2));
-        assert!(o.distance < o.needed);
-        // at the clearing angle the centre distance is exactly the pitch-circle sum
-        x[l.planet_angle(2)] = x[l.planet_angle(1)] + o.min_angle * (1.0 + 1e-9);
-        assert!(planet_overlap(&l, &x).is_none());
-        x[l.planet_angle(2)] = x[l.planet_angle(1)] + o.min_angle * (1.0 - 1e-9);
-        assert_eq!(planet_overlap(&l, &x).map(|o| (o.i, o.j)), Some((1, 2)));
+        x[l.body(RING, BodyField::PolarInertia)] = 7.9e-3;
+        x[l.body(RING, BodyField::TiltInertia)] = 4e-3;
+        for k in 0..l.bearing_counts[RING] {
+            x[l.bearing(RING, k, BearingField::Torsional)] = 5e12;
+        }
+        let slots: Vec<usize> = (0..l.bearing_counts[CARRIER]).map(|k| l.bearing(CARRIER, k, BearingField::Torsional)).collect();
+        let stock = x[slots[0]];
+        let c = slots.len();
+        let values: Vec<f64> = [250.0, stock, 250.0].iter().flat_map(|&v| std::iter::repeat(v).take(c)).collect();
+        let n = l.n_dof();
+        for shapes in [false, true] {
+            let opts = BatchOptions { shapes, threads: Some(1), ..Default::default() };
+            let out = solve_batch(&l, &x, &slots, &values, &opts).unwrap();
+            assert_eq!(out.status, vec![OK; 3]);
+            assert_eq!(out.path, vec![ACCURATE, FAST, ACCURATE]);
+            let hz = |v: f64| v.sqrt() / (2.0 * std::f64::consts::PI);
+            let first = |r: usize| out.eigenvalues[r * n..(r + 1) * n].iter().position(|&v| v > 0.0).unwrap();
+            let r0 = first(0);
+            assert!((hz(out.eigenvalues[r0]) - 10.143).abs() < 5e-4, "{}", hz(out.eigenvalues[r0]));
+            assert!(out.bound[0] < 1e-10 && out.bound[1] <= DEFAULT_RTOL && out.bound[1] > 0.0, "{:?}", out.bound);
+            // the accurate samples are the accurate path's own solve, bit for bit
+            let mut xs = x.clone();
+            slots.iter().for_each(|&s| xs[s] = 250.0);
+            let m = FactoredSolver::new(&l).modes(&xs, shapes).unwrap();
+            assert_eq!(&out.eigenvalues[2 * n..3 * n], &m.eigenvalues[..]);
+            if let Some(q) = m.shapes {
+                assert_eq!(&out.shapes[2 * n * n..3 * n * n], &q[..]);
+            }
+            // the structural zeros are exact in both paths (none here: every body is held)
+            assert_eq!(out.eigenvalues[n..2 * n].iter().filter(|&&v| v == 0.0).count(), m.n_zero);
+        }
+        // a study that demands more than the fast path gives solves everything accurately
+        let opts = BatchOptions { rtol: 1e-14, threads: Some(1), ..Default::default() };
+        assert_eq!(solve_batch(&l, &x, &slots, &values, &opts).unwrap().path, vec![ACCURATE; 3]);
+        let opts = BatchOptions { rtol: 0.0, ..Default::default() };
+        assert!(solve_batch(&l, &x, &slots, &values, &opts).is_err());
     }
 
     #[test]
@@ -456,8 +495,8 @@ mod tests {
         let (l, x) = sample_gear(3);
         let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
-        let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) }).unwrap();
-        let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) }).unwrap();
+        let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1), ..Default::default() }).unwrap();
+        let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2), ..Default::default() }).unwrap();
         assert_eq!(one.eigenvalues, two.eigenvalues);
     }
 }

@@ -14,6 +14,9 @@ GROUP_ATOL: float
 SPLIT_TOL: float
 """How close to whole numbers (of modes) the type content of a degenerate group must be
 for the group to be split into pure-type blocks."""
+BATCH_RTOL: float
+"""Default relative error bound a batch asks of every eigenvalue (the fast path's result
+of a sample stands only within it; otherwise the accurate path solves the sample)."""
 
 class SolveError(ValueError):
     """The eigen-solve failed.
@@ -144,6 +147,7 @@ def solve_batch(
     nominal_shapes: npt.ArrayLike | None = None,
     group_of: list[int] | None = None,
     threads: int | None = None,
+    rtol: float = 1e-6,
 ) -> dict[str, object]:
     """Solve `nominal` with `slots` (k,) overwritten by each row of `values` (S, k), in parallel.
 
@@ -151,7 +155,10 @@ def solve_batch(
     2 planets overlap, 3 not stable, 4 solver failure); "failed_index" (F,) and
     "failed_message" (F,); with shapes, "shapes" (S, n, n); with purity, "types" (S, n)
     uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
-    (S, n) int64 and "mac" (S, n). Rows of failed samples are zeros. The GIL is released.
+    (S, n) int64 and "mac" (S, n); "path" (S,) uint8 (0 the fast path's result stood,
+    1 the accurate path solved the sample: the fast bound was above `rtol`) and "bound"
+    (S,) float64, the largest relative error bound of the sample's eigenvalues. Rows of
+    failed samples are zeros. The GIL is released.
     """
 
 def planet_overlap(

@@ -126,6 +126,9 @@ def _add_study_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="FILE", help="result file (.npz)")
     p.add_argument("--threads", type=_positive_int, metavar="T",
                    help="worker threads (default: all cores)")
+    p.add_argument("--rtol", type=_positive_float, metavar="R",
+                   help="relative error bound of every eigenvalue (default: the config's, else "
+                   "1e-6): samples the fast solver cannot resolve to it are solved accurately")
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:

@@ -156,7 +156,7 @@ def cmd_montecarlo(args) -> int:
     cfg, name = cli._load_config(args)
     import planetmodes as pm
 
-    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed)
+    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed, rtol=args.rtol)
     res = study.run(threads=args.threads, progress=cli._show_progress(args))
     out = res.save(out)
     info = sys.stdout if args.format == "table" else sys.stderr
@@ -230,22 +230,26 @@ def cmd_sweep(args) -> int:
     cfg, name = cli._load_config(args)
     import planetmodes as pm
     from .gear import PlanetaryGear
+    from .schema import BATCH_RTOL
     from .studies.sweep import sweep_spec
 
     if args.path is not None:
         if args.values is None:
             raise cli.InputError("--values: give START STOP COUNT with --path")
         path, values, relative, log = args.path, _sweep_values(args), args.relative, args.log
+        rtol = BATCH_RTOL
     elif args.values is not None:
         raise cli.InputError("--path: give the parameter path of --values")
     elif "sweep" in cfg:
         spec = sweep_spec(cfg["sweep"])
         path, values, relative, log = spec["path"], spec["values"], spec["relative"], spec["log"]
+        rtol = spec["rtol"]
     else:
         raise cli.InputError("--path: give --path and --values, or a [sweep] table in the config "
                              "(`planetmodes example eritenel-parker-2009` writes one)")
     gear = PlanetaryGear.from_dict({k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")})
-    res = pm.sweep(gear, path, values, threads=args.threads, relative=relative)
+    res = pm.sweep(gear, path, values, threads=args.threads, relative=relative,
+                   rtol=rtol if args.rtol is None else args.rtol)
     out = res.save(out)
     info = sys.stdout if args.format == "table" else sys.stderr
     what = "factors of the nominal values" if relative else "values"

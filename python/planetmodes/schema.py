@@ -29,7 +29,7 @@ __all__ = [
     "TYPES", "MIXED", "SHORT_CODES", "SHORT_LABELS", "short_label",
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
-    "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
+    "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL", "BATCH_RTOL",
     "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
     "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
     "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_FRAMES", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
@@ -88,6 +88,10 @@ belong together when l_{i+1} - l_i <= GROUP_RTOL |l_{i+1}| + GROUP_ATOL max|l|."
 GROUP_ATOL: float = _core.GROUP_ATOL
 """Absolute part of the group tolerance, a fraction of the largest |eigenvalue| (it
 groups the rigid-body zeros)."""
+BATCH_RTOL: float = _core.BATCH_RTOL
+"""Default relative error bound a batch (`solve_batch`, Monte Carlo, sweeps) asks of every
+eigenvalue: per sample, the fast path's result stands when its bound eps * lambda_max /
+lambda_min is within it, otherwise the accurate factored path solves the sample."""
 SPLIT_TOL: float = _core.SPLIT_TOL
 """A degenerate group is split into pure-type blocks only when its type content is this
 close to whole numbers of modes."""

@@ -115,19 +115,7 @@ impl FactoredSolver {
             *s = 1.0 / m.sqrt();
         }
         let rows = self.build_rows(x);
-
-        // structural rank and conditioning from the geometry alone
-        let g = &self.g[..rows * n];
-        let (rank, kappa) = match self.rank_last {
-            Some((r, rank, kappa)) if r == rows && same_bits(&self.g_last[..rows * n], g) => (rank, kappa),
-            _ => {
-                let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON;
-                let (rank, kappa) = self.svd.rank_and_condition(g, rows, tol)?;
-                self.g_last[..rows * n].copy_from_slice(g);
-                self.rank_last = Some((rows, rank, kappa));
-                (rank, kappa)
-            }
-        };
+        let (rank, kappa) = self.rank(rows)?;
         let n_zero = n - rank;
 
         // the modes from the stiffness-weighted factor
@@ -165,6 +153,37 @@ impl FactoredSolver {
             return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
         }
         Ok(n_zero)
+    }
+
+    /// The number of structural zero eigenvalues of gear `x` (the dimension of the null
+    /// space of its springs, the rigid-body modes), from the geometry alone and without
+    /// a solve: what [`FactoredSolver::solve`] returns. Cached like the solve's rank, so
+    /// a study that keeps the geometry pays only for writing the rows.
+    pub fn structural_zeros(&mut self, x: &[f64]) -> Result<usize, SolveError> {
+        self.layout.check(x)?;
+        mass_diagonal(&self.layout, x, &mut self.m);
+        for (s, &m) in self.m_inv_sqrt.iter_mut().zip(&self.m) {
+            *s = 1.0 / m.sqrt();
+        }
+        let rows = self.build_rows(x);
+        Ok(self.layout.n_dof() - self.rank(rows)?.0)
+    }
+
+    /// Structural rank and `kappa(G)` of the normalized geometry of the last
+    /// `build_rows` (`rows` rows), reused while G keeps its bits.
+    fn rank(&mut self, rows: usize) -> Result<(usize, f64), SolveError> {
+        let n = self.layout.n_dof();
+        let g = &self.g[..rows * n];
+        Ok(match self.rank_last {
+            Some((r, rank, kappa)) if r == rows && same_bits(&self.g_last[..rows * n], g) => (rank, kappa),
+            _ => {
+                let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON;
+                let (rank, kappa) = self.svd.rank_and_condition(g, rows, tol)?;
+                self.g_last[..rows * n].copy_from_slice(g);
+                self.rank_last = Some((rows, rank, kappa));
+                (rank, kappa)
+            }
+        })
     }
 
     /// [`FactoredSolver::solve`] into new buffers.

@@ -10,6 +10,7 @@
 //! * [`elements`]: every spring of the model as `k (a_A . q_A + a_B . q_B)^2`, with the
 //!   bodies it couples ([`elements::Coupling`]).
 //! * [`assembly`]: K as 6x6 blocks from the elements (and extra elements).
+//! * [`overlap`]: the rule that planets' pitch circles must not intersect.
 //! * [`example`]: the paper's Table 1 gear, for tests and benches.
 //!
 //! How to add an element or a parameter: docs/extending.md.
@@ -21,6 +22,7 @@ mod example;
 mod extension_tests;
 pub(crate) mod kinematics;
 mod layout;
+pub(crate) mod overlap;
 pub(crate) mod params;
 
 pub use example::example_gear;

@@ -381,7 +381,7 @@ fn tuned_reason(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, P
 /// Many perturbed copies of one gear: every row of `values` (samples, k) overwrites the
 /// flat parameter `slots` (k,) of `nominal`. Returns a dict of arrays (see _core.pyi).
 #[pyfunction]
-#[pyo3(signature = (planets, bearing_counts, nominal, slots, values, shapes = false, purity = false, nominal_shapes = None, group_of = None, threads = None))]
+#[pyo3(signature = (planets, bearing_counts, nominal, slots, values, shapes = false, purity = false, nominal_shapes = None, group_of = None, threads = None, rtol = crate::batch::DEFAULT_RTOL))]
 #[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
@@ -395,6 +395,7 @@ fn solve_batch<'py>(
     nominal_shapes: Option<&Bound<'py, PyAny>>,
     group_of: Option<Vec<usize>>,
     threads: Option<usize>,
+    rtol: f64,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     let (l, x) = gear_args(planets, bearing_counts, nominal)?;
     let n = l.n_dof();
@@ -424,7 +425,7 @@ fn solve_batch<'py>(
     };
     let tracking = track.is_some();
     let out = run_interruptible(py, move |cancel| {
-        let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads };
+        let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads, rtol };
         batch::solve_batch_cancellable(&l, &x, &slots, &v, &opts, cancel)
     })?;
     let d = pyo3::types::PyDict::new(py);
@@ -445,6 +446,8 @@ fn solve_batch<'py>(
         d.set_item("mac", Array2::from_shape_vec((s, n), out.mac).expect("s*n").into_pyarray(py))?;
     }
     d.set_item("status", out.status.into_pyarray(py))?;
+    d.set_item("path", out.path.into_pyarray(py))?;
+    d.set_item("bound", out.bound.into_pyarray(py))?;
     let (idx, msg): (Vec<i64>, Vec<String>) = out.messages.into_iter().map(|(i, m)| (i as i64, m)).unzip();
     d.set_item("failed_index", idx.into_pyarray(py))?;
     d.set_item("failed_message", msg)?;
@@ -460,6 +463,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GROUP_RTOL", crate::modal::purity::GROUP_RTOL)?;
     m.add("GROUP_ATOL", crate::modal::purity::GROUP_ATOL)?;
     m.add("SPLIT_TOL", crate::modal::purity::SPLIT_TOL)?;
+    m.add("BATCH_RTOL", crate::batch::DEFAULT_RTOL)?;
     m.add_function(wrap_pyfunction!(eigh_scaled, m)?)?;
     m.add_function(wrap_pyfunction!(param_names, m)?)?;
     m.add_function(wrap_pyfunction!(mass_diagonal, m)?)?;

@@ -14,17 +14,22 @@ from .. import _core
 from ..classify import degenerate_groups
 from ..config import ConfigError, integer
 from ..export import TableExport
-from ..schema import TYPES, field_range, machine_threads, memory_budget
+from ..schema import BATCH_RTOL, TYPES, field_range, machine_threads, memory_budget
 from .paths import Target, resolve_path, slot_name, to_internal
 
-__all__ = ["BatchResult", "solve_batch", "STATUS", "solve_slots", "user_message", "as_gear",
-           "threads_arg", "check_memory"]
+__all__ = ["BatchResult", "solve_batch", "STATUS", "PATHS", "solve_slots", "user_message", "as_gear",
+           "threads_arg", "check_memory", "rtol_arg", "fast_bound"]
 
 STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
 """Status codes of a sample. Invalid: a drawn value breaks a physical bound (negative
 stiffness, non-positive mass, inertia or radius, non-finite, outside the representable
 range of `schema.QUANTITIES`); overlap: two planets'
 pitch circles intersect; not stable: a clearly negative eigenvalue."""
+
+PATHS = {0: "fast", 1: "accurate"}
+"""Which solver a sample's result comes from: "fast" (K formed, dense solve: its bound
+eps * lambda_max / lambda_min was within the study's rtol) or "accurate" (the factored
+path, because the fast bound was not). See the README's accuracy contract."""
 
 
 @dataclass
@@ -35,7 +40,10 @@ class BatchResult(TableExport):
     types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None, `type_names`
     the same as names; purity (S, n) or None; order, mac (S, n) or None: sample mode
     matched to each nominal mode and its MAC; status (S,) int; failures {sample index:
-    message}, the message in the user's parameter paths and config units.
+    message}, the message in the user's parameter paths and config units; solver_path
+    (S,) int8 codes into `PATHS` (0 fast, 1 accurate: which solver each sample's result
+    comes from) and error_bound (S,) the largest relative error bound of the sample's
+    eigenvalues (at most `rtol` for every accepted sample; 0 for a failed one).
 
     Table "samples" (`records`, `to_csv`, `to_json`, `to_pandas`), long form: sample_index
     (0-based row), status, mode (1-based, ascending within the sample), frequency_hz and,
@@ -52,6 +60,8 @@ class BatchResult(TableExport):
     purity: np.ndarray | None = None
     order: np.ndarray | None = None
     mac: np.ndarray | None = None
+    solver_path: np.ndarray | None = None
+    error_bound: np.ndarray | None = None
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -84,9 +94,16 @@ class BatchResult(TableExport):
                 out.append(row)
         return out
 
+    def path_counts(self) -> dict:
+        """Accepted samples per solver path name (`PATHS`)."""
+        if self.solver_path is None:
+            return {}
+        codes, n = np.unique(self.solver_path[self.ok], return_counts=True)
+        return {PATHS[int(c)]: int(k) for c, k in zip(codes, n)}
+
     def __repr__(self) -> str:
         s_, n = self.eigenvalues.shape
-        return f"<BatchResult: {s_} samples of {n} modes, {self.counts()}>"
+        return f"<BatchResult: {s_} samples of {n} modes, {self.counts()}, solvers {self.path_counts()}>"
 
 
 _CHECK_RE = re.compile(r"^(?:invalid input: )?(?P<slot>[^:]+): (?P<rule>.+?), got (?P<value>\S+)$")
@@ -131,6 +148,26 @@ def threads_arg(threads, name: str = "threads") -> int | None:
     return min(integer(threads, name, 1), machine_threads())
 
 
+def rtol_arg(rtol, name: str = "rtol") -> float:
+    """The relative error bound a study asks of every eigenvalue: a number in
+    (0, 1) (default `schema.BATCH_RTOL`); ConfigError naming `name` otherwise."""
+    from ..config import number
+
+    value = number(rtol, name)
+    if not 0.0 < value < 1.0:
+        raise ConfigError(name, "must be in (0, 1) (a relative error bound)", rtol)
+    return value
+
+
+def fast_bound(eigenvalues) -> np.ndarray:
+    """Per row of ascending `eigenvalues` (S, n): the fast path's relative error bound of
+    its smallest non-zero eigenvalue, eps * max / min non-zero (0 for a row of zeros)."""
+    lam = np.atleast_2d(np.asarray(eigenvalues, dtype=float))
+    nz = np.where(lam > 0, lam, np.inf).min(axis=1)
+    top = lam.max(axis=1, initial=0.0)
+    return np.where(np.isfinite(nz), np.finfo(float).eps * top / np.where(np.isfinite(nz), nz, 1.0), 0.0)
+
+
 def check_memory(what: str, nbytes: float, value) -> None:
     """ConfigError naming `what` when a result of `nbytes` would not fit `schema.memory_budget`."""
     budget = memory_budget()
@@ -168,10 +205,11 @@ def _slots(gear, targets: list[Target]) -> list[int]:
 
 
 def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False, purity=False,
-                track=None, threads=None) -> BatchResult:
+                track=None, threads=None, rtol: float = BATCH_RTOL) -> BatchResult:
     """Core of the batch: `values` (S, len(targets)) in config units, one column per target.
 
-    track: a nominal `Modes` to track against (MAC), or None.
+    track: a nominal `Modes` to track against (MAC), or None. rtol: the relative error
+    bound asked of every eigenvalue (per sample the fast path within it, else the accurate).
     """
     values = np.asarray(values, dtype=float)
     threads = threads_arg(threads)
@@ -190,19 +228,19 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
             group_of[idx] = g
         kwargs = {"nominal_shapes": track.shapes, "group_of": group_of.tolist()}
     out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
-                            shapes=shapes, purity=purity, threads=threads, **kwargs)
+                            shapes=shapes, purity=purity, threads=threads, rtol=rtol, **kwargs)
     failures = {i: user_message(msg, targets, values[i])
                 for i, msg in zip(out["failed_index"].tolist(), out["failed_message"])}
     if bad:
         rows = np.array(sorted(bad))
-        for key in ("eigenvalues", "shapes", "types", "purity", "order", "mac"):
+        for key in ("eigenvalues", "shapes", "types", "purity", "order", "mac", "path", "bound"):
             if key in out:
                 out[key][rows] = 0
         out["status"][rows] = 1
         failures = dict(sorted({**failures, **bad}.items()))
     return BatchResult(out["eigenvalues"], out["status"], failures, out.get("shapes"),
                        out["types"].astype(np.int8) if purity else None, out.get("purity"),
-                       out.get("order"), out.get("mac"))
+                       out.get("order"), out.get("mac"), out["path"].astype(np.int8), out["bound"])
 
 
 def _nominal_slot(gear, t: Target) -> float:
@@ -213,7 +251,7 @@ def _nominal_slot(gear, t: Target) -> float:
 
 
 def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
-                threads: int | None = None) -> BatchResult:
+                threads: int | None = None, rtol: float = BATCH_RTOL) -> BatchResult:
     """Solve `gear` once per row of `values`, in parallel in Rust.
 
     paths: k parameter paths (see `planetmodes.studies.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
@@ -221,6 +259,10 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     values: (samples, k) in config units (SI, angles in degrees).
     shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.
     threads: worker threads (default: all cores).
+    rtol: the relative error bound asked of every eigenvalue (default `schema.BATCH_RTOL`,
+        1e-6): each sample is solved by the fast path and kept when its bound eps *
+        lambda_max / lambda_min is within rtol, else solved again by the accurate path;
+        `BatchResult.solver_path` and `.error_bound` record it per sample.
     Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped
     (a value outside its field's representable range, `schema.QUANTITIES`, too).
     Raises ConfigError for a bad argument, or when the result would not fit in memory.
@@ -242,6 +284,7 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     if values.shape[0] == 0:
         raise ConfigError("values", "needs at least one sample", values.shape)
     shapes, purity = _flag(shapes, "shapes"), _flag(purity, "purity")
+    rtol = rtol_arg(rtol)
     n = gear.n_dof
     check_memory("values", values.shape[0] * n * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
                  f"{values.shape[0]} samples")
@@ -250,7 +293,8 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
         for t in resolve_path(gear, p):
             targets.append(t)
             columns.append(c)
-    return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads)
+    return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads,
+                       rtol=rtol)
 
 
 

@@ -25,17 +25,18 @@ import numbers
 import numpy as np
 
 from ..config import ConfigError, validate
-from ..schema import MAX_SAMPLES, MAX_SWEEP_POINTS, MIXED, TYPES
+from ..schema import BATCH_RTOL, MAX_SAMPLES, MAX_SWEEP_POINTS, MIXED, TYPES
 
 __all__ = ["check"]
 
 _MISSING = object()
 _MC_META = ("config", "perturbations", "seed", "samples", "parameter_names", "target_labels",
-            "nominal_types", "rejected", "failures")
+            "nominal_types", "rejected", "failures", "rtol")
 _MC_ARRAYS = ("sample_index", "target_values", "parameters", "eigenvalues", "types", "purity",
-              "order", "mac", "nominal_frequencies_hz", "nominal_multiplicity")
-_SWEEP_META = ("paths", "shape", "config", "veering", "relative")
-_SWEEP_ARRAYS = ("values", "eigenvalues", "order", "types", "purity")
+              "order", "mac", "nominal_frequencies_hz", "nominal_multiplicity", "solver_path",
+              "error_bound")
+_SWEEP_META = ("paths", "shape", "config", "veering", "relative", "rtol")
+_SWEEP_ARRAYS = ("values", "eigenvalues", "order", "types", "purity", "solver_path", "error_bound")
 _EVENT_KEYS = ("modes", "kind", "point", "value", "gap_hz", "same_type", "groups")
 _PURITY_TOL = 1e-9
 
@@ -141,10 +142,14 @@ def check(file: str, kind: str, meta: dict, arrays: dict | None) -> None:
 
 
 def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
-    from .batch import STATUS
+    from .batch import PATHS, STATUS
     from .montecarlo import KEEP_MESSAGES, MonteCarlo
 
+    meta.setdefault("rtol", BATCH_RTOL)   # files written before the per-sample solver choice
     c.keys("metadata", meta, _MC_META)
+    rtol = meta["rtol"]
+    if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
+        c.fail("rtol", "must be a number in (0, 1)", rtol)
     gear = c.gear(meta["config"])
     n = gear.n_dof
     samples = c.integer("samples", meta["samples"], 1, MAX_SAMPLES)
@@ -182,7 +187,9 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
         c.integer(f"failures[{i}][0]", f[0], 0, samples - 1)
     if arrays is None:
         return
-    c.keys("array", arrays, _MC_ARRAYS)
+    # files written before the per-sample solver choice have neither array (fast path only)
+    legacy = "solver_path" not in arrays and "error_bound" not in arrays
+    c.keys("array", arrays, _MC_ARRAYS[:-2] if legacy else _MC_ARRAYS)
     index = c.codes(arrays, "sample_index", (None,), samples - 1)
     s = index.size
     if s and np.any(np.diff(index) <= 0):
@@ -197,6 +204,9 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
     c.real(arrays, "purity", (s, n), 0.0, 1.0 + _PURITY_TOL)
     c.permutations(arrays, (s, n))
     c.real(arrays, "mac", (s, n), 0.0, 1.0 + _PURITY_TOL)
+    if not legacy:
+        c.codes(arrays, "solver_path", (s,), len(PATHS) - 1)
+        c.real(arrays, "error_bound", (s,), 0.0)
     f0 = c.real(arrays, "nominal_frequencies_hz", (n,), low=0.0)
     if np.any(np.diff(f0) < 0):
         c.fail("nominal_frequencies_hz", "must be ascending")
@@ -210,7 +220,11 @@ def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
 
     if "relative" not in meta:
         meta["relative"] = []   # files written before relative sweeps: every axis by value
+    meta.setdefault("rtol", BATCH_RTOL)   # files written before the per-point solver choice
     c.keys("metadata", meta, _SWEEP_META)
+    rtol = meta["rtol"]
+    if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
+        c.fail("rtol", "must be a number in (0, 1)", rtol)
     gear = c.gear(meta["config"])
     n = gear.n_dof
     paths = c.strings("paths", meta["paths"])
@@ -239,12 +253,19 @@ def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
         _check_event(c, f"veering[{i}]", e, n, points)
     if arrays is None:
         return
-    c.keys("array", arrays, _SWEEP_ARRAYS)
+    from .batch import PATHS
+
+    # files written before the per-point solver choice have neither array (fast path only)
+    legacy = "solver_path" not in arrays and "error_bound" not in arrays
+    c.keys("array", arrays, _SWEEP_ARRAYS[:-2] if legacy else _SWEEP_ARRAYS)
     c.real(arrays, "values", (points, len(paths)))
     c.ascending_eigenvalues(arrays, (points, n))
     c.permutations(arrays, (points, n))
     c.codes(arrays, "types", (points, n), len(TYPES) - 1)
     c.real(arrays, "purity", (points, n), 0.0, 1.0 + _PURITY_TOL)
+    if not legacy:
+        c.codes(arrays, "solver_path", (points,), len(PATHS) - 1)
+        c.real(arrays, "error_bound", (points,), 0.0)
 
 
 def _check_event(c: _Checker, where: str, e, n: int, points: int) -> None:

@@ -25,10 +25,10 @@ from collections.abc import Mapping
 from ..classify import degenerate_groups
 from ..config import ConfigError, boolean, integer, number, validate
 from ..export import TableExport
-from ..schema import MAX_SAMPLES, TYPES, UNIT_QUANTITIES, field_unit
+from ..schema import BATCH_RTOL, MAX_SAMPLES, TYPES, UNIT_QUANTITIES, field_unit
 from . import distributions as dist
 from . import studyfile
-from .batch import STATUS, as_gear, check_memory, solve_slots, threads_arg
+from .batch import PATHS, STATUS, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
 from .paths import nominal_value, resolve_path, set_config_value, tie_members
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
@@ -46,9 +46,14 @@ class MonteCarlo:
     perturbations: list of `Normal`, `Uniform`, `Lognormal` (or dicts for `distributions.from_dict`).
     samples: 1 to `schema.MAX_SAMPLES` (the result must also fit in memory: checked by `run`).
     chunk_size: samples per Rust call (bounds memory: shapes are never kept).
+    rtol: the relative error bound asked of every eigenvalue of every sample (default
+        `schema.BATCH_RTOL`, 1e-6): a sample's fast solve stands when its bound is within
+        it, otherwise the accurate path solves it (`MonteCarloResult.solver_path`).
     """
 
-    def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096):
+    def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096,
+                 rtol: float = BATCH_RTOL):
+        self.rtol = rtol_arg(rtol)
         _integer(samples, "samples", 1, MAX_SAMPLES)
         _integer(chunk_size, "chunk_size", 1)
         _integer(seed, "seed", 0)
@@ -72,12 +77,14 @@ class MonteCarlo:
         self.nominal_values = np.array([nominal_value(gear, t) for t in self.targets])
 
     @classmethod
-    def from_config(cls, cfg: dict, samples: int | None = None, seed: int | None = None):
+    def from_config(cls, cfg: dict, samples: int | None = None, seed: int | None = None,
+                    rtol: float | None = None):
         """A study from a config dict with a ``[montecarlo]`` table::
 
             [montecarlo]
             samples = 100000
             seed = 7
+            rtol = 1e-6        # optional: the relative error bound of every eigenvalue
             [[montecarlo.perturbations]]
             path = "sun_mesh.stiffness"
             distribution = "normal"
@@ -93,7 +100,7 @@ class MonteCarlo:
                               "(samples, seed) with [[montecarlo.perturbations]] (path, distribution, "
                               "rel_std, ...), as in the config `planetmodes example eritenel-parker-2009` "
                               "writes")
-        unknown = set(mc) - {"samples", "seed", "chunk_size", "perturbations"}
+        unknown = set(mc) - {"samples", "seed", "chunk_size", "rtol", "perturbations"}
         if unknown:
             key = sorted(unknown)[0]
             raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
@@ -109,8 +116,10 @@ class MonteCarlo:
         seed = _integer(seed if seed is not None else mc.get("seed", 0),
                         "seed" if seed is not None else "montecarlo.seed", 0)
         chunk_size = _integer(mc.get("chunk_size", 4096), "montecarlo.chunk_size", 1)
+        rtol = rtol_arg(rtol, "rtol") if rtol is not None else \
+            rtol_arg(mc.get("rtol", BATCH_RTOL), "montecarlo.rtol")
         gear_cfg = {k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")}
-        return cls(PlanetaryGear.from_dict(gear_cfg), pert, samples, seed, chunk_size)
+        return cls(PlanetaryGear.from_dict(gear_cfg), pert, samples, seed, chunk_size, rtol)
 
     # ---- sampling ------------------------------------------------------------------
     def draw(self, start: int, stop: int) -> np.ndarray:
@@ -173,13 +182,14 @@ class MonteCarlo:
 
     def _bytes_per_sample(self) -> int:
         """Memory of one accepted sample in the result: eigenvalues and purity (float64),
-        types (int8), order (int16), MAC (float32), index and the sampled values."""
+        types (int8), order (int16), MAC (float32), index, solver path and bound, and the
+        sampled values."""
         n = self.gear.n_dof
-        return n * (8 + 8 + 1 + 2 + 4) + 8 + 8 * (len(self.targets) + len(self.parameter_names))
+        return n * (8 + 8 + 1 + 2 + 4) + 8 + 9 + 8 * (len(self.targets) + len(self.parameter_names))
 
     def _spec(self) -> dict:
         return {"gear": self.gear.to_dict(), "perturbations": [p.to_dict() for p in self.perturbations],
-                "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size}
+                "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size, "rtol": self.rtol}
 
 
 _ABSOLUTE = ("std", "half_width")
@@ -229,12 +239,14 @@ def _progress(progress, total):
 
 def _solve_chunk(study: MonteCarlo, nominal, start: int, stop: int, threads) -> dict:
     values = study.draw(start, stop)
-    res = solve_slots(study.gear, study.targets, values, purity=True, track=nominal, threads=threads)
+    res = solve_slots(study.gear, study.targets, values, purity=True, track=nominal, threads=threads,
+                      rtol=study.rtol)
     ok = res.status == 0
     failures = sorted(res.failures.items())[:KEEP_MESSAGES]   # in the user's paths (batch.user_message)
     return {"count": stop - start, "index": np.arange(start, stop)[ok], "values": values[ok],
             "eigenvalues": res.eigenvalues[ok], "types": res.types[ok], "purity": res.purity[ok],
             "order": res.order[ok].astype(np.int16), "mac": res.mac[ok].astype(np.float32),
+            "solver_path": res.solver_path[ok], "error_bound": res.error_bound[ok],
             "status": np.bincount(res.status, minlength=len(STATUS)), "failures": [(start + i, m) for i, m in failures]}
 
 
@@ -243,7 +255,7 @@ def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
     from ..gear import PlanetaryGear
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
-                       spec["seed"], spec["chunk_size"])
+                       spec["seed"], spec["chunk_size"], spec.get("rtol", BATCH_RTOL))
     return _solve_chunk(study, study.gear.modes(method="fast"), start, stop, threads)
 
 
@@ -257,7 +269,10 @@ class MonteCarloResult(TableExport):
     purity and type code (0 RA, 1 TT, 2 P; `type_names` the names) of each sorted mode.
     parameters (S_ok, k): the sampled values, columns `parameter_names` (config units).
     sample_index (S_ok,): 0-based sample number of each row (as `gear(i)` and `failures`
-    take it); rejected: {reason: count}.
+    take it); rejected: {reason: count}. solver_path (S_ok,): int8 codes into
+    `studies.batch.PATHS` (0 fast, 1 accurate), which solver each sample's result comes
+    from; error_bound (S_ok,): the largest relative error bound of its eigenvalues (within
+    `rtol`, the study's bound); `path_counts()` counts them.
 
     Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "summary" (per nominal mode, as
     `summary()`), "splitting" (per degenerate group, as `pair_splitting()`), "samples"
@@ -288,6 +303,17 @@ class MonteCarloResult(TableExport):
     nominal_multiplicity: np.ndarray
     rejected: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
+    solver_path: np.ndarray | None = None
+    error_bound: np.ndarray | None = None
+    rtol: float = BATCH_RTOL
+
+    def __post_init__(self):
+        # results written before the per-sample path choice came from the fast path
+        if self.solver_path is None:
+            self.solver_path = np.zeros(len(self.sample_index), dtype=np.int8)
+        if self.error_bound is None:
+            self.error_bound = fast_bound(self.eigenvalues) if len(self.sample_index) \
+                else np.zeros(0)
 
     @classmethod
     def _assemble(cls, study: MonteCarlo, nominal, parts: list) -> "MonteCarloResult":
@@ -302,6 +328,7 @@ class MonteCarloResult(TableExport):
             types=cat("types"), purity=cat("purity"), order=cat("order"), mac=cat("mac"),
             nominal_frequencies_hz=nominal.frequencies_hz, nominal_types=list(nominal.types),
             nominal_multiplicity=nominal.multiplicity,
+            solver_path=cat("solver_path").astype(np.int8), error_bound=cat("error_bound"), rtol=study.rtol,
             rejected={STATUS[c]: int(k) for c, k in enumerate(counts) if c != 0 and k},
             failures=[f for p in parts for f in p["failures"]][:KEEP_MESSAGES])
 
@@ -313,6 +340,11 @@ class MonteCarloResult(TableExport):
     @property
     def accepted(self) -> int:
         return int(self.sample_index.size)
+
+    def path_counts(self) -> dict:
+        """Accepted samples per solver path name (`studies.batch.PATHS`): {"fast": k, ...}."""
+        codes, k = np.unique(self.solver_path, return_counts=True)
+        return {PATHS[int(c)]: int(m) for c, m in zip(codes, k)}
 
     @property
     def tracked_frequencies_hz(self) -> np.ndarray:
@@ -436,10 +468,10 @@ class MonteCarloResult(TableExport):
         meta = {"config": self.config, "perturbations": self.perturbations,
                 "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
                 "target_labels": self.target_labels, "nominal_types": self.nominal_types,
-                "rejected": self.rejected, "failures": self.failures}
+                "rejected": self.rejected, "failures": self.failures, "rtol": self.rtol}
         arrays = {k: getattr(self, k) for k in ("sample_index", "target_values", "parameters", "eigenvalues",
                                                  "types", "purity", "order", "mac", "nominal_frequencies_hz",
-                                                 "nominal_multiplicity")}
+                                                 "nominal_multiplicity", "solver_path", "error_bound")}
         return studyfile.save(path, "montecarlo", meta, arrays)
 
     @classmethod

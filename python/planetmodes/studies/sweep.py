@@ -17,10 +17,10 @@ import numpy as np
 from ..classify import degenerate_groups
 from ..config import ConfigError
 from ..export import TableExport, format_hz
-from ..schema import GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
+from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
 from ..tracking import track_modes
 from . import studyfile
-from .batch import _float_array, as_gear, check_memory, solve_slots, threads_arg
+from .batch import _float_array, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
 from .paths import join_tie, nominal_value, resolve_path
 
 __all__ = ["sweep", "SweepResult", "sweep_spec", "SWEEP_KEYS"]
@@ -46,7 +46,10 @@ class SweepResult(TableExport):
     (points, n): column of frequencies_hz tracked to mode j of the first point; types
     (points, n) codes (0 RA, 1 TT, 2 P; `type_names` the names) and purity (points, n) of
     the tracked modes; veering: list of dicts (modes and groups 1-based, kind
-    "veering"/"crossing", point 1-based, value, gap_hz, same_type) of a 1-D sweep.
+    "veering"/"crossing", point 1-based, value, gap_hz, same_type) of a 1-D sweep;
+    solver_path (points,) int8 codes into `studies.batch.PATHS` (0 fast, 1 accurate) and
+    error_bound (points,) the largest relative error bound of each point's eigenvalues
+    (within `rtol`, the sweep's bound; see `solve_batch`).
 
     Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "points" (long form: point
     1-based, the value of each axis, mode 1-based as tracked from the first point,
@@ -62,8 +65,18 @@ class SweepResult(TableExport):
     config: dict = field(default_factory=dict)
     veering: list = field(default_factory=list)
     relative: list = field(default_factory=list)
+    solver_path: np.ndarray | None = None
+    error_bound: np.ndarray | None = None
+    rtol: float = BATCH_RTOL
 
     TABLES = ("points", "veering")
+
+    def __post_init__(self):
+        # results written before the per-point solver choice came from the fast path
+        if self.solver_path is None:
+            self.solver_path = np.zeros(len(self.eigenvalues), dtype=np.int8)
+        if self.error_bound is None:
+            self.error_bound = fast_bound(self.eigenvalues) if len(self.eigenvalues) else np.zeros(0)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -117,8 +130,9 @@ class SweepResult(TableExport):
         """Write the result to a .npz file; see `load`. Returns the path written (".npz" is
         added to a name without it)."""
         meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering,
-                "relative": [bool(r) for r in self.relative]}
-        arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity")}
+                "relative": [bool(r) for r in self.relative], "rtol": self.rtol}
+        arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity",
+                                                 "solver_path", "error_bound")}
         return studyfile.save(path, "sweep", meta, arrays)
 
     @classmethod
@@ -127,7 +141,8 @@ class SweepResult(TableExport):
         problem is a ConfigError naming the file and the entry."""
         meta, arrays = studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
-                   veering=meta["veering"], relative=list(meta.get("relative", [])), **arrays)
+                   veering=meta["veering"], relative=list(meta.get("relative", [])),
+                   rtol=meta.get("rtol", BATCH_RTOL), **arrays)
 
 
 def _axis_paths(paths, values) -> tuple[list[str], list]:
@@ -144,7 +159,8 @@ def _axis_paths(paths, values) -> tuple[list[str], list]:
     return [join_tie(p) for p in paths], values
 
 
-def sweep(gear, paths, values, threads: int | None = None, relative=False) -> SweepResult:
+def sweep(gear, paths, values, threads: int | None = None, relative=False,
+          rtol: float = BATCH_RTOL) -> SweepResult:
     """Solve `gear` along a parameter or over a grid of two.
 
     paths: one axis or a pair of axes; an axis is a parameter path (see
@@ -157,6 +173,9 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
         cores. The points are solved in calls of `CALL_BYTES` of shapes and tracked as they come.
     relative: True (every axis) or one bool per axis: the values are factors on each
         target's nominal value instead of the value itself.
+    rtol: the relative error bound asked of every eigenvalue at every point (default
+        `schema.BATCH_RTOL`): the fast path where its bound is within it, the accurate
+        path elsewhere (`SweepResult.solver_path`, `.error_bound`).
     Raises ConfigError naming the path or value for an unknown path, tied paths of
     different units swept by value, or a point that is not physical.
     """
@@ -165,6 +184,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
     if not 1 <= len(paths) <= 2 or len(values) != len(paths):
         raise ConfigError("paths", "give one path and its values, or two paths and two value arrays", paths)
     threads = threads_arg(threads)
+    rtol = rtol_arg(rtol)
     if isinstance(relative, (bool, np.bool_)):
         rel = [bool(relative)] * len(paths)
     elif isinstance(relative, (list, tuple)) and all(isinstance(r, (bool, np.bool_)) for r in relative):
@@ -209,12 +229,13 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
     raw_types = np.zeros((points, n), dtype=np.int8)
     raw_purity = np.zeros((points, n))
     order = np.zeros((points, n), dtype=np.intp)
+    solver_path, error_bound = np.zeros(points, dtype=np.int8), np.zeros(points)
     tracker = _Tracker(shape, np.diag(gear.mass_matrix()))
     step = max(1, CALL_BYTES // (8 * n * n))
     for start in range(0, points, step):
         stop = min(points, start + step)
         res = solve_slots(gear, targets, target_values[start:stop], shapes=True, purity=True,
-                          threads=threads)
+                          threads=threads, rtol=rtol)
         if not np.all(res.ok):
             bad = int(np.flatnonzero(~res.ok)[0])
             if len(shape) == 1:
@@ -223,22 +244,25 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
             raise ConfigError("values", f"{res.failures[bad]} (at values[0][{i}] and values[1][{j}])")
         eigenvalues[start:stop], raw_types[start:stop], raw_purity[start:stop] = \
             res.eigenvalues, res.types, res.purity
+        solver_path[start:stop], error_bound[start:stop] = res.solver_path, res.error_bound
         for k in range(start, stop):
             order[k] = tracker.add(k, res.eigenvalues[k - start], res.shapes[k - start])
     types = np.take_along_axis(raw_types, order, axis=1)
     purity = np.take_along_axis(raw_purity, order, axis=1)
-    out = SweepResult(paths, shape, grid, eigenvalues, order, types, purity, gear.to_dict(), relative=rel)
+    out = SweepResult(paths, shape, grid, eigenvalues, order, types, purity, gear.to_dict(), relative=rel,
+                      solver_path=solver_path, error_bound=error_bound, rtol=rtol)
     if len(shape) == 1:
         out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
     return out
 
 
-SWEEP_KEYS = ("path", "start", "stop", "count", "spacing", "relative")
+SWEEP_KEYS = ("path", "start", "stop", "count", "spacing", "relative", "rtol")
 """The keys of a config's [sweep] table (path, start, stop and count required)."""
 
 
 def sweep_spec(table, where: str = "sweep") -> dict:
-    """A config's [sweep] table checked: {"path", "values" (1-D array), "relative", "log"}.
+    """A config's [sweep] table checked: {"path", "values" (1-D array), "relative", "log",
+    "rtol"} (rtol optional, default `schema.BATCH_RTOL`: see `sweep`).
 
     start/stop are numbers in the path's unit or quantity strings ("5 kN/um"), or factors
     with ``relative = true``; spacing "linear" (default) or "log"; count >= 2.
@@ -283,7 +307,8 @@ def sweep_spec(table, where: str = "sweep") -> dict:
     if spacing == "log" and min(ends) <= 0:
         raise ConfigError(f"{where}.start", "start and stop must be > 0 with spacing = \"log\"", ends)
     values = np.geomspace(*ends, count) if spacing == "log" else np.linspace(*ends, count)
-    return {"path": path, "values": values, "relative": relative, "log": spacing == "log"}
+    rtol = rtol_arg(table.get("rtol", BATCH_RTOL), f"{where}.rtol")
+    return {"path": path, "values": values, "relative": relative, "log": spacing == "log", "rtol": rtol}
 
 
 class _Tracker:
