@@ -201,8 +201,10 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     """Solve K q = lambda M q for `gear`.
 
     method: "full" (the accurate factored solve: every eigenvalue to high relative
-    accuracy, rigid-body modes exact zeros by structure), "fast" (K formed, dense
-    symmetric solve: eigenvalues to eps * max(lambda) absolutely), "structured" (tuned,
+    accuracy, rigid-body modes exact zeros by structure), "fast" (the batches' rule on
+    one gear: K formed and solved densely, its result kept when its bound eps * max(lambda)
+    / min(lambda > 0) is within `schema.BATCH_RTOL`, otherwise the accurate solve; the
+    zero count from structure; `Modes.method` says which ran), "structured" (tuned,
     equally spaced gears, p >= 3: three small problems, Section 3.3; the fast path's
     accuracy) or "auto" (the accurate full solve: the structured solver does not yet
     factor its reduced problems, so it keeps the fast path's accuracy and is chosen
@@ -216,7 +218,10 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     if method == "structured":
         lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
     elif method == "fast":
-        lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
+        lam, shapes, accurate = _fast(gear)
+        if accurate:
+            method = "full"
+            lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params, True)
     else:
         lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params, True)
     # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
@@ -226,3 +231,13 @@ def solve_modes(gear, method: str = "auto") -> Modes:
         raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "
                                f"{norms[bad]:.6g} (expected 1): the shapes are not usable")
     return Modes(gear, lam, shapes, method, error_bounds=bounds)
+
+
+def _fast(gear):
+    """The batch engine's solve of `gear` alone (the samples' rule, bit for bit): eigenvalues
+    (n,), shapes (n, n) and whether the fast path's bound sent it to the accurate path."""
+    params = np.asarray(gear._params, dtype=float)
+    out = _core.solve_batch(gear.planets, gear._counts, params, [0], params[:1, None], shapes=True)
+    if out["status"][0] != 0:
+        raise _core.SolveError(out["failed_message"][0])
+    return out["eigenvalues"][0], out["shapes"][0], bool(out["path"][0] == 1)
