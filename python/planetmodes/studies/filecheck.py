@@ -141,15 +141,20 @@ def check(file: str, kind: str, meta: dict, arrays: dict | None) -> None:
         _check_sweep(c, meta, arrays)
 
 
+def _rtol(c: _Checker, meta: dict) -> None:
+    """The study's rtol (a number in (0, 1)); files written before the per-sample solver
+    choice have none and get the default."""
+    rtol = meta.setdefault("rtol", BATCH_RTOL)
+    if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
+        c.fail("rtol", "must be a number in (0, 1)", rtol)
+
+
 def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
     from .batch import PATHS, STATUS
     from .montecarlo import KEEP_MESSAGES, MonteCarlo
 
-    meta.setdefault("rtol", BATCH_RTOL)   # files written before the per-sample solver choice
+    _rtol(c, meta)
     c.keys("metadata", meta, _MC_META)
-    rtol = meta["rtol"]
-    if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
-        c.fail("rtol", "must be a number in (0, 1)", rtol)
     gear = c.gear(meta["config"])
     n = gear.n_dof
     samples = c.integer("samples", meta["samples"], 1, MAX_SAMPLES)
@@ -220,11 +225,8 @@ def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
 
     if "relative" not in meta:
         meta["relative"] = []   # files written before relative sweeps: every axis by value
-    meta.setdefault("rtol", BATCH_RTOL)   # files written before the per-point solver choice
+    _rtol(c, meta)
     c.keys("metadata", meta, _SWEEP_META)
-    rtol = meta["rtol"]
-    if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
-        c.fail("rtol", "must be a number in (0, 1)", rtol)
     gear = c.gear(meta["config"])
     n = gear.n_dof
     paths = c.strings("paths", meta["paths"])
