@@ -427,18 +427,24 @@ fn scale_columns_any(v: &mut [f64], s: &[f64], n: usize) -> bool {
         if zero8.iter().sum::<f64>() != 0.0 {
             return false;
         }
-        // Sign rule: the first entry within SIGN_TOL of the max |entry| > 0, found a
-        // chunk of 8 at a time (one branch per chunk)
-        let thr = big * (1.0 - SIGN_TOL);
-        let first = col.chunks(8).enumerate().find_map(|(k, ch)| {
-            let hit = ch.iter().fold(false, |a, x| a | (x.abs() >= thr));
-            hit.then(|| 8 * k + ch.iter().position(|x| x.abs() >= thr).unwrap_or(0))
-        });
-        if let Some(p) = first {
-            if col[p] < 0.0 {
-                col.iter_mut().for_each(|x| *x = -*x);
-            }
-        }
+        apply_sign_rule(col, big);
     }
     true
+}
+
+/// The sign rule of the module docs on one vector `col` whose largest |entry| is `big`:
+/// the first entry within SIGN_TOL of it is made positive (found a chunk of 8 at a time,
+/// one branch per chunk). Every solver that returns shapes applies this one rule.
+#[inline(always)]
+pub(crate) fn apply_sign_rule(col: &mut [f64], big: f64) {
+    let thr = big * (1.0 - SIGN_TOL);
+    let first = col.chunks(8).enumerate().find_map(|(k, ch)| {
+        let hit = ch.iter().fold(false, |a, x| a | (x.abs() >= thr));
+        hit.then(|| 8 * k + ch.iter().position(|x| x.abs() >= thr).unwrap_or(0))
+    });
+    if let Some(p) = first {
+        if col[p] < 0.0 {
+            col.iter_mut().for_each(|x| *x = -*x);
+        }
+    }
 }

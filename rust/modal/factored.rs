@@ -254,16 +254,10 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
-/// The sign rule of [`crate::linalg::eigen`]: the first entry whose magnitude is within
-/// a relative 1e-8 of the largest is made positive.
+/// The sign rule of [`crate::linalg::eigen`] on one shape.
 fn fix_sign(q: &mut [f64]) {
-    const SIGN_TOL: f64 = 1e-8;
     let big = q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if let Some(&first) = q.iter().find(|v| v.abs() >= big * (1.0 - SIGN_TOL)) {
-        if first < 0.0 {
-            q.iter_mut().for_each(|v| *v = -*v);
-        }
-    }
+    crate::linalg::eigen::apply_sign_rule(q, big);
 }
 
 #[cfg(test)]
