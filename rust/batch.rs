@@ -23,7 +23,6 @@
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
@@ -168,12 +167,7 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
             )
             .collect::<Vec<Chunk>>()
     };
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let chunks = match opts.threads {
-        // more threads than cores only add overhead (and 1e5 OS threads exhaust the machine)
-        Some(t) => pool(t.clamp(1, cores))?.install(run),
-        None => run(),
-    };
+    let chunks = crate::parallel::install(opts.threads, run)?;
     if cancel.load(Ordering::Relaxed) {
         return Err(SolveError::InvalidInput(CANCELLED.into()));
     }
@@ -202,21 +196,6 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
         out.messages.extend(c.out.messages);
     }
     Ok(out)
-}
-
-/// The rayon pool of `threads` threads, built on first use and kept: building one per
-/// call (threads spawned, their allocator arenas and stacks faulted in) cost about
-/// 1 ms, a fifth of a 256-sample batch on two threads.
-fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, SolveError> {
-    type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
-    static POOLS: OnceLock<Pools> = OnceLock::new();
-    let mut pools = POOLS.get_or_init(|| Mutex::new(Vec::new())).lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, p)) = pools.iter().find(|(t, _)| *t == threads) {
-        return Ok(p.clone());
-    }
-    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| SolveError::InvalidInput(format!("threads: {e}")))?);
-    pools.push((threads, p.clone()));
-    Ok(p)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -16,6 +16,7 @@ mod error;
 mod linalg;
 mod modal;
 mod model;
+mod parallel;
 
 #[cfg(feature = "python")]
 mod python;
@@ -24,6 +25,7 @@ pub use batch::{solve_batch, BatchOptions, BatchOutput};
 pub use error::SolveError;
 pub use linalg::eigen::{solve_in_place, solve_scaled, EigenWorkspace, FAST_MAX_N};
 pub use linalg::jacobi::{JacobiSvd, SvdInfo};
+pub use linalg::stack::{eigh_stack, StackError};
 pub use linalg::symmetric::SymEigen;
 pub use modal::factored::{fast_path_bound, FactoredModes, FactoredSolver};
 pub use modal::full::FullSolver;

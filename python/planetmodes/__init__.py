@@ -9,7 +9,8 @@ Quick start::
 
 Layers: `schema` (shared names, codes, tolerances), `config` and `toml` (configs),
 `gear`, `modes` and `classify` (the model and its modes, on the Rust core `_core`),
-`tracking`, `studies` (batch solves, Monte Carlo, sweeps), `plotting`, `report`, `cli`.
+`tracking`, `studies` (batch solves, Monte Carlo, sweeps), `plotting`, `report`, `cli`;
+`linalg`: the core's stacked symmetric eigen-solvers (`pm.linalg.eigh`) as a backend.
 
 ``import planetmodes`` loads the model layer only; the study names (`MonteCarlo`,
 `sweep`, `solve_batch`, `track_modes`, ...) load their modules on first use, and
@@ -19,7 +20,7 @@ matplotlib, scipy and dask are imported by the functions that need them.
 from importlib import import_module
 from typing import TYPE_CHECKING
 
-from . import examples
+from . import examples, linalg
 from ._core import SolveError
 from .config import ConfigError
 from .gear import PlanetaryGear
@@ -45,7 +46,7 @@ _LAZY = {
 
 __all__ = [
     "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples",
+    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
     "solve_batch", "sweep", "track_modes",
 ]
 

@@ -161,6 +161,18 @@ def solve_batch(
     failed samples are zeros. The GIL is released.
     """
 
+def eigh_stack(
+    a: npt.NDArray[np.float64],
+    m: npt.NDArray[np.float64] | None = None,
+    vectors: bool = True,
+    threads: int | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
+    """Eigenvalues (count, n) ascending and, if `vectors`, eigenvectors (count, n, n)
+    (column j for eigenvalue j) of the symmetric matrices `a` (count, n, n) float64
+    C-contiguous, with diagonal masses `m` (count, n) (M-orthonormal vectors) or without.
+    Nothing is zeroed or refused but non-finite, asymmetric or non-positive-mass input
+    (ValueError naming the problem). Parallel over the stack, the GIL released."""
+
 def planet_overlap(
     planets: int, bearing_counts: list[int], params: npt.ArrayLike
 ) -> tuple[int, int, float, float, float] | None:

@@ -62,6 +62,9 @@ pub struct EigenWorkspace {
     buf: Option<MemBuffer>,
     /// the small-n solver (None above FAST_MAX_N)
     fast: Option<SymEigen>,
+    /// the gear conventions of the module docs (zero threshold, stability check); off
+    /// for [`EigenWorkspace::plain`], LAPACK's contract for any symmetric matrix
+    gear: bool,
 }
 
 impl EigenWorkspace {
@@ -76,7 +79,16 @@ impl EigenWorkspace {
             m_inv_sqrt: vec![0.0; n],
             buf: fast.is_none().then(|| faer_scratch(n, vectors)),
             fast,
+            gear: true,
         }
+    }
+
+    /// A workspace for any real symmetric problem with LAPACK's contract (`dsyev`,
+    /// `dsygv` with a diagonal B): every computed eigenvalue as it is, negative ones
+    /// included, no zero threshold and no stability check; the ordering, the scaling
+    /// and the sign rule of the module docs are kept.
+    pub fn plain(n: usize, vectors: bool) -> Self {
+        EigenWorkspace { gear: false, ..Self::new(n, vectors) }
     }
 
     pub fn n(&self) -> usize {
@@ -358,10 +370,12 @@ fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut
         }
     }
 
-    let tol = stability_tol(vals)?;
-    for l in vals.iter_mut() {
-        if l.abs() <= tol {
-            *l = 0.0;
+    if ws.gear {
+        let tol = stability_tol(vals)?;
+        for l in vals.iter_mut() {
+            if l.abs() <= tol {
+                *l = 0.0;
+            }
         }
     }
 

@@ -1,6 +1,7 @@
 //! Dense linear algebra that knows nothing of gears.
 //!
 //! * [`eigen`]: K q = lambda M q with diagonal M (scaling, the fast solver or faer, checks).
+//! * [`stack`]: stacks of independent problems of one size, in parallel (rayon).
 //! * [`symmetric`]: the real symmetric driver (`dsyev`'s contract), one matrix or a pair.
 //! * [`householder`]: real tridiagonalization and Q in aligned lanes (`dsytd2`, `dorg2r`).
 //! * [`qlqr`]: the QL/QR block control shared by `dsteqr` and `dsterf`, and paired runs.
@@ -17,6 +18,7 @@ pub(crate) mod jacobi;
 pub(crate) mod lanes;
 pub(crate) mod lapack2;
 pub(crate) mod qlqr;
+pub(crate) mod stack;
 pub(crate) mod steqr;
 pub(crate) mod sterf;
 pub(crate) mod symmetric;

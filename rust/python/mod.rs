@@ -28,6 +28,7 @@ use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
 mod factored;
+mod linalg;
 mod overlap;
 mod schema;
 
@@ -474,6 +475,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     factored::register(m)?;
+    linalg::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     schema::register(m)
 }
