@@ -484,7 +484,11 @@ def resolve(cfg: Mapping) -> ResolvedGear:
     ``bearings`` list replaces the nominal list); its meshes are the nominal
     meshes merged with the override's mesh tables.
     """
-    cfg = validate(cfg)
+    return resolve_normalized(validate(cfg))
+
+
+def resolve_normalized(cfg: Mapping) -> ResolvedGear:
+    """`resolve` of a config already normalized by `validate` (not checked again)."""
     p = cfg["planets"]
     overrides = {o["planet"]: o for o in cfg["planet_overrides"]}
     bodies = [_resolved_body(cfg[name]) for name in CENTRAL_MEMBERS]

@@ -9,7 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import _core, parameters
-from .config import ResolvedGear, resolve, validate
+from .config import ResolvedGear, resolve_normalized, validate
 from .overlap import check_planets
 from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, body_names
 from .toml import dumps_toml, load_toml
@@ -55,7 +55,7 @@ class PlanetaryGear:
 
     def __init__(self, config: Mapping[str, Any]):
         self._config = validate(config)
-        self._resolved = resolve(self._config)
+        self._resolved = resolve_normalized(self._config)
         self._counts, self._params = flat_parameters(self._resolved)
         check_planets(self._config, self._counts, self._params)
 
@@ -88,11 +88,58 @@ class PlanetaryGear:
         name = self._config.get("name", "gear")
         return f"<PlanetaryGear {name!r}: {self.planets} planets, {self.n_dof} DOFs>"
 
+    def replace(self, changes: Mapping[str, Any]) -> "PlanetaryGear":
+        """A new gear with some parameters changed (this gear is unchanged).
+
+        changes: {parameter path: value}, paths in the Monte Carlo syntax
+        (`planetmodes.studies.paths`): ``"ring_mesh.stiffness"`` (every planet's),
+        ``"sun_mesh.stiffness@2"``, ``"planet.bearings[*].radial"``, ``"planet_angles_deg"``,
+        ``"helix_angle_deg"``, tied paths ``"a + b"``. A value is in config units (SI,
+        degrees for ``_deg`` fields) or a quantity string (``"6.5 kN/um"``); a path that
+        addresses several values takes one value for all of them or a sequence of one per
+        value (``"planet_angles_deg": [0, 95, 180, 270]``). Later paths win over earlier ones.
+
+        Every value is checked against its field's bound (a ConfigError naming the path and
+        the value); the rest of the config is not validated again, and the gear equals
+        `from_dict` of the edited config. Planets that would overlap are refused as there.
+        """
+        from .config import ConfigError
+        from .studies.paths import resolve_path, set_config_value, to_internal
+
+        if not isinstance(changes, Mapping):
+            raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
+        cfg, params = _plain_copy(self._config), self._params.copy()
+        slots = self._slot_index()
+        for path, value in changes.items():
+            targets = resolve_path(self, path)
+            if isinstance(value, (list, tuple, np.ndarray)):
+                if len(value) != len(targets):
+                    raise ConfigError(path, f"addresses {len(targets)} values: give one value or "
+                                      f"{len(targets)}", value)
+                values = list(value)
+            else:
+                values = [value] * len(targets)
+            for t, v in zip(targets, values):
+                v = _field_value(t, v)
+                set_config_value(cfg, t, v, self.resolved)
+                params[slots[t.label]] = float(to_internal(t, np.float64(v)))
+        gear = object.__new__(PlanetaryGear)
+        gear._config, gear._resolved = cfg, None   # resolved on first use
+        gear._counts, gear._params = list(self._counts), params
+        if any(t.path in _GEOMETRY or t.path.endswith("base_radius") for path in changes
+               for t in resolve_path(self, path)):
+            check_planets(cfg, gear._counts, params)
+        return gear
+
+    def _slot_index(self) -> dict[str, int]:
+        """{parameter path: slot of the core's flat vector} of this gear's layout."""
+        return {n: i for i, n in enumerate(_core.param_names(self.planets, self._counts))}
+
     # ---- geometry ----------------------------------------------------------------------
     @property
     def planets(self) -> int:
         """Number of planets p."""
-        return self._resolved.planets
+        return self._config["planets"]
 
     @property
     def n_dof(self) -> int:
@@ -102,12 +149,14 @@ class PlanetaryGear:
     @property
     def resolved(self) -> ResolvedGear:
         """Per-planet view (overrides applied, angles in rad)."""
+        if self._resolved is None:
+            self._resolved = resolve_normalized(self._config)
         return self._resolved
 
     @property
     def planet_angles_rad(self) -> np.ndarray:
         """Planet angular positions alpha_i, shape (p,), rad."""
-        return np.array(self._resolved.alpha)
+        return np.array(self.resolved.alpha)
 
     def dof_labels(self) -> list[str]:
         """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z"."""
@@ -163,3 +212,38 @@ class PlanetaryGear:
         a free rotation of a member without torsional support, ..."""
         _, shapes, n_zero, _ = _core.solve_factored(self.planets, self._counts, self._params, True)
         return np.ascontiguousarray(shapes[:, :n_zero])
+
+
+_BY_NAME = {p.name: p for p in parameters.TABLE}
+_GEOMETRY = ("planet_angles_deg", "sun_pressure_angle_deg")
+"""Paths (besides base radii) that move planet centres: the overlap rule checks them."""
+
+
+def _field_value(target, value) -> float:
+    """One value for `target` (a `studies.paths.Target`) in config units, checked like the
+    config checks its field (quantity strings converted; ConfigError naming the path)."""
+    from .config import number
+    from .schema import field_range
+    from .units import to_si
+
+    name = target.path.rsplit(".", 1)[-1]
+    p = _BY_NAME[name]
+    value = to_si(value, p.unit, target.label)
+    if p.bound == "range":
+        x = number(value, target.label)
+        if not p.low < x < p.high:
+            from .config import ConfigError
+
+            raise ConfigError(target.label, f"must be in ({p.low:g}, {p.high:g})", x)
+        return x
+    return number(value, target.label, p.bound, field_range(name))
+
+
+def _plain_copy(value):
+    """A deep copy of plain config data (dicts, lists, numbers, strings), faster than
+    `copy.deepcopy` (no memo: config data has no shared or cyclic parts)."""
+    if isinstance(value, dict):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain_copy(v) for v in value]
+    return value

@@ -1,0 +1,69 @@
+"""`gear.replace`: edits in the parameter-path syntax give the gear `from_dict` gives."""
+
+import numpy as np
+import pytest
+
+import planetmodes as pm
+from planetmodes.studies.paths import resolve_path, set_config_value
+
+
+@pytest.fixture(scope="module")
+def gear():
+    return pm.examples.eritenel_parker_2009(planets=4)
+
+
+def _by_hand(gear, changes):
+    """The edited config built target by target, then validated in full."""
+    cfg = gear.to_dict()
+    for path, value in changes.items():
+        targets = resolve_path(gear, path)
+        values = value if isinstance(value, list) else [value] * len(targets)
+        for t, v in zip(targets, values):
+            set_config_value(cfg, t, v, gear.resolved)
+    return pm.PlanetaryGear.from_dict(cfg)
+
+
+@pytest.mark.parametrize("changes", [
+    {"ring_mesh.stiffness": 5e9},
+    {"sun_mesh.stiffness@2": 6.5e9, "planet.mass@3": 0.71},
+    {"planet_angles_deg": [0.0, 95.0, 180.0, 270.0]},
+    {"planet.bearings[*].radial": 1.2e9, "helix_angle_deg": 25.0},
+    {"sun_mesh.stiffness + ring_mesh.stiffness": 4e9},
+    {"carrier.bearings[1].torsional": 0.0, "sun.base_radius": 0.025},
+])
+def test_replace_equals_from_dict_of_the_edited_config(gear, changes):
+    new = gear.replace(changes)
+    ref = _by_hand(gear, changes)
+    assert new == ref
+    assert np.array_equal(new._params, ref._params)
+    assert new.resolved == ref.resolved
+    np.testing.assert_array_equal(new.natural_frequencies_hz(), ref.natural_frequencies_hz())
+    # the original gear is untouched
+    assert gear == pm.examples.eritenel_parker_2009(planets=4)
+
+
+def test_quantity_strings_and_per_value_sequences(gear):
+    new = gear.replace({"sun_mesh.stiffness@2": "6.5 kN/um", "ring_mesh.stiffness": [1e9, 2e9, 3e9, 4e9]})
+    assert new.to_dict() == _by_hand(gear, {"sun_mesh.stiffness@2": 6.5e9,
+                                            "ring_mesh.stiffness": [1e9, 2e9, 3e9, 4e9]}).to_dict()
+    assert [m["stiffness"] for m in new.resolved.ring_meshes] == [1e9, 2e9, 3e9, 4e9]
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"sun_mesh.stiffness@2": -1.0}, r"sun_mesh.stiffness@2: must be >= 0, got -1.0"),
+    ({"planet.mass": 0.0}, r"planet.mass@1: must be > 0"),
+    ({"helix_angle_deg": 95.0}, r"helix_angle_deg: must be in \(-90, 90\)"),
+    ({"ring_mesh.stiffness": [1e9, 2e9]}, r"ring_mesh.stiffness: addresses 4 values: give one value or 4"),
+    ({"sun.bearings[5].radial": 1e9}, r"sun.bearings\[5\].radial: no bearing 5"),
+    ({"sun_mesh.stifness": 1e9}, r"unknown mesh field"),
+    ({"sun_mesh.stiffness": "5 kg"}, r"sun_mesh.stiffness@1"),
+    ({"planet_angles_deg": [0.0, 5.0, 180.0, 270.0]}, r"planet_angles_deg"),
+])
+def test_bad_values_name_the_path(gear, changes, match):
+    with pytest.raises(pm.ConfigError, match=match):
+        gear.replace(changes)
+
+
+def test_replace_needs_a_mapping(gear):
+    with pytest.raises(pm.ConfigError, match="changes"):
+        gear.replace([("sun.mass", 1.0)])
