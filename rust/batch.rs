@@ -27,6 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
 use crate::model::overlap::planets_overlap;
+use crate::model::params::RankRole;
 use crate::model::Layout;
 use crate::modal::purity::PurityBasis;
 use crate::modal::factored::FactoredSolver;
@@ -42,6 +43,10 @@ pub const SOLVER: u8 = 4;
 pub const FAST: u8 = 0;
 /// [`BatchOutput::path`]: the sample was solved by the accurate factored path.
 pub const ACCURATE: u8 = 1;
+
+/// A fast spectrum whose smallest eigenvalue is above `RESOLVED * n * eps * lambda_max`
+/// has no structural zero (see `structural_zeros`); far above any backward error.
+const RESOLVED: f64 = 1024.0;
 
 /// The default relative accuracy a batch asks of every eigenvalue.
 pub const DEFAULT_RTOL: f64 = 1e-6;
@@ -102,6 +107,9 @@ struct Worker {
     /// cannot resolve to `rtol`
     accurate: FactoredSolver,
     bounds: Vec<f64>,
+    /// the structural zero count of the last sample and the zero pattern of its
+    /// stiffness slots, reused while the pattern holds (see [`RankKey`])
+    zeros: Option<(Vec<bool>, usize)>,
     /// purity basis of the last sample and the planet angles and masses it was built
     /// from: rebuilt only when those change (most studies perturb stiffnesses only)
     basis: Option<(Vec<f64>, Vec<f64>, PurityBasis)>,
@@ -142,6 +150,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
         }
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
+    let key = RankKey::new(l, slots);
+    let key = key.as_ref();
     let run = || {
         (0..samples.div_ceil(TASK))
             .into_par_iter()
@@ -157,12 +167,13 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
                     tracker: opts.track.map(Tracker::new),
                     accurate: FactoredSolver::new(l),
                     bounds: vec![0.0; n],
+                    zeros: None,
                     basis: None,
                 },
                 |w, t| {
                     let start = t * TASK;
                     let end = (start + TASK).min(samples);
-                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, n, start, cancel) }
+                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, key, start, cancel) }
                 },
             )
             .collect::<Vec<Chunk>>()
@@ -199,7 +210,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, n: usize, first: usize, cancel: &AtomicBool) -> BatchOutput {
+fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, key: Option<&RankKey>, first: usize, cancel: &AtomicBool) -> BatchOutput {
+    let n = l.n_dof();
     let k = slots.len();
     let rows = values.len() / k;
     let mut out = BatchOutput {
@@ -246,7 +258,9 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
             let settled = ld.and_then(|_| {
                 let x = if j == 1 { &w.x2 } else { &w.x };
                 let q = vectors.then_some(if j == 1 { &mut w.vecs2[..] } else { &mut w.vecs[..] });
-                settle(&mut w.accurate, &mut w.bounds, x, fast, opts.rtol, &mut out.eigenvalues[i * n..(i + 1) * n], q).map_err(solve_failure)
+                let vals = &out.eigenvalues[i * n..(i + 1) * n];
+                let n_zero = structural_zeros(&mut w.accurate, &mut w.zeros, key, row(i), x, fast.is_ok().then_some(vals)).map_err(solve_failure)?;
+                settle(&mut w.accurate, &mut w.bounds, x, n_zero, fast, opts.rtol, &mut out.eigenvalues[i * n..(i + 1) * n], q).map_err(solve_failure)
             });
             match settled {
                 Err(e) => fail(i, e, &mut out),
@@ -269,9 +283,9 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
 /// path's bound `eps * lambda_max / lambda_min` (lambda_min the smallest non-zero
 /// eigenvalue) is within `rtol`; otherwise the sample solved again by the accurate path
 /// into `vals` and `vecs`, and `(ACCURATE, its largest bound)`.
-fn settle(acc: &mut FactoredSolver, bounds: &mut [f64], x: &[f64], fast: Result<(), SolveError>, rtol: f64, vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(u8, f64), SolveError> {
+#[allow(clippy::too_many_arguments)]
+fn settle(acc: &mut FactoredSolver, bounds: &mut [f64], x: &[f64], n_zero: usize, fast: Result<(), SolveError>, rtol: f64, vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(u8, f64), SolveError> {
     let n = vals.len();
-    let n_zero = acc.structural_zeros(x)?;
     if fast.is_ok() {
         if n_zero >= n {
             vals.fill(0.0);
@@ -286,6 +300,55 @@ fn settle(acc: &mut FactoredSolver, bounds: &mut [f64], x: &[f64], fast: Result<
     }
     acc.solve(x, vals, vecs, bounds)?;
     Ok((ACCURATE, bounds.iter().fold(0.0f64, |a, &b| a.max(b))))
+}
+
+/// When a study's slots leave the geometry of the springs alone (stiffnesses, masses
+/// and inertias only), the structural zero count of a sample depends only on which of
+/// its stiffness slots are zero: `stiffness` holds their columns in a row of values.
+struct RankKey {
+    stiffness: Vec<usize>,
+}
+
+impl RankKey {
+    /// None when a slot moves the geometry (angles, radii, positions): then every
+    /// sample's count is computed (still cached by the factored solver on equal rows).
+    fn new(l: &Layout, slots: &[usize]) -> Option<RankKey> {
+        let params = l.slot_params();
+        let mut stiffness = Vec::new();
+        for (c, &s) in slots.iter().enumerate() {
+            match params[s].rank_role() {
+                RankRole::Geometry => return None,
+                RankRole::Stiffness => stiffness.push(c),
+                RankRole::Inertia => {}
+            }
+        }
+        Some(RankKey { stiffness })
+    }
+}
+
+/// The structural zero count of sample `x` (its values `row`): from `cache` when the
+/// study's [`RankKey`] says the count cannot have changed; 0 without a computation when
+/// the fast solve `fast` (if it succeeded) resolved every eigenvalue far above round-off
+/// (a backward-stable dense solve computes a zero eigenvalue within a small multiple of
+/// `n eps lambda_max`, so a spectrum above `RESOLVED * n eps lambda_max` has no zero);
+/// otherwise from the structural rank of the factored solver.
+fn structural_zeros(acc: &mut FactoredSolver, cache: &mut Option<(Vec<bool>, usize)>, key: Option<&RankKey>, row: &[f64], x: &[f64], fast: Option<&[f64]>) -> Result<usize, SolveError> {
+    if let Some(vals) = fast {
+        let (low, top) = (vals[0], vals[vals.len() - 1]);
+        if low > RESOLVED * vals.len() as f64 * f64::EPSILON * top {
+            return Ok(0);
+        }
+    }
+    let Some(key) = key else { return acc.structural_zeros(x) };
+    let same = |pattern: &[bool]| key.stiffness.iter().zip(pattern).all(|(&c, &z)| (row[c] == 0.0) == z);
+    if let Some((pattern, n_zero)) = cache.as_ref() {
+        if same(pattern) {
+            return Ok(*n_zero);
+        }
+    }
+    let n_zero = acc.structural_zeros(x)?;
+    *cache = Some((key.stiffness.iter().map(|&c| row[c] == 0.0).collect(), n_zero));
+    Ok(n_zero)
 }
 
 /// The shapes, purities and tracking the options ask for, of the solved sample in
@@ -467,6 +530,32 @@ mod tests {
         assert_eq!(solve_batch(&l, &x, &slots, &values, &opts).unwrap().path, vec![ACCURATE; 3]);
         let opts = BatchOptions { rtol: 0.0, ..Default::default() };
         assert!(solve_batch(&l, &x, &slots, &values, &opts).is_err());
+    }
+
+    #[test]
+    fn the_zero_count_follows_the_samples_that_free_a_member() {
+        // a stiffness study (the count is cached by the zero pattern of its slots): the
+        // samples without carrier torsional support have one exact zero, the others none
+        use crate::model::{BearingField, CARRIER};
+        let (l, x) = sample_gear(4);
+        let slots: Vec<usize> = (0..l.bearing_counts[CARRIER]).map(|k| l.bearing(CARRIER, k, BearingField::Torsional)).collect();
+        let c = slots.len();
+        let rows = [1e6, 0.0, 0.0, 1e6, 0.0];
+        let values: Vec<f64> = rows.iter().flat_map(|&v| std::iter::repeat(v).take(c)).collect();
+        let n = l.n_dof();
+        for threads in [1, 2] {
+            let out = solve_batch(&l, &x, &slots, &values, &BatchOptions { threads: Some(threads), ..Default::default() }).unwrap();
+            for (r, &v) in rows.iter().enumerate() {
+                let zeros = out.eigenvalues[r * n..(r + 1) * n].iter().filter(|&&e| e == 0.0).count();
+                assert_eq!(zeros, usize::from(v == 0.0), "sample {r}");
+                let mut xs = x.clone();
+                slots.iter().for_each(|&s| xs[s] = v);
+                assert_eq!(FactoredSolver::new(&l).structural_zeros(&xs).unwrap(), zeros);
+            }
+        }
+        // a geometry study has no cache key
+        assert!(RankKey::new(&l, &[l.planet_angle(1)]).is_none());
+        assert!(RankKey::new(&l, &[l.body(crate::model::SUN, crate::model::BodyField::Mass), slots[0]]).is_some());
     }
 
     #[test]

@@ -194,6 +194,13 @@ impl Layout {
         }
     }
 
+    /// The table row of every slot, in slot order.
+    pub fn slot_params(&self) -> Vec<&'static Param> {
+        let mut rows = vec![GearAngle::ALL[0].param(); self.len];
+        self.for_each_slot(|slot, _, p| rows[slot] = p);
+        rows
+    }
+
     /// Slot names: the parameter paths of the studies, planets 1-based
     /// ("sun_mesh.stiffness@1", "planet.bearings[0].radial@2"); the contract with
     /// Python (docs/INTERNAL_INTERFACES.md). The carrier's unused base radius slot is

@@ -114,6 +114,14 @@ pub struct Param {
     pub description: &'static str,
 }
 
+/// How a field enters the structural rank of the springs ([`Param::rank_role`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RankRole {
+    Stiffness,
+    Inertia,
+    Geometry,
+}
+
 /// Unit of the config angles (their slots hold rad).
 pub const DEG: &str = "deg";
 
@@ -137,6 +145,17 @@ impl Param {
             Bound::NonNegative => v >= 0.0,
             Bound::Finite => v.is_finite(),
             Bound::Open { low, high } => v > slot(low) && v < slot(high),
+        }
+    }
+
+    /// How the field enters the structural rank of the springs (the rigid-body count):
+    /// a stiffness only by whether it is zero, a mass or inertia not at all, every other
+    /// field (angles, radii, positions) through the geometry of the spring rows.
+    pub fn rank_role(&self) -> RankRole {
+        match self.unit {
+            "N/m" | "N m/rad" => RankRole::Stiffness,
+            "kg" | "kg m^2" => RankRole::Inertia,
+            _ => RankRole::Geometry,
         }
     }
 
