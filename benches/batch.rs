@@ -23,7 +23,7 @@ fn bench_batch(c: &mut Criterion) {
         let nom = common::nominal(&l, &x);
         for threads in [1usize, 2] {
             for classify in [false, true] {
-                let opts = BatchOptions { shapes: false, purity: classify, track: classify.then_some(&nom), threads: Some(threads) };
+                let opts = BatchOptions { shapes: false, purity: classify, track: classify.then_some(&nom), threads: Some(threads), held: None };
                 let name = format!("{}_t{threads}", if classify { "classify" } else { "values" });
                 group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                     bch.iter(|| {

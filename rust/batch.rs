@@ -7,6 +7,12 @@
 //! clearly negative eigenvalue) gets a non-zero status and a message, and its
 //! output rows are left as zeros: callers must read `status`.
 //!
+//! Held DOFs (`BatchOptions::held`, the same for every sample) are removed from every
+//! solve: each sample has n_free modes, its shapes n_free columns on the full DOF list
+//! (zeros at the held DOFs); purity is that of `classify.py` for held DOFs (the
+//! pattern projections weighted by the masses with the held DOFs' set to zero) and
+//! tracking runs over the free DOFs.
+//!
 //! A run can be cancelled from another thread (`solve_batch_cancellable`): every
 //! worker checks the flag before each sample (pair), so a cancel takes effect
 //! within one solve; the Python binding sets it on Ctrl-C.
@@ -17,7 +23,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
-use crate::model::{BodyField, GearAngle, Layout, SUN};
+use crate::model::{BodyField, GearAngle, Held, Layout, SUN};
 use crate::modal::purity::PurityBasis;
 use crate::modal::full::FullSolver;
 
@@ -36,14 +42,17 @@ pub struct BatchOptions<'a> {
     pub track: Option<&'a Nominal>,
     /// worker threads; None = rayon's default (all cores); capped at the machine's cores
     pub threads: Option<usize>,
+    /// the DOFs held in every sample (`crate::model::Held`); None: nothing held
+    pub held: Option<&'a Held>,
 }
 
-/// Row-major per-sample outputs (s = sample, n = DOFs).
+/// Row-major per-sample outputs (s = sample, n = DOFs; n_free modes per sample,
+/// n_free = n when nothing is held: read n for n_free below where DOFs are held).
 #[derive(Default)]
 pub struct BatchOutput {
     /// (s, n) ascending eigenvalues, rad^2/s^2
     pub eigenvalues: Vec<f64>,
-    /// (s, n, n): per sample the n*n column-major shapes (if asked)
+    /// (s, n_free, n): per sample the n*n_free column-major shapes (if asked)
     pub shapes: Vec<f64>,
     /// (s, n) best type code and purity of each (sorted) mode (if asked)
     pub types: Vec<u8>,
@@ -125,6 +134,12 @@ struct Worker {
     /// purity basis of the last sample and the planet angles and masses it was built
     /// from: rebuilt only when those change (most studies perturb stiffnesses only)
     basis: Option<(Vec<f64>, Vec<f64>, PurityBasis)>,
+    /// the held DOFs, and for them the masses with the held ones zeroed (purity) and
+    /// the shapes and masses over the free DOFs (tracking)
+    held: Held,
+    masked: Vec<f64>,
+    reduced: Vec<f64>,
+    m_free: Vec<f64>,
 }
 
 struct Chunk {
@@ -152,10 +167,15 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
         return Err(SolveError::InvalidInput(format!("values: length {} is not a multiple of {} slots", values.len(), k)));
     }
     let samples = if k == 0 { 0 } else { values.len() / k };
-    let n = l.n_dof();
+    let held = opts.held.cloned().unwrap_or_else(|| Held::none(l));
+    if held.n() != l.n_dof() {
+        return Err(SolveError::InvalidInput(format!("held: expected {} entries, got {}", l.n_dof(), held.n())));
+    }
+    // n DOFs, nm modes per sample
+    let (n, nm) = (l.n_dof(), held.n_free());
     if let Some(nom) = opts.track {
-        if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
-            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
+        if nom.n != nm || nom.shapes.len() != nm * nm || nom.group_of.len() != nm {
+            return Err(SolveError::InvalidInput(format!("nominal: expected {nm} modes over {nm} free DOFs")));
         }
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
@@ -164,20 +184,24 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
             .into_par_iter()
             .map_init(
                 || Worker {
-                    solver: FullSolver::new(l, vectors),
+                    solver: FullSolver::with_held(l, vectors, &held),
                     x: nominal.to_vec(),
-                    solver2: FullSolver::new(l, vectors),
+                    solver2: FullSolver::with_held(l, vectors, &held),
                     x2: nominal.to_vec(),
-                    vecs: vec![0.0; if vectors { n * n } else { 0 }],
-                    vecs2: vec![0.0; if vectors { n * n } else { 0 }],
+                    vecs: vec![0.0; if vectors { n * nm } else { 0 }],
+                    vecs2: vec![0.0; if vectors { n * nm } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
                     basis: None,
+                    held: held.clone(),
+                    masked: Vec::new(),
+                    reduced: Vec::new(),
+                    m_free: Vec::new(),
                 },
                 |w, t| {
                     let start = t * TASK;
                     let end = (start + TASK).min(samples);
-                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, n, start, cancel) }
+                    Chunk { start, out: run_chunk(w, l, nominal, slots, &values[start * k..end * k], opts, nm, start, cancel) }
                 },
             )
             .collect::<Vec<Chunk>>()
@@ -229,13 +253,14 @@ fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, SolveError> {
     Ok(p)
 }
 
+/// `n`: the modes per sample (n_free).
 #[allow(clippy::too_many_arguments)]
 fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, n: usize, first: usize, cancel: &AtomicBool) -> BatchOutput {
     let k = slots.len();
     let rows = values.len() / k;
     let mut out = BatchOutput {
         eigenvalues: vec![0.0; rows * n],
-        shapes: vec![0.0; if opts.shapes { rows * n * n } else { 0 }],
+        shapes: vec![0.0; if opts.shapes { rows * n * l.n_dof() } else { 0 }],
         types: vec![0; if opts.purity { rows * n } else { 0 }],
         purity: vec![0.0; if opts.purity { rows * n } else { 0 }],
         order: vec![0; if opts.track.is_some() { rows * n } else { 0 }],
@@ -293,12 +318,19 @@ fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], value
 }
 
 /// The shapes, purities and tracking the options ask for, of the solved sample in
-/// row `r` of the chunk's outputs (the worker's second sample when `second`).
+/// row `r` of the chunk's outputs (the worker's second sample when `second`); `n`: the
+/// modes per sample (n_free).
 fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) {
-    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis } = w;
-    let (x, m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
+    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis, held, masked, reduced, m_free } = w;
+    let (x, mut m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
+    let nd = l.n_dof();
     if opts.shapes {
-        out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
+        out.shapes[r * n * nd..(r + 1) * n * nd].copy_from_slice(vecs);
+    }
+    if !held.is_none() {
+        masked.clear();
+        masked.extend(m.iter().enumerate().map(|(d, &v)| if held.is_held(d) { 0.0 } else { v }));
+        m = &masked[..];
     }
     if opts.purity {
         let alpha = &x[l.planet_angles()];
@@ -312,7 +344,17 @@ fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n
         basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], vecs, m, types, purity, scratch);
     }
     if let (Some(nom), Some(tr)) = (opts.track, tracker.as_mut()) {
-        tr.track(nom, vecs, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+        let (q, m) = if held.is_none() {
+            (vecs, m)
+        } else {
+            // over the free DOFs: the shapes vanish at the held ones
+            reduced.clear();
+            reduced.extend(vecs.chunks_exact(nd).flat_map(|c| held.free().iter().map(move |&d| c[d])));
+            m_free.clear();
+            m_free.extend(held.free().iter().map(|&d| m[d]));
+            (&reduced[..], &m_free[..])
+        };
+        tr.track(nom, q, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
     }
 }
 
@@ -349,7 +391,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.sun_mesh(1, MeshField::Stiffness);
         let values = [6.19e9, 7.0e9, -1.0, 5.0e9];
-        let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2) };
+        let opts = BatchOptions { shapes: false, purity: true, track: None, threads: Some(2), held: None };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, INVALID, OK]);
         assert_eq!(out.messages.len(), 1);
@@ -375,7 +417,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.ring_mesh(2, MeshField::Stiffness);
         let values = [20e9, 21e9, 22e9, -5.0, 23e9];
-        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) };
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(1), held: None };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert_eq!(out.status, vec![OK, OK, OK, INVALID, OK]);
         assert_eq!(out.messages.iter().map(|m| m.0).collect::<Vec<_>>(), vec![3]);
@@ -399,7 +441,7 @@ mod tests {
         let (l, x) = sample_gear(4);
         let slot = l.sun_mesh(3, MeshField::Stiffness);
         let values = [5.5e9, 6.0e9, 6.5e9, 7.0e9, 7.5e9];
-        let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1) };
+        let opts = BatchOptions { shapes: true, purity: false, track: None, threads: Some(1), held: None };
         let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
         assert!(out.status.iter().all(|&s| s == OK));
         let n = l.n_dof();
@@ -429,7 +471,7 @@ mod tests {
         let (l, x) = sample_gear(3);
         let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
-        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) };
+        let opts = BatchOptions { shapes: false, purity: false, track: None, threads: Some(2), held: None };
         let err = solve_batch_cancellable(&l, &x, &[slot], &values, &opts, &AtomicBool::new(true)).err();
         assert_eq!(err, Some(SolveError::InvalidInput(CANCELLED.into())));
         // a huge thread count is capped at the machine's cores
@@ -456,8 +498,8 @@ mod tests {
         let (l, x) = sample_gear(3);
         let slot = l.ring_mesh(0, MeshField::Stiffness);
         let values: Vec<f64> = (0..70).map(|i| 20e9 + 1e8 * i as f64).collect();
-        let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1) }).unwrap();
-        let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2) }).unwrap();
+        let one = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(1), held: None }).unwrap();
+        let two = solve_batch(&l, &x, &[slot], &values, &BatchOptions { shapes: false, purity: false, track: None, threads: Some(2), held: None }).unwrap();
         assert_eq!(one.eigenvalues, two.eigenvalues);
     }
 }

@@ -32,4 +32,4 @@ pub use modal::tracking::Nominal;
 pub use model::assembly::{assemble, assemble_with, BlockMatrix};
 pub use model::elements::{elements, for_each_element, Coupling, Element, Tag};
 pub use model::params::{table as parameter_table, Bound, Group, Omitted, Param};
-pub use model::{example_gear, mass_diagonal, BearingField, BodyField, GearAngle, Layout, MeshField};
+pub use model::{example_gear, mass_diagonal, Held, BearingField, BodyField, GearAngle, Layout, MeshField};

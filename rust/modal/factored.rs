@@ -30,11 +30,17 @@
 //! `|lambda~ - lambda| / lambda <= BOUND_FACTOR * n * eps * kappa(G) + eps^2 lambda_max / lambda`,
 //! and the zero eigenvalues are exact (bound 0). The fast path's bound is
 //! [`fast_path_bound`], `eps lambda_max / lambda`.
+//!
+//! Held DOFs ([`Held`]): their columns of `F` (and `G`) are dropped, and rows left
+//! without an entry (springs that only touch held DOFs) with them; the SVD, the
+//! structural rank, the zero count and the bounds are those of the reduced factor
+//! (`n` above is then `n_free`). The n_free shapes come back on the full DOF list,
+//! exact zeros at the held DOFs.
 
 use crate::error::SolveError;
 use crate::linalg::jacobi::JacobiSvd;
 use crate::model::elements::for_each_element;
-use crate::model::{mass_diagonal, Layout};
+use crate::model::{mass_diagonal, Held, Layout};
 
 /// Structural rank threshold: pivots of the QR of `G` at most
 /// `RANK_TOL_FACTOR * max(m, n) * eps * |r_11|` are structural zeros.
@@ -47,9 +53,10 @@ pub const BOUND_FACTOR: f64 = 4.0;
 /// Modes of one gear by the factored path.
 #[derive(Clone, Debug)]
 pub struct FactoredModes {
-    /// ascending, rad^2/s^2, n; the first `n_zero` are exactly 0.0
+    /// ascending, rad^2/s^2, n_free (n when nothing is held); the first `n_zero` are exactly 0.0
     pub eigenvalues: Vec<f64>,
-    /// M-orthonormal shapes, n x n column-major (column j belongs to eigenvalue j)
+    /// M-orthonormal shapes, n x n_free column-major (column j belongs to eigenvalue j;
+    /// zeros at the held DOFs)
     pub shapes: Option<Vec<f64>>,
     /// the dimension of the null space of the springs (rigid-body modes)
     pub n_zero: usize,
@@ -62,9 +69,12 @@ pub struct FactoredModes {
 /// Reusable buffers for factored solves of gears of one layout (one per thread).
 pub struct FactoredSolver {
     layout: Layout,
+    held: Held,
+    /// column of F of each DOF, `usize::MAX` for a held one
+    col: Vec<usize>,
     m: Vec<f64>,
     m_inv_sqrt: Vec<f64>,
-    /// F and G, row-major, one row per active spring
+    /// F and G, row-major (n_free columns), one row per active spring
     f: Vec<f64>,
     g: Vec<f64>,
     svd: JacobiSvd,
@@ -78,33 +88,55 @@ pub struct FactoredSolver {
 
 impl FactoredSolver {
     pub fn new(layout: &Layout) -> Self {
+        Self::with_held(layout, &Held::none(layout))
+    }
+
+    /// A solver of the gears of `layout` with the DOFs `held` held (their columns of
+    /// F dropped: n_free modes). `held` must be of this layout (n entries).
+    pub fn with_held(layout: &Layout, held: &Held) -> Self {
         let n = layout.n_dof();
+        assert_eq!(held.n(), n, "held mask of another layout");
+        let nf = held.n_free();
+        let mut col = vec![usize::MAX; n];
+        for (c, &d) in held.free().iter().enumerate() {
+            col[d] = c;
+        }
         let rows = 6 * layout.bearing_counts.iter().sum::<usize>() + 4 * layout.planets;
         FactoredSolver {
             layout: layout.clone(),
+            held: held.clone(),
+            col,
             m: vec![0.0; n],
             m_inv_sqrt: vec![0.0; n],
-            f: vec![0.0; rows * n],
-            g: vec![0.0; rows * n],
-            svd: JacobiSvd::new(n),
-            sigma: vec![0.0; n],
-            v: vec![0.0; n * n],
-            g_last: vec![0.0; rows * n],
+            f: vec![0.0; rows * nf],
+            g: vec![0.0; rows * nf],
+            svd: JacobiSvd::new(nf),
+            sigma: vec![0.0; nf],
+            v: vec![0.0; nf * nf],
+            g_last: vec![0.0; rows * nf],
             rank_last: None,
         }
+    }
+
+    /// The held DOFs of this solver.
+    pub fn held(&self) -> &Held {
+        &self.held
     }
 
     pub fn layout(&self) -> &Layout {
         &self.layout
     }
 
-    /// Modes of gear `x`: ascending eigenvalues into `vals` (n), relative error bounds
-    /// into `bounds` (n) and, if given, M-orthonormal shapes into `vecs` (n*n
-    /// column-major, sign rule of [`crate::linalg::eigen`]). Returns the number of
-    /// structural zero eigenvalues (the first ones, exactly 0.0).
+    /// Modes of gear `x`: ascending eigenvalues into `vals` (n_free), relative error
+    /// bounds into `bounds` (n_free) and, if given, M-orthonormal shapes into `vecs`
+    /// (n*n_free column-major, zeros at the held DOFs, sign rule of
+    /// [`crate::linalg::eigen`]). Returns the number of structural zero eigenvalues
+    /// (the first ones, exactly 0.0). n_free = n when nothing is held.
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, bounds: &mut [f64]) -> Result<usize, SolveError> {
-        let n = self.layout.n_dof();
-        for (what, len, want) in [("vals", vals.len(), n), ("bounds", bounds.len(), n), ("vecs", vecs.as_deref().map_or(n * n, |v| v.len()), n * n)] {
+        let full = self.layout.n_dof();
+        // from here on n is the size of the (reduced) problem
+        let n = self.held.n_free();
+        for (what, len, want) in [("vals", vals.len(), n), ("bounds", bounds.len(), n), ("vecs", vecs.as_deref().map_or(full * n, |v| v.len()), full * n)] {
             if len != want {
                 return Err(SolveError::InvalidInput(format!("{what}: expected length {want}, got {len}")));
             }
@@ -135,11 +167,13 @@ impl FactoredSolver {
             Some(q) => {
                 self.svd.with_vectors(&self.f[..rows * n], rows, &mut self.sigma, &mut self.v)?;
                 // ascending: column j of q is right singular vector n-1-j, q = M^-1/2 v
+                // on the free DOFs (zeros at the held ones)
                 for j in 0..n {
                     let src = &self.v[(n - 1 - j) * n..(n - j) * n];
-                    let dst = &mut q[j * n..(j + 1) * n];
-                    for ((d, &s), &w) in dst.iter_mut().zip(src).zip(&self.m_inv_sqrt) {
-                        *d = s * w;
+                    let dst = &mut q[j * full..(j + 1) * full];
+                    dst.fill(0.0);
+                    for (&s, &d) in src.iter().zip(self.held.free()) {
+                        dst[d] = s * self.m_inv_sqrt[d];
                     }
                     fix_sign(dst);
                 }
@@ -169,18 +203,19 @@ impl FactoredSolver {
 
     /// [`FactoredSolver::solve`] into new buffers.
     pub fn modes(&mut self, x: &[f64], vectors: bool) -> Result<FactoredModes, SolveError> {
-        let n = self.layout.n_dof();
+        let n = self.held.n_free();
         let (mut vals, mut bounds) = (vec![0.0; n], vec![0.0; n]);
-        let mut shapes = vectors.then(|| vec![0.0; n * n]);
+        let mut shapes = vectors.then(|| vec![0.0; self.layout.n_dof() * n]);
         let n_zero = self.solve(x, &mut vals, shapes.as_deref_mut(), &mut bounds)?;
         let mut fast_bounds = vec![0.0; n];
         fast_path_bound(&vals, &mut fast_bounds);
         Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds, fast_bounds })
     }
 
-    /// Writes the rows of F and G of the active springs; returns their number.
+    /// Writes the rows of F and G of the active springs (their free columns; a row
+    /// without a free entry is left out); returns their number.
     fn build_rows(&mut self, x: &[f64]) -> usize {
-        let n = self.layout.n_dof();
+        let n = self.held.n_free();
         // the largest moment arm: rotation entries of the rows that move a point
         let mut arm = 0.0f64;
         for_each_element(&self.layout, x, |e| {
@@ -193,7 +228,7 @@ impl FactoredSolver {
             }
         });
         let inv_l = if arm > 0.0 { 1.0 / arm } else { 1.0 };
-        let (f, g, w) = (&mut self.f, &mut self.g, &self.m_inv_sqrt);
+        let (f, g, w, col) = (&mut self.f, &mut self.g, &self.m_inv_sqrt, &self.col);
         let mut rows = 0;
         for_each_element(&self.layout, x, |e| {
             if e.stiffness <= 0.0 {
@@ -207,16 +242,19 @@ impl FactoredSolver {
             for (body, a) in [(Some(body_a), &e.row_a), (body_b, &e.row_b)] {
                 let Some(b) = body else { continue };
                 for d in 0..6 {
-                    let c = 6 * b + d;
-                    fr[c] = (sk * a[d]) * w[c];
+                    let (dof, c) = (6 * b + d, col[6 * b + d]);
+                    if c == usize::MAX {
+                        continue; // held
+                    }
+                    fr[c] = (sk * a[d]) * w[dof];
                     gr[c] = if d < 3 { a[d] * inv_l } else { a[d] };
                 }
             }
             let norm = gr.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm > 0.0 {
                 gr.iter_mut().for_each(|v| *v /= norm);
+                rows += 1;
             }
-            rows += 1;
         });
         rows
     }

@@ -1,30 +1,61 @@
 //! One gear, assembled and solved: the per-sample path shared by single solves and batches.
+//!
+//! With held DOFs ([`Held`]) the solve is of the free rows and columns of
+//! `M^-1/2 K M^-1/2` only (K is assembled whole, then the free part gathered); the
+//! n_free modes come back on the full DOF list, exact zeros at the held DOFs.
 
 use crate::model::assembly::{assemble_with, BlockMatrix};
 use crate::model::elements::Element;
 use crate::linalg::eigen::{solve_in_place, solve_in_place_pair, EigenWorkspace};
 use crate::error::SolveError;
-use crate::model::{mass_diagonal, Layout};
+use crate::model::{mass_diagonal, Held, Layout};
 
 /// Reusable buffers for full solves of gears of one layout (one per thread).
 pub struct FullSolver {
     layout: Layout,
+    held: Held,
     k: BlockMatrix,
     m: Vec<f64>,
     m_inv_sqrt: Vec<f64>,
+    /// n_free x n_free
     ws: EigenWorkspace,
+    /// only with held DOFs: the buffers of the reduction
+    reduced: Option<Reduced>,
+}
+
+/// The whole scaled matrix (lower triangle, n*n), M^-1/2 of the free DOFs and the
+/// shapes over the free DOFs (n_free*n_free, if vectors).
+struct Reduced {
+    a: Vec<f64>,
+    s: Vec<f64>,
+    q: Vec<f64>,
 }
 
 impl FullSolver {
     pub fn new(layout: &Layout, vectors: bool) -> Self {
+        Self::with_held(layout, vectors, &Held::none(layout))
+    }
+
+    /// A solver of the gears of `layout` with the DOFs `held` held (removed from the
+    /// eigenproblem: n_free modes). `held` must be of this layout (n entries).
+    pub fn with_held(layout: &Layout, vectors: bool, held: &Held) -> Self {
         let n = layout.n_dof();
+        assert_eq!(held.n(), n, "held mask of another layout");
+        let nf = held.n_free();
         FullSolver {
             layout: layout.clone(),
+            held: held.clone(),
             k: BlockMatrix::zeros(layout.planets),
             m: vec![0.0; n],
             m_inv_sqrt: vec![0.0; n],
-            ws: EigenWorkspace::new(n, vectors),
+            ws: EigenWorkspace::new(nf, vectors),
+            reduced: (!held.is_none()).then(|| Reduced { a: vec![0.0; n * n], s: vec![0.0; nf], q: vec![0.0; if vectors { nf * nf } else { 0 }] }),
         }
+    }
+
+    /// The held DOFs of this solver.
+    pub fn held(&self) -> &Held {
+        &self.held
     }
 
     pub fn layout(&self) -> &Layout {
@@ -41,34 +72,100 @@ impl FullSolver {
         &self.m
     }
 
-    /// Assemble and solve gear `x`: ascending eigenvalues into `vals` (n) and, if
-    /// given, M-orthonormal modes into `vecs` (n*n column-major).
+    /// Assemble and solve gear `x`: ascending eigenvalues into `vals` (n_free) and, if
+    /// given, M-orthonormal modes into `vecs` (n*n_free column-major, zeros at the held
+    /// DOFs; n_free = n when nothing is held).
     pub fn solve(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
         self.solve_with(x, &[], vals, vecs)
     }
 
     /// [`FullSolver::solve`] of gear `x` plus the `extra` elements (`assemble_with`).
     pub fn solve_with(&mut self, x: &[f64], extra: &[Element], vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
+        self.check_vecs(&vecs)?;
         self.prepare(x, extra)?;
-        solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)
+        match &mut self.reduced {
+            None => solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs),
+            Some(r) => {
+                let q = vecs.is_some().then_some(&mut r.q[..]);
+                solve_in_place(&r.s, &mut self.ws, vals, q)?;
+                self.scatter(vecs);
+                Ok(())
+            }
+        }
     }
 
     /// [`FullSolver::solve`] of gear `x` (into `vals`, `vecs`) and of gear `y` (same
-    /// layout, with `other`, into `vals_y`, `vecs_y`), the two QL/QR iterations
-    /// interleaved ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
+    /// layout and held DOFs, with `other`, into `vals_y`, `vecs_y`), the two QL/QR
+    /// iterations interleaved ([`solve_in_place_pair`]); bit-identical to two `solve` calls.
     #[allow(clippy::too_many_arguments)]
-    pub fn solve_pair(&mut self, x: &[f64], vals: &mut [f64], vecs: Option<&mut [f64]>, other: &mut FullSolver, y: &[f64], vals_y: &mut [f64], vecs_y: Option<&mut [f64]>) -> [Result<(), SolveError>; 2] {
-        match (self.prepare(x, &[]), other.prepare(y, &[])) {
-            (Ok(()), Ok(())) => solve_in_place_pair((&self.m_inv_sqrt, &mut self.ws, vals, vecs), (&other.m_inv_sqrt, &mut other.ws, vals_y, vecs_y)),
-            (a, b) => [
-                a.and_then(|_| solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs)),
-                b.and_then(|_| solve_in_place(&other.m_inv_sqrt, &mut other.ws, vals_y, vecs_y)),
+    pub fn solve_pair(&mut self, x: &[f64], vals: &mut [f64], mut vecs: Option<&mut [f64]>, other: &mut FullSolver, y: &[f64], vals_y: &mut [f64], mut vecs_y: Option<&mut [f64]>) -> [Result<(), SolveError>; 2] {
+        let ready = [self.check_vecs(&vecs).and_then(|_| self.prepare(x, &[])), other.check_vecs(&vecs_y).and_then(|_| other.prepare(y, &[]))];
+        match ready {
+            [Ok(()), Ok(())] => {
+                let res = {
+                    let a = self.prepared(vals, vecs.as_deref_mut());
+                    let b = other.prepared(vals_y, vecs_y.as_deref_mut());
+                    solve_in_place_pair(a, b)
+                };
+                if res[0].is_ok() {
+                    self.scatter(vecs);
+                }
+                if res[1].is_ok() {
+                    other.scatter(vecs_y);
+                }
+                res
+            }
+            [a, b] => [
+                a.and_then(|_| self.solve_prepared(vals, vecs)),
+                b.and_then(|_| other.solve_prepared(vals_y, vecs_y)),
             ],
         }
     }
 
+    /// The arguments of [`solve_in_place`] of the prepared problem: the reduced buffers
+    /// with held DOFs (`full` then only says whether vectors are wanted).
+    fn prepared<'a>(&'a mut self, vals: &'a mut [f64], full: Option<&'a mut [f64]>) -> (&'a [f64], &'a mut EigenWorkspace, &'a mut [f64], Option<&'a mut [f64]>) {
+        match &mut self.reduced {
+            None => (&self.m_inv_sqrt, &mut self.ws, vals, full),
+            Some(r) => {
+                let q = full.is_some().then_some(&mut r.q[..]);
+                (&r.s, &mut self.ws, vals, q)
+            }
+        }
+    }
+
+    fn solve_prepared(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) -> Result<(), SolveError> {
+        let want = vecs.is_some();
+        let (s, ws, v, q) = match &mut self.reduced {
+            None => return solve_in_place(&self.m_inv_sqrt, &mut self.ws, vals, vecs),
+            Some(r) => (&r.s[..], &mut self.ws, vals, want.then_some(&mut r.q[..])),
+        };
+        solve_in_place(s, ws, v, q)?;
+        self.scatter(vecs);
+        Ok(())
+    }
+
+    /// With held DOFs, the reduced shapes onto the full DOF list in `vecs` (n*n_free).
+    fn scatter(&self, vecs: Option<&mut [f64]>) {
+        if let (Some(r), Some(q)) = (&self.reduced, vecs) {
+            let (n, nf) = (self.held.n(), self.held.n_free());
+            for j in 0..nf {
+                self.held.scatter(&r.q[j * nf..(j + 1) * nf], &mut q[j * n..(j + 1) * n]);
+            }
+        }
+    }
+
+    fn check_vecs(&self, vecs: &Option<&mut [f64]>) -> Result<(), SolveError> {
+        let want = self.held.n() * self.held.n_free();
+        match vecs {
+            Some(v) if v.len() != want => Err(SolveError::InvalidInput(format!("vecs: expected length {want}, got {}", v.len()))),
+            _ => Ok(()),
+        }
+    }
+
     /// Checks `x`, assembles K (with `extra`) and M, and writes the scaled matrix (K
-    /// symmetric and M diagonal by construction: `model::assembly`).
+    /// symmetric and M diagonal by construction: `model::assembly`), of the free DOFs
+    /// when some are held.
     fn prepare(&mut self, x: &[f64], extra: &[Element]) -> Result<(), SolveError> {
         self.layout.check(x)?;
         assemble_with(&self.layout, x, extra, &mut self.k)?;
@@ -76,9 +173,25 @@ impl FullSolver {
         for (s, &m) in self.m_inv_sqrt.iter_mut().zip(&self.m) {
             *s = 1.0 / m.sqrt();
         }
-        // only the lower triangle (what the solvers read); this workspace receives
-        // nothing else, so its structural zeros stay zero
-        self.k.write_scaled_lower(&self.m_inv_sqrt, self.ws.scaled_mut());
+        // only the lower triangle (what the solvers read); this buffer receives nothing
+        // else, so its structural zeros stay zero
+        match &mut self.reduced {
+            None => self.k.write_scaled_lower(&self.m_inv_sqrt, self.ws.scaled_mut()),
+            Some(r) => {
+                self.k.write_scaled_lower(&self.m_inv_sqrt, &mut r.a);
+                let (n, nf, free) = (self.held.n(), self.held.n_free(), self.held.free());
+                let a = self.ws.scaled_mut();
+                // the free rows and columns, lower triangle (free indices ascend)
+                for (jj, &j) in free.iter().enumerate() {
+                    for (ii, &i) in free.iter().enumerate().skip(jj) {
+                        a[jj * nf + ii] = r.a[j * n + i];
+                    }
+                }
+                for (s, &d) in r.s.iter_mut().zip(free) {
+                    *s = self.m_inv_sqrt[d];
+                }
+            }
+        }
         Ok(())
     }
 }

@@ -133,8 +133,9 @@ impl PurityBasis {
         }
     }
 
-    /// Best type and purity of every mode of one gear (`vals` ascending, `vecs` n*n
-    /// column-major), written to `types` and `purity`.
+    /// Best type and purity of every mode of one gear (`vals` ascending, N of them;
+    /// `vecs` n*N column-major, n = `m.len()` DOFs: N < n when DOFs are held), written
+    /// to `types` and `purity`.
     ///
     /// A degenerate group (the rule of `classify.degenerate_groups`) that holds modes of
     /// several types (an accidental degeneracy, e.g. of a spur gear) has no meaningful
@@ -143,9 +144,9 @@ impl PurityBasis {
     /// labelled RA, TT, P in that order with the group's mean fraction per type, as
     /// `classify.canonical_shapes` orders the split basis.
     pub fn classify_modes(&self, vals: &[f64], vecs: &[f64], m: &[f64], types: &mut [u8], purity: &mut [f64], scratch: &mut Vec<f64>) {
-        let n = vals.len();
+        let (n, dofs) = (vals.len(), m.len());
         for j in 0..n {
-            let (t, pu) = self.best(&vecs[j * n..(j + 1) * n], m, scratch);
+            let (t, pu) = self.best(&vecs[j * dofs..(j + 1) * dofs], m, scratch);
             types[j] = t;
             purity[j] = pu;
         }

@@ -11,6 +11,7 @@
 //!   bodies it couples ([`elements::Coupling`]).
 //! * [`assembly`]: K as 6x6 blocks from the elements (and extra elements).
 //! * [`example`]: the paper's Table 1 gear, for tests and benches.
+//! * [`held`]: the DOFs held exactly (constraints), removed from the eigenproblem.
 //!
 //! How to add an element or a parameter: docs/extending.md.
 
@@ -19,10 +20,12 @@ pub(crate) mod elements;
 mod example;
 #[cfg(test)]
 mod extension_tests;
+mod held;
 pub(crate) mod kinematics;
 mod layout;
 pub(crate) mod params;
 
 pub use example::example_gear;
+pub use held::Held;
 pub use layout::*;
 pub use params::{BearingField, BodyField, GearAngle, MeshField};

@@ -23,7 +23,7 @@ use crate::linalg::eigen::{self, EigenWorkspace};
 use crate::batch::{self, BatchOptions};
 use crate::error;
 use crate::modal::tracking::Nominal;
-use crate::model::{self, Layout};
+use crate::model::{self, Held, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
@@ -283,7 +283,21 @@ fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAn
 }
 
 fn col_major_to_py<'py>(py: Python<'py>, n: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_vec((n, n).f(), data).expect("n*n buffer").into_pyarray(py)
+    columns_to_py(py, n, n, data)
+}
+
+/// A column-major (rows, cols) buffer as a Fortran-ordered numpy array, no copy.
+pub(crate) fn columns_to_py<'py>(py: Python<'py>, rows: usize, cols: usize, data: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((rows, cols).f(), data).expect("rows*cols buffer").into_pyarray(py)
+}
+
+/// The held DOFs from the optional `held` argument (a mask over the n DOFs, `True` =
+/// held); `ValueError` naming `held` for a mask of the wrong length or holding every DOF.
+pub(crate) fn held_arg(layout: &Layout, held: Option<Vec<bool>>) -> PyResult<Held> {
+    match held {
+        None => Ok(Held::none(layout)),
+        Some(mask) => Held::from_mask(layout, &mask).map_err(|e| PyValueError::new_err(e.to_string())),
+    }
 }
 
 /// Names of the flat parameter slots of a gear layout.
@@ -340,21 +354,23 @@ fn elements<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, pa
     Ok((names, k.into_pyarray(py), bodies.into_pyarray(py), rows.into_pyarray(py)))
 }
 
-/// Full solve of one gear: (eigenvalues (n,), modes (n, n) columns or None).
+/// Full solve of one gear: (eigenvalues (n_free,), modes (n, n_free) columns or None);
+/// `held`: optional mask over the n DOFs (True = held, removed from the eigenproblem).
 #[pyfunction]
-#[pyo3(signature = (planets, bearing_counts, params, vectors = true))]
-fn solve<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<EighResult<'py>> {
+#[pyo3(signature = (planets, bearing_counts, params, vectors = true, held = None))]
+fn solve<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool, held: Option<Vec<bool>>) -> PyResult<EighResult<'py>> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
-    let n = l.n_dof();
+    let held = held_arg(&l, held)?;
+    let (n, nf) = (l.n_dof(), held.n_free());
     let (vals, vecs) = run_detached(py, move || {
-        let mut vals = vec![0.0; n];
-        let mut vecs = vec![0.0; if vectors { n * n } else { 0 }];
-        cached(&FULL, |(v, s)| *v == vectors && s.layout() == &l, || (vectors, FullSolver::new(&l, vectors)), |(_, s)| {
+        let mut vals = vec![0.0; nf];
+        let mut vecs = vec![0.0; if vectors { n * nf } else { 0 }];
+        cached(&FULL, |(v, s)| *v == vectors && s.layout() == &l && s.held() == &held, || (vectors, FullSolver::with_held(&l, vectors, &held)), |(_, s)| {
             s.solve(&x, &mut vals, vectors.then_some(vecs.as_mut_slice()))
         })?;
         Ok((vals, vecs))
     })?;
-    Ok((vals.into_pyarray(py), vectors.then(|| col_major_to_py(py, n, vecs))))
+    Ok((vals.into_pyarray(py), vectors.then(|| columns_to_py(py, n, nf, vecs))))
 }
 
 type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>, Bound<'py, PyArray1<u8>>);
@@ -381,7 +397,7 @@ fn tuned_reason(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, P
 /// Many perturbed copies of one gear: every row of `values` (samples, k) overwrites the
 /// flat parameter `slots` (k,) of `nominal`. Returns a dict of arrays (see _core.pyi).
 #[pyfunction]
-#[pyo3(signature = (planets, bearing_counts, nominal, slots, values, shapes = false, purity = false, nominal_shapes = None, group_of = None, threads = None))]
+#[pyo3(signature = (planets, bearing_counts, nominal, slots, values, shapes = false, purity = false, nominal_shapes = None, group_of = None, threads = None, held = None))]
 #[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
@@ -395,9 +411,12 @@ fn solve_batch<'py>(
     nominal_shapes: Option<&Bound<'py, PyAny>>,
     group_of: Option<Vec<usize>>,
     threads: Option<usize>,
+    held: Option<Vec<bool>>,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     let (l, x) = gear_args(planets, bearing_counts, nominal)?;
-    let n = l.n_dof();
+    let held = held_arg(&l, held)?;
+    // n DOFs, nm modes per sample
+    let (n, nm) = (l.n_dof(), held.n_free());
     let k = slots.len();
     let (vals_cm, rows, cols) = matrix_col_major(values, "values", false, None)?;
     if cols != k {
@@ -412,37 +431,39 @@ fn solve_batch<'py>(
     }
     let track = match (nominal_shapes, group_of) {
         (Some(s), Some(g)) => {
-            let (shapes, _, _) = matrix_col_major(s, "nominal_shapes", true, Some((n, n)))?;
-            if g.len() != n {
-                return Err(PyValueError::new_err(format!("group_of: expected {n} entries, got {}", g.len())));
+            let (shapes, _, _) = matrix_col_major(s, "nominal_shapes", false, Some((n, nm)))?;
+            if g.len() != nm {
+                return Err(PyValueError::new_err(format!("group_of: expected {nm} entries, got {}", g.len())));
             }
             let groups = g.iter().max().map_or(0, |m| m + 1);
-            Some(Nominal { n, shapes, group_of: g, groups })
+            // tracked over the free DOFs (the shapes vanish at the held ones)
+            let shapes = shapes.chunks_exact(n).flat_map(|c| held.free().iter().map(move |&d| c[d])).collect();
+            Some(Nominal { n: nm, shapes, group_of: g, groups })
         }
         (None, None) => None,
         _ => return Err(PyValueError::new_err("nominal_shapes and group_of: give both or neither")),
     };
     let tracking = track.is_some();
     let out = run_interruptible(py, move |cancel| {
-        let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads };
+        let opts = BatchOptions { shapes, purity, track: track.as_ref(), threads, held: Some(&held) };
         batch::solve_batch_cancellable(&l, &x, &slots, &v, &opts, cancel)
     })?;
     let d = pyo3::types::PyDict::new(py);
     let s = out.status.len();
-    d.set_item("eigenvalues", Array2::from_shape_vec((s, n), out.eigenvalues).expect("s*n").into_pyarray(py))?;
+    d.set_item("eigenvalues", Array2::from_shape_vec((s, nm), out.eigenvalues).expect("s*nm").into_pyarray(py))?;
     if shapes {
-        // per sample column-major (n, n): the buffer is [s, col, row]; hand numpy a
+        // per sample column-major (n, nm): the buffer is [s, col, row]; hand numpy a
         // transposed (strided) view of it instead of copying
-        let a = numpy::ndarray::Array3::from_shape_vec((s, n, n), out.shapes).expect("s*n*n");
+        let a = numpy::ndarray::Array3::from_shape_vec((s, nm, n), out.shapes).expect("s*nm*n");
         d.set_item("shapes", a.permuted_axes([0, 2, 1]).into_pyarray(py))?;
     }
     if purity {
-        d.set_item("types", Array2::from_shape_vec((s, n), out.types).expect("s*n").into_pyarray(py))?;
-        d.set_item("purity", Array2::from_shape_vec((s, n), out.purity).expect("s*n").into_pyarray(py))?;
+        d.set_item("types", Array2::from_shape_vec((s, nm), out.types).expect("s*nm").into_pyarray(py))?;
+        d.set_item("purity", Array2::from_shape_vec((s, nm), out.purity).expect("s*nm").into_pyarray(py))?;
     }
     if tracking {
-        d.set_item("order", Array2::from_shape_vec((s, n), out.order.iter().map(|&o| o as i64).collect()).expect("s*n").into_pyarray(py))?;
-        d.set_item("mac", Array2::from_shape_vec((s, n), out.mac).expect("s*n").into_pyarray(py))?;
+        d.set_item("order", Array2::from_shape_vec((s, nm), out.order.iter().map(|&o| o as i64).collect()).expect("s*nm").into_pyarray(py))?;
+        d.set_item("mac", Array2::from_shape_vec((s, nm), out.mac).expect("s*nm").into_pyarray(py))?;
     }
     d.set_item("status", out.status.into_pyarray(py))?;
     let (idx, msg): (Vec<i64>, Vec<String>) = out.messages.into_iter().map(|(i, m)| (i as i64, m)).unzip();
