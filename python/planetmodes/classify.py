@@ -15,6 +15,17 @@ The purity of a mode for a type is the fraction of its kinetic energy
 the best rank-one part of the projection). For a tuned, equally spaced gear the
 three subspaces are M-orthogonal and every mode has purity 1 for its type.
 All functions are vectorized over modes.
+
+Held DOFs (`PlanetaryGear.held_dofs`): the modes live on the free DOFs, so each ideal
+subspace is restricted to them (its vectors' held entries dropped) and projected onto
+M-orthogonally again. This is done by giving the held DOFs zero mass in every
+projection and energy (`_free_masses`; the shapes are zero there anyway): a per-DOF
+planet pattern restricted to the free planets gets its Gram from those planets only,
+and a pattern (or a central direction) that vanishes on the free DOFs drops out of
+the pseudo-inverse (rcond 1e-12). With the sun fully held, for example, RA is the
+planet pattern 1 plus the ring's and carrier's beta, z; the types keep their meaning
+wherever the held DOFs keep the cyclic symmetry (a whole central member, or the same
+DOFs of every planet).
 """
 
 from __future__ import annotations
@@ -53,16 +64,25 @@ def canonical_type(name: str) -> str:
     raise ValueError(f"type: must be one of {list(TYPES) + list(SHORT_CODES)}, got {name!r}")
 
 
+def _free_masses(gear, m=None) -> np.ndarray:
+    """The mass diagonal (n,) (`m` if the caller has it, else the gear's) with the held
+    DOFs' masses set to 0: the weights of the projections onto the restricted subspaces."""
+    m = np.diag(gear.mass_matrix()) if m is None else np.asarray(m, dtype=float)
+    held = getattr(gear, "held_dofs", None)
+    mask = held() if callable(held) else None
+    return np.where(mask, 0.0, m) if mask is not None and mask.any() else m
+
+
 def _layout(gear, shapes, m=None):
-    """Shapes as (N, bodies, 6) and the masses as (bodies, 6); `m` the mass diagonal (n,)
-    if the caller has it (else read from the gear)."""
+    """Shapes as (N, bodies, 6) and the masses as (bodies, 6), zero at the held DOFs; `m`
+    the mass diagonal (n,) if the caller has it (else read from the gear)."""
     q = np.asarray(shapes, dtype=float)
     if q.ndim == 1:
         q = q[:, None]
     nb = gear.planets + 3
     if q.shape[0] != 6 * nb:
         raise ValueError(f"shapes: expected {6 * nb} rows for this gear, got shape {q.shape}")
-    m = (np.diag(gear.mass_matrix()) if m is None else np.asarray(m)).reshape(nb, 6)
+    m = _free_masses(gear, m).reshape(nb, 6)
     return q.T.reshape(-1, nb, 6), m
 
 
@@ -265,7 +285,7 @@ def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
     form of Eq. (34). Returns the new shapes (n, N) and the multiplicity of each mode (N,).
     """
     q = np.array(shapes, dtype=float, copy=True)
-    m = np.diag(gear.mass_matrix())
+    m = _free_masses(gear)  # the held DOFs, where every shape is 0, weigh nothing
     mult = np.ones(q.shape[1], dtype=int)
     sm = np.sqrt(m)
     for g in degenerate_groups(eigenvalues, rtol):

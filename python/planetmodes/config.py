@@ -8,6 +8,16 @@ in degrees (every angle field has a ``_deg`` suffix).  Axial positions
 (``mass_center``, ``axial_position``, ``stiffness_center``) are signed
 coordinates along the gear axis, measured from a common datum.
 
+Held DOFs (constraints): a body table ([sun], [ring], [carrier], [planet], and a
+[[planet_overrides]] entry) may hold DOFs exactly with ``fixed = true`` (all six) or
+``fixed_dofs = ["beta", ...]`` (any of `schema.DOF_NAMES`). Both in one table, with
+``fixed = true`` and a non-empty list, is an error (``fixed`` already holds all six).
+An override replaces the [planet] table's keys one by one (``fixed = false`` in an
+override releases a planet the [planet] table holds); the held DOFs of a planet are
+then all six if its ``fixed`` is true, else its ``fixed_dofs``. Normalized: a body
+table keeps ``fixed`` only when true and ``fixed_dofs`` only when non-empty (in DOF
+order); an override keeps what it gives (in DOF order).
+
 Public API
 ----------
 ``ConfigError``
@@ -31,8 +41,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from . import parameters
-from .schema import (BODY_TABLES, CENTRAL_MEMBERS, MAX_BEARINGS, MAX_NESTING, MAX_PLANETS,
-                     field_range)
+from .schema import (BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS,
+                     MAX_BEARINGS, MAX_NESTING, MAX_PLANETS, field_range)
 
 __all__ = [
     "ConfigError",
@@ -86,7 +96,7 @@ _TOP_KEYS = (
     "montecarlo",
     "sweep",
 )
-_OVERRIDE_KEYS = ("planet", *_BODY_FIELDS, "bearings", "sun_mesh", "ring_mesh")
+_OVERRIDE_KEYS = ("planet", *_BODY_FIELDS, "bearings", *HELD_KEYS, "sun_mesh", "ring_mesh")
 _ANGLE_TOL_DEG = 1e-9
 
 
@@ -267,16 +277,48 @@ def _bearings(value: Any, path: str) -> list:
     return [_bearing(b, f"{path}[{k}]") for k, b in enumerate(value)]
 
 
+def _held(table: Mapping, path: str, partial: bool = False) -> dict:
+    """Validate the held-DOF keys of a body table or override (module docs): ``fixed``
+    (true/false) and ``fixed_dofs`` (a list of distinct `schema.DOF_NAMES`), returned in
+    DOF order; ``partial=False`` (a body table) drops ``fixed = false`` and an empty list."""
+    out: dict = {}
+    if FIXED in table:
+        out[FIXED] = boolean(table[FIXED], _join(path, FIXED))
+    if FIXED_DOFS in table:
+        where, value = _join(path, FIXED_DOFS), table[FIXED_DOFS]
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+            raise ConfigError(where, f"must be a list of DOF names ({', '.join(DOF_NAMES)})", value)
+        seen: list = []
+        for i, d in enumerate(value):
+            if not isinstance(d, str) or d not in DOF_NAMES:
+                raise ConfigError(f"{where}[{i}]", f"must be one of {', '.join(DOF_NAMES)}", d)
+            if d in seen:
+                raise ConfigError(f"{where}[{i}]", "duplicate DOF (already in the list)", d)
+            seen.append(d)
+        if seen and out.get(FIXED):
+            raise ConfigError(where, f"must be empty or absent when {_join(path, FIXED)} = true "
+                              "(fixed holds all six DOFs)", list(value))
+        out[FIXED_DOFS] = [d for d in DOF_NAMES if d in seen]
+    if not partial:
+        if out.get(FIXED) is False:
+            del out[FIXED]
+        if out.get(FIXED_DOFS) == []:
+            del out[FIXED_DOFS]
+    return out
+
+
 def _body(value: Any, name: str) -> dict:
     """Validate a body table ([sun], [ring], [carrier] or [planet]).
 
-    The carrier has no ``base_radius``; for it the key is unknown.
+    The carrier has no ``base_radius``; for it the key is unknown. The held-DOF keys:
+    `_held`.
     """
     table = _table(value, name)
     spec = {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
-    _check_keys(table, (*spec, "bearings"), name)
+    _check_keys(table, (*spec, "bearings", *HELD_KEYS), name)
     out = _fields(table, spec, name)
     out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))
+    out.update(_held(table, name))
     return out
 
 
@@ -340,6 +382,7 @@ def _override(value: Any, path: str, planets: int, seen: set) -> dict:
     out.update(_fields(table, _BODY_FIELDS, path, partial=True))
     if "bearings" in table:
         out["bearings"] = _bearings(table["bearings"], _join(path, "bearings"))
+    out.update(_held(table, path, partial=True))
     for mesh in ("sun_mesh", "ring_mesh"):
         if mesh in table:
             out[mesh] = _mesh(table[mesh], _join(path, mesh), partial=True)
@@ -450,7 +493,9 @@ class ResolvedGear:
     ``bearings`` (tuple of dicts with ``axial_position`` (m), ``radial`` and
     ``axial`` (N/m), ``tilt`` and ``torsional`` (N m/rad)).  ``sun_meshes`` and
     ``ring_meshes`` hold one dict per planet with ``stiffness`` (N/m),
-    ``tilt_stiffness`` (N m/rad) and ``stiffness_center`` (m).
+    ``tilt_stiffness`` (N m/rad) and ``stiffness_center`` (m). ``held`` lists, per
+    body in the same order, the names of its held DOFs (`schema.DOF_NAMES`, in DOF
+    order; empty when none is held).
     """
 
     planets: int
@@ -461,18 +506,28 @@ class ResolvedGear:
     bodies: tuple[dict, ...]      # 3 + p: sun, ring, carrier, planet 1..p
     sun_meshes: tuple[dict, ...]  # p
     ring_meshes: tuple[dict, ...] # p
+    held: tuple[tuple[str, ...], ...] = ()  # 3 + p: held DOF names per body
 
 
 def _resolved_body(body: Mapping, override: Mapping | None = None) -> dict:
     """Body dict of the resolved form: nominal fields merged with an override."""
     merged = {"base_radius": 0.0}
-    merged.update({k: v for k, v in body.items() if k != "bearings"})
+    merged.update({k: v for k, v in body.items() if k != "bearings" and k not in HELD_KEYS})
     bearings = body["bearings"]
     if override:
         merged.update({k: v for k, v in override.items() if k in _BODY_FIELDS})
         bearings = override.get("bearings", bearings)
     merged["bearings"] = tuple(dict(b) for b in bearings)
     return merged
+
+
+def _held_dofs(body: Mapping, override: Mapping | None = None) -> tuple[str, ...]:
+    """The held DOF names of a body (an override's keys replace the body's one by one)."""
+    keys = {**{k: body[k] for k in HELD_KEYS if k in body},
+            **{k: override[k] for k in HELD_KEYS if override and k in override}}
+    if keys.get(FIXED, False):
+        return tuple(DOF_NAMES)
+    return tuple(d for d in DOF_NAMES if d in keys.get(FIXED_DOFS, ()))
 
 
 def resolve(cfg: Mapping) -> ResolvedGear:
@@ -488,10 +543,12 @@ def resolve(cfg: Mapping) -> ResolvedGear:
     p = cfg["planets"]
     overrides = {o["planet"]: o for o in cfg["planet_overrides"]}
     bodies = [_resolved_body(cfg[name]) for name in CENTRAL_MEMBERS]
+    held = [_held_dofs(cfg[name]) for name in CENTRAL_MEMBERS]
     sun_meshes, ring_meshes = [], []
     for i in range(1, p + 1):
         o = overrides.get(i, {})
         bodies.append(_resolved_body(cfg["planet"], o))
+        held.append(_held_dofs(cfg["planet"], o))
         sun_meshes.append({**cfg["sun_mesh"], **o.get("sun_mesh", {})})
         ring_meshes.append({**cfg["ring_mesh"], **o.get("ring_mesh", {})})
     return ResolvedGear(
@@ -503,6 +560,7 @@ def resolve(cfg: Mapping) -> ResolvedGear:
         bodies=tuple(bodies),
         sun_meshes=tuple(sun_meshes),
         ring_meshes=tuple(ring_meshes),
+        held=tuple(held),
     )
 
 
@@ -516,6 +574,8 @@ _COMMENTS = {
     **{p.name: parameters.comment(p) for p in parameters.TABLE},
     "planet": "which planet (1-based)",
     "bearings": "no bearings",
+    FIXED: "held exactly (all six DOFs; a constraint, not a spring)",
+    FIXED_DOFS: f"DOFs held exactly (any of {', '.join(DOF_NAMES)})",
 }
 _HEADER_COMMENTS = {
     "sun": "sun gear",

@@ -9,9 +9,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import _core, parameters
-from .config import ResolvedGear, resolve, validate
+from .config import ConfigError, ResolvedGear, resolve, validate
 from .overlap import check_planets
-from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, body_names
+from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, body_names
 from .toml import dumps_toml, load_toml
 
 __all__ = ["PlanetaryGear", "flat_parameters"]
@@ -51,6 +51,10 @@ class PlanetaryGear:
     the config is validated once and every method works on that copy. A gear whose
     planets' pitch circles intersect is refused (`planetmodes.overlap`: `ConfigError`
     naming ``planet_angles_deg`` or ``planets`` and the two planets).
+
+    Held DOFs (``fixed`` / ``fixed_dofs`` in the body tables, `planetmodes.config`) are
+    constraints: removed from the eigenproblem, so the gear has `n_free` modes, whose
+    shapes are on the full DOF list (`dof_labels`, n entries) with zeros at the held DOFs.
     """
 
     def __init__(self, config: Mapping[str, Any]):
@@ -58,6 +62,14 @@ class PlanetaryGear:
         self._resolved = resolve(self._config)
         self._counts, self._params = flat_parameters(self._resolved)
         check_planets(self._config, self._counts, self._params)
+        held = self._resolved.held or ((),) * (self.planets + 3)
+        self._held_mask = np.array([d in h for h in held for d in DOF_NAMES], dtype=bool)
+        self._held_mask.setflags(write=False)
+        if self._held_mask.all():
+            raise ConfigError(f"{FIXED}, {FIXED_DOFS}", "every DOF of the gear is held: nothing is "
+                              "left free to vibrate", f"{self.n_dof} held DOFs")
+        # the core's `held` argument: None when nothing is held (the unreduced solve)
+        self._held = self._held_mask.tolist() if self._held_mask.any() else None
 
     # ---- construction and round trip -------------------------------------------------
     @classmethod
@@ -86,7 +98,8 @@ class PlanetaryGear:
 
     def __repr__(self) -> str:
         name = self._config.get("name", "gear")
-        return f"<PlanetaryGear {name!r}: {self.planets} planets, {self.n_dof} DOFs>"
+        held = f", {self.n_dof - self.n_free} held" if self._held is not None else ""
+        return f"<PlanetaryGear {name!r}: {self.planets} planets, {self.n_dof} DOFs{held}>"
 
     # ---- geometry ----------------------------------------------------------------------
     @property
@@ -100,6 +113,20 @@ class PlanetaryGear:
         return 6 * (self.planets + 3)
 
     @property
+    def n_free(self) -> int:
+        """Number of free DOFs, n minus the held ones: the number of modes."""
+        return int(self.n_dof - np.count_nonzero(self._held_mask))
+
+    def held_dofs(self) -> np.ndarray:
+        """Which DOFs are held (constraints): boolean mask, shape (n,), in `dof_labels` order
+        (read-only); all False when nothing is held."""
+        return self._held_mask
+
+    def held_labels(self) -> list[str]:
+        """The labels of the held DOFs ("ring.phi", ...), in matrix order."""
+        return [lb for lb, h in zip(self.dof_labels(), self._held_mask) if h]
+
+    @property
     def resolved(self) -> ResolvedGear:
         """Per-planet view (overrides applied, angles in rad)."""
         return self._resolved
@@ -110,7 +137,8 @@ class PlanetaryGear:
         return np.array(self._resolved.alpha)
 
     def dof_labels(self) -> list[str]:
-        """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z"."""
+        """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z" (held ones
+        included: the rows of every mode shape)."""
         return [f"{b}.{d}" for b in body_names(self.planets) for d in DOF_NAMES]
 
     def body_names(self) -> list[str]:
@@ -135,12 +163,19 @@ class PlanetaryGear:
 
     def is_tuned(self) -> bool:
         """True when the structured solver applies: p >= 3 identical planets and
-        meshes, equally spaced (tolerance 1e-12 relative, 1e-9 rad)."""
-        return _core.tuned_reason(self.planets, self._counts, self._params) is None
+        meshes, equally spaced (tolerance 1e-12 relative, 1e-9 rad), and no DOF held."""
+        return self.structured_reason() is None
+
+    def structured_reason(self) -> str | None:
+        """Why the structured solver does not apply to this gear, or None if it does."""
+        if self._held is not None:
+            return (f"DOFs are held ({', '.join(self.held_labels())}): the structured solver "
+                    "does not reduce constrained gears")
+        return _core.tuned_reason(self.planets, self._counts, self._params)
 
     # ---- modes -------------------------------------------------------------------------
     def modes(self, method: str = "auto"):
-        """All n natural modes, ascending; see `planetmodes.Modes`.
+        """All n_free natural modes, ascending (n when nothing is held); see `planetmodes.Modes`.
 
         method: "full" (dense solve), "structured" (tuned, equally spaced gears only),
         or "auto" (structured when the gear qualifies).
@@ -150,16 +185,19 @@ class PlanetaryGear:
         return solve_modes(self, method)
 
     def natural_frequencies_hz(self) -> np.ndarray:
-        """Natural frequencies, shape (n,), Hz, ascending (eigenvalues only, no shapes),
+        """Natural frequencies, shape (n_free,), Hz, ascending (eigenvalues only, no shapes),
         from the accurate factored solve: every frequency to high relative accuracy, the
         rigid-body modes exact zeros by structure."""
-        lam, _, _, _ = _core.solve_factored(self.planets, self._counts, self._params, False)
+        lam, _, _, _ = _core.solve_factored(self.planets, self._counts, self._params, False,
+                                            self._held)
         return np.sqrt(lam) / (2.0 * math.pi)
 
     def free_motions(self) -> np.ndarray:
         """The free rigid motions of the gear: an M-orthonormal basis of the null space of
-        K, shape (n, r) with r the structural count of rigid-body modes (0 for a gear held
-        by its bearings). Whole-gear translations or rotations when bearings are missing,
-        a free rotation of a member without torsional support, ..."""
-        _, shapes, n_zero, _ = _core.solve_factored(self.planets, self._counts, self._params, True)
+        K on the free DOFs, shape (n, r) with r the structural count of rigid-body modes
+        (0 for a gear held by its bearings or its constraints), zeros at the held DOFs.
+        Whole-gear translations or rotations when bearings are missing, a free rotation
+        of a member without torsional support, ..."""
+        _, shapes, n_zero, _ = _core.solve_factored(self.planets, self._counts, self._params, True,
+                                                    self._held)
         return np.ascontiguousarray(shapes[:, :n_zero])

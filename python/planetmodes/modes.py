@@ -22,22 +22,26 @@ NORM_TOL = 1e-6
 class Modes(TableExport):
     """Natural modes of a gear, ascending in frequency.
 
+    A gear with held DOFs (constraints, `PlanetaryGear.held_dofs`) has n_free < n modes:
+    below, the N = n_free modes are the columns, their shapes have the n rows of
+    `gear.dof_labels()` with exact zeros at the held DOFs.
+
     Numbering: arrays and the indices into them are 0-based (`shapes[:, i]`,
     `indices(...)`, `plot_shape(i)`); the printed table, its records (`rows`, `records`)
     and every label count modes from 1 (``mode``): mode k is index k - 1.
 
     Attributes
     ----------
-    eigenvalues : (n,) float64, lambda = omega^2 in rad^2/s^2 (rigid-body modes exactly 0)
-    frequencies_hz : (n,) float64, sqrt(lambda) / 2 pi
-    shapes : (n, n) float64, columns are the modes, ``shapes.T @ M @ shapes = I``;
+    eigenvalues : (N,) float64, lambda = omega^2 in rad^2/s^2 (rigid-body modes exactly 0)
+    frequencies_hz : (N,) float64, sqrt(lambda) / 2 pi
+    shapes : (n, N) float64, columns are the modes, ``shapes.T @ M @ shapes = I``;
         inside each degenerate group a canonical basis (see `classify.canonical_shapes`)
-    multiplicity : (n,) int, size of each mode's degenerate group
-    types : list of n str, "rotational-axial", "translational-tilting", "planet" or "mixed"
-    purity : (n,) float64, kinetic-energy fraction in the ideal subspace of the best type
+    multiplicity : (N,) int, size of each mode's degenerate group
+    types : list of N str, "rotational-axial", "translational-tilting", "planet" or "mixed"
+    purity : (N,) float64, kinetic-energy fraction in the ideal subspace of the best type
     method : "full" (the accurate factored solve), "fast" (K formed, dense solve) or
         "structured", the solver that produced them
-    error_bounds : (n,) float64, a bound on the relative error of each eigenvalue (0 for
+    error_bounds : (N,) float64, a bound on the relative error of each eigenvalue (0 for
         the rigid-body modes, which are exact zeros by structure); see the README's
         accuracy contract
 
@@ -102,7 +106,8 @@ class Modes(TableExport):
     def kinetic_energy_fractions(self) -> np.ndarray:
         """Kinetic energy of each mode per body and DOF, shape (n_modes, p + 3, 6), rows sum to 1.
 
-        Axis 1 follows `gear.body_names()`, axis 2 `schema.DOF_NAMES` (phi, theta, beta, x, y, z).
+        Axis 1 follows `gear.body_names()`, axis 2 `schema.DOF_NAMES` (phi, theta, beta, x, y, z);
+        exactly 0 at the held DOFs.
         """
         m = np.diag(self.gear.mass_matrix())
         e = (self.shapes**2 * m[:, None]).T
@@ -207,6 +212,10 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     accuracy) or "auto" (the accurate full solve: the structured solver does not yet
     factor its reduced problems, so it keeps the fast path's accuracy and is chosen
     explicitly).
+
+    Held DOFs (`gear.held_dofs()`): "full" and "fast" solve the free DOFs only (n_free
+    modes, shapes zero at the held DOFs); "structured" refuses them (`ConfigError` naming
+    ``method`` and the held DOFs).
     """
     if method not in ("auto", "full", "fast", "structured"):
         raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
@@ -214,11 +223,18 @@ def solve_modes(gear, method: str = "auto") -> Modes:
         method = "full"
     bounds = None
     if method == "structured":
+        if gear._held is not None:
+            from .config import ConfigError
+
+            raise ConfigError("method", "the structured solver does not reduce a gear with held "
+                              f"DOFs ({', '.join(gear.held_labels())}); use method='full' or 'fast'",
+                              method)
         lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
     elif method == "fast":
-        lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
+        lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True, gear._held)
     else:
-        lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params, True)
+        lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params,
+                                                            True, gear._held)
     # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
     norms = np.einsum("ij,i,ij->j", shapes, np.diag(gear.mass_matrix()), shapes)
     if not np.all(np.abs(norms - 1.0) <= NORM_TOL):

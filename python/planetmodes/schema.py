@@ -8,6 +8,8 @@
   with the index of each (`PHI` ... `Z`).
 * Bodies: `CENTRAL_MEMBERS` (sun, ring, carrier: bodies 0, 1, 2), then planets 1..p;
   `BODY_TABLES` the body tables of a config; `body_names(p)`.
+* Held DOFs (constraints): the body-table keys `FIXED` (the whole body) and `FIXED_DOFS`
+  (a list of `DOF_NAMES`), `HELD_KEYS` both.
 * Tolerances of degenerate groups, read from the Rust core so that both sides agree:
   `GROUP_RTOL`, `GROUP_ATOL`, `SPLIT_TOL`.
 * Units: `FIELD_UNITS`, the unit of every numeric config field in the config (SI; angles
@@ -29,6 +31,7 @@ __all__ = [
     "TYPES", "MIXED", "SHORT_CODES", "SHORT_LABELS", "short_label",
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
+    "FIXED", "FIXED_DOFS", "HELD_KEYS",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL",
     "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
     "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
@@ -79,6 +82,16 @@ def body_index(table: str, planet: int | None = None) -> int:
         return len(CENTRAL_MEMBERS) - 1 + planet
     raise ValueError(f"body: expected one of {list(CENTRAL_MEMBERS)} or 'planet' with a planet "
                      f"number >= 1, got {table!r}, planet {planet!r}")
+
+
+# ---- held DOFs (constraints) ---------------------------------------------------------------
+FIXED = "fixed"
+"""Body-table key: ``fixed = true`` holds all six DOFs of the body exactly (q = 0 against
+ground, for a planet too: a constraint, removed from the eigenproblem, not a stiff spring)."""
+FIXED_DOFS = "fixed_dofs"
+"""Body-table key: the list of the body's DOFs held exactly (names of `DOF_NAMES`)."""
+HELD_KEYS = (FIXED, FIXED_DOFS)
+"""The keys of a body table (and of a planet override) that hold DOFs."""
 
 
 # ---- tolerances (from the Rust core) -------------------------------------------------------

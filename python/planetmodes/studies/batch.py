@@ -31,9 +31,10 @@ pitch circles intersect; not stable: a clearly negative eigenvalue."""
 class BatchResult(TableExport):
     """Per-sample results, rows in sample order (failed rows are zeros: read `status`).
 
-    eigenvalues (S, n) rad^2/s^2 ascending; shapes (S, n, n) or None (columns are modes);
-    types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None, `type_names`
-    the same as names; purity (S, n) or None; order, mac (S, n) or None: sample mode
+    N = `gear.n_free` modes per sample (n when no DOF is held, `PlanetaryGear.held_dofs`).
+    eigenvalues (S, N) rad^2/s^2 ascending; shapes (S, n, N) or None (columns are modes,
+    zero at the held DOFs); types (S, N) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P)
+    or None, `type_names` the same as names; purity (S, N) or None; order, mac (S, N) or None: sample mode
     matched to each nominal mode and its MAC; status (S,) int; failures {sample index:
     message}, the message in the user's parameter paths and config units.
 
@@ -190,7 +191,8 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
             group_of[idx] = g
         kwargs = {"nominal_shapes": track.shapes, "group_of": group_of.tolist()}
     out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
-                            shapes=shapes, purity=purity, threads=threads, **kwargs)
+                            shapes=shapes, purity=purity, threads=threads, held=gear._held,
+                            **kwargs)
     failures = {i: user_message(msg, targets, values[i])
                 for i, msg in zip(out["failed_index"].tolist(), out["failed_message"])}
     if bad:
@@ -219,7 +221,8 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     paths: k parameter paths (see `planetmodes.studies.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
         a planet path without '@' sets every planet to the value.
     values: (samples, k) in config units (SI, angles in degrees).
-    shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.
+    shapes: also return the mode shapes (S, n, N), N = gear.n_free modes (n unless DOFs are
+        held); purity: best type and purity per mode.
     threads: worker threads (default: all cores).
     Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped
     (a value outside its field's representable range, `schema.QUANTITIES`, too).
@@ -242,8 +245,8 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     if values.shape[0] == 0:
         raise ConfigError("values", "needs at least one sample", values.shape)
     shapes, purity = _flag(shapes, "shapes"), _flag(purity, "purity")
-    n = gear.n_dof
-    check_memory("values", values.shape[0] * n * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
+    n, modes = gear.n_dof, gear.n_free
+    check_memory("values", values.shape[0] * modes * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
                  f"{values.shape[0]} samples")
     targets, columns = [], []
     for c, p in enumerate(paths):

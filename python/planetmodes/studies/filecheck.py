@@ -2,7 +2,8 @@
 
 Every entry of the metadata and every array is checked: the exact set of keys, the
 types of the metadata values, each array's dtype kind, shape (consistent with the
-config's DOF count n = 6 (p + 3) and with the other arrays) and range:
+config's mode count n, its DOF count 6 (p + 3) less the held DOFs, and with the other
+arrays) and range:
 
 * config: a valid gear config (`config.validate`); parameter paths resolve on it;
 * eigenvalues: finite, >= 0 and ascending in each row (no NaN reaches a plot);
@@ -146,7 +147,7 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
 
     c.keys("metadata", meta, _MC_META)
     gear = c.gear(meta["config"])
-    n = gear.n_dof
+    n = gear.n_free  # modes (the DOF count unless DOFs are held)
     samples = c.integer("samples", meta["samples"], 1, MAX_SAMPLES)
     seed = c.integer("seed", meta["seed"], 0)
     if not isinstance(meta["perturbations"], list):
@@ -212,7 +213,7 @@ def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:
         meta["relative"] = []   # files written before relative sweeps: every axis by value
     c.keys("metadata", meta, _SWEEP_META)
     gear = c.gear(meta["config"])
-    n = gear.n_dof
+    n = gear.n_free  # modes (the DOF count unless DOFs are held)
     paths = c.strings("paths", meta["paths"])
     if not 1 <= len(paths) <= 2:
         c.fail("paths", "must hold one or two parameter paths", paths)

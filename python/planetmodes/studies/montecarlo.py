@@ -174,7 +174,7 @@ class MonteCarlo:
     def _bytes_per_sample(self) -> int:
         """Memory of one accepted sample in the result: eigenvalues and purity (float64),
         types (int8), order (int16), MAC (float32), index and the sampled values."""
-        n = self.gear.n_dof
+        n = self.gear.n_free  # modes per sample
         return n * (8 + 8 + 1 + 2 + 4) + 8 + 8 * (len(self.targets) + len(self.parameter_names))
 
     def _spec(self) -> dict:

@@ -185,7 +185,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
     points = math.prod(shape)
     if points > MAX_SWEEP_POINTS:
         raise ConfigError("values", f"at most {MAX_SWEEP_POINTS} points", points)
-    n = gear.n_dof
+    n = gear.n_free  # modes per point (n_dof unless DOFs are held)
     # kept: values, eigenvalues, order, types, purity, and the raw types and purity per point
     check_memory("values", points * (8 * len(paths) + n * (8 + 8 + 1 + 8 + 1 + 8)), f"{points} points")
     grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
@@ -210,7 +210,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False) -> Sw
     raw_purity = np.zeros((points, n))
     order = np.zeros((points, n), dtype=np.intp)
     tracker = _Tracker(shape, np.diag(gear.mass_matrix()))
-    step = max(1, CALL_BYTES // (8 * n * n))
+    step = max(1, CALL_BYTES // (8 * gear.n_dof * n))
     for start in range(0, points, step):
         stop = min(points, start + step)
         res = solve_slots(gear, targets, target_values[start:stop], shapes=True, purity=True,
