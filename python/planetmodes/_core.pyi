@@ -93,9 +93,16 @@ def elements(
     """Every spring: (names, stiffness (E,), bodies (E, 2) with -1 for ground, rows (E, 2, 6))."""
 
 def solve(
-    planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    vectors: bool = True,
+    held: list[bool] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
-    """Full solve: ascending eigenvalues (n,) rad^2/s^2 and M-orthonormal modes (n, n) or None."""
+    """Full solve: ascending eigenvalues (n_free,) rad^2/s^2 and M-orthonormal modes
+    (n, n_free) or None. ``held``: a mask over the n DOFs (True = held exactly, removed
+    from the eigenproblem; the shapes are 0 there); None holds nothing (n_free = n).
+    ValueError naming ``held`` for a mask of the wrong length or holding every DOF."""
 
 def solve_structured(
     planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
@@ -104,12 +111,19 @@ def solve_structured(
     and type codes (0 RA, 1 TT, 2 P). SolveError if the gear does not qualify."""
 
 def solve_factored(
-    planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    vectors: bool = True,
+    held: list[bool] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None, int, npt.NDArray[np.float64]]:
     """Every mode to high relative accuracy, K never formed (any gear).
 
     Singular values of the factor ``F = diag(sqrt k) B M^-1/2`` (one row per spring with
-    k > 0) by a one-sided Jacobi SVD after a pivoted QR of the norm-sorted rows.
+    k > 0) by a one-sided Jacobi SVD after a pivoted QR of the norm-sorted rows. ``held``
+    (as in `solve`): the held DOFs' columns of F are dropped; below, ``n`` counts the
+    free DOFs (n_free) except in the rows of ``shapes``, which are all n DOFs (0 at the
+    held ones).
 
     Returns
     -------
@@ -144,14 +158,17 @@ def solve_batch(
     nominal_shapes: npt.ArrayLike | None = None,
     group_of: list[int] | None = None,
     threads: int | None = None,
+    held: list[bool] | None = None,
 ) -> dict[str, object]:
     """Solve `nominal` with `slots` (k,) overwritten by each row of `values` (S, k), in parallel.
 
-    Returns a dict: "eigenvalues" (S, n); "status" (S,) uint8 (0 ok, 1 invalid parameter,
-    2 planets overlap, 3 not stable, 4 solver failure); "failed_index" (F,) and
-    "failed_message" (F,); with shapes, "shapes" (S, n, n); with purity, "types" (S, n)
-    uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
-    (S, n) int64 and "mac" (S, n). Rows of failed samples are zeros. The GIL is released.
+    N = n_free modes per sample (n unless ``held``, a mask over the n DOFs as in `solve`,
+    the same for every sample). Returns a dict: "eigenvalues" (S, N); "status" (S,) uint8
+    (0 ok, 1 invalid parameter, 2 planets overlap, 3 not stable, 4 solver failure);
+    "failed_index" (F,) and "failed_message" (F,); with shapes, "shapes" (S, n, N); with
+    purity, "types" (S, N) uint8 and "purity" (S, N); with nominal_shapes (n, N) and
+    group_of (N,), "order" (S, N) int64 and "mac" (S, N). Rows of failed samples are
+    zeros. The GIL is released.
     """
 
 def planet_overlap(

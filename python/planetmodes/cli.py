@@ -256,14 +256,13 @@ def _load_config(args) -> tuple[dict, str]:
 
 
 def _gear_and_modes(args):
-    from . import _core
     from .gear import PlanetaryGear
 
     cfg, name = _load_config(args)
     gear = PlanetaryGear.from_dict(cfg)
     method = getattr(args, "method", "auto")
     if method == "structured":
-        why = _core.tuned_reason(gear.planets, gear._counts, gear._params)
+        why = gear.structured_reason()
         if why is not None:
             raise InputError(f"--method structured: the structured solver {why}; use --method full "
                              "(or --method auto, which picks the solver)")
@@ -346,7 +345,8 @@ def cmd_modes(args) -> int:
     else:
         if args.shapes:
             raise InputError("--shapes: only with --format csv or --format json")
-        print(f"{name}: {gear.planets} planets, {gear.n_dof} DOFs, {modes.method} solver")
+        held = f" ({gear.n_dof - gear.n_free} held: {len(modes)} modes)" if gear.n_free < gear.n_dof else ""
+        print(f"{name}: {gear.planets} planets, {gear.n_dof} DOFs{held}, {modes.method} solver")
         print(modes.table(args.count, digits=args.digits))
     return 0
 

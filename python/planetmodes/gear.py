@@ -167,10 +167,10 @@ class PlanetaryGear:
         return self.structured_reason() is None
 
     def structured_reason(self) -> str | None:
-        """Why the structured solver does not apply to this gear, or None if it does."""
+        """Why the structured solver does not apply to this gear ("needs at least 3 planets,
+        got 2", "does not reduce a gear with held DOFs (ring.phi, ...)"), or None if it does."""
         if self._held is not None:
-            return (f"DOFs are held ({', '.join(self.held_labels())}): the structured solver "
-                    "does not reduce constrained gears")
+            return f"does not reduce a gear with held DOFs ({', '.join(self.held_labels())})"
         return _core.tuned_reason(self.planets, self._counts, self._params)
 
     # ---- modes -------------------------------------------------------------------------

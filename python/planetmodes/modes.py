@@ -226,9 +226,8 @@ def solve_modes(gear, method: str = "auto") -> Modes:
         if gear._held is not None:
             from .config import ConfigError
 
-            raise ConfigError("method", "the structured solver does not reduce a gear with held "
-                              f"DOFs ({', '.join(gear.held_labels())}); use method='full' or 'fast'",
-                              method)
+            raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
+                              "method='full' or 'fast'", method)
         lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
     elif method == "fast":
         lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True, gear._held)

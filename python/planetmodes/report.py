@@ -160,9 +160,12 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         '<h2 id="summary">Summary</h2>', '<dl class="summary">',
         f"<dt>planets</dt><dd>{gear.planets} at "
         + ", ".join(f"{a:g}" for a in cfg.get("planet_angles_deg", [])) + " deg</dd>",
-        f"<dt>degrees of freedom</dt><dd>{gear.n_dof}</dd>",
+        f"<dt>degrees of freedom</dt><dd>{gear.n_dof}"
+        + (f", {gear.n_dof - gear.n_free} held ({html.escape(', '.join(gear.held_labels()))}): "
+           f"{gear.n_free} modes" if gear.n_free < gear.n_dof else "") + "</dd>",
         f"<dt>solver</dt><dd>{html.escape(modes.method)}"
-        + (" (tuned, equally spaced planets)" if gear.is_tuned() else " (mistuned or unequally spaced)")
+        + (" (held DOFs)" if gear.n_free < gear.n_dof else " (tuned, equally spaced planets)"
+           if gear.is_tuned() else " (mistuned or unequally spaced)")
         + "</dd>",
         f"<dt>frequency range</dt><dd>{format_hz(f.min())} Hz to {format_hz(f.max())} Hz</dd>",
         f"<dt>mode types</dt><dd>{html.escape(type_text)}</dd>",
