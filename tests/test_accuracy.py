@@ -4,6 +4,7 @@ reference computed here from the same spring rows (`gear.elements()`, mpmath).
 The reference is the eigenvalues of F^T F, F = diag(sqrt k) B M^-1/2 built in 40-digit
 arithmetic from the double-precision rows, stiffnesses and masses: exact for the model
 as the core evaluates it, to ~1e-40 lambda_max absolute (our gears span less than 1e22).
+For a gear with held DOFs (constraints) F keeps the free columns only.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 import planetmodes as pm
 from planetmodes import _core
+from planetmodes.schema import DOF_NAMES
 from gear_strategies import gear_configs
 
 DPS = 40
@@ -29,18 +31,20 @@ EPS = np.finfo(float).eps
 
 
 def factored(gear, vectors=True):
-    return _core.solve_factored(gear.planets, gear._counts, gear._params, vectors)
+    return _core.solve_factored(gear.planets, gear._counts, gear._params, vectors, gear._held)
 
 
 def reference(gear) -> list:
-    """Eigenvalues of F^T F (ascending, mpf) of the active springs of `gear`, DPS digits."""
+    """Eigenvalues of F^T F (ascending, mpf) of the active springs of `gear`, DPS digits;
+    F over the free DOFs (the held ones' columns dropped)."""
     with mp.workdps(DPS):
         _, k, bodies, rows = gear.elements()
         m = np.diag(gear.mass_matrix())
-        n = gear.n_dof
+        free = np.flatnonzero(~gear.held_dofs())
+        column = {int(d): c for c, d in enumerate(free)}
         inv_sqrt_m = [1 / mp.sqrt(mp.mpf(float(x))) for x in m]
         active = [e for e in range(len(k)) if k[e] > 0]
-        f = mp.zeros(len(active), n)
+        f = mp.zeros(len(active), len(free))
         for r, e in enumerate(active):
             sk = mp.sqrt(mp.mpf(float(k[e])))
             for side in range(2):
@@ -48,9 +52,9 @@ def reference(gear) -> list:
                 if b < 0:
                     continue
                 for d in range(6):
-                    if rows[e, side, d] != 0.0:
-                        c = 6 * b + d
-                        f[r, c] += sk * mp.mpf(float(rows[e, side, d])) * inv_sqrt_m[c]
+                    if rows[e, side, d] != 0.0 and 6 * b + d in column:
+                        dof = 6 * b + d
+                        f[r, column[dof]] += sk * mp.mpf(float(rows[e, side, d])) * inv_sqrt_m[dof]
         return sorted(mp.eigsy(f.T * f, eigvals_only=True))
 
 
@@ -72,8 +76,11 @@ def check_against_reference(gear, tol=1e-12):
         assert err <= bounds[j], f"mode {j}: error {err:.2e} above its bound {bounds[j]:.2e}"
     m = np.diag(gear.mass_matrix())
     k = gear.stiffness_matrix()
+    held = gear.held_dofs()
+    assert q.shape == (gear.n_dof, gear.n_free) and np.all(q[held] == 0.0)
     np.testing.assert_allclose(q.T @ (m[:, None] * q), np.eye(len(lam)), atol=1e-12)
-    residual = k @ q - (m[:, None] * q) * lam
+    # the equations of the free DOFs (a held DOF's row is its reaction force)
+    residual = (k @ q - (m[:, None] * q) * lam)[~held]
     scale = np.linalg.norm(k) * np.linalg.norm(q, axis=0)
     assert np.all(np.linalg.norm(residual, axis=0) <= 1e-13 * scale)
     return lam, ref
@@ -152,16 +159,23 @@ def test_values_only_and_free_gear():
 @st.composite
 def graded_gears(draw):
     """A random gear (gear_strategies) made graded: a member held by very stiff
-    bearings, a soft shaft, meshes spread over decades; stiffness spread up to 1e13."""
+    bearings or by constraint (``fixed = true``, or some of its DOFs by ``fixed_dofs``),
+    a soft shaft, meshes spread over decades; stiffness spread up to 1e13."""
     cfg = draw(gear_configs(overrides=False))
     bodies = ("sun", "ring", "carrier", "planet")
     held = draw(st.sampled_from((None,) + bodies[:3]))
-    if held is not None:
+    how = draw(st.sampled_from(("springs", "fixed", "fixed_dofs")))
+    if held is not None and how == "springs":
         f = 10.0 ** draw(st.floats(2.0, 4.0))
         for b in cfg[held]["bearings"]:
             for key in ("radial", "axial", "tilt"):
                 b[key] *= f
             b["torsional"] = draw(st.sampled_from([0.0, 1e13]))
+    elif held is not None and how == "fixed":
+        cfg[held]["fixed"] = True
+    elif held is not None:
+        cfg[held]["fixed_dofs"] = draw(st.lists(st.sampled_from(DOF_NAMES), min_size=1, max_size=5,
+                                                unique=True))
     soft = draw(st.sampled_from((None,) + bodies[:3]))
     if soft is not None:
         for b in cfg[soft]["bearings"]:
@@ -175,4 +189,28 @@ def graded_gears(draw):
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(gear=graded_gears())
 def test_random_graded_gears_match_the_reference(gear):
+    check_against_reference(gear)
+
+
+# ---- held DOFs (constraints) ------------------------------------------------------------
+
+
+def test_graded_gear_held_by_constraint_matches_the_reference():
+    """The issue's graded gear with the ring held exactly instead of by 5e12 N m/rad
+    springs: every mode of the reduced problem to 1e-12, the first ~10.143 Hz."""
+    cfg = pm.examples.eritenel_parker_2009_config(planets=4)
+    cfg["ring"].update(polar_inertia=7.9e-3, tilt_inertia=4e-3, fixed=True)
+    for b in cfg["carrier"]["bearings"]:
+        b["torsional"] = 250.0
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    lam, ref = check_against_reference(gear)
+    assert len(lam) == gear.n_free == 36
+    assert round(hz(ref[0]), 3) == 10.143
+    # as with the stiff springs (their other ring DOFs on the Table 1 bearings)
+    assert abs(hz(lam[0]) - ring_held_gear().natural_frequencies_hz()[0]) < 1e-4 * hz(lam[0])
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(gear=graded_gears().filter(lambda g: g.n_free < g.n_dof))
+def test_random_gears_held_by_constraint_match_the_reference(gear):
     check_against_reference(gear)
