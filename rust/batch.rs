@@ -494,6 +494,38 @@ mod tests {
     }
 
     #[test]
+    fn held_dofs_give_n_free_modes_per_sample() {
+        let (l, x) = sample_gear(4);
+        let mut mask = vec![false; l.n_dof()];
+        Layout::body_dofs(crate::model::RING).for_each(|d| mask[d] = true);
+        let held = Held::from_mask(&l, &mask).unwrap();
+        let (n, nf) = (l.n_dof(), held.n_free());
+        let slot = l.sun_mesh(0, MeshField::Stiffness);
+        let values = [6.0e9, 6.5e9, 7.0e9];
+        // nominal modes over the free DOFs to track against
+        let mut s = FullSolver::with_held(&l, true, &held);
+        let (mut v0, mut q0) = (vec![0.0; nf], vec![0.0; n * nf]);
+        s.solve(&x, &mut v0, Some(&mut q0)).unwrap();
+        let shapes = q0.chunks_exact(n).flat_map(|c| held.free().iter().map(move |&d| c[d])).collect();
+        let nom = Nominal { n: nf, shapes, group_of: (0..nf).collect(), groups: nf };
+        let opts = BatchOptions { shapes: true, purity: true, track: Some(&nom), threads: Some(1), held: Some(&held) };
+        let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
+        assert_eq!((out.eigenvalues.len(), out.shapes.len(), out.types.len(), out.order.len()), (3 * nf, 3 * n * nf, 3 * nf, 3 * nf));
+        for (r, &v) in values.iter().enumerate() {
+            let mut xs = x.clone();
+            xs[slot] = v;
+            let (mut vals, mut vecs) = (vec![0.0; nf], vec![0.0; n * nf]);
+            s.solve(&xs, &mut vals, Some(&mut vecs)).unwrap();
+            assert_eq!(&out.eigenvalues[r * nf..(r + 1) * nf], &vals[..]);
+            assert_eq!(&out.shapes[r * n * nf..(r + 1) * n * nf], &vecs[..]);
+        }
+        assert!(out.mac.iter().all(|&m| m > 0.5));
+        assert!(out.purity.iter().all(|&p| (0.0..=1.0).contains(&p)) && out.types.iter().all(|&t| t < 3));
+        let wrong = Nominal { n, shapes: vec![0.0; n * n], group_of: vec![0; n], groups: 1 };
+        assert!(solve_batch(&l, &x, &[slot], &values, &BatchOptions { track: Some(&wrong), ..opts }).is_err());
+    }
+
+    #[test]
     fn thread_count_does_not_change_results() {
         let (l, x) = sample_gear(3);
         let slot = l.ring_mesh(0, MeshField::Stiffness);

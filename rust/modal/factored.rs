@@ -287,4 +287,8 @@ fn fix_sign(q: &mut [f64]) {
 
 #[cfg(test)]
 #[path = "factored_tests.rs"]
-mod tests;
+pub(crate) mod tests;
+
+#[cfg(test)]
+#[path = "held_tests.rs"]
+mod held_tests;
