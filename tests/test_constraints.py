@@ -303,3 +303,40 @@ def test_structured_refuses_held_dofs():
                                           r"with held DOFs \(sun.beta\)"):
         gear.modes("structured")
     assert gear.modes().method == "full" and len(gear.modes()) == 41
+
+
+def test_saved_studies_and_pictures_of_a_held_gear(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    gear = held_gear()
+    res = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.02)], 6, seed=1).run(threads=1)
+    res.save(tmp_path / "mc.npz")
+    back = pm.MonteCarloResult.load(tmp_path / "mc.npz")
+    np.testing.assert_array_equal(back.frequencies_hz, res.frequencies_hz)
+    assert back.gear(0).n_free == gear.n_free
+    sw = pm.sweep(gear, "sun_mesh.stiffness", [5e9, 6e9, 7e9])
+    sw.save(tmp_path / "sw.npz")
+    assert pm.SweepResult.load(tmp_path / "sw.npz").frequencies_hz.shape == (3, gear.n_free)
+    modes = gear.modes()
+    for fig in (modes.plot_shape(0), modes.plot_spectrum(), pm.plotting.plot_sweep(sw)):
+        assert fig is not None
+
+
+def test_cli_mode_table_and_report_of_a_held_gear(tmp_path, capsys):
+    from planetmodes import cli
+
+    path = tmp_path / "held.toml"
+    held_gear().to_toml(path)
+    assert cli.main(["modes", str(path), "--count", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "42 DOFs (7 held: 35 modes)" in out and len(out.strip().splitlines()) == 5
+    assert cli.main(["modes", str(path), "--method", "structured"]) == 2
+    assert "does not reduce a gear with held DOFs (ring.phi" in capsys.readouterr().err
+    assert cli.main(["modes", str(path), "--format", "json"]) == 0
+    import json
+
+    assert len(json.loads(capsys.readouterr().out)["modes"]) == 35
+    assert cli.main(["report", str(path), "-o", str(tmp_path / "r.html"), "--max-modes", "2"]) == 0
+    html = (tmp_path / "r.html").read_text()
+    assert "7 held (ring.phi" in html and "35 modes" in html

@@ -8,15 +8,13 @@ in degrees (every angle field has a ``_deg`` suffix).  Axial positions
 (``mass_center``, ``axial_position``, ``stiffness_center``) are signed
 coordinates along the gear axis, measured from a common datum.
 
-Held DOFs (constraints): a body table ([sun], [ring], [carrier], [planet], and a
-[[planet_overrides]] entry) may hold DOFs exactly with ``fixed = true`` (all six) or
-``fixed_dofs = ["beta", ...]`` (any of `schema.DOF_NAMES`). Both in one table, with
-``fixed = true`` and a non-empty list, is an error (``fixed`` already holds all six).
-An override replaces the [planet] table's keys one by one (``fixed = false`` in an
-override releases a planet the [planet] table holds); the held DOFs of a planet are
-then all six if its ``fixed`` is true, else its ``fixed_dofs``. Normalized: a body
-table keeps ``fixed`` only when true and ``fixed_dofs`` only when non-empty (in DOF
-order); an override keeps what it gives (in DOF order).
+Held DOFs (constraints): a body table or a [[planet_overrides]] entry may hold DOFs
+exactly with ``fixed = true`` (all six) or ``fixed_dofs = ["beta", ...]`` (any of
+`schema.DOF_NAMES`); ``fixed = true`` with a non-empty list in one table is an error. An
+override replaces the [planet] table's keys one by one (``fixed = false`` releases a
+planet); a body's held DOFs are all six if its ``fixed`` is true, else its ``fixed_dofs``.
+Normalized: a body table keeps ``fixed`` only when true and ``fixed_dofs`` only when
+non-empty, in DOF order; an override keeps what it gives.
 
 Public API
 ----------

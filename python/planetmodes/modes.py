@@ -87,7 +87,7 @@ class Modes(TableExport):
         return self._classes[2]
 
     def type_purities(self) -> np.ndarray:
-        """Purity of every mode for each of RA, TT, P: shape (n, 3)."""
+        """Purity of every mode for each of RA, TT, P: shape (N, 3)."""
         return type_purities(self.gear, self.shapes)
 
     def indices(self, mode_type: str) -> np.ndarray:
