@@ -113,6 +113,7 @@ def test_shapes_vanish_at_held_dofs_and_are_m_orthonormal(method):
     gear = pm.PlanetaryGear.from_dict(cfg)
     mask = gear.held_dofs()
     assert mask.sum() == 10 and gear.n_free == gear.n_dof - 10
+    assert gear.fixed_members() == ["ring"]
     assert gear.held_labels() == [f"ring.{d}" for d in DOF_NAMES] + ["carrier.beta", "carrier.z",
                                                                       "planet3.x", "planet3.y"]
     modes = gear.modes(method)

@@ -122,6 +122,12 @@ class PlanetaryGear:
         (read-only); all False when nothing is held."""
         return self._held_mask
 
+    def fixed_members(self) -> list[str]:
+        """The bodies held whole (all six DOFs), in matrix order: ["ring"] for a gear whose
+        ring has ``fixed = true`` (the member that sets the speed ratios)."""
+        whole = self._held_mask.reshape(-1, len(DOF_NAMES)).all(axis=1)
+        return [b for b, w in zip(self.body_names(), whole) if w]
+
     def held_labels(self) -> list[str]:
         """The labels of the held DOFs ("ring.phi", ...), in matrix order."""
         return [lb for lb, h in zip(self.dof_labels(), self._held_mask) if h]
