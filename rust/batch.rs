@@ -17,6 +17,12 @@
 //! accurate factored path. `BatchOutput::path` records which path ran and
 //! `BatchOutput::bound` the largest relative error bound of the sample's eigenvalues.
 //!
+//! Held DOFs (`BatchOptions::held`, the same for every sample) are removed from every
+//! solve: each sample has n_free modes, its shapes n_free columns on the full DOF list
+//! (zeros at the held DOFs); purity is that of `classify.py` for held DOFs (the
+//! pattern projections weighted by the masses with the held DOFs' set to zero) and
+//! tracking runs over the free DOFs.
+//!
 //! A run can be cancelled from another thread (`solve_batch_cancellable`): every
 //! worker checks the flag before each sample (pair), so a cancel takes effect
 //! within one solve; the Python binding sets it on Ctrl-C.
@@ -28,7 +34,7 @@ use crate::error::SolveError;
 use crate::modal::tracking::{Nominal, Tracker};
 use crate::model::overlap::planets_overlap;
 use crate::model::params::RankRole;
-use crate::model::Layout;
+use crate::model::{Held, Layout};
 use crate::modal::purity::PurityBasis;
 use crate::modal::factored::FactoredSolver;
 use crate::modal::full::FullSolver;
@@ -63,20 +69,23 @@ pub struct BatchOptions<'a> {
     /// the relative error bound every eigenvalue must meet (see the module doc): the fast
     /// path's result stands only within it; `DEFAULT_RTOL` unless the study says otherwise
     pub rtol: f64,
+    /// the DOFs held in every sample (`crate::model::Held`); None: nothing held
+    pub held: Option<&'a Held>,
 }
 
 impl Default for BatchOptions<'_> {
     fn default() -> Self {
-        BatchOptions { shapes: false, purity: false, track: None, threads: None, rtol: DEFAULT_RTOL }
+        BatchOptions { shapes: false, purity: false, track: None, threads: None, rtol: DEFAULT_RTOL, held: None }
     }
 }
 
-/// Row-major per-sample outputs (s = sample, n = DOFs).
+/// Row-major per-sample outputs (s = sample, n = DOFs; n_free modes per sample,
+/// n_free = n when nothing is held: read n for n_free below where DOFs are held).
 #[derive(Default)]
 pub struct BatchOutput {
     /// (s, n) ascending eigenvalues, rad^2/s^2
     pub eigenvalues: Vec<f64>,
-    /// (s, n, n): per sample the n*n column-major shapes (if asked)
+    /// (s, n_free, n): per sample the n*n_free column-major shapes (if asked)
     pub shapes: Vec<f64>,
     /// (s, n) best type code and purity of each (sorted) mode (if asked)
     pub types: Vec<u8>,
@@ -113,6 +122,12 @@ struct Worker {
     /// purity basis of the last sample and the planet angles and masses it was built
     /// from: rebuilt only when those change (most studies perturb stiffnesses only)
     basis: Option<(Vec<f64>, Vec<f64>, PurityBasis)>,
+    /// the held DOFs, and for them the masses with the held ones zeroed (purity) and
+    /// the shapes and masses over the free DOFs (tracking)
+    held: Held,
+    masked: Vec<f64>,
+    reduced: Vec<f64>,
+    m_free: Vec<f64>,
 }
 
 struct Chunk {
@@ -140,13 +155,18 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
         return Err(SolveError::InvalidInput(format!("values: length {} is not a multiple of {} slots", values.len(), k)));
     }
     let samples = if k == 0 { 0 } else { values.len() / k };
-    let n = l.n_dof();
     if !(opts.rtol > 0.0) {
         return Err(SolveError::InvalidInput(format!("rtol: must be > 0, got {:?}", opts.rtol)));
     }
+    let held = opts.held.cloned().unwrap_or_else(|| Held::none(l));
+    if held.n() != l.n_dof() {
+        return Err(SolveError::InvalidInput(format!("held: expected {} entries, got {}", l.n_dof(), held.n())));
+    }
+    // n DOFs, nm modes per sample
+    let (n, nm) = (l.n_dof(), held.n_free());
     if let Some(nom) = opts.track {
-        if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
-            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
+        if nom.n != nm || nom.shapes.len() != nm * nm || nom.group_of.len() != nm {
+            return Err(SolveError::InvalidInput(format!("nominal: expected {nm} modes over {nm} free DOFs")));
         }
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
@@ -157,17 +177,21 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
             .into_par_iter()
             .map_init(
                 || Worker {
-                    solver: FullSolver::new(l, vectors),
+                    solver: FullSolver::with_held(l, vectors, &held),
                     x: nominal.to_vec(),
-                    solver2: FullSolver::new(l, vectors),
+                    solver2: FullSolver::with_held(l, vectors, &held),
                     x2: nominal.to_vec(),
-                    vecs: vec![0.0; if vectors { n * n } else { 0 }],
-                    vecs2: vec![0.0; if vectors { n * n } else { 0 }],
+                    vecs: vec![0.0; if vectors { n * nm } else { 0 }],
+                    vecs2: vec![0.0; if vectors { n * nm } else { 0 }],
                     scratch: Vec::new(),
                     tracker: opts.track.map(Tracker::new),
-                    accurate: FactoredSolver::new(l),
-                    bounds: vec![0.0; n],
+                    accurate: FactoredSolver::with_held(l, &held),
+                    bounds: vec![0.0; nm],
                     zeros: None,
+                    held: held.clone(),
+                    masked: Vec::new(),
+                    reduced: Vec::new(),
+                    m_free: Vec::new(),
                     basis: None,
                 },
                 |w, t| {
@@ -211,12 +235,13 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
 
 #[allow(clippy::too_many_arguments)]
 fn run_chunk(w: &mut Worker, l: &Layout, nominal: &[f64], slots: &[usize], values: &[f64], opts: &BatchOptions, key: Option<&RankKey>, first: usize, cancel: &AtomicBool) -> BatchOutput {
-    let n = l.n_dof();
+    // n: the modes per sample (n_free)
+    let n = w.held.n_free();
     let k = slots.len();
     let rows = values.len() / k;
     let mut out = BatchOutput {
         eigenvalues: vec![0.0; rows * n],
-        shapes: vec![0.0; if opts.shapes { rows * n * n } else { 0 }],
+        shapes: vec![0.0; if opts.shapes { rows * n * l.n_dof() } else { 0 }],
         types: vec![0; if opts.purity { rows * n } else { 0 }],
         purity: vec![0.0; if opts.purity { rows * n } else { 0 }],
         order: vec![0; if opts.track.is_some() { rows * n } else { 0 }],
@@ -352,12 +377,19 @@ fn structural_zeros(acc: &mut FactoredSolver, cache: &mut Option<(Vec<bool>, usi
 }
 
 /// The shapes, purities and tracking the options ask for, of the solved sample in
-/// row `r` of the chunk's outputs (the worker's second sample when `second`).
+/// row `r` of the chunk's outputs (the worker's second sample when `second`); `n`: the
+/// modes per sample (n_free).
 fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n: usize, r: usize, out: &mut BatchOutput) {
-    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis, .. } = w;
-    let (x, m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
+    let Worker { solver, x, solver2, x2, vecs, vecs2, scratch, tracker, basis, held, masked, reduced, m_free, .. } = w;
+    let (x, mut m, vecs) = if second { (&x2[..], solver2.masses(), &vecs2[..]) } else { (&x[..], solver.masses(), &vecs[..]) };
+    let nd = l.n_dof();
     if opts.shapes {
-        out.shapes[r * n * n..(r + 1) * n * n].copy_from_slice(vecs);
+        out.shapes[r * n * nd..(r + 1) * n * nd].copy_from_slice(vecs);
+    }
+    if !held.is_none() {
+        masked.clear();
+        masked.extend(m.iter().enumerate().map(|(d, &v)| if held.is_held(d) { 0.0 } else { v }));
+        m = &masked[..];
     }
     if opts.purity {
         let alpha = &x[l.planet_angles()];
@@ -371,7 +403,17 @@ fn post_process(w: &mut Worker, second: bool, l: &Layout, opts: &BatchOptions, n
         basis.classify_modes(&out.eigenvalues[r * n..(r + 1) * n], vecs, m, types, purity, scratch);
     }
     if let (Some(nom), Some(tr)) = (opts.track, tracker.as_mut()) {
-        tr.track(nom, vecs, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
+        let (q, m) = if held.is_none() {
+            (vecs, m)
+        } else {
+            // over the free DOFs: the shapes vanish at the held ones
+            reduced.clear();
+            reduced.extend(vecs.chunks_exact(nd).flat_map(|c| held.free().iter().map(move |&d| c[d])));
+            m_free.clear();
+            m_free.extend(held.free().iter().map(|&d| m[d]));
+            (&reduced[..], &m_free[..])
+        };
+        tr.track(nom, q, m, &mut out.order[r * n..(r + 1) * n], &mut out.mac[r * n..(r + 1) * n]);
     }
 }
 
@@ -556,6 +598,43 @@ mod tests {
         // a geometry study has no cache key
         assert!(RankKey::new(&l, &[l.planet_angle(1)]).is_none());
         assert!(RankKey::new(&l, &[l.body(crate::model::SUN, crate::model::BodyField::Mass), slots[0]]).is_some());
+    }
+
+    #[test]
+    fn held_dofs_give_n_free_modes_per_sample() {
+        let (l, x) = sample_gear(4);
+        let mut mask = vec![false; l.n_dof()];
+        Layout::body_dofs(crate::model::RING).for_each(|d| mask[d] = true);
+        let held = Held::from_mask(&l, &mask).unwrap();
+        let (n, nf) = (l.n_dof(), held.n_free());
+        let slot = l.sun_mesh(0, MeshField::Stiffness);
+        let values = [6.0e9, 6.5e9, 7.0e9];
+        // nominal modes over the free DOFs to track against
+        let mut s = FullSolver::with_held(&l, true, &held);
+        let (mut v0, mut q0) = (vec![0.0; nf], vec![0.0; n * nf]);
+        s.solve(&x, &mut v0, Some(&mut q0)).unwrap();
+        let shapes = q0.chunks_exact(n).flat_map(|c| held.free().iter().map(move |&d| c[d])).collect();
+        let nom = Nominal { n: nf, shapes, group_of: (0..nf).collect(), groups: nf };
+        let opts = BatchOptions { shapes: true, purity: true, track: Some(&nom), threads: Some(1), held: Some(&held), ..Default::default() };
+        let out = solve_batch(&l, &x, &[slot], &values, &opts).unwrap();
+        assert_eq!((out.eigenvalues.len(), out.shapes.len(), out.types.len(), out.order.len()), (3 * nf, 3 * n * nf, 3 * nf, 3 * nf));
+        for (r, &v) in values.iter().enumerate() {
+            let mut xs = x.clone();
+            xs[slot] = v;
+            let (mut vals, mut vecs) = (vec![0.0; nf], vec![0.0; n * nf]);
+            s.solve(&xs, &mut vals, Some(&mut vecs)).unwrap();
+            assert_eq!(&out.eigenvalues[r * nf..(r + 1) * nf], &vals[..]);
+            assert_eq!(&out.shapes[r * n * nf..(r + 1) * n * nf], &vecs[..]);
+        }
+        assert!(out.mac.iter().all(|&m| m > 0.5));
+        assert!(out.purity.iter().all(|&p| (0.0..=1.0).contains(&p)) && out.types.iter().all(|&t| t < 3));
+        let wrong = Nominal { n, shapes: vec![0.0; n * n], group_of: vec![0; n], groups: 1 };
+        assert!(solve_batch(&l, &x, &[slot], &values, &BatchOptions { track: Some(&wrong), ..opts }).is_err());
+        // a soft member beside the held ring: the accurate path, n_free modes all the same
+        let shaft = l.bearing(crate::model::CARRIER, 0, crate::model::BearingField::Torsional);
+        let opts = BatchOptions { shapes: true, threads: Some(1), held: Some(&held), rtol: 1e-14, ..Default::default() };
+        let out = solve_batch(&l, &x, &[shaft], &[250.0], &opts).unwrap();
+        assert_eq!((out.path[0], out.eigenvalues.len(), out.shapes.len()), (ACCURATE, nf, n * nf));
     }
 
     #[test]

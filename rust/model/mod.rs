@@ -12,6 +12,7 @@
 //! * [`assembly`]: K as 6x6 blocks from the elements (and extra elements).
 //! * [`overlap`]: the rule that planets' pitch circles must not intersect.
 //! * [`example`]: the paper's Table 1 gear, for tests and benches.
+//! * [`held`]: the DOFs held exactly (constraints), removed from the eigenproblem.
 //!
 //! How to add an element or a parameter: docs/extending.md.
 
@@ -20,11 +21,13 @@ pub(crate) mod elements;
 mod example;
 #[cfg(test)]
 mod extension_tests;
+mod held;
 pub(crate) mod kinematics;
 mod layout;
 pub(crate) mod overlap;
 pub(crate) mod params;
 
 pub use example::example_gear;
+pub use held::Held;
 pub use layout::*;
 pub use params::{BearingField, BodyField, GearAngle, MeshField};

@@ -36,9 +36,10 @@ path, because the fast bound was not). See the README's accuracy contract."""
 class BatchResult(TableExport):
     """Per-sample results, rows in sample order (failed rows are zeros: read `status`).
 
-    eigenvalues (S, n) rad^2/s^2 ascending; shapes (S, n, n) or None (columns are modes);
-    types (S, n) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P) or None, `type_names`
-    the same as names; purity (S, n) or None; order, mac (S, n) or None: sample mode
+    N = `gear.n_free` modes per sample (n when no DOF is held, `PlanetaryGear.held_dofs`).
+    eigenvalues (S, N) rad^2/s^2 ascending; shapes (S, n, N) or None (columns are modes,
+    zero at the held DOFs); types (S, N) int8 codes into `classify.TYPES` (0 RA, 1 TT, 2 P)
+    or None, `type_names` the same as names; purity (S, N) or None; order, mac (S, N) or None: sample mode
     matched to each nominal mode and its MAC; status (S,) int; failures {sample index:
     message}, the message in the user's parameter paths and config units; solver_path
     (S,) int8 codes into `PATHS` (0 fast, 1 accurate: which solver each sample's result
@@ -228,7 +229,8 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
             group_of[idx] = g
         kwargs = {"nominal_shapes": track.shapes, "group_of": group_of.tolist()}
     out = _core.solve_batch(gear.planets, gear._counts, gear._params, _slots(gear, targets), internal,
-                            shapes=shapes, purity=purity, threads=threads, rtol=rtol, **kwargs)
+                            shapes=shapes, purity=purity, threads=threads, rtol=rtol,
+                            held=gear._held, **kwargs)
     failures = {i: user_message(msg, targets, values[i])
                 for i, msg in zip(out["failed_index"].tolist(), out["failed_message"])}
     if bad:
@@ -257,7 +259,8 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     paths: k parameter paths (see `planetmodes.studies.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
         a planet path without '@' sets every planet to the value.
     values: (samples, k) in config units (SI, angles in degrees).
-    shapes: also return the mode shapes (S, n, n); purity: best type and purity per mode.
+    shapes: also return the mode shapes (S, n, N), N = gear.n_free modes (n unless DOFs are
+        held); purity: best type and purity per mode.
     threads: worker threads (default: all cores).
     rtol: the relative error bound asked of every eigenvalue (default `schema.BATCH_RTOL`,
         1e-6): each sample is solved by the fast path and kept when its bound eps *
@@ -285,8 +288,8 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
         raise ConfigError("values", "needs at least one sample", values.shape)
     shapes, purity = _flag(shapes, "shapes"), _flag(purity, "purity")
     rtol = rtol_arg(rtol)
-    n = gear.n_dof
-    check_memory("values", values.shape[0] * n * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
+    n, modes = gear.n_dof, gear.n_free
+    check_memory("values", values.shape[0] * modes * (8 + (8 * n if shapes else 0) + (9 if purity else 0)),
                  f"{values.shape[0]} samples")
     targets, columns = [], []
     for c, p in enumerate(paths):
