@@ -154,9 +154,7 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     let samples = if k == 0 { 0 } else { values.len() / k };
     let n = l.n_dof();
     if let Some(nom) = opts.track {
-        if nom.n != n || nom.shapes.len() != n * n || nom.group_of.len() != n {
-            return Err(SolveError::InvalidInput(format!("nominal: expected {n} modes of {n} DOFs")));
-        }
+        nom.check(n)?;
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
     let run = || {

@@ -5,8 +5,10 @@
 //!   translational-tilting and planet problems of the paper's Section 3.
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
+//! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
 
+pub(crate) mod assignment;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;

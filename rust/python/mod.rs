@@ -30,6 +30,7 @@ use crate::modal::structured::{self, StructuredSolver};
 mod factored;
 mod overlap;
 mod schema;
+mod tracking;
 
 pyo3::create_exception!(
     planetmodes._core,
@@ -471,5 +472,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     factored::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
+    m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
     schema::register(m)
 }
