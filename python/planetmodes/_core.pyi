@@ -151,7 +151,8 @@ def solve_batch(
     2 planets overlap, 3 not stable, 4 solver failure); "failed_index" (F,) and
     "failed_message" (F,); with shapes, "shapes" (S, n, n); with purity, "types" (S, n)
     uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
-    (S, n) int64 and "mac" (S, n). Rows of failed samples are zeros. The GIL is released.
+    (S, n) int64 and "mac" (S, n): order[s, j] is the sample mode tracked to nominal mode
+    j, by the algorithm of `track`. Rows of failed samples are zeros. The GIL is released.
     """
 
 def planet_overlap(
@@ -161,3 +162,36 @@ def planet_overlap(
     as (i, j) 1-based, their centre distance and the sum of their pitch radii (m), and the
     smallest angle between them that clears (rad); None when no two planets overlap.
     Planet centres sit at (r_s + r_p) / cos(Phi_sp) from the axis, pitch radii r_p / cos(Phi_sp)."""
+
+def track(
+    shapes_a: npt.ArrayLike,
+    shapes_b: npt.ArrayLike,
+    mass: npt.ArrayLike,
+    group_of: list[int],
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Match every mode of `shapes_a` to a distinct mode of `shapes_b` by the mass-weighted MAC.
+
+    Parameters
+    ----------
+    shapes_a : (n, na) array_like
+        Modes to match (columns), any scaling.
+    shapes_b : (n, nb) array_like
+        Modes to match them to, nb >= na.
+    mass : (n,) array_like
+        The diagonal of the MAC's mass matrix (kg, kg m^2).
+    group_of : (nb,) list of int
+        Degenerate-group label of every mode of `shapes_b`, each in [0, nb).
+
+    Returns
+    -------
+    permutation : (na,) int64 array
+        Index in `shapes_b` of the mode matched to each mode of `shapes_a`.
+    mac : (na,) float64 array
+        Its subspace score in [0, 1]: the sum of its MACs with the members of its group.
+
+    The batch engine's tracking algorithm (module documentation of rust/modal/tracking.rs):
+    stage 1 the assignment of maximum total subspace score, stage 2 inside each group the
+    one of maximum total individual MAC, both optimal (Jonker-Volgenant); ties go to the
+    lowest index. Wrong shapes raise ValueError naming the argument; NaN or inf raise
+    SolveError naming the entry. The GIL is released.
+    """

@@ -1,16 +1,24 @@
-"""Mode tracking between two nearby gears by the mass-weighted MAC."""
+"""Mode tracking between two nearby gears by the mass-weighted MAC.
+
+The assignment runs in the Rust core (`_core.track`), the one tracking algorithm of the
+package: `track_modes`, the sweeps (point to point, through `track_modes`) and the Monte
+Carlo batch engine (against the nominal modes) all use it. It is optimal in two stages,
+subspace scores of the degenerate groups first, then individual MACs inside each group,
+with ties broken by index; the rule is stated once, in the module documentation of
+``rust/modal/tracking.rs``.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
+from . import _core
 from .classify import DEFAULT_RTOL, degenerate_groups
 from .export import TableExport
 
-__all__ = ["TrackResult", "track_modes", "mac_matrix"]
+__all__ = ["TrackResult", "track_modes", "mac_matrix", "group_labels"]
 
 AMBIGUOUS_MAC = 0.8
 """A match whose (subspace) MAC is below this is flagged ambiguous."""
@@ -47,40 +55,40 @@ def mac_matrix(shapes_a, shapes_b, mass_diag) -> np.ndarray:
     return cross**2 / np.outer(np.where(na > 0, na, 1.0), np.where(nb > 0, nb, 1.0))
 
 
-def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
-    """Match every mode of `modes_a` to one of `modes_b` (same DOF count).
+def group_labels(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[int]:
+    """Degenerate-group label of every mode: `classify.degenerate_groups` on the sorted
+    eigenvalues (the input need not be sorted), labels 0, 1, ... in ascending eigenvalue."""
+    lam = np.asarray(eigenvalues, dtype=float)
+    order = np.argsort(lam, kind="stable")
+    labels = np.empty(lam.size, dtype=np.int64)
+    for g, idx in enumerate(degenerate_groups(lam[order], rtol)):
+        labels[order[idx]] = g
+    return labels.tolist()
 
-    Degenerate groups of `modes_b` are matched as subspaces: the score of mode i
-    against a group is the sum of its MACs with the group's members (basis
-    independent). The assignment maximizes the total score (Hungarian method);
-    inside a group, the modes matched to it are assigned to its members by their
-    individual MACs (an exact relabelling of `modes_a` maps every mode to itself).
-    `modes_b` need not be sorted: its groups are found on the sorted eigenvalues.
+
+def track_modes(modes_a, modes_b, rtol: float = DEFAULT_RTOL) -> TrackResult:
+    """Match every mode of `modes_a` to a distinct one of `modes_b` (same DOF count).
+
+    Degenerate groups of `modes_b` (`group_labels`, found on its sorted eigenvalues, so
+    `modes_b` need not be sorted) are matched as subspaces: the score of mode i against a
+    group is the sum of its MACs with the group's members (basis independent). Stage 1
+    maximizes the total score (optimal assignment); stage 2 assigns the modes matched to
+    each group to its members by their individual MACs, again optimally, so an exact
+    relabelling of `modes_a` maps every mode to itself. Ties go to the lowest index. The
+    rule in full: the module documentation of ``rust/modal/tracking.rs`` (`_core.track`,
+    the code of the Monte Carlo tracking too). The MAC's mass matrix is the mean of the two
+    gears' diagonal mass matrices.
     """
     _check_modes(modes_a, "modes_a")
     _check_modes(modes_b, "modes_b")
     qa, qb = np.asarray(modes_a.shapes, dtype=float), np.asarray(modes_b.shapes, dtype=float)
     if qa.shape[0] != qb.shape[0]:
         raise ValueError(f"modes_b: expected {qa.shape[0]} DOFs like modes_a, got {qb.shape[0]}")
+    if qb.shape[1] < qa.shape[1]:
+        raise ValueError(f"modes_b: expected at least the {qa.shape[1]} modes of modes_a, got {qb.shape[1]}")
     m = 0.5 * (np.diag(modes_a.gear.mass_matrix()) + np.diag(modes_b.gear.mass_matrix()))
-    mac = mac_matrix(qa, qb, m)
-    lam_b = np.asarray(modes_b.eigenvalues, dtype=float)
-    order = np.argsort(lam_b, kind="stable")
-    groups = [order[g] for g in degenerate_groups(lam_b[order], rtol)]
-    score = np.empty_like(mac)
-    for g in groups:
-        score[:, g] = mac[:, g].sum(axis=1, keepdims=True)
-    rows, cols = linear_sum_assignment(-score)
-    perm = np.empty(qa.shape[1], dtype=int)
-    perm[rows] = cols
-    for g in groups:
-        members = np.flatnonzero(np.isin(perm, g))
-        if len(members) > 1:
-            targets = np.sort(perm[members])
-            r, c = linear_sum_assignment(-mac[np.ix_(members, targets)])
-            perm[members[r]] = targets[c]
-    value = np.clip(score[np.arange(len(perm)), perm], 0.0, 1.0)
-    return TrackResult(perm, value, value < AMBIGUOUS_MAC)
+    perm, mac = _core.track(qa, qb, m, group_labels(modes_b.eigenvalues, rtol))
+    return TrackResult(perm, mac, mac < AMBIGUOUS_MAC)
 
 
 def _check_modes(modes, name: str) -> None:

@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from collections.abc import Mapping
 
-from ..classify import degenerate_groups
+from ..classify import DEFAULT_RTOL, degenerate_groups
 from ..config import ConfigError, boolean, integer, number, validate
 from ..export import TableExport
 from ..schema import MAX_SAMPLES, TYPES, UNIT_QUANTITIES, field_unit
@@ -157,7 +158,8 @@ class MonteCarlo:
         nominal = self.gear.modes(method="fast")  # the samples' solver
         chunks = ((s, min(s + self.chunk_size, self.samples)) for s in range(0, self.samples, self.chunk_size))
         if backend == "local":
-            parts = (_solve_chunk(self, nominal, a, b, threads) for a, b in chunks)
+            track = _tracking_nominal(self, nominal.rtol)
+            parts = (_solve_chunk(self, track, a, b, threads) for a, b in chunks)
         else:
             futures = [client.submit(_dask_chunk, self._spec(), a, b, threads, pure=False) for a, b in chunks]
             parts = (f.result() for f in futures)
@@ -227,9 +229,25 @@ def _progress(progress, total):
     return tqdm(total=total, unit="samples", desc="montecarlo")
 
 
-def _solve_chunk(study: MonteCarlo, nominal, start: int, stop: int, threads) -> dict:
+def _tracking_nominal(study: MonteCarlo, rtol: float = DEFAULT_RTOL) -> SimpleNamespace:
+    """The nominal modes the samples are tracked against (`solve_slots(track=...)`): the
+    nominal gear solved by the batch engine as one more sample, so in the samples' own
+    solver basis inside every degenerate group. Tracking matches members of a group by
+    their individual MACs (stage 2, ``rust/modal/tracking.rs``), which between two
+    different bases of one degenerate subspace are arbitrary; in the same basis a sample
+    equal to the nominal maps every mode to itself. The reported nominal classification
+    stays that of `gear.modes(method="fast")` (canonical bases)."""
+    res = solve_slots(study.gear, study.targets, study.nominal_values[None, :], shapes=True)
+    if not res.ok[0]:
+        raise ConfigError("gear", f"the nominal gear does not solve: {res.failures[0]}")
+    return SimpleNamespace(eigenvalues=res.eigenvalues[0], shapes=res.shapes[0], rtol=rtol)
+
+
+def _solve_chunk(study: MonteCarlo, track, start: int, stop: int, threads) -> dict:
+    """Samples [start, stop) solved, classified and tracked against `track`
+    (`_tracking_nominal`); the accepted ones' arrays, status counts and messages."""
     values = study.draw(start, stop)
-    res = solve_slots(study.gear, study.targets, values, purity=True, track=nominal, threads=threads)
+    res = solve_slots(study.gear, study.targets, values, purity=True, track=track, threads=threads)
     ok = res.status == 0
     failures = sorted(res.failures.items())[:KEEP_MESSAGES]   # in the user's paths (batch.user_message)
     return {"count": stop - start, "index": np.arange(start, stop)[ok], "values": values[ok],
@@ -244,7 +262,7 @@ def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
                        spec["seed"], spec["chunk_size"])
-    return _solve_chunk(study, study.gear.modes(method="fast"), start, stop, threads)
+    return _solve_chunk(study, _tracking_nominal(study), start, stop, threads)
 
 
 @dataclass

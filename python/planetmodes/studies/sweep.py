@@ -289,7 +289,11 @@ def sweep_spec(table, where: str = "sweep") -> dict:
 class _Tracker:
     """Chain MAC tracking point to point, fed one point at a time: along the last axis,
     rows linked on their first point. Keeps only the shapes later points are tracked
-    against (the previous point, and in a grid the first point of the current row)."""
+    against (the previous point, and in a grid the first point of the current row).
+    Each step is `track_modes` (the Rust core's two-stage optimal assignment, the one of
+    the Monte Carlo too). Every point, the first included, holds the batch solver's raw
+    shapes, so the reference of `order` (the first point) is in the same solver basis as
+    the points tracked to it; the first point's order is the identity."""
 
     def __init__(self, shape: tuple, m_diag: np.ndarray):
         self.shape = shape
