@@ -14,6 +14,9 @@ GROUP_ATOL: float
 SPLIT_TOL: float
 """How close to whole numbers (of modes) the type content of a degenerate group must be
 for the group to be split into pure-type blocks."""
+BATCH_RTOL: float
+"""Default relative error bound a batch asks of every eigenvalue (the fast path's result
+of a sample stands only within it; otherwise the accurate path solves the sample)."""
 
 class SolveError(ValueError):
     """The eigen-solve failed.
@@ -144,6 +147,7 @@ def solve_batch(
     nominal_shapes: npt.ArrayLike | None = None,
     group_of: list[int] | None = None,
     threads: int | None = None,
+    rtol: float = 1e-6,
 ) -> dict[str, object]:
     """Solve `nominal` with `slots` (k,) overwritten by each row of `values` (S, k), in parallel.
 
@@ -152,8 +156,23 @@ def solve_batch(
     "failed_message" (F,); with shapes, "shapes" (S, n, n); with purity, "types" (S, n)
     uint8 and "purity" (S, n); with nominal_shapes (n, n) and group_of (n,), "order"
     (S, n) int64 and "mac" (S, n): order[s, j] is the sample mode tracked to nominal mode
-    j, by the algorithm of `track`. Rows of failed samples are zeros. The GIL is released.
+    j, by the algorithm of `track`; "path" (S,) uint8 (0 the fast path's result stood,
+    1 the accurate path solved the sample: the fast bound was above `rtol`) and "bound"
+    (S,) float64, the largest relative error bound of the sample's eigenvalues. Rows of
+    failed samples are zeros. The GIL is released.
     """
+
+def eigh_stack(
+    a: npt.NDArray[np.float64],
+    m: npt.NDArray[np.float64] | None = None,
+    vectors: bool = True,
+    threads: int | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None]:
+    """Eigenvalues (count, n) ascending and, if `vectors`, eigenvectors (count, n, n)
+    (column j for eigenvalue j) of the symmetric matrices `a` (count, n, n) float64
+    C-contiguous, with diagonal masses `m` (count, n) (M-orthonormal vectors) or without.
+    Nothing is zeroed or refused but non-finite, asymmetric or non-positive-mass input
+    (ValueError naming the problem). Parallel over the stack, the GIL released."""
 
 def planet_overlap(
     planets: int, bearing_counts: list[int], params: npt.ArrayLike

@@ -62,6 +62,9 @@ pub struct EigenWorkspace {
     buf: Option<MemBuffer>,
     /// the small-n solver (None above FAST_MAX_N)
     fast: Option<SymEigen>,
+    /// the gear conventions of the module docs (zero threshold, stability check); off
+    /// for [`EigenWorkspace::plain`], LAPACK's contract for any symmetric matrix
+    gear: bool,
 }
 
 impl EigenWorkspace {
@@ -76,7 +79,16 @@ impl EigenWorkspace {
             m_inv_sqrt: vec![0.0; n],
             buf: fast.is_none().then(|| faer_scratch(n, vectors)),
             fast,
+            gear: true,
         }
+    }
+
+    /// A workspace for any real symmetric problem with LAPACK's contract (`dsyev`,
+    /// `dsygv` with a diagonal B): every computed eigenvalue as it is, negative ones
+    /// included, no zero threshold and no stability check; the ordering, the scaling
+    /// and the sign rule of the module docs are kept.
+    pub fn plain(n: usize, vectors: bool) -> Self {
+        EigenWorkspace { gear: false, ..Self::new(n, vectors) }
     }
 
     pub fn n(&self) -> usize {
@@ -358,10 +370,12 @@ fn finish(ws: &EigenWorkspace, m_inv_sqrt: Option<&[f64]>, vals: &mut [f64], mut
         }
     }
 
-    let tol = stability_tol(vals)?;
-    for l in vals.iter_mut() {
-        if l.abs() <= tol {
-            *l = 0.0;
+    if ws.gear {
+        let tol = stability_tol(vals)?;
+        for l in vals.iter_mut() {
+            if l.abs() <= tol {
+                *l = 0.0;
+            }
         }
     }
 
@@ -427,18 +441,24 @@ fn scale_columns_any(v: &mut [f64], s: &[f64], n: usize) -> bool {
         if zero8.iter().sum::<f64>() != 0.0 {
             return false;
         }
-        // Sign rule: the first entry within SIGN_TOL of the max |entry| > 0, found a
-        // chunk of 8 at a time (one branch per chunk)
-        let thr = big * (1.0 - SIGN_TOL);
-        let first = col.chunks(8).enumerate().find_map(|(k, ch)| {
-            let hit = ch.iter().fold(false, |a, x| a | (x.abs() >= thr));
-            hit.then(|| 8 * k + ch.iter().position(|x| x.abs() >= thr).unwrap_or(0))
-        });
-        if let Some(p) = first {
-            if col[p] < 0.0 {
-                col.iter_mut().for_each(|x| *x = -*x);
-            }
-        }
+        apply_sign_rule(col, big);
     }
     true
+}
+
+/// The sign rule of the module docs on one vector `col` whose largest |entry| is `big`:
+/// the first entry within SIGN_TOL of it is made positive (found a chunk of 8 at a time,
+/// one branch per chunk). Every solver that returns shapes applies this one rule.
+#[inline(always)]
+pub(crate) fn apply_sign_rule(col: &mut [f64], big: f64) {
+    let thr = big * (1.0 - SIGN_TOL);
+    let first = col.chunks(8).enumerate().find_map(|(k, ch)| {
+        let hit = ch.iter().fold(false, |a, x| a | (x.abs() >= thr));
+        hit.then(|| 8 * k + ch.iter().position(|x| x.abs() >= thr).unwrap_or(0))
+    });
+    if let Some(p) = first {
+        if col[p] < 0.0 {
+            col.iter_mut().for_each(|x| *x = -*x);
+        }
+    }
 }

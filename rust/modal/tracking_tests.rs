@@ -300,7 +300,7 @@ fn batch_tracking_is_the_free_function_and_the_nominal_maps_to_itself() {
         assert!(group_of[n - 1] + 1 < n - 4, "p = {p}: degenerate groups");
         let nom = nominal(n, &q, &group_of);
         // pairs of samples (interleaved solves) and a single one, on two threads
-        let opts = BatchOptions { shapes: true, purity: false, track: Some(&nom), threads: Some(2) };
+        let opts = BatchOptions { shapes: true, purity: false, track: Some(&nom), threads: Some(2), ..Default::default() };
         let out = solve_batch(&l, &x, &slots, &values, &opts).unwrap();
         let mut s = FullSolver::new(&l, false);
         for r in 0..3 {
@@ -327,7 +327,7 @@ fn batch_checks_the_nominal() {
     let (l, x, slots, values) = batch_case(3);
     let (n, q, _, group_of) = gear_modes(3, 1.0);
     let run = |nom: &Nominal| {
-        let opts = BatchOptions { shapes: false, purity: false, track: Some(nom), threads: Some(1) };
+        let opts = BatchOptions { shapes: false, purity: false, track: Some(nom), threads: Some(1), ..Default::default() };
         solve_batch(&l, &x, &slots, &values, &opts).err().expect("rejected").to_string()
     };
     let mut nom = nominal(n, &q, &group_of);
