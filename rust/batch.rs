@@ -165,9 +165,8 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     // n DOFs, nm modes per sample
     let (n, nm) = (l.n_dof(), held.n_free());
     if let Some(nom) = opts.track {
-        if nom.n != nm || nom.shapes.len() != nm * nm || nom.group_of.len() != nm {
-            return Err(SolveError::InvalidInput(format!("nominal: expected {nm} modes over {nm} free DOFs")));
-        }
+        // tracked over the free DOFs: nm modes of nm (free) coordinates
+        nom.check(nm)?;
     }
     let vectors = opts.shapes || opts.purity || opts.track.is_some();
     let key = RankKey::new(l, slots);

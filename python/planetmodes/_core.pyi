@@ -171,7 +171,8 @@ def solve_batch(
     (0 ok, 1 invalid parameter, 2 planets overlap, 3 not stable, 4 solver failure);
     "failed_index" (F,) and "failed_message" (F,); with shapes, "shapes" (S, n, N); with
     purity, "types" (S, N) uint8 and "purity" (S, N); with nominal_shapes (n, N) and
-    group_of (N,), "order" (S, N) int64 and "mac" (S, N); "path" (S,) uint8 (0 the fast
+    group_of (N,), "order" (S, N) int64 and "mac" (S, N): order[s, j] is the sample mode
+    tracked to nominal mode j, by the algorithm of `track`; "path" (S,) uint8 (0 the fast
     path's result stood, 1 the accurate path solved the sample: the fast bound was above
     `rtol`) and "bound" (S,) float64, the largest relative error bound of the sample's
     eigenvalues. Rows of failed samples are zeros. The GIL is released.
@@ -196,3 +197,36 @@ def planet_overlap(
     as (i, j) 1-based, their centre distance and the sum of their pitch radii (m), and the
     smallest angle between them that clears (rad); None when no two planets overlap.
     Planet centres sit at (r_s + r_p) / cos(Phi_sp) from the axis, pitch radii r_p / cos(Phi_sp)."""
+
+def track(
+    shapes_a: npt.ArrayLike,
+    shapes_b: npt.ArrayLike,
+    mass: npt.ArrayLike,
+    group_of: list[int],
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Match every mode of `shapes_a` to a distinct mode of `shapes_b` by the mass-weighted MAC.
+
+    Parameters
+    ----------
+    shapes_a : (n, na) array_like
+        Modes to match (columns), any scaling.
+    shapes_b : (n, nb) array_like
+        Modes to match them to, nb >= na.
+    mass : (n,) array_like
+        The diagonal of the MAC's mass matrix (kg, kg m^2).
+    group_of : (nb,) list of int
+        Degenerate-group label of every mode of `shapes_b`, each in [0, nb).
+
+    Returns
+    -------
+    permutation : (na,) int64 array
+        Index in `shapes_b` of the mode matched to each mode of `shapes_a`.
+    mac : (na,) float64 array
+        Its subspace score in [0, 1]: the sum of its MACs with the members of its group.
+
+    The batch engine's tracking algorithm (module documentation of rust/modal/tracking.rs):
+    stage 1 the assignment of maximum total subspace score, stage 2 inside each group the
+    one of maximum total individual MAC, both optimal (Jonker-Volgenant); ties go to the
+    lowest index. Wrong shapes raise ValueError naming the argument; NaN or inf raise
+    SolveError naming the entry. The GIL is released.
+    """

@@ -31,6 +31,7 @@ mod factored;
 mod linalg;
 mod overlap;
 mod schema;
+mod tracking;
 
 pyo3::create_exception!(
     planetmodes._core,
@@ -498,5 +499,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     factored::register(m)?;
     linalg::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
+    m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
     schema::register(m)
 }

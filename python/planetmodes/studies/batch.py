@@ -17,7 +17,7 @@ from ..export import TableExport
 from ..schema import BATCH_RTOL, TYPES, field_range, machine_threads, memory_budget
 from .paths import Target, resolve_path, slot_name, to_internal
 
-__all__ = ["BatchResult", "solve_batch", "STATUS", "PATHS", "solve_slots", "user_message", "as_gear",
+__all__ = ["BatchResult", "TrackNominal", "solve_batch", "STATUS", "PATHS", "solve_slots", "user_message", "as_gear",
            "threads_arg", "check_memory", "rtol_arg", "fast_bound"]
 
 STATUS = {0: "ok", 1: "invalid parameter", 2: "planets overlap", 3: "not stable", 4: "solver failure"}
@@ -30,6 +30,17 @@ PATHS = {0: "fast", 1: "accurate"}
 """Which solver a sample's result comes from: "fast" (K formed, dense solve: its bound
 eps * lambda_max / lambda_min was within the study's rtol) or "accurate" (the factored
 path, because the fast bound was not). See the README's accuracy contract."""
+
+
+@dataclass(frozen=True)
+class TrackNominal:
+    """What a batch tracks its samples against (`solve_slots(track=...)`; a `Modes` has the
+    same three attributes): eigenvalues (N,), shapes (n, N) on the full DOF list, and the
+    relative tolerance of the degenerate groups."""
+
+    eigenvalues: np.ndarray
+    shapes: np.ndarray
+    rtol: float
 
 
 @dataclass
@@ -209,7 +220,7 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
                 track=None, threads=None, rtol: float = BATCH_RTOL) -> BatchResult:
     """Core of the batch: `values` (S, len(targets)) in config units, one column per target.
 
-    track: a nominal `Modes` to track against (MAC), or None. rtol: the relative error
+    track: a nominal `Modes` or `TrackNominal` to track against (MAC), or None. rtol: the relative error
     bound asked of every eigenvalue (per sample the fast path within it, else the accurate).
     """
     values = np.asarray(values, dtype=float)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -18,7 +17,7 @@ from ..classify import degenerate_groups
 from ..config import ConfigError
 from ..export import TableExport, format_hz
 from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
-from ..tracking import track_modes
+from ..tracking import track_shapes
 from . import studyfile
 from .batch import _float_array, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
 from .paths import join_tie, nominal_value, resolve_path
@@ -314,12 +313,16 @@ def sweep_spec(table, where: str = "sweep") -> dict:
 class _Tracker:
     """Chain MAC tracking point to point, fed one point at a time: along the last axis,
     rows linked on their first point. Keeps only the shapes later points are tracked
-    against (the previous point, and in a grid the first point of the current row)."""
+    against (the previous point, and in a grid the first point of the current row).
+    Each step is `tracking.track_shapes` (the Rust core's two-stage optimal assignment, the one of
+    the Monte Carlo too). Every point, the first included, holds the batch solver's raw
+    shapes, so the reference of `order` (the first point) is in the same solver basis as
+    the points tracked to it; the first point's order is the identity."""
 
     def __init__(self, shape: tuple, m_diag: np.ndarray):
         self.shape = shape
-        self.gear = SimpleNamespace(mass_matrix=lambda: np.diag(m_diag))
-        self.kept: dict = {}     # point -> (modes, order)
+        self.m_diag = np.asarray(m_diag, dtype=float)
+        self.kept: dict = {}     # point -> (eigenvalues, shapes, order)
 
     def previous(self, k: int) -> int:
         if len(self.shape) == 2 and k % self.shape[1] == 0:
@@ -328,13 +331,13 @@ class _Tracker:
 
     def add(self, k: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
         """The order of point k (column tracked to each mode of the first point)."""
-        modes = SimpleNamespace(gear=self.gear, shapes=np.array(shapes), eigenvalues=eigenvalues)
+        shapes = np.array(shapes)
         if k == 0:
             order = np.arange(len(eigenvalues))
         else:
-            prev_modes, prev_order = self.kept[self.previous(k)]
-            order = track_modes(prev_modes, modes).permutation[prev_order]
-        self.kept[k] = (modes, order)
+            _, prev_shapes, prev_order = self.kept[self.previous(k)]
+            order = track_shapes(prev_shapes, shapes, self.m_diag, eigenvalues).permutation[prev_order]
+        self.kept[k] = (eigenvalues, shapes, order)
         # later points need this point and, in a grid, the first point of this row
         need = {k, k - k % self.shape[1]} if len(self.shape) == 2 else {k}
         for old in [j for j in self.kept if j not in need]:
