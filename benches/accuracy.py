@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import time
 
 import mpmath as mp
 import numpy as np
@@ -30,47 +29,19 @@ from planetmodes import _core
 
 if __name__ == "__main__":
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# the 40-digit reference of the test suite (the eigenvalues of F^T F from the same springs)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 from compare import bench_gear  # noqa: E402
+from test_accuracy import reference  # noqa: E402
+from timing import best  # noqa: E402
 
 
 def ring_held(fixed=False):
-    cfg = pm.examples.eritenel_parker_2009_config(planets=4)
-    cfg["ring"]["polar_inertia"], cfg["ring"]["tilt_inertia"] = 7.9e-3, 4e-3
-    for b in cfg["ring"]["bearings"]:
-        b["torsional"] = 5e12
-    if fixed:
-        cfg["ring"]["fixed"] = True
-    for b in cfg["carrier"]["bearings"]:
-        b["torsional"] = 250.0
-    return pm.PlanetaryGear.from_dict(cfg)
+    return pm.PlanetaryGear.from_dict(pm.examples.held_ring_config(fixed=fixed))
 
 
 def sun_held():
-    cfg = pm.examples.eritenel_parker_2009_config(planets=5)
-    for b in cfg["sun"]["bearings"]:
-        b["radial"] = b["axial"] = 1e13
-    for b in cfg["carrier"]["bearings"]:
-        b["torsional"] = 10.0
-    return pm.PlanetaryGear.from_dict(cfg)
-
-
-def reference(gear):
-    """Ascending eigenvalues of F^T F at 40 digits (free columns only)."""
-    with mp.workdps(40):
-        _, k, bodies, rows = gear.elements()
-        m = np.diag(gear.mass_matrix())
-        free = np.flatnonzero(~gear.held_dofs())
-        col = {int(d): c for c, d in enumerate(free)}
-        active = [e for e in range(len(k)) if k[e] > 0]
-        f = mp.zeros(len(active), len(free))
-        for r, e in enumerate(active):
-            sk = mp.sqrt(mp.mpf(float(k[e])))
-            for side in range(2):
-                b = int(bodies[e, side])
-                for d in range(6) if b >= 0 else ():
-                    if rows[e, side, d] != 0.0 and 6 * b + d in col:
-                        f[r, col[6 * b + d]] += sk * mp.mpf(float(rows[e, side, d])) / mp.sqrt(mp.mpf(float(m[6 * b + d])))
-        return sorted(mp.eigsy(f.T * f, eigvals_only=True))
+    return pm.PlanetaryGear.from_dict(pm.examples.held_sun_config())
 
 
 def rel_error(lam, ref):
@@ -86,15 +57,6 @@ def rel_error(lam, ref):
 
 def hz(lam):
     return math.sqrt(max(lam, 0.0)) / (2 * math.pi)
-
-
-def best(f, repeats=5):
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def main(quick=False, write=True):

@@ -23,11 +23,10 @@ if __name__ == "__main__":
 
     single_threaded_blas()
 
-import time  # noqa: E402
-
 import numpy as np  # noqa: E402
 
 import planetmodes as pm  # noqa: E402
+from timing import best  # noqa: E402
 
 SIZES = {12: 8000, 24: 4000, 42: 2000, 90: 300, 192: 40}
 
@@ -35,15 +34,6 @@ SIZES = {12: 8000, 24: 4000, 42: 2000, 90: 300, 192: 40}
 def stack(count, n, seed=0):
     a = np.random.default_rng(seed).standard_normal((count, n, n))
     return (a + a.transpose(0, 2, 1)) / 2
-
-
-def best(f, repeats=3):
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def accuracy(n=42, count=5):
@@ -68,7 +58,7 @@ def main(quick=False, write=True):
         if quick:
             count = max(4, count // 10)
         a = stack(count, n, seed=n)
-        t_vec = best(lambda: pm.linalg.eigh(a, threads=1))
+        t_vec = best(lambda: pm.linalg.eigh(a, threads=1), 3)
         t_np_vec = best(lambda: np.linalg.eigh(a))
         t_val = best(lambda: pm.linalg.eigh(a, vectors=False, threads=1))
         t_np_val = best(lambda: np.linalg.eigvalsh(a))

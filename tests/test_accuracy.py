@@ -91,25 +91,13 @@ def check_against_reference(gear, tol=1e-12):
 
 def ring_held_gear():
     """Ring held by 5e12 N m/rad bearings, 250 N m/rad carrier shaft: first mode 10.143 Hz."""
-    cfg = pm.examples.eritenel_parker_2009_config(planets=4)
-    cfg["ring"]["polar_inertia"] = 7.9e-3
-    cfg["ring"]["tilt_inertia"] = 4e-3
-    for b in cfg["ring"]["bearings"]:
-        b["torsional"] = 5e12
-    for b in cfg["carrier"]["bearings"]:
-        b["torsional"] = 250.0
-    return pm.PlanetaryGear.from_dict(cfg)
+    return pm.PlanetaryGear.from_dict(pm.examples.held_ring_config())
 
 
 def sun_held_gear():
     """5 planets, sun held by 1e13 N/m radial and axial bearings, 10 N m/rad carrier
     shaft: first mode 2.021 Hz."""
-    cfg = pm.examples.eritenel_parker_2009_config(planets=5)
-    for b in cfg["sun"]["bearings"]:
-        b["radial"] = b["axial"] = 1e13
-    for b in cfg["carrier"]["bearings"]:
-        b["torsional"] = 10.0
-    return pm.PlanetaryGear.from_dict(cfg)
+    return pm.PlanetaryGear.from_dict(pm.examples.held_sun_config())
 
 
 @pytest.mark.parametrize("make, first_hz", [(ring_held_gear, 10.143), (sun_held_gear, 2.021)])

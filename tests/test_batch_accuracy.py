@@ -12,14 +12,11 @@ FAST, ACCURATE = 0, 1
 CARRIER_SHAFT = "carrier.bearings[*].torsional"
 
 
-def ring_held_config():
-    """The ring held by 5e12 N m/rad bearings; the carrier's shaft stiffness is swept."""
-    cfg = pm.examples.eritenel_parker_2009_config(planets=4)
-    cfg["ring"]["polar_inertia"] = 7.9e-3
-    cfg["ring"]["tilt_inertia"] = 4e-3
-    for b in cfg["ring"]["bearings"]:
-        b["torsional"] = 5e12
-    return cfg
+def ring_held_config(shaft=None):
+    """The ring held by 5e12 N m/rad bearings; the carrier's shaft stiffness is swept (by
+    default the example gear's own)."""
+    stock = pm.examples.eritenel_parker_2009_config()["carrier"]["bearings"][0]["torsional"]
+    return pm.examples.held_ring_config(shaft_torsional=stock if shaft is None else shaft)
 
 
 @pytest.fixture(scope="module")

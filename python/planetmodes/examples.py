@@ -14,7 +14,7 @@ from functools import lru_cache
 from .config import ConfigError, validate
 
 __all__ = ["eritenel_parker_2009_config", "eritenel_parker_2009", "max_planets", "EXAMPLES",
-           "STUDY_TEMPLATES"]
+           "STUDY_TEMPLATES", "held_ring_config", "held_sun_config"]
 
 
 def _two_bearings(tilt: float, torsional: float) -> list[dict]:
@@ -86,6 +86,38 @@ def eritenel_parker_2009(planets: int = 4):
     from .gear import PlanetaryGear
 
     return PlanetaryGear.from_dict(eritenel_parker_2009_config(planets))
+
+
+def held_ring_config(shaft_torsional: float = 250.0, fixed: bool = False) -> dict:
+    """A graded gear: the Table 1 gear (p = 4) with the ring held and a soft output shaft.
+
+    The ring (polar inertia 7.9e-3, tilt inertia 4e-3 kg m^2) is held by 5e12 N m/rad
+    torsional bearings, or by constraint with ``fixed=True``; the carrier's bearings have
+    `shaft_torsional` (N m/rad) about the axis. With the default 250 N m/rad the first mode
+    is 10.143 Hz, below what a solver that forms K resolves beside the stiff springs
+    (`docs/model.md`, accuracy). A normalized config dict.
+    """
+    cfg = eritenel_parker_2009_config(planets=4)
+    cfg["ring"]["polar_inertia"], cfg["ring"]["tilt_inertia"] = 7.9e-3, 4e-3
+    for b in cfg["ring"]["bearings"]:
+        b["torsional"] = 5e12
+    if fixed:
+        cfg["ring"]["fixed"] = True
+    for b in cfg["carrier"]["bearings"]:
+        b["torsional"] = shaft_torsional
+    return validate(cfg)
+
+
+def held_sun_config(shaft_torsional: float = 10.0) -> dict:
+    """A graded gear: the Table 1 gear with 5 planets, the sun held by 1e13 N/m radial and
+    axial bearings, the carrier on a `shaft_torsional` (N m/rad) shaft: with the default
+    10 N m/rad the first mode is 2.021 Hz. A normalized config dict."""
+    cfg = eritenel_parker_2009_config(planets=5)
+    for b in cfg["sun"]["bearings"]:
+        b["radial"] = b["axial"] = 1e13
+    for b in cfg["carrier"]["bearings"]:
+        b["torsional"] = shaft_torsional
+    return validate(cfg)
 
 
 #: Example name -> function(planets) returning a normalized config dict.
