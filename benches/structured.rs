@@ -1,12 +1,13 @@
 //! Criterion bench of the structured solver for tuned gears (12x12 RA, 24x24 TT
-//! and 6x6 planet problems) against the full dense solve of the same gear
-//! (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8, 12. Both
-//! reuse their buffers across iterations (`StructuredSolver`, `FullSolver`).
+//! and 6x6 planet problems) against the full solves of the same gear: the accurate
+//! factored solve (`FactoredSolver::solve`, the solver `method="full"` runs) and the
+//! fast path (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8,
+//! 12. All reuse their buffers across iterations.
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use planetmodes::FullSolver;
+use planetmodes::{FactoredSolver, FullSolver};
 use planetmodes::StructuredSolver;
 use std::hint::black_box;
 use std::time::Duration;
@@ -25,6 +26,15 @@ fn bench_structured(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                 bch.iter(|| {
                     st.solve(black_box(&x), &mut vals, &mut types, vectors.then_some(vecs.as_mut_slice())).unwrap();
+                    black_box(vals[0])
+                })
+            });
+            let mut f = FactoredSolver::new(&l);
+            let mut bounds = vec![0.0; n];
+            let name = if vectors { "factored_vectors" } else { "factored_values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    f.solve(black_box(&x), &mut vals, vectors.then_some(vecs.as_mut_slice()), &mut bounds).unwrap();
                     black_box(vals[0])
                 })
             });
