@@ -70,10 +70,8 @@ pub struct FactoredSolver {
     svd: JacobiSvd,
     sigma: Vec<f64>,
     v: Vec<f64>,
-    /// G of the last rank computation and its (rows, rank, kappa): a gear with the same
-    /// geometry (a stiffness or mass study) reuses them
-    g_last: Vec<f64>,
-    rank_last: Option<(usize, usize, f64)>,
+    /// the structural rank of the last geometry, reused by a gear with the same G
+    rank: RankCache,
 }
 
 impl FactoredSolver {
@@ -89,8 +87,7 @@ impl FactoredSolver {
             svd: JacobiSvd::new(n),
             sigma: vec![0.0; n],
             v: vec![0.0; n * n],
-            g_last: vec![0.0; rows * n],
-            rank_last: None,
+            rank: RankCache::new(),
         }
     }
 
@@ -117,17 +114,7 @@ impl FactoredSolver {
         let rows = self.build_rows(x);
 
         // structural rank and conditioning from the geometry alone
-        let g = &self.g[..rows * n];
-        let (rank, kappa) = match self.rank_last {
-            Some((r, rank, kappa)) if r == rows && same_bits(&self.g_last[..rows * n], g) => (rank, kappa),
-            _ => {
-                let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON;
-                let (rank, kappa) = self.svd.rank_and_condition(g, rows, tol)?;
-                self.g_last[..rows * n].copy_from_slice(g);
-                self.rank_last = Some((rows, rank, kappa));
-                (rank, kappa)
-            }
-        };
+        let (rank, kappa) = self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?;
         let n_zero = n - rank;
 
         // the modes from the stiffness-weighted factor
@@ -148,22 +135,10 @@ impl FactoredSolver {
                 self.svd.values(&self.f[..rows * n], rows, &mut self.sigma)?;
             }
         }
-        let lambda_max = self.sigma[0] * self.sigma[0];
-        let rel = BOUND_FACTOR * n as f64 * f64::EPSILON * kappa;
-        for j in 0..n {
-            let s = self.sigma[n - 1 - j];
-            if j < n_zero {
-                vals[j] = 0.0;
-                bounds[j] = 0.0;
-            } else {
-                vals[j] = s * s;
-                let null = if n_zero > 0 { f64::EPSILON * f64::EPSILON * lambda_max / vals[j] } else { 0.0 };
-                bounds[j] = rel + null;
-            }
+        for (j, v) in vals.iter_mut().enumerate() {
+            *v = self.sigma[n - 1 - j] * self.sigma[n - 1 - j];
         }
-        if vals.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
-        }
+        zeros_and_bounds(vals, n_zero, kappa, self.sigma[0] * self.sigma[0], bounds)?;
         Ok(n_zero)
     }
 
@@ -181,18 +156,7 @@ impl FactoredSolver {
     /// Writes the rows of F and G of the active springs; returns their number.
     fn build_rows(&mut self, x: &[f64]) -> usize {
         let n = self.layout.n_dof();
-        // the largest moment arm: rotation entries of the rows that move a point
-        let mut arm = 0.0f64;
-        for_each_element(&self.layout, x, |e| {
-            if e.stiffness > 0.0 {
-                for r in [&e.row_a, &e.row_b] {
-                    if r[3] != 0.0 || r[4] != 0.0 || r[5] != 0.0 {
-                        arm = arm.max(r[0].abs()).max(r[1].abs()).max(r[2].abs());
-                    }
-                }
-            }
-        });
-        let inv_l = if arm > 0.0 { 1.0 / arm } else { 1.0 };
+        let inv_l = inverse_moment_arm(&self.layout, x);
         let (f, g, w) = (&mut self.f, &mut self.g, &self.m_inv_sqrt);
         let mut rows = 0;
         for_each_element(&self.layout, x, |e| {
@@ -212,10 +176,7 @@ impl FactoredSolver {
                     gr[c] = if d < 3 { a[d] * inv_l } else { a[d] };
                 }
             }
-            let norm = gr.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm > 0.0 {
-                gr.iter_mut().for_each(|v| *v /= norm);
-            }
+            normalize(gr);
             rows += 1;
         });
         rows
@@ -231,13 +192,94 @@ pub fn fast_path_bound(vals: &[f64], out: &mut [f64]) {
     }
 }
 
+// ---- shared with the structured solver's reduced factors (`structured_factor`) ----
+
+/// `1 / L`, `L` the largest moment arm of the active springs of gear `x` (the rotation
+/// entries of the rows that move a point; 1 if there is none): the scale `S` of the
+/// rotation columns of the geometry `G`.
+pub(crate) fn inverse_moment_arm(layout: &Layout, x: &[f64]) -> f64 {
+    let mut arm = 0.0f64;
+    for_each_element(layout, x, |e| {
+        if e.stiffness > 0.0 {
+            for r in [&e.row_a, &e.row_b] {
+                if r[3] != 0.0 || r[4] != 0.0 || r[5] != 0.0 {
+                    arm = arm.max(r[0].abs()).max(r[1].abs()).max(r[2].abs());
+                }
+            }
+        }
+    });
+    if arm > 0.0 { 1.0 / arm } else { 1.0 }
+}
+
+/// A row of `G` scaled to unit Euclidean norm (a zero row stays zero).
+pub(crate) fn normalize(row: &mut [f64]) {
+    let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        row.iter_mut().for_each(|v| *v /= norm);
+    }
+}
+
+/// The structural rank and `kappa(G)` of a geometry matrix, kept for the next call: a
+/// gear with the same geometry (a stiffness or mass study) reuses them.
+pub(crate) struct RankCache {
+    /// G of the last rank computation and its (rows, rank, kappa)
+    g_last: Vec<f64>,
+    last: Option<(usize, usize, f64)>,
+}
+
+impl RankCache {
+    pub(crate) fn new() -> Self {
+        RankCache { g_last: Vec::new(), last: None }
+    }
+
+    /// (rank, kappa) of the row-major `rows x n` geometry `g` (`n` the columns of `svd`):
+    /// the pivots of its rank-revealing QR above `RANK_TOL_FACTOR * max(rows, n) * eps *
+    /// |r_11|` ([`JacobiSvd::rank_and_condition`]).
+    pub(crate) fn rank_and_condition(&mut self, svd: &mut JacobiSvd, g: &[f64], rows: usize, n: usize) -> Result<(usize, f64), SolveError> {
+        if let Some((r, rank, kappa)) = self.last {
+            if r == rows && same_bits(&self.g_last, g) {
+                return Ok((rank, kappa));
+            }
+        }
+        let tol = RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON;
+        let (rank, kappa) = svd.rank_and_condition(g, rows, tol)?;
+        self.g_last.clear();
+        self.g_last.extend_from_slice(g);
+        self.last = Some((rows, rank, kappa));
+        Ok((rank, kappa))
+    }
+}
+
+/// The structural zeros and error bounds of the eigenvalues `vals` (ascending,
+/// `sigma^2` of a factor with `n = vals.len()` columns whose geometry has condition
+/// `kappa`; `lambda_max` its largest): the first `n_zero` become exactly 0.0 with bound
+/// 0, every other one keeps its value with the bound
+/// `BOUND_FACTOR * n * eps * kappa + eps^2 lambda_max / lambda` (the second term only
+/// with a null space). An error for a non-finite eigenvalue.
+pub(crate) fn zeros_and_bounds(vals: &mut [f64], n_zero: usize, kappa: f64, lambda_max: f64, bounds: &mut [f64]) -> Result<(), SolveError> {
+    let rel = BOUND_FACTOR * vals.len() as f64 * f64::EPSILON * kappa;
+    for (j, (v, b)) in vals.iter_mut().zip(bounds.iter_mut()).enumerate() {
+        if j < n_zero {
+            *v = 0.0;
+            *b = 0.0;
+        } else {
+            let null = if n_zero > 0 { f64::EPSILON * f64::EPSILON * lambda_max / *v } else { 0.0 };
+            *b = rel + null;
+        }
+    }
+    if vals.iter().any(|v| !v.is_finite()) {
+        return Err(SolveError::NonFinite { what: "the computed eigenvalues".into() });
+    }
+    Ok(())
+}
+
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// The sign rule of [`crate::linalg::eigen`]: the first entry whose magnitude is within
 /// a relative 1e-8 of the largest is made positive.
-fn fix_sign(q: &mut [f64]) {
+pub(crate) fn fix_sign(q: &mut [f64]) {
     const SIGN_TOL: f64 = 1e-8;
     let big = q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if let Some(&first) = q.iter().find(|v| v.abs() >= big * (1.0 - SIGN_TOL)) {
