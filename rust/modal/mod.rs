@@ -2,7 +2,9 @@
 //!
 //! * [`full`]: assembly plus the dense generalized eigen-solve, any gear.
 //! * [`structured`]: tuned, equally spaced gears reduced to the rotational-axial,
-//!   translational-tilting and planet problems of the paper's Section 3.
+//!   translational-tilting and planet problems of the paper's Section 3, each factored
+//!   ([`structured_factor`]; basis and virtual gear in [`structured_basis`], the formed-K
+//!   fast path in [`structured_fast`]).
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
@@ -11,5 +13,8 @@ pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;
 pub(crate) mod structured;
+pub(crate) mod structured_basis;
+pub(crate) mod structured_factor;
+pub(crate) mod structured_fast;
 pub(crate) mod tracking;
 pub(crate) mod tuned;

@@ -1,0 +1,175 @@
+//! The reduced problems of the structured solver, each factored: every mode of a
+//! tuned gear to the accurate path's relative accuracy ([`crate::modal::factored`]).
+//!
+//! Algorithm. With one row per spring, `K = B^T diag(k) B`, so the reduced stiffness of
+//! a type with basis `Y_T` ([`super::structured_basis`]) is
+//! `Y_T^T K Y_T = (B Y_T)^T diag(k) (B Y_T)`: a sum of spring rows projected on the
+//! type's columns. Its mass-scaled form is `F_T^T F_T` with the factor
+//! `F_T = diag(sqrt k) B Y_T M_T^-1/2` (`M_T` the diagonal reduced masses), and its
+//! eigenvalues are the squared singular values of `F_T`, computed by the Jacobi SVD of
+//! [`crate::linalg::jacobi`] as the full accurate path does. The rows are those of the
+//! virtual gear ([`Virtual`]): central bearings, and the elements of one virtual planet
+//! (rotational-axial, planet modes) or of all three (translational-tilting), each
+//! weighted so that `F_T^T F_T` is the reduced K of the p-planet gear: `sqrt p`, `1`
+//! and `sqrt(p / 3)` respectively; rows with no entry in the type's columns are left out.
+//! Structural zeros, condition and bounds follow `factored.rs` with the same helpers
+//! ([`RankCache`], [`zeros_and_bounds`]): the geometry `G_T` is the projected rows with
+//! the rotation columns scaled by `1 / L` and each row normalized, its rank-revealing
+//! QR gives the structural rank `r_T` (`n_T - r_T` exact zeros) and `kappa(G_T)`, and
+//! each other eigenvalue has the bound `BOUND_FACTOR n_T eps kappa(G_T) + eps^2
+//! lambda_max,T / lambda`. The exact p-planet rows and the exact virtual rows have the
+//! same Gram matrix, hence the same singular values, and the computed rows of either
+//! differ from their exact ones by the rounding of the geometry, so the structured
+//! and the full accurate solve agree to their bounds.
+//!
+//! Translational-tilting: the TT problem is Hermitian, `A + iB` with the real form
+//! `[[A, -B], [B, A]]` in the rotation-paired columns, every eigenvalue double. It is
+//! factored in that real basis (24 real columns: phi, x, cos and their quarter-turn
+//! partners theta, y, sin), not as the real embedding `[[Re, -Im], [Im, Re]]` of a
+//! complex factor: the same 24-column real SVD with half the rows, and no complex
+//! arithmetic. The singular values come in pairs equal to rounding; each pair (in
+//! descending order, after the structural zeros, whose count must be even) is given
+//! the one value `lambda = sigma_2j sigma_2j+1`, so the multiplicity is exact. Its two
+//! right singular vectors span the pair's eigenspace; the canonical basis inside it
+//! is chosen later (Python's `classify.canonical_shapes`).
+
+use crate::error::SolveError;
+use crate::linalg::jacobi::JacobiSvd;
+use crate::model::elements::Coupling;
+use crate::model::{Layout, FIRST_PLANET};
+
+use super::factored::{normalize, zeros_and_bounds, RankCache};
+use super::structured_basis::{mass, planet_columns, ra_columns, tt_columns, Col, Virtual};
+use super::structured::{RA, TT};
+
+/// The factor of one reduced problem and its buffers.
+pub(super) struct TypeFactor {
+    ty: u8,
+    pub(super) cols: Vec<Col>,
+    /// row-major F and G of the active projected rows (capacity `cap` rows)
+    f: Vec<f64>,
+    g: Vec<f64>,
+    cap: usize,
+    /// M_T^-1/2 of the columns
+    s: Vec<f64>,
+    svd: JacobiSvd,
+    rank: RankCache,
+    sigma: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl TypeFactor {
+    /// The factor of problem `ty` (RA, TT or PLANET) of gears whose virtual gear has layout `lv`.
+    pub(super) fn new(ty: u8, lv: &Layout) -> Self {
+        let cols = match ty {
+            RA => ra_columns(),
+            TT => tt_columns(),
+            _ => planet_columns(),
+        };
+        let n = cols.len();
+        let planet_rows = 6 * lv.bearing_counts[FIRST_PLANET] + 4;
+        let cap = 6 * lv.bearing_counts[..3].iter().sum::<usize>() + 3 * planet_rows;
+        TypeFactor { ty, cols, f: vec![0.0; cap * n], g: vec![0.0; cap * n], cap, s: vec![0.0; n], svd: JacobiSvd::new(n), rank: RankCache::new(), sigma: vec![0.0; n], v: vec![0.0; n * n] }
+    }
+
+    /// The modes of this problem for the virtual gear `virt` (filled), `m` the mass
+    /// diagonal of the real gear and `inv_l` the scale of its rotation columns
+    /// ([`super::factored::inverse_moment_arm`]): ascending eigenvalues into `vals` (n_T),
+    /// their bounds into `bounds` and, if given, the reduced M-orthonormal vectors into
+    /// `vecs` (n_T x n_T column-major, column j for `vals[j]`). Returns the structural
+    /// zero count (the first ones, exactly 0.0).
+    pub(super) fn solve(&mut self, virt: &Virtual, m: &[f64], inv_l: f64, vals: &mut [f64], bounds: &mut [f64], vecs: Option<&mut [f64]>) -> Result<usize, SolveError> {
+        let n = self.cols.len();
+        for (s, &c) in self.s.iter_mut().zip(&self.cols) {
+            *s = 1.0 / mass(m, c).sqrt();
+        }
+        let rows = self.build_rows(virt, inv_l)?;
+        let (rank, kappa) = self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?;
+        let n_zero = n - rank;
+        if self.ty == TT && n_zero % 2 == 1 {
+            return Err(SolveError::Eigen(format!("the translational-tilting problem has an odd structural zero count {n_zero} (its modes come in pairs); use method=\"full\"")));
+        }
+        let f = &self.f[..rows * n];
+        match vecs {
+            Some(q) => {
+                self.svd.with_vectors(f, rows, &mut self.sigma, &mut self.v)?;
+                // ascending: column j of q is right singular vector n-1-j, u = M_T^-1/2 v
+                for j in 0..n {
+                    let src = &self.v[(n - 1 - j) * n..(n - j) * n];
+                    for ((d, &a), &w) in q[j * n..(j + 1) * n].iter_mut().zip(src).zip(&self.s) {
+                        *d = a * w;
+                    }
+                }
+            }
+            None => {
+                self.svd.values(f, rows, &mut self.sigma)?;
+            }
+        }
+        let sigma = |j: usize| self.sigma[n - 1 - j];
+        for (j, v) in vals.iter_mut().enumerate() {
+            *v = sigma(j) * sigma(j);
+        }
+        if self.ty == TT {
+            // the pairs, each one value: the geometric mean of its two singular values
+            for a in (n_zero..n).step_by(2) {
+                let lambda = sigma(a) * sigma(a + 1);
+                vals[a] = lambda;
+                vals[a + 1] = lambda;
+            }
+        }
+        zeros_and_bounds(vals, n_zero, kappa, self.sigma[0] * self.sigma[0], bounds)?;
+        Ok(n_zero)
+    }
+
+    /// Writes the projected rows of F and G of the active springs that enter this
+    /// problem; returns their number.
+    fn build_rows(&mut self, virt: &Virtual, inv_l: f64) -> Result<usize, SolveError> {
+        let n = self.cols.len();
+        let p = virt.planets as f64;
+        // which virtual planets enter, and the weight of their rows
+        let (planets, weight, central) = match self.ty {
+            RA => (1, p.sqrt(), true),
+            TT => (3, (p / 3.0).sqrt(), true),
+            _ => (1, 1.0, false),
+        };
+        let (cols, s, cap) = (&self.cols, &self.s, self.cap);
+        let (f, g) = (&mut self.f, &mut self.g);
+        let mut rows = 0;
+        let mut a = [0.0f64; 24];
+        virt.for_each_element(|e| {
+            if e.stiffness <= 0.0 {
+                return;
+            }
+            let (body_a, body_b) = e.coupling().bodies();
+            let planet = body_b.and_then(Layout::planet_of);
+            let w = match (e.coupling(), planet) {
+                (Coupling::Ground(_), _) if central => 1.0,
+                (Coupling::Pair(..), Some(v)) if v < planets => weight,
+                _ => return,
+            };
+            let mut any = false;
+            for (ac, &c) in a.iter_mut().zip(cols) {
+                *ac = match c {
+                    Col::Central { body, dof } if body == body_a => e.row_a[dof],
+                    Col::Central { body, dof } if Some(body) == body_b => e.row_b[dof],
+                    Col::Central { .. } => 0.0,
+                    Col::Planet { pattern, dof } => planet.map_or(0.0, |v| e.row_b[dof] * virt.pats[pattern][v]),
+                };
+                any |= *ac != 0.0;
+            }
+            if !any {
+                return;
+            }
+            debug_assert!(rows < cap);
+            let sk = e.stiffness.sqrt() * w;
+            let (fr, gr) = (&mut f[rows * n..(rows + 1) * n], &mut g[rows * n..(rows + 1) * n]);
+            for k in 0..n {
+                fr[k] = (sk * a[k]) * s[k];
+                gr[k] = if cols[k].is_rotation() { a[k] * inv_l } else { a[k] };
+            }
+            normalize(gr);
+            rows += 1;
+        })?;
+        Ok(rows)
+    }
+}

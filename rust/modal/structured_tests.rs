@@ -1,0 +1,223 @@
+//! The structured solver against the full solvers: the factored reduced problems
+//! against the accurate full solve (`FactoredSolver`) to 1e-12, the fast path's
+//! against the dense fast solve, and the properties of the reduction.
+
+use super::*;
+use crate::modal::factored::FactoredSolver;
+use crate::modal::full::FullSolver;
+use crate::model::assembly::{assemble, BlockMatrix};
+use crate::model::{example_gear, BearingField, BodyField, MeshField, CARRIER, RING, SUN};
+use std::f64::consts::PI;
+
+/// The example gear with `p` planets (a wider sun above 6, as the benches).
+fn gear(p: usize) -> (Layout, Vec<f64>) {
+    let rs = if p <= 6 { 0.024 } else { 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0) };
+    example_gear(p, rs)
+}
+
+/// Tuned variants of the example gear: plain, meshes and a turned carrier, graded
+/// (ring held by 5e12 N m/rad, soft carrier shaft), free (no torsional support of ring
+/// and carrier: two rigid rotations), a sun without bearings, and floating (no central
+/// bearings: the six rigid-body motions of the whole gear, two of them TT pairs).
+fn variants(p: usize) -> Vec<(&'static str, Layout, Vec<f64>)> {
+    let (l, x) = gear(p);
+    let mut out = vec![("plain", l.clone(), x.clone())];
+    let mut v = x.clone();
+    for i in 0..p {
+        v[l.sun_mesh(i, MeshField::Stiffness)] *= 1.3;
+        v[l.ring_mesh(i, MeshField::TiltStiffness)] *= 0.2;
+        v[l.planet_angle(i)] += 0.2;
+    }
+    out.push(("turned", l.clone(), v));
+    let mut v = x.clone();
+    v[l.body(RING, BodyField::PolarInertia)] = 7.9e-3;
+    v[l.body(RING, BodyField::TiltInertia)] = 4e-3;
+    for k in 0..2 {
+        v[l.bearing(RING, k, BearingField::Torsional)] = 5e12;
+        v[l.bearing(CARRIER, k, BearingField::Torsional)] = 250.0;
+    }
+    out.push(("graded", l.clone(), v));
+    let mut v = x.clone();
+    for k in 0..2 {
+        v[l.bearing(RING, k, BearingField::Torsional)] = 0.0;
+        v[l.bearing(CARRIER, k, BearingField::Torsional)] = 0.0;
+    }
+    out.push(("free", l.clone(), v));
+    // the same gear without the bearings of some central members
+    let without = |bodies: &[usize]| {
+        let mut counts = l.bearing_counts.clone();
+        bodies.iter().for_each(|&b| counts[b] = 0);
+        let l0 = Layout::new(p, &counts).unwrap();
+        let names = l.names();
+        let v = l0.names().iter().map(|name| x[names.iter().position(|m| m == name).expect("the slots of the gear less some bearings")]).collect();
+        (l0, v)
+    };
+    let (l0, v) = without(&[SUN]);
+    out.push(("no sun bearings", l0, v));
+    let (l0, v) = without(&[SUN, RING, CARRIER]);
+    out.push(("floating", l0, v));
+    out
+}
+
+#[test]
+fn factored_structured_matches_the_accurate_full_solve() {
+    for p in 3..=12 {
+        for (what, l, x) in variants(p) {
+            assert!(not_tuned_reason(&l, &x).is_none(), "{what} p={p}");
+            let s = StructuredSolver::new(&l).modes(&x, false).unwrap();
+            let f = FactoredSolver::new(&l).modes(&x, false).unwrap();
+            assert_eq!(s.n_zero, f.n_zero, "{what} p={p}");
+            for j in 0..l.n_dof() {
+                let (a, b) = (s.eigenvalues[j], f.eigenvalues[j]);
+                if j < s.n_zero {
+                    assert!(a == 0.0 && b == 0.0 && s.bounds[j] == 0.0, "{what} p={p} mode {j}");
+                    continue;
+                }
+                let rel = (a - b).abs() / b;
+                assert!(rel <= 1e-12, "{what} p={p} mode {j}: {a} vs {b}, relative {rel:e}");
+                assert!(rel <= s.bounds[j] + f.bounds[j], "{what} p={p} mode {j}: {rel:e} above the bounds");
+                assert!(s.bounds[j] > 0.0 && s.bounds[j] < 1e-11, "{what} p={p} mode {j}: bound {:e}", s.bounds[j]);
+            }
+        }
+    }
+}
+
+#[test]
+fn paper_gear_first_mode_agrees_to_1e12() {
+    // 952.7743975 Hz (structured, K formed) against 952.77435685 Hz (full) before
+    // the reduced problems were factored
+    let (l, x) = gear(4);
+    let s = StructuredSolver::new(&l).modes(&x, false).unwrap();
+    let f = FactoredSolver::new(&l).modes(&x, false).unwrap();
+    let hz = |lam: f64| lam.sqrt() / (2.0 * PI);
+    let (a, b) = (hz(s.eigenvalues[0]), hz(f.eigenvalues[0]));
+    assert!((a - 952.774).abs() < 1e-3, "{a}");
+    assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+}
+
+#[test]
+fn values_only_equal_vectors_and_tt_pairs_are_exact() {
+    for p in [3, 4, 7] {
+        for (what, l, x) in variants(p) {
+            let mut st = StructuredSolver::new(&l);
+            let with = st.modes(&x, true).unwrap();
+            let without = st.modes(&x, false).unwrap();
+            assert_eq!(with.eigenvalues, without.eigenvalues, "{what} p={p}");
+            assert_eq!(with.bounds, without.bounds, "{what} p={p}");
+            assert_eq!(with.n_zero, without.n_zero);
+            assert!(without.shapes.is_none());
+            // every TT value exactly twice (or a multiple), every planet value p - 3 times
+            for (ty, mult) in [(TT, 2), (PLANET, p - 3)] {
+                let v: Vec<f64> = with.eigenvalues.iter().zip(&with.types).filter(|(_, &t)| t == ty).map(|(&v, _)| v).collect();
+                let mut i = 0;
+                while i < v.len() {
+                    let same = v[i..].iter().take_while(|&&w| w == v[i]).count();
+                    assert_eq!(same % mult.max(1), 0, "{what} p={p} type {ty}: {} x {}", same, v[i]);
+                    i += same;
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn shapes_are_m_orthonormal_eigenvectors() {
+    for p in [3, 4, 5, 8] {
+        for (what, l, x) in variants(p) {
+            let n = l.n_dof();
+            let r = StructuredSolver::new(&l).modes(&x, true).unwrap();
+            let q = r.shapes.unwrap();
+            let mut m = vec![0.0; n];
+            mass_diagonal(&l, &x, &mut m);
+            let mut k = BlockMatrix::zeros(p);
+            assemble(&l, &x, &mut k).unwrap();
+            let lam_max = r.eigenvalues[n - 1];
+            let mut y = vec![0.0; n];
+            for a in 0..n {
+                let qa = &q[a * n..(a + 1) * n];
+                for b in 0..n {
+                    let dot: f64 = (0..n).map(|i| qa[i] * m[i] * q[b * n + i]).sum();
+                    assert!((dot - if a == b { 1.0 } else { 0.0 }).abs() < 1e-12, "{what} p={p} ({a}, {b}): {dot}");
+                }
+                // K q = lambda M q, residual relative to lambda_max (K's norm) and |q| = O(1/sqrt(m))
+                k.mul_vec(qa, &mut y);
+                let res = (0..n).map(|i| (y[i] - r.eigenvalues[a] * m[i] * qa[i]).powi(2)).sum::<f64>().sqrt();
+                let scale = lam_max * (0..n).map(|i| (m[i] * qa[i]).powi(2)).sum::<f64>().sqrt();
+                assert!(res <= 1e-12 * scale, "{what} p={p} mode {a}: residual {:e}", res / scale);
+            }
+        }
+    }
+}
+
+#[test]
+fn fast_path_agrees_with_the_dense_fast_solve() {
+    for p in [3, 4, 6, 12] {
+        for (what, l, x) in variants(p).into_iter().take(3) {
+            let n = l.n_dof();
+            let mut st = StructuredSolver::new(&l);
+            let (mut a, mut ta, mut b) = (vec![0.0; n], vec![0u8; n], vec![0.0; n]);
+            let mut q = vec![0.0; n * n];
+            st.solve_fast(&x, &mut a, &mut ta, Some(&mut q)).unwrap();
+            let (mut a2, mut ta2) = (vec![0.0; n], vec![0u8; n]);
+            st.solve_fast(&x, &mut a2, &mut ta2, None).unwrap();
+            FullSolver::new(&l, false).solve(&x, &mut b, None).unwrap();
+            let top = b[n - 1];
+            for j in 0..n {
+                assert!((a[j] - b[j]).abs() <= 1e-12 * top, "{what} p={p} mode {j}: {} vs {}", a[j], b[j]);
+                assert!((a2[j] - b[j]).abs() <= 1e-12 * top, "{what} p={p} mode {j} (values only)");
+            }
+            assert_eq!(ta, ta2);
+            assert_eq!(ta.iter().filter(|&&t| t == TT).count(), 24);
+        }
+    }
+}
+
+/// The TT matrix in `tt_columns` has the form [[A, -B], [B, A]] to rounding, for
+/// any planet count and for mistuned-free gears with unequal central members.
+#[test]
+fn tt_matrix_is_rotation_paired() {
+    for p in 3..=12 {
+        let (_, l, x) = variants(p).swap_remove(1);
+        let mut st = StructuredSolver::new(&l);
+        st.virt.fill(&l, &x);
+        st.fast.k.fill(&st.virt).unwrap();
+        mass_diagonal(&l, &x, &mut st.m);
+        let (r, h) = (24, 12);
+        let mut kr = vec![0.0; r * r];
+        let mut mr = vec![0.0; r];
+        st.fast.k.reduce(&st.m, &st.fast.tt, &mut kr, &mut mr);
+        let (mut big, mut off) = (0.0f64, 0.0f64);
+        for j in 0..h {
+            for i in 0..h {
+                let a = |i: usize, j: usize| kr[j * r + i] / (mr[i] * mr[j]).sqrt();
+                let (a11, a22, a21, a12) = (a(i, j), a(i + h, j + h), a(i + h, j), a(i, j + h));
+                big = big.max(a11.abs()).max(a21.abs());
+                off = off.max((a11 - a22).abs()).max((a21 + a12).abs());
+            }
+        }
+        assert!(off <= 1e-12 * big, "p={p}: relative departure {:e}", off / big);
+        // and tt_hermitian is its first block column
+        let (mut re, mut im) = (vec![0.0; h * h], vec![0.0; h * h]);
+        let s = st.fast.k.tt_hermitian(&st.m, &st.fast.tt, &mut re, &mut im);
+        for j in 0..h {
+            for i in j..h {
+                assert!((re[j * h + i] - kr[j * r + i] * s[i] * s[j]).abs() <= 1e-15 * big);
+                assert!((im[j * h + i] - kr[j * r + i + h] * s[i + h] * s[j]).abs() <= 1e-15 * big);
+            }
+        }
+    }
+}
+
+#[test]
+fn patterns_are_orthonormal() {
+    for p in 3..=12 {
+        let alpha: Vec<f64> = (0..p).map(|i| 0.3 + 2.0 * PI * i as f64 / p as f64).collect();
+        let pats = patterns(&alpha);
+        for a in 0..p {
+            for b in 0..p {
+                let dot: f64 = (0..p).map(|i| pats[a][i] * pats[b][i]).sum();
+                assert!((dot - if a == b { 1.0 } else { 0.0 }).abs() < 1e-12, "p={p} a={a} b={b} dot={dot}");
+            }
+        }
+    }
+}
