@@ -1,8 +1,10 @@
-//! Criterion bench of the structured solver for tuned gears (12x12 RA, 24x24 TT
-//! and 6x6 planet problems) against the full solves of the same gear: the accurate
-//! factored solve (`FactoredSolver::solve`, the solver `method="full"` runs) and the
-//! fast path (`FullSolver::solve`: assembly + scaling + eigen-solve), p = 3, 4, 6, 8,
-//! 12. All reuse their buffers across iterations.
+//! Criterion bench of the structured solver for tuned gears (12, 24 and 6-column
+//! RA, TT and planet problems) against the full solves of the same gear, p = 3, 4, 6,
+//! 8, 12: `structured` (factored reduced problems, `StructuredSolver::solve`, the
+//! accurate path), `structured_fast` (reduced K formed, `solve_fast`), `factored` (the
+//! accurate full solve, `FactoredSolver::solve`, what `method="full"` runs) and `full`
+//! (the fast path, `FullSolver::solve`: assembly + scaling + eigen-solve). All reuse
+//! their buffers across iterations.
 
 mod common;
 
@@ -23,14 +25,21 @@ fn bench_structured(c: &mut Criterion) {
             let mut vals = vec![0.0; n];
             let mut types = vec![0u8; n];
             let mut vecs = vec![0.0; n * n];
+            let mut bounds = vec![0.0; n];
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                 bch.iter(|| {
-                    st.solve(black_box(&x), &mut vals, &mut types, vectors.then_some(vecs.as_mut_slice())).unwrap();
+                    st.solve(black_box(&x), &mut vals, &mut types, vectors.then_some(vecs.as_mut_slice()), &mut bounds).unwrap();
+                    black_box(vals[0])
+                })
+            });
+            let name = if vectors { "structured_fast_vectors" } else { "structured_fast_values" };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
+                bch.iter(|| {
+                    st.solve_fast(black_box(&x), &mut vals, &mut types, vectors.then_some(vecs.as_mut_slice())).unwrap();
                     black_box(vals[0])
                 })
             });
             let mut f = FactoredSolver::new(&l);
-            let mut bounds = vec![0.0; n];
             let name = if vectors { "factored_vectors" } else { "factored_values" };
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {
                 bch.iter(|| {
