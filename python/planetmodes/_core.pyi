@@ -99,9 +99,32 @@ def solve(
 
 def solve_structured(
     planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None, npt.NDArray[np.uint8]]:
-    """Structured solve of a tuned, equally spaced gear (p >= 3): eigenvalues, modes or None,
-    and type codes (0 RA, 1 TT, 2 P). SolveError if the gear does not qualify."""
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64] | None, npt.NDArray[np.uint8], int,
+           npt.NDArray[np.float64]]:
+    """Structured solve of a tuned, equally spaced gear (p >= 3), at the accuracy of
+    `solve_factored`: the rotational-axial, translational-tilting and planet-mode
+    problems (Section 3.3), each factored (``diag(sqrt k) B Y M^-1/2`` of the springs
+    projected on the type's basis) and solved by the same Jacobi SVD. SolveError if the
+    gear does not qualify (`tuned_reason`).
+
+    Returns
+    -------
+    eigenvalues : (n,) float64 array
+        Ascending, rad^2/s^2; the first ``n_zero`` exactly 0.0. A TT eigenvalue appears
+        exactly twice, a planet-mode eigenvalue exactly p - 3 times.
+    shapes : (n, n) float64 array or None
+        M-orthonormal modes (columns). None if ``vectors`` is False.
+    types : (n,) uint8 array
+        Type code of each mode: 0 RA, 1 TT, 2 P.
+    n_zero : int
+        The structural zero count (rigid-body modes), as `solve_factored`'s.
+    bounds : (n,) float64 array
+        Relative error bound of each eigenvalue, ``4 n_T eps kappa(G_T) + eps^2
+        lambda_max,T / lambda`` of its reduced problem T (``n_T`` = 12, 24 or 6 columns);
+        0 for the structural zeros.
+
+    The GIL is released during the solve.
+    """
 
 def solve_factored(
     planets: int, bearing_counts: list[int], params: npt.ArrayLike, vectors: bool = True

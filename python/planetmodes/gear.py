@@ -135,7 +135,7 @@ class PlanetaryGear:
 
     def is_tuned(self) -> bool:
         """True when the structured solver applies: p >= 3 identical planets and
-        meshes, equally spaced (tolerance 1e-12 relative, 1e-9 rad)."""
+        meshes, equally spaced (tolerance 1e-12 relative, 1e-12 rad)."""
         return _core.tuned_reason(self.planets, self._counts, self._params) is None
 
     # ---- modes -------------------------------------------------------------------------
@@ -151,9 +151,14 @@ class PlanetaryGear:
 
     def natural_frequencies_hz(self) -> np.ndarray:
         """Natural frequencies, shape (n,), Hz, ascending (eigenvalues only, no shapes),
-        from the accurate factored solve: every frequency to high relative accuracy, the
-        rigid-body modes exact zeros by structure."""
-        lam, _, _, _ = _core.solve_factored(self.planets, self._counts, self._params, False)
+        from an accurate solve: every frequency to high relative accuracy, the rigid-body
+        modes exact zeros by structure. The structured solver (factored reduced problems)
+        when the gear qualifies (`is_tuned`), else the full factored solve: the same
+        numbers to about 1e-13, as `modes()` (method "auto")."""
+        if self.is_tuned():
+            lam = _core.solve_structured(self.planets, self._counts, self._params, False)[0]
+        else:
+            lam = _core.solve_factored(self.planets, self._counts, self._params, False)[0]
         return np.sqrt(lam) / (2.0 * math.pi)
 
     def free_motions(self) -> np.ndarray:

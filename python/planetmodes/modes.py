@@ -203,20 +203,21 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     method: "full" (the accurate factored solve: every eigenvalue to high relative
     accuracy, rigid-body modes exact zeros by structure), "fast" (K formed, dense
     symmetric solve: eigenvalues to eps * max(lambda) absolutely), "structured" (tuned,
-    equally spaced gears, p >= 3: three small problems, Section 3.3; the fast path's
-    accuracy) or "auto" (the accurate full solve: the structured solver does not yet
-    factor its reduced problems, so it keeps the fast path's accuracy and is chosen
-    explicitly).
+    equally spaced gears, p >= 3: three small problems, Section 3.3, each factored: the
+    accuracy of "full", the same numbers to about 1e-13) or "auto" (structured when the
+    gear qualifies, `gear.is_tuned()`, since it is the faster of the two accurate
+    solvers; else full). `Modes.method` names the solver that ran.
     """
     if method not in ("auto", "full", "fast", "structured"):
         raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
     if method == "auto":
-        method = "full"
-    bounds = None
+        method = "structured" if gear.is_tuned() else "full"
     if method == "structured":
-        lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+        lam, shapes, _types, _n_zero, bounds = _core.solve_structured(gear.planets, gear._counts,
+                                                                      gear._params, True)
     elif method == "fast":
         lam, shapes = _core.solve(gear.planets, gear._counts, gear._params, True)
+        bounds = None
     else:
         lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params, True)
     # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)

@@ -7,8 +7,15 @@ use crate::model::elements::{for_each_element, Coupling, Element};
 use crate::model::{Layout, FIRST_PLANET};
 use std::f64::consts::PI;
 
-/// Relative tolerance of "identical" planet parameters and of equal spacing (rad).
+/// Relative tolerance of "identical" planet parameters.
 pub const TUNED_TOL: f64 = 1e-12;
+
+/// Tolerance of equal spacing (rad), on each planet's angle from planet 1's. A tuned
+/// gear is solved as if exactly tuned, so the tolerances are those of the accuracy the
+/// structured solver promises (about 1e-12 relative on every eigenvalue: an angle off by
+/// `delta` moves an eigenvalue by about `delta` relatively); the angles of an equally
+/// spaced gear given in degrees are within a few 1e-15 rad.
+pub const SPACING_TOL: f64 = 1e-12;
 
 /// Why a gear does not qualify for the structured solver, or None if it does: the
 /// parameters ([`parameter_reason`]) and the couplings of its elements
@@ -83,7 +90,7 @@ pub(crate) fn parameter_reason(l: &Layout, x: &[f64]) -> Option<String> {
         }
         let gap = x[l.planet_angle(i)] - x[l.planet_angle(0)] - 2.0 * PI * i as f64 / p as f64;
         let wrapped = gap - 2.0 * PI * (gap / (2.0 * PI)).round();
-        if wrapped.abs() > 1e-9 {
+        if wrapped.abs() > SPACING_TOL {
             return Some(format!("planet {} is not equally spaced", i + 1));
         }
     }

@@ -357,16 +357,18 @@ fn solve<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, param
     Ok((vals.into_pyarray(py), vectors.then(|| col_major_to_py(py, n, vecs))))
 }
 
-type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>, Bound<'py, PyArray1<u8>>);
+type StructuredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>, Bound<'py, PyArray1<u8>>, usize, Bound<'py, PyArray1<f64>>);
 
-/// Structured solve of a tuned, equally spaced gear: (eigenvalues, modes or None, types 0=RA 1=TT 2=P).
+/// Structured solve of a tuned, equally spaced gear, every reduced problem factored:
+/// (eigenvalues (n,) ascending with the structural zeros first, modes (n, n) columns or
+/// None, types (n,) 0=RA 1=TT 2=P, the structural zero count, relative error bounds (n,)).
 #[pyfunction]
 #[pyo3(signature = (planets, bearing_counts, params, vectors = true))]
 fn solve_structured<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, vectors: bool) -> PyResult<StructuredResult<'py>> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let n = l.n_dof();
     let r = run_detached(py, move || cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.modes(&x, vectors)))?;
-    Ok((r.eigenvalues.into_pyarray(py), r.shapes.map(|s| col_major_to_py(py, n, s)), r.types.into_pyarray(py)))
+    Ok((r.eigenvalues.into_pyarray(py), r.shapes.map(|s| col_major_to_py(py, n, s)), r.types.into_pyarray(py), r.n_zero, r.bounds.into_pyarray(py)))
 }
 
 /// Why the structured solver does not apply to this gear, or None if it does.
