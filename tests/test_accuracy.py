@@ -32,6 +32,13 @@ def factored(gear, vectors=True):
     return _core.solve_factored(gear.planets, gear._counts, gear._params, vectors)
 
 
+def structured(gear, vectors=True):
+    """The structured solve as `factored` returns: (eigenvalues, shapes, n_zero, bounds)."""
+    lam, q, _types, n_zero, bounds = _core.solve_structured(gear.planets, gear._counts,
+                                                            gear._params, vectors)
+    return lam, q, n_zero, bounds
+
+
 def reference(gear) -> list:
     """Eigenvalues of F^T F (ascending, mpf) of the active springs of `gear`, DPS digits."""
     with mp.workdps(DPS):
@@ -58,9 +65,10 @@ def hz(lam) -> float:
     return float(mp.sqrt(max(lam, 0))) / (2 * math.pi)
 
 
-def check_against_reference(gear, tol=1e-12):
-    """Eigenvalues, zero count, bounds and shapes of the factored solve of `gear`."""
-    lam, q, n_zero, bounds = factored(gear)
+def check_against_reference(gear, tol=1e-12, solve=factored):
+    """Eigenvalues, zero count, bounds and shapes of the accurate solve `solve` (factored
+    or structured) of `gear`."""
+    lam, q, n_zero, bounds = solve(gear)
     ref = reference(gear)
     top = ref[-1]
     assert n_zero == sum(1 for r in ref if r < NULL_FRACTION * top)
@@ -150,10 +158,13 @@ def test_values_only_and_free_gear():
 
 
 @st.composite
-def graded_gears(draw):
+def graded_gears(draw, tuned=False):
     """A random gear (gear_strategies) made graded: a member held by very stiff
-    bearings, a soft shaft, meshes spread over decades; stiffness spread up to 1e13."""
-    cfg = draw(gear_configs(overrides=False))
+    bearings, a soft shaft, meshes spread over decades; stiffness spread up to 1e13.
+    With `tuned`, 3 to 6 identical, equally spaced planets (the structured solver's gears)."""
+    cfg = draw(gear_configs(overrides=False) if not tuned else
+               gear_configs(min_planets=3, max_planets=6, tuned=True, equal_spacing=True,
+                            overrides=False))
     bodies = ("sun", "ring", "carrier", "planet")
     held = draw(st.sampled_from((None,) + bodies[:3]))
     if held is not None:
@@ -176,3 +187,30 @@ def graded_gears(draw):
 @given(gear=graded_gears())
 def test_random_graded_gears_match_the_reference(gear):
     check_against_reference(gear)
+
+
+# ---- the structured solver: its factored reduced problems against the same reference ---
+
+
+@pytest.mark.parametrize("planets", [3, 4, 5, 6, 7])
+def test_structured_paper_gear_every_mode(planets):
+    gear = pm.examples.eritenel_parker_2009(planets=planets)
+    lam, ref = check_against_reference(gear, solve=structured)
+    np.testing.assert_array_equal(lam, structured(gear, vectors=False)[0])
+    full = factored(gear, vectors=False)[0]
+    assert np.all(np.abs(lam - full) <= 1e-12 * full)
+
+
+@pytest.mark.parametrize("make", [ring_held_gear, sun_held_gear])
+def test_structured_graded_gear_keeps_its_lowest_mode(make):
+    gear = make()
+    assert gear.is_tuned()
+    lam, ref = check_against_reference(gear, solve=structured)
+    assert abs(hz(lam[0]) - hz(ref[0])) <= 1e-10 * hz(ref[0])
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(gear=graded_gears(tuned=True))
+def test_structured_random_tuned_graded_gears_match_the_reference(gear):
+    assert gear.is_tuned()
+    check_against_reference(gear, solve=structured)

@@ -1,8 +1,11 @@
-"""The structured solver (Section 3.3: three small problems) against the dense solve.
+"""The structured solver (Section 3.3: three small problems, each factored) against the
+full solves.
 
-A dense solve resolves eigenvalues to about 1e-13 max|lambda| (absolute) and a mode
-to about 1e-13 max|lambda| / gap, so every comparison carries that allowance on top
-of its relative tolerance ("where conditioning allows").
+Eigenvalues: the structured and the full accurate solve agree to 1e-12 relatively
+(`assert_same_eigenvalues`; tests/test_accuracy.py checks both against a 40-digit
+reference). Shapes: a mode is resolved to about its eigenvalue error over its gap, so
+the shape comparisons carry the allowance of a dense solve, 1e-13 max|lambda| / gap, on
+top of their tolerance ("where conditioning allows").
 """
 
 from __future__ import annotations
@@ -18,9 +21,12 @@ from hypothesis import given, settings
 import planetmodes as pm
 from planetmodes import _core
 from planetmodes.classify import TYPES, degenerate_groups
+from gear_strategies import gear_configs
 from test_classify import assert_eigenpairs, asymmetric_tuned_configs
 
 EPS_DENSE = 1e-13
+# the structured and the full accurate solve: the same eigenvalues to this, relatively
+ACCURATE_RTOL = 1e-12
 
 
 def _conditioning(lam, rtol):
@@ -86,7 +92,7 @@ def test_structured_raw_types_agree_with_classification():
     # the Rust solver reports a type per mode; the Python classification must agree
     for planets in (3, 4, 5, 7):
         gear = pm.examples.eritenel_parker_2009(planets)
-        lam, _, codes = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+        lam, _, codes, _, _ = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
         modes = gear.modes("structured")
         np.testing.assert_array_equal(lam, modes.eigenvalues)
         assert [TYPES[c] for c in codes] == modes.types
@@ -94,19 +100,78 @@ def test_structured_raw_types_agree_with_classification():
         assert list(codes).count(2) == 6 * (planets - 3)
 
 
-@pytest.mark.parametrize("planets", [3, 4, 5, 7])
-def test_auto_is_the_accurate_path_and_structured_agrees_within_its_bound(planets):
+def assert_same_eigenvalues(a, b, rtol=ACCURATE_RTOL):
+    """Two accurate solves of one gear (`Modes`): the same structural zeros, every other
+    eigenvalue equal to `rtol` relatively and within the sum of the two error bounds."""
+    la, lb = a.eigenvalues, b.eigenvalues
+    zero = lb == 0.0
+    np.testing.assert_array_equal(la == 0.0, zero)
+    rel = np.abs(la[~zero] - lb[~zero]) / lb[~zero]
+    assert np.all(rel <= rtol), (np.flatnonzero(rel > rtol), rel.max())
+    assert np.all(rel <= a.error_bounds[~zero] + b.error_bounds[~zero])
+
+
+@pytest.mark.parametrize("planets", [3, 4, 5, 6, 7])
+def test_auto_takes_the_structured_solver_and_agrees_with_full(planets):
     gear = pm.examples.eritenel_parker_2009(planets)
     assert gear.is_tuned()
     auto = gear.modes()
-    assert auto.method == "full"
-    struct = gear.modes("structured")
-    assert struct.method == "structured"
-    np.testing.assert_allclose(struct.frequencies_hz, auto.frequencies_hz, rtol=1e-10,
-                               atol=1e-9 * auto.frequencies_hz.max())
-    # the structured (fast-path) eigenvalues are within their stated bound of the accurate ones
-    rel = np.abs(struct.eigenvalues - auto.eigenvalues) / auto.eigenvalues
-    assert np.all(rel <= 4 * len(rel) * struct.error_bounds)
+    assert auto.method == "structured"
+    full = gear.modes("full")
+    assert full.method == "full"
+    # the accurate paths: every eigenvalue to 1e-12, zero counts, bounds filled
+    assert_same_eigenvalues(auto, full)
+    assert np.all(auto.error_bounds > 0) and np.all(auto.error_bounds < 1e-11)
+    assert auto.types == full.types
+    np.testing.assert_array_equal(auto.multiplicity, full.multiplicity)
+    hz = gear.natural_frequencies_hz()
+    np.testing.assert_array_equal(hz, auto.frequencies_hz)
+    np.testing.assert_allclose(hz, full.frequencies_hz, rtol=ACCURATE_RTOL, atol=0)
+    # the structured (accurate) eigenvalues against the fast path: within its bound
+    fast = gear.modes("fast")
+    rel = np.abs(fast.eigenvalues - auto.eigenvalues) / auto.eigenvalues
+    assert np.all(rel <= 4 * len(rel) * fast.error_bounds)
+
+
+def test_paper_gear_first_mode_is_the_same_in_both_solvers():
+    # 952.7743975 Hz structured against 952.77435685 Hz full, while the structured
+    # solver formed its reduced K: the 8th digit showed in printed tables
+    gear = pm.examples.eritenel_parker_2009(4)
+    f_struct = gear.modes("structured").frequencies_hz[0]
+    f_full = gear.modes("full").frequencies_hz[0]
+    assert round(f_full, 3) == 952.774
+    assert abs(f_struct - f_full) <= 1e-12 * f_full, (f_struct, f_full)
+    assert gear.natural_frequencies_hz()[0] == f_struct
+
+
+@settings(max_examples=25, deadline=None)
+@given(gear_configs(min_planets=3, max_planets=12, tuned=True, equal_spacing=True, overrides=False))
+def test_structured_equals_full_to_1e12_on_random_tuned_gears(cfg):
+    # random bearings (0 to 3 per member: free members give structural zeros, in TT pairs too)
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    assert gear.is_tuned()
+    struct, full = gear.modes("structured"), gear.modes("full")
+    assert_same_eigenvalues(struct, full)
+    lam, _, codes, n_zero, bounds = _core.solve_structured(gear.planets, gear._counts,
+                                                           gear._params, False)
+    _, _, n_zero_full, _ = _core.solve_factored(gear.planets, gear._counts, gear._params, False)
+    assert n_zero == n_zero_full and np.all(lam[:n_zero] == 0.0) and np.all(bounds[:n_zero] == 0)
+    np.testing.assert_array_equal(lam, struct.eigenvalues)
+    np.testing.assert_array_equal(bounds, struct.error_bounds)
+    # every TT eigenvalue exactly twice
+    tt = np.sort(lam[codes == 1])
+    assert np.all(tt[0::2] == tt[1::2])
+
+
+def test_auto_takes_full_for_a_gear_spaced_off_by_more_than_the_tolerance():
+    # one planet 1e-10 rad off: the structured answer would be 1e-10 away from the model's
+    cfg = pm.examples.eritenel_parker_2009_config(4)
+    cfg["planet_angles_deg"] = [0.0, 90.0 + math.degrees(1e-10), 180.0, 270.0]
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    assert not gear.is_tuned()
+    assert gear.modes().method == "full"
+    cfg["planet_angles_deg"] = [0.0, 90.0 + math.degrees(1e-14), 180.0, 270.0]
+    assert pm.PlanetaryGear.from_dict(cfg).is_tuned()
 
 
 def _variant(planets, change):
