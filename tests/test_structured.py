@@ -124,6 +124,8 @@ def test_auto_takes_the_structured_solver_and_agrees_with_full(planets):
     assert np.all(auto.error_bounds > 0) and np.all(auto.error_bounds < 1e-11)
     assert auto.types == full.types
     np.testing.assert_array_equal(auto.multiplicity, full.multiplicity)
+    # the printed tables are the same (format_hz: 6 significant digits, at most 0.1 Hz)
+    assert auto.table() == full.table()
     hz = gear.natural_frequencies_hz()
     np.testing.assert_array_equal(hz, auto.frequencies_hz)
     np.testing.assert_allclose(hz, full.frequencies_hz, rtol=ACCURATE_RTOL, atol=0)
