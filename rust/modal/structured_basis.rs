@@ -71,7 +71,7 @@ pub(super) fn patterns(alpha: &[f64]) -> Vec<Vec<f64>> {
         out.push(harmonic(k, f64::cos));
         out.push(harmonic(k, f64::sin));
     }
-    if p % 2 == 0 && p >= 4 {
+    if p.is_multiple_of(2) && p >= 4 {
         out.push((0..p).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } / pf.sqrt()).collect());
     }
     debug_assert_eq!(out.len(), p);
