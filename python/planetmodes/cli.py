@@ -173,8 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=_nonneg_int, metavar="N",
                    help="only the lowest N modes (default: all)")
     p.add_argument("--method", choices=("auto", "full", "fast", "structured"), default="auto",
-                   help="solver (default: auto = full, the accurate factored solve; fast: K "
-                        "formed; structured: tuned gears, the fast path's accuracy)")
+                   help="solver (default: auto = structured for a tuned gear, else full; full: "
+                        "the accurate factored solve; structured: tuned gears, factored too, "
+                        "the same accuracy; fast: K formed)")
     p.add_argument("--shapes", action="store_true",
                    help="with --format csv: the mode shapes in long form (mode, dof, value); "
                    "with --format json: each mode's shape by DOF")
