@@ -159,7 +159,7 @@ def test_modes_json_schema():
     assert set(doc) == {"gear", "planets", "method", "modes"}
     assert doc["gear"] == "eritenel-parker-2009"
     assert doc["planets"] == 4
-    assert doc["method"] == "full"   # auto: the accurate factored solve
+    assert doc["method"] == "structured"   # auto: the structured solver, the gear is tuned
     assert len(doc["modes"]) == 42
     types = {"rotational-axial", "translational-tilting", "planet", "mixed"}
     for k, m in enumerate(doc["modes"]):
