@@ -218,7 +218,7 @@ class PlanetaryGear:
 
     def is_tuned(self) -> bool:
         """True when the structured solver applies: p >= 3 identical planets and
-        meshes, equally spaced (tolerance 1e-12 relative, 1e-9 rad), and no DOF held."""
+        meshes, equally spaced (tolerance 1e-12 relative, 1e-12 rad), and no DOF held."""
         return self.structured_reason() is None
 
     def structured_reason(self) -> str | None:
@@ -241,10 +241,14 @@ class PlanetaryGear:
 
     def natural_frequencies_hz(self) -> np.ndarray:
         """Natural frequencies, shape (n_free,), Hz, ascending (eigenvalues only, no shapes),
-        from the accurate factored solve: every frequency to high relative accuracy, the
-        rigid-body modes exact zeros by structure."""
-        lam, _, _, _ = _core.solve_factored(self.planets, self._counts, self._params, False,
-                                            self._held)
+        from an accurate solve: every frequency to high relative accuracy, the rigid-body
+        modes exact zeros by structure. The structured solver (factored reduced problems)
+        when the gear qualifies (`is_tuned`), else the full factored solve: the same
+        numbers to about 1e-13, as `modes()` (method "auto")."""
+        if self.is_tuned():
+            lam = _core.solve_structured(self.planets, self._counts, self._params, False)[0]
+        else:
+            lam = _core.solve_factored(self.planets, self._counts, self._params, False, self._held)[0]
         return np.sqrt(lam) / (2.0 * math.pi)
 
     def free_motions(self) -> np.ndarray:

@@ -209,30 +209,31 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     accuracy, rigid-body modes exact zeros by structure), "fast" (the batches' rule on
     one gear: K formed and solved densely, its result kept when its bound eps * max(lambda)
     / min(lambda > 0) is within `schema.BATCH_RTOL`, otherwise the accurate solve; the
-    zero count from structure; `Modes.method` says which ran), "structured" (tuned,
-    equally spaced gears, p >= 3: three small problems, Section 3.3; the fast path's
-    accuracy) or "auto" (the accurate full solve: the structured solver does not yet
-    factor its reduced problems, so it keeps the fast path's accuracy and is chosen
-    explicitly).
+    zero count from structure), "structured" (tuned, equally spaced gears, p >= 3: three
+    small problems, Section 3.3, each factored: the accuracy of "full", the same numbers
+    to about 1e-13) or "auto" (structured when the gear qualifies, `gear.is_tuned()`,
+    since it is the faster of the two accurate solvers; else full). `Modes.method` names
+    the solver that ran.
 
     Held DOFs (`gear.held_dofs()`): "full" and "fast" solve the free DOFs only (n_free
     modes, shapes zero at the held DOFs); "structured" refuses them (`ConfigError` naming
-    ``method`` and the held DOFs).
+    ``method`` and the held DOFs), and "auto" takes "full" for them.
     """
     if method not in ("auto", "full", "fast", "structured"):
         raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
     if method == "auto":
-        method = "full"
-    bounds = None
+        method = "structured" if gear.is_tuned() else "full"
     if method == "structured":
         if gear._held is not None:
             from .config import ConfigError
 
             raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
                               "method='full' or 'fast'", method)
-        lam, shapes, _types = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+        lam, shapes, _types, _n_zero, bounds = _core.solve_structured(gear.planets, gear._counts,
+                                                                      gear._params, True)
     elif method == "fast":
         lam, shapes, accurate = _fast(gear)
+        bounds = None   # the fast path's: `fast_path_bounds`
         if accurate:
             method = "full"
             lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params,
