@@ -120,12 +120,9 @@ def plot_study_distributions(res, modes=None, ax=None):
     ax.set_xticklabels([f"{i + 1}\n{nominal[i]:.0f} Hz\n{type_style(types[i])['short']}" for i in idx],
                        fontsize=7)
     ax.set_xlim(-0.6, len(idx) - 0.4)
-    ax.set_xlabel("tracked mode (nominal frequency, type)")
-    ax.set_ylabel("deviation from the nominal frequency (%)")
-    ax.set_title(f"Monte Carlo: frequency scatter of {freq.shape[0]} accepted samples", fontsize=10)
-    ax.grid(True, axis="y", color="#DDDDDD", linewidth=0.6)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "tracked mode (nominal frequency, type)",
+                   "deviation from the nominal frequency (%)",
+                   f"Monte Carlo: frequency scatter of {freq.shape[0]} accepted samples", axis="y")
 
 
 def _nominal_parameters(res) -> np.ndarray:
@@ -215,12 +212,9 @@ def plot_pair_splitting(res, ax=None, max_groups: int = 4, planet_groups: bool =
     else:
         ax.text(0.5, 0.5, "no translational-tilting pairs in the nominal gear",
                 transform=ax.transAxes, ha="center")
-    ax.set_xlabel("perturbation size: norm of the relative parameter deviations ||Δp/p₀||")
-    ax.set_ylabel("relative splitting (f_max - f_min) / f_nominal")
-    ax.set_title(f"Splitting of degenerate T-T pairs ({x.size} samples)", fontsize=10)
-    ax.grid(True, which="major", color="#DDDDDD", linewidth=0.6)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "perturbation size: norm of the relative parameter deviations ||Δp/p₀||",
+                   "relative splitting (f_max - f_min) / f_nominal",
+                   f"Splitting of degenerate T-T pairs ({x.size} samples)", which="major")
 
 
 def plot_correlation(res, modes=None, ax=None):
@@ -361,3 +355,13 @@ def plot_sweep(res, ax=None, modes=None, max_hz: float | None = None):
         ax.set_title(f"{title}: tracked natural frequencies", fontsize=10)
     return fig
 
+
+def _finish(fig, ax, xlabel: str, ylabel: str, title: str, **grid):
+    """Axis labels, the title, the light grid (`grid`: its axis / which) and the layout of a
+    study figure; returns the figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, color="#DDDDDD", linewidth=0.6, **grid)
+    fig.tight_layout()
+    return fig
