@@ -30,6 +30,8 @@ DOFs of every planet).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA,
@@ -92,18 +94,35 @@ def _pattern_basis(alpha, which):
     return np.stack(cols, axis=1)  # (p, k)
 
 
-def _projected_energy(v, w, basis):
-    """Energy of the W-orthogonal projection of planet columns v (N, p, 6) onto span(basis).
+def _projected_energy(v, w, alpha, which):
+    """Energy of the W-orthogonal projection of planet columns v (N, p, 6) onto the span of
+    the planet pattern `which` ("RA", "TT" or "ALL", `_pattern_basis`) at angles `alpha`.
 
-    w: (p, 6) per-planet, per-DOF masses; returns (N,) and the projection (N, p, 6).
+    w: (p, 6) per-planet, per-DOF masses; returns (N,) and the projection (N, p, 6). Per
+    DOF d the projection is (v[:, :, d] * w[:, d]) @ P_d with the projector
+    P_d = B pinv(B^T W_d B) B^T of the pattern basis B (`_projectors`, cached per gear).
     """
-    proj = np.zeros_like(v)
-    for d in range(6):
-        wd = w[:, d]
-        gram = basis.T @ (wd[:, None] * basis)
-        coef = (v[:, :, d] * wd) @ basis @ np.linalg.pinv(gram, rcond=1e-12)
-        proj[:, :, d] = coef @ basis.T
+    proj = np.einsum("npd,dpq->nqd", v * w[None], _projectors(alpha, w, which))
     return np.einsum("npd,pd->n", proj**2, w), proj
+
+
+def _projectors(alpha, w, which) -> np.ndarray:
+    """(6, p, p) read-only: the W-orthogonal projectors of `_projected_energy`, one per
+    planet DOF. They depend only on the planet angles and masses, so they are cached."""
+    alpha, w = np.ascontiguousarray(alpha, dtype=float), np.ascontiguousarray(w, dtype=float)
+    return _cached_projectors(alpha.tobytes(), w.tobytes(), w.shape[0], which)
+
+
+@lru_cache(maxsize=64)
+def _cached_projectors(alpha_bytes: bytes, w_bytes: bytes, p: int, which: str) -> np.ndarray:
+    basis = _pattern_basis(np.frombuffer(alpha_bytes), which)
+    w = np.frombuffer(w_bytes).reshape(p, 6)
+    out = np.empty((6, p, p))
+    for d in range(6):
+        gram = basis.T @ (w[:, d][:, None] * basis)
+        out[d] = basis @ np.linalg.pinv(gram, rcond=1e-12) @ basis.T
+    out.setflags(write=False)
+    return out
 
 
 def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
@@ -118,9 +137,9 @@ def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
     planets = q[:, 3:, :]
     mp = m[3:, :]
     alpha = gear.planet_angles_rad
-    e_ra, _ = _projected_energy(planets, mp, _pattern_basis(alpha, "RA"))
-    e_tt, _ = _projected_energy(planets, mp, _pattern_basis(alpha, "TT"))
-    _, in_all = _projected_energy(planets, mp, _pattern_basis(alpha, "ALL"))
+    e_ra, _ = _projected_energy(planets, mp, alpha, "RA")
+    e_tt, _ = _projected_energy(planets, mp, alpha, "TT")
+    _, in_all = _projected_energy(planets, mp, alpha, "ALL")
     rest = (planets - in_all) * np.sqrt(mp)
     sigma = np.linalg.svd(rest, compute_uv=False)  # (N, min(p, 6))
     e_p = sigma[:, 0] ** 2 if sigma.shape[1] else np.zeros(len(q))
@@ -193,9 +212,9 @@ def _type_parts(gear, u, m=None):
     q, m = _layout(gear, u, m)
     planets, mp = q[:, 3:, :], m[3:, :]
     alpha = gear.planet_angles_rad
-    _, in_ra = _projected_energy(planets, mp, _pattern_basis(alpha, "RA"))
-    _, in_tt = _projected_energy(planets, mp, _pattern_basis(alpha, "TT"))
-    _, in_all = _projected_energy(planets, mp, _pattern_basis(alpha, "ALL"))
+    _, in_ra = _projected_energy(planets, mp, alpha, "RA")
+    _, in_tt = _projected_energy(planets, mp, alpha, "TT")
+    _, in_all = _projected_energy(planets, mp, alpha, "ALL")
     out = np.zeros((3,) + q.shape)
     for t, dofs in ((0, _RA_CENTRAL), (1, _TT_CENTRAL)):
         out[t][:, :3, dofs] = q[:, :3, dofs]
