@@ -122,8 +122,10 @@ class PlanetaryGear:
             raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
         cfg, params = _plain_copy(self._config), self._params.copy()
         slots = self._slot_index()
+        moved = False   # a change that moves planet centres (the overlap rule)
         for path, value in changes.items():
             targets = resolve_path(self, path)
+            moved |= any(t.path in _GEOMETRY or t.path.endswith("base_radius") for t in targets)
             if isinstance(value, (list, tuple, np.ndarray)):
                 if len(value) != len(targets):
                     raise ConfigError(path, f"addresses {len(targets)} values: give one value or "
@@ -139,8 +141,7 @@ class PlanetaryGear:
         gear._config, gear._resolved = cfg, None   # resolved on first use
         gear._counts, gear._params = list(self._counts), params
         gear._held_mask, gear._held = self._held_mask, self._held   # held DOFs are not parameters
-        if any(t.path in _GEOMETRY or t.path.endswith("base_radius") for path in changes
-               for t in resolve_path(self, path)):
+        if moved:
             check_planets(cfg, gear._counts, params)
         return gear
 

@@ -194,12 +194,12 @@ class Modes(TableExport):
 
 def fast_path_bounds(eigenvalues) -> np.ndarray:
     """Relative error bound of eigenvalues computed from K formed in floating point:
-    eps * max(lambda) / lambda for every non-zero lambda (0 for exact zeros), shape (n,)."""
+    eps * max(lambda) / lambda for every non-zero lambda (0 for exact zeros), shape (n,),
+    or (..., n) for stacked solves (the maximum per row)."""
     lam = np.asarray(eigenvalues, dtype=float)
-    out = np.zeros_like(lam)
+    top = lam.max(axis=-1, keepdims=True, initial=0.0)
     nz = lam > 0
-    out[nz] = np.finfo(float).eps * lam.max(initial=0.0) / lam[nz]
-    return out
+    return np.divide(np.finfo(float).eps * top, lam, out=np.zeros_like(lam), where=nz)
 
 
 def solve_modes(gear, method: str = "auto") -> Modes:

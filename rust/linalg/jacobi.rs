@@ -38,6 +38,7 @@
 //! larger matrix is given), so repeated solves do not allocate.
 
 use crate::error::SolveError;
+use crate::linalg::eigen::amax_finite;
 
 /// At most this many Jacobi sweeps (2 to 6 are typical after the two QR steps).
 pub const MAX_SWEEPS: usize = 40;
@@ -137,12 +138,9 @@ impl JacobiSvd {
     #[inline(always)]
     fn rank_core(&mut self, a: &[f64], m: usize, tol: f64) -> Result<(usize, f64), SolveError> {
         let n = self.n;
-        let mut amax = 0.0f64;
-        for &e in a {
-            if !e.is_finite() {
-                return Err(SolveError::NonFinite { what: "the matrix of the rank-revealing QR".into() });
-            }
-            amax = amax.max(e.abs());
+        let (amax, finite) = amax_finite(a);
+        if !finite {
+            return Err(SolveError::NonFinite { what: "the matrix of the rank-revealing QR".into() });
         }
         let k = m.min(n);
         if amax == 0.0 || k == 0 {
@@ -199,12 +197,9 @@ impl JacobiSvd {
     #[inline(always)]
     fn solve_core(&mut self, a: &[f64], m: usize, sigma: &mut [f64], v: Option<&mut [f64]>) -> Result<SvdInfo, SolveError> {
         let n = self.n;
-        let mut amax = 0.0f64;
-        for &e in a {
-            if !e.is_finite() {
-                return Err(SolveError::NonFinite { what: "the matrix of the Jacobi SVD".into() });
-            }
-            amax = amax.max(e.abs());
+        let (amax, finite) = amax_finite(a);
+        if !finite {
+            return Err(SolveError::NonFinite { what: "the matrix of the Jacobi SVD".into() });
         }
         sigma.fill(0.0);
         if n == 0 {

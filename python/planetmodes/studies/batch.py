@@ -173,11 +173,11 @@ def rtol_arg(rtol, name: str = "rtol") -> float:
 
 def fast_bound(eigenvalues) -> np.ndarray:
     """Per row of ascending `eigenvalues` (S, n): the fast path's relative error bound of
-    its smallest non-zero eigenvalue, eps * max / min non-zero (0 for a row of zeros)."""
-    lam = np.atleast_2d(np.asarray(eigenvalues, dtype=float))
-    nz = np.where(lam > 0, lam, np.inf).min(axis=1)
-    top = lam.max(axis=1, initial=0.0)
-    return np.where(np.isfinite(nz), np.finfo(float).eps * top / np.where(np.isfinite(nz), nz, 1.0), 0.0)
+    its smallest non-zero eigenvalue (the largest of `modes.fast_path_bounds`; 0 for a
+    row of zeros)."""
+    from ..modes import fast_path_bounds
+
+    return fast_path_bounds(np.atleast_2d(eigenvalues)).max(axis=-1, initial=0.0)
 
 
 def check_memory(what: str, nbytes: float, value) -> None:
