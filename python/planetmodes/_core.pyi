@@ -221,6 +221,16 @@ def planet_overlap(
     smallest angle between them that clears (rad); None when no two planets overlap.
     Planet centres sit at (r_s + r_p) / cos(Phi_sp) from the axis, pitch radii r_p / cos(Phi_sp)."""
 
+def type_purities(
+    alpha: npt.ArrayLike,
+    mass: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+) -> npt.NDArray[np.float64]:
+    """Purity of every mode (column) of `shapes` (n, N) for each type: (N, 3), columns RA, TT, P.
+
+    alpha: the p planet angles (rad); mass: the n = 6 (p + 3) diagonal masses, 0 at held DOFs.
+    """
+
 def track(
     shapes_a: npt.ArrayLike,
     shapes_b: npt.ArrayLike,

@@ -34,12 +34,13 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import _core
 from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA,
                      TYPES, X, Y, Z)
 
 __all__ = [
-    "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "classify",
-    "degenerate_groups", "canonical_shapes", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL",
+    "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "type_purities_reference", "classify",
+    "degenerate_groups", "group_ids", "canonical_shapes", "canonical_modes", "canonical_shapes_reference", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL",
 ]
 
 DEFAULT_MIN_PURITY = 0.9
@@ -53,6 +54,9 @@ _TT_CENTRAL = [PHI, THETA, X, Y]
 # the largest are equal). A dense solve resolves shapes only to ~1e-13 max|lambda| / gap,
 # often ~1e-9: with 8 digits that noise broke exact symmetry ties (equal planets), so
 # the full and structured solvers gave different canonical bases.
+_LSTSQ_RCOND = np.finfo(float).eps
+"""Relative singular-value cutoff of the TT planet-pattern fit (numpy.linalg.lstsq's
+default, per matrix dimension)."""
 _TIE = 1e-6                 # entries within this relative distance of the largest count as tied
 
 
@@ -129,7 +133,21 @@ def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
     """Purity of each mode for each type, shape (N, 3), columns RA, TT, P, in [0, 1].
 
     shapes: (n, N) mode shapes (columns) of `gear`; mass_diagonal: diag(M) (n,), optional.
+    Computed by the batch engine's code (`_core.type_purities`, rust/modal/purity.rs), so
+    the single-gear and batch paths share one implementation; `type_purities_reference`
+    is its readable definition, which the tests hold it to.
     """
+    q = np.asarray(shapes, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    n = 6 * (gear.planets + 3)
+    if q.shape[0] != n:
+        raise ValueError(f"shapes: expected {n} rows for this gear, got shape {q.shape}")
+    return _core.type_purities(gear.planet_angles_rad, _free_masses(gear, mass_diagonal), q)
+
+
+def type_purities_reference(gear, shapes, mass_diagonal=None) -> np.ndarray:
+    """`type_purities` in numpy, as defined in the module documentation (the test reference)."""
     q, m = _layout(gear, shapes, mass_diagonal)
     energy = q**2 * m
     total = energy.sum(axis=(1, 2))
@@ -151,15 +169,16 @@ def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
     return np.clip(out, 0.0, 1.0)
 
 
-def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY):
+def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None):
     """Best-fitting type per mode: (types list[str], purity (N,), best list[str]).
 
     `types` is "mixed" where the best purity is below `min_purity`; `best` is the
-    best-fitting type regardless.
+    best-fitting type regardless. purities: the `type_purities` of `shapes` (N, 3) if the
+    caller has them.
     """
     if not 0.0 <= min_purity <= 1.0:
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
-    pur = type_purities(gear, shapes)
+    pur = type_purities(gear, shapes) if purities is None else np.asarray(purities)
     idx = np.argmax(pur, axis=1)
     best = [TYPES[i] for i in idx]
     purity = pur[np.arange(len(idx)), idx]
@@ -167,18 +186,28 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY):
     return types, purity, best
 
 
-def degenerate_groups(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[np.ndarray]:
-    """Index groups of repeated eigenvalues (ascending input).
+def group_ids(eigenvalues, rtol: float = DEFAULT_RTOL) -> np.ndarray:
+    """Degenerate-group number of every mode (ascending input): (N,) int64, 0, 1, ...
 
     Neighbours i, i+1 belong together when |l_{i+1} - l_i| <= rtol * |l_{i+1}| +
     `schema.GROUP_ATOL` * max|l| (the absolute part groups the rigid-body zeros).
     """
     lam = np.asarray(eigenvalues, dtype=float)
-    if lam.size == 0:
+    ids = np.zeros(lam.size, dtype=np.int64)
+    if lam.size > 1:
+        atol = GROUP_ATOL * np.max(np.abs(lam))
+        np.cumsum(np.abs(np.diff(lam)) > rtol * np.abs(lam[1:]) + atol, out=ids[1:])
+    return ids
+
+
+def degenerate_groups(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[np.ndarray]:
+    """Index groups of repeated eigenvalues (ascending input): the modes of each
+    `group_ids` number, in order."""
+    ids = group_ids(eigenvalues, rtol)
+    if ids.size == 0:
         return []
-    atol = GROUP_ATOL * np.max(np.abs(lam))
-    breaks = np.abs(np.diff(lam)) > rtol * np.abs(lam[1:]) + atol
-    return np.split(np.arange(lam.size), np.flatnonzero(breaks) + 1)
+    starts = np.flatnonzero(np.diff(ids, prepend=-1)).tolist() + [ids.size]
+    return [np.arange(a, b) for a, b in zip(starts[:-1], starts[1:])]
 
 
 def _pivot(energy):
@@ -294,6 +323,151 @@ def _canonical_block(u, m, sm):
 
 def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
     """A deterministic M-orthonormal basis inside every degenerate group.
+
+    In each group, the first vector is the group's projection of the unit vector
+    at the DOF carrying the most kinetic energy in the group (ties broken by DOF
+    order), the next the same in what remains, and so on; each has that entry
+    positive. A group that holds modes of several types (an accidental degeneracy
+    of a tuned, equally spaced gear) is first split into its RA, TT and P parts, in
+    that order, and each part gets this basis. A TT pair comes out in the (v, R v)
+    form of Eq. (34). Returns the new shapes (n, N) and the multiplicity of each mode (N,).
+
+    The rule is `canonical_shapes_reference`, computed for all groups together: single
+    modes by one sign rule over all of them, the groups of each size as one stack
+    (`_canonical_stack`), the type split tried only where a group's type energies do not
+    already show it is of one type (`_one_type`), the TT pairs' orientation in one pass.
+    """
+    q, mult, _ = canonical_modes(gear, eigenvalues, shapes, rtol)
+    return q, mult
+
+
+def canonical_modes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
+    """`canonical_shapes` and the `type_purities` of the canonical shapes: (q (n, N),
+    multiplicity (N,), purities (N, 3)), the purities computed once for both."""
+    q = np.array(shapes, dtype=float, copy=True)
+    m = _free_masses(gear)  # the held DOFs, where every shape is 0, weigh nothing
+    sm = np.sqrt(m)
+    ids = group_ids(eigenvalues, rtol)
+    sizes = np.bincount(ids) if ids.size else np.zeros(0, dtype=np.int64)
+    mult = sizes[ids] if ids.size else np.ones(0, dtype=int)
+    single = np.flatnonzero(mult == 1)
+    if single.size:
+        q[:, single] = _canonical_stack(q[:, single].T[:, :, None], sm)[:, :, 0].T
+    multi = np.flatnonzero(sizes > 1)
+    blocks = []                                   # column indices of each block to canonicalize
+    if multi.size:
+        starts = np.searchsorted(ids, multi)
+        cols = np.flatnonzero(mult > 1)           # the groups' columns, group after group
+        offsets = np.concatenate([[0], np.cumsum(sizes[multi])[:-1]])
+        one = _one_type(np.add.reduceat(type_purities(gear, q[:, cols], m), offsets, axis=0), sizes[multi])
+        for a, g, single_type in zip(starts.tolist(), sizes[multi].tolist(), one.tolist()):
+            cols = np.arange(a, a + g)
+            split = None if single_type else _type_blocks(gear, q[:, cols], m)
+            if split is None:
+                blocks.append(cols)
+                continue
+            # rare: an accidental degeneracy of several types; each part its own block
+            q[:, cols] = np.concatenate(split, axis=1)
+            c = 0
+            for u in split:
+                blocks.append(cols[c:c + u.shape[1]])
+                c += u.shape[1]
+    by_size: dict[int, list] = {}
+    for cols in blocks:
+        by_size.setdefault(len(cols), []).append(cols)
+    pairs = []
+    for g, members in by_size.items():
+        idx = np.array(members)                       # (G, g)
+        stack = q[:, idx].transpose(1, 0, 2)          # (G, n, g)
+        q[:, idx] = _canonical_stack(stack, sm).transpose(1, 0, 2)
+        if g == 2:
+            pairs.append(idx)
+    purities = type_purities(gear, q, m)   # the orientation below changes signs only
+    if pairs:
+        _orient_tt_pairs(gear, q, m, np.concatenate(pairs), purities)
+    return q, mult, purities
+
+
+def _one_type(sums, sizes) -> np.ndarray:
+    """Per group, True when its summed type purities `sums` (G, 3) show it is of one type:
+    a type's Gram trace (its summed purities for RA and TT; for P the summed purities are
+    at most the trace) within `SPLIT_TOL` / 2 of the size g puts all the Gram's eigenvalues
+    within `SPLIT_TOL` of 1, and then `_type_blocks` finds no split (it returns None)."""
+    return np.any(sums >= np.asarray(sizes)[:, None] - 0.5 * SPLIT_TOL, axis=1)
+
+
+def _canonical_stack(u, sm) -> np.ndarray:
+    """`_canonical_block` on a stack u (G, n, g) of M-orthonormal group bases at once.
+
+    The energies of what remains are recomputed exactly at every step (rest = W (I - B^T B)
+    with W = sqrt(M) u and the chosen coefficient rows B), so no downdate is needed; the
+    pivot of each group by `_pivot`'s rule (first DOF within `_TIE` of the largest)."""
+    G, n, g = u.shape
+    w = sm[None, :, None] * u
+    basis = np.zeros((G, g, g))
+    out = np.empty_like(u)
+    rows = np.arange(G)
+    for k in range(g):
+        b = basis[:, :k]                                           # (G, k, g)
+        bt = b.transpose(0, 2, 1)
+        rest = w - (w @ bt) @ b if k else w
+        energy = np.square(rest).sum(axis=2)                       # (G, n)
+        top = energy.max(axis=1)
+        d = np.argmax(energy >= (top * (1.0 - _TIE))[:, None], axis=1)
+        r = w[rows, d][:, :, None]                                 # (G, g, 1)
+        for _ in range(2):
+            r = r - bt @ (b @ r)
+        r = r[:, :, 0]
+        norm = np.sqrt(np.square(r).sum(axis=1))
+        for i in np.flatnonzero(~(norm > 0.0)):  # round-off only: any unit vector of the rest
+            r[i] = np.linalg.svd(np.eye(g) - b[i].T @ b[i])[0][:, 0]
+            norm[i] = 1.0
+        r /= norm[:, None]
+        basis[:, k] = r
+        out[:, :, k] = (u @ r[:, :, None])[:, :, 0]
+    return out
+
+
+def _orient_tt_pairs(gear, q, m, pairs, purities) -> None:
+    """In place: the second vector of every canonical pair (columns `pairs`, (P, 2)) whose
+    two vectors are both translational-tilting (by `purities` (N, 3) of q's columns) turned
+    to the (v, R v) form of Eq. (34): v1 . M J v0 >= 0, J = `_tt_partner`."""
+    tt = np.all(np.argmax(purities[pairs], axis=2) == 1, axis=1)
+    if not tt.any():
+        return
+    a, b = pairs[tt, 0], pairs[tt, 1]
+    turn = np.einsum("nk,n,nk->k", q[:, b], m, _tt_partners(gear, q[:, a])) < 0
+    q[:, b[turn]] *= -1.0
+
+
+@lru_cache(maxsize=64)
+def _tt_fit(alpha_bytes: bytes) -> np.ndarray:
+    """(2, p) read-only: the least-squares fit of a planet column by cos, sin at the angles."""
+    basis = _pattern_basis(np.frombuffer(alpha_bytes), "TT")
+    out = np.linalg.pinv(basis, rcond=_LSTSQ_RCOND * max(basis.shape))
+    out.setflags(write=False)
+    return out
+
+
+def _tt_partners(gear, q) -> np.ndarray:
+    """`_tt_partner` of every column of q (n, K): (n, K)."""
+    nb = gear.planets + 3
+    v = q.T.reshape(-1, nb, 6)
+    out = np.zeros_like(v)
+    out[:, :3, 0], out[:, :3, 1] = v[:, :3, 1], -v[:, :3, 0]
+    out[:, :3, 3], out[:, :3, 4] = v[:, :3, 4], -v[:, :3, 3]
+    basis = _pattern_basis(gear.planet_angles_rad, "TT")
+    ab = np.einsum("kp,npd->nkd", _tt_fit(np.ascontiguousarray(gear.planet_angles_rad, dtype=float).tobytes()), v[:, 3:])
+    out[:, 3:] = (np.einsum("p,nd->npd", basis[:, 0], ab[:, 1])
+                  - np.einsum("p,nd->npd", basis[:, 1], ab[:, 0]))
+    return out.reshape(len(v), -1).T
+
+
+def canonical_shapes_reference(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
+    """`canonical_shapes` as first written, one group and one vector at a time: the readable
+    definition the vectorized code is tested against.
+
+    A deterministic M-orthonormal basis inside every degenerate group.
 
     In each group, the first vector is the group's projection of the unit vector
     at the DOF carrying the most kinetic energy in the group (ties broken by DOF

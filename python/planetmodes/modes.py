@@ -8,8 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .classify import (DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_shapes, canonical_type,
-                       classify, type_purities)
+from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_modes, canonical_type, classify
 from .export import DIGITS, TableExport, format_hz
 from .schema import DOF_NAMES, short_label
 
@@ -63,7 +62,8 @@ class Modes(TableExport):
         self.eigenvalues = np.asarray(eigenvalues, dtype=float)
         self.error_bounds = (fast_path_bounds(self.eigenvalues) if error_bounds is None
                              else np.asarray(error_bounds, dtype=float))
-        self.shapes, self.multiplicity = canonical_shapes(gear, self.eigenvalues, shapes, rtol)
+        self.shapes, self.multiplicity, self._purities = canonical_modes(gear, self.eigenvalues, shapes, rtol)
+        self._purities.setflags(write=False)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -71,7 +71,7 @@ class Modes(TableExport):
 
     @cached_property
     def _classes(self):
-        return classify(self.gear, self.shapes, self.min_purity)
+        return classify(self.gear, self.shapes, self.min_purity, self._purities)
 
     @property
     def types(self) -> list[str]:
@@ -88,7 +88,7 @@ class Modes(TableExport):
 
     def type_purities(self) -> np.ndarray:
         """Purity of every mode for each of RA, TT, P: shape (N, 3)."""
-        return type_purities(self.gear, self.shapes)
+        return self._purities.copy()
 
     def indices(self, mode_type: str) -> np.ndarray:
         """0-based indices (into the arrays) of the modes of one type ("RA", "TT", "P",

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .classify import DEFAULT_RTOL, degenerate_groups
+from .classify import DEFAULT_RTOL, group_ids
 from .export import TableExport
 
 __all__ = ["TrackResult", "track_modes", "track_shapes", "mac_matrix", "group_labels"]
@@ -61,8 +61,7 @@ def group_labels(eigenvalues, rtol: float = DEFAULT_RTOL) -> list[int]:
     lam = np.asarray(eigenvalues, dtype=float)
     order = np.argsort(lam, kind="stable")
     labels = np.empty(lam.size, dtype=np.int64)
-    for g, idx in enumerate(degenerate_groups(lam[order], rtol)):
-        labels[order[idx]] = g
+    labels[order] = group_ids(lam[order], rtol)
     return labels.tolist()
 
 

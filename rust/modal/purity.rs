@@ -113,7 +113,6 @@ impl PurityBasis {
     /// Ties go to the first of RA, TT, P, as numpy's argmax does.
     /// `scratch` is reused between calls (no allocation once grown).
     pub fn best(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> (u8, f64) {
-        let p = self.p;
         let (total, [ra, tt, rest]) = self.fractions(q, m);
         let (ty, pur) = if tt > ra { (TT, tt) } else { (RA, ra) };
         // P purity (largest squared singular value of the residual) <= rest: only
@@ -121,16 +120,30 @@ impl PurityBasis {
         if rest <= pur {
             return (ty, pur.clamp(0.0, 1.0));
         }
-        scratch.resize(DOFS * p, 0.0);
-        self.residual(q, scratch);
-        let resid = &scratch[..DOFS * p];
-        let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
-        let sigma1 = top_eigenvalue(&g) / total;
+        let sigma1 = self.planet_fraction(q, total, scratch);
         if sigma1 > pur {
             (PLANET, sigma1.clamp(0.0, 1.0))
         } else {
             (ty, pur.clamp(0.0, 1.0))
         }
+    }
+
+    /// Purity of mode `q` for each type, [RA, TT, P] in [0, 1]: the numbers of
+    /// `classify.type_purities` (the P purity always computed, unlike in `best`).
+    pub fn purities(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> [f64; 3] {
+        let (total, [ra, tt, _]) = self.fractions(q, m);
+        [ra, tt, self.planet_fraction(q, total, scratch)].map(|v| v.clamp(0.0, 1.0))
+    }
+
+    /// The P purity of mode `q`: the largest squared singular value of its weighted
+    /// complement residual (the top eigenvalue of its 6 x 6 Gram) over the mode's energy.
+    fn planet_fraction(&self, q: &[f64], total: f64, scratch: &mut Vec<f64>) -> f64 {
+        let p = self.p;
+        scratch.resize(DOFS * p, 0.0);
+        self.residual(q, scratch);
+        let resid = &scratch[..DOFS * p];
+        let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
+        top_eigenvalue(&g) / total
     }
 
     /// Best type and purity of every mode of one gear (`vals` ascending, N of them;

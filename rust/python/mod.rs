@@ -27,6 +27,7 @@ use crate::model::{self, Held, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod classify;
 mod factored;
 mod linalg;
 mod overlap;
@@ -498,6 +499,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    classify::register(m)?;
     factored::register(m)?;
     linalg::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;

@@ -368,12 +368,13 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         group_of[np.argsort(f[0], kind="stable")[g]] = gi
     members = [sorted(int(c) + 1 for c in np.flatnonzero(group_of == gi)) for gi in range(len(groups))]
     lead = np.array([min(np.flatnonzero(group_of == gi), key=lambda c: rank0[c]) for gi in range(len(groups))])
-    pairs = set()
-    for k in range(pts):
-        reps = lead[np.unique(group_of)]
-        by_f = reps[np.argsort(f[k, reps], kind="stable")]
-        for a, b in zip(by_f[:-1], by_f[1:]):
-            pairs.add((a, b) if rank0[a] < rank0[b] else (b, a))
+    reps = lead[np.unique(group_of)]
+    by_f = reps[np.argsort(f[:, reps], axis=1, kind="stable")]      # (points, groups)
+    lo, hi = by_f[:, :-1].ravel(), by_f[:, 1:].ravel()                 # neighbours in frequency
+    swap = rank0[lo] > rank0[hi]
+    n = f.shape[1]
+    codes = np.unique(np.where(swap, hi, lo) * n + np.where(swap, lo, hi))
+    pairs = {(int(c // n), int(c % n)) for c in codes}
     tol = lambda a, b: DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b]))  # noqa: E731
     for a, b in sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]])):
         if np.all(f[:, a] == 0):

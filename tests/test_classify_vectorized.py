@@ -1,0 +1,107 @@
+"""The classification at solver speed equals its readable definition.
+
+`classify.canonical_shapes` (all groups at once, purities from the batch engine's Rust
+code) against `classify.canonical_shapes_reference` (one group, one vector at a time) and
+`classify.type_purities` (Rust) against `classify.type_purities_reference` (numpy), on
+tuned, mistuned, unequally spaced, spur (accidental degeneracies across types) and held
+gears; and the single-gear path against the batch path: one rule, the same types and
+purities.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import planetmodes as pm
+from gear_strategies import gear_configs
+from planetmodes import classify
+from planetmodes.schema import TYPES
+from planetmodes.studies.paths import nominal_value, resolve_path
+
+
+def _shuffled_basis(modes, rng):
+    """The modes' shapes with every degenerate group turned by a random rotation and every
+    column's sign flipped at random: the same eigenspaces in another basis."""
+    q = modes.shapes.copy()
+    for g in classify.degenerate_groups(modes.eigenvalues, modes.rtol):
+        rot, _ = np.linalg.qr(rng.standard_normal((len(g), len(g))))
+        q[:, g] = q[:, g] @ rot
+    return q * rng.choice([-1.0, 1.0], q.shape[1])
+
+
+def _assert_same_as_reference(gear, modes, seed):
+    rng = np.random.default_rng(seed)
+    q = _shuffled_basis(modes, rng)
+    got, mult = classify.canonical_shapes(gear, modes.eigenvalues, q)
+    want, mult_ref = classify.canonical_shapes_reference(gear, modes.eigenvalues, q)
+    assert np.array_equal(mult, mult_ref)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
+    pur = classify.type_purities(gear, got)
+    np.testing.assert_allclose(pur, classify.type_purities_reference(gear, got), rtol=0, atol=1e-12)
+    # what Modes keeps is what classify would compute from its shapes
+    np.testing.assert_allclose(modes.type_purities(), classify.type_purities_reference(gear, modes.shapes),
+                               rtol=0, atol=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(gear_configs(min_planets=1, max_planets=8, tuned=False, equal_spacing=False, overrides=True),
+       st.integers(0, 2**32 - 1))
+def test_mistuned_gears_match_the_reference(cfg, seed):
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    _assert_same_as_reference(gear, gear.modes(), seed)
+
+
+@settings(max_examples=20, deadline=None)
+@given(gear_configs(min_planets=3, max_planets=9, tuned=True, equal_spacing=True), st.integers(0, 2**32 - 1))
+def test_tuned_gears_match_the_reference(cfg, seed):
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    for method in ("full", "structured"):
+        _assert_same_as_reference(gear, gear.modes(method), seed)
+
+
+@pytest.mark.parametrize("planets", [4, 5, 6])
+def test_groups_of_several_types_match_the_reference(planets):
+    cfg = pm.examples.eritenel_parker_2009_config(planets)
+    cfg["helix_angle_deg"] = 0.0            # spur: RA and P modes share eigenvalues
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    modes = gear.modes("full")
+    mixed = [g for g in classify.degenerate_groups(modes.eigenvalues)
+             if len({modes.types[i] for i in g}) > 1]
+    assert mixed, "expected an accidental degeneracy across types"
+    for seed in range(3):
+        _assert_same_as_reference(gear, modes, seed)
+
+
+def test_held_gears_match_the_reference():
+    for cfg in (pm.examples.held_ring_config(fixed=True), pm.examples.held_sun_config()):
+        gear = pm.PlanetaryGear.from_dict(cfg)
+        _assert_same_as_reference(gear, gear.modes(), 7)
+
+
+def test_type_purities_reject_a_wrong_row_count():
+    gear = pm.examples.eritenel_parker_2009(4)
+    with pytest.raises(ValueError, match="shapes: expected 42 rows"):
+        classify.type_purities(gear, np.zeros((41, 3)))
+
+
+@settings(max_examples=15, deadline=None)
+@given(gear_configs(min_planets=3, max_planets=6, tuned=False, equal_spacing=False, overrides=True))
+def test_single_gear_and_batch_give_the_same_types_and_purities(cfg):
+    # one rule: the Modes of a gear and the batch engine's row for the same parameters
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    single = gear.modes(method="fast")
+    path = "sun_mesh.stiffness@1"
+    value = nominal_value(gear, resolve_path(gear, path)[0])
+    res = pm.solve_batch(gear, path, [[value]], purity=True)
+    assert np.array_equal(res.eigenvalues[0], single.eigenvalues)
+    for g in classify.degenerate_groups(single.eigenvalues, single.rtol):
+        if len(g) == 1:   # a lone mode's purity does not depend on the basis
+            assert TYPES[res.types[0][g[0]]] == single.best_types[g[0]]
+            assert abs(res.purity[0][g[0]] - single.purity[g[0]]) <= 1e-9
+        else:             # a group's summed best purity is basis independent when of one type
+            if len({single.best_types[i] for i in g}) == 1 and single.purity[g].min() > 1 - 1e-9:
+                assert {TYPES[c] for c in res.types[0][g]} == {single.best_types[g[0]]}
+                assert res.purity[0][g].min() > 1 - 1e-9
