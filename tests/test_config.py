@@ -6,6 +6,8 @@ import pickle
 import tomllib
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planetmodes.config import (
     ConfigError,
@@ -697,3 +699,17 @@ def test_example_planet_count():
         with pytest.raises(ConfigError) as info:
             eritenel_parker_2009_config(bad)
         assert info.value.path == "planets"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["finite", "nonneg", "positive"]),
+       st.sampled_from([None, (1e-9, 1e12, "kg"), (-1.0, 1.0, "m"), (0.0, 0.0, "m")]))
+def test_the_fields_fast_path_accepts_exactly_what_number_accepts(x, kind, limits):
+    from planetmodes.config import ConfigError, _accepted, number
+
+    try:
+        number(x, "f", kind, limits)
+        ok = True
+    except ConfigError:
+        ok = False
+    assert _accepted(x, kind, limits) == ok

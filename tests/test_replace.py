@@ -67,3 +67,18 @@ def test_bad_values_name_the_path(gear, changes, match):
 def test_replace_needs_a_mapping(gear):
     with pytest.raises(pm.ConfigError, match="changes"):
         gear.replace([("sun.mass", 1.0)])
+
+
+def test_edits_of_an_edited_gear_leave_both_earlier_gears_untouched(gear):
+    # the new config shares the tables an edit does not touch: a later edit of the same
+    # override, body or angle list must copy them, never write into the earlier gear's
+    first = gear.replace({"sun_mesh.stiffness@2": 6.5e9, "planet_angles_deg": [0.0, 91.0, 180.0, 270.0]})
+    before = first.to_dict()
+    second = first.replace({"sun_mesh.stiffness@2": 7.0e9, "planet.bearings[0].radial@2": 1.0e9,
+                            "planet_angles_deg@2": 92.0, "sun.bearings[0].radial": 2.0e9})
+    assert first.to_dict() == before and first == _by_hand(gear, {"sun_mesh.stiffness@2": 6.5e9,
+                                                                  "planet_angles_deg": [0.0, 91.0, 180.0, 270.0]})
+    assert gear == pm.examples.eritenel_parker_2009(planets=4)
+    ref = _by_hand(first, {"sun_mesh.stiffness@2": 7.0e9, "planet.bearings[0].radial@2": 1.0e9,
+                           "planet_angles_deg@2": 92.0, "sun.bearings[0].radial": 2.0e9})
+    assert second == ref and np.array_equal(second._params, ref._params)

@@ -146,12 +146,15 @@ def number(value: Any, path: str, kind: str = "finite", limits: tuple | None = N
     ``kind`` is "finite" (any finite value), "nonneg" (>= 0) or "positive" (> 0).
     ``limits`` (low, high, unit) also bounds it to [low, high] (`schema.QUANTITIES`).
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigError(path, "must be a number", value)
-    try:
-        x = float(value)
-    except (OverflowError, ValueError, TypeError):
-        raise ConfigError(path, "must be finite", value) from None
+    if type(value) is float:      # the common case, without the abstract-class check
+        x = value
+    else:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ConfigError(path, "must be a number", value)
+        try:
+            x = float(value)
+        except (OverflowError, ValueError, TypeError):
+            raise ConfigError(path, "must be finite", value) from None
     if not math.isfinite(x):
         raise ConfigError(path, "must be finite", value)
     if kind == "positive" and not x > 0.0:
@@ -162,6 +165,13 @@ def number(value: Any, path: str, kind: str = "finite", limits: tuple | None = N
         raise ConfigError(path, f"must be in [{limits[0]:g}, {limits[1]:g}] {limits[2]} "
                           "(the representable range)", x)
     return x
+
+
+def _accepted(x: float, kind: str, limits) -> bool:
+    """True when `number` accepts the float `x` of this kind and limits (its checks, in
+    one expression: the fast path of the config's fields; `number` gives the message)."""
+    return (math.isfinite(x) and (x > 0.0 if kind == "positive" else x >= 0.0 if kind == "nonneg" else True)
+            and (limits is None or limits[0] <= x <= limits[1]))
 
 
 def integer(value: Any, path: str, low: int | None = None, high: int | None = None) -> int:
@@ -243,8 +253,12 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
     """
     out = {}
     for name, (kind, default) in spec.items():
-        if name in table:
-            out[name] = _number(table[name], _join(path, name), kind)
+        if name in table:   # `_number`, the field's key being `name`
+            value, limits = table[name], field_range(name)
+            if type(value) is float and _accepted(value, kind, limits):
+                out[name] = value   # what `number` returns, without building the path
+            else:
+                out[name] = number(value, _join(path, name), kind, limits)
         elif partial:
             continue
         elif default is _MISSING:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -21,27 +22,47 @@ def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
     """The Rust core's flat view of a resolved gear: (bearing counts, params).
 
     Slots are named by their parameter paths (`_core.param_names`,
-    docs/INTERNAL_INTERFACES.md); angles in rad.
+    docs/INTERNAL_INTERFACES.md); angles in rad. Where each slot's value sits in a
+    resolved gear is worked out once per layout (`_slot_plan`).
     """
+    counts = [len(b["bearings"]) for b in rg.bodies]
+    angles = (rg.phi_sp, rg.phi_rp, rg.psi)
+    out = []
+    for kind, a, b, c in _slot_plan(rg.planets, tuple(counts)):
+        if kind == 0:
+            out.append(angles[a])
+        elif kind == 1:
+            out.append(rg.alpha[a])
+        elif kind == 2:
+            out.append(rg.bodies[a][b])
+        elif kind == 3:
+            out.append(rg.bodies[a]["bearings"][b][c])
+        else:
+            out.append((rg.sun_meshes if kind == 4 else rg.ring_meshes)[a][b])
+    return counts, np.array(out, dtype=float)
+
+
+@lru_cache(maxsize=256)
+def _slot_plan(planets: int, counts: tuple[int, ...]) -> tuple:
+    """Per slot of the layout (`parameters.slot_names` order), where `flat_parameters`
+    reads its value: (0, angle) of (phi_sp, phi_rp, psi), (1, planet) planet angle,
+    (2, body, field), (3, body, bearing, field), (4 | 5, planet, field) sun | ring mesh."""
     path = parameters.path
-    angles = dict(zip(parameters.GEAR_ANGLES, (rg.phi_sp, rg.phi_rp, rg.psi)))
-    values: dict[str, float] = dict(angles)
-    for i, a in enumerate(rg.alpha):
-        values[path(parameters.PLANET_ANGLES.name, i + 1)] = a
-    for b, body in enumerate(rg.bodies):
+    where: dict[str, tuple] = {name: (0, k, None, None) for k, name in enumerate(parameters.GEAR_ANGLES)}
+    for i in range(planets):
+        where[path(parameters.PLANET_ANGLES.name, i + 1)] = (1, i, None, None)
+    for b in range(planets + 3):
         table, planet = (BODY_TABLES[b], None) if b < 3 else ("planet", b - 2)
         for f in parameters.BODY:
-            values[path(f"{table}.{f}", planet)] = body[f]
-        for k, br in enumerate(body["bearings"]):
+            where[path(f"{table}.{f}", planet)] = (2, b, f, None)
+        for k in range(counts[b]):
             for f in parameters.BEARING:
-                values[path(f"{table}.bearings[{k}].{f}", planet)] = br[f]
-    for i in range(rg.planets):
+                where[path(f"{table}.bearings[{k}].{f}", planet)] = (3, b, k, f)
+    for i in range(planets):
         for f in parameters.MESH:
-            values[path(f"sun_mesh.{f}", i + 1)] = rg.sun_meshes[i][f]
-            values[path(f"ring_mesh.{f}", i + 1)] = rg.ring_meshes[i][f]
-    counts = [len(b["bearings"]) for b in rg.bodies]
-    names = _core.param_names(rg.planets, counts)
-    return counts, np.array([values[n] for n in names], dtype=float)
+            where[path(f"sun_mesh.{f}", i + 1)] = (4, i, f, None)
+            where[path(f"ring_mesh.{f}", i + 1)] = (5, i, f, None)
+    return tuple(where[n] for n in parameters.slot_names(planets, counts))
 
 
 class PlanetaryGear:
@@ -116,11 +137,13 @@ class PlanetaryGear:
         the value); the rest of the config is not validated again, and the gear equals
         `from_dict` of the edited config. Planets that would overlap are refused as there.
         """
-        from .studies.paths import resolve_path, set_config_value, to_internal
+        from .studies.paths import config_key, resolve_path, set_config_value, to_internal
 
         if not isinstance(changes, Mapping):
             raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
-        cfg, params = _plain_copy(self._config), self._params.copy()
+        # copy on write: the new config shares every table the changes do not touch (both
+        # gears are immutable), and copies the ones they write into
+        cfg, params, copied = dict(self._config), self._params.copy(), set()
         slots = self._slot_index()
         moved = False   # a change that moves planet centres (the overlap rule)
         for path, value in changes.items():
@@ -135,6 +158,11 @@ class PlanetaryGear:
                 values = [value] * len(targets)
             for t, v in zip(targets, values):
                 v = _field_value(t, v)
+                key = config_key(t)
+                if key not in copied:
+                    if key in cfg:
+                        cfg[key] = _plain_copy(cfg[key])
+                    copied.add(key)
                 set_config_value(cfg, t, v, self.resolved)
                 params[slots[t.label]] = float(to_internal(t, np.float64(v)))
         gear = object.__new__(PlanetaryGear)
@@ -147,7 +175,7 @@ class PlanetaryGear:
 
     def _slot_index(self) -> dict[str, int]:
         """{parameter path: slot of the core's flat vector} of this gear's layout."""
-        return {n: i for i, n in enumerate(_core.param_names(self.planets, self._counts))}
+        return parameters.slot_index(self.planets, tuple(self._counts))
 
     # ---- geometry ----------------------------------------------------------------------
     @property

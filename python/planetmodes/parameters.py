@@ -15,11 +15,12 @@ They are also the core's slot names (`_core.param_names`) and what its errors qu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from . import _core
 
 __all__ = ["Parameter", "TABLE", "GEAR_ANGLES", "PLANET_ANGLES", "BODY", "BEARING", "MESH",
-           "path", "comment"]
+           "path", "comment", "slot_names", "slot_index"]
 
 
 @dataclass(frozen=True)
@@ -73,3 +74,17 @@ def path(base: str, planet: int | None = None) -> str:
 def comment(p: Parameter) -> str:
     """The config comment of a field: "N/m, axial stiffness"."""
     return f"{p.unit}, {p.description}"
+
+
+@lru_cache(maxsize=256)
+def slot_names(planets: int, bearing_counts: tuple[int, ...]) -> tuple[str, ...]:
+    """The paths of the core's flat parameter slots of a layout (`_core.param_names`), in
+    slot order; cached per layout (planet count and bearings per body)."""
+    return tuple(_core.param_names(planets, list(bearing_counts)))
+
+
+@lru_cache(maxsize=256)
+def slot_index(planets: int, bearing_counts: tuple[int, ...]) -> dict[str, int]:
+    """{parameter path: slot} of a layout (`slot_names`); the cached dict is shared, so
+    callers read it and never change it."""
+    return {n: i for i, n in enumerate(slot_names(planets, bearing_counts))}

@@ -170,8 +170,10 @@ table)."""
 
 def field_range(name: str) -> tuple[float, float, str] | None:
     """(low, high, unit) of the config field `name` ("mass", "stiffness", ...), or None."""
-    kind = FIELD_QUANTITY.get(name)
-    return (*QUANTITIES[kind], FIELD_UNITS[name]) if kind is not None else None
+    return _FIELD_RANGES.get(name)
+
+
+_FIELD_RANGES = {name: (*QUANTITIES[kind], FIELD_UNITS[name]) for name, kind in FIELD_QUANTITY.items()}
 
 
 MAX_PLANETS = 256

@@ -90,12 +90,19 @@ def to_si(value, unit: str, path: str) -> float:
 
 
 def _has_string(value) -> bool:
-    if isinstance(value, str):
+    """True when a string is anywhere in the (nested) config data `value`."""
+    kind = type(value)
+    if kind is float or kind is int or kind is bool:
+        return False
+    if kind is str or isinstance(value, str):
         return True
     if isinstance(value, Mapping):
-        return any(_has_string(v) for v in value.values())
-    if isinstance(value, (list, tuple)):
-        return any(_has_string(v) for v in value)
+        value = value.values()
+    elif not isinstance(value, (list, tuple)):
+        return False
+    for v in value:
+        if _has_string(v):
+            return True
     return False
 
 

@@ -210,6 +210,16 @@ def nominal_value(gear, t: Target) -> float:
     return float(body["bearings"][int(m.group(1))][m.group(2)] if m else body[rest])
 
 
+def config_key(t: Target) -> str:
+    """The top-level key of a normalized config that `set_config_value` writes under for `t`
+    (a top-level angle, ``planet_angles_deg``, a central member's table, or
+    ``planet_overrides`` for every per-planet field): what an edit must copy."""
+    if t.path in _ANGLES or t.path == _PLANET_ANGLES:
+        return t.path
+    head = t.path.partition(".")[0]
+    return head if head in CENTRAL_MEMBERS else "planet_overrides"
+
+
 def set_config_value(cfg: dict, t: Target, value: float, resolved) -> None:
     """Write a target's value into a normalized config dict, in place (planet items via overrides)."""
     value = float(value)
