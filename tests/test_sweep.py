@@ -263,3 +263,23 @@ def test_bad_sweeps_raise_config_error(gear, paths, values, field):
     with pytest.raises(pm.ConfigError) as err:
         pm.sweep(gear, paths, values)
     assert err.value.path == field
+
+
+@pytest.mark.parametrize("grid_shape", [None, (5, 7)])
+def test_tracking_does_not_depend_on_how_the_points_are_split_into_calls(gear, monkeypatch, grid_shape):
+    # the chain tracking of one call per point (a call boundary at every point, the
+    # previous point and a grid row's first point kept between calls) equals one call
+    from planetmodes.studies import sweep as sweep_module
+
+    if grid_shape is None:
+        args = ("ring_mesh.stiffness", np.linspace(1e9, 4e10, 23))
+    else:
+        args = (["ring_mesh.stiffness", "sun_mesh.stiffness"],
+                [np.linspace(1e9, 4e10, grid_shape[0]), np.linspace(2e9, 9e9, grid_shape[1])])
+    whole = pm.sweep(gear, *args)
+    for per_call in (1, 3):
+        monkeypatch.setattr(sweep_module, "CALL_BYTES", per_call * 8 * gear.n_dof * gear.n_free)
+        split = pm.sweep(gear, *args)
+        assert np.array_equal(split.order, whole.order)
+        assert np.array_equal(split.eigenvalues, whole.eigenvalues)
+        assert split.veering == whole.veering

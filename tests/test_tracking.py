@@ -157,3 +157,23 @@ def test_dof_mismatch_raises():
     b = pm.examples.eritenel_parker_2009(5).modes()
     with pytest.raises(ValueError, match="modes_b"):
         track_modes(a, b)
+
+
+def test_track_stack_equals_track_pair_by_pair():
+    from planetmodes.classify import group_ids
+
+    gear = pm.examples.eritenel_parker_2009(4)
+    res = pm.solve_batch(gear, "sun_mesh.stiffness@1", np.linspace(3e9, 9e9, 6)[:, None], shapes=True)
+    m = np.diag(gear.mass_matrix())
+    a, b = res.shapes[:-1], res.shapes[1:]
+    labels = group_ids(res.eigenvalues[1:])
+    perm, mac = pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, labels, threads=2)
+    for s in range(len(a)):
+        p, c = pm._core.track(a[s], b[s], m, labels[s].tolist())
+        assert np.array_equal(perm[s], p) and np.array_equal(mac[s], c)
+    with pytest.raises(ValueError, match="group_of: expected shape"):
+        pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, labels[:2])
+    bad = labels.copy()
+    bad[2, 0] = 99
+    with pytest.raises(ValueError, match="pair 2 of the stack"):
+        pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, bad)

@@ -263,3 +263,14 @@ def track(
     lowest index. Wrong shapes raise ValueError naming the argument; NaN or inf raise
     SolveError naming the entry. The GIL is released.
     """
+
+def track_stack(
+    shapes_a: npt.NDArray[np.float64],
+    shapes_b: npt.NDArray[np.float64],
+    mass: npt.ArrayLike,
+    group_of: npt.NDArray[np.int64],
+    threads: int | None = None,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """`track` of every pair of a stack: shapes_a (S, n, na) against shapes_b (S, n, nb), both
+    C-contiguous, the modes of shapes_b[s] labelled by group_of (S, nb); one mass diagonal (n,).
+    Returns (permutations (S, na) int64, mac (S, na) float64); an error names the pair."""

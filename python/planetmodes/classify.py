@@ -187,16 +187,17 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
 
 
 def group_ids(eigenvalues, rtol: float = DEFAULT_RTOL) -> np.ndarray:
-    """Degenerate-group number of every mode (ascending input): (N,) int64, 0, 1, ...
+    """Degenerate-group number of every mode (ascending input): int64 of the input's shape,
+    0, 1, ... along the last axis (a stack (S, N) is grouped row by row).
 
     Neighbours i, i+1 belong together when |l_{i+1} - l_i| <= rtol * |l_{i+1}| +
     `schema.GROUP_ATOL` * max|l| (the absolute part groups the rigid-body zeros).
     """
     lam = np.asarray(eigenvalues, dtype=float)
-    ids = np.zeros(lam.size, dtype=np.int64)
-    if lam.size > 1:
-        atol = GROUP_ATOL * np.max(np.abs(lam))
-        np.cumsum(np.abs(np.diff(lam)) > rtol * np.abs(lam[1:]) + atol, out=ids[1:])
+    ids = np.zeros(lam.shape, dtype=np.int64)
+    if lam.ndim and lam.shape[-1] > 1:
+        atol = GROUP_ATOL * np.max(np.abs(lam), axis=-1, keepdims=True)
+        np.cumsum(np.abs(np.diff(lam, axis=-1)) > rtol * np.abs(lam[..., 1:]) + atol, axis=-1, out=ids[..., 1:])
     return ids
 
 

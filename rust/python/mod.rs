@@ -504,5 +504,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     linalg::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
+    m.add_function(wrap_pyfunction!(tracking::track_stack, m)?)?;
     schema::register(m)
 }

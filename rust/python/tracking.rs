@@ -1,11 +1,15 @@
-//! Binding of the mode tracking (`modal::tracking::track`): `_core.track`.
+//! Binding of the mode tracking (`modal::tracking::track`): `_core.track`, and
+//! `_core.track_stack` for a stack of pairs (the points of a sweep against their previous).
 
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use rayon::prelude::*;
 
 use super::{matrix_col_major, run_detached, vector_f64};
+use crate::error::SolveError;
 use crate::modal::tracking;
+use crate::parallel;
 
 type TrackResult<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>);
 
@@ -30,4 +34,61 @@ pub(crate) fn track<'py>(
     let (perm, mac) = run_detached(py, move || tracking::track(n, na, nb, &a, &b, &m, &group_of))?;
     let perm: Vec<i64> = perm.into_iter().map(|j| j as i64).collect();
     Ok((perm.into_pyarray(py), mac.into_pyarray(py)))
+}
+
+type StackTrackResult<'py> = (Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>);
+
+/// `track` of every pair of a stack: the modes of `shapes_a[s]` (n, na) against those of
+/// `shapes_b[s]` (n, nb) labelled by `group_of[s]` (nb,), for s < S, under one mass
+/// diagonal `mass` (n,). The arrays are C-contiguous (S, n, na), (S, n, nb) and (S, nb)
+/// (the batch engine's shapes). `threads`: workers (None: all cores). Returns
+/// (permutations (S, na) int64, mac (S, na) float64); an error names the pair.
+#[pyfunction]
+#[pyo3(signature = (shapes_a, shapes_b, mass, group_of, threads = None))]
+pub(crate) fn track_stack<'py>(
+    py: Python<'py>,
+    shapes_a: PyReadonlyArray3<'py, f64>,
+    shapes_b: PyReadonlyArray3<'py, f64>,
+    mass: &Bound<'py, PyAny>,
+    group_of: PyReadonlyArray2<'py, i64>,
+    threads: Option<usize>,
+) -> PyResult<StackTrackResult<'py>> {
+    let &[count, n, na] = shapes_a.shape() else { unreachable!("a 3-D array") };
+    let &[count_b, rows, nb] = shapes_b.shape() else { unreachable!("a 3-D array") };
+    if count_b != count || rows != n {
+        return Err(PyValueError::new_err(format!("shapes_b: expected shape ({count}, {n}, nb) like shapes_a, got ({count_b}, {rows}, {nb})")));
+    }
+    if group_of.shape() != [count, nb] {
+        return Err(PyValueError::new_err(format!("group_of: expected shape ({count}, {nb}), got {:?}", group_of.shape())));
+    }
+    let m = vector_f64(mass, "mass", Some(n))?;
+    let contiguous = |name: &str| PyValueError::new_err(format!("{name}: must be C-contiguous"));
+    let a = shapes_a.as_slice().map_err(|_| contiguous("shapes_a"))?;
+    let b = shapes_b.as_slice().map_err(|_| contiguous("shapes_b"))?;
+    let labels = group_of.as_slice().map_err(|_| contiguous("group_of"))?;
+    let (perm, mac) = run_detached(py, move || {
+        let pairs = parallel::install(threads, || {
+            (0..count)
+                .into_par_iter()
+                .map(|s| {
+                    // the stack is row-major per pair (DOF, mode): columns made contiguous
+                    let columns = |q: &[f64], modes: usize| -> Vec<f64> { (0..modes * n).map(|k| q[(k % n) * modes + k / n]).collect() };
+                    let qa = columns(&a[s * n * na..(s + 1) * n * na], na);
+                    let qb = columns(&b[s * n * nb..(s + 1) * n * nb], nb);
+                    let g: Vec<usize> = labels[s * nb..(s + 1) * nb].iter().map(|&l| usize::try_from(l).unwrap_or(usize::MAX)).collect();
+                    tracking::track(n, na, nb, &qa, &qb, &m, &g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
+                })
+                .collect::<Result<Vec<_>, SolveError>>()
+        })??;
+        let mut perm = Vec::with_capacity(count * na);
+        let mut mac = Vec::with_capacity(count * na);
+        for (p, c) in pairs {
+            perm.extend(p.into_iter().map(|j| j as i64));
+            mac.extend(c);
+        }
+        Ok((perm, mac))
+    })?;
+    let shape = |v: Vec<f64>| numpy::ndarray::Array2::from_shape_vec((count, na), v).expect("na per pair");
+    let perm = numpy::ndarray::Array2::from_shape_vec((count, na), perm).expect("na per pair");
+    Ok((perm.into_pyarray(py), shape(mac).into_pyarray(py)))
 }

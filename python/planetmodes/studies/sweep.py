@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..classify import degenerate_groups
+from .. import _core
+from ..classify import degenerate_groups, group_ids
 from ..config import ConfigError
 from ..export import TableExport, format_hz
 from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
-from ..tracking import track_shapes
 from . import studyfile
 from .batch import _float_array, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
 from .paths import join_tie, nominal_value, resolve_path
@@ -229,7 +229,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False,
     raw_purity = np.zeros((points, n))
     order = np.zeros((points, n), dtype=np.intp)
     solver_path, error_bound = np.zeros(points, dtype=np.int8), np.zeros(points)
-    tracker = _Tracker(shape, np.diag(gear.mass_matrix()))
+    tracker = _Tracker(shape, np.diag(gear.mass_matrix()), threads)
     step = max(1, CALL_BYTES // (8 * gear.n_dof * n))
     for start in range(0, points, step):
         stop = min(points, start + step)
@@ -244,8 +244,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False,
         eigenvalues[start:stop], raw_types[start:stop], raw_purity[start:stop] = \
             res.eigenvalues, res.types, res.purity
         solver_path[start:stop], error_bound[start:stop] = res.solver_path, res.error_bound
-        for k in range(start, stop):
-            order[k] = tracker.add(k, res.eigenvalues[k - start], res.shapes[k - start])
+        order[start:stop] = tracker.add(start, res.eigenvalues, res.shapes)
     types = np.take_along_axis(raw_types, order, axis=1)
     purity = np.take_along_axis(raw_purity, order, axis=1)
     out = SweepResult(paths, shape, grid, eigenvalues, order, types, purity, gear.to_dict(), relative=rel,
@@ -311,37 +310,54 @@ def sweep_spec(table, where: str = "sweep") -> dict:
 
 
 class _Tracker:
-    """Chain MAC tracking point to point, fed one point at a time: along the last axis,
-    rows linked on their first point. Keeps only the shapes later points are tracked
-    against (the previous point, and in a grid the first point of the current row).
-    Each step is `tracking.track_shapes` (the Rust core's two-stage optimal assignment, the one of
-    the Monte Carlo too). Every point, the first included, holds the batch solver's raw
-    shapes, so the reference of `order` (the first point) is in the same solver basis as
-    the points tracked to it; the first point's order is the identity."""
+    """Chain MAC tracking point to point, fed one call of points at a time: along the last
+    axis, rows linked on their first point. Keeps only the shapes later points are tracked
+    against (the last point of the call, and in a grid the first point of its row). Each
+    step is the Rust core's two-stage optimal assignment (`tracking.track_shapes`, the one
+    of the Monte Carlo too), all pairs of a call in one `_core.track_stack`. Every point,
+    the first included, holds the batch solver's raw shapes, so the reference of `order`
+    (the first point) is in the same solver basis as the points tracked to it; the first
+    point's order is the identity."""
 
-    def __init__(self, shape: tuple, m_diag: np.ndarray):
+    def __init__(self, shape: tuple, m_diag: np.ndarray, threads: int | None = None):
         self.shape = shape
         self.m_diag = np.asarray(m_diag, dtype=float)
-        self.kept: dict = {}     # point -> (eigenvalues, shapes, order)
+        self.threads = threads
+        self.kept: dict = {}     # point -> (shapes, order)
 
     def previous(self, k: int) -> int:
         if len(self.shape) == 2 and k % self.shape[1] == 0:
             return k - self.shape[1]  # first point of a row: the first point of the row before
         return k - 1
 
-    def add(self, k: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
-        """The order of point k (column tracked to each mode of the first point)."""
-        shapes = np.array(shapes)
-        if k == 0:
-            order = np.arange(len(eigenvalues))
-        else:
-            _, prev_shapes, prev_order = self.kept[self.previous(k)]
-            order = track_shapes(prev_shapes, shapes, self.m_diag, eigenvalues).permutation[prev_order]
-        self.kept[k] = (eigenvalues, shapes, order)
-        # later points need this point and, in a grid, the first point of this row
-        need = {k, k - k % self.shape[1]} if len(self.shape) == 2 else {k}
-        for old in [j for j in self.kept if j not in need]:
-            del self.kept[old]
+    def add(self, start: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+        """The orders (c, N) of points start .. start + c - 1 (column tracked to each mode of
+        the first point), from their eigenvalues (c, N) ascending and shapes (c, n, N)."""
+        count, n_modes = eigenvalues.shape
+        stop = start + count
+        order = np.empty((count, n_modes), dtype=np.intp)
+        ks = np.arange(max(start, 1), stop)
+        if ks.size:
+            prev = np.array([self.previous(int(k)) for k in ks])
+            inside = prev >= start
+            ref = shapes[np.where(inside, prev - start, 0)]
+            for i in np.flatnonzero(~inside):
+                ref[i] = self.kept[int(prev[i])][0]
+            rows = slice(ks[0] - start, count)    # the tracked points of this call
+            labels = group_ids(eigenvalues[rows], DEGENERATE_RTOL)
+            perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(shapes[rows]),
+                                        self.m_diag, labels, threads=self.threads)
+        if start == 0:
+            order[0] = np.arange(n_modes)
+        for i, k in enumerate(ks.tolist()):
+            p = prev[i]
+            before = order[p - start] if p >= start else self.kept[int(p)][1]
+            order[k - start] = perm[i][before]
+        # later calls need the last point and, in a grid, the first point of its row
+        last = stop - 1
+        need = {last, last - last % self.shape[1]} if len(self.shape) == 2 else {last}
+        self.kept = {k: (self.kept[k] if k < start else (np.array(shapes[k - start]), order[k - start]))
+                     for k in need}
         return order
 
 
