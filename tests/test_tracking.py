@@ -167,13 +167,14 @@ def test_track_stack_equals_track_pair_by_pair():
     m = np.diag(gear.mass_matrix())
     a, b = res.shapes[:-1], res.shapes[1:]
     labels = group_ids(res.eigenvalues[1:])
-    perm, mac = pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, labels, threads=2)
+    rows = lambda q: np.ascontiguousarray(q.transpose(0, 2, 1))  # noqa: E731  each mode a row
+    perm, mac = pm._core.track_stack(rows(a), rows(b), m, labels, threads=2)
     for s in range(len(a)):
         p, c = pm._core.track(a[s], b[s], m, labels[s].tolist())
         assert np.array_equal(perm[s], p) and np.array_equal(mac[s], c)
     with pytest.raises(ValueError, match="group_of: expected shape"):
-        pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, labels[:2])
+        pm._core.track_stack(rows(a), rows(b), m, labels[:2])
     bad = labels.copy()
     bad[2, 0] = 99
     with pytest.raises(ValueError, match="pair 2 of the stack"):
-        pm._core.track_stack(np.ascontiguousarray(a), np.ascontiguousarray(b), m, bad)
+        pm._core.track_stack(rows(a), rows(b), m, bad)

@@ -265,12 +265,13 @@ def track(
     """
 
 def track_stack(
-    shapes_a: npt.NDArray[np.float64],
-    shapes_b: npt.NDArray[np.float64],
+    modes_a: npt.NDArray[np.float64],
+    modes_b: npt.NDArray[np.float64],
     mass: npt.ArrayLike,
     group_of: npt.NDArray[np.int64],
     threads: int | None = None,
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-    """`track` of every pair of a stack: shapes_a (S, n, na) against shapes_b (S, n, nb), both
-    C-contiguous, the modes of shapes_b[s] labelled by group_of (S, nb); one mass diagonal (n,).
-    Returns (permutations (S, na) int64, mac (S, na) float64); an error names the pair."""
+    """`track` of every pair of a stack: modes_a (S, na, n) against modes_b (S, nb, n), each mode a
+    row (shapes transposed), C-contiguous, the modes of modes_b[s] labelled by group_of (S, nb); one
+    mass diagonal (n,). Returns (permutations (S, na) int64, mac (S, na) float64); an error names
+    the pair."""

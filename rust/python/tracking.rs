@@ -38,45 +38,44 @@ pub(crate) fn track<'py>(
 
 type StackTrackResult<'py> = (Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>);
 
-/// `track` of every pair of a stack: the modes of `shapes_a[s]` (n, na) against those of
-/// `shapes_b[s]` (n, nb) labelled by `group_of[s]` (nb,), for s < S, under one mass
-/// diagonal `mass` (n,). The arrays are C-contiguous (S, n, na), (S, n, nb) and (S, nb)
-/// (the batch engine's shapes). `threads`: workers (None: all cores). Returns
+/// `track` of every pair of a stack: the modes of `modes_a[s]` (na, n) against those of
+/// `modes_b[s]` (nb, n) labelled by `group_of[s]` (nb,), for s < S, under one mass
+/// diagonal `mass` (n,). Each mode is a row (the transpose of an (n, modes) shapes
+/// matrix: the batch engine's shapes (S, n, N) transposed to (S, N, n) without a copy);
+/// the arrays are C-contiguous. `threads`: workers (None: all cores). Returns
 /// (permutations (S, na) int64, mac (S, na) float64); an error names the pair.
 #[pyfunction]
-#[pyo3(signature = (shapes_a, shapes_b, mass, group_of, threads = None))]
+#[pyo3(signature = (modes_a, modes_b, mass, group_of, threads = None))]
 pub(crate) fn track_stack<'py>(
     py: Python<'py>,
-    shapes_a: PyReadonlyArray3<'py, f64>,
-    shapes_b: PyReadonlyArray3<'py, f64>,
+    modes_a: PyReadonlyArray3<'py, f64>,
+    modes_b: PyReadonlyArray3<'py, f64>,
     mass: &Bound<'py, PyAny>,
     group_of: PyReadonlyArray2<'py, i64>,
     threads: Option<usize>,
 ) -> PyResult<StackTrackResult<'py>> {
-    let &[count, n, na] = shapes_a.shape() else { unreachable!("a 3-D array") };
-    let &[count_b, rows, nb] = shapes_b.shape() else { unreachable!("a 3-D array") };
-    if count_b != count || rows != n {
-        return Err(PyValueError::new_err(format!("shapes_b: expected shape ({count}, {n}, nb) like shapes_a, got ({count_b}, {rows}, {nb})")));
+    let &[count, na, n] = modes_a.shape() else { unreachable!("a 3-D array") };
+    let &[count_b, nb, dofs] = modes_b.shape() else { unreachable!("a 3-D array") };
+    if count_b != count || dofs != n {
+        return Err(PyValueError::new_err(format!("modes_b: expected shape ({count}, nb, {n}) like modes_a, got ({count_b}, {nb}, {dofs})")));
     }
     if group_of.shape() != [count, nb] {
         return Err(PyValueError::new_err(format!("group_of: expected shape ({count}, {nb}), got {:?}", group_of.shape())));
     }
     let m = vector_f64(mass, "mass", Some(n))?;
     let contiguous = |name: &str| PyValueError::new_err(format!("{name}: must be C-contiguous"));
-    let a = shapes_a.as_slice().map_err(|_| contiguous("shapes_a"))?;
-    let b = shapes_b.as_slice().map_err(|_| contiguous("shapes_b"))?;
+    let a = modes_a.as_slice().map_err(|_| contiguous("modes_a"))?;
+    let b = modes_b.as_slice().map_err(|_| contiguous("modes_b"))?;
     let labels = group_of.as_slice().map_err(|_| contiguous("group_of"))?;
     let (perm, mac) = run_detached(py, move || {
         let pairs = parallel::install(threads, || {
             (0..count)
                 .into_par_iter()
                 .map(|s| {
-                    // the stack is row-major per pair (DOF, mode): columns made contiguous
-                    let columns = |q: &[f64], modes: usize| -> Vec<f64> { (0..modes * n).map(|k| q[(k % n) * modes + k / n]).collect() };
-                    let qa = columns(&a[s * n * na..(s + 1) * n * na], na);
-                    let qb = columns(&b[s * n * nb..(s + 1) * n * nb], nb);
+                    let qa = &a[s * n * na..(s + 1) * n * na];
+                    let qb = &b[s * n * nb..(s + 1) * n * nb];
                     let g: Vec<usize> = labels[s * nb..(s + 1) * nb].iter().map(|&l| usize::try_from(l).unwrap_or(usize::MAX)).collect();
-                    tracking::track(n, na, nb, &qa, &qb, &m, &g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
+                    tracking::track(n, na, nb, qa, qb, &m, &g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
                 })
                 .collect::<Result<Vec<_>, SolveError>>()
         })??;
@@ -88,7 +87,7 @@ pub(crate) fn track_stack<'py>(
         }
         Ok((perm, mac))
     })?;
-    let shape = |v: Vec<f64>| numpy::ndarray::Array2::from_shape_vec((count, na), v).expect("na per pair");
     let perm = numpy::ndarray::Array2::from_shape_vec((count, na), perm).expect("na per pair");
-    Ok((perm.into_pyarray(py), shape(mac).into_pyarray(py)))
+    let mac = numpy::ndarray::Array2::from_shape_vec((count, na), mac).expect("na per pair");
+    Ok((perm.into_pyarray(py), mac.into_pyarray(py)))
 }

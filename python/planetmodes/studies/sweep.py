@@ -340,12 +340,13 @@ class _Tracker:
         if ks.size:
             prev = np.array([self.previous(int(k)) for k in ks])
             inside = prev >= start
-            ref = shapes[np.where(inside, prev - start, 0)]
+            modes = shapes.transpose(0, 2, 1)     # (c, N, n): the batch's layout, each mode a row
+            ref = modes[np.where(inside, prev - start, 0)]
             for i in np.flatnonzero(~inside):
-                ref[i] = self.kept[int(prev[i])][0]
+                ref[i] = self.kept[int(prev[i])][0].T
             rows = slice(ks[0] - start, count)    # the tracked points of this call
             labels = group_ids(eigenvalues[rows], DEGENERATE_RTOL)
-            perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(shapes[rows]),
+            perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(modes[rows]),
                                         self.m_diag, labels, threads=self.threads)
         if start == 0:
             order[0] = np.arange(n_modes)
