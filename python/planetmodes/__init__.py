@@ -31,6 +31,7 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
+    from .response import ForceExcitation, FrequencyResponse, frequency_response
     from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
@@ -42,12 +43,13 @@ _LAZY = {
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
+    "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
 }
 
 __all__ = [
-    "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
+    "BatchResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
     "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
-    "solve_batch", "sweep", "track_modes",
+    "frequency_response", "solve_batch", "sweep", "track_modes",
 ]
 
 
