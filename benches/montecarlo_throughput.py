@@ -12,7 +12,7 @@ for p = 3, 4, 6, 12 on 1 and 2 threads. For p = 4 also:
 
 * the batched numpy pipeline with frequencies and purities: the same draws,
   K = K0 + sum dk G (one matrix product), M^-1/2 scaling, stacked ``numpy.linalg.eigh``,
-  shapes M^-1/2 U, and the pure-numpy ``planetmodes.classify.type_purities`` on all
+  shapes M^-1/2 U, and the pure-numpy ``planetmodes.classify.type_purities_reference`` on all
   stacked shapes at once (no tracking), BLAS on 1 thread;
 * the per-sample Python loop of ``planetmodes.reference`` assembly plus
   ``scipy.linalg.eigh(K, M)`` (the baseline of the 50x target; best of the same
@@ -55,7 +55,7 @@ sys.path.insert(0, str(HERE))
 import compare  # noqa: E402
 import planetmodes as pm  # noqa: E402
 from planetmodes import reference  # noqa: E402
-from planetmodes.classify import type_purities  # noqa: E402
+from planetmodes.classify import type_purities_reference as type_purities  # noqa: E402  (numpy)
 from planetmodes.studies.batch import solve_slots  # noqa: E402
 
 PLANETS = (3, 4, 6, 12)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import planetmodes as pm
-from planetmodes.classify import TYPES, classify, degenerate_groups, type_purities
+from planetmodes.classify import TYPES, classify, degenerate_groups, type_purities_reference
 from planetmodes.config import validate
 from planetmodes.studies.batch import STATUS, solve_slots
 from planetmodes.studies.paths import resolve_path, set_config_value
@@ -132,7 +132,7 @@ def test_rust_purity_and_best_type_equal_classify(planets):
         gi = pm.PlanetaryGear.from_dict(cfg)
         _, purity, best = classify(gi, res.shapes[r])
         assert np.max(np.abs(purity - res.purity[r])) < 1e-10
-        pur = np.sort(type_purities(gi, res.shapes[r]), axis=1)
+        pur = np.sort(type_purities_reference(gi, res.shapes[r]), axis=1)
         clear = pur[:, -1] - pur[:, -2] > 1e-9  # a near tie may go either way in round-off
         best_codes = np.array([TYPES.index(b) for b in best])
         assert np.array_equal(best_codes[clear], res.types[r][clear])
