@@ -12,11 +12,12 @@ CARGO  ?= cargo
 venv: $(STAMP)
 
 # Redone only when pyproject.toml changes. dask[distributed] and pandas are included
-# because the tests of the dask backend and of the to_pandas tables need them.
+# because the tests of the dask backend and of the to_pandas tables need them; zarr for the
+# chunked study stores (a dependency of the package).
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q -U pip
-	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm pint hypothesis pytest mpmath "dask[distributed]" pandas
+	$(PY) -m pip install -q maturin numpy scipy matplotlib tqdm pint hypothesis pytest mpmath "dask[distributed]" pandas "zarr>=3"
 	touch $@
 
 # Builds the extension (feature "python") and installs the package into the venv

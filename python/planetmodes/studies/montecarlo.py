@@ -145,12 +145,18 @@ class MonteCarlo:
 
     # ---- running -------------------------------------------------------------------
     def run(self, backend: str = "local", client=None, threads: int | None = None,
-            progress: bool | None = None) -> "MonteCarloResult":
+            progress: bool | None = None, store=None):
         """Run the study: backend "local" (all cores, or `threads`) or "dask" (chunks on `client`).
 
         threads: 1 or more, capped at the machine's cores. progress: a tqdm bar (default: on
         when stderr is a terminal). Ctrl-C stops a local run within one sample's solve.
-        Raises ConfigError for a bad argument or when the result would not fit in memory.
+        store: a path ("study.zarr") or fsspec URL of a chunked store (`studies.store`): every
+        chunk is written as it completes (by the dask task that solved it, with the dask
+        backend), memory is bounded by the chunk size, a rerun resumes from the complete
+        chunks, and the result is read lazily (`stored.StoredMonteCarloResult`). Without it
+        the result is an in-memory `MonteCarloResult`.
+        Raises ConfigError for a bad argument, a store of another study, or when an
+        in-memory result would not fit in memory.
         """
         if backend not in ("local", "dask"):
             raise ConfigError("backend", "must be 'local' or 'dask'", backend)
@@ -161,6 +167,10 @@ class MonteCarlo:
                               type(client).__name__)
         threads = threads_arg(threads)
         progress = None if progress is None else boolean(progress, "progress")
+        if store is not None:
+            from . import store as stores
+
+            return stores.run(self, store, backend, client, threads, progress)
         check_memory("samples", self.samples * self._bytes_per_sample(), self.samples)
         # the same (full) solver as the samples: a zero spread reproduces the nominal exactly
         nominal = self.gear.modes(method="fast")  # the samples' solver
@@ -179,7 +189,9 @@ class MonteCarlo:
                 bar.update(part["count"])
         if bar is not None:
             bar.close()
-        return MonteCarloResult._assemble(self, nominal, results)
+        res = MonteCarloResult._assemble(self, nominal, results)
+        res._status = np.concatenate([p["codes"] for p in results])  # per sample, for save(".zarr")
+        return res
 
     def _bytes_per_sample(self) -> int:
         """Memory of one accepted sample in the result: eigenvalues and purity (float64),
@@ -226,7 +238,7 @@ def _integer(value, path: str, low: int, high: int | None = None) -> int:
     return integer(value, path, low, high)
 
 
-def _progress(progress, total):
+def _progress(progress, total, unit: str = "samples"):
     import sys
 
     if progress is None:
@@ -235,7 +247,7 @@ def _progress(progress, total):
         return None
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, unit="samples", desc="montecarlo")
+    return tqdm(total=total, unit=unit, desc="montecarlo")
 
 
 def _tracking_nominal(study: MonteCarlo, rtol: float = DEFAULT_RTOL) -> TrackNominal:
@@ -266,7 +278,8 @@ def _solve_chunk(study: MonteCarlo, track, start: int, stop: int, threads) -> di
             "eigenvalues": res.eigenvalues[ok], "types": res.types[ok], "purity": res.purity[ok],
             "order": res.order[ok].astype(np.int16), "mac": res.mac[ok].astype(np.float32),
             "solver_path": res.solver_path[ok], "error_bound": res.error_bound[ok],
-            "status": np.bincount(res.status, minlength=len(STATUS)), "failures": [(start + i, m) for i, m in failures]}
+            "status": np.bincount(res.status, minlength=len(STATUS)), "codes": res.status.astype(np.uint8),
+            "failures": [(start + i, m) for i, m in failures]}
 
 
 def _dask_chunk(spec: dict, start: int, stop: int, threads) -> dict:
@@ -482,8 +495,13 @@ class MonteCarloResult(TableExport):
 
     # ---- files ---------------------------------------------------------------------
     def save(self, path):
-        """Write the result to a .npz file (arrays + JSON metadata); see `load`. Returns the
-        path written (".npz" is added to a name without it)."""
+        """Write the result: to a chunked store (`studies.store`, fast) when `path` ends with
+        ".zarr", else to a .npz file (arrays + JSON metadata); see `load`. Returns the
+        path written (".npz" is added to another name without it)."""
+        from . import store as stores
+
+        if stores.is_store(path):
+            return stores.save(self, path)
         meta = {"config": self.config, "perturbations": self.perturbations,
                 "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
                 "target_labels": self.target_labels, "nominal_types": self.nominal_types,
@@ -496,10 +514,23 @@ class MonteCarloResult(TableExport):
     @classmethod
     def load(cls, path) -> "MonteCarloResult":
         """Read a result written by `save`; its content is checked (`studies.filecheck`) and any
-        problem is a ConfigError naming the file and the entry."""
+        problem is a ConfigError naming the file and the entry. A store (".zarr", see `open`)
+        is read whole into memory."""
+        from . import store as stores
+
+        if stores.is_store(path):
+            return cls.open(path).load()
         meta, arrays = studyfile.load(path, "montecarlo", "Monte Carlo")
         meta["failures"] = [tuple(f) for f in meta["failures"]]
         return cls(**meta, **arrays)
+
+    @staticmethod
+    def open(path):
+        """A result in a chunked store (a run's `store=` or `save("x.zarr")`), read lazily:
+        a `stored.StoredMonteCarloResult` (summaries chunk by chunk; `load()` into memory)."""
+        from .stored import StoredMonteCarloResult
+
+        return StoredMonteCarloResult(path)
 
     def __repr__(self) -> str:
         return (f"<MonteCarloResult: {self.accepted} of {self.samples} samples accepted, "

@@ -1,0 +1,248 @@
+"""A Monte Carlo result in a chunked store (`studies.store`), read lazily: nothing but the
+metadata and one batch of rows is in memory at a time.
+
+`summary()` and `pair_splitting()` read the store batch by batch (`READ_BYTES` per batch):
+moments merged across batches, extrema, and exact quantiles by radix selection
+(`studies.streaming`), so they equal the in-memory result's (means and standard deviations
+to round-off, the rest exactly). The plots draw an evenly spread subset of at most
+`PLOT_SAMPLES` accepted samples (whole chunks). `load()` reads everything into an
+in-memory `MonteCarloResult` (when it fits). A partial store (a run interrupted before its
+end) is read over its complete chunks: `complete` is False and `samples_done` counts them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..classify import degenerate_groups
+from ..config import ConfigError, integer, number, validate
+from ..export import TableExport
+from . import streaming
+from .batch import PATHS, STATUS, check_memory
+from .store import ATTR, SAMPLE_ARRAYS, complete_chunks, location, open_group
+
+__all__ = ["StoredMonteCarloResult", "READ_BYTES", "PLOT_SAMPLES"]
+
+READ_BYTES = 1 << 26
+"""Bytes of per-sample arrays read per batch (64 MiB)."""
+PLOT_SAMPLES = 200_000
+"""Accepted samples the plots of a stored result draw at most."""
+
+
+class StoredMonteCarloResult(TableExport):
+    """A Monte Carlo result read lazily from a store (`MonteCarloResult.open`).
+
+    Metadata as `MonteCarloResult` (config, perturbations, seed, samples, parameter_names,
+    target_labels, nominal_frequencies_hz, nominal_types, nominal_multiplicity, rtol,
+    rejected, failures, accepted); chunk_size: rows per storage chunk; complete: every chunk
+    solved; samples_done: samples of the complete chunks (all that is read).
+    Tables "summary" and "splitting" as `MonteCarloResult`'s; `load()` for the others.
+    """
+
+    TABLES = ("summary", "splitting")
+    _INDEX = {"summary": "mode"}
+
+    def __init__(self, path):
+        self.path = location(path)
+        self._g = g = open_group(self.path, mode="r")
+        meta = dict(g.attrs)[ATTR]
+        for key in ("config", "perturbations", "seed", "samples", "chunk_size", "rtol", "parameter_names",
+                    "target_labels", "nominal_types"):
+            setattr(self, key, meta[key])
+        self.version = meta["version"]
+        self.nominal_frequencies_hz = np.asarray(g["nominal_frequencies_hz"][:], dtype=float)
+        self.nominal_multiplicity = np.asarray(g["nominal_multiplicity"][:])
+        self.done = complete_chunks(g)
+        self.complete = bool(self.done.all())
+        counts = np.zeros(len(STATUS), dtype=np.int64)
+        for a, b in self._spans(1):
+            counts += np.bincount(g["status"][a:b], minlength=len(STATUS))[:len(STATUS)]
+        self.accepted = int(counts[0])
+        self.samples_done = int(counts.sum())
+        self.rejected = {STATUS[c]: int(k) for c, k in enumerate(counts) if c != 0 and k}
+
+    # ---- reading ---------------------------------------------------------------------
+    def _spans(self, bytes_per_row: int):
+        """Row ranges [a, b) covering the complete chunks, each about `READ_BYTES` of rows."""
+        chunk, s = self.chunk_size, self.samples
+        per = max(1, READ_BYTES // max(1, bytes_per_row) // chunk)
+        k, c = 0, len(self.done)
+        while k < c:
+            if not self.done[k]:
+                k += 1
+                continue
+            j = k
+            while j < c and self.done[j] and j - k < per:
+                j += 1
+            yield k * chunk, min(s, j * chunk)
+            k = j
+
+    def batches(self, names=("eigenvalues", "order", "purity", "mac"), chunks=None):
+        """Iterator of dicts of the accepted rows of one batch: the arrays `names` and
+        "sample_index"; over the complete chunks (or the chunk numbers `chunks`)."""
+        names = list(names)
+        width = sum(int(np.prod(self._g[n].shape[1:])) * self._g[n].dtype.itemsize for n in names) + 1
+        spans = self._spans(width) if chunks is None else \
+            (((k * self.chunk_size, min(self.samples, (k + 1) * self.chunk_size)) for k in chunks))
+        for a, b in spans:
+            ok = self._g["status"][a:b] == 0
+            out = {n: self._g[n][a:b][ok] for n in names}
+            out["sample_index"] = np.arange(a, b)[ok]
+            yield out
+
+    def _tracked(self, key: str = "eigenvalues"):
+        """Batches of (tracked frequencies Hz, tracked purity, mac) of the accepted rows."""
+        for part in self.batches(("eigenvalues", "order", "purity", "mac")):
+            order = part["order"].astype(np.intp)
+            f = np.take_along_axis(np.sqrt(part["eigenvalues"]) / (2.0 * math.pi), order, axis=1)
+            yield f, np.take_along_axis(part["purity"], order, axis=1), part["mac"]
+
+    # ---- statistics ------------------------------------------------------------------
+    def summary(self, quantiles=(0.05, 0.5, 0.95), ambiguous_mac: float = 0.8) -> list[dict]:
+        """As `MonteCarloResult.summary`, read batch by batch (exact quantiles)."""
+        from .montecarlo import _quantile_names
+
+        names = _quantile_names(quantiles)
+        ambiguous_mac = number(ambiguous_mac, "ambiguous_mac")
+        n = len(self.nominal_frequencies_hz)
+        mom, pur = streaming.Moments(n), streaming.Moments(n)
+        amb = np.zeros(n, dtype=np.int64)
+        for f, p, mac in self._tracked():
+            mom.add(f)
+            pur.add(p)
+            amb += np.count_nonzero(mac < ambiguous_mac, axis=0)
+        values = self._quantiles(lambda: (f for f, _, _ in self._tracked()), mom, list(names.values()))
+        rows = []
+        for j, f0 in enumerate(self.nominal_frequencies_hz):
+            row = {"mode": j + 1, "nominal_hz": float(f0), "type": self.nominal_types[j],
+                   "multiplicity": int(self.nominal_multiplicity[j]), "samples": int(mom.n)}
+            if mom.n:
+                row.update(mean_hz=float(mom.mean[j]), std_hz=float(mom.std[j]),
+                           **{name: values[(j, q)] for name, q in names.items()},
+                           purity_mean=float(pur.mean[j]), purity_min=float(pur.min[j]),
+                           ambiguous=float(amb[j] / mom.n))
+            rows.append(row)
+        return rows
+
+    def _quantiles(self, batches, mom, qs) -> dict:
+        if not mom.n:
+            return {}
+        kmin, kmax = streaming.keys_of(mom.min), streaming.keys_of(mom.max)
+        wanted = [(c, q) for c in range(len(mom.mean)) for q in qs]
+        return dict(zip(wanted, streaming.exact_quantiles(batches, mom.n, kmin, kmax, wanted)))
+
+    def _groups(self):
+        lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
+        return [g for g in degenerate_groups(lam0) if len(g) > 1 and self.nominal_frequencies_hz[g[0]] != 0.0]
+
+    def _splits(self, groups):
+        for f, _, _ in self._tracked():
+            yield np.stack([(f[:, g].max(axis=1) - f[:, g].min(axis=1)) / self.nominal_frequencies_hz[g[0]]
+                            for g in groups], axis=1) if groups else np.zeros((len(f), 0))
+
+    def pair_splitting(self) -> list[dict]:
+        """As `MonteCarloResult.pair_splitting`, read batch by batch (exact quantiles)."""
+        groups = self._groups()
+        mom = streaming.Moments(len(groups))
+        for split in self._splits(groups):
+            mom.add(split)
+        values = self._quantiles(lambda: self._splits(groups), mom, [0.5, 0.95])
+        rows = []
+        for c, g in enumerate(groups):
+            row = {"modes": [int(i) + 1 for i in g], "type": self.nominal_types[g[0]],
+                   "nominal_hz": float(self.nominal_frequencies_hz[g[0]]), "samples": int(mom.n)}
+            if mom.n:
+                row.update(mean=float(mom.mean[c]), std=float(mom.std[c]), max=float(mom.max[c]),
+                           q50=values[(c, 0.5)], q95=values[(c, 0.95)])
+            rows.append(row)
+        return rows
+
+    def path_counts(self) -> dict:
+        """Accepted samples per solver path name (`studies.batch.PATHS`)."""
+        counts = np.zeros(len(PATHS), dtype=np.int64)
+        for part in self.batches(("solver_path",)):
+            counts += np.bincount(part["solver_path"], minlength=len(PATHS))[:len(PATHS)]
+        return {PATHS[c]: int(k) for c, k in enumerate(counts) if k}
+
+    @property
+    def failures(self) -> list:
+        """The first `montecarlo.KEEP_MESSAGES` (sample, message) failures of the complete chunks."""
+        from .montecarlo import KEEP_MESSAGES
+
+        out = []
+        for k in np.flatnonzero(self.done):
+            idx = self._g["failure_index"][k]
+            msg = self._g["failure_message"][k]
+            out += [(int(i), str(m)) for i, m in zip(idx, msg) if i >= 0]
+            if len(out) >= KEEP_MESSAGES:
+                break
+        return out[:KEEP_MESSAGES]
+
+    def _records(self, table: str) -> list[dict]:
+        return self.summary() if table == "summary" else self.pair_splitting()
+
+    # ---- in memory -------------------------------------------------------------------
+    def load(self, chunks=None):
+        """The result (its complete chunks, or the chunk numbers `chunks`) as an in-memory
+        `MonteCarloResult`; ConfigError when it would not fit in memory."""
+        from .montecarlo import MonteCarloResult
+
+        names = [n for n in SAMPLE_ARRAYS]
+        rows = self.samples_done if chunks is None else len(chunks) * self.chunk_size
+        width = sum(int(np.prod(self._g[n].shape[1:])) * self._g[n].dtype.itemsize for n in names)
+        check_memory("store", rows * width, self.path)
+        parts = list(self.batches(names, chunks))
+        cat = (lambda key: np.concatenate([p[key] for p in parts])) if parts else \
+            (lambda key: np.zeros((0,) + self._g[key].shape[1:], dtype=self._g[key].dtype) if key != "sample_index"
+             else np.zeros(0, dtype=np.int64))
+        res = MonteCarloResult(
+            config=self.config, perturbations=self.perturbations, seed=self.seed, samples=self.samples,
+            parameter_names=list(self.parameter_names), target_labels=list(self.target_labels),
+            sample_index=cat("sample_index"), target_values=cat("target_values"), parameters=cat("parameters"),
+            eigenvalues=cat("eigenvalues"), types=cat("types"), purity=cat("purity"), order=cat("order"),
+            mac=cat("mac"), nominal_frequencies_hz=self.nominal_frequencies_hz,
+            nominal_types=list(self.nominal_types), nominal_multiplicity=self.nominal_multiplicity,
+            rejected=dict(self.rejected), failures=self.failures, solver_path=cat("solver_path"),
+            error_bound=cat("error_bound"), rtol=self.rtol)
+        return res
+
+    def _plot_sample(self):
+        """An in-memory result of at most `PLOT_SAMPLES` accepted samples: every k-th complete chunk."""
+        done = np.flatnonzero(self.done)
+        per_chunk = max(1, self.samples_done // max(1, len(done)))
+        step = max(1, math.ceil(len(done) * per_chunk / PLOT_SAMPLES))
+        return self.load(chunks=done[::step].tolist())
+
+    def plot_distributions(self, **kwargs):
+        """Figure: per tracked mode the frequency distribution (of `_plot_sample`)."""
+        return self._plot_sample().plot_distributions(**kwargs)
+
+    def plot_pair_splitting(self, **kwargs):
+        return self._plot_sample().plot_pair_splitting(**kwargs)
+
+    def plot_correlation(self, **kwargs):
+        return self._plot_sample().plot_correlation(**kwargs)
+
+    def gear(self, i: int):
+        """The PlanetaryGear of sample number `i` (accepted samples of complete chunks)."""
+        from ..gear import PlanetaryGear
+        from .paths import resolve_path, set_config_value
+
+        i = integer(i, "sample")
+        k = i // self.chunk_size if 0 <= i < self.samples else -1
+        if k < 0 or not self.done[k] or int(self._g["status"][i]) != 0:
+            why = "does not exist" if k < 0 else "is not solved yet" if not self.done[k] else "was rejected"
+            raise ConfigError("sample", f"sample {why} (see rejected)", i)
+        base = PlanetaryGear.from_dict(self.config)
+        cfg = validate(self.config)
+        for label, v in zip(self.target_labels, self._g["target_values"][i]):
+            for t in resolve_path(base, label):
+                set_config_value(cfg, t, v, base.resolved)
+        return PlanetaryGear.from_dict(cfg)
+
+    def __repr__(self) -> str:
+        state = "" if self.complete else f", partial: {int(self.done.sum())} of {len(self.done)} chunks"
+        return (f"<StoredMonteCarloResult {self.path}: {self.accepted} of {self.samples} samples accepted"
+                f"{state}, rejected {self.rejected or 'none'}>")

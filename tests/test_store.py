@@ -1,0 +1,198 @@
+"""Chunked study stores (`MonteCarlo.run(store=...)`, `MonteCarloResult.open`, `.save("x.zarr")`):
+the same samples as an in-memory run, lazy summaries equal to in-memory ones, chunk-size
+independence, studies of another identity refused, streaming quantiles exact."""
+
+import time
+
+import numpy as np
+import pytest
+
+import planetmodes as pm
+from planetmodes.studies import store as stores
+from planetmodes.studies import stored, streaming
+from result_checks import assert_same_result
+
+zarr = pytest.importorskip("zarr")
+
+
+@pytest.fixture(scope="module")
+def gear():
+    return pm.examples.eritenel_parker_2009(4)
+
+
+def _study(gear, seed=3, chunk_size=300, samples=1300, **kw):
+    return pm.MonteCarlo(gear, [pm.Normal("sun_mesh.stiffness", rel_std=0.05, per_planet=True),
+                                pm.Normal("ring_mesh.stiffness@2", rel_std=0.5),  # some rejected
+                                pm.Uniform("planet.mass", rel=0.02, per_planet=True),
+                                pm.Lognormal("carrier.bearings[0].tilt", sigma=0.3)],
+                         samples, seed=seed, chunk_size=chunk_size, **kw)
+
+
+@pytest.fixture(scope="module")
+def local(gear):
+    return _study(gear).run(progress=False)
+
+
+@pytest.fixture(scope="module")
+def stored_run(gear, tmp_path_factory):
+    return _study(gear).run(store=tmp_path_factory.mktemp("s") / "study.zarr", progress=False)
+
+
+def _arrays(path):
+    g = zarr.open_group(str(path), mode="r")
+    return {name: g[name][:] for name in list(stores.SAMPLE_ARRAYS) + ["status", "failure_index",
+                                                                        "failure_message"]}
+
+
+def assert_same_store(a, b):
+    """Two stores hold the same study: every array bit for bit and the same metadata."""
+    x, y = _arrays(a), _arrays(b)
+    for k in x:
+        assert x[k].dtype == y[k].dtype and np.array_equal(x[k], y[k]), k
+    ma = dict(zarr.open_group(str(a), mode="r").attrs)
+    mb = dict(zarr.open_group(str(b), mode="r").attrs)
+    assert ma == mb
+
+
+def test_store_run_is_the_in_memory_run(local, stored_run):
+    assert stored_run.complete and stored_run.samples_done == 1300
+    assert local.rejected.get("invalid parameter", 0) > 0   # rejected rows are in the store too
+    assert stored_run.accepted == local.accepted and stored_run.rejected == local.rejected
+    assert stored_run.failures == local.failures
+    assert_same_result(stored_run.load(), local)
+
+
+def _close_rows(lazy, mem, approx=("mean_hz", "std_hz", "purity_mean", "mean", "std")):
+    """Equal rows; means and standard deviations to round-off of the values' size (a mode
+    barely moved by the perturbations has std / mean ~ 1e-11: its std is defined to ~1e-5
+    relative only)."""
+    assert len(lazy) == len(mem)
+    for a, b in zip(lazy, mem):
+        assert a.keys() == b.keys()
+        scale = 1.0 if "mean" in a else a["nominal_hz"]
+        for k in a:
+            if k in approx:
+                assert a[k] == pytest.approx(b[k], rel=1e-12, abs=1e-12 * scale), k
+            else:
+                assert a[k] == b[k], k
+
+
+def test_lazy_summaries_equal_in_memory(local, stored_run, monkeypatch):
+    monkeypatch.setattr(stored, "READ_BYTES", 1)   # one storage chunk per batch: 5 batches
+    qs = (0.0, 0.05, 0.333, 0.5, 0.95, 1.0)
+    _close_rows(stored_run.summary(quantiles=qs), local.summary(quantiles=qs))
+    _close_rows(stored_run.pair_splitting(), local.pair_splitting())
+    assert stored_run.path_counts() == local.path_counts()
+    monkeypatch.setattr(streaming, "COLLECT", 8)   # force radix refinement passes
+    _close_rows(stored_run.summary(), local.summary())
+    assert stored_run.records("splitting") == stored_run.pair_splitting()
+
+
+def test_save_writes_the_run_store_format_quickly(local, stored_run, tmp_path):
+    t = time.perf_counter()
+    path = local.save(tmp_path / "saved.zarr")
+    assert time.perf_counter() - t < 2.0
+    back = pm.MonteCarloResult.open(path)
+    assert_same_result(back.load(), local)
+    assert_same_result(pm.MonteCarloResult.load(path), local)
+    # the same per-sample rows as the run's store (chunked in SAVE_CHUNK rows)
+    x, y = _arrays(path), _arrays(stored_run.path)
+    for k in list(stores.SAMPLE_ARRAYS) + ["status"]:
+        assert np.array_equal(x[k], y[k]), k
+
+
+def test_npz_files_still_load_and_resave(local, tmp_path):
+    back = pm.MonteCarloResult.load(local.save(tmp_path / "mc.npz"))
+    assert_same_result(back, local)
+    assert back._status is None if hasattr(back, "_status") else True
+    # one rejection reason: the per-sample status is rebuilt
+    assert set(back.rejected) == {"invalid parameter"}
+    assert_same_result(pm.MonteCarloResult.open(back.save(tmp_path / "re.zarr")).load(), local)
+
+
+def test_results_do_not_depend_on_the_chunk_size(gear, stored_run, tmp_path):
+    for chunk in (128, 1000, 4096):
+        res = _study(gear, chunk_size=chunk).run(store=tmp_path / f"c{chunk}.zarr", progress=False)
+        assert res.chunk_size == chunk
+        assert_same_result(res.load(), stored_run.load())
+
+
+def test_rerun_of_a_complete_store_solves_nothing(gear, stored_run, monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("solved again")
+    monkeypatch.setattr(stores, "solve_rows", boom)
+    again = _study(gear).run(store=stored_run.path, progress=False)
+    assert again.complete and again.accepted == stored_run.accepted
+
+
+def test_resume_after_lost_chunks_gives_the_same_store(gear, stored_run, tmp_path):
+    import shutil
+    path = tmp_path / "partial.zarr"
+    shutil.copytree(stored_run.path, path)
+    g = zarr.open_group(str(path), mode="r+")
+    g["status"][300:600] = np.full(300, stores.NOT_SOLVED, dtype=np.uint8)   # chunk 1 not done
+    g["eigenvalues"][300:600] = 0.0
+    for f in (path / "status" / "c").iterdir():
+        if f.name == "4":
+            f.unlink()            # the last chunk never written
+    part = pm.MonteCarloResult.open(path)
+    assert not part.complete and part.samples_done == 1300 - 300 - 100
+    assert "partial: 3 of 5 chunks" in repr(part)
+    assert len(part.summary()) == 42
+    _study(gear).run(store=path, progress=False)
+    assert_same_store(path, stored_run.path)
+
+
+@pytest.mark.parametrize("change, field", [
+    (dict(seed=4), "seed"), (dict(samples=1301), "samples"), (dict(chunk_size=299), "chunk_size"),
+    (dict(rtol=1e-7), "rtol")])
+def test_a_store_of_another_study_is_refused(gear, stored_run, change, field):
+    with pytest.raises(pm.ConfigError, match=f"another study: {field} is"):
+        _study(gear, **change).run(store=stored_run.path, progress=False)
+
+
+def test_a_store_of_another_gear_or_version_is_refused(gear, stored_run, monkeypatch):
+    other = gear.replace({"sun.mass": gear.to_dict()["sun"]["mass"] * 1.1})
+    with pytest.raises(pm.ConfigError, match=r"another study: config\.sun\.mass is"):
+        _study(other).run(store=stored_run.path, progress=False)
+    monkeypatch.setattr(pm, "__version__", "9.9.9")
+    with pytest.raises(pm.ConfigError, match="another study: version is '0.1.0' in the store, '9.9.9'"):
+        _study(gear).run(store=stored_run.path, progress=False)
+
+
+def test_foreign_paths_are_not_stores(gear, tmp_path):
+    (tmp_path / "x.txt").write_text("hello")
+    with pytest.raises(pm.ConfigError, match="not a planetmodes study store"):
+        pm.MonteCarloResult.open(tmp_path / "x.txt")
+    zarr.open_group(str(tmp_path / "foreign.zarr"), mode="w").attrs["other"] = 1
+    with pytest.raises(pm.ConfigError, match="not a planetmodes study store"):
+        pm.MonteCarloResult.open(tmp_path / "foreign.zarr")
+    with pytest.raises(pm.ConfigError, match="not a planetmodes study store"):
+        _study(gear, samples=10).run(store=tmp_path / "foreign.zarr", progress=False)
+
+
+def test_stored_gear_and_plots(local, stored_run):
+    i = int(local.sample_index[7])
+    assert stored_run.gear(i).to_dict() == local.gear(i).to_dict()
+    rejected = int(np.setdiff1d(np.arange(1300), local.sample_index)[0])
+    with pytest.raises(pm.ConfigError, match="rejected"):
+        stored_run.gear(rejected)
+    import matplotlib
+    matplotlib.use("Agg")
+    for plot in (stored_run.plot_distributions, stored_run.plot_pair_splitting, stored_run.plot_correlation):
+        assert plot() is not None
+
+
+@pytest.mark.parametrize("collect, bits", [(1 << 16, 12), (5, 3), (1, 2)])
+def test_streaming_quantiles_are_numpys(collect, bits, monkeypatch):
+    monkeypatch.setattr(streaming, "COLLECT", collect)
+    monkeypatch.setattr(streaming, "RADIX_BITS", bits)
+    rng = np.random.default_rng(1)
+    x = np.column_stack([rng.normal(100, 5, 5000), rng.integers(0, 3, 5000).astype(float),
+                         np.full(5000, 7.5), -rng.exponential(1, 5000)])
+    for data in (x, x[:1], x[:2]):
+        k = streaming.keys_of(data)
+        wanted = [(c, q) for c in range(4) for q in (0, 0.05, 0.123456, 0.5, 0.95, 1)]
+        got = streaming.exact_quantiles(lambda: (data[i:i + 777] for i in range(0, len(data), 777)),
+                                        len(data), k.min(axis=0), k.max(axis=0), wanted)
+        assert got == [float(np.quantile(data[:, c], q)) for c, q in wanted]
