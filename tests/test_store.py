@@ -196,3 +196,27 @@ def test_streaming_quantiles_are_numpys(collect, bits, monkeypatch):
         got = streaming.exact_quantiles(lambda: (data[i:i + 777] for i in range(0, len(data), 777)),
                                         len(data), k.min(axis=0), k.max(axis=0), wanted)
         assert got == [float(np.quantile(data[:, c], q)) for c, q in wanted]
+
+
+def test_cli_montecarlo_writes_resumes_plots_and_exports_a_store(tmp_path, capsys):
+    from planetmodes.cli import main
+    from planetmodes.toml import dumps_toml
+
+    cfg = pm.examples.eritenel_parker_2009(3).to_dict()
+    cfg["montecarlo"] = {"samples": 300, "seed": 2, "chunk_size": 128, "perturbations": [
+        {"path": "sun_mesh.stiffness", "distribution": "normal", "rel_std": 0.05, "per_planet": True}]}
+    toml = tmp_path / "mc.toml"
+    toml.write_text(dumps_toml(cfg))
+    out = tmp_path / "cli.zarr"
+    assert main(["montecarlo", str(toml), "--out", str(out), "--quiet"]) == 0
+    first = capsys.readouterr().out
+    assert "300 of 300 samples accepted" in first
+    assert main(["montecarlo", str(toml), "--out", str(out), "--quiet"]) == 0   # complete: nothing to do
+    assert capsys.readouterr().out == first
+    assert main(["montecarlo", str(toml), "--out", str(out), "--quiet", "--seed", "3"]) == 2
+    assert "seed is 2 in the store, 3 in this study" in capsys.readouterr().err
+    assert main(["plot-study", str(out), "-o", str(tmp_path / "f.png")]) == 0
+    assert (tmp_path / "f.png").stat().st_size > 0
+    capsys.readouterr()
+    assert main(["export", str(out), "--table", "parameters", "--format", "csv"]) == 0
+    assert len(capsys.readouterr().out.strip().splitlines()) == 301

@@ -41,7 +41,9 @@ def add_study_parsers(sub, common) -> None:
 
     p = sub.add_parser("montecarlo", parents=[common], help="run the config's [montecarlo] study",
                        description="Run the Monte Carlo study described by the config's "
-                       "[montecarlo] table and save the result (.npz). `planetmodes example` "
+                       "[montecarlo] table and save the result (.npz; with --out NAME.zarr a "
+                       "chunked store written as the study runs, resumed by running the same "
+                       "command again). `planetmodes example` "
                        "writes a config with a [montecarlo] table to start from.")
     cli._add_config_args(p)
     p.add_argument("--samples", type=cli._positive_int, metavar="N",
@@ -152,13 +154,21 @@ def _write_table(res, args) -> None:
 # ---- commands --------------------------------------------------------------------------------
 def cmd_montecarlo(args) -> int:
     cli = _cli()
-    out = cli._output_path(args.out)
+    # a .zarr output is a chunked store written as the study runs (rerun to resume)
+    store = args.out.endswith(".zarr")
+    out = Path(args.out) if store else cli._output_path(args.out)
+    if store and not out.parent.is_dir():
+        raise cli.InputError(f"{args.out}: directory {str(out.parent)!r} does not exist")
     cfg, name = cli._load_config(args)
     import planetmodes as pm
 
     study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed, rtol=args.rtol)
-    res = study.run(threads=args.threads, progress=cli._show_progress(args))
-    out = res.save(out)
+    res = study.run(threads=args.threads, progress=cli._show_progress(args), store=out if store else None)
+    if store:
+        if args.format != "table" and (args.table or "summary") not in res.TABLES:
+            res = res.load()   # the long tables need the samples in memory
+    else:
+        out = res.save(out)
     info = sys.stdout if args.format == "table" else sys.stderr
     rejected = dict(res.rejected or {})
     print(f"{name}: Monte Carlo, {res.accepted} of {res.samples} samples accepted "
@@ -272,8 +282,11 @@ def cmd_sweep(args) -> int:
 
 def _study_kind(path: Path) -> str:
     """"montecarlo" or "sweep": the kind recorded in a saved result (ConfigError otherwise)."""
+    from .studies import store
     from .studies.studyfile import read
 
+    if store.is_store(path):
+        return "montecarlo"
     return read(path, arrays=False)[0]
 
 
@@ -285,6 +298,11 @@ def _load_study(text: str):
     kind = _study_kind(path)
     import planetmodes as pm
 
+    from .studies import store
+
+    if store.is_store(path):   # read lazily: summaries chunk by chunk, plots of a subset
+        res = pm.MonteCarloResult.open(path)
+        return kind, res
     cls = pm.MonteCarloResult if kind == "montecarlo" else pm.SweepResult
     return kind, cls.load(path)
 
@@ -295,6 +313,8 @@ def cmd_plot_study(args) -> int:
         raise cli.InputError(f"{args.study}: no such file")
     figure_path = cli._figure_path(args.output)
     kind, res = _load_study(args.study)
+    if hasattr(res, "plot_sample"):   # a store: the plots draw an evenly spread subset
+        res = res.plot_sample()
     cli._use_agg()
     from . import plotting
 
@@ -317,6 +337,8 @@ def cmd_plot_study(args) -> int:
 def cmd_export(args) -> int:
     cli = _cli()
     _kind, res = _load_study(args.study)
+    if hasattr(res, "load") and args.table not in (None, *res.TABLES):
+        res = res.load()   # a store: its long tables need the samples in memory
     if args.table is not None and args.table not in res.TABLES:
         raise cli.InputError(f"--table: {args.study} has the tables {', '.join(res.TABLES)}, "
                              f"got {args.table!r}")

@@ -247,12 +247,13 @@ def write_chunk(g, k: int, start: int, rows: dict) -> None:
     stop = start + len(rows["status"])
     for name in SAMPLE_ARRAYS:
         g[name][start:stop] = rows[name]
-    index = np.full((1, KEEP_MESSAGES), -1, dtype=np.int64)
-    message = np.full((1, KEEP_MESSAGES), "", dtype=object)
-    for j, (i, m) in enumerate(rows["failures"][:KEEP_MESSAGES]):
-        index[0, j], message[0, j] = i, m
-    g["failure_index"][k:k + 1] = index
-    g["failure_message"][k:k + 1] = message.astype(str)
+    if rows["failures"]:   # none: the fill values stand (no file written)
+        index = np.full((1, KEEP_MESSAGES), -1, dtype=np.int64)
+        message = np.full((1, KEEP_MESSAGES), "", dtype=object)
+        for j, (i, m) in enumerate(rows["failures"][:KEEP_MESSAGES]):
+            index[0, j], message[0, j] = i, m
+        g["failure_message"][k:k + 1] = message.astype(str)
+        g["failure_index"][k:k + 1] = index
     g["status"][start:stop] = rows["status"]
 
 

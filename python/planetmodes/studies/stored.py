@@ -29,6 +29,8 @@ READ_BYTES = 1 << 26
 """Bytes of per-sample arrays read per batch (64 MiB)."""
 PLOT_SAMPLES = 200_000
 """Accepted samples the plots of a stored result draw at most."""
+_FAILURE_ROWS = 4096
+"""Chunks whose failure index is read at once."""
 
 
 class StoredMonteCarloResult(TableExport):
@@ -171,14 +173,16 @@ class StoredMonteCarloResult(TableExport):
         """The first `montecarlo.KEEP_MESSAGES` (sample, message) failures of the complete chunks."""
         from .montecarlo import KEEP_MESSAGES
 
-        out = []
-        for k in np.flatnonzero(self.done):
-            idx = self._g["failure_index"][k]
-            msg = self._g["failure_message"][k]
-            out += [(int(i), str(m)) for i, m in zip(idx, msg) if i >= 0]
-            if len(out) >= KEEP_MESSAGES:
-                break
-        return out[:KEEP_MESSAGES]
+        out, c = [], len(self.done)
+        for k0 in range(0, c, _FAILURE_ROWS):   # the index of many chunks per read
+            k1 = min(c, k0 + _FAILURE_ROWS)
+            idx = self._g["failure_index"][k0:k1]
+            for r in np.flatnonzero(self.done[k0:k1] & (idx[:, 0] >= 0)):
+                msg = self._g["failure_message"][k0 + r]
+                out += [(int(i), str(m)) for i, m in zip(idx[r], msg) if i >= 0]
+                if len(out) >= KEEP_MESSAGES:
+                    return out[:KEEP_MESSAGES]
+        return out
 
     def _records(self, table: str) -> list[dict]:
         return self.summary() if table == "summary" else self.pair_splitting()
@@ -208,22 +212,23 @@ class StoredMonteCarloResult(TableExport):
             error_bound=cat("error_bound"), rtol=self.rtol)
         return res
 
-    def _plot_sample(self):
-        """An in-memory result of at most `PLOT_SAMPLES` accepted samples: every k-th complete chunk."""
+    def plot_sample(self):
+        """An in-memory `MonteCarloResult` of about `PLOT_SAMPLES` accepted samples at most:
+        every k-th complete chunk (what the plots draw)."""
         done = np.flatnonzero(self.done)
         per_chunk = max(1, self.samples_done // max(1, len(done)))
         step = max(1, math.ceil(len(done) * per_chunk / PLOT_SAMPLES))
         return self.load(chunks=done[::step].tolist())
 
     def plot_distributions(self, **kwargs):
-        """Figure: per tracked mode the frequency distribution (of `_plot_sample`)."""
-        return self._plot_sample().plot_distributions(**kwargs)
+        """Figures as `MonteCarloResult`'s, of `plot_sample()`."""
+        return self.plot_sample().plot_distributions(**kwargs)
 
     def plot_pair_splitting(self, **kwargs):
-        return self._plot_sample().plot_pair_splitting(**kwargs)
+        return self.plot_sample().plot_pair_splitting(**kwargs)
 
     def plot_correlation(self, **kwargs):
-        return self._plot_sample().plot_correlation(**kwargs)
+        return self.plot_sample().plot_correlation(**kwargs)
 
     def gear(self, i: int):
         """The PlanetaryGear of sample number `i` (accepted samples of complete chunks)."""
