@@ -25,8 +25,9 @@ from .store import ATTR, SAMPLE_ARRAYS, complete_chunks, location, open_group
 
 __all__ = ["StoredMonteCarloResult", "READ_BYTES", "PLOT_SAMPLES"]
 
-READ_BYTES = 1 << 26
-"""Bytes of per-sample arrays read per batch (64 MiB)."""
+READ_BYTES = 1 << 24
+"""Bytes of stored per-sample arrays read per batch (16 MiB; the arrays derived from them
+take a few times that)."""
 PLOT_SAMPLES = 200_000
 """Accepted samples the plots of a stored result draw at most."""
 _FAILURE_ROWS = 4096
