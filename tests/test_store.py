@@ -220,3 +220,65 @@ def test_cli_montecarlo_writes_resumes_plots_and_exports_a_store(tmp_path, capsy
     capsys.readouterr()
     assert main(["export", str(out), "--table", "parameters", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.strip().splitlines()) == 301
+
+
+def _corrupt_copy(src, dst, change):
+    import shutil
+    shutil.copytree(src, dst)
+    change(zarr.open_group(str(dst), mode="r+"), dst)
+    return dst
+
+
+def _set_meta(key, value):
+    def change(g, _):
+        meta = dict(g.attrs)["planetmodes"]
+        if value is KeyError:
+            del meta[key]
+        else:
+            meta[key] = value
+        g.attrs["planetmodes"] = meta
+    return change
+
+
+def _truncate_chunk(name, chunk):
+    def change(g, path):
+        f = path / name / "c" / str(chunk) / "0" if name not in ("status", "solver_path", "error_bound") \
+            else path / name / "c" / str(chunk)
+        f.write_bytes(f.read_bytes()[:20])
+    return change
+
+
+def _write(name, rows, value):
+    def change(g, _):
+        a = g[name][rows]
+        a[...] = value
+        g[name][rows] = a
+    return change
+
+
+@pytest.mark.parametrize("change, message", [
+    (_set_meta("seed", -1), "seed: must be an integer"),
+    (_set_meta("config", {"planets": "four"}), "config"),
+    (_set_meta("chunk_size", 0), "chunk_size: must be an integer >= 1"),
+    (_set_meta("samples", 5), "must have shape"),
+    (_set_meta("target_labels", ["x"]), "target_labels: do not match"),
+    (_set_meta("nominal_types", KeyError), "nominal_types: missing"),
+    (_set_meta("format", 99), "store format 99"),
+    (_truncate_chunk("eigenvalues", 2), "eigenvalues: the rows .* do not decode"),
+    (_write("eigenvalues", slice(0, 3), np.nan), "eigenvalues of sample 0: must be finite"),
+    (_write("order", slice(5, 6), 0), "order of sample 5: must be a permutation"),
+    (_write("purity", slice(7, 8), 1.5), r"purity of sample 7: must be in \[0, 1\]"),
+    (_write("status", slice(9, 10), 7), "status: holds the code 7"),
+])
+def test_corrupted_stores_are_a_config_error(stored_run, tmp_path, change, message):
+    path = _corrupt_copy(stored_run.path, tmp_path / "bad.zarr", change)
+    with pytest.raises(pm.ConfigError, match=message):
+        pm.MonteCarloResult.open(path).summary()
+
+
+def test_a_truncated_status_chunk_is_an_incomplete_chunk_and_is_redone(gear, stored_run, tmp_path):
+    path = _corrupt_copy(stored_run.path, tmp_path / "torn.zarr", _truncate_chunk("status", 1))
+    part = pm.MonteCarloResult.open(path)
+    assert part.done.tolist() == [True, False, True, True, True]
+    _study(gear).run(store=path, progress=False)
+    assert_same_store(path, stored_run.path)

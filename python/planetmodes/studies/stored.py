@@ -51,6 +51,7 @@ class StoredMonteCarloResult(TableExport):
         self.path = location(path)
         self._g = g = open_group(self.path, mode="r")
         meta = dict(g.attrs)[ATTR]
+        _check_layout(self.path, meta, g)
         for key in ("config", "perturbations", "seed", "samples", "chunk_size", "rtol", "parameter_names",
                     "target_labels", "nominal_types"):
             setattr(self, key, meta[key])
@@ -59,9 +60,14 @@ class StoredMonteCarloResult(TableExport):
         self.nominal_multiplicity = np.asarray(g["nominal_multiplicity"][:])
         self.done = complete_chunks(g)
         self.complete = bool(self.done.all())
-        counts = np.zeros(len(STATUS), dtype=np.int64)
+        counts = np.zeros(256, dtype=np.int64)
         for a, b in self._spans(1):
-            counts += np.bincount(g["status"][a:b], minlength=len(STATUS))[:len(STATUS)]
+            counts += np.bincount(self._read("status", a, b), minlength=256)
+        if counts[len(STATUS):].any():
+            code = int(np.flatnonzero(counts[len(STATUS):])[0]) + len(STATUS)
+            raise ConfigError(self.path, f"status: holds the code {code} in a complete chunk (codes are "
+                              f"0 to {len(STATUS) - 1})")
+        counts = counts[:len(STATUS)]
         self.accepted = int(counts[0])
         self.samples_done = int(counts.sum())
         self.rejected = {STATUS[c]: int(k) for c, k in enumerate(counts) if c != 0 and k}
@@ -90,10 +96,18 @@ class StoredMonteCarloResult(TableExport):
         spans = self._spans(width) if chunks is None else \
             (((k * self.chunk_size, min(self.samples, (k + 1) * self.chunk_size)) for k in chunks))
         for a, b in spans:
-            ok = self._g["status"][a:b] == 0
-            out = {n: self._g[n][a:b][ok] for n in names}
+            ok = self._read("status", a, b) == 0
+            out = {n: self._read(n, a, b)[ok] for n in names}
             out["sample_index"] = np.arange(a, b)[ok]
+            _check_rows(self.path, out, len(self.nominal_frequencies_hz))
             yield out
+
+    def _read(self, name: str, a: int, b: int) -> np.ndarray:
+        try:
+            return self._g[name][a:b]
+        except Exception as exc:   # a chunk file that does not decode
+            raise ConfigError(self.path, f"{name}: the rows {a} to {b - 1} do not decode "
+                              f"({type(exc).__name__}: {exc})") from None
 
     def _tracked(self, key: str = "eigenvalues"):
         """Batches of (tracked frequencies Hz, tracked purity, mac) of the accepted rows."""
@@ -177,9 +191,9 @@ class StoredMonteCarloResult(TableExport):
         out, c = [], len(self.done)
         for k0 in range(0, c, _FAILURE_ROWS):   # the index of many chunks per read
             k1 = min(c, k0 + _FAILURE_ROWS)
-            idx = self._g["failure_index"][k0:k1]
+            idx = self._read("failure_index", k0, k1)
             for r in np.flatnonzero(self.done[k0:k1] & (idx[:, 0] >= 0)):
-                msg = self._g["failure_message"][k0 + r]
+                msg = self._read("failure_message", k0 + r, k0 + r + 1)[0]
                 out += [(int(i), str(m)) for i, m in zip(idx[r], msg) if i >= 0]
                 if len(out) >= KEEP_MESSAGES:
                     return out[:KEEP_MESSAGES]
@@ -252,3 +266,90 @@ class StoredMonteCarloResult(TableExport):
         state = "" if self.complete else f", partial: {int(self.done.sum())} of {len(self.done)} chunks"
         return (f"<StoredMonteCarloResult {self.path}: {self.accepted} of {self.samples} samples accepted"
                 f"{state}, rejected {self.rejected or 'none'}>")
+
+
+def _check_layout(where: str, meta, g) -> None:
+    """The store's metadata (`filecheck`'s rules for a Monte Carlo file) and the shapes and
+    dtypes of its arrays; ConfigError naming the store and the entry."""
+    from . import filecheck
+    from .montecarlo import KEEP_MESSAGES
+    from .store import NOT_SOLVED
+
+    if not isinstance(meta, dict):
+        raise ConfigError(where, "the 'planetmodes' attributes are not a table")
+    keys = ("config", "perturbations", "seed", "samples", "parameter_names", "target_labels",
+            "nominal_types", "rtol", "chunk_size", "version")
+    for key in keys:
+        if key not in meta:
+            raise ConfigError(where, f"{key}: missing from the store's attributes")
+    filecheck.check(where, "montecarlo", {k: meta[k] for k in keys[:-2]} | {"rejected": {}, "failures": []},
+                    None)
+    chunk = meta["chunk_size"]
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ConfigError(where, "chunk_size: must be an integer >= 1", chunk)
+    s, t, k = meta["samples"], len(meta["target_labels"]), len(meta["parameter_names"])
+    n = len(meta["nominal_types"])
+    c = -(-s // chunk)
+    shapes = {"target_values": (s, t), "parameters": (s, k), "solver_path": (s,), "error_bound": (s,),
+              "status": (s,), "failure_index": (c, KEEP_MESSAGES), "failure_message": (c, KEEP_MESSAGES),
+              "nominal_frequencies_hz": (n,), "nominal_multiplicity": (n,)}
+    dtypes = {**SAMPLE_ARRAYS, "status": "u1", "failure_index": "i8"}
+    for name in list(SAMPLE_ARRAYS) + ["status", "failure_index", "failure_message", "nominal_frequencies_hz",
+                                        "nominal_multiplicity"]:
+        try:
+            a = g[name]
+        except Exception:
+            raise ConfigError(where, f"{name}: missing from the store") from None
+        want = shapes.get(name, (s, n))
+        if tuple(a.shape) != want:
+            raise ConfigError(where, f"{name}: must have shape {want}", tuple(a.shape))
+        if name in dtypes and a.dtype != np.dtype(dtypes[name]):
+            raise ConfigError(where, f"{name}: must hold {np.dtype(dtypes[name])}", str(a.dtype))
+        if name in dtypes and name != "failure_index" and a.chunks[0] != chunk:
+            raise ConfigError(where, f"{name}: must be stored in chunks of {chunk} rows", a.chunks)
+    if g["status"].fill_value != NOT_SOLVED:
+        raise ConfigError(where, f"status: its fill value must be {NOT_SOLVED}", g["status"].fill_value)
+    f0 = g["nominal_frequencies_hz"][:]
+    if not (np.all(np.isfinite(f0)) and np.all(f0 >= 0) and np.all(np.diff(f0) >= 0)):
+        raise ConfigError(where, "nominal_frequencies_hz: must be finite, >= 0 and ascending")
+
+
+def _check_rows(where: str, part: dict, n: int) -> None:
+    """The accepted rows of a batch as `filecheck` checks a file's: finite values,
+    eigenvalues >= 0 and ascending, order a permutation, codes and fractions in range;
+    ConfigError naming the store, the array and the sample otherwise."""
+    from .filecheck import _PURITY_TOL
+
+    index = part["sample_index"]
+
+    def fail(name: str, rows, rule: str):
+        r = int(np.flatnonzero(rows)[0])
+        raise ConfigError(where, f"{name} of sample {int(index[r])}: {rule}")
+
+    def rows_of(mask):
+        return mask.reshape(mask.shape[0], -1).any(axis=1)
+
+    with np.errstate(invalid="ignore"):
+        for name, a in part.items():
+            if name == "sample_index" or a.size == 0:
+                continue
+            if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+                fail(name, rows_of(~np.isfinite(a)), "must be finite")
+            if name == "eigenvalues":
+                if np.any(a < 0):
+                    fail(name, rows_of(a < 0), "must be >= 0")
+                if a.shape[1] > 1 and np.any(np.diff(a, axis=1) < 0):
+                    fail(name, rows_of(np.diff(a, axis=1) < 0), "must be ascending")
+            elif name == "order":
+                bad = np.any(np.sort(a, axis=1) != np.arange(n), axis=1)
+                if bad.any():
+                    fail(name, bad, "must be a permutation of the modes")
+            elif name in ("types", "solver_path"):
+                high = 2 if name == "types" else len(PATHS) - 1
+                if np.any((a < 0) | (a > high)):
+                    fail(name, rows_of((a < 0) | (a > high)), f"must hold codes in [0, {high}]")
+            elif name in ("purity", "mac"):
+                if np.any((a < 0) | (a > 1 + _PURITY_TOL)):
+                    fail(name, rows_of((a < 0) | (a > 1 + _PURITY_TOL)), "must be in [0, 1]")
+            elif name == "error_bound" and np.any(a < 0):
+                fail(name, a < 0, "must be >= 0")
