@@ -282,3 +282,11 @@ def test_a_truncated_status_chunk_is_an_incomplete_chunk_and_is_redone(gear, sto
     assert part.done.tolist() == [True, False, True, True, True]
     _study(gear).run(store=path, progress=False)
     assert_same_store(path, stored_run.path)
+
+
+def test_a_store_whose_creation_was_cut_short_is_created_again(gear, stored_run, tmp_path):
+    path = tmp_path / "cut.zarr"
+    g = zarr.open_group(str(path), mode="w")
+    g.create_array("target_values", shape=(3, 2), dtype="f8")   # killed before the attributes
+    _study(gear).run(store=path, progress=False)
+    assert_same_store(path, stored_run.path)

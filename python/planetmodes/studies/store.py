@@ -182,11 +182,23 @@ def prepare(path, study, nominal):
     try:
         g = open_group(where, mode="r+")
     except ConfigError:
-        if _exists(where):
+        if _exists(where) and not _unfinished_create(where):
             raise
         return create(where, study, nominal)
     check_same(where, dict(g.attrs)[ATTR], study)
     return g
+
+
+def _unfinished_create(where: str) -> bool:
+    """A group that `create` left without its attributes (killed while creating it): only
+    arrays of the layout, no attributes; it is created again."""
+    try:
+        g = _zarr().open_group(store=where, mode="r")
+        names = set(g.array_keys()) | set(g.group_keys())
+        return not dict(g.attrs) and names <= set(SAMPLE_ARRAYS) | {
+            "status", "failure_index", "failure_message", "nominal_frequencies_hz", "nominal_multiplicity"}
+    except Exception:
+        return False
 
 
 def _exists(where: str) -> bool:
@@ -302,8 +314,10 @@ def _run_dask(study, where: str, client, threads, todo: list[int], bar) -> None:
     """Each chunk a task that solves and writes it; only its status counts come back."""
     from distributed import as_completed
 
-    spec = study._spec()
-    futures = [client.submit(_dask_task, spec, where, k, threads, pure=False, key=f"planetmodes-chunk-{k}-{id(study)}")
+    import uuid
+
+    spec, run_id = study._spec(), uuid.uuid4().hex[:12]
+    futures = [client.submit(_dask_task, spec, where, k, threads, pure=False, key=f"planetmodes-chunk-{k}-{run_id}")
                for k in todo]
     try:
         for f in as_completed(futures):
