@@ -290,3 +290,9 @@ def test_a_store_whose_creation_was_cut_short_is_created_again(gear, stored_run,
     g.create_array("target_values", shape=(3, 2), dtype="f8")   # killed before the attributes
     _study(gear).run(store=path, progress=False)
     assert_same_store(path, stored_run.path)
+
+
+def test_stored_results_point_to_load_for_in_memory_arrays(stored_run):
+    with pytest.raises(AttributeError, match=r"use \.load\(\)"):
+        stored_run.frequencies_hz
+    assert stores.is_store("x.zarr") and stores.is_store("s3://b/x.zarr") and not stores.is_store("x.npz")

@@ -81,9 +81,12 @@ def location(path) -> str:
 
 
 def is_store(path) -> bool:
-    """True when `path` looks like a zarr store (a directory with zarr.json, or a URL)."""
+    """True when `path` names a zarr store: a name ending with ".zarr", a directory with
+    zarr.json, or a URL (not ending with ".npz")."""
     text = os.fspath(path) if isinstance(path, (str, os.PathLike)) else ""
-    return "://" in text or text.endswith(".zarr") or os.path.isfile(os.path.join(text, "zarr.json"))
+    if not text or text.endswith(".npz"):
+        return False
+    return "://" in text or text.rstrip("/").endswith(".zarr") or os.path.isfile(os.path.join(text, "zarr.json"))
 
 
 def open_group(path, mode: str = "r"):

@@ -262,6 +262,16 @@ class StoredMonteCarloResult(TableExport):
                 set_config_value(cfg, t, v, base.resolved)
         return PlanetaryGear.from_dict(cfg)
 
+    _IN_MEMORY = ("frequencies_hz", "eigenvalues", "types", "purity", "order", "mac", "parameters",
+                  "target_values", "sample_index", "solver_path", "error_bound", "tracked_frequencies_hz",
+                  "tracked_purity", "type_names", "relative_splitting")
+
+    def __getattr__(self, name: str):
+        if name in StoredMonteCarloResult._IN_MEMORY:
+            raise AttributeError(f"{name}: a stored result is read lazily: use .load() for an in-memory "
+                                 "MonteCarloResult (when it fits), or .batches() to read it batch by batch")
+        raise AttributeError(name)
+
     def __repr__(self) -> str:
         state = "" if self.complete else f", partial: {int(self.done.sum())} of {len(self.done)} chunks"
         return (f"<StoredMonteCarloResult {self.path}: {self.accepted} of {self.samples} samples accepted"
