@@ -296,3 +296,11 @@ def test_stored_results_point_to_load_for_in_memory_arrays(stored_run):
     with pytest.raises(AttributeError, match=r"use \.load\(\)"):
         stored_run.frequencies_hz
     assert stores.is_store("x.zarr") and stores.is_store("s3://b/x.zarr") and not stores.is_store("x.npz")
+
+
+def test_a_loaded_store_saves_back_with_its_status(stored_run, tmp_path):
+    res = stored_run.load()
+    assert np.array_equal(res._status, _arrays(stored_run.path)["status"])
+    x, y = _arrays(res.save(tmp_path / "back.zarr")), _arrays(stored_run.path)
+    for k in list(stores.SAMPLE_ARRAYS) + ["status"]:
+        assert np.array_equal(x[k], y[k]), k

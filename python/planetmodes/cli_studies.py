@@ -290,6 +290,13 @@ def _study_kind(path: Path) -> str:
     return read(path, arrays=False)[0]
 
 
+def _stored(res) -> bool:
+    """Whether a study result is read lazily from a store."""
+    from .studies.stored import StoredMonteCarloResult
+
+    return isinstance(res, StoredMonteCarloResult)
+
+
 def _load_study(text: str):
     cli = _cli()
     path = Path(text)
@@ -313,7 +320,7 @@ def cmd_plot_study(args) -> int:
         raise cli.InputError(f"{args.study}: no such file")
     figure_path = cli._figure_path(args.output)
     kind, res = _load_study(args.study)
-    if hasattr(res, "plot_sample"):   # a store: the plots draw an evenly spread subset
+    if _stored(res):   # a store: the plots draw an evenly spread subset
         res = res.plot_sample()
     cli._use_agg()
     from . import plotting
@@ -337,7 +344,7 @@ def cmd_plot_study(args) -> int:
 def cmd_export(args) -> int:
     cli = _cli()
     _kind, res = _load_study(args.study)
-    if hasattr(res, "load") and args.table not in (None, *res.TABLES):
+    if _stored(res) and args.table not in (None, *res.TABLES):
         res = res.load()   # a store: its long tables need the samples in memory
     if args.table is not None and args.table not in res.TABLES:
         raise cli.InputError(f"--table: {args.study} has the tables {', '.join(res.TABLES)}, "

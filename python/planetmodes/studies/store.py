@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import os
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -357,13 +358,9 @@ def save(result, path):
     study = MonteCarlo(result.config, result.perturbations, result.samples, result.seed,
                        chunk_size=SAVE_CHUNK, rtol=result.rtol)
     status = _status_of(result)
-
-    class _Nominal:
-        frequencies_hz, multiplicity = result.nominal_frequencies_hz, result.nominal_multiplicity
-        types = result.nominal_types
-
-    g = create(where, study, _Nominal)
-    ok = status == 0
+    nominal = SimpleNamespace(frequencies_hz=result.nominal_frequencies_hz,
+                              multiplicity=result.nominal_multiplicity, types=result.nominal_types)
+    g = create(where, study, nominal)
     s = result.samples
     for name in SAMPLE_ARRAYS:
         if name in ("target_values", "parameters"):
@@ -386,7 +383,6 @@ def save(result, path):
     g["failure_index"][:] = index
     g["failure_message"][:] = message.astype(str)
     g["status"][:] = status
-    del ok
     return path
 
 

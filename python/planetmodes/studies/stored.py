@@ -109,7 +109,7 @@ class StoredMonteCarloResult(TableExport):
             raise ConfigError(self.path, f"{name}: the rows {a} to {b - 1} do not decode "
                               f"({type(exc).__name__}: {exc})") from None
 
-    def _tracked(self, key: str = "eigenvalues"):
+    def _tracked(self):
         """Batches of (tracked frequencies Hz, tracked purity, mac) of the accepted rows."""
         for part in self.batches(("eigenvalues", "order", "purity", "mac")):
             order = part["order"].astype(np.intp)
@@ -208,7 +208,7 @@ class StoredMonteCarloResult(TableExport):
         `MonteCarloResult`; ConfigError when it would not fit in memory."""
         from .montecarlo import MonteCarloResult
 
-        names = [n for n in SAMPLE_ARRAYS]
+        names = list(SAMPLE_ARRAYS)
         rows = self.samples_done if chunks is None else len(chunks) * self.chunk_size
         width = sum(int(np.prod(self._g[n].shape[1:])) * self._g[n].dtype.itemsize for n in names)
         check_memory("store", rows * width, self.path)
@@ -225,6 +225,8 @@ class StoredMonteCarloResult(TableExport):
             nominal_types=list(self.nominal_types), nominal_multiplicity=self.nominal_multiplicity,
             rejected=dict(self.rejected), failures=self.failures, solver_path=cat("solver_path"),
             error_bound=cat("error_bound"), rtol=self.rtol)
+        # every sample's status code, for save(".zarr") (of a whole, complete store only)
+        res._status = self._read("status", 0, self.samples) if chunks is None and self.complete else None
         return res
 
     def plot_sample(self):
