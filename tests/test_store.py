@@ -304,3 +304,18 @@ def test_a_loaded_store_saves_back_with_its_status(stored_run, tmp_path):
     x, y = _arrays(res.save(tmp_path / "back.zarr")), _arrays(stored_run.path)
     for k in list(stores.SAMPLE_ARRAYS) + ["status"]:
         assert np.array_equal(x[k], y[k]), k
+
+
+def test_sweeps_save_to_and_load_from_a_zarr_store(gear, tmp_path, stored_run):
+    sw = pm.sweep(gear, "ring_mesh.stiffness", np.linspace(1e10, 3e10, 7))
+    back = pm.SweepResult.load(sw.save(tmp_path / "sweep.zarr"))
+    assert_same_result(back, sw)
+    from planetmodes.cli import main
+    assert main(["plot-study", str(tmp_path / "sweep.zarr"), "-o", str(tmp_path / "ok.png")]) == 0
+    with pytest.raises(pm.ConfigError, match="not a sweep result store"):
+        pm.SweepResult.load(stored_run.path)
+    g = zarr.open_group(str(tmp_path / "sweep.zarr"), mode="r+")
+    g["order"][0, 0] = g["order"][0, 1]
+    with pytest.raises(pm.ConfigError, match=r"order\[0\]: must be a permutation"):
+        pm.SweepResult.load(tmp_path / "sweep.zarr")
+    assert main(["plot-study", str(tmp_path / "sweep.zarr"), "-o", str(tmp_path / "s.png")]) == 2

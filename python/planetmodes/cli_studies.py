@@ -286,7 +286,14 @@ def _study_kind(path: Path) -> str:
     from .studies.studyfile import read
 
     if store.is_store(path):
-        return "montecarlo"
+        from .studies.store import ATTR, location, _zarr
+
+        try:
+            meta = dict(_zarr().open_group(store=location(path), mode="r").attrs).get(ATTR)
+        except Exception:
+            meta = None
+        return meta.get("kind") if isinstance(meta, dict) and meta.get("kind") in ("montecarlo", "sweep") \
+            else "montecarlo"   # anything else: the Monte Carlo reader names the problem
     return read(path, arrays=False)[0]
 
 
@@ -307,9 +314,8 @@ def _load_study(text: str):
 
     from .studies import store
 
-    if store.is_store(path):   # read lazily: summaries chunk by chunk, plots of a subset
-        res = pm.MonteCarloResult.open(path)
-        return kind, res
+    if store.is_store(path) and kind == "montecarlo":   # read lazily: summaries chunk by chunk
+        return kind, pm.MonteCarloResult.open(path)
     cls = pm.MonteCarloResult if kind == "montecarlo" else pm.SweepResult
     return kind, cls.load(path)
 

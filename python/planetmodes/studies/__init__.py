@@ -6,7 +6,10 @@ Layers, each using only those before it:
 * `distributions`: the perturbations of a Monte Carlo study (Normal, Uniform, Lognormal);
 * `batch`: `solve_batch`, one Rust call for many samples (all cores, GIL released);
 * `montecarlo` (`MonteCarlo`, `MonteCarloResult`) and `sweep` (`sweep`, `SweepResult`);
-* `studyfile`: saved results (.npz with JSON metadata).
+* `studyfile`: saved results (.npz with JSON metadata);
+* `store` (chunked Monte Carlo stores, resume, dask tasks writing their chunks), `stored`
+  (a store read lazily), `streaming` (batch-by-batch moments and exact quantiles) and
+  `zarrfile` (sweeps in a zarr store).
 
 The public names are re-exported by `planetmodes` itself (`pm.MonteCarlo`, `pm.sweep`, ...);
 this package does not re-export them, so that `planetmodes.studies.sweep` stays the module.

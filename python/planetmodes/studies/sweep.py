@@ -126,19 +126,27 @@ class SweepResult(TableExport):
                 f"({format_hz(f.min())} to {format_hz(f.max())} Hz){events}>")
 
     def save(self, path):
-        """Write the result to a .npz file; see `load`. Returns the path written (".npz" is
-        added to a name without it)."""
+        """Write the result to a .npz file, or to a zarr store (`studies.zarrfile`, fast) when
+        `path` ends with ".zarr"; see `load`. Returns the path written (".npz" is added to
+        another name without it)."""
+        from . import store, zarrfile
+
         meta = {"paths": self.paths, "shape": list(self.shape), "config": self.config, "veering": self.veering,
                 "relative": [bool(r) for r in self.relative], "rtol": self.rtol}
         arrays = {k: getattr(self, k) for k in ("values", "eigenvalues", "order", "types", "purity",
                                                  "solver_path", "error_bound")}
+        if store.is_store(path):
+            return zarrfile.save(path, "sweep", meta, arrays)
         return studyfile.save(path, "sweep", meta, arrays)
 
     @classmethod
     def load(cls, path) -> "SweepResult":
-        """Read a result written by `save`; its content is checked (`studies.filecheck`) and any
-        problem is a ConfigError naming the file and the entry."""
-        meta, arrays = studyfile.load(path, "sweep", "sweep")
+        """Read a result written by `save` (.npz or .zarr); its content is checked
+        (`studies.filecheck`) and any problem is a ConfigError naming the file and the entry."""
+        from . import store, zarrfile
+
+        meta, arrays = zarrfile.read(path, "sweep") if store.is_store(path) else \
+            studyfile.load(path, "sweep", "sweep")
         return cls(paths=meta["paths"], shape=tuple(meta["shape"]), config=meta["config"],
                    veering=meta["veering"], relative=list(meta.get("relative", [])),
                    rtol=meta.get("rtol", BATCH_RTOL), **arrays)
