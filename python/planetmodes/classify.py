@@ -465,19 +465,9 @@ def _tt_partners(gear, q) -> np.ndarray:
 
 
 def canonical_shapes_reference(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
-    """`canonical_shapes` as first written, one group and one vector at a time: the readable
-    definition the vectorized code is tested against.
-
-    A deterministic M-orthonormal basis inside every degenerate group.
-
-    In each group, the first vector is the group's projection of the unit vector
-    at the DOF carrying the most kinetic energy in the group (ties broken by DOF
-    order), the next the same in what remains, and so on; each has that entry
-    positive. A group that holds modes of several types (an accidental degeneracy
-    of a tuned, equally spaced gear) is first split into its RA, TT and P parts, in
-    that order, and each part gets this basis. A TT pair comes out in the (v, R v)
-    form of Eq. (34). Returns the new shapes (n, N) and the multiplicity of each mode (N,).
-    """
+    """`canonical_shapes` (its documentation states the rule) as first written, one group
+    and one vector at a time: the readable definition the vectorized code is tested
+    against. Returns the new shapes (n, N) and the multiplicity of each mode (N,)."""
     q = np.array(shapes, dtype=float, copy=True)
     m = _free_masses(gear)  # the held DOFs, where every shape is 0, weigh nothing
     mult = np.ones(q.shape[1], dtype=int)
