@@ -93,6 +93,8 @@ _TOP_KEYS = (
     "planet_overrides",
     "montecarlo",
     "sweep",
+    "operating",
+    "teeth",
 )
 _OVERRIDE_KEYS = ("planet", *_BODY_FIELDS, "bearings", *HELD_KEYS, "sun_mesh", "ring_mesh")
 _ANGLE_TOL_DEG = 1e-9
@@ -473,6 +475,9 @@ def validate(d: Mapping) -> dict:
     for key in ("montecarlo", "sweep"):
         if key in d:
             out[key] = _plain_copy(_table(d[key], key), key)
+    from .operating import validate_tables  # [operating] and [teeth]: planetmodes.operating
+
+    out.update(validate_tables(d, out))
     return out
 
 

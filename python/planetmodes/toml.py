@@ -216,7 +216,7 @@ def dumps_toml(cfg: Mapping, header_comment: str | None = None, *,
                                  comment=note)
             else:
                 out.append(_line("bearings", [], "no bearings on this planet" if note else None))
-    for key in ("montecarlo", "sweep"):
+    for key in ("operating", "teeth", "montecarlo", "sweep"):
         if key in cfg:
             _write_table(out, [key], cfg[key])
     return "\n".join(out) + "\n"

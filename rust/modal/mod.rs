@@ -5,6 +5,7 @@
 //!   translational-tilting and planet problems of the paper's Section 3, each factored
 //!   ([`structured_factor`]; basis and virtual gear in [`structured_basis`], the formed-K
 //!   fast path in [`structured_fast`]).
+//! * [`spinning`]: modes at speed (gyroscopic problem: Hermitian 2n form, general past divergence).
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
@@ -14,6 +15,7 @@ pub(crate) mod assignment;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;
+pub(crate) mod spinning;
 pub(crate) mod structured;
 pub(crate) mod structured_basis;
 pub(crate) mod structured_factor;

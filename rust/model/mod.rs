@@ -13,6 +13,7 @@
 //! * [`overlap`]: the rule that planets' pitch circles must not intersect.
 //! * [`example`]: the paper's Table 1 gear, for tests and benches.
 //! * [`held`]: the DOFs held exactly (constraints), removed from the eigenproblem.
+//! * [`speed`]: the speed terms G, C, c of the equation of motion at speed.
 //!
 //! How to add an element or a parameter: docs/extending.md.
 
@@ -26,6 +27,7 @@ pub(crate) mod kinematics;
 mod layout;
 pub(crate) mod overlap;
 pub(crate) mod params;
+pub(crate) mod speed;
 
 pub use example::example_gear;
 pub use held::Held;

@@ -1,0 +1,278 @@
+//! Modes at speed: the gyroscopic eigenproblem `(lambda^2 M + lambda G + K - C) q = 0`
+//! (G, C of [`crate::model::speed`]) on the free DOFs ([`Held`] removed).
+//!
+//! With `u = M^1/2 q` on the free DOFs, `Kh = M^-1/2 (K - C) M^-1/2` (symmetric) and
+//! `Gh = M^-1/2 G M^-1/2` (skew), the state matrix of `x = (u, u')` is
+//! `A = [[0, I], [-Kh, -Gh]]`.
+//!
+//! **Hermitian path** (Kh positive semi-definite: no eigenvalue below
+//! `-ZERO_TOL max|eig Kh|`). Kh = V diag(l) V^T (faer's self-adjoint solve); the
+//! eigenvalues `l_i <= ZERO_TOL max l` are exactly zero (rigid-body directions, r of
+//! them). In the eigenbasis w = V^T u, with R = diag(sqrt l) on the other directions P,
+//! `y = (R w_P, w')` obeys `y' = S y` with the real skew-symmetric
+//! `S = [[0, R E_P^T], [-E_P R, -V^T Gh V]]` of size 2 n_free - r, which has the
+//! characteristic polynomial `det(lambda^2 + lambda Gh + Kh)` of A (up to the factor
+//! lambda^r of the r rigid directions). `i S` is Hermitian: its real eigenvalues
+//! (the complex Hermitian QL/QR of `linalg::hermitian`) are the frequencies, with the
+//! accuracy of a symmetric solve, and come in +- pairs. The n_free frequencies are the
+//! n_free largest of {the r exact zeros} and {eig(i S)}; a frequency within
+//! `sqrt(ZERO_TOL)` of the largest is reported as exactly 0 (the static solvers' rule on
+//! lambda = omega^2). Growth rates are exactly 0: this spectrum is purely imaginary.
+//! The shape of frequency omega is from the eigenvector z of i S for +omega: y = conj(z)
+//! solves `S y = i omega y`, its velocity part is `i omega w`; rigid modes are the null
+//! vectors of Kh.
+//!
+//! **General path** (Kh clearly indefinite: past a divergence speed). In the same
+//! eigenbasis, the r directions with |l_i| <= `ZERO_TOL max|l|` are exact zeros (their
+//! positions do not enter the equations); the state of the other positions (scaled by
+//! sqrt|l_i|, which balances the matrix) and all velocities has the real state matrix
+//! `[[0, R E_Q^T], [-E_Q sign(l_Q) R, -V^T Gh V]]` (2 n_free - r; the spectrum of A
+//! without the r zeros; for l > 0 the S of the Hermitian path), solved by faer's general
+//! eigen-decomposition (real Schur form). The
+//! spectrum is symmetric under conjugation and negation; the n_free modes are those of
+//! largest imaginary part (ties, the real pairs of divergence: the growing one).
+//! Frequency = Im lambda, growth rate = Re lambda (1/s); a frequency or growth rate within
+//! `GROWTH_TOL max|lambda|` of 0 is reported as 0 (round-off of the non-symmetric solve).
+//!
+//! Shapes (both paths): complex, on the full DOF list (zeros at held DOFs),
+//! mass-normalized `q^H M q = 1`, the entry of most kinetic energy real and positive.
+//! Modes are sorted by frequency, ascending (ties: growth rate ascending).
+
+use crate::error::SolveError;
+use crate::linalg::eigen::{check_finite, ZERO_TOL};
+use crate::linalg::hermitian::HermEigen;
+use crate::model::assembly::{assemble, BlockMatrix};
+use crate::model::speed::{body_terms, write_centripetal_stiffness, write_gyroscopic};
+use crate::model::{mass_diagonal, Held, Layout};
+use faer::{c64 as C64, Mat, Side};
+
+/// Relative size below which a frequency or growth rate of the general path is 0.
+pub const GROWTH_TOL: f64 = 1e-9;
+
+/// Which formulation solved a spinning problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpinPath {
+    /// K - C positive semi-definite on the free DOFs: the Hermitian 2n problem
+    Hermitian,
+    /// K - C indefinite: the general real eigenproblem of the state matrix
+    General,
+}
+
+/// The modes of a gear at speed (see the module docs).
+#[derive(Clone, Debug)]
+pub struct SpinningModes {
+    /// Number of DOFs n of the gear (rows of the shapes).
+    pub n: usize,
+    /// Frequencies (Im lambda), rad/s, ascending, >= 0, n_free entries.
+    pub frequencies: Vec<f64>,
+    /// Growth rates (Re lambda), 1/s, n_free entries (0 on the Hermitian path).
+    pub growth: Vec<f64>,
+    /// Real and imaginary parts of the shapes, n x n_free column-major each (empty
+    /// without vectors).
+    pub shapes_re: Vec<f64>,
+    pub shapes_im: Vec<f64>,
+    pub path: SpinPath,
+}
+
+/// The dense G and C (n*n column-major each) of a gear at speed.
+fn speed_parts(layout: &Layout, x: &[f64], body_speeds: &[f64], carrier_speed: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = layout.n_dof();
+    let t = body_terms(layout, x, body_speeds, carrier_speed);
+    let (mut g, mut c) = (vec![0.0; n * n], vec![0.0; n * n]);
+    write_gyroscopic(&t, &mut g);
+    write_centripetal_stiffness(&t, &mut c);
+    (g, c)
+}
+
+/// The modes of the gear `x` of `layout` with the DOFs `held` held, each body spinning
+/// at `body_speeds` (rad/s about E3, body order) and the coordinates in the frame of
+/// the carrier turning at `carrier_speed` (rad/s).
+pub fn solve_spinning(layout: &Layout, x: &[f64], held: &Held, body_speeds: &[f64], carrier_speed: f64, vectors: bool) -> Result<SpinningModes, SolveError> {
+    if body_speeds.len() != layout.bodies() {
+        return Err(SolveError::InvalidInput(format!("body_speeds: expected {} entries (one per body), got {}", layout.bodies(), body_speeds.len())));
+    }
+    check_finite("body_speeds", body_speeds)?;
+    check_finite("carrier_speed", &[carrier_speed])?;
+    let n = layout.n_dof();
+    let mut blocks = BlockMatrix::zeros(layout.planets);
+    assemble(layout, x, &mut blocks)?;
+    let mut k = vec![0.0; n * n];
+    blocks.write_dense(&mut k);
+    let mut m = vec![0.0; n];
+    mass_diagonal(layout, x, &mut m);
+    let (g, c) = speed_parts(layout, x, body_speeds, carrier_speed);
+    check_finite("G", &g)?;
+    check_finite("C", &c)?;
+    let free = held.free();
+    let nf = free.len();
+    let s: Vec<f64> = free.iter().map(|&d| 1.0 / m[d].sqrt()).collect();
+    let kh = Mat::<f64>::from_fn(nf, nf, |i, j| (k[free[j] * n + free[i]] - c[free[j] * n + free[i]]) * s[i] * s[j]);
+    let gh = Mat::<f64>::from_fn(nf, nf, |i, j| g[free[j] * n + free[i]] * s[i] * s[j]);
+    let evd = kh.self_adjoint_eigen(Side::Lower).map_err(|e| SolveError::Eigen(format!("K - C: {e:?}")))?;
+    let lam: Vec<f64> = (0..nf).map(|i| evd.S()[i]).collect();
+    let v = evd.U();
+    let gp = v.transpose() * &gh * v;
+    let lmax = lam.iter().fold(0.0f64, |a, &l| a.max(l.abs()));
+    let tol = ZERO_TOL * lmax;
+    let (mut out, w) = if lmax > 0.0 && lam.iter().all(|&l| l >= -tol) {
+        hermitian(&lam, &gp, tol, vectors)?
+    } else {
+        general(&lam, &gp, tol, vectors)?
+    };
+    if vectors {
+        // u = V w
+        let vc = Mat::<C64>::from_fn(nf, nf, |i, j| C64::new(v[(i, j)], 0.0));
+        let u = vc * w;
+        out.shapes_re = (0..nf).flat_map(|j| (0..nf).map(move |i| (j, i))).map(|(j, i)| u[(i, j)].re).collect();
+        out.shapes_im = (0..nf).flat_map(|j| (0..nf).map(move |i| (j, i))).map(|(j, i)| u[(i, j)].im).collect();
+    }
+    out.n = n;
+    // shapes: u on the free DOFs -> q = M^-1/2 u on the full list, phase of the largest entry
+    if vectors {
+        let (ur, ui) = (std::mem::take(&mut out.shapes_re), std::mem::take(&mut out.shapes_im));
+        let (mut qr, mut qi) = (vec![0.0; n * nf], vec![0.0; n * nf]);
+        for j in 0..nf {
+            let (cr, ci) = (&ur[j * nf..(j + 1) * nf], &ui[j * nf..(j + 1) * nf]);
+            let norm = cr.iter().zip(ci).map(|(a, b)| a * a + b * b).sum::<f64>().sqrt();
+            let big = (0..nf).max_by(|&a, &b| (cr[a] * cr[a] + ci[a] * ci[a]).total_cmp(&(cr[b] * cr[b] + ci[b] * ci[b]))).unwrap_or(0);
+            let mag = (cr[big] * cr[big] + ci[big] * ci[big]).sqrt();
+            if norm == 0.0 || !norm.is_finite() {
+                return Err(SolveError::NonFinite { what: format!("shape of spinning mode {}", j + 1) });
+            }
+            // multiply by conj(u_big) / (|u_big| norm)
+            let (pr, pi) = (cr[big] / (mag * norm), -ci[big] / (mag * norm));
+            for (i, &d) in free.iter().enumerate() {
+                let (a, b) = (cr[i] * pr - ci[i] * pi, cr[i] * pi + ci[i] * pr);
+                qr[j * n + d] = a * s[i];
+                qi[j * n + d] = b * s[i];
+            }
+        }
+        out.shapes_re = qr;
+        out.shapes_im = qi;
+    }
+    check_finite("spinning frequencies", &out.frequencies)?;
+    check_finite("spinning growth rates", &out.growth)?;
+    Ok(out)
+}
+
+/// The Hermitian path: `lam` ascending eigenvalues of Kh (>= -tol), `gp` = V^T Gh V.
+/// Returns the modes (frequencies, growth) and their shapes w in the eigenbasis of Kh
+/// (n_free x n_free, complex, columns).
+fn hermitian(lam: &[f64], gp: &Mat<f64>, tol: f64, vectors: bool) -> Result<(SpinningModes, Mat<C64>), SolveError> {
+    let nf = lam.len();
+    let rigid: Vec<usize> = (0..nf).filter(|&i| lam[i] <= tol).collect();
+    let stiff: Vec<usize> = (0..nf).filter(|&i| lam[i] > tol).collect();
+    let np = stiff.len();
+    let n2 = np + nf;
+    let mut im = vec![0.0; n2 * n2];
+    for (kk, &p) in stiff.iter().enumerate() {
+        let r = lam[p].sqrt();
+        im[(np + p) * n2 + kk] = r;
+        im[kk * n2 + np + p] = -r;
+    }
+    for j in 0..nf {
+        for i in 0..nf {
+            im[(np + j) * n2 + np + i] = -gp[(i, j)];
+        }
+    }
+    let re = vec![0.0; n2 * n2];
+    let mut vals = vec![0.0; n2];
+    let (mut zr, mut zi) = (vec![0.0; if vectors { n2 * n2 } else { 0 }], vec![0.0; if vectors { n2 * n2 } else { 0 }]);
+    let mut he = HermEigen::new(n2);
+    he.solve(&re, &im, &mut vals, vectors.then_some((zr.as_mut_slice(), zi.as_mut_slice())))
+        .map_err(|_| SolveError::Eigen("the Hermitian spinning eigenproblem did not converge".into()))?;
+    let wmax = vals.iter().fold(0.0f64, |a, &w| a.max(w.abs()));
+    let zero = ZERO_TOL.sqrt() * wmax;
+    // candidates: (value, rigid?, index); the top nf, exact rigid zeros preferred among zeros
+    let mut cand: Vec<(f64, bool, usize)> = rigid.iter().map(|&i| (0.0, true, i)).collect();
+    cand.extend(vals.iter().enumerate().map(|(j, &w)| (if w.abs() <= zero { 0.0 } else { w }, false, j)));
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let top = &cand[cand.len() - nf..];
+    let frequencies: Vec<f64> = top.iter().map(|c| c.0).collect();
+    let mut w = Mat::<C64>::zeros(if vectors { nf } else { 0 }, if vectors { nf } else { 0 });
+    if vectors {
+        for (col, &(_, is_rigid, idx)) in top.iter().enumerate() {
+            if is_rigid {
+                w[(idx, col)] = C64::new(1.0, 0.0);
+                continue;
+            }
+            let (cr, ci) = (&zr[idx * n2..(idx + 1) * n2], &zi[idx * n2..(idx + 1) * n2]);
+            // velocity part of y = conj(z) is i omega w (the factor goes with the normalization)
+            let mut any = false;
+            for i in 0..nf {
+                w[(i, col)] = C64::new(cr[np + i], -ci[np + i]);
+                any |= cr[np + i] != 0.0 || ci[np + i] != 0.0;
+            }
+            if !any {
+                // no velocity part (a zero frequency): w_P = (R w_P) / R
+                for (kk, &p) in stiff.iter().enumerate() {
+                    w[(p, col)] = C64::new(cr[kk], -ci[kk]) / lam[p].sqrt();
+                }
+            }
+        }
+    }
+    Ok((SpinningModes { n: 0, growth: vec![0.0; nf], frequencies, shapes_re: Vec::new(), shapes_im: Vec::new(), path: SpinPath::Hermitian }, w))
+}
+
+/// The general path, in the eigenbasis of Kh as [`hermitian`]: the r rigid directions
+/// (|l| <= tol) are exact zeros, the state `(R w_Q, w')` (R = diag(sqrt|l_Q|)) of the
+/// others' positions and all velocities has the real state matrix
+/// `[[0, R E_Q^T], [-E_Q sign(l_Q) R, -gp]]`.
+fn general(lam: &[f64], gp: &Mat<f64>, tol: f64, vectors: bool) -> Result<(SpinningModes, Mat<C64>), SolveError> {
+    let nf = lam.len();
+    let rigid: Vec<usize> = (0..nf).filter(|&i| lam[i].abs() <= tol).collect();
+    let keep: Vec<usize> = (0..nf).filter(|&i| lam[i].abs() > tol).collect();
+    let nq = keep.len();
+    let n2 = nq + nf;
+    let mut a = Mat::<f64>::zeros(n2, n2);
+    // positions scaled by sqrt|l| (balanced: every entry of the order of a frequency)
+    for (kk, &q) in keep.iter().enumerate() {
+        let r = lam[q].abs().sqrt();
+        a[(kk, nq + q)] = r;
+        a[(nq + q, kk)] = -lam[q].signum() * r;
+    }
+    for j in 0..nf {
+        for i in 0..nf {
+            a[(nq + i, nq + j)] = -gp[(i, j)];
+        }
+    }
+    let evd = a.eigen().map_err(|e| SolveError::Eigen(format!("spinning state matrix: {e:?}")))?;
+    let s = evd.S();
+    let lmax = (0..n2).fold(0.0f64, |m, k| m.max(s[k].re.hypot(s[k].im)));
+    let zero = GROWTH_TOL * lmax;
+    let clean = |v: f64| if v.abs() <= zero { 0.0 } else { v };
+    // (Im, Re, rigid?, index): the nf of largest Im (then Re; exact rigid zeros preferred)
+    let mut cand: Vec<(f64, f64, bool, usize)> = rigid.iter().map(|&i| (0.0, 0.0, true, i)).collect();
+    cand.extend((0..n2).map(|k| (clean(s[k].im), clean(s[k].re), false, k)));
+    cand.sort_by(|x, y| y.0.total_cmp(&x.0).then(y.1.total_cmp(&x.1)).then(y.2.cmp(&x.2)));
+    cand.truncate(nf);
+    cand.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    let frequencies: Vec<f64> = cand.iter().map(|c| c.0.max(0.0)).collect();
+    let growth: Vec<f64> = cand.iter().map(|c| c.1).collect();
+    let mut w = Mat::<C64>::zeros(if vectors { nf } else { 0 }, if vectors { nf } else { 0 });
+    if vectors {
+        let u = evd.U();
+        for (col, &(_, _, is_rigid, k)) in cand.iter().enumerate() {
+            if is_rigid {
+                w[(k, col)] = C64::new(1.0, 0.0);
+                continue;
+            }
+            let l = s[k];
+            if l.re != 0.0 || l.im != 0.0 {
+                // w = w' / lambda
+                for i in 0..nf {
+                    w[(i, col)] = u[(nq + i, k)] / l;
+                }
+            } else {
+                for (kk, &q) in keep.iter().enumerate() {
+                    w[(q, col)] = u[(kk, k)] / lam[q].abs().sqrt();
+                }
+            }
+        }
+    }
+    Ok((SpinningModes { n: 0, frequencies, growth, shapes_re: Vec::new(), shapes_im: Vec::new(), path: SpinPath::General }, w))
+}
+
+#[cfg(test)]
+#[path = "spinning_tests.rs"]
+mod tests;

@@ -1,0 +1,131 @@
+//! The spinning solve: the static limit, the rigid rotor (carrier held and carrier
+//! turning), mass normalization, and the general path past divergence.
+
+use super::*;
+use crate::modal::factored::FactoredSolver;
+use crate::model::{example_gear, MeshField, BearingField, SUN, RING};
+
+fn ring_beta_held(l: &Layout) -> Held {
+    let mut mask = vec![false; l.n_dof()];
+    mask[Layout::dof(RING, crate::model::BETA)] = true;
+    Held::from_mask(l, &mask).unwrap()
+}
+
+#[test]
+fn zero_speed_is_the_static_solve() {
+    let (l, x) = example_gear(4, 0.024);
+    let held = ring_beta_held(&l);
+    let nf = held.n_free();
+    // the accurate static solve; the spinning one is a symmetric solve of the scaled
+    // K - C: frequencies within 1e-12 of the largest
+    let vals = FactoredSolver::with_held(&l, &held).modes(&x, false).unwrap().eigenvalues;
+    let r = solve_spinning(&l, &x, &held, &vec![0.0; l.bodies()], 0.0, true).unwrap();
+    assert_eq!(r.path, SpinPath::Hermitian);
+    let wmax = vals[nf - 1].sqrt();
+    for (w, lam) in r.frequencies.iter().zip(&vals) {
+        let want = lam.sqrt();
+        assert!((w - want).abs() <= 1e-12 * wmax, "{w} vs {want}");
+    }
+    assert!(r.growth.iter().all(|&g| g == 0.0));
+    // mass-normalized: q^H M q = 1
+    let mut m = vec![0.0; l.n_dof()];
+    mass_diagonal(&l, &x, &mut m);
+    let n = l.n_dof();
+    for j in 0..nf {
+        let e: f64 = (0..n).map(|i| m[i] * (r.shapes_re[j * n + i].powi(2) + r.shapes_im[j * n + i].powi(2))).sum();
+        assert!((e - 1.0).abs() < 1e-12, "mode {j}: {e}");
+    }
+}
+
+/// The sun alone (every other DOF held, meshes negligible): a rigid rotor on two
+/// isotropic bearings symmetric about its mass centre, torsionally free.
+fn lone_sun() -> (Layout, Vec<f64>, Held) {
+    let (l, mut x) = example_gear(3, 0.024);
+    for i in 0..3 {
+        for f in [MeshField::Stiffness, MeshField::TiltStiffness] {
+            x[l.sun_mesh(i, f)] = 1e-9;
+            x[l.ring_mesh(i, f)] = 1e-9;
+        }
+    }
+    let mut mask = vec![true; l.n_dof()];
+    Layout::body_dofs(SUN).for_each(|d| mask[d] = false);
+    (l.clone(), x, Held::from_mask(&l, &mask).unwrap())
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+#[test]
+fn rigid_rotor_whirl_and_the_turning_frame() {
+    let (l, x, held) = lone_sun();
+    let (jd, jp, m): (f64, f64, f64) = (5e-3, 10e-3, 0.3);
+    let kr = 2.0 * x[l.bearing(SUN, 0, BearingField::Radial)];
+    let kt = 2.0 * x[l.bearing(SUN, 0, BearingField::Tilt)] + kr * 0.02 * 0.02;
+    let ka = 2.0 * x[l.bearing(SUN, 0, BearingField::Axial)];
+    let spin: f64 = 2.0e4;
+    // positive roots of J_d w^2 -/+ J_p Omega w - k_t = 0: forward, backward
+    let fwd = (jp * spin + ((jp * spin).powi(2) + 4.0 * jd * kt).sqrt()) / (2.0 * jd);
+    let bwd = (-jp * spin + ((jp * spin).powi(2) + 4.0 * jd * kt).sqrt()) / (2.0 * jd);
+    let wr = (kr / m).sqrt();
+    let wa = (ka / m).sqrt();
+    for wc in [0.0, 700.0, -1500.0] {
+        let mut speeds = vec![0.0; l.bodies()];
+        speeds[SUN] = spin;
+        speeds[crate::model::CARRIER] = wc;
+        let r = solve_spinning(&l, &x, &held, &speeds, wc, true).unwrap();
+        // seen from the carrier frame: forward whirl - Omega_c, backward + Omega_c
+        let want = sorted(vec![0.0, wa, (fwd - wc).abs(), bwd + wc, (wr - wc).abs(), wr + wc]);
+        for (got, w) in r.frequencies.iter().zip(&want) {
+            assert!((got - w).abs() <= 1e-9 * w.max(1.0), "Omega_c {wc}: {got} vs {w} ({:?})", r.frequencies);
+        }
+        assert_eq!(r.frequencies[0], 0.0, "the free rotation stays an exact zero");
+    }
+}
+
+#[test]
+fn past_divergence_the_general_path_reports_growth() {
+    let (l, x, held) = lone_sun();
+    let kr = 2.0 * x[l.bearing(SUN, 0, BearingField::Radial)];
+    // carrier frame turning faster than the radial natural frequency: K - C indefinite
+    let wc = 1.5 * (kr / 0.3f64).sqrt();
+    let mut speeds = vec![0.0; l.bodies()];
+    speeds[crate::model::CARRIER] = wc;
+    let r = solve_spinning(&l, &x, &held, &speeds, wc, true).unwrap();
+    assert_eq!(r.path, SpinPath::General);
+    // a rotor on isotropic bearings seen from a turning frame is still stable
+    // (gyroscopic stabilization): no growth, translational frequencies wc -/+ w_r
+    assert!(r.growth.iter().all(|&g| g == 0.0), "{:?}", r.growth);
+    let w_r = (kr / 0.3f64).sqrt();
+    for w in [wc - w_r, wc + w_r] {
+        assert!(r.frequencies.iter().any(|f| (f - w).abs() < 1e-7 * w), "{w} in {:?}", r.frequencies);
+    }
+}
+
+#[test]
+fn anisotropic_support_diverges_between_its_critical_speeds() {
+    // planet 1 alone (sun, ring, carrier, other planets held): stiff along the sun mesh's
+    // line of action, soft across it (weak planet bearings, negligible ring mesh)
+    let (l, mut x) = example_gear(3, 0.024);
+    for i in 0..3 {
+        for f in [MeshField::Stiffness, MeshField::TiltStiffness] {
+            x[l.ring_mesh(i, f)] = 1e-9;
+        }
+    }
+    let planet = Layout::planet_body(0);
+    for b in 0..2 {
+        x[l.bearing(planet, b, BearingField::Radial)] = 1e5;
+    }
+    let mut mask = vec![true; l.n_dof()];
+    Layout::body_dofs(planet).for_each(|d| mask[d] = false);
+    let held = Held::from_mask(&l, &mask).unwrap();
+    let wc = 3000.0;
+    let mut speeds = vec![0.0; l.bodies()];
+    speeds[crate::model::CARRIER] = wc;
+    let r = solve_spinning(&l, &x, &held, &speeds, wc, true).unwrap();
+    assert_eq!(r.path, SpinPath::General);
+    assert!(r.growth.iter().any(|&g| g > 0.0), "{:?}", r.growth);
+    let slow = solve_spinning(&l, &x, &held, &speeds.iter().map(|s| s * 0.1).collect::<Vec<_>>(), wc * 0.1, false).unwrap();
+    assert_eq!(slow.path, SpinPath::Hermitian);
+}
