@@ -25,6 +25,7 @@ from ._core import SolveError
 from .config import ConfigError
 from .gear import PlanetaryGear
 from .modes import Modes
+from .operating import OperatingPoint
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.batch import BatchResult, solve_batch
@@ -32,6 +33,8 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
     from .tracking import TrackResult, track_modes
+    from .spinning import SpinningModes
+    from .campbell import CampbellResult, campbell
 
 __version__ = "0.1.0"
 
@@ -42,12 +45,13 @@ _LAZY = {
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
+    "SpinningModes": ".spinning", "campbell": ".campbell", "CampbellResult": ".campbell",
 }
 
 __all__ = [
-    "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
-    "solve_batch", "sweep", "track_modes",
+    "BatchResult", "CampbellResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult",
+    "Normal", "OperatingPoint", "PlanetaryGear", "SolveError", "SpinningModes", "SweepResult", "TrackResult",
+    "Uniform", "__version__", "campbell", "examples", "linalg", "solve_batch", "sweep", "track_modes",
 ]
 
 

@@ -173,6 +173,32 @@ def solve_factored(
 def tuned_reason(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> str | None:
     """Why the structured solver does not apply, or None if it does."""
 
+def speed_matrices(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    body_speeds: npt.ArrayLike,
+    carrier_speed: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(G (n, n) skew-symmetric, C (n, n) diagonal, c (n,)) of the gear with its bodies
+    spinning at ``body_speeds`` (rad/s about E3, body order, (p + 3,)) and the coordinates
+    in the frame of the carrier turning at ``carrier_speed`` (rad/s):
+    ``M q'' + G q' + (K - C) q = c + f``. Units: N s/m, N m s/rad; N/m, N m/rad; N."""
+
+def solve_spinning_modes(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    body_speeds: npt.ArrayLike,
+    carrier_speed: float,
+    vectors: bool = True,
+    held: list[bool] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64],
+           tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None, str]:
+    """Modes at speed (rust/modal/spinning.rs): (frequencies rad/s (n_free,) ascending,
+    growth rates 1/s (n_free,), (real, imaginary) parts of the mass-normalized shapes
+    (n, n_free) or None, the path "hermitian" or "general"). ``held`` as in `solve`."""
+
 def solve_batch(
     planets: int,
     bearing_counts: list[int],

@@ -230,13 +230,17 @@ class PlanetaryGear:
         return _core.tuned_reason(self.planets, self._counts, self._params)
 
     # ---- modes -------------------------------------------------------------------------
-    def modes(self, method: str = "auto"):
+    def modes(self, method: str = "auto", operating=None):
         """All n_free natural modes, ascending (n when nothing is held); see `planetmodes.Modes`.
 
         method: "full" (dense solve), "structured" (tuned, equally spaced gears only),
         or "auto" (structured when the gear qualifies).
+        operating: an `OperatingPoint`: the modes at speed instead (`planetmodes.spinning`).
         """
         from .modes import solve_modes
+
+        if operating is not None:
+            return self.spinning_modes(operating)
 
         return solve_modes(self, method)
 
@@ -261,6 +265,43 @@ class PlanetaryGear:
         _, shapes, n_zero, _ = _core.solve_factored(self.planets, self._counts, self._params, True,
                                                     self._held)
         return np.ascontiguousarray(shapes[:, :n_zero])
+
+    # ---- at speed (planetmodes.operating, planetmodes.spinning) ------------------------
+    def operating_point(self):
+        """The config's ``[operating]`` table as an `OperatingPoint`, or None."""
+        from .operating import operating_point
+
+        return operating_point(self)
+
+    def speeds(self, op):
+        """Spin speeds of every body at `op` (rad/s about E3), ratio, mesh frequency:
+        `operating.Speeds`."""
+        from .operating import speeds
+
+        return speeds(self, op)
+
+    def _speed_matrices(self, op):
+        sp = self.speeds(op)
+        return _core.speed_matrices(self.planets, self._counts, self._params, sp.bodies, sp.carrier)
+
+    def gyroscopic_matrix(self, op) -> np.ndarray:
+        """G at `op`, shape (n, n), skew-symmetric, N s/m and N m s/rad: the matrix of q'
+        in M q'' + G q' + (K - C) q = c + f (coordinates in the carrier frame)."""
+        return self._speed_matrices(op)[0]
+
+    def centripetal_stiffness_matrix(self, op) -> np.ndarray:
+        """C at `op`, shape (n, n), diagonal: the matrix subtracted from K (N/m, N m/rad)."""
+        return self._speed_matrices(op)[1]
+
+    def centripetal_force(self, op) -> np.ndarray:
+        """c at `op`, shape (n,), N: the constant centripetal load on the planets."""
+        return self._speed_matrices(op)[2]
+
+    def spinning_modes(self, op):
+        """The modes at `op`: `planetmodes.spinning.SpinningModes`."""
+        from .spinning import solve_spinning
+
+        return solve_spinning(self, op)
 
 
 _BY_NAME = {p.name: p for p in parameters.TABLE}

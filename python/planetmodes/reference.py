@@ -22,7 +22,8 @@ import numpy as np
 from .config import ResolvedGear
 from .schema import CENTRAL_MEMBERS
 
-__all__ = ["mass_matrix", "stiffness_matrix", "elements"]
+__all__ = ["mass_matrix", "stiffness_matrix", "elements", "gyroscopic_matrix",
+           "centripetal_stiffness_matrix", "centripetal_force"]
 
 SUN, RING, CARRIER = 0, 1, 2
 
@@ -143,3 +144,60 @@ def mass_matrix(gear: ResolvedGear) -> np.ndarray:
     for b in gear.bodies:
         d += [b["tilt_inertia"], b["tilt_inertia"], b["polar_inertia"], b["mass"], b["mass"], b["mass"]]
     return np.diag(np.array(d, dtype=float))
+
+
+# ---- speed terms (docs/model.md "At speed") --------------------------------------------
+# Tensor form of the linearized equations of a rigid body with inertia tensor I (its
+# body basis), coordinates in the frame turning at Omega_f = Omega_c E3, spinning at
+# omega_0 = Omega_b E3, with W = skew(Omega_f):
+#   rotations:    G = W I + I W - skew(I omega_0),   C = -W I W + W skew(I omega_0)
+#   translations: G = 2 m W,                         C = -m W W,   c = -m W W X_0
+# (X_0 the mass centre's position in the body's basis). C is subtracted from K.
+
+
+def _skew(v) -> np.ndarray:
+    """skew(v) u = v x u."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _speed_blocks(gear: ResolvedGear, body_speeds, carrier_speed):
+    """Per body: (G 6x6, C 6x6, c 6) in (phi, theta, beta, x, y, z)."""
+    e3 = np.array([0.0, 0.0, 1.0])
+    W = _skew(carrier_speed * e3)   # E3 is also E3^i: the same in every body's basis
+    out = []
+    for b, body in enumerate(gear.bodies):
+        inertia = np.diag([body["tilt_inertia"], body["tilt_inertia"], body["polar_inertia"]])
+        m = body["mass"]
+        h = _skew(inertia @ (body_speeds[b] * e3))
+        G, C, c = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6)
+        G[:3, :3] = W @ inertia + inertia @ W - h
+        C[:3, :3] = -W @ inertia @ W + W @ h
+        G[3:, 3:] = 2.0 * m * W
+        C[3:, 3:] = -m * W @ W
+        x0 = _basis(gear, b).T @ _mass_centre(gear, b)
+        c[3:] = -m * W @ W @ x0
+        out.append((G, C, c))
+    return out
+
+
+def gyroscopic_matrix(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
+    """G, shape (n, n): body_speeds (p + 3,) rad/s absolute about E3, carrier_speed rad/s."""
+    n = 6 * (gear.planets + 3)
+    out = np.zeros((n, n))
+    for b, (G, _, _) in enumerate(_speed_blocks(gear, body_speeds, carrier_speed)):
+        out[6 * b:6 * b + 6, 6 * b:6 * b + 6] = G
+    return out
+
+
+def centripetal_stiffness_matrix(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
+    """C, shape (n, n), the matrix subtracted from K."""
+    n = 6 * (gear.planets + 3)
+    out = np.zeros((n, n))
+    for b, (_, C, _) in enumerate(_speed_blocks(gear, body_speeds, carrier_speed)):
+        out[6 * b:6 * b + 6, 6 * b:6 * b + 6] = C
+    return out
+
+
+def centripetal_force(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
+    """c, shape (n,), N."""
+    return np.concatenate([c for _, _, c in _speed_blocks(gear, body_speeds, carrier_speed)])

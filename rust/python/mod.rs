@@ -31,6 +31,7 @@ mod factored;
 mod linalg;
 mod overlap;
 mod schema;
+mod speed;
 mod tracking;
 
 pyo3::create_exception!(
@@ -277,7 +278,7 @@ fn eigh_scaled<'py>(
 // ---- the gear model ---------------------------------------------------------------
 
 /// Layout and checked flat parameters from Python arguments.
-fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<(Layout, Vec<f64>)> {
+pub(crate) fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<(Layout, Vec<f64>)> {
     let layout = Layout::new(planets, &bearing_counts).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let x = vector_f64(params, "params", Some(layout.len()))?;
     layout.check(&x).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -500,6 +501,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     factored::register(m)?;
     linalg::register(m)?;
+    speed::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
     schema::register(m)

@@ -1,0 +1,57 @@
+//! Bindings of the speed terms and the spinning solve (`rust/model/speed.rs`,
+//! `rust/modal/spinning.rs`).
+
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+
+use super::{columns_to_py, gear_args, held_arg, run_detached, vector_f64};
+use crate::modal::spinning::{solve_spinning, SpinPath};
+use crate::model::speed::{body_terms, write_centripetal_force, write_centripetal_stiffness, write_gyroscopic};
+
+type SpeedMatrices<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// (G (n, n) skew-symmetric, C (n, n) diagonal, c (n,)) of a gear whose bodies spin at
+/// `body_speeds` (rad/s, body order) with the coordinates in the frame of the carrier
+/// turning at `carrier_speed` (rad/s): M q'' + G q' + (K - C) q = c + f.
+#[pyfunction]
+fn speed_matrices<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, body_speeds: &Bound<'py, PyAny>, carrier_speed: f64) -> PyResult<SpeedMatrices<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let w = vector_f64(body_speeds, "body_speeds", Some(l.bodies()))?;
+    if !carrier_speed.is_finite() || w.iter().any(|v| !v.is_finite()) {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!("body_speeds, carrier_speed: must be finite, got {w:?}, {carrier_speed}")));
+    }
+    let n = l.n_dof();
+    let t = body_terms(&l, &x, &w, carrier_speed);
+    let (mut g, mut c, mut f) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n]);
+    write_gyroscopic(&t, &mut g);
+    write_centripetal_stiffness(&t, &mut c);
+    write_centripetal_force(&t, &mut f);
+    Ok((columns_to_py(py, n, n, g), columns_to_py(py, n, n, c), f.into_pyarray(py)))
+}
+
+type SpinResult<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Option<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)>, &'static str);
+
+/// Modes at speed: (frequencies rad/s (n_free,) ascending, growth rates 1/s (n_free,),
+/// (real, imaginary) parts of the mass-normalized shapes (n, n_free) or None, path
+/// "hermitian" | "general").
+#[pyfunction]
+#[pyo3(signature = (planets, bearing_counts, params, body_speeds, carrier_speed, vectors = true, held = None))]
+#[allow(clippy::too_many_arguments)]
+fn solve_spinning_modes<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, body_speeds: &Bound<'py, PyAny>, carrier_speed: f64, vectors: bool, held: Option<Vec<bool>>) -> PyResult<SpinResult<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let held = held_arg(&l, held)?;
+    let w = vector_f64(body_speeds, "body_speeds", Some(l.bodies()))?;
+    let (n, nf) = (l.n_dof(), held.n_free());
+    let r = run_detached(py, move || solve_spinning(&l, &x, &held, &w, carrier_speed, vectors))?;
+    let path = match r.path {
+        SpinPath::Hermitian => "hermitian",
+        SpinPath::General => "general",
+    };
+    let shapes = vectors.then(|| (columns_to_py(py, n, nf, r.shapes_re), columns_to_py(py, n, nf, r.shapes_im)));
+    Ok((r.frequencies.into_pyarray(py), r.growth.into_pyarray(py), shapes, path))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(speed_matrices, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_spinning_modes, m)?)
+}
