@@ -20,10 +20,9 @@ central members turns (in the carrier frame) in the sense of the input member's 
 modes of a tuned gear), when the orbits are straight lines (|mean angular momentum| below
 `WHIRL_TOL` of the circular orbit's) or at zero speed (no sense of rotation).
 
-**Types** are the static classification (`classify.type_purities`) applied to the real
-and imaginary parts of each shape, combined with their kinetic energies as weights
-(exact for the R-A and T-T subspaces, which are real; for P the energy-weighted mean of
-the two parts' rank-one fits).
+**Types** are the static classification's subspaces (`classify`) measured on complex
+shapes (`complex_type_purities`): the R-A and T-T energies of the real and imaginary
+parts add up; the P energy is that of the best complex rank-one planet motion.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, degenerate_groups, type_purities
+from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, degenerate_groups
 from .export import DIGITS, TableExport, format_hz
 from .operating import OperatingPoint, Speeds, held_mask, speeds
 from .schema import MIXED, TYPES, short_label
@@ -102,12 +101,7 @@ class SpinningModes(TableExport):
 
     def type_purities(self) -> np.ndarray:
         """Purity of every mode for each of RA, TT, P: shape (N, 3) (module docs)."""
-        m = np.diag(self.gear.mass_matrix())
-        re, im = self.shapes.real, self.shapes.imag
-        e_re, e_im = (re**2 * m[:, None]).sum(axis=0), (im**2 * m[:, None]).sum(axis=0)
-        p_re, p_im = type_purities(self.gear, re, m), type_purities(self.gear, im, m)
-        total = np.where(e_re + e_im > 0, e_re + e_im, 1.0)
-        return (p_re * e_re[:, None] + p_im * e_im[:, None]) / total[:, None]
+        return complex_type_purities(self.gear, self.shapes)
 
     @cached_property
     def _classes(self):
@@ -184,6 +178,39 @@ class SpinningModes(TableExport):
 
     def _records(self, table: str) -> list[dict]:
         return self.rows()
+
+
+def complex_type_purities(gear, shapes) -> np.ndarray:
+    """`classify.type_purities` of complex shapes (n, N): (N, 3), columns RA, TT, P.
+
+    The R-A and T-T subspaces are real, so a complex mode's energy in them is that of
+    its real part plus that of its imaginary part (the same projections as
+    `classify.type_purities`). The P energy is that of the best complex rank-one fit
+    v_i = w_i v_1 (w, v_1 complex) of the planet motion left after projecting off
+    span{1, cos, sin}: the largest singular value squared of the complex residual.
+    """
+    from .classify import _RA_CENTRAL, _TT_CENTRAL, _layout, _projected_energy
+
+    m = np.diag(gear.mass_matrix())
+    qr, mm = _layout(gear, shapes.real, m)
+    qi, _ = _layout(gear, shapes.imag, m)
+    energy = (qr**2 + qi**2) * mm
+    total = energy.sum(axis=(1, 2))
+    total = np.where(total > 0, total, 1.0)
+    alpha, mp = gear.planet_angles_rad, mm[3:]
+    pr, pi = qr[:, 3:], qi[:, 3:]
+
+    def planet_energy(which):
+        return _projected_energy(pr, mp, alpha, which)[0] + _projected_energy(pi, mp, alpha, which)[0]
+
+    rest = ((pr - _projected_energy(pr, mp, alpha, "ALL")[1])
+            + 1j * (pi - _projected_energy(pi, mp, alpha, "ALL")[1])) * np.sqrt(mp)
+    sigma = np.linalg.svd(rest, compute_uv=False)
+    e_p = sigma[:, 0]**2 if sigma.shape[1] else np.zeros(len(total))
+    out = np.stack([energy[:, :3, _RA_CENTRAL].sum(axis=(1, 2)) + planet_energy("RA"),
+                    energy[:, :3, _TT_CENTRAL].sum(axis=(1, 2)) + planet_energy("TT"), e_p],
+                   axis=1) / total[:, None]
+    return np.clip(out, 0.0, 1.0)
 
 
 def solve_spinning(gear, operating: OperatingPoint, vectors: bool = True):
