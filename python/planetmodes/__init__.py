@@ -26,6 +26,8 @@ from .config import ConfigError
 from .gear import PlanetaryGear
 from .modes import Modes
 from .operating import OperatingPoint
+from .campbell import CampbellResult, campbell  # eager: the module has the function's name
+from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.batch import BatchResult, solve_batch
@@ -33,8 +35,6 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
     from .tracking import TrackResult, track_modes
-    from .spinning import SpinningModes
-    from .campbell import CampbellResult, campbell
 
 __version__ = "0.1.0"
 
@@ -45,7 +45,6 @@ _LAZY = {
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
-    "SpinningModes": ".spinning", "campbell": ".campbell", "CampbellResult": ".campbell",
 }
 
 __all__ = [

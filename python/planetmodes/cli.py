@@ -16,7 +16,8 @@ Commands::
     planetmodes export study.npz [--table T] [--format csv|json] [-o FILE]
 
 Mode numbers (--mode, every table) count from 1, as in the paper's Table 2.
-The study commands are in `planetmodes.cli_studies`.
+The study commands are in `planetmodes.cli_studies`, the commands at speed (campbell,
+modes --speed-rpm) in `planetmodes.cli_speed`.
 CONFIG is a TOML file, or ``--example NAME [--planets N]`` for a built-in gear.
 Errors in the input (invalid config, missing file, unstable gear) print one line,
 ``planetmodes: error: <message>``, and exit with status 2; ``--debug`` adds the
@@ -231,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_studies import add_study_parsers
 
     add_study_parsers(sub, common)
+    from .cli_speed import add_speed_parsers  # campbell; modes --speed-rpm
+
+    add_speed_parsers(sub, common)
     return parser
 
 
