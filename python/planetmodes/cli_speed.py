@@ -4,6 +4,7 @@
     planetmodes campbell CONFIG [--fixed ring --input carrier] [--min-rpm 0] --max-rpm 10000
                          [--points 101] [--harmonics 3] [-o campbell.png] [--format table|csv|json]
                          [--table modes|crossings|instabilities]
+    planetmodes static CONFIG --torque 500 [--fixed ring --input carrier] [--speed-rpm 3000]
 
 The operating point's members come from --fixed / --input, else from the config's
 ``[operating]`` table, else ring held and carrier driven; `modes` solves at speed when
@@ -48,7 +49,7 @@ def _add_member_args(p) -> None:
 
 
 def add_speed_parsers(sub, common) -> None:
-    """The campbell command, and --speed-rpm / --fixed / --input on the modes command."""
+    """The campbell and static commands, and --speed-rpm / --fixed / --input on the modes command."""
     cli = _cli()
     modes = sub.choices["modes"]
     modes.add_argument("--speed-rpm", type=float, metavar="RPM",
@@ -77,6 +78,19 @@ def add_speed_parsers(sub, common) -> None:
     p.add_argument("--table", choices=("modes", "crossings", "instabilities"), default=None,
                    help="which table csv/json write (default: crossings)")
     p.set_defaults(func=cmd_campbell)
+
+    p = sub.add_parser("static", parents=[common], help="steady deflection under load",
+                       description="The steady deflection at an operating point under an input "
+                       "torque (and the centripetal load at speed): mesh forces per planet, the "
+                       "torques and the planet load-sharing factor.")
+    cli._add_config_args(p)
+    _add_member_args(p)
+    p.add_argument("--torque", type=float, required=True, metavar="NM",
+                   help="input torque, N m about +E3")
+    p.add_argument("--speed-rpm", type=float, metavar="RPM",
+                   help="input speed (default: the [operating] table's, else 0)")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.set_defaults(func=cmd_static)
 
 
 def _gear(args):
@@ -116,6 +130,33 @@ def cmd_modes(args, static) -> int:
               + ", ".join(f"{k} {v:.6g} rpm" for k, v in sp.items())
               + f"; {'stable' if modes.stable else 'UNSTABLE'}; frequencies in the carrier frame")
         print(modes.table(args.count, digits=args.digits))
+    return 0
+
+
+def cmd_static(args) -> int:
+    import math
+
+    from .operating import OperatingPoint
+
+    cli = _cli()
+    if not math.isfinite(args.torque):
+        raise cli.InputError(f"--torque: must be a finite number, got {args.torque!r}")
+    gear, name = _gear(args)
+    fixed, inp, speed = _members(args, gear)
+    r = gear.static_response(OperatingPoint(fixed, inp, speed or 0.0), torque=args.torque)
+    if args.format == "json":
+        import json
+
+        doc = {"gear": name, "operating": r.operating.to_dict(), "torque": r.input_torque,
+               "output_torque": r.output_torque, "held_torque": r.held_torque,
+               "load_sharing": r.load_sharing,
+               "sun_mesh_forces": r.mesh_forces("sun_mesh").tolist(),
+               "ring_mesh_forces": r.mesh_forces("ring_mesh").tolist(),
+               "element_forces": dict(zip(r.element_names, r.element_forces.tolist()))}
+        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+    else:
+        print(f"{name}: {inp} {speed or 0.0:g} rpm, {fixed} held, {args.torque:g} N m on the {inp}")
+        print(r.table())
     return 0
 
 

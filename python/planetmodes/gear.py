@@ -297,6 +297,13 @@ class PlanetaryGear:
         """c at `op`, shape (n,), N: the constant centripetal load on the planets."""
         return self._speed_matrices(op)[2]
 
+    def static_response(self, op, torque: float):
+        """Steady deflection at `op` under `torque` (N m) on the input member, the element
+        forces, reactions and load-sharing factor: `planetmodes.static.StaticResponse`."""
+        from .static import static_response
+
+        return static_response(self, op, torque)
+
     def spinning_modes(self, op):
         """The modes at `op`: `planetmodes.spinning.SpinningModes`."""
         from .spinning import solve_spinning
