@@ -25,6 +25,9 @@ from ._core import SolveError
 from .config import ConfigError
 from .gear import PlanetaryGear
 from .modes import Modes
+from .operating import OperatingPoint
+from .campbell import CampbellResult, campbell  # eager: the module has the function's name
+from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.batch import BatchResult, solve_batch
@@ -47,9 +50,10 @@ _LAZY = {
 }
 
 __all__ = [
-    "BatchResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
-    "frequency_response", "solve_batch", "sweep", "track_modes",
+    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "Modes",
+    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "SolveError", "SpinningModes",
+    "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response", "linalg",
+    "solve_batch", "sweep", "track_modes",
 ]
 
 
