@@ -29,15 +29,18 @@ def test_modal_superposition_equals_the_direct_solve_and_balances_energy(cfg, do
     gear = pm.PlanetaryGear.from_dict(cfg)
     n = gear.n_free
     lam = gear.modes().eigenvalues
-    # the dense K of a gear with rigid-body modes has them at eps * lambda_max, not 0: its
-    # direct solve is then only good to eps lambda_max / w^2 (the modal path has exact zeros)
-    tol = max(1e-10, 50 * np.finfo(float).eps * lam.max() / (2 * np.pi * FREQS[0]) ** 2) if lam[0] == 0 else 1e-10
     kwargs = {"ratio": {"damping_ratio": 0.03},
               "per_mode": {"damping_ratio": np.linspace(0.01, 0.08, n)},
               "rayleigh": {"rayleigh": (5.0, 2e-6)}}[damping]
     exc = [pm.ForceExcitation(dof, 20.0), pm.ForceExcitation("sun.z", 3.0 - 1.0j)]
     modal = pm.frequency_response(gear, exc, FREQS, method="modal", **kwargs)
     direct = pm.frequency_response(gear, exc, FREQS, method="direct", **kwargs)
+    # the scaled direct-solve matrix is normal, its singular values |lambda_r - w^2 + i w c_r|:
+    # its solve is good to about eps times their spread (for a gear with rigid-body modes, or
+    # a soft one, more than 1e-10: the dense K holds its zeros only to eps lambda_max)
+    w = 2 * np.pi * FREQS[:, None]
+    sv = np.abs(lam[None, :] - w**2 + 1j * w * modal.modal_damping[None, :])
+    tol = max(1e-10, 20 * np.finfo(float).eps * (sv.max(axis=1) / sv.min(axis=1)).max())
     assert _rel(modal.displacements, direct.displacements) < tol
     assert _rel(modal.element_forces, direct.element_forces) < tol
     # input power = dissipated power at every frequency (both >= 0)

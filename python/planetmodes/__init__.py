@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
+    from .phasing import MeshExcitation
     from .response import ForceExcitation, FrequencyResponse, frequency_response
     from .tracking import TrackResult, track_modes
 
@@ -47,10 +48,11 @@ _LAZY = {
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
     "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
+    "MeshExcitation": ".phasing",
 }
 
 __all__ = [
-    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "Modes",
+    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "MeshExcitation", "Modes",
     "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "SolveError", "SpinningModes",
     "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response", "linalg",
     "solve_batch", "sweep", "track_modes",

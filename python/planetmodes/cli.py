@@ -235,6 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_speed import add_speed_parsers  # campbell; modes --speed-rpm
 
     add_speed_parsers(sub, common)
+    from .cli_response import add_response_parsers  # phasing, response
+
+    add_response_parsers(sub, common)
     return parser
 
 

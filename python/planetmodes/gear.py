@@ -294,6 +294,28 @@ class PlanetaryGear:
                                                     self._held)
         return np.ascontiguousarray(shapes[:, :n_zero])
 
+    # ---- mesh phasing (planetmodes.phasing) ---------------------------------------------
+    def mesh_phases(self, operating=None, sun_ring_phase: float = 0.0):
+        """Sun-planet and ring-planet mesh phases (mesh cycles) from the ``[teeth]`` table
+        and the planet angles: `phasing.MeshPhases`; `operating` sets the direction."""
+        from .phasing import mesh_phases
+
+        return mesh_phases(self, operating, sun_ring_phase)
+
+    def assembly_check(self) -> list[dict]:
+        """Whether each planet's angle can be assembled with the tooth counts (a report, not
+        an error): `phasing.assembly_check`."""
+        from .phasing import assembly_check
+
+        return assembly_check(self)
+
+    def mesh_participation(self, harmonics=range(1, 6), operating=None, sun_ring_phase: float = 0.0,
+                           meshes: str = "both"):
+        """Generalized force of each mesh harmonic on each mode: `phasing.MeshParticipation`."""
+        from .phasing import mesh_participation
+
+        return mesh_participation(self, harmonics, operating, sun_ring_phase, meshes)
+
     # ---- at speed (planetmodes.operating, planetmodes.spinning) ------------------------
     def operating_point(self):
         """The config's ``[operating]`` table as an `OperatingPoint`, or None."""

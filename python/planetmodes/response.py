@@ -22,7 +22,8 @@ Two solvers give the same x (the tests hold them to 1e-10):
 
 Held DOFs (constraints) do not move: their rows of x are 0, and a force on them does no
 work. A force is a `ForceExcitation` (a DOF label of `PlanetaryGear.dof_labels` and a
-complex amplitude). Results: `FrequencyResponse`, with the dynamic force of every spring
+complex amplitude) or a `phasing.MeshExcitation` (a harmonic of the transmission error of
+the meshes, phased by the tooth counts and planet angles). Results: `FrequencyResponse`, with the dynamic force of every spring
 (named as in `Modes.strain_energy_fractions`), the input and dissipated powers (equal at
 every frequency: the energy balance) and `plot()`.
 """
@@ -137,8 +138,9 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
                        method: str = "modal") -> FrequencyResponse:
     """The steady response of `gear` to harmonic forces (module documentation).
 
-    excitation: a `ForceExcitation` or a list of them (applied together, in phase as
-        their amplitudes say); frequencies_hz: (F,) excitation frequencies > 0 (Hz);
+    excitation: a `ForceExcitation`, a `phasing.MeshExcitation` (a harmonic of the
+        transmission error of every mesh, phased by the tooth counts) or a list of them
+        (applied together, in phase as their amplitudes say); frequencies_hz: (F,) excitation frequencies > 0 (Hz);
     damping_ratio: zeta for every mode, or (N,) one per mode (N = gear.n_free), each in
         [0, 1); ignored when `rayleigh` = (alpha (1/s), beta (s)) is given;
     method: "modal" (superposition over all modes) or "direct" (a dense solve per
@@ -146,11 +148,14 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
     """
     if method not in METHODS:
         raise ConfigError("method", f"must be one of {', '.join(METHODS)}", method)
-    excitations = [excitation] if isinstance(excitation, ForceExcitation) else excitation
+    from .phasing import MeshExcitation
+
+    kinds = (ForceExcitation, MeshExcitation)
+    excitations = [excitation] if isinstance(excitation, kinds) else excitation
     if not isinstance(excitations, (list, tuple)) or not excitations or \
-            not all(isinstance(e, ForceExcitation) for e in excitations):
-        raise ConfigError("excitation", "must be a ForceExcitation or a non-empty list of them",
-                          type(excitation).__name__)
+            not all(isinstance(e, kinds) for e in excitations):
+        raise ConfigError("excitation", "must be a ForceExcitation or MeshExcitation, or a non-empty "
+                          "list of them", type(excitation).__name__)
     freqs = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
     if freqs.ndim != 1 or freqs.size == 0:
         raise ConfigError("frequencies_hz", "must be a non-empty 1-D array", np.shape(frequencies_hz))
