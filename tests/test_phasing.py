@@ -165,3 +165,28 @@ def test_cli_response_draws_the_frequency_response(tmp_path, capsys):
     assert main(["response", str(path), "--dof", "sun.beta", "--points", "30"]) == 0
     assert main(["response", str(path), "--dof", "sun.gamma"]) == 2
     assert "sun.gamma" in capsys.readouterr().err
+
+
+def test_interference_marks_crossings_by_the_phasing_rules(tmp_path):
+    gear = _gear(5)
+    zs = gear.to_dict()["teeth"]["sun"]
+    r = pm.interference(gear, np.linspace(0.0, 6000.0, 41), fixed="ring", input="carrier", harmonics=4)
+    assert r.crossings
+    kinds = {0: RA, 1: TT, 4: TT}
+    for c in r.crossings:
+        k = (c["harmonic"] * zs) % 5
+        reached = kinds.get(k, P)
+        if c["type"] != reached:     # the rule: this harmonic cannot reach this mode
+            assert c["participation"] < 1e-9 and not c["excited"], c
+    assert any(c["excited"] for c in r.crossings)
+    fig = r.plot()
+    assert any(line.get_label() == "excited crossing" for line in fig.axes[0].lines)
+
+
+def test_cli_interference(tmp_path, capsys):
+    from planetmodes.cli import main
+
+    path = _config_file(tmp_path, 5)
+    png = tmp_path / "i.png"
+    assert main(["interference", str(path), "--max-rpm", "4000", "--points", "21", "-o", str(png)]) == 0
+    assert "participation" in capsys.readouterr().out and png.stat().st_size > 0

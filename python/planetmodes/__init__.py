@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
+    from .interference import InterferenceResult, interference
     from .phasing import MeshExcitation
     from .response import ForceExcitation, FrequencyResponse, frequency_response
     from .tracking import TrackResult, track_modes
@@ -48,13 +49,15 @@ _LAZY = {
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
     "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
-    "MeshExcitation": ".phasing",
+    "MeshExcitation": ".phasing", "interference": ".interference", "InterferenceResult": ".interference",
 }
 
 __all__ = [
-    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "MeshExcitation", "Modes",
+    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse",
+    "InterferenceResult", "Lognormal", "MeshExcitation", "Modes",
     "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "SolveError", "SpinningModes",
-    "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response", "linalg",
+    "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response",
+    "interference", "linalg",
     "solve_batch", "sweep", "track_modes",
 ]
 

@@ -1,6 +1,8 @@
 """The command-line commands of what the mesh excites (registered by `planetmodes.cli`)::
 
     planetmodes phasing CONFIG [--harmonics 6] [--sun-ring-phase 0]
+    planetmodes interference CONFIG [--fixed ring --input carrier] --max-rpm 10000
+                             [--points 101] [--harmonics 3] [-o interference.png]
     planetmodes response CONFIG (--harmonic L | --dof LABEL) [--amplitude A]
                          [--min-hz 100 --max-hz 20000 --points 400] [--damping 0.02]
                          [--element NAME ...] [-o frf.png]
@@ -15,10 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["add_response_parsers", "MAX_POINTS"]
+__all__ = ["add_response_parsers", "MAX_POINTS", "MAX_SPEEDS"]
 
 MAX_POINTS = 20000
 """Most frequencies of a response from the command line."""
+MAX_SPEEDS = 2000
+"""Most speeds of an interference diagram from the command line."""
 
 
 def _cli():
@@ -40,6 +44,22 @@ def add_response_parsers(sub, common) -> None:
                    help="phase of the ring-planet mesh relative to the sun-planet mesh of planet 1, "
                    "mesh cycles (tooth geometry; default 0)")
     p.set_defaults(func=cmd_phasing)
+
+    p = sub.add_parser("interference", parents=[common], help="interference diagram (needs [teeth])",
+                       description="The Campbell diagram with the mesh-harmonic lines, every "
+                       "crossing marked excited or suppressed by the mesh excitation's participation.")
+    cli._add_config_args(p)
+    p.add_argument("--fixed", choices=("sun", "ring", "carrier"), help="held member (default: the "
+                   "config's [operating] table, else ring)")
+    p.add_argument("--input", choices=("sun", "ring", "carrier"), help="driven member (default: the "
+                   "config's [operating] table, else carrier)")
+    p.add_argument("--max-rpm", type=cli._positive_float, required=True, metavar="RPM")
+    p.add_argument("--points", type=cli._int_in(2, MAX_SPEEDS), default=101, metavar="N")
+    p.add_argument("--harmonics", type=cli._int_in(1, 100), default=3, metavar="H")
+    p.add_argument("--sun-ring-phase", type=float, default=0.0, metavar="G")
+    p.add_argument("-o", "--output", metavar="FILE", help="picture file (.png, .svg or .pdf)")
+    p.add_argument("--dpi", type=cli._dpi(), default=150)
+    p.set_defaults(func=cmd_interference)
 
     p = sub.add_parser("response", parents=[common], help="forced response (frequency response)",
                        description="The steady response to one harmonic of the transmission error "
@@ -83,6 +103,28 @@ def cmd_phasing(args) -> int:
     for r in bad:
         print(f"note: planet {r['planet']} at {r['angle_deg']:.4g} deg cannot be assembled with these "
               f"tooth counts (nearest: {r['nearest_deg']:.4g} deg)")
+    return 0
+
+
+def cmd_interference(args) -> int:
+    from .interference import interference
+
+    cli = _cli()
+    path = cli._figure_path(args.output) if args.output else None
+    gear, name = _gear(args)
+    r = interference(gear, np.linspace(0.0, args.max_rpm, args.points), args.fixed, args.input,
+                     harmonics=args.harmonics, sun_ring_phase=args.sun_ring_phase)
+    op = r.campbell.operating
+    print(f"{name}: {gear.planets} planets, {op.input} driven, {op.fixed} held; crossings of the modes "
+          "with the mesh harmonics (participation relative to the most excited mode)")
+    print("  speed (rpm)  mode  type                   whirl     harmonic  frequency (Hz)  participation  excited")
+    for c in r.crossings:
+        print(f"  {c['speed_rpm']:11.1f}  {c['mode']:4d}  {c['type']:21s}  {str(c['whirl'] or '-'):8s}  "
+              f"{c['harmonic']:8d}  {c['frequency_hz']:14.1f}  {c['participation']:13.3g}  {'yes' if c['excited'] else 'no'}")
+    if path is not None:
+        cli._use_agg()
+        cli._save(r.plot(), path, args.dpi)
+        print(f"wrote {path}")
     return 0
 
 
