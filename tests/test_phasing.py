@@ -190,3 +190,43 @@ def test_cli_interference(tmp_path, capsys):
     png = tmp_path / "i.png"
     assert main(["interference", str(path), "--max-rpm", "4000", "--points", "21", "-o", str(png)]) == 0
     assert "participation" in capsys.readouterr().out and png.stat().st_size > 0
+
+
+def test_response_at_speed_balances_energy_and_tends_to_the_response_at_rest():
+    gear = _gear(5)
+    f = np.geomspace(500.0, 2e4, 30)
+    op = pm.OperatingPoint("ring", "carrier", 3000.0)
+    exc = pm.MeshExcitation(2, 1e-6, operating=op)
+    r = pm.frequency_response(gear, exc, f, operating=op)
+    assert r.method == "direct" and r.operating == op
+    np.testing.assert_allclose(r.input_power, r.dissipated_power, rtol=1e-9, atol=1e-12 * r.input_power.max())
+    # the speed terms vanish with the speed; the held ring rotation is held by its bearing at rest
+    cfg = gear.to_dict()
+    cfg["ring"]["fixed_dofs"] = ["beta"]
+    held = pm.PlanetaryGear.from_dict(cfg)
+    # (undamped: the damping at speed comes from the modes of the gear without the held ring)
+    slow = pm.frequency_response(gear, pm.ForceExcitation("sun.beta", 1.0), f, damping_ratio=0.0,
+                                 operating=pm.OperatingPoint("ring", "carrier", 1e-6))
+    rest = pm.frequency_response(held, pm.ForceExcitation("sun.beta", 1.0), f, damping_ratio=0.0, method="direct")
+    assert np.abs(slow.displacements - rest.displacements).max() < 1e-8 * np.abs(rest.displacements).max()
+    with pytest.raises(pm.ConfigError, match="^method: "):
+        pm.frequency_response(gear, exc, f, method="modal", operating=op)
+
+
+def test_run_up_tracks_the_mesh_orders():
+    gear = _gear(5)
+    speeds = np.linspace(500.0, 4000.0, 8)
+    ru = pm.run_up(gear, speeds, fixed="ring", input="sun", harmonics=(1, 2), torque=50.0)
+    assert ru.mesh_forces.shape == (2, 8, 10) and len(ru.mesh_names) == 10
+    for j in (0, 5):
+        op = pm.OperatingPoint("ring", "sun", float(speeds[j]))
+        fm = gear.speeds(op).mesh_frequency_hz
+        assert np.isclose(ru.excitation_hz[1, j], 2 * fm)
+        r = pm.frequency_response(gear, pm.MeshExcitation(2, 1e-6, operating=op), [2 * fm], operating=op)
+        names = list(r.element_names)
+        want = r.element_forces[0, [names.index(n) for n in ru.mesh_names]]
+        np.testing.assert_allclose(ru.mesh_forces[1, j], want, rtol=1e-12)
+    assert np.all(ru.dynamic_mesh_factor >= 1.0)
+    assert len(ru.plot().axes) == 2
+    with pytest.raises(pm.ConfigError, match="^speeds_rpm: "):
+        pm.run_up(gear, [0.0, 100.0])

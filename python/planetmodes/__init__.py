@@ -37,6 +37,7 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .interference import InterferenceResult, interference
     from .phasing import MeshExcitation
     from .response import ForceExcitation, FrequencyResponse, frequency_response
+    from .runup import RunUpResult, run_up
     from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
@@ -50,15 +51,16 @@ _LAZY = {
     "TrackResult": ".tracking", "track_modes": ".tracking",
     "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
     "MeshExcitation": ".phasing", "interference": ".interference", "InterferenceResult": ".interference",
+    "run_up": ".runup", "RunUpResult": ".runup",
 }
 
 __all__ = [
     "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse",
     "InterferenceResult", "Lognormal", "MeshExcitation", "Modes",
-    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "SolveError", "SpinningModes",
+    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "RunUpResult", "SolveError", "SpinningModes",
     "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response",
     "interference", "linalg",
-    "solve_batch", "sweep", "track_modes",
+    "run_up", "solve_batch", "sweep", "track_modes",
 ]
 
 

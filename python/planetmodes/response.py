@@ -14,18 +14,25 @@ Re(x e^{i w t}). The damping is classical, given per mode:
 
 Two solvers give the same x (the tests hold them to 1e-10):
 
-* ``method="modal"`` (default): modal superposition over all N mass-normalized modes of
-  the gear, x = Phi diag(1 / (lambda_r - w^2 + i w c_r)) Phi^T f: a few matrix products
-  for all frequencies at once;
+* ``method="modal"`` (the default at rest): modal superposition over all N
+  mass-normalized modes of the gear, x = Phi diag(1 / (lambda_r - w^2 + i w c_r)) Phi^T f:
+  a few matrix products for all frequencies at once;
 * ``method="direct"``: the dense complex solve of the free DOFs at every frequency, with
   C = M Phi diag(c_r) Phi^T M (the same classical damping).
 
+**At speed** (``operating=``, an `OperatingPoint`): in the frame turning with the carrier,
+(K - C - w^2 M + i w (G + C_d)) x = f, G and C the speed terms of the gear, C_d the
+damping above (from the modes at rest), the held member's rotation held as in
+`PlanetaryGear.modes(operating=...)`; solved directly (the default there). G is
+skew-symmetric and C symmetric, so neither does work: the energy balance still holds.
+
 Held DOFs (constraints) do not move: their rows of x are 0, and a force on them does no
 work. A force is a `ForceExcitation` (a DOF label of `PlanetaryGear.dof_labels` and a
-complex amplitude) or a `phasing.MeshExcitation` (a harmonic of the transmission error of
-the meshes, phased by the tooth counts and planet angles). Results: `FrequencyResponse`, with the dynamic force of every spring
-(named as in `Modes.strain_energy_fractions`), the input and dissipated powers (equal at
-every frequency: the energy balance) and `plot()`.
+complex amplitude) or a `phasing.MeshExcitation` (a harmonic of the transmission error
+of the meshes, phased by the tooth counts and planet angles). Results:
+`FrequencyResponse`, with the dynamic force of every spring (named as in
+`Modes.strain_energy_fractions`), the input and dissipated powers (equal at every
+frequency: the energy balance) and `plot()`.
 """
 
 from __future__ import annotations
@@ -39,8 +46,8 @@ from .config import ConfigError, number
 
 __all__ = ["ForceExcitation", "FrequencyResponse", "frequency_response", "METHODS"]
 
-METHODS = ("modal", "direct")
-"""The solvers of `frequency_response`."""
+METHODS = ("auto", "modal", "direct")
+"""The solvers of `frequency_response` ("auto": modal at rest, direct at speed)."""
 REFINEMENTS = 2
 """Steps of iterative refinement of every direct solve (residuals in extended precision)."""
 
@@ -84,7 +91,8 @@ class FrequencyResponse:
     of every DOF in the order of `dof_labels` (m, rad); force: (n,) complex, the force
     vector (N, N m); element_names: the springs (E of them); element_forces: (F, E)
     complex spring forces k * deflection (N, N m); natural_frequencies_hz: (N,) of the
-    gear; modal_damping: (N,) the c_r of each mode (1/s); method: "modal" or "direct".
+    gear; modal_damping: (N,) the c_r of each mode (1/s); method: "modal" or "direct";
+    operating: the `OperatingPoint` of a response at speed (carrier frame), else None.
     """
 
     frequencies_hz: np.ndarray
@@ -97,6 +105,7 @@ class FrequencyResponse:
     modal_damping: np.ndarray
     method: str
     _modes: object = None
+    operating: object = None
 
     def dof(self, label: str) -> np.ndarray:
         """(F,) complex response of one DOF by its label."""
@@ -135,7 +144,7 @@ class FrequencyResponse:
 
 
 def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, rayleigh=None,
-                       method: str = "modal") -> FrequencyResponse:
+                       method: str = "auto", operating=None) -> FrequencyResponse:
     """The steady response of `gear` to harmonic forces (module documentation).
 
     excitation: a `ForceExcitation`, a `phasing.MeshExcitation` (a harmonic of the
@@ -143,11 +152,25 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
         (applied together, in phase as their amplitudes say); frequencies_hz: (F,) excitation frequencies > 0 (Hz);
     damping_ratio: zeta for every mode, or (N,) one per mode (N = gear.n_free), each in
         [0, 1); ignored when `rayleigh` = (alpha (1/s), beta (s)) is given;
-    method: "modal" (superposition over all modes) or "direct" (a dense solve per
-        frequency). Raises ConfigError naming the argument for bad input.
+    method: "modal" (superposition over all modes), "direct" (a dense solve per
+        frequency) or "auto" (modal at rest, direct at speed);
+    operating: an `OperatingPoint`: the response at speed, in the carrier frame, of
+        (K - C - w^2 M + i w (G + C_d)) x = f with the speed terms G and C of the gear and
+        the held member's rotation held (as `gear.modes(operating=...)`); C_d is the
+        damping of the modes at rest. Only the direct solve (a gyroscopic system has no
+        real modal superposition). Raises ConfigError naming the argument for bad input.
     """
     if method not in METHODS:
         raise ConfigError("method", f"must be one of {', '.join(METHODS)}", method)
+    if operating is not None:
+        from .operating import OperatingPoint
+
+        if not isinstance(operating, OperatingPoint):
+            raise ConfigError("operating", "must be a planetmodes.OperatingPoint", type(operating).__name__)
+        if method == "modal":
+            raise ConfigError("method", "the modal superposition is for the gear at rest; at an "
+                              "operating point use 'direct' or 'auto'", method)
+    method = ("modal" if operating is None else "direct") if method == "auto" else method
     from .phasing import MeshExcitation
 
     kinds = (ForceExcitation, MeshExcitation)
@@ -171,10 +194,10 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
         h = 1.0 / (lam[None, :] - w[:, None] ** 2 + 1j * w[:, None] * c[None, :])   # (F, N)
         x = ((phi.T @ f)[None, :] * h) @ phi.T
     else:
-        x = _direct(gear, lam, phi, c, f, w)
+        x = _direct(gear, phi, c, f, w, operating)
     names, k, bodies, rows = gear.elements()
     return FrequencyResponse(freqs, x, f, gear.dof_labels(), list(names), _spring_forces(x, k, bodies, rows),
-                             modes.frequencies_hz, c, method, modes)
+                             modes.frequencies_hz, c, method, modes, operating)
 
 
 def _modal_damping(lam, damping_ratio, rayleigh) -> np.ndarray:
@@ -194,28 +217,38 @@ def _modal_damping(lam, damping_ratio, rayleigh) -> np.ndarray:
     return 2.0 * np.broadcast_to(z, lam.shape) * np.sqrt(lam)
 
 
-def _direct(gear, lam, phi, c, f, w) -> np.ndarray:
+def _direct(gear, phi, c, f, w, operating=None) -> np.ndarray:
     """x (F, n) by a dense complex solve of the free DOFs at every frequency, in the
     mass-scaled coordinates y = M^1/2 x (the matrix M^-1/2 (K - w^2 M + i w C) M^-1/2 is
-    far better conditioned than the unscaled one when the masses spread widely)."""
-    free = ~gear.held_dofs()
+    far better conditioned than the unscaled one when the masses spread widely); at an
+    operating point K - C and i w G join (held: the gear's and the held member's rotation)."""
+    k_eff = gear.stiffness_matrix()
+    if operating is None:
+        free, gyro = ~gear.held_dofs(), None
+    else:
+        from .operating import held_mask
+
+        free = ~held_mask(gear, operating)
+        k_eff = k_eff - gear.centripetal_stiffness_matrix(operating)
+        gyro = gear.gyroscopic_matrix(operating)
     s = 1.0 / np.sqrt(np.diag(gear.mass_matrix())[free])
-    a = s[:, None] * gear.stiffness_matrix()[np.ix_(free, free)] * s[None, :]
-    u = phi[free] / s[:, None]                            # M^1/2 Phi: orthonormal columns
-    damp = (u * c[None, :]) @ u.T                         # M^-1/2 C M^-1/2
+    a = s[:, None] * k_eff[np.ix_(free, free)] * s[None, :]
+    u = phi[free] / s[:, None]                            # M^1/2 Phi on the free DOFs
+    damp = (u * c[None, :]) @ u.T                         # M^-1/2 C_d M^-1/2
+    g = np.zeros_like(a) if gyro is None else s[:, None] * gyro[np.ix_(free, free)] * s[None, :]
     eye = np.eye(a.shape[0])
-    a_ext, damp_ext = a.astype(np.longdouble), damp.astype(np.longdouble)
+    a_ext, b_ext = a.astype(np.longdouble), (damp + g).astype(np.longdouble)
     b = s * f[free]
     x = np.zeros((w.size, f.size), dtype=complex)
     for i, wi in enumerate(w):
-        mat = a - wi**2 * eye + 1j * wi * damp
+        mat = a - wi**2 * eye + 1j * wi * (damp + g)
         y = np.linalg.solve(mat, b)
         # iterative refinement, residuals in extended precision: the forward error of the
         # solve falls from eps * cond to about eps
         w_ext = np.longdouble(wi)
         for _ in range(REFINEMENTS):
             y_ext = y.astype(np.clongdouble)
-            r = b - (a_ext @ y_ext - w_ext**2 * y_ext + 1j * w_ext * (damp_ext @ y_ext))
+            r = b - (a_ext @ y_ext - w_ext**2 * y_ext + 1j * w_ext * (b_ext @ y_ext))
             y = y + np.linalg.solve(mat, r.astype(complex))
         x[i, free] = s * y
     return x
