@@ -25,13 +25,19 @@ from ._core import SolveError
 from .config import ConfigError
 from .gear import PlanetaryGear
 from .modes import Modes
+from .operating import OperatingPoint
+from .campbell import CampbellResult, campbell  # eager: the module has the function's name
+from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.batch import BatchResult, solve_batch
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
+    from .interference import InterferenceResult, interference
+    from .phasing import MeshExcitation
     from .response import ForceExcitation, FrequencyResponse, frequency_response
+    from .runup import RunUpResult, run_up
     from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
@@ -44,12 +50,17 @@ _LAZY = {
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
     "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
+    "MeshExcitation": ".phasing", "interference": ".interference", "InterferenceResult": ".interference",
+    "run_up": ".runup", "RunUpResult": ".runup",
 }
 
 __all__ = [
-    "BatchResult", "ConfigError", "ForceExcitation", "FrequencyResponse", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
-    "frequency_response", "solve_batch", "sweep", "track_modes",
+    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse",
+    "InterferenceResult", "Lognormal", "MeshExcitation", "Modes",
+    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "RunUpResult", "SolveError", "SpinningModes",
+    "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response",
+    "interference", "linalg",
+    "run_up", "solve_batch", "sweep", "track_modes",
 ]
 
 
