@@ -27,6 +27,7 @@ from .gear import PlanetaryGear
 from .modes import Modes
 from .operating import OperatingPoint
 from .campbell import CampbellResult, campbell  # eager: the module has the function's name
+from .interference import InterferenceResult, interference  # eager, for the same reason
 from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
@@ -34,7 +35,6 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
-    from .interference import InterferenceResult, interference
     from .phasing import MeshExcitation
     from .response import ForceExcitation, FrequencyResponse, frequency_response
     from .runup import RunUpResult, run_up
@@ -50,7 +50,7 @@ _LAZY = {
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
     "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
-    "MeshExcitation": ".phasing", "interference": ".interference", "InterferenceResult": ".interference",
+    "MeshExcitation": ".phasing",
     "run_up": ".runup", "RunUpResult": ".runup",
 }
 
