@@ -29,6 +29,7 @@ pub use linalg::stack::{eigh_stack, StackError};
 pub use linalg::symmetric::SymEigen;
 pub use modal::factored::{fast_path_bound, FactoredModes, FactoredSolver};
 pub use modal::full::FullSolver;
+pub use modal::response::modal_response;
 pub use modal::spinning::{solve_spinning, SpinPath, SpinningModes, GROWTH_TOL};
 pub use modal::structured::{not_tuned_reason, not_tuned_reason_with, solve_structured, StructuredModes, StructuredSolver};
 pub use modal::tracking::Nominal;

@@ -39,11 +39,13 @@ def _assert_same_as_reference(gear, modes, seed):
     want, mult_ref = classify.canonical_shapes_reference(gear, modes.eigenvalues, q)
     assert np.array_equal(mult, mult_ref)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
+    # the two pseudo-inverses of the pattern Grams (an eigen-decomposition in Rust, an SVD
+    # in numpy) round differently where a Gram is nearly singular (two planets: sin = 0)
     pur = classify.type_purities(gear, got)
-    np.testing.assert_allclose(pur, classify.type_purities_reference(gear, got), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pur, classify.type_purities_reference(gear, got), rtol=0, atol=1e-10)
     # what Modes keeps is what classify would compute from its shapes
     np.testing.assert_allclose(modes.type_purities(), classify.type_purities_reference(gear, modes.shapes),
-                               rtol=0, atol=1e-12)
+                               rtol=0, atol=1e-10)
 
 
 @settings(max_examples=25, deadline=None)

@@ -114,3 +114,17 @@ def test_plot_draws_magnitude_and_phase(tmp_path):
     fig = r.plot(elements=["sun_mesh.planet1"], path=tmp_path / "frf.png")
     assert len(fig.axes) == 2 and (tmp_path / "frf.png").stat().st_size > 0
     assert len(fig.axes[0].lines) >= 2     # the sun's rotation and the mesh force
+
+
+def test_rust_modal_superposition_is_the_formula():
+    gear = pm.examples.eritenel_parker_2009(3)
+    modes = gear.modes()
+    lam, phi = modes.eigenvalues, modes.shapes
+    c = 2 * 0.03 * np.sqrt(lam)
+    f = np.random.default_rng(1).standard_normal(gear.n_dof) * (1 + 0.5j)
+    w = 2 * np.pi * FREQS
+    re, im = pm._core.modal_response(lam, phi, c, f.real, f.imag, w)
+    want = ((phi.T @ f)[None, :] / (lam[None, :] - w[:, None] ** 2 + 1j * w[:, None] * c[None, :])) @ phi.T
+    np.testing.assert_allclose(re + 1j * im, want, rtol=0, atol=1e-13 * np.abs(want).max())
+    with pytest.raises(ValueError, match="undamped eigenvalue of mode 1"):
+        pm._core.modal_response(lam, phi, np.zeros_like(c), f.real, f.imag, [np.sqrt(lam[0])])

@@ -301,3 +301,15 @@ def track_stack(
     row (shapes transposed), C-contiguous, the modes of modes_b[s] labelled by group_of (S, nb); one
     mass diagonal (n,). Returns (permutations (S, na) int64, mac (S, na) float64); an error names
     the pair."""
+
+def modal_response(
+    eigenvalues: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+    damping: npt.ArrayLike,
+    force_re: npt.ArrayLike,
+    force_im: npt.ArrayLike,
+    omega: npt.ArrayLike,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Steady response x (F, n) = re + i im to the force (n,) at the angular frequencies omega (F,)
+    (rad/s), by modal superposition over the mass-normalized shapes (n, N) with eigenvalues (N,) and
+    modal damping (N,) (1/s). Returns (re, im). ValueError at an undamped eigenvalue."""

@@ -15,8 +15,8 @@ Re(x e^{i w t}). The damping is classical, given per mode:
 Two solvers give the same x (the tests hold them to 1e-10):
 
 * ``method="modal"`` (the default at rest): modal superposition over all N
-  mass-normalized modes of the gear, x = Phi diag(1 / (lambda_r - w^2 + i w c_r)) Phi^T f:
-  a few matrix products for all frequencies at once;
+  mass-normalized modes of the gear, x = Phi diag(1 / (lambda_r - w^2 + i w c_r)) Phi^T f,
+  in the Rust core (`_core.modal_response`) for all frequencies at once;
 * ``method="direct"``: the dense complex solve of the free DOFs at every frequency, with
   C = M Phi diag(c_r) Phi^T M (the same classical damping).
 
@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from .config import ConfigError, number
 
 __all__ = ["ForceExcitation", "FrequencyResponse", "frequency_response", "METHODS"]
@@ -191,8 +192,8 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
     c = _modal_damping(lam, damping_ratio, rayleigh)
     w = 2.0 * math.pi * freqs
     if method == "modal":
-        h = 1.0 / (lam[None, :] - w[:, None] ** 2 + 1j * w[:, None] * c[None, :])   # (F, N)
-        x = ((phi.T @ f)[None, :] * h) @ phi.T
+        re, im = _core.modal_response(lam, phi, c, f.real, f.imag, w)   # rust/modal/response.rs
+        x = re + 1j * im
     else:
         x = _direct(gear, phi, c, f, w, operating)
     names, k, bodies, rows = gear.elements()

@@ -7,6 +7,7 @@
 //!   fast path in [`structured_fast`]).
 //! * [`spinning`]: modes at speed (gyroscopic problem: Hermitian 2n form, general past divergence).
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
+//! * [`response`]: the forced response by modal superposition.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
@@ -15,6 +16,7 @@ pub(crate) mod assignment;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;
+pub(crate) mod response;
 pub(crate) mod spinning;
 pub(crate) mod structured;
 pub(crate) mod structured_basis;

@@ -129,7 +129,9 @@ impl PurityBasis {
     }
 
     /// Purity of mode `q` for each type, [RA, TT, P] in [0, 1]: the numbers of
-    /// `classify.type_purities` (the P purity always computed, unlike in `best`).
+    /// `classify.type_purities` (the P purity always computed, unlike in `best`). Used by
+    /// the binding `_core.type_purities` (the single-gear path).
+    #[cfg_attr(not(feature = "python"), allow(dead_code))]
     pub fn purities(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> [f64; 3] {
         let (total, [ra, tt, _]) = self.fractions(q, m);
         [ra, tt, self.planet_fraction(q, total, scratch)].map(|v| v.clamp(0.0, 1.0))
@@ -244,6 +246,28 @@ pub const SPLIT_TOL: f64 = 1e-6;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn purities_agree_with_the_best_type() {
+        // the Table 1 gear: every mode's best type and purity are those of `best`
+        let (layout, params) = crate::model::example_gear(4, 0.024);
+        let n = layout.n_dof();
+        let mut m = vec![0.0; n];
+        crate::model::mass_diagonal(&layout, &params, &mut m);
+        let alpha: Vec<f64> = (0..4).map(|i| i as f64 * std::f64::consts::FRAC_PI_2).collect();
+        let basis = PurityBasis::new(&alpha, &m);
+        let mut solver = crate::modal::factored::FactoredSolver::new(&layout);
+        let (mut vals, mut vecs, mut bounds) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n]);
+        solver.solve(&params, &mut vals, Some(&mut vecs), &mut bounds).unwrap();
+        let mut scratch = Vec::new();
+        for j in 0..n {
+            let q = &vecs[j * n..(j + 1) * n];
+            let all = basis.purities(q, &m, &mut scratch);
+            let (t, p) = basis.best(q, &m, &mut scratch);
+            let top = all.iter().cloned().fold(0.0f64, f64::max);
+            assert!((top - p).abs() < 1e-12 && (all[t as usize] - p).abs() < 1e-12, "mode {j}: {all:?} vs ({t}, {p})");
+        }
+    }
 
     #[test]
     fn top_eigenvalue_matches_the_dense_solve() {

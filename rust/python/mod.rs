@@ -31,6 +31,7 @@ mod classify;
 mod factored;
 mod linalg;
 mod overlap;
+mod response;
 mod schema;
 mod speed;
 mod tracking;
@@ -501,6 +502,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     classify::register(m)?;
+    response::register(m)?;
     factored::register(m)?;
     linalg::register(m)?;
     speed::register(m)?;
