@@ -4,6 +4,7 @@
 //! connect the planet to the carrier, meshes connect the sun or ring to a planet.
 //! Geometry follows docs/model.md (corrections to Eqs. 7, 8 and 12 included).
 
+use crate::model::dual::Real;
 use crate::model::kinematics::{point_along, rotation_about, Frame};
 use crate::model::params::{self, BearingField, BodyField, MeshField};
 use crate::model::{Layout, BETA, CARRIER, CENTRAL, DOF_NAMES, PHI, RING, SUN, THETA, X, Y, Z};
@@ -98,15 +99,17 @@ impl Tag {
 /// One spring `k (a_A . q_A + a_B . q_B)^2`, A and B the bodies of `tag.coupling()`
 /// (`row_b` is zero for a spring to ground). Rows are over the body's DOFs
 /// (PHI..Z) in its own basis; k in N/m for a displacement, N m/rad for a rotation.
+/// The scalar is `f64` (assembly) or a dual number (exact derivatives,
+/// `crate::model::derivative`).
 #[derive(Clone, Copy, Debug)]
-pub struct Element {
+pub struct Element<T = f64> {
     pub tag: Tag,
-    pub stiffness: f64,
-    pub row_a: Vector6<f64>,
-    pub row_b: Vector6<f64>,
+    pub stiffness: T,
+    pub row_a: Vector6<T>,
+    pub row_b: Vector6<T>,
 }
 
-impl Element {
+impl<T> Element<T> {
     #[inline(always)]
     pub fn coupling(&self) -> Coupling {
         self.tag.coupling()
@@ -114,38 +117,39 @@ impl Element {
 }
 
 /// Geometry of planet i shared by its bearings and meshes.
-struct PlanetGeometry {
-    frame: Frame,
+struct PlanetGeometry<T> {
+    frame: Frame<T>,
     /// where the planet axis crosses the datum plane, in E (Eq. 4)
-    axis: Vector3<f64>,
+    axis: Vector3<T>,
 }
 
 /// Calls `f` once per element, in a fixed order: central bearings (sun, ring,
 /// carrier), then per planet its bearings, sun mesh, sun tilt, ring mesh, ring tilt;
-/// each bearing's components in the order x, y, z, phi, theta, beta.
+/// each bearing's components in the order x, y, z, phi, theta, beta. Any scalar
+/// ([`Real`]): `x` of duals gives every row with its derivative.
 #[inline(always)]
-pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
+pub fn for_each_element<T: Real>(l: &Layout, x: &[T], mut f: impl FnMut(Element<T>)) {
     let (phi_sp, phi_rp, psi) = l.pressure_and_helix_angles(x);
     let s = phi_sp + phi_rp;
     let (cpsi, spsi) = (psi.cos(), psi.sin());
     // the same for every planet: computed once
     let (sin_sp, cos_sp) = phi_sp.sin_cos();
     let tan_sp = phi_sp.tan();
-    let sec_rp = 1.0 / phi_rp.cos();
+    let sec_rp = T::one() / phi_rp.cos();
     let (sin_s, cos_s) = s.sin_cos();
     let r_s = x[l.body(SUN, BodyField::BaseRadius)];
     let r_r = x[l.body(RING, BodyField::BaseRadius)];
     let e = |b: usize| x[l.body(b, BodyField::MassCenter)];
-    let centre = |b: usize, axis: Vector3<f64>| axis + Vector3::new(0.0, 0.0, e(b));
-    let zero = Vector6::zeros();
+    let centre = |b: usize, axis: Vector3<T>| axis + Vector3::new(T::zero(), T::zero(), e(b));
+    let zero = Vector6::from_element(T::zero());
 
     for h in CENTRAL {
         for k in 0..l.bearing_counts[h] {
             let field = |f: BearingField| x[l.bearing(h, k, f)];
-            let rho = Vector3::new(0.0, 0.0, field(BearingField::AxialPosition) - e(h));
+            let rho = Vector3::new(T::zero(), T::zero(), field(BearingField::AxialPosition) - e(h));
             for dof in BEARING_DOFS {
                 let dir = unit(dof % 3);
-                let row = if dof >= X { point_along(Frame::FIXED, rho, dir) } else { rotation_about(Frame::FIXED, dir) };
+                let row = if dof >= X { point_along(Frame::fixed(), rho, dir) } else { rotation_about(Frame::fixed(), dir) };
                 let stiffness = field(BearingField::stiffness_for(dof));
                 f(Element { tag: Tag::Bearing { body: h, k, dof }, stiffness, row_a: row, row_b: zero });
             }
@@ -157,19 +161,19 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
         let r_p = x[l.body(b, BodyField::BaseRadius)];
         let d = r_s + r_p;
         let frame = Frame::turned(x[l.planet_angle(i)]);
-        let g = PlanetGeometry { frame, axis: frame.to_global(Vector3::new(d * tan_sp, -d, 0.0)) };
-        let c_carrier = centre(CARRIER, Vector3::zeros());
+        let g = PlanetGeometry { frame, axis: frame.to_global(Vector3::new(d * tan_sp, -d, T::zero())) };
+        let c_carrier = centre(CARRIER, Vector3::from_element(T::zero()));
         let c_planet = centre(b, g.axis);
 
         for k in 0..l.bearing_counts[b] {
             let field = |f: BearingField| x[l.bearing(b, k, f)];
-            let p = g.axis + Vector3::new(0.0, 0.0, field(BearingField::AxialPosition));
+            let p = g.axis + Vector3::new(T::zero(), T::zero(), field(BearingField::AxialPosition));
             for dof in BEARING_DOFS {
                 let dir = g.frame.to_global(unit(dof % 3));
                 let (ra, rb) = if dof >= X {
-                    (point_along(Frame::FIXED, p - c_carrier, dir), point_along(g.frame, p - c_planet, dir))
+                    (point_along(Frame::fixed(), p - c_carrier, dir), point_along(g.frame, p - c_planet, dir))
                 } else {
-                    (rotation_about(Frame::FIXED, dir), rotation_about(g.frame, dir))
+                    (rotation_about(Frame::fixed(), dir), rotation_about(g.frame, dir))
                 };
                 let stiffness = field(BearingField::stiffness_for(dof));
                 // deflection = planet point minus carrier point (Coupling::Pair(CARRIER, planet))
@@ -181,24 +185,24 @@ pub fn for_each_element(l: &Layout, x: &[f64], mut f: impl FnMut(Element)) {
         let sun = |f: MeshField| x[l.sun_mesh(i, f)];
         let (ks, kappa_s, c_s) = (sun(MeshField::Stiffness), sun(MeshField::TiltStiffness), sun(MeshField::StiffnessCenter));
         let p = g.frame.to_global(Vector3::new(r_s * tan_sp, -r_s, c_s));
-        let n = g.frame.to_global(Vector3::new(cpsi, 0.0, -spsi));
-        let c_sun = centre(SUN, Vector3::zeros());
-        f(Element { tag: Tag::SunMesh { planet: i }, stiffness: ks, row_a: point_along(Frame::FIXED, p - c_sun, n), row_b: -point_along(g.frame, p - c_planet, n) });
-        let ax = g.frame.to_global(Vector3::y());
-        f(Element { tag: Tag::SunTilt { planet: i }, stiffness: kappa_s, row_a: rotation_about(Frame::FIXED, ax), row_b: -rotation_about(g.frame, ax) });
+        let n = g.frame.to_global(Vector3::new(cpsi, T::zero(), -spsi));
+        let c_sun = centre(SUN, Vector3::from_element(T::zero()));
+        f(Element { tag: Tag::SunMesh { planet: i }, stiffness: ks, row_a: point_along(Frame::fixed(), p - c_sun, n), row_b: -point_along(g.frame, p - c_planet, n) });
+        let ax = g.frame.to_global(unit(1));
+        f(Element { tag: Tag::SunTilt { planet: i }, stiffness: kappa_s, row_a: rotation_about(Frame::fixed(), ax), row_b: -rotation_about(g.frame, ax) });
 
         // ring-planet mesh: each body at its own pitch point on the line of centres
         let ring = |f: MeshField| x[l.ring_mesh(i, f)];
         let (kr, kappa_r, c_r) = (ring(MeshField::Stiffness), ring(MeshField::TiltStiffness), ring(MeshField::StiffnessCenter));
-        let u = g.frame.to_global(Vector3::new(sin_sp, -cos_sp, 0.0));
-        let zc = Vector3::new(0.0, 0.0, c_r);
+        let u = g.frame.to_global(Vector3::new(sin_sp, -cos_sp, T::zero()));
+        let zc = Vector3::new(T::zero(), T::zero(), c_r);
         let p_ring = u * (r_r * sec_rp) + zc;
         let p_planet = g.axis + u * (r_p * sec_rp) + zc;
         let n = g.frame.to_global(Vector3::new(cos_s * cpsi, sin_s * cpsi, spsi));
-        let c_ring = centre(RING, Vector3::zeros());
-        f(Element { tag: Tag::RingMesh { planet: i }, stiffness: kr, row_a: point_along(Frame::FIXED, p_ring - c_ring, n), row_b: -point_along(g.frame, p_planet - c_planet, n) });
-        let ax = g.frame.to_global(Vector3::new(-sin_s, cos_s, 0.0));
-        f(Element { tag: Tag::RingTilt { planet: i }, stiffness: kappa_r, row_a: rotation_about(Frame::FIXED, ax), row_b: -rotation_about(g.frame, ax) });
+        let c_ring = centre(RING, Vector3::from_element(T::zero()));
+        f(Element { tag: Tag::RingMesh { planet: i }, stiffness: kr, row_a: point_along(Frame::fixed(), p_ring - c_ring, n), row_b: -point_along(g.frame, p_planet - c_planet, n) });
+        let ax = g.frame.to_global(Vector3::new(-sin_s, cos_s, T::zero()));
+        f(Element { tag: Tag::RingTilt { planet: i }, stiffness: kappa_r, row_a: rotation_about(Frame::fixed(), ax), row_b: -rotation_about(g.frame, ax) });
     }
 }
 
@@ -209,12 +213,13 @@ pub fn elements(l: &Layout, x: &[f64]) -> Vec<Element> {
     out
 }
 
-fn unit(axis: usize) -> Vector3<f64> {
+fn unit<T: Real>(axis: usize) -> Vector3<T> {
     // a match, not an indexed store: the store-then-load through the stack stalled assembly
+    let (o, z) = (T::one(), T::zero());
     match axis {
-        0 => Vector3::x(),
-        1 => Vector3::y(),
-        _ => Vector3::z(),
+        0 => Vector3::new(o, z, z),
+        1 => Vector3::new(z, o, z),
+        _ => Vector3::new(z, z, o),
     }
 }
 

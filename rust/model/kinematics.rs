@@ -5,34 +5,46 @@
 //! 6-vector `a` over the body's DOFs (phi, theta, beta, x, y, z), expressed in
 //! the body's own basis (E for central members, E^i for planet i).
 
+//!
+//! Generic over the scalar ([`Real`]): `f64` for assembly, [`crate::model::dual::Dual`]
+//! for the exact derivatives of the rows (`crate::model::derivative`).
+
+use crate::model::dual::Real;
 use nalgebra::{Vector3, Vector6};
 
 /// A body basis: E turned by an angle about E3 (identity for central members).
 #[derive(Clone, Copy, Debug)]
-pub struct Frame {
-    pub cos: f64,
-    pub sin: f64,
+pub struct Frame<T = f64> {
+    pub cos: T,
+    pub sin: T,
 }
 
-impl Frame {
+impl Frame<f64> {
     pub const FIXED: Frame = Frame { cos: 1.0, sin: 0.0 };
+}
 
-    pub fn turned(angle: f64) -> Frame {
+impl<T: Real> Frame<T> {
+    /// The identity (central members), in any scalar.
+    #[inline(always)]
+    pub fn fixed() -> Frame<T> {
+        Frame { cos: T::one(), sin: T::zero() }
+    }
+    pub fn turned(angle: T) -> Frame<T> {
         Frame { cos: angle.cos(), sin: angle.sin() }
     }
     /// Components in E of a vector given in this frame.
-    pub fn to_global(&self, v: Vector3<f64>) -> Vector3<f64> {
+    pub fn to_global(&self, v: Vector3<T>) -> Vector3<T> {
         Vector3::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y, v.z)
     }
     /// Components in this frame of a vector given in E.
-    pub fn to_local(&self, v: Vector3<f64>) -> Vector3<f64> {
+    pub fn to_local(&self, v: Vector3<T>) -> Vector3<T> {
         Vector3::new(self.cos * v.x + self.sin * v.y, -self.sin * v.x + self.cos * v.y, v.z)
     }
 }
 
 /// `a . q = n . u(P)`: displacement of point P along the unit direction n.
 /// `rho` = P minus the body's mass centre; `rho` and `n` in E.
-pub fn point_along(frame: Frame, rho: Vector3<f64>, n: Vector3<f64>) -> Vector6<f64> {
+pub fn point_along<T: Real>(frame: Frame<T>, rho: Vector3<T>, n: Vector3<T>) -> Vector6<T> {
     // n . (t + w x rho) = n . t + w . (rho x n)
     let r = frame.to_local(rho.cross(&n));
     let t = frame.to_local(n);
@@ -40,9 +52,9 @@ pub fn point_along(frame: Frame, rho: Vector3<f64>, n: Vector3<f64>) -> Vector6<
 }
 
 /// `a . q = axis . w`: the body's small rotation about `axis` (in E).
-pub fn rotation_about(frame: Frame, axis: Vector3<f64>) -> Vector6<f64> {
+pub fn rotation_about<T: Real>(frame: Frame<T>, axis: Vector3<T>) -> Vector6<T> {
     let r = frame.to_local(axis);
-    Vector6::new(r.x, r.y, r.z, 0.0, 0.0, 0.0)
+    Vector6::new(r.x, r.y, r.z, T::zero(), T::zero(), T::zero())
 }
 
 #[cfg(test)]

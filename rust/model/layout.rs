@@ -123,7 +123,7 @@ impl Layout {
         0..GEAR.len()
     }
     /// The sun and ring pressure angles and the helix angle of `x` (rad).
-    pub fn pressure_and_helix_angles(&self, x: &[f64]) -> (f64, f64, f64) {
+    pub fn pressure_and_helix_angles<T: Copy>(&self, x: &[T]) -> (T, T, T) {
         (x[self.angle(GearAngle::SunPressure)], x[self.angle(GearAngle::RingPressure)], x[self.angle(GearAngle::Helix)])
     }
     /// Slot of the angle of planet `i` (0-based).

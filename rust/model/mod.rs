@@ -13,10 +13,14 @@
 //! * [`overlap`]: the rule that planets' pitch circles must not intersect.
 //! * [`example`]: the paper's Table 1 gear, for tests and benches.
 //! * [`held`]: the DOFs held exactly (constraints), removed from the eigenproblem.
+//! * [`dual`], [`derivative`]: the exact derivatives of the element rows, K and M with
+//!   respect to every parameter slot (forward-mode dual numbers over the rows).
 //!
 //! How to add an element or a parameter: docs/extending.md.
 
 pub(crate) mod assembly;
+pub(crate) mod derivative;
+pub(crate) mod dual;
 pub(crate) mod elements;
 mod example;
 #[cfg(test)]
