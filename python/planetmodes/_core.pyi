@@ -253,3 +253,24 @@ def track(
     lowest index. Wrong shapes raise ValueError naming the argument; NaN or inf raise
     SolveError naming the entry. The GIL is released.
     """
+
+def stiffness_derivative(planets: int, bearing_counts: list[int], params: npt.ArrayLike, slot: int) -> npt.NDArray[np.float64]:
+    """dK/dx_slot, dense (n, n), exactly symmetric, per SI unit of the slot (per rad for
+    angles): exact, from the element rows over dual numbers."""
+
+def mass_derivative(planets: int, bearing_counts: list[int], params: npt.ArrayLike, slot: int) -> npt.NDArray[np.float64]:
+    """dM/dx_slot: the derivative of the mass diagonal, shape (n,)."""
+
+def eigenvalue_derivatives(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+    eigenvalues: npt.ArrayLike,
+    group_sizes: list[int],
+    slots: list[int],
+) -> npt.NDArray[np.float64]:
+    """The projected derivatives ``Q_g^T (dK - lambda_g dM) Q_g`` of every group of modes
+    (consecutive, sizes `group_sizes`, summing to N; lambda_g the group's mean) and slot:
+    shape (len(slots), sum of g^2), each group's g x g block column-major. shapes (n, N)
+    M-normalized, eigenvalues (N,) rad^2/s^2; per SI unit of the slot (per rad for angles)."""

@@ -171,6 +171,18 @@ class Modes(TableExport):
     def _records(self, table: str) -> list[dict]:
         return self.rows() if table == "modes" else self.shape_rows()
 
+    # ---- sensitivities (see planetmodes.sensitivity) ---------------------------------
+    def sensitivity(self, paths=None):
+        """d lambda / d theta of every mode for parameter paths (default: every config
+        field); a `planetmodes.sensitivity.Sensitivity`."""
+        from .sensitivity import sensitivity
+
+        return sensitivity(self, paths)
+
+    def sensitivity_table(self, mode: int, top: int = 10, paths=None) -> str:
+        """The `top` parameters moving mode `mode` (1-based, as the table) most."""
+        return self.sensitivity(paths).table(mode, top)
+
     # ---- pictures (see planetmodes.plotting) -----------------------------------------
     def plot_shape(self, index: int, **kwargs):
         """Figure of mode `index` (0-based: mode number index + 1) and its degenerate group;

@@ -9,11 +9,13 @@
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
+//! * [`sensitivity`]: eigenvalue derivatives (and degenerate groups' projected derivatives) per parameter slot.
 
 pub(crate) mod assignment;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;
+pub(crate) mod sensitivity;
 pub(crate) mod structured;
 pub(crate) mod structured_basis;
 pub(crate) mod structured_factor;

@@ -31,6 +31,7 @@ mod factored;
 mod linalg;
 mod overlap;
 mod schema;
+mod sensitivity;
 mod tracking;
 
 pyo3::create_exception!(
@@ -500,6 +501,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     factored::register(m)?;
     linalg::register(m)?;
+    sensitivity::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
     schema::register(m)
