@@ -81,9 +81,8 @@ def test_every_derivative_matches_a_central_difference(seed):
         bad = ok & (np.abs(an - fd) > tol)
         assert not bad.any(), (path, np.flatnonzero(bad) + 1, an[bad], fd[bad])
         # the normalized frequency sensitivity from the same numbers
-        theta = np.array([nominal_value(g, t) for t in resolve_path(g, path)])
-        if np.all(theta == theta[0]):
-            assert np.allclose(s.frequency[ok, j], theta[0] * an[ok] / (2 * lam[ok]), rtol=1e-9, atol=1e-15)
+        theta = np.mean([nominal_value(g, t) for t in resolve_path(g, path)])
+        assert np.allclose(s.frequency[ok, j], theta * an[ok] / (2 * lam[ok]), rtol=1e-12, atol=0)
 
 
 def test_dk_of_the_core_matches_a_difference_of_k():
@@ -196,6 +195,9 @@ def test_tables_and_errors():
         s.table(0)
     with pytest.raises(ValueError, match="path: not one"):
         s.splitting(2, "sun.mass")
+    # every planet angle at once: a rotation of the planet set, a symmetry of this gear
+    rot = m.sensitivity(["planet_angles_deg"]).eigenvalue[:, 0]
+    assert np.abs(rot).max() <= 1e-9 * m.eigenvalues.max()
     full = m.sensitivity()
     assert "planet_angles_deg" in full.paths and "carrier.base_radius" not in full.paths
     assert np.isfinite(full.eigenvalue).all() and np.isfinite(full.frequency).all()

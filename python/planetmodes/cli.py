@@ -14,6 +14,7 @@ Commands::
                       --out sweep.npz [--threads T] [--format table|csv|json] [--table points|veering]
     planetmodes plot-study study.npz -o study.png [--kind distributions|splitting|correlation|sweep]
     planetmodes export study.npz [--table T] [--format csv|json] [-o FILE]
+    planetmodes sensitivity CONFIG [--mode 8] [--top N] [--path P ...] [-o sens.png]
 
 Mode numbers (--mode, every table) count from 1, as in the paper's Table 2.
 The study commands are in `planetmodes.cli_studies`.
@@ -231,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_studies import add_study_parsers
 
     add_study_parsers(sub, common)
+    from .cli_sensitivity import add_sensitivity_parser
+
+    add_sensitivity_parser(sub, common)
     return parser
 
 

@@ -23,10 +23,11 @@ of theirs. Units are the config's: per SI unit, per degree for ``_deg`` paths (t
 hold rad: d/d deg = pi/180 d/d rad).
 
 Normalized frequency sensitivity: ``(theta / f) df/dtheta = theta / (2 lambda) d lambda /
-dtheta``, the percent change of f per percent of the parameter; for a path addressing
-several values, the derivative along a common relative change of all of them
-(``sum x_t d lambda/dx_t / (2 lambda)``). It is 0 for a rigid-body mode (lambda exactly
-0 by structure, and it stays 0).
+dtheta``, the percent change of f per percent of the parameter, with theta the path's
+nominal value (for a path addressing several values, the mean of theirs: the common shift
+of all of them is the derivative, so that moving every planet angle at once, a rotation of
+the planet set, has sensitivity 0 on an axisymmetric gear). It is 0 for a rigid-body mode
+(lambda exactly 0 by structure, and it stays 0) and for a parameter at 0.
 """
 
 from __future__ import annotations
@@ -64,14 +65,14 @@ def path_unit(path: str) -> str:
 
 
 def _path_slots(gear, path: str):
-    """(slots, d slot / d theta per config unit, SI nominal values) of one path."""
-    from .studies.paths import resolve_path, slot_name
+    """(slots, d slot / d theta per config unit, nominal theta in config units) of one path."""
+    from .studies.paths import nominal_value, resolve_path, slot_name
 
     index = gear._slot_index()
     targets = resolve_path(gear, path)
     slots = [index[slot_name(t)] for t in targets]
     per_unit = [math.pi / 180.0 if t.is_angle else 1.0 for t in targets]
-    return slots, per_unit, [float(gear._params[s]) for s in slots]
+    return slots, per_unit, float(np.mean([nominal_value(gear, t) for t in targets]))
 
 
 class Sensitivity(TableExport):
@@ -189,19 +190,16 @@ def sensitivity(modes, paths=None) -> Sensitivity:
     lam = modes.eigenvalues
     eig, freq = np.zeros((n, p)), np.zeros((n, p))
     blocks = []
-    for j, (ss, per_unit, x) in enumerate(resolved):
+    moving = lam > 0
+    for j, (ss, per_unit, theta) in enumerate(resolved):
         shift = sum(raw[row[s]] * c for s, c in zip(ss, per_unit))     # per config unit
-        scale = sum(raw[row[s]] * v for s, v in zip(ss, x))            # d / d ln(common factor)
         off, mine = 0, []
         for g in groups:
             k = len(g)
             b = shift[off:off + k * k].reshape(k, k, order="F")
-            c = scale[off:off + k * k].reshape(k, k, order="F")
             off += k * k
             mine.append(b)
             eig[g, j] = np.linalg.eigvalsh(b) if k > 1 else b[0, 0]
-            rates = np.linalg.eigvalsh(c) if k > 1 else c[0, 0]
-            moving = lam[g] > 0
-            freq[g, j] = np.where(moving, rates / np.where(moving, 2.0 * lam[g], 1.0), 0.0)
         blocks.append(mine)
+        freq[moving, j] = theta * eig[moving, j] / (2.0 * lam[moving])
     return Sensitivity(modes, paths, [path_unit(p) for p in paths], eig, freq, blocks, groups)
