@@ -27,6 +27,7 @@ from .gear import PlanetaryGear
 from .modes import Modes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
+    from .sensitivity import Sensitivity
     from .studies.batch import BatchResult, solve_batch
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
@@ -39,6 +40,7 @@ _LAZY = {
     "BatchResult": ".studies.batch", "solve_batch": ".studies.batch",
     "Lognormal": ".studies.distributions", "Normal": ".studies.distributions",
     "Uniform": ".studies.distributions",
+    "Sensitivity": ".sensitivity",
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
@@ -46,7 +48,7 @@ _LAZY = {
 
 __all__ = [
     "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
+    "PlanetaryGear", "Sensitivity", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
     "solve_batch", "sweep", "track_modes",
 ]
 
