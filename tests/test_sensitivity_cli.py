@@ -44,3 +44,12 @@ def test_figures():
     fig = plot_sensitivity_heatmap(s, max_modes=12)
     data = fig.axes[0].images[0].get_array()
     assert data.shape == (12, len(s.paths)) and np.allclose(data, s.frequency[:12])
+
+
+def test_report_has_the_sensitivity_section():
+    from planetmodes.report import render_report
+
+    modes = examples.eritenel_parker_2009(4).modes()
+    text = render_report(modes, max_modes=3)
+    assert '<h2 id="sensitivity">' in text and text.count('<img class="sensitivity"') == 1
+    assert "<td class=\"type\">sun.base_radius</td>" in text   # mode 1's top parameter

@@ -2,7 +2,7 @@
 
 One file, readable offline: CSS inline, pictures embedded as base64 PNG (or
 inline SVG), no scripts and no external references. It holds the gear summary,
-the mode table, the spectrum, the shape of every mode up to a count/frequency
+the mode table, the spectrum, the sensitivities of the modes to the config fields, the shape of every mode up to a count/frequency
 limit (a degenerate group drawn once, with its whole canonical basis) and the
 config as TOML.
 """
@@ -21,6 +21,7 @@ import numpy as np
 from .classify import degenerate_groups
 from .export import format_hz
 from .plotting.common import close_figure
+from .report_sensitivity import sensitivity_section
 from .schema import GROUP_RTOL, MIXED, SHORT_CODES, TYPES, short_label
 
 __all__ = ["render_report", "write_report", "report_groups"]
@@ -155,7 +156,8 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         f'<p class="meta">planetmodes {html.escape(__version__)} &middot; {stamp} &middot; '
         "Eritenel &amp; Parker (2009) model of a helical planetary gear</p>",
         '<nav><ul><li><a href="#summary">Summary</a></li><li><a href="#table">Mode table</a></li>'
-        '<li><a href="#spectrum">Spectrum</a></li><li><a href="#shapes">Mode shapes</a></li>'
+        '<li><a href="#spectrum">Spectrum</a></li><li><a href="#sensitivity">Sensitivities</a></li>'
+        '<li><a href="#shapes">Mode shapes</a></li>'
         '<li><a href="#config">Configuration</a></li></ul></nav>',
         '<h2 id="summary">Summary</h2>', '<dl class="summary">',
         f"<dt>planets</dt><dd>{gear.planets} at "
@@ -182,6 +184,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
                "spectrum"),
         "<figcaption>Natural frequencies as stems coloured by mode type; stem height is the "
         "type purity, xn marks multiplicity n.</figcaption></figure>",
+        *sensitivity_section(modes, _embed, image_format, max_modes),
         '<h2 id="shapes">Mode shapes</h2>',
         f"<p>Shapes of {limit_text} ({len(groups)} figure(s); a degenerate group is drawn once "
         "with its whole canonical basis). Front view: the gear plane, undeformed in grey; "
