@@ -1,5 +1,6 @@
 """Pictures of sensitivities: a tornado plot of one mode's parameters and a heat map of
-modes against parameters (`planetmodes.sensitivity.Sensitivity`).
+modes against parameters (`planetmodes.sensitivity.Sensitivity`), and the first-order
+indices of a Monte Carlo result (`planetmodes.studies.global_sensitivity`).
 
 Both show the normalized sensitivity (theta / f) df/dtheta: the percent change of the
 frequency per percent change of the parameter, comparable across units.
@@ -11,7 +12,7 @@ import numpy as np
 
 from .common import fmt_hz, new_figure, type_style
 
-__all__ = ["plot_tornado", "plot_sensitivity_heatmap"]
+__all__ = ["plot_tornado", "plot_sensitivity_heatmap", "plot_sensitivity_indices"]
 
 LABEL = "(theta / f) df/dtheta"
 
@@ -49,5 +50,25 @@ def plot_sensitivity_heatmap(sens, max_modes: int | None = None):
     ax.set_yticks(range(n), [str(k + 1) for k in range(n)], fontsize=7)
     ax.set_ylabel("mode")
     fig.colorbar(im, ax=ax, label=LABEL)
+    fig.tight_layout()
+    return fig
+
+
+def plot_sensitivity_indices(indices, max_modes: int | None = 20):
+    """First-order indices of a Monte Carlo result (`studies.global_sensitivity`):
+    parameters (rows) against tracked modes (columns), 0 to 1."""
+    s = indices.first_order[:max_modes].T
+    k, m = s.shape
+    fig = new_figure((max(6.0, 0.45 * m + 3.5), max(3.0, 0.4 * k + 2.0)))
+    ax = fig.add_subplot(1, 1, 1)
+    im = ax.imshow(s, aspect="auto", cmap="viridis", vmin=0.0, vmax=1.0, interpolation="nearest")
+    ticks = [f"{mode}\n{f:.0f}" for mode, f in zip(indices.modes[:m], indices.frequencies_hz[:m])]
+    ax.set_xticks(range(m), ticks,
+                  fontsize=7)
+    ax.set_yticks(range(k), indices.parameters, fontsize=7)
+    ax.set_xlabel("tracked mode (nominal frequency in Hz)")
+    ax.set_title(f"First-order sensitivity indices ({indices.samples} samples, {indices.bins} bins)",
+                 fontsize=10)
+    fig.colorbar(im, ax=ax, label="first-order index")
     fig.tight_layout()
     return fig

@@ -480,6 +480,13 @@ class MonteCarloResult(TableExport):
 
         return plot_correlation(self, **kwargs)
 
+    def sensitivity_indices(self, modes=None, bins: int | None = None):
+        """First-order indices of the sampled parameters for the tracked frequencies
+        (binning); `studies.global_sensitivity.sensitivity_indices`."""
+        from .global_sensitivity import sensitivity_indices
+
+        return sensitivity_indices(self, modes, bins)
+
     # ---- files ---------------------------------------------------------------------
     def save(self, path):
         """Write the result to a .npz file (arrays + JSON metadata); see `load`. Returns the
