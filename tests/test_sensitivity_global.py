@@ -39,3 +39,23 @@ def test_one_driving_parameter_explains_the_rotational_axial_spread():
     assert fig.axes[0].images[0].get_array().shape == (2, min(20, len(res.nominal_types)))
     with pytest.raises(ValueError, match="modes"):
         res.sensitivity_indices(modes=[0])
+
+
+def test_first_order_monte_carlo_predicts_small_mistuning():
+    gear = pm.examples.eritenel_parker_2009(planets=4)
+    study = pm.MonteCarlo(gear, [pm.Normal("sun_mesh.stiffness", rel_std=0.01, per_planet=True),
+                                 pm.Normal("planet.mass", rel_std=0.01, per_planet=True)], samples=300, seed=2)
+    ex = study.run(progress=False)
+    exact = ex.tracked_frequencies_hz.copy()
+    for second in (False, True):
+        fo = study.run_first_order(second_order=second)
+        assert fo.frequencies_hz.shape == (300, len(ex.nominal_types))
+        for g in fo.groups:
+            exact[:, g] = np.sort(exact[:, g], axis=1)
+        nz = fo.nominal_frequencies_hz > 0
+        err = np.abs(fo.frequencies_hz[ex.sample_index][:, nz] - exact[:, nz]) / exact[:, nz]
+        assert np.median(err) < (1e-5 if not second else 2e-6)
+        assert np.all(fo.error_hz >= 0) and np.isfinite(fo.error_hz).all()
+    # the second-order term is the better prediction
+    assert np.median(err) < 1e-6
+    np.testing.assert_allclose(fo.parameters, ex.parameters[np.argsort(ex.sample_index)], rtol=0, atol=0)

@@ -181,6 +181,14 @@ class MonteCarlo:
             bar.close()
         return MonteCarloResult._assemble(self, nominal, results)
 
+    def run_first_order(self, second_order: bool = True):
+        """Predict the samples from the nominal modes and their exact sensitivities (fast,
+        for small mistuning), with a per-sample error estimate; the exact `run` stays the
+        reference. `studies.first_order.run_first_order`."""
+        from .first_order import run_first_order
+
+        return run_first_order(self, second_order)
+
     def _bytes_per_sample(self) -> int:
         """Memory of one accepted sample in the result: eigenvalues and purity (float64),
         types (int8), order (int16), MAC (float32), index, solver path and bound, and the
