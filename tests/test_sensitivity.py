@@ -211,3 +211,18 @@ def test_degrees_follow_the_chain_rule():
     raw = _core.eigenvalue_derivatives(g.planets, g._counts, g._params, m.shapes, m.eigenvalues,
                                        [1] * len(m), [names.index("helix_angle_deg")])
     assert np.allclose(s.eigenvalue[:, 0], raw[0] * math.pi / 180, rtol=1e-14, atol=0)
+
+
+def test_held_dofs():
+    """A gear with its ring held: the modes live on the free DOFs, the formula holds."""
+    g = pm.PlanetaryGear.from_dict(examples.held_ring_config())
+    m = g.modes()
+    paths = ["sun_mesh.stiffness@1", "planet.mass@2", "helix_angle_deg"]
+    s = m.sensitivity(paths)
+    lam = m.eigenvalues
+    ok = separated(lam)
+    for j, path in enumerate(paths):
+        h, unit = step(g, path)
+        fd = (shifted(g, path, h).modes().eigenvalues - shifted(g, path, -h).modes().eigenvalues) / (2 * h)
+        tol = 1e-6 * np.abs(fd) + 1e-14 * lam / h + 1e-10 * lam / unit
+        assert np.all(np.abs(s.eigenvalue[ok, j] - fd[ok]) <= tol[ok]), path
