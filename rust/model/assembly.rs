@@ -343,7 +343,7 @@ pub(crate) mod tests {
         for b in 0..l.bodies() {
             let e = Vector3::new(0.0, 0.0, x[l.body(b, BodyField::MassCenter)]);
             let (frame, c) = match Layout::planet_of(b) {
-                None => (Frame::FIXED, e),
+                None => (Frame::fixed(), e),
                 Some(i) => {
                     let d = x[l.body(SUN, BodyField::BaseRadius)] + x[l.body(b, BodyField::BaseRadius)];
                     let f = Frame::turned(x[l.planet_angle(i)]);

@@ -21,7 +21,7 @@ fn sun_carrier_bearing(l: &Layout, x: &[f64], z: f64, kt: f64, kr: f64, pair: (u
     (0..6)
         .map(|c| {
             let dir = [Vector3::x(), Vector3::y(), Vector3::z()][c % 3];
-            let row = |b: usize| if c < 3 { point_along(Frame::FIXED, rho(b), dir) } else { rotation_about(Frame::FIXED, dir) };
+            let row = |b: usize| if c < 3 { point_along(Frame::fixed(), rho(b), dir) } else { rotation_about(Frame::fixed(), dir) };
             let (sun, carrier) = (row(SUN), -row(CARRIER));
             let (row_a, row_b) = if pair.0 == SUN { (sun, carrier) } else { (carrier, sun) };
             let stiffness = if c < 3 { kt } else { kr } * (1.0 + 0.1 * c as f64);

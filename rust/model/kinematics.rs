@@ -19,10 +19,6 @@ pub struct Frame<T = f64> {
     pub sin: T,
 }
 
-impl Frame<f64> {
-    pub const FIXED: Frame = Frame { cos: 1.0, sin: 0.0 };
-}
-
 impl<T: Real> Frame<T> {
     /// The identity (central members), in any scalar.
     #[inline(always)]
@@ -33,11 +29,11 @@ impl<T: Real> Frame<T> {
         Frame { cos: angle.cos(), sin: angle.sin() }
     }
     /// Components in E of a vector given in this frame.
-    pub fn to_global(&self, v: Vector3<T>) -> Vector3<T> {
+    pub fn to_global(self, v: Vector3<T>) -> Vector3<T> {
         Vector3::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y, v.z)
     }
     /// Components in this frame of a vector given in E.
-    pub fn to_local(&self, v: Vector3<T>) -> Vector3<T> {
+    pub fn to_local(self, v: Vector3<T>) -> Vector3<T> {
         Vector3::new(self.cos * v.x + self.sin * v.y, -self.sin * v.x + self.cos * v.y, v.z)
     }
 }
@@ -65,9 +61,9 @@ mod tests {
     fn central_bearing_matches_eq5() {
         // Eq. (5), E1 component: x - (e + L^A) theta, with the bearing at z = -L^A.
         let (e, la) = (0.003, 0.02);
-        let a = point_along(Frame::FIXED, Vector3::new(0.0, 0.0, -la - e), Vector3::x());
+        let a = point_along(Frame::fixed(), Vector3::new(0.0, 0.0, -la - e), Vector3::x());
         assert_eq!(a, Vector6::new(0.0, -(e + la), 0.0, 1.0, 0.0, 0.0));
-        let a = point_along(Frame::FIXED, Vector3::new(0.0, 0.0, -la - e), Vector3::y());
+        let a = point_along(Frame::fixed(), Vector3::new(0.0, 0.0, -la - e), Vector3::y());
         assert_eq!(a, Vector6::new(e + la, 0.0, 0.0, 0.0, 1.0, 0.0));
     }
 
