@@ -50,6 +50,15 @@ def test_report_has_the_sensitivity_section():
     from planetmodes.report import render_report
 
     modes = examples.eritenel_parker_2009(4).modes()
-    text = render_report(modes, max_modes=3)
+    assert '<h2 id="sensitivity">' not in render_report(modes, max_modes=1)   # opt-in
+    text = render_report(modes, max_modes=3, sensitivity=True)
     assert '<h2 id="sensitivity">' in text and text.count('<img class="sensitivity"') == 1
     assert "<td class=\"type\">sun.base_radius</td>" in text   # mode 1's top parameter
+
+
+def test_report_command_with_sensitivity(tmp_path):
+    out = tmp_path / "r.html"
+    r = subprocess.run([sys.executable, "-m", "planetmodes", "report", *EXAMPLE, "--max-modes", "1",
+                        "--sensitivity", "-o", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert '<img class="sensitivity"' in out.read_text()

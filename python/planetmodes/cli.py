@@ -7,7 +7,7 @@ Commands::
                       [--method auto|full|fast|structured]
     planetmodes plot-mode CONFIG --mode 8 -o mode8.png      (.png, .svg, .pdf, or .gif: animation)
     planetmodes plot-spectrum CONFIG -o spectrum.png [--max-hz F|all]
-    planetmodes report CONFIG -o report.html [--max-modes N] [--max-hz F]
+    planetmodes report CONFIG -o report.html [--max-modes N] [--max-hz F] [--sensitivity]
     planetmodes montecarlo CONFIG --out study.npz [--samples N] [--seed S] [--threads T] [--quiet]
                       [--format table|csv|json] [--table summary|splitting|samples|parameters]
     planetmodes sweep CONFIG [--path PATH --values START STOP COUNT [--log] [--relative]]
@@ -226,6 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="draw only shapes up to F Hz")
     p.add_argument("--image-format", choices=("png", "svg"), default="png",
                    help="embedded pictures as base64 PNG (default) or inline SVG")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="add the sensitivities of the modes to the config fields")
     p.add_argument("--method", choices=("auto", "full", "structured"), default="auto")
     p.set_defaults(func=cmd_report)
 
@@ -403,7 +405,7 @@ def cmd_report(args) -> int:
     from .report import write_report
 
     write_report(modes, path, config=cfg, title=name, max_modes=args.max_modes,
-                 max_hz=args.max_hz, image_format=args.image_format)
+                 max_hz=args.max_hz, image_format=args.image_format, sensitivity=args.sensitivity)
     print(f"wrote {path}")
     return 0
 

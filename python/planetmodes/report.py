@@ -2,7 +2,7 @@
 
 One file, readable offline: CSS inline, pictures embedded as base64 PNG (or
 inline SVG), no scripts and no external references. It holds the gear summary,
-the mode table, the spectrum, the sensitivities of the modes to the config fields, the shape of every mode up to a count/frequency
+the mode table, the spectrum, optionally the sensitivities of the modes to the config fields, the shape of every mode up to a count/frequency
 limit (a degenerate group drawn once, with its whole canonical basis) and the
 config as TOML.
 """
@@ -122,7 +122,7 @@ def _mode_table(modes, anchors: dict) -> str:
 
 def render_report(modes, config: dict | None = None, title: str | None = None,
                   max_modes: int | None = 20, max_hz: float | None = None,
-                  image_format: str = "png") -> str:
+                  image_format: str = "png", sensitivity: bool = False) -> str:
     """The report as one HTML string; see `write_report`."""
     from . import __version__, plotting
     from .toml import dumps_toml
@@ -156,8 +156,9 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         f'<p class="meta">planetmodes {html.escape(__version__)} &middot; {stamp} &middot; '
         "Eritenel &amp; Parker (2009) model of a helical planetary gear</p>",
         '<nav><ul><li><a href="#summary">Summary</a></li><li><a href="#table">Mode table</a></li>'
-        '<li><a href="#spectrum">Spectrum</a></li><li><a href="#sensitivity">Sensitivities</a></li>'
-        '<li><a href="#shapes">Mode shapes</a></li>'
+        '<li><a href="#spectrum">Spectrum</a></li>'
+        + ('<li><a href="#sensitivity">Sensitivities</a></li>' if sensitivity else "")
+        + '<li><a href="#shapes">Mode shapes</a></li>'
         '<li><a href="#config">Configuration</a></li></ul></nav>',
         '<h2 id="summary">Summary</h2>', '<dl class="summary">',
         f"<dt>planets</dt><dd>{gear.planets} at "
@@ -184,7 +185,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
                "spectrum"),
         "<figcaption>Natural frequencies as stems coloured by mode type; stem height is the "
         "type purity, xn marks multiplicity n.</figcaption></figure>",
-        *sensitivity_section(modes, _embed, image_format, max_modes),
+        *(sensitivity_section(modes, _embed, image_format, max_modes) if sensitivity else []),
         '<h2 id="shapes">Mode shapes</h2>',
         f"<p>Shapes of {limit_text} ({len(groups)} figure(s); a degenerate group is drawn once "
         "with its whole canonical basis). Front view: the gear plane, undeformed in grey; "
@@ -212,19 +213,20 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
 
 def write_report(modes, path, config: dict | None = None, title: str | None = None,
                  max_modes: int | None = 20, max_hz: float | None = None,
-                 image_format: str = "png") -> Path:
+                 image_format: str = "png", sensitivity: bool = False) -> Path:
     """Write the HTML report of `modes` to `path` and return the path.
 
     config: the config dict to show (default the gear's normalized config);
     max_modes / max_hz: which mode shapes to draw (groups whose first mode is among
     the lowest `max_modes` and at most `max_hz` Hz); image_format: "png" (base64)
-    or "svg" (inline). The path is checked first (`_files.check_writable`: an existing
+    or "svg" (inline); sensitivity: add the section of the modes' sensitivities to the
+    config fields (`report_sensitivity`). The path is checked first (`_files.check_writable`: an existing
     directory that can be written to), so a bad one fails before the figures are drawn.
     """
     from ._files import check_writable
 
     path = check_writable(path, "report file")
     text = render_report(modes, config=config, title=title, max_modes=max_modes,
-                         max_hz=max_hz, image_format=image_format)
+                         max_hz=max_hz, image_format=image_format, sensitivity=sensitivity)
     path.write_text(text, encoding="utf-8")
     return path
