@@ -25,6 +25,10 @@ from ._core import SolveError
 from .config import ConfigError
 from .gear import PlanetaryGear
 from .modes import Modes
+from .operating import OperatingPoint
+from .campbell import CampbellResult, campbell  # eager: the module has the function's name
+from .interference import InterferenceResult, interference  # eager, for the same reason
+from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .sensitivity import Sensitivity
@@ -32,6 +36,9 @@ if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
     from .studies.sweep import SweepResult, sweep
+    from .phasing import MeshExcitation
+    from .response import ForceExcitation, FrequencyResponse, frequency_response
+    from .runup import RunUpResult, run_up
     from .tracking import TrackResult, track_modes
 
 __version__ = "0.1.0"
@@ -44,12 +51,18 @@ _LAZY = {
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
+    "ForceExcitation": ".response", "FrequencyResponse": ".response", "frequency_response": ".response",
+    "MeshExcitation": ".phasing",
+    "run_up": ".runup", "RunUpResult": ".runup",
 }
 
 __all__ = [
-    "BatchResult", "ConfigError", "Lognormal", "Modes", "MonteCarlo", "MonteCarloResult", "Normal",
-    "PlanetaryGear", "Sensitivity", "SolveError", "SweepResult", "TrackResult", "Uniform", "__version__", "examples", "linalg",
-    "solve_batch", "sweep", "track_modes",
+    "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse",
+    "InterferenceResult", "Lognormal", "MeshExcitation", "Modes",
+    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "RunUpResult", "Sensitivity", "SolveError", "SpinningModes",
+    "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response",
+    "interference", "linalg",
+    "run_up", "solve_batch", "sweep", "track_modes",
 ]
 
 

@@ -173,6 +173,32 @@ def solve_factored(
 def tuned_reason(planets: int, bearing_counts: list[int], params: npt.ArrayLike) -> str | None:
     """Why the structured solver does not apply, or None if it does."""
 
+def speed_matrices(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    body_speeds: npt.ArrayLike,
+    carrier_speed: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(G (n, n) skew-symmetric, C (n, n) diagonal, c (n,)) of the gear with its bodies
+    spinning at ``body_speeds`` (rad/s about E3, body order, (p + 3,)) and the coordinates
+    in the frame of the carrier turning at ``carrier_speed`` (rad/s):
+    ``M q'' + G q' + (K - C) q = c + f``. Units: N s/m, N m s/rad; N/m, N m/rad; N."""
+
+def solve_spinning_modes(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    body_speeds: npt.ArrayLike,
+    carrier_speed: float,
+    vectors: bool = True,
+    held: list[bool] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64],
+           tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None, str]:
+    """Modes at speed (rust/modal/spinning.rs): (frequencies rad/s (n_free,) ascending,
+    growth rates 1/s (n_free,), (real, imaginary) parts of the mass-normalized shapes
+    (n, n_free) or None, the path "hermitian" or "general"). ``held`` as in `solve`."""
+
 def solve_batch(
     planets: int,
     bearing_counts: list[int],
@@ -221,6 +247,16 @@ def planet_overlap(
     smallest angle between them that clears (rad); None when no two planets overlap.
     Planet centres sit at (r_s + r_p) / cos(Phi_sp) from the axis, pitch radii r_p / cos(Phi_sp)."""
 
+def type_purities(
+    alpha: npt.ArrayLike,
+    mass: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+) -> npt.NDArray[np.float64]:
+    """Purity of every mode (column) of `shapes` (n, N) for each type: (N, 3), columns RA, TT, P.
+
+    alpha: the p planet angles (rad); mass: the n = 6 (p + 3) diagonal masses, 0 at held DOFs.
+    """
+
 def track(
     shapes_a: npt.ArrayLike,
     shapes_b: npt.ArrayLike,
@@ -253,6 +289,18 @@ def track(
     lowest index. Wrong shapes raise ValueError naming the argument; NaN or inf raise
     SolveError naming the entry. The GIL is released.
     """
+
+def track_stack(
+    modes_a: npt.NDArray[np.float64],
+    modes_b: npt.NDArray[np.float64],
+    mass: npt.ArrayLike,
+    group_of: npt.NDArray[np.int64],
+    threads: int | None = None,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """`track` of every pair of a stack: modes_a (S, na, n) against modes_b (S, nb, n), each mode a
+    row (shapes transposed), C-contiguous, the modes of modes_b[s] labelled by group_of (S, nb); one
+    mass diagonal (n,). Returns (permutations (S, na) int64, mac (S, na) float64); an error names
+    the pair."""
 
 def stiffness_derivative(planets: int, bearing_counts: list[int], params: npt.ArrayLike, slot: int) -> npt.NDArray[np.float64]:
     """dK/dx_slot, dense (n, n), exactly symmetric, per SI unit of the slot (per rad for

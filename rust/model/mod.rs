@@ -15,6 +15,7 @@
 //! * [`held`]: the DOFs held exactly (constraints), removed from the eigenproblem.
 //! * [`dual`], [`derivative`]: the exact derivatives of the element rows, K and M with
 //!   respect to every parameter slot (forward-mode dual numbers over the rows).
+//! * [`speed`]: the speed terms G, C, c of the equation of motion at speed.
 //!
 //! How to add an element or a parameter: docs/extending.md.
 
@@ -30,6 +31,7 @@ pub(crate) mod kinematics;
 mod layout;
 pub(crate) mod overlap;
 pub(crate) mod params;
+pub(crate) mod speed;
 
 pub use example::example_gear;
 pub use held::Held;

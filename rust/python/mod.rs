@@ -27,11 +27,13 @@ use crate::model::{self, Held, Layout};
 use crate::modal::full::FullSolver;
 use crate::modal::structured::{self, StructuredSolver};
 
+mod classify;
 mod factored;
 mod linalg;
 mod overlap;
 mod schema;
 mod sensitivity;
+mod speed;
 mod tracking;
 
 pyo3::create_exception!(
@@ -278,7 +280,7 @@ fn eigh_scaled<'py>(
 // ---- the gear model ---------------------------------------------------------------
 
 /// Layout and checked flat parameters from Python arguments.
-fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<(Layout, Vec<f64>)> {
+pub(crate) fn gear_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>) -> PyResult<(Layout, Vec<f64>)> {
     let layout = Layout::new(planets, &bearing_counts).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let x = vector_f64(params, "params", Some(layout.len()))?;
     layout.check(&x).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -499,10 +501,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_structured, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_reason, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    classify::register(m)?;
     factored::register(m)?;
     linalg::register(m)?;
     sensitivity::register(m)?;
+    speed::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
+    m.add_function(wrap_pyfunction!(tracking::track_stack, m)?)?;
     schema::register(m)
 }

@@ -1,11 +1,15 @@
-//! Binding of the mode tracking (`modal::tracking::track`): `_core.track`.
+//! Binding of the mode tracking (`modal::tracking::track`): `_core.track`, and
+//! `_core.track_stack` for a stack of pairs (the points of a sweep against their previous).
 
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use rayon::prelude::*;
 
 use super::{matrix_col_major, run_detached, vector_f64};
+use crate::error::SolveError;
 use crate::modal::tracking;
+use crate::parallel;
 
 type TrackResult<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>);
 
@@ -29,5 +33,61 @@ pub(crate) fn track<'py>(
     let m = vector_f64(mass, "mass", Some(n))?;
     let (perm, mac) = run_detached(py, move || tracking::track(n, na, nb, &a, &b, &m, &group_of))?;
     let perm: Vec<i64> = perm.into_iter().map(|j| j as i64).collect();
+    Ok((perm.into_pyarray(py), mac.into_pyarray(py)))
+}
+
+type StackTrackResult<'py> = (Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>);
+
+/// `track` of every pair of a stack: the modes of `modes_a[s]` (na, n) against those of
+/// `modes_b[s]` (nb, n) labelled by `group_of[s]` (nb,), for s < S, under one mass
+/// diagonal `mass` (n,). Each mode is a row (the transpose of an (n, modes) shapes
+/// matrix: the batch engine's shapes (S, n, N) transposed to (S, N, n) without a copy);
+/// the arrays are C-contiguous. `threads`: workers (None: all cores). Returns
+/// (permutations (S, na) int64, mac (S, na) float64); an error names the pair.
+#[pyfunction]
+#[pyo3(signature = (modes_a, modes_b, mass, group_of, threads = None))]
+pub(crate) fn track_stack<'py>(
+    py: Python<'py>,
+    modes_a: PyReadonlyArray3<'py, f64>,
+    modes_b: PyReadonlyArray3<'py, f64>,
+    mass: &Bound<'py, PyAny>,
+    group_of: PyReadonlyArray2<'py, i64>,
+    threads: Option<usize>,
+) -> PyResult<StackTrackResult<'py>> {
+    let &[count, na, n] = modes_a.shape() else { unreachable!("a 3-D array") };
+    let &[count_b, nb, dofs] = modes_b.shape() else { unreachable!("a 3-D array") };
+    if count_b != count || dofs != n {
+        return Err(PyValueError::new_err(format!("modes_b: expected shape ({count}, nb, {n}) like modes_a, got ({count_b}, {nb}, {dofs})")));
+    }
+    if group_of.shape() != [count, nb] {
+        return Err(PyValueError::new_err(format!("group_of: expected shape ({count}, {nb}), got {:?}", group_of.shape())));
+    }
+    let m = vector_f64(mass, "mass", Some(n))?;
+    let contiguous = |name: &str| PyValueError::new_err(format!("{name}: must be C-contiguous"));
+    let a = modes_a.as_slice().map_err(|_| contiguous("modes_a"))?;
+    let b = modes_b.as_slice().map_err(|_| contiguous("modes_b"))?;
+    let labels = group_of.as_slice().map_err(|_| contiguous("group_of"))?;
+    let (perm, mac) = run_detached(py, move || {
+        let pairs = parallel::install(threads, || {
+            (0..count)
+                .into_par_iter()
+                .map(|s| {
+                    let qa = &a[s * n * na..(s + 1) * n * na];
+                    let qb = &b[s * n * nb..(s + 1) * n * nb];
+                    let g: Vec<usize> = labels[s * nb..(s + 1) * nb].iter().map(|&l| usize::try_from(l).unwrap_or(usize::MAX)).collect();
+                    tracking::track(n, na, nb, qa, qb, &m, &g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
+                })
+                .collect::<Result<Vec<_>, SolveError>>()
+        })??;
+        let mut perm = Vec::with_capacity(count * na);
+        let mut mac = Vec::with_capacity(count * na);
+        for (p, c) in pairs {
+            perm.extend(p.into_iter().map(|j| j as i64));
+            mac.extend(c);
+        }
+        Ok((perm, mac))
+    })?;
+    let perm = numpy::ndarray::Array2::from_shape_vec((count, na), perm).expect("na per pair");
+    let mac = numpy::ndarray::Array2::from_shape_vec((count, na), mac).expect("na per pair");
     Ok((perm.into_pyarray(py), mac.into_pyarray(py)))
 }
