@@ -31,6 +31,7 @@ from .interference import InterferenceResult, interference  # eager, for the sam
 from .spinning import SpinningModes
 
 if TYPE_CHECKING:  # what `__getattr__` returns, for type checkers and IDEs
+    from .sensitivity import Sensitivity
     from .studies.batch import BatchResult, solve_batch
     from .studies.distributions import Lognormal, Normal, Uniform
     from .studies.montecarlo import MonteCarlo, MonteCarloResult
@@ -46,6 +47,7 @@ _LAZY = {
     "BatchResult": ".studies.batch", "solve_batch": ".studies.batch",
     "Lognormal": ".studies.distributions", "Normal": ".studies.distributions",
     "Uniform": ".studies.distributions",
+    "Sensitivity": ".sensitivity",
     "MonteCarlo": ".studies.montecarlo", "MonteCarloResult": ".studies.montecarlo",
     "SweepResult": ".studies.sweep", "sweep": ".studies.sweep",
     "TrackResult": ".tracking", "track_modes": ".tracking",
@@ -57,7 +59,7 @@ _LAZY = {
 __all__ = [
     "BatchResult", "CampbellResult", "ConfigError", "ForceExcitation", "FrequencyResponse",
     "InterferenceResult", "Lognormal", "MeshExcitation", "Modes",
-    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "RunUpResult", "SolveError", "SpinningModes",
+    "MonteCarlo", "MonteCarloResult", "Normal", "OperatingPoint", "PlanetaryGear", "RunUpResult", "Sensitivity", "SolveError", "SpinningModes",
     "SweepResult", "TrackResult", "Uniform", "__version__", "campbell", "examples", "frequency_response",
     "interference", "linalg",
     "run_up", "solve_batch", "sweep", "track_modes",

@@ -313,3 +313,23 @@ def modal_response(
     """Steady response x (F, n) = re + i im to the force (n,) at the angular frequencies omega (F,)
     (rad/s), by modal superposition over the mass-normalized shapes (n, N) with eigenvalues (N,) and
     modal damping (N,) (1/s). Returns (re, im). ValueError at an undamped eigenvalue."""
+def stiffness_derivative(planets: int, bearing_counts: list[int], params: npt.ArrayLike, slot: int) -> npt.NDArray[np.float64]:
+    """dK/dx_slot, dense (n, n), exactly symmetric, per SI unit of the slot (per rad for
+    angles): exact, from the element rows over dual numbers."""
+
+def mass_derivative(planets: int, bearing_counts: list[int], params: npt.ArrayLike, slot: int) -> npt.NDArray[np.float64]:
+    """dM/dx_slot: the derivative of the mass diagonal, shape (n,)."""
+
+def eigenvalue_derivatives(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+    eigenvalues: npt.ArrayLike,
+    group_sizes: list[int],
+    slots: list[int],
+) -> npt.NDArray[np.float64]:
+    """The projected derivatives ``Q_g^T (dK - lambda_g dM) Q_g`` of every group of modes
+    (consecutive, sizes `group_sizes`, summing to N; lambda_g the group's mean) and slot:
+    shape (len(slots), sum of g^2), each group's g x g block column-major. shapes (n, N)
+    M-normalized, eigenvalues (N,) rad^2/s^2; per SI unit of the slot (per rad for angles)."""

@@ -33,6 +33,7 @@ mod linalg;
 mod overlap;
 mod response;
 mod schema;
+mod sensitivity;
 mod speed;
 mod tracking;
 
@@ -505,6 +506,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     response::register(m)?;
     factored::register(m)?;
     linalg::register(m)?;
+    sensitivity::register(m)?;
     speed::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;

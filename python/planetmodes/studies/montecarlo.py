@@ -193,6 +193,14 @@ class MonteCarlo:
         res._status = np.concatenate([p["codes"] for p in results])  # per sample, for save(".zarr")
         return res
 
+    def run_first_order(self, second_order: bool = True):
+        """Predict the samples from the nominal modes and their exact sensitivities (fast,
+        for small mistuning), with a per-sample error estimate; the exact `run` stays the
+        reference. `studies.first_order.run_first_order`."""
+        from .first_order import run_first_order
+
+        return run_first_order(self, second_order)
+
     def _bytes_per_sample(self) -> int:
         """Memory of one accepted sample in the result: eigenvalues and purity (float64),
         types (int8), order (int16), MAC (float32), index, solver path and bound, and the
@@ -492,6 +500,13 @@ class MonteCarloResult(TableExport):
         from ..plotting import plot_correlation
 
         return plot_correlation(self, **kwargs)
+
+    def sensitivity_indices(self, modes=None, bins: int | None = None):
+        """First-order indices of the sampled parameters for the tracked frequencies
+        (binning); `studies.global_sensitivity.sensitivity_indices`."""
+        from .global_sensitivity import sensitivity_indices
+
+        return sensitivity_indices(self, modes, bins)
 
     # ---- files ---------------------------------------------------------------------
     def save(self, path):
