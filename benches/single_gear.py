@@ -28,12 +28,11 @@ if __name__ == "__main__":
 
     single_threaded_blas()
 
-from pathlib import Path  # noqa: E402
-
 import numpy as np  # noqa: E402
 
 import planetmodes as pm  # noqa: E402
 from compare import bench_gear, interleaved  # noqa: E402
+from timing import write_report  # noqa: E402
 
 TARGETS = {"modes": 1.5, "modes_tuned_p12": 0.2, "from_dict": 0.7, "replace": 0.1, "sweep": 1.5}
 
@@ -102,11 +101,7 @@ def main(argv: list[str]) -> None:
     repeat = 5 if quick else 30
     rows = [run_case(p, mis, repeat) for p in (4, 12) for mis in (False, True)]
     text = report(rows, run_studies(2 if quick else 5))
-    print(text)
-    if "--no-write" not in argv:
-        out = Path(__file__).parent / "out"
-        out.mkdir(exist_ok=True)
-        (out / "single_gear.md").write_text(text)
+    write_report("single_gear", text, argv)
 
 
 if __name__ == "__main__":

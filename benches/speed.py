@@ -20,12 +20,11 @@ if __name__ == "__main__":
 
     single_threaded_blas()
 
-from pathlib import Path  # noqa: E402
-
 import numpy as np  # noqa: E402
 
 import planetmodes as pm  # noqa: E402
 from compare import bench_gear, interleaved  # noqa: E402
+from timing import write_report  # noqa: E402
 
 SPEEDS = 200
 
@@ -61,11 +60,7 @@ def main(argv: list[str]) -> None:
                      f"{r['spinning'] / r['static']:.1f} | {r['campbell']:.2f} | "
                      f"{r['campbell'] / SPEEDS / r['static']:.1f} |")
     text = "\n".join(lines) + "\n"
-    print(text)
-    if "--no-write" not in argv:
-        out = Path(__file__).parent / "out"
-        out.mkdir(exist_ok=True)
-        (out / "speed.md").write_text(text)
+    write_report("speed", text, argv)
 
 
 if __name__ == "__main__":

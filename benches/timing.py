@@ -13,3 +13,15 @@ def best(f, repeats: int = 5) -> float:
         f()
         out.append(time.perf_counter() - t)
     return min(out)
+
+
+def write_report(name: str, text: str, argv) -> None:
+    """Print a benchmark's report section and, unless --no-write is in `argv`, write it to
+    benches/out/<name>.md (the section RESULTS.md is rewritten from)."""
+    from pathlib import Path
+
+    print(text)
+    if "--no-write" not in argv:
+        out = Path(__file__).parent / "out"
+        out.mkdir(exist_ok=True)
+        (out / f"{name}.md").write_text(text)

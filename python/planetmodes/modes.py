@@ -12,13 +12,33 @@ from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_modes, canonic
 from .export import DIGITS, TableExport, format_hz
 from .schema import DOF_NAMES, short_label
 
-__all__ = ["Modes", "solve_modes", "NORM_TOL"]
+__all__ = ["Modes", "TypedModes", "solve_modes", "NORM_TOL"]
 
 NORM_TOL = 1e-6
 """Largest |q^T M q - 1| of a returned mode shape; beyond it the solve is an error."""
 
 
-class Modes(TableExport):
+class TypedModes:
+    """The type properties of a set of modes, from its `_classes` (types, purity, best
+    types; `classify.classify`'s triple): shared by `Modes` and `SpinningModes`."""
+
+    @property
+    def types(self) -> list[str]:
+        """Type of every mode: a name of `schema.TYPES`, or "mixed" below `min_purity`."""
+        return self._classes[0]
+
+    @property
+    def purity(self) -> np.ndarray:
+        """(N,) purity of every mode for its best type."""
+        return self._classes[1]
+
+    @property
+    def best_types(self) -> list[str]:
+        """Best-fitting type of every mode, never "mixed"."""
+        return self._classes[2]
+
+
+class Modes(TypedModes, TableExport):
     """Natural modes of a gear, ascending in frequency.
 
     A gear with held DOFs (constraints, `PlanetaryGear.held_dofs`) has n_free < n modes:
@@ -73,18 +93,6 @@ class Modes(TableExport):
     def _classes(self):
         return classify(self.gear, self.shapes, self.min_purity, self._purities)
 
-    @property
-    def types(self) -> list[str]:
-        return self._classes[0]
-
-    @property
-    def purity(self) -> np.ndarray:
-        return self._classes[1]
-
-    @property
-    def best_types(self) -> list[str]:
-        """Best-fitting type of every mode, never "mixed"."""
-        return self._classes[2]
 
     def type_purities(self) -> np.ndarray:
         """Purity of every mode for each of RA, TT, P: shape (N, 3)."""

@@ -179,6 +179,22 @@ def operating_point(gear) -> OperatingPoint | None:
     return OperatingPoint(**t) if t else None
 
 
+def _table_of(d: Mapping, name: str, keys) -> Mapping:
+    """The table `name` of config `d`, checked to be a table with exactly the `keys`."""
+    from .config import ConfigError
+
+    t = d[name]
+    if not isinstance(t, Mapping):
+        raise ConfigError(name, "must be a table", t)
+    for k in t:
+        if k not in keys:
+            raise ConfigError(f"{name}.{k}", f"unknown key (allowed: {', '.join(keys)})")
+    for k in keys:
+        if k not in t:
+            raise ConfigError(f"{name}.{k}", "required field is missing")
+    return t
+
+
 def validate_tables(d: Mapping, out: Mapping) -> dict:
     """The normalized ``operating`` and ``teeth`` tables of a config (those given).
 
@@ -190,28 +206,11 @@ def validate_tables(d: Mapping, out: Mapping) -> dict:
 
     res: dict = {}
     if "operating" in d:
-        t = d["operating"]
-        if not isinstance(t, Mapping):
-            raise ConfigError("operating", "must be a table", t)
-        for k in t:
-            if k not in OPERATING_KEYS:
-                raise ConfigError(f"operating.{k}", f"unknown key (allowed: {', '.join(OPERATING_KEYS)})")
-        for k in OPERATING_KEYS:
-            if k not in t:
-                raise ConfigError(f"operating.{k}", "required field is missing")
+        t = _table_of(d, "operating", OPERATING_KEYS)
         res["operating"] = OperatingPoint(t["fixed"], t["input"], t["speed_rpm"]).to_dict()
     if "teeth" in d:
-        t = d["teeth"]
-        if not isinstance(t, Mapping):
-            raise ConfigError("teeth", "must be a table", t)
-        for k in t:
-            if k not in TEETH_KEYS:
-                raise ConfigError(f"teeth.{k}", f"unknown key (allowed: {', '.join(TEETH_KEYS)})")
-        z = {}
-        for k in TEETH_KEYS:
-            if k not in t:
-                raise ConfigError(f"teeth.{k}", "required field is missing")
-            z[k] = integer(t[k], f"teeth.{k}", 1)
+        t = _table_of(d, "teeth", TEETH_KEYS)
+        z = {k: integer(t[k], f"teeth.{k}", 1) for k in TEETH_KEYS}
         rp = out["planet"]["base_radius"]
         for k in ("sun", "ring"):
             want, got = out[k]["base_radius"] / rp, z[k] / z["planet"]

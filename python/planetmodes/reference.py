@@ -180,22 +180,23 @@ def _speed_blocks(gear: ResolvedGear, body_speeds, carrier_speed):
     return out
 
 
-def gyroscopic_matrix(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
-    """G, shape (n, n): body_speeds (p + 3,) rad/s absolute about E3, carrier_speed rad/s."""
+def _block_diagonal(gear: ResolvedGear, body_speeds, carrier_speed: float, which: int) -> np.ndarray:
+    """The (n, n) block-diagonal matrix of block `which` (0: G, 1: C) of every body."""
     n = 6 * (gear.planets + 3)
     out = np.zeros((n, n))
-    for b, (G, _, _) in enumerate(_speed_blocks(gear, body_speeds, carrier_speed)):
-        out[6 * b:6 * b + 6, 6 * b:6 * b + 6] = G
+    for b, blocks in enumerate(_speed_blocks(gear, body_speeds, carrier_speed)):
+        out[6 * b:6 * b + 6, 6 * b:6 * b + 6] = blocks[which]
     return out
+
+
+def gyroscopic_matrix(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
+    """G, shape (n, n): body_speeds (p + 3,) rad/s absolute about E3, carrier_speed rad/s."""
+    return _block_diagonal(gear, body_speeds, carrier_speed, 0)
 
 
 def centripetal_stiffness_matrix(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:
     """C, shape (n, n), the matrix subtracted from K."""
-    n = 6 * (gear.planets + 3)
-    out = np.zeros((n, n))
-    for b, (_, C, _) in enumerate(_speed_blocks(gear, body_speeds, carrier_speed)):
-        out[6 * b:6 * b + 6, 6 * b:6 * b + 6] = C
-    return out
+    return _block_diagonal(gear, body_speeds, carrier_speed, 1)
 
 
 def centripetal_force(gear: ResolvedGear, body_speeds, carrier_speed: float) -> np.ndarray:

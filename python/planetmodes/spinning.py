@@ -35,6 +35,7 @@ import numpy as np
 from . import _core
 from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, degenerate_groups
 from .export import DIGITS, TableExport, format_hz
+from .modes import TypedModes
 from .operating import OperatingPoint, Speeds, held_mask, speeds
 from .schema import MIXED, TYPES, short_label
 
@@ -47,7 +48,7 @@ WHIRLS = ("forward", "backward")
 _CENTRAL_PLANE = (0, 1, 3, 4)   # phi, theta, x, y of a body
 
 
-class SpinningModes(TableExport):
+class SpinningModes(TypedModes, TableExport):
     """Modes of a gear at an operating point, ascending in frequency (carrier frame).
 
     Attributes
@@ -111,17 +112,6 @@ class SpinningModes(TableExport):
         purity = pur[np.arange(len(idx)), idx]
         return [t if p >= self.min_purity else MIXED for t, p in zip(best, purity)], purity, best
 
-    @property
-    def types(self) -> list[str]:
-        return self._classes[0]
-
-    @property
-    def purity(self) -> np.ndarray:
-        return self._classes[1]
-
-    @property
-    def best_types(self) -> list[str]:
-        return self._classes[2]
 
     def whirl_ratio(self) -> np.ndarray:
         """(N,): mean angular momentum of the central members' in-plane orbits about +E3
