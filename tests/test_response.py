@@ -128,3 +128,19 @@ def test_rust_modal_superposition_is_the_formula():
     np.testing.assert_allclose(re + 1j * im, want, rtol=0, atol=1e-13 * np.abs(want).max())
     with pytest.raises(ValueError, match="undamped eigenvalue of mode 1"):
         pm._core.modal_response(lam, phi, np.zeros_like(c), f.real, f.imag, [np.sqrt(lam[0])])
+
+
+def test_dynamic_mesh_factor_from_the_static_mesh_forces():
+    cfg = pm.examples.eritenel_parker_2009_config(4)
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    op = pm.OperatingPoint("ring", "sun", 0.0)
+    r = pm.frequency_response(gear, pm.ForceExcitation("sun.beta", 5.0), FREQS, operating=op, torque=100.0)
+    static = gear.static_response(op, 100.0)
+    np.testing.assert_array_equal(r.static_forces, static.element_forces)
+    names = r.element_names
+    mesh = [i for i, n in enumerate(names) if "_mesh.planet" in n and not n.endswith(".tilt")]
+    want = ((np.abs(static.element_forces[mesh]) + np.abs(r.element_forces[:, mesh]))
+            / np.abs(static.element_forces[mesh])).max(axis=1)
+    np.testing.assert_allclose(r.dynamic_mesh_factor, want, rtol=1e-12)
+    assert np.all(r.dynamic_mesh_factor >= 1.0) and r.dynamic_mesh_factor.max() > 1.0
+    assert pm.frequency_response(gear, pm.ForceExcitation("sun.beta"), FREQS).dynamic_mesh_factor is None

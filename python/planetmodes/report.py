@@ -2,7 +2,9 @@
 
 One file, readable offline: CSS inline, pictures embedded as base64 PNG (or
 inline SVG), no scripts and no external references. It holds the gear summary,
-the mode table, the spectrum, optionally the sensitivities of the modes to the config fields, the shape of every mode up to a count/frequency
+the mode table, the spectrum, optionally the sensitivities of the modes to the config
+fields, with an ``[operating]`` table the modes at speed and the Campbell (with ``[teeth]``
+the interference) diagram (`report_speed`), the shape of every mode up to a count/frequency
 limit (a degenerate group drawn once, with its whole canonical basis) and the
 config as TOML.
 """
@@ -22,9 +24,13 @@ from .classify import degenerate_groups
 from .export import format_hz
 from .plotting.common import close_figure
 from .report_sensitivity import sensitivity_section
+from .report_speed import speed_section
 from .schema import GROUP_RTOL, MIXED, SHORT_CODES, TYPES, short_label
 
 __all__ = ["render_report", "write_report", "report_groups"]
+
+_REST = type("Rest", (), {"speed_rpm": 0.0})()
+"""Stands in for a missing operating point (no "At speed" section)."""
 
 _ROW_CLASS = {name: code.lower() for code, name in SHORT_CODES.items()}
 """CSS class of a table row by type ("ra", "tt", "p"; "mixed" for the rest)."""
@@ -158,6 +164,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         '<nav><ul><li><a href="#summary">Summary</a></li><li><a href="#table">Mode table</a></li>'
         '<li><a href="#spectrum">Spectrum</a></li>'
         + ('<li><a href="#sensitivity">Sensitivities</a></li>' if sensitivity else "")
+        + ('<li><a href="#speed">At speed</a></li>' if (gear.operating_point() or _REST).speed_rpm else "")
         + '<li><a href="#shapes">Mode shapes</a></li>'
         '<li><a href="#config">Configuration</a></li></ul></nav>',
         '<h2 id="summary">Summary</h2>', '<dl class="summary">',
@@ -186,6 +193,7 @@ def render_report(modes, config: dict | None = None, title: str | None = None,
         "<figcaption>Natural frequencies as stems coloured by mode type; stem height is the "
         "type purity, xn marks multiplicity n.</figcaption></figure>",
         *(sensitivity_section(modes, _embed, image_format, max_modes) if sensitivity else []),
+        *speed_section(gear, _embed, image_format),
         '<h2 id="shapes">Mode shapes</h2>',
         f"<p>Shapes of {limit_text} ({len(groups)} figure(s); a degenerate group is drawn once "
         "with its whole canonical basis). Front view: the gear plane, undeformed in grey; "

@@ -93,7 +93,10 @@ class FrequencyResponse:
     vector (N, N m); element_names: the springs (E of them); element_forces: (F, E)
     complex spring forces k * deflection (N, N m); natural_frequencies_hz: (N,) of the
     gear; modal_damping: (N,) the c_r of each mode (1/s); method: "modal" or "direct";
-    operating: the `OperatingPoint` of a response at speed (carrier frame), else None.
+    operating: the `OperatingPoint` of a response at speed (carrier frame), else None;
+    static_forces: (E,) the springs' steady forces under the `torque` of
+    `frequency_response` (N, N m), else None; dynamic_mesh_factor: (F,) over the sun-planet
+    and ring-planet mesh springs, the largest (|static| + |dynamic|) / |static|, else None.
     """
 
     frequencies_hz: np.ndarray
@@ -107,6 +110,8 @@ class FrequencyResponse:
     method: str
     _modes: object = None
     operating: object = None
+    static_forces: np.ndarray | None = None
+    dynamic_mesh_factor: np.ndarray | None = None
 
     def dof(self, label: str) -> np.ndarray:
         """(F,) complex response of one DOF by its label."""
@@ -145,7 +150,7 @@ class FrequencyResponse:
 
 
 def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, rayleigh=None,
-                       method: str = "auto", operating=None) -> FrequencyResponse:
+                       method: str = "auto", operating=None, torque: float | None = None) -> FrequencyResponse:
     """The steady response of `gear` to harmonic forces (module documentation).
 
     excitation: a `ForceExcitation`, a `phasing.MeshExcitation` (a harmonic of the
@@ -159,7 +164,11 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
         (K - C - w^2 M + i w (G + C_d)) x = f with the speed terms G and C of the gear and
         the held member's rotation held (as `gear.modes(operating=...)`); C_d is the
         damping of the modes at rest. Only the direct solve (a gyroscopic system has no
-        real modal superposition). Raises ConfigError naming the argument for bad input.
+        real modal superposition);
+    torque: an input torque (N m) for the dynamic mesh factor: the static mesh forces
+        come from `PlanetaryGear.static_response` at `operating` (or, at rest, at the
+        config's ``[operating]`` members, else ring held and carrier driven, 0 rpm).
+    Raises ConfigError naming the argument for bad input.
     """
     if method not in METHODS:
         raise ConfigError("method", f"must be one of {', '.join(METHODS)}", method)
@@ -197,8 +206,20 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
     else:
         x = _direct(gear, phi, c, f, w, operating)
     names, k, bodies, rows = gear.elements()
-    return FrequencyResponse(freqs, x, f, gear.dof_labels(), list(names), _spring_forces(x, k, bodies, rows),
-                             modes.frequencies_hz, c, method, modes, operating)
+    forces = _spring_forces(x, k, bodies, rows)
+    static = dmf = None
+    if torque is not None:
+        from .operating import OperatingPoint
+
+        op = operating or (gear.operating_point() or OperatingPoint("ring", "carrier", 0.0)).at(0.0)
+        static = gear.static_response(op, number(torque, "torque")).element_forces
+        meshes = [e for e, nm in enumerate(names) if "_mesh.planet" in nm and not nm.endswith(".tilt")]
+        mag = np.abs(static[meshes])
+        ratio = np.divide(mag[None, :] + np.abs(forces[:, meshes]), mag[None, :],
+                          out=np.ones((freqs.size, len(meshes))), where=mag[None, :] > 0)
+        dmf = ratio.max(axis=1)
+    return FrequencyResponse(freqs, x, f, gear.dof_labels(), list(names), forces,
+                             modes.frequencies_hz, c, method, modes, operating, static, dmf)
 
 
 def _modal_damping(lam, damping_ratio, rayleigh) -> np.ndarray:
