@@ -272,6 +272,14 @@ def _load_config(args) -> tuple[dict, str]:
     return cfg, cfg.get("name", path.stem)
 
 
+def _load_gear(args):
+    """(PlanetaryGear, display name) from CONFIG or --example/--planets."""
+    from .gear import PlanetaryGear
+
+    cfg, name = _load_config(args)
+    return PlanetaryGear.from_dict(cfg), name
+
+
 def _gear_and_modes(args):
     from .gear import PlanetaryGear
 

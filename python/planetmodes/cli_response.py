@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cli_speed import _add_member_args
+
 __all__ = ["add_response_parsers", "MAX_POINTS", "MAX_SPEEDS"]
 
 MAX_POINTS = 20000
@@ -49,10 +51,7 @@ def add_response_parsers(sub, common) -> None:
                        description="The Campbell diagram with the mesh-harmonic lines, every "
                        "crossing marked excited or suppressed by the mesh excitation's participation.")
     cli._add_config_args(p)
-    p.add_argument("--fixed", choices=("sun", "ring", "carrier"), help="held member (default: the "
-                   "config's [operating] table, else ring)")
-    p.add_argument("--input", choices=("sun", "ring", "carrier"), help="driven member (default: the "
-                   "config's [operating] table, else carrier)")
+    _add_member_args(p)
     p.add_argument("--max-rpm", type=cli._positive_float, required=True, metavar="RPM")
     p.add_argument("--points", type=cli._int_in(2, MAX_SPEEDS), default=101, metavar="N")
     p.add_argument("--harmonics", type=cli._int_in(1, 100), default=3, metavar="H")
@@ -84,15 +83,8 @@ def add_response_parsers(sub, common) -> None:
     p.set_defaults(func=cmd_response)
 
 
-def _gear(args):
-    from .gear import PlanetaryGear
-
-    cfg, name = _cli()._load_config(args)
-    return PlanetaryGear.from_dict(cfg), name
-
-
 def cmd_phasing(args) -> int:
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     part = gear.mesh_participation(range(1, args.harmonics + 1), gear.operating_point(),
                                    sun_ring_phase=args.sun_ring_phase)
     z = gear.to_dict()["teeth"]
@@ -111,7 +103,7 @@ def cmd_interference(args) -> int:
 
     cli = _cli()
     path = cli._figure_path(args.output) if args.output else None
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     r = interference(gear, np.linspace(0.0, args.max_rpm, args.points), args.fixed, args.input,
                      harmonics=args.harmonics, sun_ring_phase=args.sun_ring_phase)
     op = r.campbell.operating
@@ -136,7 +128,7 @@ def cmd_response(args) -> int:
     path = cli._figure_path(args.output) if args.output else None
     if args.min_hz >= args.max_hz:
         raise cli.InputError(f"--min-hz: must be below --max-hz ({args.max_hz:g}), got {args.min_hz:g}")
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     if args.harmonic is not None:
         amp = 1e-6 if args.amplitude is None else args.amplitude
         exc = MeshExcitation(args.harmonic, amp, operating=gear.operating_point())

@@ -93,20 +93,13 @@ def add_speed_parsers(sub, common) -> None:
     p.set_defaults(func=cmd_static)
 
 
-def _gear(args):
-    from .gear import PlanetaryGear
-
-    cfg, name = _cli()._load_config(args)
-    return PlanetaryGear.from_dict(cfg), name
-
-
 def cmd_modes(args, static) -> int:
     if args.speed_rpm is None and args.fixed is None and args.input is None:
         return static(args)
     from .operating import OperatingPoint
 
     cli = _cli()
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     fixed, inp, speed = _members(args, gear)
     if speed is None:
         raise cli.InputError("--speed-rpm: required (the config has no [operating] table)")
@@ -141,7 +134,7 @@ def cmd_static(args) -> int:
     cli = _cli()
     if not math.isfinite(args.torque):
         raise cli.InputError(f"--torque: must be a finite number, got {args.torque!r}")
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     fixed, inp, speed = _members(args, gear)
     r = gear.static_response(OperatingPoint(fixed, inp, speed or 0.0), torque=args.torque)
     if args.format == "json":
@@ -171,7 +164,7 @@ def cmd_campbell(args) -> int:
     if not (np.isfinite(args.min_rpm) and np.isfinite(args.max_rpm)) or args.max_rpm <= args.min_rpm:
         raise cli.InputError(f"--max-rpm: must be a finite speed above --min-rpm ({args.min_rpm:g}), "
                              f"got {args.max_rpm!r}")
-    gear, name = _gear(args)
+    gear, name = _cli()._load_gear(args)
     fixed, inp, _ = _members(args, gear)
     res = campbell(gear, np.linspace(args.min_rpm, args.max_rpm, args.points), fixed, inp,
                    harmonics=args.harmonics)

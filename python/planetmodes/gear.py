@@ -15,7 +15,7 @@ from .overlap import check_planets
 from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, body_names
 from .toml import dumps_toml, load_toml
 
-__all__ = ["PlanetaryGear", "flat_parameters"]
+__all__ = ["PlanetaryGear", "flat_parameters", "mesh_spring_indices", "MESH_TABLES"]
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
@@ -63,6 +63,19 @@ def _slot_plan(planets: int, counts: tuple[int, ...]) -> tuple:
             where[path(f"sun_mesh.{f}", i + 1)] = (4, i, f, None)
             where[path(f"ring_mesh.{f}", i + 1)] = (5, i, f, None)
     return tuple(where[n] for n in parameters.slot_names(planets, counts))
+
+
+MESH_TABLES = ("sun_mesh", "ring_mesh")
+"""The mesh tables, which also name the mesh springs ("sun_mesh.planet2", ...)."""
+
+
+def mesh_spring_indices(names, which=MESH_TABLES) -> list[int]:
+    """Indices in the element names `names` (`PlanetaryGear.elements`) of the translational
+    mesh springs (not the tilt springs) of the meshes `which` ("sun_mesh", "ring_mesh" or
+    both), in element order (planet order within a mesh)."""
+    which = (which,) if isinstance(which, str) else tuple(which)
+    return [e for e, n in enumerate(names)
+            if ".planet" in n and n.partition(".planet")[0] in which and not n.endswith(".tilt")]
 
 
 class PlanetaryGear:
@@ -244,6 +257,24 @@ class PlanetaryGear:
         The deflection of element e is rows[e, 0] . q[bodies[e, 0]] + rows[e, 1] . q[bodies[e, 1]].
         """
         return _core.elements(self.planets, self._counts, self._params)
+
+    def spring_deflections(self, q, elements=None) -> np.ndarray:
+        """The deflection of every spring (`elements`) for the DOF vectors q, shape (..., n)
+        real or complex (m, rad): shape (..., E). `elements`: `self.elements()` if the
+        caller has it."""
+        names, k, bodies, rows = self.elements() if elements is None else elements
+        q = np.asarray(q)
+        qb = q.reshape(q.shape[:-1] + (-1, 6))                 # (..., bodies, 6)
+        delta = np.zeros(q.shape[:-1] + (len(k),), dtype=np.result_type(q, float))
+        for side in range(2):
+            b = bodies[:, side]
+            ok = b >= 0
+            delta[..., ok] += np.einsum("...ek,ek->...e", qb[..., b[ok], :], rows[ok, side, :])
+        return delta
+
+    def mesh_springs(self, which=MESH_TABLES) -> list[int]:
+        """Indices into `elements()` of the translational mesh springs (`mesh_spring_indices`)."""
+        return mesh_spring_indices(self.elements()[0], which)
 
     def is_tuned(self) -> bool:
         """True when the structured solver applies: p >= 3 identical planets and

@@ -128,14 +128,9 @@ class Modes(TypedModes, TableExport):
         Element names as "sun_mesh.planet2", "ring_mesh.planet1.tilt",
         "planet3.bearings[0].x". Rows sum to 1; rigid-body modes (no strain) are all 0.
         """
-        names, k, bodies, rows = self.gear.elements()
-        q = self.shapes.T.reshape(len(self), -1, 6)  # (N, bodies, 6)
-        delta = np.zeros((len(self), len(k)))
-        for side in range(2):
-            b = bodies[:, side]
-            ok = b >= 0
-            delta[:, ok] += np.einsum("nek,ek->ne", q[:, b[ok], :], rows[ok, side, :])
-        energy = k * delta**2
+        elements = self.gear.elements()
+        names, k = elements[0], elements[1]
+        energy = k * self.gear.spring_deflections(self.shapes.T, elements) ** 2
         total = energy.sum(axis=1, keepdims=True)
         # rigid-body modes (eigenvalue exactly 0) carry only round-off strain: report zeros
         strained = (total > 0) & (self.eigenvalues[:, None] > 0)

@@ -45,7 +45,7 @@ import numpy as np
 from . import _core
 from .config import ConfigError, number
 
-__all__ = ["ForceExcitation", "FrequencyResponse", "frequency_response", "METHODS"]
+__all__ = ["ForceExcitation", "FrequencyResponse", "frequency_response", "dynamic_mesh_factor", "METHODS"]
 
 METHODS = ("auto", "modal", "direct")
 """The solvers of `frequency_response` ("auto": modal at rest, direct at speed)."""
@@ -205,19 +205,17 @@ def frequency_response(gear, excitation, frequencies_hz, damping_ratio=0.02, ray
         x = re + 1j * im
     else:
         x = _direct(gear, phi, c, f, w, operating)
-    names, k, bodies, rows = gear.elements()
-    forces = _spring_forces(x, k, bodies, rows)
+    elements = gear.elements()
+    names, k = elements[0], elements[1]
+    forces = k * gear.spring_deflections(x, elements)      # (F, E): k times the deflection
     static = dmf = None
     if torque is not None:
         from .operating import OperatingPoint
 
         op = operating or (gear.operating_point() or OperatingPoint("ring", "carrier", 0.0)).at(0.0)
         static = gear.static_response(op, number(torque, "torque")).element_forces
-        meshes = [e for e, nm in enumerate(names) if "_mesh.planet" in nm and not nm.endswith(".tilt")]
-        mag = np.abs(static[meshes])
-        ratio = np.divide(mag[None, :] + np.abs(forces[:, meshes]), mag[None, :],
-                          out=np.ones((freqs.size, len(meshes))), where=mag[None, :] > 0)
-        dmf = ratio.max(axis=1)
+        meshes = gear.mesh_springs()
+        dmf = dynamic_mesh_factor(static[meshes], np.abs(forces[:, meshes]))
     return FrequencyResponse(freqs, x, f, gear.dof_labels(), list(names), forces,
                              modes.frequencies_hz, c, method, modes, operating, static, dmf)
 
@@ -276,12 +274,11 @@ def _direct(gear, phi, c, f, w, operating=None) -> np.ndarray:
     return x
 
 
-def _spring_forces(x, k, bodies, rows) -> np.ndarray:
-    """(F, E) complex k * deflection of every spring (deflection as in `gear.elements`)."""
-    q = x.reshape(x.shape[0], -1, 6)                      # (F, bodies, 6)
-    delta = np.zeros((x.shape[0], len(k)), dtype=complex)
-    for side in range(2):
-        b = bodies[:, side]
-        ok = b >= 0
-        delta[:, ok] += np.einsum("fek,ek->fe", q[:, b[ok], :], rows[ok, side, :])
-    return k[None, :] * delta
+def dynamic_mesh_factor(static, dynamic) -> np.ndarray:
+    """Over the mesh springs, the largest (|static| + dynamic) / |static| (1 where a mesh
+    carries no static force): static (M,) forces, dynamic (..., M) amplitudes >= 0;
+    shape (...)."""
+    mag = np.abs(np.asarray(static))
+    dynamic = np.asarray(dynamic)
+    ratio = np.divide(mag + dynamic, mag, out=np.ones(np.broadcast(mag, dynamic).shape), where=mag > 0)
+    return ratio.max(axis=-1)

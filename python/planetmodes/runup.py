@@ -69,7 +69,7 @@ def run_up(gear, speeds_rpm, fixed: str | None = None, input: str | None = None,
     from .config import ConfigError, integer, number
     from .operating import OperatingPoint
     from .phasing import MeshExcitation, _teeth
-    from .response import frequency_response
+    from .response import dynamic_mesh_factor, frequency_response
 
     _teeth(gear)
     s = np.array([number(v, f"speeds_rpm[{i}]") for i, v in enumerate(np.atleast_1d(speeds_rpm))])
@@ -80,9 +80,9 @@ def run_up(gear, speeds_rpm, fixed: str | None = None, input: str | None = None,
     base = gear.operating_point()
     fixed = fixed or (base.fixed if base else "ring")
     input = input or (base.input if base else ("carrier" if fixed != "carrier" else "sun"))
-    names = [n for n in gear.elements()[0] if "_mesh.planet" in n and not n.endswith(".tilt")]
-    all_names = list(gear.elements()[0])
-    cols = [all_names.index(n) for n in names]
+    cols = gear.mesh_springs()
+    all_names = gear.elements()[0]
+    names = [all_names[e] for e in cols]
     forces = np.zeros((hs.size, s.size, len(names)), dtype=complex)
     excitation = np.zeros((hs.size, s.size))
     static = None if torque is None else np.zeros((s.size, len(names)))
@@ -96,9 +96,5 @@ def run_up(gear, speeds_rpm, fixed: str | None = None, input: str | None = None,
             forces[i, j] = r.element_forces[0, cols]
         if torque is not None:
             static[j] = gear.static_response(op, number(torque, "torque")).element_forces[cols]
-    dmf = None
-    if static is not None:
-        mag = np.abs(static)
-        dyn = np.abs(forces).sum(axis=0)
-        dmf = np.max(np.divide(mag + dyn, mag, out=np.ones_like(mag), where=mag > 0), axis=1)
+    dmf = None if static is None else dynamic_mesh_factor(static, np.abs(forces).sum(axis=0))
     return RunUpResult(s, hs, names, forces, excitation, static, dmf)

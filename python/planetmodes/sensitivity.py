@@ -51,7 +51,7 @@ def default_paths(gear) -> list[str]:
     (``@i``) dropped (one path moves the field of every planet), in slot order:
     ``["sun_pressure_angle_deg", ..., "planet_angles_deg", "sun.base_radius", ...]``."""
     out: list[str] = []
-    for name in _core.param_names(gear.planets, gear._counts):
+    for name in parameters.slot_names(gear.planets, tuple(gear._counts)):
         base = name.partition("@")[0]
         if base != _NO_FIELD and base not in out:
             out.append(base)

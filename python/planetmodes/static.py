@@ -49,9 +49,9 @@ class StaticResponse:
 
     def mesh_forces(self, which: str = "sun_mesh") -> np.ndarray:
         """(p,) the translational mesh forces of `which` ("sun_mesh" or "ring_mesh"), N."""
-        idx = [i for i, n in enumerate(self.element_names)
-               if n.startswith(which + ".planet") and not n.endswith(".tilt")]
-        return self.element_forces[idx]
+        from .gear import mesh_spring_indices
+
+        return self.element_forces[mesh_spring_indices(self.element_names, which)]
 
     def table(self) -> str:
         """Mesh forces per planet, the torques and the load-sharing factor."""
@@ -93,14 +93,9 @@ def static_response(gear, operating: OperatingPoint, torque: float) -> StaticRes
     react = K[held] @ q - load[held]
     labels = [lb for lb, h in zip(gear.dof_labels(), held) if h]
     reactions = {lb: float(r) for lb, r in zip(labels, react)}
-    names, k, bodies, rows = gear.elements()
-    qb = q.reshape(-1, nb)
-    delta = np.zeros(len(k))
-    for side in range(2):
-        b = bodies[:, side]
-        ok = b >= 0
-        delta[ok] += np.einsum("ek,ek->e", qb[b[ok]], rows[ok, side])
-    forces = k * delta
+    elements = gear.elements()
+    names, k = elements[0], elements[1]
+    forces = k * gear.spring_deflections(q, elements)
     res = StaticResponse(operating, q, list(names), forces, reactions, torque,
                          reactions[f"{operating.output}.beta"],
                          reactions.get(f"{operating.fixed}.beta", 0.0), 0.0)

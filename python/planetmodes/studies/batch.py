@@ -211,8 +211,7 @@ def _out_of_range(targets: list[Target], values: np.ndarray) -> dict:
 
 
 def _slots(gear, targets: list[Target]) -> list[int]:
-    names = _core.param_names(gear.planets, gear._counts)
-    index = {n: i for i, n in enumerate(names)}
+    index = gear._slot_index()   # cached per layout
     return [index[slot_name(t)] for t in targets]
 
 
