@@ -95,3 +95,17 @@ def gear_configs(draw, min_planets=1, max_planets=12, tuned=False, equal_spacing
             ovs.append(ov)
         cfg["planet_overrides"] = ovs
     return copy.deepcopy(cfg)
+
+
+def diverging_planet_config() -> dict:
+    """The Table 1 gear with three planets, sun and ring held, the ring meshes removed
+    (stiffness 1e-9) and the planets on weak radial bearings: stiff along the sun mesh's
+    line of action only, so the carrier frame's centrifugal softening makes K - C
+    indefinite between two critical speeds (a divergence)."""
+    cfg = eritenel_parker_2009_config(planets=3)
+    for body in ("sun", "ring"):
+        cfg[body]["fixed"] = True
+    cfg["ring_mesh"]["stiffness"] = cfg["ring_mesh"]["tilt_stiffness"] = 1e-9
+    for b in cfg["planet"]["bearings"]:
+        b["radial"] = 1e5
+    return cfg

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import planetmodes as pm
+from gear_strategies import diverging_planet_config
 from planetmodes.campbell import _assign, complex_mac
 from planetmodes.cli import main
 
@@ -81,13 +82,7 @@ def test_no_teeth_no_order_lines():
 
 
 def test_instability_is_found():
-    cfg = pm.examples.eritenel_parker_2009(planets=3).to_dict()
-    for body in ("sun", "ring"):
-        cfg[body]["fixed"] = True
-    cfg["ring_mesh"]["stiffness"] = cfg["ring_mesh"]["tilt_stiffness"] = 1e-9
-    for b in cfg["planet"]["bearings"]:
-        b["radial"] = 1e5
-    g = pm.PlanetaryGear.from_dict(cfg)
+    g = pm.PlanetaryGear.from_dict(diverging_planet_config())
     c = pm.campbell(g, np.linspace(0.0, 40000.0, 9))
     assert c.instabilities and c.instabilities[0]["speed_rpm"] > 0
     assert c.instabilities[0]["kind"] in ("divergence", "flutter")

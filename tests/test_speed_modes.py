@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 from hypothesis import assume, given, settings, strategies as st
-from gear_strategies import gear_configs
+from gear_strategies import diverging_planet_config, gear_configs
 
 import planetmodes as pm
 from planetmodes import _core
@@ -186,13 +186,7 @@ def test_divergence_is_reported():
     """One planet on weak bearings, stiff along the sun mesh's line of action only: between
     its two critical speeds the carrier frame's centrifugal softening makes K - C
     indefinite and the planet diverges."""
-    cfg = TABLE1(planets=3).to_dict()
-    for body in ("sun", "ring"):
-        cfg[body]["fixed"] = True
-    cfg["ring_mesh"]["stiffness"] = cfg["ring_mesh"]["tilt_stiffness"] = 1e-9
-    for b in cfg["planet"]["bearings"]:
-        b["radial"] = 1e5
-    g = pm.PlanetaryGear.from_dict(cfg)
+    g = pm.PlanetaryGear.from_dict(diverging_planet_config())
     op = pm.OperatingPoint("ring", "carrier", 3000.0 / RPM)
     m = g.modes(operating=op)
     assert m.path == "general" and not m.stable
