@@ -46,6 +46,24 @@ use crate::model::{mass_diagonal, Held, Layout};
 /// `RANK_TOL_FACTOR * max(m, n) * eps * |r_11|` are structural zeros.
 pub const RANK_TOL_FACTOR: f64 = 16.0;
 
+/// The structural zero count `n - rank [G; E]` of the row-major `rows x n` geometry `g`
+/// with one unit row `e_c` appended per column `c` of `pinned`: the dimension of the
+/// springs' null space intersected with `q_c = 0`. The unit rows are O(1) like the
+/// normalized rows of `G`, so the rank rule is that of the plain count
+/// (`RANK_TOL_FACTOR * max(m, n) * eps`, [`JacobiSvd::rank_and_condition`]). The one
+/// rule of the full ([`FactoredSolver::structural_zeros_pinned`]) and the structured
+/// solves at speed.
+pub(crate) fn pinned_zeros(svd: &mut JacobiSvd, g: &[f64], rows: usize, n: usize, pinned: &[usize]) -> Result<usize, SolveError> {
+    let mut a = Vec::with_capacity((rows + pinned.len()) * n);
+    a.extend_from_slice(&g[..rows * n]);
+    for &c in pinned {
+        a.extend((0..n).map(|j| if j == c { 1.0 } else { 0.0 }));
+    }
+    let m = rows + pinned.len();
+    let tol = RANK_TOL_FACTOR * m.max(n) as f64 * f64::EPSILON;
+    Ok(n - svd.rank_and_condition(&a, m, tol)?.0)
+}
+
 /// The constant `c` of the error bound `c n eps kappa(G)` (relative, on lambda).
 pub const BOUND_FACTOR: f64 = 4.0;
 
@@ -203,18 +221,14 @@ impl FactoredSolver {
         self.layout.check(x)?;
         let rows = self.build_rows(x);
         let n = self.held.n_free();
-        let mut g = self.g[..rows * n].to_vec();
-        let mut extra = 0;
+        let mut cols = Vec::with_capacity(pinned.len());
         for &d in pinned {
             let c = *self.col.get(d).ok_or_else(|| SolveError::InvalidInput(format!("pinned: DOF {d} out of range")))?;
             if c != usize::MAX {
-                g.extend((0..n).map(|j| if j == c { 1.0 } else { 0.0 }));
-                extra += 1;
+                cols.push(c);
             }
         }
-        let m = rows + extra;
-        let tol = RANK_TOL_FACTOR * m.max(n) as f64 * f64::EPSILON;
-        Ok(n - self.svd.rank_and_condition(&g, m, tol)?.0)
+        pinned_zeros(&mut self.svd, &self.g[..rows * n], rows, n, &cols)
     }
 
     /// [`FactoredSolver::solve`] into new buffers.

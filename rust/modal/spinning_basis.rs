@@ -33,6 +33,47 @@ use faer::{Mat, Side};
 /// precision.
 pub const ROUNDOFF_FACTOR: f64 = 8.0;
 
+/// The accurate static solve a spinning basis is built from: it does not depend on the
+/// speeds, so a Campbell diagram, a run-up or a sweep over speed solves it once per gear
+/// (the last gear of each thread is kept; the key is the exact bits of the parameters,
+/// the layout, the held DOFs and the pinned set, so a hit is the same computation).
+struct StaticSolve {
+    layout: Layout,
+    x: Vec<u64>,
+    held: Held,
+    pinned: Vec<usize>,
+    /// ascending eigenvalues of `Kh0` on the free DOFs, the first `r0` structural zeros
+    vals: Vec<f64>,
+    /// their orthonormal eigenvectors, nf x nf
+    v: Mat<f64>,
+    r0: usize,
+    /// the structural count of `null K ∩ null C`
+    r: usize,
+}
+
+impl StaticSolve {
+    fn new(layout: &Layout, x: &[f64], held: &Held, inv_sqrt_m: &[f64], pinned: &[usize]) -> Result<Self, SolveError> {
+        let n = layout.n_dof();
+        let free = held.free();
+        let nf = free.len();
+        let mut factored = FactoredSolver::with_held(layout, held);
+        let (mut vals, mut bounds, mut q) = (vec![0.0; nf], vec![0.0; nf], vec![0.0; n * nf]);
+        let r0 = factored.solve(x, &mut vals, Some(&mut q), &mut bounds)?;
+        let r = if pinned.is_empty() { r0 } else { factored.structural_zeros_pinned(x, pinned)? };
+        // u = M^1/2 q on the free DOFs: orthonormal eigenvectors of Kh0
+        let v = Mat::<f64>::from_fn(nf, nf, |i, j| q[j * n + free[i]] / inv_sqrt_m[i]);
+        Ok(StaticSolve { layout: layout.clone(), x: x.iter().map(|v| v.to_bits()).collect(), held: held.clone(), pinned: pinned.to_vec(), vals, v, r0, r })
+    }
+
+    fn is_for(&self, layout: &Layout, x: &[f64], held: &Held, pinned: &[usize]) -> bool {
+        self.layout == *layout && self.held == *held && self.pinned == pinned && self.x.len() == x.len() && self.x.iter().zip(x).all(|(&a, b)| a == b.to_bits())
+    }
+}
+
+thread_local! {
+    static STATIC: std::cell::RefCell<Option<StaticSolve>> = const { std::cell::RefCell::new(None) };
+}
+
 /// The basis of a spinning solve and the problem in it (module docs).
 pub(crate) struct SpeedBasis {
     /// orthonormal, nf x nf: columns P, C, rigid
@@ -48,18 +89,17 @@ pub(crate) struct SpeedBasis {
 impl SpeedBasis {
     /// The basis of gear `x` with `held` held, `gh` and `ch` the mass-scaled gyroscopic
     /// and centripetal matrices on the free DOFs (`free` order, `inv_sqrt_m` = 1 / sqrt m
-    /// there), `pinned` the free DOFs (full indices) `C` acts on.
+    /// there), `pinned` the free DOFs (full indices) `C` acts on. The static solve is
+    /// that of the thread's last gear when the gear is the same ([`StaticSolve`]).
     pub(crate) fn new(layout: &Layout, x: &[f64], held: &Held, inv_sqrt_m: &[f64], gh: &Mat<f64>, ch: &Mat<f64>, pinned: &[usize]) -> Result<Self, SolveError> {
-        let n = layout.n_dof();
-        let free = held.free();
-        let nf = free.len();
-        let mut factored = FactoredSolver::with_held(layout, held);
-        let (mut vals, mut bounds, mut q) = (vec![0.0; nf], vec![0.0; nf], vec![0.0; n * nf]);
-        let r0 = factored.solve(x, &mut vals, Some(&mut q), &mut bounds)?;
-        let r = if pinned.is_empty() { r0 } else { factored.structural_zeros_pinned(x, pinned)? };
-        // u = M^1/2 q on the free DOFs: orthonormal eigenvectors of Kh0
-        let v = Mat::<f64>::from_fn(nf, nf, |i, j| q[j * n + free[i]] / inv_sqrt_m[i]);
-        Self::from_static(&vals, &v, r0, r, gh, ch)
+        STATIC.with(|cell| {
+            let mut cache = cell.borrow_mut();
+            if !cache.as_ref().is_some_and(|c| c.is_for(layout, x, held, pinned)) {
+                *cache = Some(StaticSolve::new(layout, x, held, inv_sqrt_m, pinned)?);
+            }
+            let c = cache.as_ref().expect("filled above");
+            Self::from_static(&c.vals, &c.v, c.r0, c.r, gh, ch)
+        })
     }
 
     /// The basis from a static solve in mass-scaled coordinates: `vals` ascending (the

@@ -171,3 +171,28 @@ fn speeds_far_below_round_off_are_the_static_solve() {
         }
     }
 }
+
+/// The static solve is kept per thread for the last gear: a solve after another gear's
+/// is the same computation as on a fresh thread (bit for bit), and a changed parameter
+/// is never served the old static solve.
+#[test]
+fn the_kept_static_solve_is_that_of_the_same_gear() {
+    let (l, x) = example_gear(4, 0.024);
+    let held = ring_beta_held(&l);
+    let mut speeds = vec![0.0; l.bodies()];
+    speeds[crate::model::CARRIER] = 300.0;
+    let mut y = x.clone();
+    y[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
+    let fresh = |x: Vec<f64>| {
+        let (l, held, speeds) = (l.clone(), held.clone(), speeds.clone());
+        std::thread::spawn(move || solve_spinning(&l, &x, &held, &speeds, 300.0, true).unwrap()).join().unwrap()
+    };
+    let (want_x, want_y) = (fresh(x.clone()), fresh(y.clone()));
+    for (g, want) in [(&x, &want_x), (&y, &want_y), (&y, &want_y), (&x, &want_x)] {
+        let r = solve_spinning(&l, g, &held, &speeds, 300.0, true).unwrap();
+        assert_eq!(r.frequencies, want.frequencies);
+        assert_eq!(r.shapes_re, want.shapes_re);
+        assert_eq!(r.shapes_im, want.shapes_im);
+    }
+    assert_ne!(want_x.frequencies, want_y.frequencies);
+}

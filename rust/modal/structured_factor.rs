@@ -38,7 +38,7 @@ use crate::linalg::jacobi::JacobiSvd;
 use crate::model::elements::Coupling;
 use crate::model::{Layout, FIRST_PLANET};
 
-use super::factored::{normalize, zeros_and_bounds, RankCache, RANK_TOL_FACTOR};
+use super::factored::{normalize, pinned_zeros, zeros_and_bounds, RankCache};
 use super::structured_basis::{mass, planet_columns, ra_columns, tt_columns, Col, Virtual};
 use super::structured::{RA, TT};
 
@@ -130,8 +130,8 @@ impl TypeFactor {
 
     /// The structural zero count of this problem when, besides the springs, the columns
     /// with `pinned[k]` are constrained to zero: `n_T` less the rank of the geometry
-    /// `G_T` with one unit row per pinned column appended, by the rule of
-    /// [`crate::modal::factored::FactoredSolver::structural_zeros_pinned`]. At speed
+    /// `G_T` with one unit row per pinned column appended, by the one rule of
+    /// [`crate::modal::factored::pinned_zeros`]. At speed
     /// the pinned columns are those the centripetal stiffness acts on, and this is the
     /// dimension of `null K_T ∩ null C_T`.
     pub(super) fn structural_zeros_pinned(&mut self, virt: &Virtual, m: &[f64], inv_l: f64, pinned: &[bool]) -> Result<usize, SolveError> {
@@ -140,14 +140,8 @@ impl TypeFactor {
             *s = 1.0 / mass(m, c).sqrt();
         }
         let rows = self.build_rows(virt, inv_l)?;
-        let mut g = self.g[..rows * n].to_vec();
-        let extra = pinned.iter().filter(|&&b| b).count();
-        for (k, _) in pinned.iter().enumerate().filter(|(_, &b)| b) {
-            g.extend((0..n).map(|j| if j == k { 1.0 } else { 0.0 }));
-        }
-        let mm = rows + extra;
-        let tol = RANK_TOL_FACTOR * mm.max(n) as f64 * f64::EPSILON;
-        Ok(n - self.svd.rank_and_condition(&g, mm, tol)?.0)
+        let cols: Vec<usize> = pinned.iter().enumerate().filter(|(_, &b)| b).map(|(k, _)| k).collect();
+        pinned_zeros(&mut self.svd, &self.g[..rows * n], rows, n, &cols)
     }
 
     /// Writes the projected rows of F and G of the active springs that enter this
