@@ -128,3 +128,13 @@ def test_cli_campbell(tmp_path, capsys):
     assert capsys.readouterr().out.startswith("speed_rpm,mode")
     assert main(["campbell", str(cfg), "--max-rpm", "-1"]) == 2
     assert "--max-rpm" in capsys.readouterr().err
+
+
+def test_assignment_refuses_bad_scores():
+    with pytest.raises(ValueError, match="score: must be finite"):
+        _assign(np.array([[1.0, np.nan], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="score: expected no more rows than columns"):
+        _assign(np.ones((3, 2)))
+    # a rectangular score: every row its own column, the best total
+    a = np.array([[0.1, 0.9, 0.0], [0.8, 0.7, 0.0]])
+    assert list(_assign(a)) == [1, 0]

@@ -327,6 +327,11 @@ def type_purities(
     alpha: the p planet angles (rad); mass: the n = 6 (p + 3) diagonal masses, 0 at held DOFs.
     """
 
+def assign(score: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """The one-to-one assignment maximizing the total of `score` (nr, nc), nr <= nc, finite:
+    the column of each row (nr,)."""
+    ...
+
 def track(
     shapes_a: npt.ArrayLike,
     shapes_b: npt.ArrayLike,

@@ -4,7 +4,7 @@
 modes (`planetmodes.spinning`) at every speed and follows each mode from one speed to
 the next by the mass-weighted **complex MAC**
 ``|a^H M b|^2 / ((a^H M a)(b^H M b))``, assigned optimally (the assignment maximizing
-the sum of MACs over one-to-one matches; `_assign`, the Hungarian algorithm): column k
+the sum of MACs over one-to-one matches; `_assign`, the core's assignment solver): column k
 of every array is the same mode at every speed, numbered by its order at the first
 speed. A **degenerate group** at the previous speed (equal frequencies, the `classify`
 rule: a T-T pair at rest, which speed splits into a forward and a backward whirl) has no
@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _core
 from .classify import degenerate_groups
 from .export import TableExport
 from .operating import OperatingPoint
@@ -82,41 +83,8 @@ def _subspace_mac(prev, groups, b, mass_diag, score: np.ndarray) -> np.ndarray:
 
 def _assign(score: np.ndarray) -> np.ndarray:
     """Column of each row maximizing the total score, one-to-one (square score; the
-    Hungarian algorithm with potentials, O(n^3); ties to the lowest index)."""
-    n = score.shape[0]
-    cost = score.max() - score
-    u, v = np.zeros(n + 1), np.zeros(n + 1)
-    p = np.zeros(n + 1, dtype=int)     # p[j]: row (1-based) matched to column j
-    way = np.zeros(n + 1, dtype=int)
-    for i in range(1, n + 1):
-        p[0] = i
-        j0 = 0
-        minv = np.full(n + 1, np.inf)
-        used = np.zeros(n + 1, dtype=bool)
-        while True:
-            used[j0] = True
-            i0 = p[j0]
-            cur = cost[i0 - 1] - u[i0] - v[1:]
-            free = ~used[1:]
-            better = free & (cur < minv[1:])
-            minv[1:][better] = cur[better]
-            way[1:][better] = j0
-            cand = np.where(free, minv[1:], np.inf)
-            j1 = int(np.argmin(cand)) + 1
-            delta = cand[j1 - 1]
-            u[p[used]] += delta
-            v[used] -= delta
-            minv[1:][free] -= delta
-            j0 = j1
-            if p[j0] == 0:
-                break
-        while j0:
-            j1 = way[j0]
-            p[j0] = p[j1]
-            j0 = j1
-    out = np.empty(n, dtype=int)
-    out[p[1:] - 1] = np.arange(n)
-    return out
+    assignment solver of the core, `_core.assign`, ties by index)."""
+    return _core.assign(np.asarray(score, dtype=float))
 
 
 class CampbellResult(TableExport):

@@ -521,6 +521,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch_speed::register(m)?;
     m.add_function(wrap_pyfunction!(overlap::planet_overlap, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track, m)?)?;
+    m.add_function(wrap_pyfunction!(tracking::assign, m)?)?;
     m.add_function(wrap_pyfunction!(tracking::track_stack, m)?)?;
     schema::register(m)
 }

@@ -91,3 +91,21 @@ pub(crate) fn track_stack<'py>(
     let mac = numpy::ndarray::Array2::from_shape_vec((count, na), mac).expect("na per pair");
     Ok((perm.into_pyarray(py), mac.into_pyarray(py)))
 }
+
+/// The optimal one-to-one assignment maximizing the total score: `score` (nr, nc),
+/// nr <= nc, finite. Returns col (nr,) int64: the column of each row
+/// (`modal::assignment`, ties by index only).
+#[pyfunction]
+pub(crate) fn assign<'py>(py: Python<'py>, score: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let (s, nr, nc) = matrix_col_major(score, "score", false, None)?;
+    if nr > nc {
+        return Err(PyValueError::new_err(format!("score: expected no more rows than columns, got shape ({nr}, {nc})")));
+    }
+    if let Some(bad) = s.iter().find(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("score: must be finite, got {bad}")));
+    }
+    let top = s.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut col = vec![0usize; nr];
+    crate::modal::assignment::Assignment::default().solve(nr, nc, |i, j| top - s[j * nr + i], &mut col);
+    Ok(col.into_iter().map(|j| j as i64).collect::<Vec<_>>().into_pyarray(py))
+}
