@@ -16,6 +16,7 @@ from ..config import ConfigError, integer
 from ..export import TableExport
 from ..schema import BATCH_RTOL, TYPES, field_range, machine_threads, memory_budget
 from .paths import Target, resolve_path, slot_name, to_internal
+from .selection import modes_arg, select_modes
 
 __all__ = ["BatchResult", "TrackNominal", "solve_batch", "STATUS", "PATHS", "solve_slots", "user_message", "as_gear",
            "threads_arg", "check_memory", "rtol_arg", "fast_bound"]
@@ -56,6 +57,9 @@ class BatchResult(TableExport):
     (S,) int8 codes into `PATHS` (0 fast, 1 accurate: which solver each sample's result
     comes from) and error_bound (S,) the largest relative error bound of the sample's
     eigenvalues (at most `rtol` for every accepted sample; 0 for a failed one).
+    modes: None (every mode has shapes and labels) or K, the lowest modes that have them
+    (then the width of shapes, types, purity, order and mac); max_frequency_hz: the F that
+    chose K (`studies.selection`), or None.
 
     Table "samples" (`records`, `to_csv`, `to_json`, `to_pandas`), long form: sample_index
     (0-based row), status, mode (1-based, ascending within the sample), frequency_hz and,
@@ -74,6 +78,8 @@ class BatchResult(TableExport):
     mac: np.ndarray | None = None
     solver_path: np.ndarray | None = None
     error_bound: np.ndarray | None = None
+    modes: int | None = None
+    max_frequency_hz: float | None = None
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -253,7 +259,8 @@ def solve_slots(gear, targets: list[Target], values: np.ndarray, *, shapes=False
         failures = dict(sorted({**failures, **bad}.items()))
     return BatchResult(out["eigenvalues"], out["status"], failures, out.get("shapes"),
                        out["types"].astype(np.int8) if purity else None, out.get("purity"),
-                       out.get("order"), out.get("mac"), out["path"].astype(np.int8), out["bound"])
+                       out.get("order"), out.get("mac"), out["path"].astype(np.int8), out["bound"],
+                       None if modes is None else int(modes))
 
 
 def _nominal_slot(gear, t: Target) -> float:
@@ -264,7 +271,8 @@ def _nominal_slot(gear, t: Target) -> float:
 
 
 def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
-                threads: int | None = None, rtol: float = BATCH_RTOL, modes: int | None = None) -> BatchResult:
+                threads: int | None = None, rtol: float = BATCH_RTOL, modes: int | None = None, *,
+                max_frequency_hz: float | None = None) -> BatchResult:
     """Solve `gear` once per row of `values`, in parallel in Rust.
 
     paths: k parameter paths (see `planetmodes.studies.paths`), e.g. ["sun_mesh.stiffness@2", "planet.mass"];
@@ -280,6 +288,9 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
     modes: None (all N modes) or K in [1, N]: the shapes (S, n, K), types and purity (S, K)
         of the K lowest modes only (their eigenvectors by inverse iteration, cheaper when K
         is well below N, the same numbers to round-off); the eigenvalues stay (S, N).
+    max_frequency_hz: instead of modes, F in Hz (finite, > 0): K = the nominal gear's modes
+        up to F (a degenerate group closed, at least 1; `studies.selection`), recorded in
+        the result with F. Not with modes (a ConfigError naming both).
     Returns a `BatchResult`; samples that are not physical are flagged in `status`, never dropped
     (a value outside its field's representable range, `schema.QUANTITIES`, too).
     Raises ConfigError for a bad argument, or when the result would not fit in memory.
@@ -302,7 +313,7 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
         raise ConfigError("values", "needs at least one sample", values.shape)
     shapes, purity = _flag(shapes, "shapes"), _flag(purity, "purity")
     rtol = rtol_arg(rtol)
-    modes = modes_arg(modes, gear)
+    modes, fmax = select_modes(gear, modes, max_frequency_hz)
     n, k = gear.n_dof, gear.n_free if modes is None else modes
     check_memory("values", values.shape[0] * (8 * gear.n_free + k * ((8 * n if shapes else 0) + (9 if purity else 0))),
                  f"{values.shape[0]} samples")
@@ -311,19 +322,10 @@ def solve_batch(gear, paths, values, shapes: bool = False, purity: bool = False,
         for t in resolve_path(gear, p):
             targets.append(t)
             columns.append(c)
-    return solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads,
-                       rtol=rtol, modes=modes)
-
-
-def modes_arg(modes, gear) -> int | None:
-    """The `modes=` argument of `solve_batch` and `MonteCarlo`: None, or an integer in
-    [1, gear.n_free]; ConfigError naming "modes" otherwise."""
-    if modes is None:
-        return None
-    from ..config import integer
-
-    return integer(modes, "modes", 1, gear.n_free)
-
+    res = solve_slots(gear, targets, values[:, columns], shapes=shapes, purity=purity, threads=threads,
+                      rtol=rtol, modes=modes)
+    res.max_frequency_hz = fmax
+    return res
 
 
 def _float_array(values, name: str) -> np.ndarray:

@@ -8,6 +8,9 @@ arrays) and range:
 * config: a valid gear config (`config.validate`); parameter paths resolve on it;
 * eigenvalues: finite, >= 0 and ascending in each row (no NaN reaches a plot);
 * order: each row a permutation of 0..n-1; types: codes 0, 1, 2; purity and MAC in [0, 1];
+* Monte Carlo with ``modes`` K (`studies.selection`; absent in older files: all modes):
+  types, purity, order and mac have K' columns, K <= K' <= n, order a permutation of
+  0..K'-1; ``max_frequency_hz`` null or a finite number > 0;
 * Monte Carlo: the perturbations rebuild the study (`MonteCarlo`), whose target labels and
   parameter names must be the file's; sample indices strictly increasing below `samples`;
   accepted plus rejected samples make `samples`;
@@ -33,6 +36,7 @@ __all__ = ["check"]
 _MISSING = object()
 _MC_META = ("config", "perturbations", "seed", "samples", "parameter_names", "target_labels",
             "nominal_types", "rejected", "failures", "rtol")
+_MC_MODES = ("modes", "max_frequency_hz")
 _MC_ARRAYS = ("sample_index", "target_values", "parameters", "eigenvalues", "types", "purity",
               "order", "mac", "nominal_frequencies_hz", "nominal_multiplicity", "solver_path",
               "error_bound")
@@ -161,13 +165,20 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
 
     _rtol(c, meta)
     speed_meta, speed_arrays = speed_keys(meta)   # a study at speed (studies.speed)
-    c.keys("metadata", meta, _MC_META + speed_meta)
+    for key in _MC_MODES:   # files written before modes= tracked every mode
+        meta.setdefault(key, None)
+    c.keys("metadata", meta, _MC_META + _MC_MODES + speed_meta)
     gear = c.gear(meta["config"])
     n = gear.n_free  # modes (the DOF count unless DOFs are held)
     if speed_meta:
         n = saved_mode_count(c, gear, meta)
     samples = c.integer("samples", meta["samples"], 1, MAX_SAMPLES)
     seed = c.integer("seed", meta["seed"], 0)
+    modes = n if meta["modes"] is None else c.integer("modes", meta["modes"], 1, n)
+    f = meta["max_frequency_hz"]
+    if f is not None and (isinstance(f, bool) or not isinstance(f, numbers.Real) or not np.isfinite(f)
+                          or f <= 0 or meta["modes"] is None):
+        c.fail("max_frequency_hz", "must be null or a finite number > 0 (with the modes it chose)", f)
     if not isinstance(meta["perturbations"], list):
         c.fail("perturbations", "must be a list of tables", meta["perturbations"])
     try:
@@ -216,10 +227,11 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
     c.real(arrays, "target_values", (s, len(labels)))
     c.real(arrays, "parameters", (s, len(names)))
     c.ascending_eigenvalues(arrays, (s, n))
-    c.codes(arrays, "types", (s, n), len(TYPES) - 1)
-    c.real(arrays, "purity", (s, n), 0.0, 1.0 + _PURITY_TOL)
-    c.permutations(arrays, (s, n))
-    c.real(arrays, "mac", (s, n), 0.0, 1.0 + _PURITY_TOL)
+    k = tracked_width(c, arrays["order"], modes, n)
+    c.codes(arrays, "types", (s, k), len(TYPES) - 1)
+    c.real(arrays, "purity", (s, k), 0.0, 1.0 + _PURITY_TOL)
+    c.permutations(arrays, (s, k))
+    c.real(arrays, "mac", (s, k), 0.0, 1.0 + _PURITY_TOL)
     if not legacy:
         c.codes(arrays, "solver_path", (s,), len(PATHS) - 1)
         c.real(arrays, "error_bound", (s,), 0.0)
@@ -231,6 +243,16 @@ def _check_montecarlo(c: _Checker, meta: dict, arrays: dict | None) -> None:
         c.fail("nominal_multiplicity", "must be >= 1", int(mult.min()))
     if speed_meta:
         check_saved(c, meta, arrays, s, n)
+
+
+def tracked_width(c: _Checker, order, modes: int, n: int) -> int:
+    """K', the columns of the tracked arrays (those of `order`): n for a study of every mode
+    (`modes` n), else in [modes, n]; `c.fail` names order otherwise."""
+    k = order.shape[1] if getattr(order, "ndim", 0) == 2 else -1
+    if not (modes <= k <= n) or (modes == n and k != n):
+        c.fail("order", f"must have {n} columns" if modes == n else
+               f"must have {modes} to {n} columns (the modes tracked)", tuple(getattr(order, "shape", ())))
+    return k
 
 
 def _check_sweep(c: _Checker, meta: dict, arrays: dict | None) -> None:

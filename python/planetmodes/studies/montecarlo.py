@@ -28,9 +28,8 @@ from ..export import TableExport
 from ..schema import BATCH_RTOL, MAX_SAMPLES, TYPES, UNIT_QUANTITIES, field_unit
 from . import distributions as dist
 from . import studyfile
-from .batch import (PATHS, STATUS, TrackNominal, as_gear, check_memory, fast_bound, modes_arg, rtol_arg, solve_slots,
-                    threads_arg)
-from .paths import nominal_value, resolve_path, set_config_value, tie_members
+from .batch import PATHS, STATUS, TrackNominal, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
+from .paths import nominal_value, resolve_path, set_config_value
 
 __all__ = ["MonteCarlo", "MonteCarloResult", "BLOCK"]
 
@@ -58,19 +57,24 @@ class MonteCarlo:
         eigenvectors by inverse iteration: much faster when K is well below n_free. The
         result's types, purity, order and mac then have K' columns (K' >= K, the nominal
         modes 0..K'-1; a sample mode above them is not tracked), the eigenvalues all modes;
-        the entries are the full run's first K' (to round-off). Not with `run(store=...)`
-        nor at speed.
+        the entries are the full run's first K' (to round-off). A store (`run(store=...)`)
+        holds the same arrays. Not at speed.
+    max_frequency_hz: instead of modes, F in Hz (finite, > 0): modes = K, the nominal modes
+        up to F (a degenerate group closed, at least 1: `studies.selection`); the study and
+        its result record both (`modes` K, `max_frequency_hz` F).
     """
 
     def __init__(self, gear, perturbations, samples: int, seed: int = 0, chunk_size: int = 4096,
-                 rtol: float = BATCH_RTOL, modes: int | None = None, *, operating=None, torque=None,
-                 outputs=None):
+                 rtol: float = BATCH_RTOL, modes: int | None = None, *, max_frequency_hz: float | None = None,
+                 operating=None, torque=None, outputs=None):
+        from .selection import check_choice, modes_up_to
+
         self.rtol = rtol_arg(rtol)
         _integer(samples, "samples", 1, MAX_SAMPLES)
         _integer(chunk_size, "chunk_size", 1)
         _integer(seed, "seed", 0)
         self.gear = gear = as_gear(gear)
-        self.modes = modes_arg(modes, gear)
+        self.modes, self.max_frequency_hz = check_choice(gear, modes, max_frequency_hz)
         if isinstance(perturbations, (dist.Perturbation, Mapping)):
             perturbations = [perturbations]
         if not isinstance(perturbations, (list, tuple)):
@@ -91,59 +95,34 @@ class MonteCarlo:
         from .speed import speed_spec
 
         self.speed = speed_spec(gear, operating, torque, outputs)
-        if self.speed and self.modes is not None:
-            raise ConfigError("modes", "is not available at speed (operating=): a study at speed "
-                              "tracks every mode", modes)
+        if self.speed and (self.modes is not None or self.max_frequency_hz is not None):
+            name = "modes" if self.modes is not None else "max_frequency_hz"
+            raise ConfigError(name, "is not available at speed (operating=): a study at speed "
+                              "tracks every mode", modes if self.modes is not None else max_frequency_hz)
+        if self.max_frequency_hz is not None:
+            self.modes = modes_up_to(gear, self.max_frequency_hz)
 
     @classmethod
     def from_config(cls, cfg: dict, samples: int | None = None, seed: int | None = None,
-                    rtol: float | None = None):
-        """A study from a config dict with a ``[montecarlo]`` table::
+                    rtol: float | None = None, modes: int | None = None, max_frequency_hz: float | None = None):
+        """A study from a config dict with a ``[montecarlo]`` table (`studies.montecarlo_config`)::
 
             [montecarlo]
             samples = 100000
             seed = 7
             rtol = 1e-6        # optional: the relative error bound of every eigenvalue
+            modes = 12         # optional: track the 12 lowest modes (or max_frequency_hz = 9000.0)
             [[montecarlo.perturbations]]
             path = "sun_mesh.stiffness"
             distribution = "normal"
             rel_std = 0.05
             per_planet = true
+
+        samples, seed, rtol, modes, max_frequency_hz: override the table's (the command line's).
         """
-        from ..gear import PlanetaryGear
+        from .montecarlo_config import from_config
 
-        cfg = validate(cfg)
-        mc = cfg.get("montecarlo")
-        if mc is None:
-            raise ConfigError("montecarlo", "required table is missing: add a [montecarlo] table "
-                              "(samples, seed) with [[montecarlo.perturbations]] (path, distribution, "
-                              "rel_std, ...), as in the config `planetmodes example eritenel-parker-2009` "
-                              "writes")
-        unknown = set(mc) - {"samples", "seed", "chunk_size", "rtol", "perturbations", "operating", "torque", "outputs"}
-        if unknown:
-            key = sorted(unknown)[0]
-            raise ConfigError(f"montecarlo.{key}", "unknown key", mc[key])
-        tables = mc.get("perturbations", [])
-        if not isinstance(tables, list):
-            raise ConfigError("montecarlo.perturbations", "must be a list of tables", tables)
-        pert = [dist.from_dict(_quantities(d, f"montecarlo.perturbations[{i}]"), f"montecarlo.perturbations[{i}]")
-                for i, d in enumerate(tables)]
-        if not pert:
-            raise ConfigError("montecarlo.perturbations", "needs at least one perturbation", [])
-        samples = _integer(samples if samples is not None else mc.get("samples", 1000),
-                           "samples" if samples is not None else "montecarlo.samples", 1, MAX_SAMPLES)
-        seed = _integer(seed if seed is not None else mc.get("seed", 0),
-                        "seed" if seed is not None else "montecarlo.seed", 0)
-        chunk_size = _integer(mc.get("chunk_size", 4096), "montecarlo.chunk_size", 1)
-        rtol = rtol_arg(rtol, "rtol") if rtol is not None else \
-            rtol_arg(mc.get("rtol", BATCH_RTOL), "montecarlo.rtol")
-        gear_cfg = {k: v for k, v in cfg.items() if k not in ("montecarlo", "sweep")}
-        gear = PlanetaryGear.from_dict(gear_cfg)
-        from .speed import speed_spec
-
-        spec = speed_spec(gear, mc.get("operating"), mc.get("torque"), mc.get("outputs"), "montecarlo.")
-        speed = {} if spec is None else {"operating": spec.operating, "torque": spec.torque, "outputs": spec.outputs}
-        return cls(gear, pert, samples, seed, chunk_size, rtol, **speed)
+        return from_config(cls, cfg, samples, seed, rtol, modes, max_frequency_hz)
 
     # ---- sampling ------------------------------------------------------------------
     def draw(self, start: int, stop: int) -> np.ndarray:
@@ -198,9 +177,6 @@ class MonteCarlo:
         if store is not None:
             from . import store as stores
 
-            if self.modes is not None:
-                raise ConfigError("modes", "is not supported with store= (a store holds every mode)", self.modes)
-
             return stores.run(self, store, backend, client, threads, progress)
         check_memory("samples", self.samples * self._bytes_per_sample(), self.samples)
         # the same (full) solver as the samples: a zero spread reproduces the nominal exactly
@@ -236,7 +212,7 @@ class MonteCarlo:
     def _spec(self) -> dict:
         return {"gear": self.gear.to_dict(), "perturbations": [p.to_dict() for p in self.perturbations],
                 "samples": self.samples, "seed": self.seed, "chunk_size": self.chunk_size, "rtol": self.rtol,
-                "modes": self.modes, **({"speed": self.speed.to_dict()} if self.speed else {})}
+                "modes": self.modes, "max_frequency_hz": self.max_frequency_hz, **({"speed": self.speed.to_dict()} if self.speed else {})}
 
 
 _ABSOLUTE = ("std", "half_width")
@@ -250,21 +226,6 @@ def _check_units(p, targets) -> None:
         raise ConfigError(p.path, "tied paths of different units ("
                           + ", ".join(f"{u}: {UNIT_QUANTITIES.get(u, u)}" for u in units)
                           + ") need a relative spread (rel_std, rel or a lognormal sigma)", p.path)
-
-
-def _quantities(d, where: str):
-    """A perturbation table with quantity strings ("0.1 mm") in its absolute spreads and
-    bounds (std, half_width, low, high) converted to the path's config unit."""
-    if not isinstance(d, dict) or not isinstance(d.get("path"), str):
-        return d
-    units = {field_unit(m) for m in tie_members(d["path"])}
-    if len(units) != 1 or not units <= set(UNIT_QUANTITIES):
-        return d
-    from ..units import to_si
-
-    unit = units.pop()
-    return {k: to_si(v, unit, f"{where}.{k}") if k in ("std", "half_width", "low", "high") else v
-            for k, v in d.items()}
 
 
 def _integer(value, path: str, low: int, high: int | None = None) -> int:
@@ -352,7 +313,10 @@ class MonteCarloResult(TableExport):
     take it); rejected: {reason: count}. solver_path (S_ok,): int8 codes into
     `studies.batch.PATHS` (0 fast, 1 accurate), which solver each sample's result comes
     from; error_bound (S_ok,): the largest relative error bound of its eigenvalues (within
-    `rtol`, the study's bound); `path_counts()` counts them.
+    `rtol`, the study's bound); `path_counts()` counts them. modes: None, or K of a study
+    run with `modes=` (or chosen by `max_frequency_hz`, then also recorded): types, purity,
+    order and mac then have K' = `tracked_modes` columns (K' >= K, a degenerate group
+    closed), the eigenvalues all n.
 
     Tables (`records`, `to_csv`, `to_json`, `to_pandas`): "summary" (per nominal mode, as
     `summary()`), "splitting" (per degenerate group, as `pair_splitting()`), "samples"
@@ -386,6 +350,8 @@ class MonteCarloResult(TableExport):
     solver_path: np.ndarray | None = None
     error_bound: np.ndarray | None = None
     rtol: float = BATCH_RTOL
+    modes: int | None = None
+    max_frequency_hz: float | None = None
 
     def __post_init__(self):
         # results written before the per-sample path choice came from the fast path
@@ -409,6 +375,7 @@ class MonteCarloResult(TableExport):
             nominal_frequencies_hz=nominal.frequencies_hz, nominal_types=list(nominal.types),
             nominal_multiplicity=nominal.multiplicity,
             solver_path=cat("solver_path").astype(np.int8), error_bound=cat("error_bound"), rtol=study.rtol,
+            modes=study.modes, max_frequency_hz=study.max_frequency_hz,
             rejected={STATUS[c]: int(k) for c, k in enumerate(counts) if c != 0 and k},
             failures=[f for p in parts for f in p["failures"]][:KEEP_MESSAGES])
 
@@ -420,6 +387,11 @@ class MonteCarloResult(TableExport):
     @property
     def accepted(self) -> int:
         return int(self.sample_index.size)
+
+    @property
+    def tracked_modes(self) -> int:
+        """K': the nominal modes tracked (the columns of types, purity, order and mac)."""
+        return int(self.order.shape[1])
 
     def path_counts(self) -> dict:
         """Accepted samples per solver path name (`studies.batch.PATHS`): {"fast": k, ...}."""
@@ -467,7 +439,7 @@ class MonteCarloResult(TableExport):
         f, pur = self.tracked_frequencies_hz, self.tracked_purity
         rows = []
         # the tracked nominal modes: all, or the lowest ones of a study with modes=
-        for j, f0 in enumerate(self.nominal_frequencies_hz[:self.order.shape[1]]):
+        for j, f0 in enumerate(self.nominal_frequencies_hz[:self.tracked_modes]):
             col = f[:, j]
             row = {"mode": j + 1, "nominal_hz": float(f0), "type": self.nominal_types[j],
                    "multiplicity": int(self.nominal_multiplicity[j]), "samples": int(col.size)}
@@ -486,7 +458,7 @@ class MonteCarloResult(TableExport):
         rows = []
         lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
         for g in degenerate_groups(lam0):
-            if len(g) < 2 or self.nominal_frequencies_hz[g[0]] == 0.0 or max(g) >= self.order.shape[1]:
+            if len(g) < 2 or self.nominal_frequencies_hz[g[0]] == 0.0 or max(g) >= self.tracked_modes:
                 continue
             f0 = float(self.nominal_frequencies_hz[g[0]])
             split = (f[:, g].max(axis=1) - f[:, g].min(axis=1)) / f0 if f.size else np.zeros(0)
@@ -503,7 +475,7 @@ class MonteCarloResult(TableExport):
         f = self.tracked_frequencies_hz
         lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
         groups = [g for g in degenerate_groups(lam0) if len(g) > 1 and self.nominal_frequencies_hz[g[0]] > 0
-                  and max(g) < self.order.shape[1]]
+                  and max(g) < self.tracked_modes]
         split = np.stack([(f[:, g].max(axis=1) - f[:, g].min(axis=1)) / self.nominal_frequencies_hz[g[0]]
                           for g in groups], axis=1) if groups else np.zeros((len(f), 0))
         return [[int(i) + 1 for i in g] for g in groups], split
@@ -558,13 +530,12 @@ class MonteCarloResult(TableExport):
         from . import store as stores
 
         if stores.is_store(path):
-            if self.order.shape[1] != len(self.nominal_frequencies_hz):
-                raise ConfigError("path", "a study run with modes= is saved to .npz (a store holds every mode)", str(path))
             return stores.save(self, path)
         meta = {"config": self.config, "perturbations": self.perturbations,
                 "seed": self.seed, "samples": self.samples, "parameter_names": self.parameter_names,
                 "target_labels": self.target_labels, "nominal_types": self.nominal_types,
-                "rejected": self.rejected, "failures": self.failures, "rtol": self.rtol}
+                "rejected": self.rejected, "failures": self.failures, "rtol": self.rtol,
+                "modes": self.modes, "max_frequency_hz": self.max_frequency_hz}
         arrays = {k: getattr(self, k) for k in ("sample_index", "target_values", "parameters", "eigenvalues",
                                                  "types", "purity", "order", "mac", "nominal_frequencies_hz",
                                                  "nominal_multiplicity", "solver_path", "error_bound")}
