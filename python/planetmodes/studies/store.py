@@ -6,12 +6,16 @@ Layout (a zarr v3 group). Every per-sample array has one row per sample, rejecte
 included, in storage chunks of the study's `chunk_size` rows (one Rust call each):
 
 * attribute "planetmodes": kind "montecarlo", format `FORMAT`, version (the package's),
-  config, perturbations, seed, samples, chunk_size, rtol, parameter_names, target_labels,
-  nominal_types;
+  config, perturbations, seed, samples, chunk_size, rtol, modes (K or null: every mode),
+  max_frequency_hz (F or null: the F that chose K), parameter_names, target_labels,
+  nominal_types; a store without modes and max_frequency_hz (written before them) holds
+  every mode;
 * target_values (S, t), parameters (S, k): the drawn values, config units (float64);
-* eigenvalues (S, n) rad^2/s^2 float64, types (S, n) int8, purity (S, n) float64, order
-  (S, n) int16, mac (S, n) float32, solver_path (S,) int8, error_bound (S,) float64: as in
-  `MonteCarloResult`, zeros in rejected rows;
+* eigenvalues (S, n) rad^2/s^2 float64, types (S, n') int8, purity (S, n') float64, order
+  (S, n') int16, mac (S, n') float32, solver_path (S,) int8, error_bound (S,) float64: as in
+  `MonteCarloResult`, zeros in rejected rows; n' = n, or with `modes` K (a study run with
+  ``modes=`` or ``max_frequency_hz=``, `studies.selection`) K' = `MonteCarloResult.tracked_modes`,
+  K raised to close a degenerate group of the nominal modes (the eigenvalues stay n wide);
 * status (S,) uint8: the `batch.STATUS` code, `NOT_SOLVED` (the fill value) until solved;
 * failure_index, failure_message (chunks, KEEP_MESSAGES): the first failure messages of
   each chunk (index -1 and "" for none);
@@ -32,8 +36,8 @@ solves only the chunks that are not complete. Samples are drawn in fixed blocks
 (`montecarlo.BLOCK`) from (seed, block), so a chunk's content depends on the study only,
 never on which process or run wrote it: a resumed or retried store equals an
 uninterrupted one. A store written by another study (config, perturbations, seed,
-samples, chunk_size, rtol or package version) is refused with a ConfigError naming the
-first difference.
+samples, chunk_size, rtol, modes, max_frequency_hz or package version) is refused with a
+ConfigError naming the first difference.
 """
 
 from __future__ import annotations
@@ -59,7 +63,10 @@ SAMPLE_ARRAYS = {"target_values": "f8", "parameters": "f8", "eigenvalues": "f8",
 """The per-sample arrays besides status, with their dtypes (status is written last)."""
 SAVE_CHUNK = 4096
 """Storage chunk (rows) of a store written by `MonteCarloResult.save`."""
-_IDENTITY = ("kind", "format", "version", "config", "perturbations", "seed", "samples", "chunk_size", "rtol")
+_IDENTITY = ("kind", "format", "version", "config", "perturbations", "seed", "samples", "chunk_size", "rtol",
+             "modes", "max_frequency_hz")
+_NONE_WHEN_ABSENT = ("modes", "max_frequency_hz")
+"""Identity entries a store written before them lacks (it holds every mode: None)."""
 
 
 def _zarr():
@@ -150,7 +157,8 @@ def identity(study) -> dict:
 
     out = {"kind": "montecarlo", "format": FORMAT, "version": __version__, "config": study.gear.to_dict(),
            "perturbations": [p.to_dict() for p in study.perturbations], "seed": study.seed,
-           "samples": study.samples, "chunk_size": study.chunk_size, "rtol": study.rtol}
+           "samples": study.samples, "chunk_size": study.chunk_size, "rtol": study.rtol,
+           "modes": study.modes, "max_frequency_hz": study.max_frequency_hz}
     if study.speed is not None:
         out["speed"] = study.speed.to_dict()
     return out
@@ -188,7 +196,8 @@ def check_same(where: str, meta: dict, study) -> None:
     """ConfigError naming the first difference between a store's study and `study`."""
     mine = identity(study)
     for key in _IDENTITY + ("speed",):
-        d = _difference(meta.get(key, "(absent)"), mine.get(key, "(absent)"), key)
+        absent = None if key in _NONE_WHEN_ABSENT else "(absent)"
+        d = _difference(meta.get(key, absent), mine.get(key, absent), key)
         if d:
             field, old, new = d
             raise ConfigError(where, f"the store holds another study: {field} is {old!r} in the store, "
@@ -196,8 +205,22 @@ def check_same(where: str, meta: dict, study) -> None:
                               "afresh")
 
 
-def create(path, study, nominal, chunk_size: int | None = None):
-    """A new store for `study` (its nominal `Modes`), every chunk not solved yet."""
+def tracked_modes(study, track) -> int | None:
+    """K' of a study with `modes` K (`track`: the nominal it is tracked against,
+    `montecarlo._tracking_nominal`): K closed over its degenerate groups, as the core closes
+    it; None for a study of every mode."""
+    from .selection import closed
+
+    return None if study.modes is None else closed(track.eigenvalues, track.rtol, study.modes)
+
+
+TRACKED = ("types", "purity", "order", "mac")
+"""The per-mode arrays of the tracked modes (K' columns with `modes`; the others n)."""
+
+
+def create(path, study, nominal, chunk_size: int | None = None, tracked: int | None = None):
+    """A new store for `study` (its nominal `Modes`), every chunk not solved yet; `tracked`
+    K' (`tracked_modes`) for a study with `modes`."""
     from .speed import PER_SAMPLE, mode_count
 
     zarr = _zarr()
@@ -208,7 +231,8 @@ def create(path, study, nominal, chunk_size: int | None = None):
     widths = {"target_values": len(study.targets), "parameters": len(study.parameter_names)}
     speed = study.speed.to_dict() if study.speed is not None else None
     for name, dtype in sample_arrays(speed).items():
-        width = widths.get(name, None if name in ("solver_path", "error_bound") + PER_SAMPLE else n)
+        width = widths.get(name, None if name in ("solver_path", "error_bound") + PER_SAMPLE else
+                           tracked if tracked is not None and name in TRACKED else n)
         shape, chunks = ((s,), (chunk,)) if width is None else ((s, width), (chunk, width))
         g.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=0, compressors=codec())
     g.create_array("status", shape=(s,), chunks=(chunk,), dtype="u1", fill_value=NOT_SOLVED,
@@ -229,7 +253,7 @@ def create(path, study, nominal, chunk_size: int | None = None):
     return g
 
 
-def prepare(path, study, nominal):
+def prepare(path, study, nominal, tracked: int | None = None):
     """The store of a run: a new one, or an existing one of the same study (resume)."""
     where = location(path)
     try:
@@ -237,8 +261,12 @@ def prepare(path, study, nominal):
     except ConfigError:
         if _exists(where) and not _unfinished_create(where):
             raise
-        return create(where, study, nominal)
+        return create(where, study, nominal, tracked=tracked)
     check_same(where, dict(g.attrs)[ATTR], study)
+    width = g["order"].shape[1] if g["order"].ndim == 2 else None
+    if tracked is not None and width != tracked:
+        raise ConfigError(where, f"order: the store tracks {width} modes, this study {tracked}: give another "
+                          "store path (or delete it) to start afresh")
     return g
 
 
@@ -304,7 +332,7 @@ def solve_rows(study, track, start: int, stop: int, threads) -> dict:
         return store_rows(study, track, start, stop, threads)
     values = study.draw(start, stop)
     res = solve_slots(study.gear, study.targets, values, purity=True, track=track, threads=threads,
-                      rtol=study.rtol)
+                      rtol=study.rtol, modes=study.modes)
     failures = sorted(res.failures.items())[:KEEP_MESSAGES]
     return {"target_values": values, "parameters": study.parameters_of(values), "eigenvalues": res.eigenvalues,
             "types": res.types, "purity": res.purity, "order": res.order.astype(np.int16),
@@ -343,7 +371,8 @@ def run(study, path, backend: str, client, threads, progress):
     at_speed = study.speed is not None
     nominal = study.gear.modes(operating=study.speed.operating) if at_speed else study.gear.modes(method="fast")
     where = location(path)
-    g = prepare(where, study, nominal)
+    track = None if at_speed else _tracking_nominal(study, nominal.rtol)   # one solve: cheap
+    g = prepare(where, study, nominal, None if at_speed else tracked_modes(study, track))
     done = complete_chunks(g)
     todo = [int(k) for k in np.flatnonzero(~done)]
     bar = _progress(progress, len(done), unit="chunks")
@@ -355,8 +384,6 @@ def run(study, path, backend: str, client, threads, progress):
                 from .speed import tracking_nominal
 
                 track = tracking_nominal(study, nominal.rtol)
-            else:
-                track = _tracking_nominal(study, nominal.rtol)
             for k in todo:
                 a, b = chunk_bounds(study.samples, study.chunk_size, k)
                 write_chunk(g, k, a, solve_rows(study, track, a, b, threads))
@@ -403,7 +430,8 @@ def _dask_task(spec: dict, where: str, k: int, threads) -> list[int]:
     from .montecarlo import MonteCarlo, _tracking_nominal
 
     study = MonteCarlo(PlanetaryGear.from_dict(spec["gear"]), spec["perturbations"], spec["samples"],
-                       spec["seed"], spec["chunk_size"], spec["rtol"], **spec.get("speed", {}))
+                       spec["seed"], spec["chunk_size"], spec["rtol"], spec.get("modes"), **spec.get("speed", {}))
+    study.max_frequency_hz = spec.get("max_frequency_hz")   # the F that chose modes (not solved again)
     g = open_group(where, mode="r+")
     a, b = chunk_bounds(study.samples, study.chunk_size, k)
     if study.speed is not None:
@@ -429,11 +457,12 @@ def save(result, path):
     speed = {"operating": result.operating, "torque": result.torque, "outputs": result.outputs} \
         if getattr(result, "operating", None) else None
     study = MonteCarlo(result.config, result.perturbations, result.samples, result.seed,
-                       chunk_size=SAVE_CHUNK, rtol=result.rtol, **study_kwargs(speed))
+                       chunk_size=SAVE_CHUNK, rtol=result.rtol, modes=result.modes, **study_kwargs(speed))
+    study.max_frequency_hz = result.max_frequency_hz   # the F that chose modes (not solved again)
     status = _status_of(result)
     nominal = SimpleNamespace(frequencies_hz=result.nominal_frequencies_hz,
                               multiplicity=result.nominal_multiplicity, types=result.nominal_types)
-    g = create(where, study, nominal)
+    g = create(where, study, nominal, tracked=None if result.modes is None else result.tracked_modes)
     s = result.samples
     for name in sample_arrays(speed):
         if name in ("target_values", "parameters"):

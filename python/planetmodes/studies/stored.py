@@ -39,8 +39,9 @@ class StoredMonteCarloResult(TableExport):
 
     Metadata as `MonteCarloResult` (config, perturbations, seed, samples, parameter_names,
     target_labels, nominal_frequencies_hz, nominal_types, nominal_multiplicity, rtol,
-    rejected, failures, accepted); chunk_size: rows per storage chunk; complete: every chunk
-    solved; samples_done: samples of the complete chunks (all that is read).
+    modes, max_frequency_hz, tracked_modes, rejected, failures, accepted); chunk_size: rows
+    per storage chunk; complete: every chunk solved; samples_done: samples of the complete
+    chunks (all that is read).
     Tables "summary" and "splitting" as `MonteCarloResult`'s; `load()` for the others.
     """
 
@@ -56,6 +57,8 @@ class StoredMonteCarloResult(TableExport):
                     "target_labels", "nominal_types"):
             setattr(self, key, meta[key])
         self.version = meta["version"]
+        self.modes, self.max_frequency_hz = meta.get("modes"), meta.get("max_frequency_hz")
+        self.tracked_modes = int(g["order"].shape[1])   # K' (n unless modes), checked by _check_layout
         self.speed = meta.get("speed")   # a study at speed (studies.speed): its SpeedSpec as a dict
         self.nominal_frequencies_hz = np.asarray(g["nominal_frequencies_hz"][:], dtype=float)
         self.nominal_multiplicity = np.asarray(g["nominal_multiplicity"][:])
@@ -100,7 +103,7 @@ class StoredMonteCarloResult(TableExport):
             ok = self._read("status", a, b) == 0
             out = {n: self._read(n, a, b)[ok] for n in names}
             out["sample_index"] = np.arange(a, b)[ok]
-            _check_rows(self.path, out, len(self.nominal_frequencies_hz))
+            _check_rows(self.path, out, self.tracked_modes)
             yield out
 
     def _read(self, name: str, a: int, b: int) -> np.ndarray:
@@ -124,7 +127,7 @@ class StoredMonteCarloResult(TableExport):
 
         names = _quantile_names(quantiles)
         ambiguous_mac = number(ambiguous_mac, "ambiguous_mac")
-        n = len(self.nominal_frequencies_hz)
+        n = self.tracked_modes   # all, or the lowest ones of a study with modes=
         mom, pur = streaming.Moments(n), streaming.Moments(n)
         amb = np.zeros(n, dtype=np.int64)
         for f, p, mac in self._tracked():
@@ -133,7 +136,7 @@ class StoredMonteCarloResult(TableExport):
             amb += np.count_nonzero(mac < ambiguous_mac, axis=0)
         values = self._quantiles(lambda: (f for f, _, _ in self._tracked()), mom, list(names.values()))
         rows = []
-        for j, f0 in enumerate(self.nominal_frequencies_hz):
+        for j, f0 in enumerate(self.nominal_frequencies_hz[:n]):
             row = {"mode": j + 1, "nominal_hz": float(f0), "type": self.nominal_types[j],
                    "multiplicity": int(self.nominal_multiplicity[j]), "samples": int(mom.n)}
             if mom.n:
@@ -153,7 +156,8 @@ class StoredMonteCarloResult(TableExport):
 
     def _groups(self):
         lam0 = (2 * math.pi * self.nominal_frequencies_hz) ** 2
-        return [g for g in degenerate_groups(lam0) if len(g) > 1 and self.nominal_frequencies_hz[g[0]] != 0.0]
+        return [g for g in degenerate_groups(lam0) if len(g) > 1 and self.nominal_frequencies_hz[g[0]] != 0.0
+                and max(g) < self.tracked_modes]
 
     def _splits(self, groups):
         for f, _, _ in self._tracked():
@@ -226,7 +230,8 @@ class StoredMonteCarloResult(TableExport):
             mac=cat("mac"), nominal_frequencies_hz=self.nominal_frequencies_hz,
             nominal_types=list(self.nominal_types), nominal_multiplicity=self.nominal_multiplicity,
             rejected=dict(self.rejected), failures=self.failures, solver_path=cat("solver_path"),
-            error_bound=cat("error_bound"), rtol=self.rtol), self.speed, {k: cat(k) for k in names})
+            error_bound=cat("error_bound"), rtol=self.rtol, modes=self.modes,
+            max_frequency_hz=self.max_frequency_hz), self.speed, {k: cat(k) for k in names})
         # every sample's status code, for save(".zarr") (of a whole, complete store only)
         res._status = self._read("status", 0, self.samples) if chunks is None and self.complete else None
         return res
@@ -299,13 +304,20 @@ def _check_layout(where: str, meta, g) -> None:
     speed = meta.get("speed")
     if speed is not None and not (isinstance(speed, dict) and set(speed) == {"operating", "torque", "outputs"}):
         raise ConfigError(where, "speed: must be a table of operating, torque and outputs", speed)
+    chosen = {k: meta.get(k) for k in ("modes", "max_frequency_hz")}   # absent: every mode
     filecheck.check(where, "montecarlo", {k: meta[k] for k in keys[:-2]} | {"rejected": {}, "failures": []}
-                    | (speed or {}), None)
+                    | chosen | (speed or {}), None)
     chunk = meta["chunk_size"]
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ConfigError(where, "chunk_size: must be an integer >= 1", chunk)
     s, t, k = meta["samples"], len(meta["target_labels"]), len(meta["parameter_names"])
     n = len(meta["nominal_types"])
+    try:
+        order = g["order"]
+    except Exception:
+        raise ConfigError(where, "order: missing from the store") from None
+    kk = filecheck.tracked_width(filecheck._Checker(where), order, chosen["modes"] or n, n)   # K'
+    from .store import TRACKED
     c = -(-s // chunk)
     from .speed import PER_SAMPLE
 
@@ -321,7 +333,7 @@ def _check_layout(where: str, meta, g) -> None:
             a = g[name]
         except Exception:
             raise ConfigError(where, f"{name}: missing from the store") from None
-        want = shapes.get(name, (s, n))
+        want = shapes.get(name, (s, kk) if name in TRACKED else (s, n))
         if tuple(a.shape) != want:
             raise ConfigError(where, f"{name}: must have shape {want}", tuple(a.shape))
         if name in dtypes and a.dtype != np.dtype(dtypes[name]):
