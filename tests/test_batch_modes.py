@@ -72,5 +72,6 @@ def test_montecarlo_modes_equal_the_full_run(gear, tmp_path):
         assert a["mode"] == b["mode"] and a["mean_hz"] == pytest.approx(b["mean_hz"], rel=1e-9)
         assert a["purity_mean"] == pytest.approx(b["purity_mean"], abs=1e-8)
     assert [r["modes"] for r in low.pair_splitting()] == [r["modes"] for r in full.pair_splitting() if max(r["modes"]) <= k]
-    with pytest.raises(pm.ConfigError, match="modes"):
-        pm.MonteCarlo(gear, pert, samples=10, modes=9).run(store=str(tmp_path / "s.zarr"), progress=False)
+    # a store holds the same K' columns (tests/test_store_modes.py)
+    st = pm.MonteCarlo(gear, pert, samples=10, modes=9).run(store=str(tmp_path / "s.zarr"), progress=False)
+    assert st.tracked_modes == k and st.load().order.shape == (st.accepted, k)

@@ -51,6 +51,12 @@ def add_study_parsers(sub, common) -> None:
                    help="number of samples (default: the config's)")
     p.add_argument("--seed", type=cli._nonneg_int, metavar="S",
                    help="random seed (default: the config's)")
+    p.add_argument("--modes", type=cli._positive_int, metavar="K",
+                   help="classify and track the K lowest modes only (a degenerate group closed; every "
+                   "mode's frequency is still solved): faster for K well below the mode count "
+                   "(default: the config's modes, else every mode)")
+    p.add_argument("--max-frequency-hz", type=cli._positive_float, metavar="F",
+                   help="instead of --modes: the nominal gear's modes up to F Hz (default: the config's)")
     cli._add_study_args(p)
     _add_speed_args(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -188,10 +194,15 @@ def cmd_montecarlo(args) -> int:
     cfg, name = cli._load_config(args)
     import planetmodes as pm
 
-    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed, rtol=args.rtol)
+    study = pm.MonteCarlo.from_config(cfg, samples=args.samples, seed=args.seed, rtol=args.rtol,
+                                      modes=args.modes, max_frequency_hz=args.max_frequency_hz)
     op = _study_operating(args, study.gear, study.speed.operating if study.speed else None)
     if op is not None and (study.speed is None or op != study.speed.operating):
         keep = {} if study.speed is None else {"torque": study.speed.torque, "outputs": list(study.speed.outputs)}
+        if study.max_frequency_hz is not None:   # refused at speed, naming it
+            keep["max_frequency_hz"] = study.max_frequency_hz
+        elif study.modes is not None:
+            keep["modes"] = study.modes
         study = pm.MonteCarlo(study.gear, study.perturbations, study.samples, study.seed, study.chunk_size,
                               study.rtol, operating=op, **keep)
     res = study.run(threads=args.threads, progress=cli._show_progress(args), store=out if store else None)
@@ -210,6 +221,10 @@ def cmd_montecarlo(args) -> int:
         print(f"wrote {out}", file=info)
         return 0
     print("parameters: " + ", ".join(res.parameter_names))
+    if getattr(res, "modes", None) is not None:
+        fmax = f", the nominal modes up to {res.max_frequency_hz:g} Hz" if res.max_frequency_hz is not None else ""
+        print(f"tracked: the {res.tracked_modes} lowest of {len(res.nominal_frequencies_hz)} modes "
+              f"(modes {res.modes}{fmax}; every frequency solved)")
     if getattr(res, "operating", None):
         op = res.operating
         print(f"at speed: {op['input']} {op['speed_rpm']:g} rpm, {op['fixed']} held (frequencies in the "
