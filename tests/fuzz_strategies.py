@@ -204,9 +204,21 @@ def montecarlo_tables(draw) -> dict:
         t["seed"] = draw(st.one_of(st.integers(0, 2**32), hostile))
     if draw(st.booleans()):
         t["chunk_size"] = draw(st.one_of(st.integers(1, 40), hostile))
+    if draw(st.integers(0, 2)) == 0:
+        t["modes"] = draw(mode_counts)
+    if draw(st.integers(0, 2)) == 0:
+        t["max_frequency_hz"] = draw(max_frequencies)
     if draw(st.integers(0, 5)) == 0:
         t[draw(key_names)] = draw(hostile)
     return t
+
+
+mode_counts = st.one_of(st.integers(1, 42), st.sampled_from([0, -1, 43, 10**30, True, False, 2.5, "4", None]),
+                        hostile)
+"""`modes` of a study: K in range, out of range, of a wrong type."""
+max_frequencies = st.one_of(st.floats(1.0, 1e5), st.sampled_from([1e-300, 1e300, 1.7976931348623157e308, 0.0,
+                                                                  -1.0, True, "5 kHz", None]), hostile)
+"""`max_frequency_hz` of a study: sensible, tiny, huge, NaN, infinite, zero, a bool, text."""
 
 
 @st.composite
@@ -303,6 +315,10 @@ def cli_arguments(draw, files: dict) -> list:
             argv += ["--seed", draw(num)]
         if draw(st.booleans()):
             argv += ["--threads", draw(st.sampled_from(["1", "2", "100000", str(10**30), "0", "-1", "x"]))]
+        if draw(st.integers(0, 2)) == 0:
+            argv += ["--modes", draw(st.one_of(st.sampled_from(["1", "9", "42", "43", "0", str(10**30)]), num))]
+        if draw(st.integers(0, 2)) == 0:
+            argv += ["--max-frequency-hz", draw(st.one_of(st.sampled_from(["4000", "1e-300", "1e300"]), num))]
     elif command == "sweep":
         argv += ["--out", output("npz"), "--path", draw(st.one_of(st.sampled_from(PATHS[:6]), param_path))]
         count = draw(st.one_of(st.sampled_from(["2", "3", "5", "1", "0", str(10**7), "x", "1e3"]), num)) \

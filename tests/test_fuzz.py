@@ -27,7 +27,8 @@ from hypothesis import strategies as st
 
 import planetmodes as pm
 from fuzz_strategies import (BAD_PATHS, PATHS, batch_values, bounded, cli_arguments, fuzz_settings,
-                             hostile, montecarlo_tables, mutated, nodes, param_path, text_mutations)
+                             hostile, max_frequencies, mode_counts, montecarlo_tables, mutated, nodes,
+                             param_path, text_mutations)
 from gear_strategies import gear_configs
 from planetmodes.config import _TOP_KEYS, dumps_toml, loads_toml
 
@@ -114,19 +115,25 @@ def test_fuzz_toml_text(data):
 @given(montecarlo_tables())
 def test_fuzz_montecarlo_tables(table):
     cfg = {**P4, "montecarlo": table}
-    given_paths = {p.get("path") for p in table.get("perturbations", []) if isinstance(p, dict)} \
+    given_paths = {p.get("path") for p in table.get("perturbations", [])
+                   if isinstance(p, dict) and isinstance(p.get("path"), str)} \
         if isinstance(table.get("perturbations"), list) else set()
     with bounded():
         try:
             study = pm.MonteCarlo.from_config(cfg)
         except pm.ConfigError as err:
             assert_names_field(err, CONFIG_ROOTS | {"samples", "seed"},
-                               exact={p for p in given_paths if isinstance(p, str)})
+                               exact=given_paths)
             return
         res = study.run(progress=False)
     assert res.accepted + sum(res.rejected.values()) == res.samples == study.samples
     assert np.all(np.isfinite(res.eigenvalues)) and np.all(res.eigenvalues >= 0)
     assert np.all(np.isfinite(res.parameters))
+    # modes / max_frequency_hz: K' >= K tracked modes (all without them), every eigenvalue
+    assert res.eigenvalues.shape[1] == study.gear.n_free
+    assert res.tracked_modes == study.gear.n_free if study.modes is None else \
+        study.modes <= res.tracked_modes <= study.gear.n_free
+    assert (res.modes, res.max_frequency_hz) == (study.modes, study.max_frequency_hz)
     for row in res.summary():
         assert all(np.isfinite(v) for k, v in row.items() if isinstance(v, float))
 
@@ -140,15 +147,18 @@ def test_fuzz_solve_batch(data):
     values = data.draw(batch_values(columns))
     kwargs = data.draw(st.fixed_dictionaries({}, optional={
         "threads": st.one_of(st.sampled_from([None, 1, 2, 10**6]), hostile),
-        "purity": st.one_of(st.booleans(), hostile), "shapes": st.one_of(st.booleans(), hostile)}))
+        "purity": st.one_of(st.booleans(), hostile), "shapes": st.one_of(st.booleans(), hostile),
+        "modes": mode_counts, "max_frequency_hz": max_frequencies}))
     names = {p for p in (paths if isinstance(paths, list) else [paths]) if isinstance(p, str)}
     with bounded():
         try:
             res = pm.solve_batch(P4, paths, values, **kwargs)
         except pm.ConfigError as err:
-            assert_names_field(err, {"paths", "values", "threads", "purity", "shapes", "gear", "path"},
-                               exact=names)
+            assert_names_field(err, {"paths", "values", "threads", "purity", "shapes", "gear", "path", "modes",
+                                     "max_frequency_hz"}, exact=names)
             return
+    k = res.modes if res.modes is not None else res.eigenvalues.shape[1]
+    assert res.purity is None or res.purity.shape == (len(res.status), k)
     assert set(np.unique(res.status)) <= set(pm.studies.batch.STATUS)
     assert sorted(res.failures) == np.flatnonzero(res.status).tolist()
     assert np.all(np.isfinite(res.eigenvalues)) and np.all(res.eigenvalues >= 0)
@@ -213,7 +223,9 @@ def studies(tmp_path_factory):
     d = tmp_path_factory.mktemp("studies")
     gear = pm.PlanetaryGear(P4)
     mc = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.5, per_planet=True)], 20).run(progress=False)
-    return {"montecarlo": mc.save(d / "mc.npz"),
+    low = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.5, per_planet=True)], 20,
+                        max_frequency_hz=4000.0).run(progress=False)   # a study of the lowest modes
+    return {"montecarlo": mc.save(d / "mc.npz"), "modes": low.save(d / "modes.npz"),
             "sweep": pm.sweep(gear, "ring_mesh.stiffness", np.linspace(1e10, 3e10, 5)).save(d / "sw.npz"),
             "dir": d}
 
@@ -253,7 +265,7 @@ def _json_mutation(data, meta):
 @fuzz_settings(40)
 @given(st.data())
 def test_fuzz_study_files(studies, data):
-    kind = data.draw(st.sampled_from(["montecarlo", "sweep"]))
+    kind = data.draw(st.sampled_from(["montecarlo", "sweep", "modes"]))
     src = studies[kind]
     path = studies["dir"] / f"fuzzed_{kind}.npz"
     flag = str(studies["dir"] / "unpickled")
@@ -325,12 +337,14 @@ def test_fuzz_study_files(studies, data):
 
 @pytest.fixture(scope="module")
 def stores(tmp_path_factory):
-    """Stores of every kind: a Monte Carlo run's, a sweep run's (complete and partial), a
-    saved sweep, a Campbell diagram's."""
+    """Stores of every kind: a Monte Carlo run's (of every mode, and of the 5 lowest), a
+    sweep run's (complete and partial), a saved sweep, a Campbell diagram's."""
     d = tmp_path_factory.mktemp("stores")
     gear = pm.PlanetaryGear(P4)
     study = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.5, per_planet=True)], 24, chunk_size=8)
     study.run(progress=False, store=d / "mc.zarr")
+    low = pm.MonteCarlo(gear, [pm.Normal("planet.mass", rel_std=0.5, per_planet=True)], 24, chunk_size=8, modes=5)
+    low.run(progress=False, store=d / "modes.zarr")
     values = np.linspace(1e10, 3e10, 7)
     pm.sweep(gear, "ring_mesh.stiffness", values, store=d / "sw.zarr", chunk_size=3)
     from planetmodes.studies import sweep_store
@@ -352,8 +366,8 @@ def stores(tmp_path_factory):
     pm.sweep(gear, "ring_mesh.stiffness", values[:4]).save(d / "saved.zarr")
     pm.campbell(gear, [0.0, 2000.0, 4000.0]).save(d / "cb.zarr")
     return {"montecarlo": d / "mc.zarr", "sweep": d / "sw.zarr", "partial": d / "part.zarr",
-            "saved": d / "saved.zarr", "campbell": d / "cb.zarr", "dir": d, "gear": gear, "study": study,
-            "values": values}
+            "saved": d / "saved.zarr", "campbell": d / "cb.zarr", "modes": d / "modes.zarr", "dir": d, "gear": gear,
+            "study": study, "low": low, "values": values}
 
 
 def _store_files(root) -> list:
@@ -504,7 +518,7 @@ def test_fuzz_study_stores(stores, data):
     valid result or a ConfigError naming the store; a pickle is never unpickled."""
     import shutil
 
-    kind = data.draw(st.sampled_from(["montecarlo", "sweep", "partial", "saved", "campbell"]))
+    kind = data.draw(st.sampled_from(["montecarlo", "sweep", "partial", "saved", "campbell", "modes"]))
     path = stores["dir"] / "fuzzed.zarr"
     shutil.rmtree(path, ignore_errors=True)
     shutil.copytree(stores[kind], path)
@@ -516,7 +530,8 @@ def test_fuzz_study_stores(stores, data):
     loaders = {"open": pm.MonteCarloResult.open, "load": pm.MonteCarloResult.load, "sweep": pm.SweepResult.load,
                "campbell": pm.CampbellResult.load,
                "resume_sweep": lambda p: pm.sweep(gear, "ring_mesh.stiffness", values, store=p, chunk_size=3),
-               "resume_mc": lambda p: stores["study"].run(progress=False, store=p)}
+               "resume_mc": lambda p: stores["study"].run(progress=False, store=p),
+               "resume_modes": lambda p: stores["low"].run(progress=False, store=p)}
     loader = loaders[data.draw(st.sampled_from(sorted(loaders)))]
     with bounded():
         try:
