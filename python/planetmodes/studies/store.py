@@ -262,8 +262,12 @@ def prepare(path, study, nominal, tracked: int | None = None):
         if _exists(where) and not _unfinished_create(where):
             raise
         return create(where, study, nominal, tracked=tracked)
-    check_same(where, dict(g.attrs)[ATTR], study)
-    width = g["order"].shape[1] if g["order"].ndim == 2 else None
+    meta = dict(g.attrs)[ATTR]
+    check_same(where, meta, study)
+    from .stored import check_layout
+
+    check_layout(where, meta, g)   # every array there, of its shape, dtype and chunks
+    width = g["order"].shape[1]
     if tracked is not None and width != tracked:
         raise ConfigError(where, f"order: the store tracks {width} modes, this study {tracked}: give another "
                           "store path (or delete it) to start afresh")

@@ -52,13 +52,13 @@ class StoredMonteCarloResult(TableExport):
         self.path = location(path)
         self._g = g = open_group(self.path, mode="r")
         meta = dict(g.attrs)[ATTR]
-        _check_layout(self.path, meta, g)
+        check_layout(self.path, meta, g)
         for key in ("config", "perturbations", "seed", "samples", "chunk_size", "rtol", "parameter_names",
                     "target_labels", "nominal_types"):
             setattr(self, key, meta[key])
         self.version = meta["version"]
         self.modes, self.max_frequency_hz = meta.get("modes"), meta.get("max_frequency_hz")
-        self.tracked_modes = int(g["order"].shape[1])   # K' (n unless modes), checked by _check_layout
+        self.tracked_modes = int(g["order"].shape[1])   # K' (n unless modes), checked by check_layout
         self.speed = meta.get("speed")   # a study at speed (studies.speed): its SpeedSpec as a dict
         self.nominal_frequencies_hz = np.asarray(g["nominal_frequencies_hz"][:], dtype=float)
         self.nominal_multiplicity = np.asarray(g["nominal_multiplicity"][:])
@@ -287,7 +287,7 @@ class StoredMonteCarloResult(TableExport):
                 f"{state}, rejected {self.rejected or 'none'}>")
 
 
-def _check_layout(where: str, meta, g) -> None:
+def check_layout(where: str, meta, g) -> None:
     """The store's metadata (`filecheck`'s rules for a Monte Carlo file) and the shapes and
     dtypes of its arrays; ConfigError naming the store and the entry."""
     from . import filecheck
