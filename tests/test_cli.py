@@ -555,3 +555,19 @@ def test_main_returns_exit_codes(capsys):
     assert "planetmodes: error:" in capsys.readouterr().err
     # usage errors are a status too: main returns argparse's 2 instead of exiting
     assert main(["modes", *EXAMPLE, "--format", "yaml"]) == 2
+
+
+def test_example_study_template_options_uncommented_load(tmp_path):
+    # the commented `modes` / `max_frequency_hz` lines of the [montecarlo] template,
+    # uncommented into the example config, are valid studies
+    from planetmodes.studies.montecarlo import MonteCarlo
+
+    proc = run("example", "eritenel-parker-2009")
+    assert proc.returncode == 0, proc.stderr
+    assert "# modes = 12" in proc.stdout and "# max_frequency_hz" in proc.stdout
+    path = tmp_path / "study.toml"
+    path.write_text(proc.stdout.replace("# modes = 12", "modes = 12"))
+    assert MonteCarlo.from_config(load_toml(path)).modes == 12
+    path.write_text(proc.stdout.replace("# max_frequency_hz", "max_frequency_hz"))
+    study = MonteCarlo.from_config(load_toml(path))
+    assert study.max_frequency_hz == 5000.0 and 1 <= study.modes < 42

@@ -136,6 +136,8 @@ STUDY_TEMPLATES = '''\
 [montecarlo]  # Monte Carlo mistuning study
 samples = 2000  # number of samples (--samples overrides)
 seed = 7  # random seed (--seed overrides); the same seed gives the same samples
+# modes = 12  # track only the 12 lowest modes (their vectors, purity, MAC): faster (--modes)
+# max_frequency_hz = 5000.0  # or: track the nominal modes up to 5 kHz (--max-frequency-hz)
 
 [[montecarlo.perturbations]]  # one random parameter
 path = "sun_mesh.stiffness"  # which parameter (every planet's sun mesh)
