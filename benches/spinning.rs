@@ -4,7 +4,9 @@
 //! `FullSolver`), p = 4 and 12, values only and with vectors. The speeds: ring held,
 //! carrier at 3000 rpm, sun and planets in Table 1's ratios (3.333 and -2.5 times the
 //! carrier), the ring's rotation held as at speed. `campbell_200` is 200 spinning solves
-//! with vectors from 0 to 10000 rpm (a Campbell diagram without the tracking).
+//! with vectors from 0 to 10000 rpm (a Campbell diagram without the tracking): one gear at
+//! many speeds, whose static solve each thread keeps; `spinning_new_gear` alternates two
+//! gears, so every call solves its static problem anew.
 //! `structured_spinning` is the structured solve at speed (`solve_structured_spinning`:
 //! the reduced RA, TT and planet problems) of the same tuned gear.
 
@@ -38,6 +40,18 @@ fn bench_spinning(c: &mut Criterion) {
             let suffix = if vectors { "vectors" } else { "values" };
             group.bench_with_input(BenchmarkId::new(format!("spinning_{suffix}"), p), &p, |bch, _| {
                 bch.iter(|| black_box(solve_spinning(&l, black_box(&x), &held, &body, wc, vectors).unwrap().frequencies[0]))
+            });
+            // a new gear at every call (two gears alternating): the static solve is not
+            // the thread's kept one, as in a study that draws a gear per sample
+            let mut y = x.clone();
+            y[l.sun_mesh(0, planetmodes::MeshField::Stiffness)] *= 1.05;
+            let gears = [x.clone(), y];
+            let mut k = 0usize;
+            group.bench_with_input(BenchmarkId::new(format!("spinning_new_gear_{suffix}"), p), &p, |bch, _| {
+                bch.iter(|| {
+                    k += 1;
+                    black_box(solve_spinning(&l, black_box(&gears[k % 2]), &held, &body, wc, vectors).unwrap().frequencies[0])
+                })
             });
             group.bench_with_input(BenchmarkId::new(format!("structured_spinning_{suffix}"), p), &p, |bch, _| {
                 bch.iter(|| black_box(solve_structured_spinning(&l, black_box(&x), &held, &body, wc, vectors).unwrap().modes.frequencies[0]))
