@@ -83,6 +83,50 @@ def test_held_gears_match_the_reference():
         _assert_same_as_reference(gear, gear.modes(), 7)
 
 
+@settings(max_examples=20, deadline=None)
+@given(st.one_of(gear_configs(min_planets=3, max_planets=9, tuned=True, equal_spacing=True),
+                 gear_configs(min_planets=1, max_planets=9, tuned=False, equal_spacing=False, overrides=True)),
+       st.integers(0, 2**32 - 1))
+def test_core_and_numpy_canonical_bases_agree(cfg, seed):
+    # the core's canonical basis (`_core.canonical_modes`) and the numpy path (all groups
+    # together) on the same shuffled input: same shapes, multiplicities and purities
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    modes = gear.modes()
+    q = _shuffled_basis(modes, np.random.default_rng(seed))
+    core = pm._core.canonical_modes(gear.planet_angles_rad, classify._free_masses(gear), modes.eigenvalues,
+                                    q, modes.rtol)
+    ref = classify._canonical_modes_numpy(gear, modes.eigenvalues, q, modes.rtol)
+    if core is None:   # a group of several types: the numpy path's type split
+        assert not all(len({modes.best_types[i] for i in g}) == 1
+                       for g in classify.degenerate_groups(modes.eigenvalues, modes.rtol))
+        return
+    np.testing.assert_allclose(core[0], ref[0], rtol=0, atol=1e-9 * np.abs(ref[0]).max())
+    assert np.array_equal(core[1], ref[1])
+    np.testing.assert_allclose(core[2], ref[2], rtol=0, atol=1e-10)
+
+
+def test_core_canonical_basis_declines_groups_of_several_types():
+    cfg = pm.examples.eritenel_parker_2009_config(4)
+    cfg["helix_angle_deg"] = 0.0            # spur: RA and P modes share eigenvalues
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    modes = gear.modes("full")
+    assert pm._core.canonical_modes(gear.planet_angles_rad, classify._free_masses(gear), modes.eigenvalues,
+                                    modes.shapes, modes.rtol) is None
+    # ... and classify takes the numpy path's type split for it
+    got = classify.canonical_modes(gear, modes.eigenvalues, modes.shapes)
+    want = classify._canonical_modes_numpy(gear, modes.eigenvalues, modes.shapes)
+    for a, b in zip(got, want):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_canonical_modes_reject_mismatched_shapes():
+    gear = pm.examples.eritenel_parker_2009(4)
+    modes = gear.modes()
+    with pytest.raises(ValueError, match=r"shapes: expected a \(42, 42\)"):
+        pm._core.canonical_modes(gear.planet_angles_rad, classify._free_masses(gear), modes.eigenvalues,
+                                 modes.shapes[:, :41], modes.rtol)
+
+
 def test_type_purities_reject_a_wrong_row_count():
     gear = pm.examples.eritenel_parker_2009(4)
     with pytest.raises(ValueError, match="shapes: expected 42 rows"):

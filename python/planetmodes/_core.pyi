@@ -327,6 +327,21 @@ def type_purities(
     alpha: the p planet angles (rad); mass: the n = 6 (p + 3) diagonal masses, 0 at held DOFs.
     """
 
+def canonical_modes(
+    alpha: npt.ArrayLike,
+    mass: npt.ArrayLike,
+    eigenvalues: npt.ArrayLike,
+    shapes: npt.ArrayLike,
+    rtol: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]] | None:
+    """The canonical basis of the modes `shapes` (n, N) with ascending `eigenvalues` (N,):
+    (shapes (n, N), multiplicity (N,), purities (N, 3) of the new shapes, columns RA, TT, P);
+    the rule of `classify.canonical_shapes`, groups by relative tolerance `rtol`.
+
+    alpha: the p planet angles (rad); mass: the n diagonal masses, 0 at held DOFs. None when
+    a degenerate group is not of one type (the caller splits it by type).
+    """
+
 def track(
     shapes_a: npt.ArrayLike,
     shapes_b: npt.ArrayLike,

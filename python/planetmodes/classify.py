@@ -73,7 +73,13 @@ def canonical_type(name: str) -> str:
 def _free_masses(gear, m=None) -> np.ndarray:
     """The mass diagonal (n,) (`m` if the caller has it, else the gear's) with the held
     DOFs' masses set to 0: the weights of the projections onto the restricted subspaces."""
-    m = np.diag(gear.mass_matrix()) if m is None else np.asarray(m, dtype=float)
+    if m is None:
+        cached = getattr(gear, "_free_mass_diagonal", None)   # PlanetaryGear's, read-only
+        if cached is not None:
+            return cached
+        m = np.diag(gear.mass_matrix())
+    else:
+        m = np.asarray(m, dtype=float)
     held = getattr(gear, "held_dofs", None)
     mask = held() if callable(held) else None
     return np.where(mask, 0.0, m) if mask is not None and mask.any() else m
@@ -90,6 +96,12 @@ def _layout(gear, shapes, m=None):
         raise ValueError(f"shapes: expected {6 * nb} rows for this gear, got shape {q.shape}")
     m = _free_masses(gear, m).reshape(nb, 6)
     return q.T.reshape(-1, nb, 6), m
+
+
+def _planet_angles(gear) -> np.ndarray:
+    """The planet angles (p,) rad of `gear` (PlanetaryGear's cached copy when it has one)."""
+    cached = getattr(gear, "_alpha", None)
+    return cached if cached is not None else np.asarray(gear.planet_angles_rad, dtype=float)
 
 
 def _pattern_basis(alpha, which):
@@ -143,7 +155,7 @@ def type_purities(gear, shapes, mass_diagonal=None) -> np.ndarray:
     n = 6 * (gear.planets + 3)
     if q.shape[0] != n:
         raise ValueError(f"shapes: expected {n} rows for this gear, got shape {q.shape}")
-    return _core.type_purities(gear.planet_angles_rad, _free_masses(gear, mass_diagonal), q)
+    return _core.type_purities(_planet_angles(gear), _free_masses(gear, mass_diagonal), q)
 
 
 def type_purities_reference(gear, shapes, mass_diagonal=None) -> np.ndarray:
@@ -344,9 +356,24 @@ def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
 
 def canonical_modes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
     """`canonical_shapes` and the `type_purities` of the canonical shapes: (q (n, N),
-    multiplicity (N,), purities (N, 3)), the purities computed once for both."""
-    q = np.array(shapes, dtype=float, copy=True)
+    multiplicity (N,), purities (N, 3)), the purities computed once for both.
+
+    Computed by the core (`_core.canonical_modes`, rust/modal/canonical.rs) in one call;
+    a gear with a degenerate group of several types (an accidental degeneracy, which
+    needs the type split) takes the numpy path, `_canonical_modes_numpy`. Both are held to
+    `canonical_shapes_reference` by the tests.
+    """
     m = _free_masses(gear)  # the held DOFs, where every shape is 0, weigh nothing
+    out = _core.canonical_modes(_planet_angles(gear), m, np.asarray(eigenvalues, dtype=float), shapes,
+                                float(rtol))
+    return _canonical_modes_numpy(gear, eigenvalues, shapes, rtol, m) if out is None else out
+
+
+def _canonical_modes_numpy(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL, m=None):
+    """`canonical_modes` in numpy, all groups together (with the type split of groups of
+    several types); `m`: `_free_masses(gear)` if the caller has it."""
+    q = np.array(shapes, dtype=float, copy=True)
+    m = _free_masses(gear) if m is None else m
     sm = np.sqrt(m)
     ids = group_ids(eigenvalues, rtol)
     sizes = np.bincount(ids) if ids.size else np.zeros(0, dtype=np.int64)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -233,7 +233,32 @@ class PlanetaryGear:
     @property
     def planet_angles_rad(self) -> np.ndarray:
         """Planet angular positions alpha_i, shape (p,), rad."""
-        return np.array(self.resolved.alpha)
+        return self._alpha.copy()
+
+    @cached_property
+    def _alpha(self) -> np.ndarray:
+        """The planet angles (p,) rad, read-only: the core's slots (`resolved.alpha`)."""
+        index = self._slot_index()
+        name = parameters.PLANET_ANGLES.name
+        out = self._params[[index[parameters.path(name, i + 1)] for i in range(self.planets)]]
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def _mass_diagonal(self) -> np.ndarray:
+        """diag(M) (n,), read-only (`mass_matrix`)."""
+        out = _core.mass_diagonal(self.planets, self._counts, self._params)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def _free_mass_diagonal(self) -> np.ndarray:
+        """diag(M) (n,) with the held DOFs' masses 0, read-only (`classify._free_masses`)."""
+        if self._held is None:
+            return self._mass_diagonal
+        out = np.where(self._held_mask, 0.0, self._mass_diagonal)
+        out.setflags(write=False)
+        return out
 
     def dof_labels(self) -> list[str]:
         """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z" (held ones
@@ -247,7 +272,7 @@ class PlanetaryGear:
     # ---- matrices ----------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:
         """M, shape (n, n), diagonal: (J^x, J^x, J^z, m, m, m) per body, kg m^2 and kg."""
-        return np.diag(_core.mass_diagonal(self.planets, self._counts, self._params))
+        return np.diag(self._mass_diagonal)
 
     def stiffness_matrix(self) -> np.ndarray:
         """K, shape (n, n), symmetric positive semi-definite, SI units."""

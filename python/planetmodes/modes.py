@@ -257,7 +257,7 @@ def solve_modes(gear, method: str = "auto") -> Modes:
         lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params,
                                                             True, gear._held)
     # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
-    norms = np.einsum("ij,i,ij->j", shapes, np.diag(gear.mass_matrix()), shapes)
+    norms = np.einsum("ij,i,ij->j", shapes, gear._mass_diagonal, shapes)
     if not np.all(np.abs(norms - 1.0) <= NORM_TOL):
         bad = int(np.argmax(np.abs(norms - 1.0)))
         raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "

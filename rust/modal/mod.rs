@@ -9,6 +9,7 @@
 //! * [`structured_speed`]: the structured solver at speed (the reduced problems with their own G and C blocks).
 //! * [`spinning_basis`]: the basis of a spinning solve (the accurate static eigenvectors; rigid motions at speed by structure).
 //! * [`purity`]: how much of each mode lies in each type's ideal subspace.
+//! * [`canonical`]: the deterministic basis inside every degenerate group (single-gear path).
 //! * [`response`]: the forced response by modal superposition.
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
@@ -16,6 +17,8 @@
 //! * [`sensitivity`]: eigenvalue derivatives (and degenerate groups' projected derivatives) per parameter slot.
 
 pub(crate) mod assignment;
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
+pub(crate) mod canonical;
 pub(crate) mod factored;
 pub(crate) mod full;
 pub(crate) mod purity;

@@ -1,0 +1,346 @@
+//! The canonical basis of one gear's modes: a deterministic M-orthonormal basis inside
+//! every degenerate group, the rule of `classify.canonical_shapes` (python/planetmodes/
+//! classify.py states it; `classify.canonical_shapes_reference` is its readable numpy
+//! definition, which the tests hold this code to).
+//!
+//! Algorithm, per degenerate group (ascending eigenvalues; neighbours within `rtol |l| +
+//! GROUP_ATOL max|l|` belong together, the rule of [`purity::group_end`]):
+//!
+//! 1. Pivoted Gram-Schmidt in the group's coordinates: with W = sqrt(M) U (orthonormal
+//!    columns) and B the unit coefficient rows chosen so far, the energy of DOF d in what
+//!    remains of the group is |W[d] (I - B^T B)|^2, summed afresh at every step from the
+//!    deflated rest (modified Gram-Schmidt, O(n g) a step). The
+//!    pivot is the first DOF within [`TIE`] of the largest energy; its residual
+//!    r = W[d] (I - B^T B) (projected twice), normalized, is the next row of B and U r the
+//!    next vector (the group's projection of e_d, its entry d positive). A single mode
+//!    gets the sign that makes its largest-energy entry positive. O(n g^2) per group.
+//! 2. The type purities of the new shapes ([`PurityBasis::purities`], the batch engine's).
+//! 3. Every pair whose two vectors are both translational-tilting (best purity) is turned
+//!    to the (v, R v) form of Eq. (34): v1 . M J v0 >= 0, J the partner map (central
+//!    w = R v, planet pattern rotated by the least-squares cos / sin fit).
+//!
+//! A group that is not of one type by its summed purities (any type's sum within
+//! `SPLIT_TOL / 2` of the group size: then no type split applies) would first need the
+//! split of an accidental degeneracy into its type parts; [`canonical_modes`] returns None
+//! for it and the caller takes the numpy path, which has that split.
+
+use nalgebra::DMatrix;
+
+use crate::modal::purity::{PurityBasis, GROUP_ATOL, SPLIT_TOL};
+use crate::model::{Layout, CENTRAL, DOFS, PHI, THETA, X, Y};
+
+/// Entries within this relative distance of the largest energy count as tied (the first
+/// of them is the pivot): `classify._TIE`.
+pub const TIE: f64 = 1e-6;
+
+/// The canonical modes of one gear: the shapes turned in place and, per mode, the size of
+/// its degenerate group and its purities [RA, TT, P].
+pub struct Canonical {
+    pub multiplicity: Vec<usize>,
+    pub purities: Vec<[f64; 3]>,
+}
+
+/// The canonical basis of the modes `q` (n x N column-major, n = `m.len()`, overwritten)
+/// with eigenvalues `vals` (N, ascending): see the module documentation. `alpha`: the p
+/// planet angles (rad); `m`: the n diagonal masses, 0 at the held DOFs; `rtol`: the
+/// relative group tolerance. None (and `q` unchanged) when a degenerate group is not of
+/// one type.
+pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
+    let n = m.len();
+    let count = vals.len();
+    debug_assert_eq!(q.len(), n * count);
+    let groups = groups(vals, rtol);
+    let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
+    let mut block = Block::default();
+    let mut multiplicity = vec![1; count];
+    let input = q.to_vec();
+    for &(a, b) in &groups {
+        multiplicity[a..b].fill(b - a);
+        block.canonical(&mut q[a * n..b * n], &sm, b - a);
+    }
+    let basis = PurityBasis::new(alpha, m);
+    let mut scratch = Vec::new();
+    let purities: Vec<[f64; 3]> = (0..count).map(|j| basis.purities(&q[j * n..(j + 1) * n], m, &mut scratch)).collect();
+    // every group of several modes must be of one type (else: the caller's type split).
+    // The summed RA and TT purities of a group are traces of its projected Grams, the
+    // same in every basis; a summed P purity this close to g puts the P Gram's trace, and
+    // so all its eigenvalues, within SPLIT_TOL of 1 in any basis: the test of the input
+    // basis (`classify._one_type`) decides the same.
+    for &(a, b) in &groups {
+        let g = b - a;
+        if g > 1 {
+            let mut sum = [0.0; 3];
+            for f in &purities[a..b] {
+                for t in 0..3 {
+                    sum[t] += f[t];
+                }
+            }
+            if !sum.iter().any(|&s| s >= g as f64 - 0.5 * SPLIT_TOL) {
+                q.copy_from_slice(&input);
+                return None;
+            }
+        }
+    }
+    let mut fit = None;
+    for &(a, b) in &groups {
+        if b - a != 2 || best(&purities[a]) != 1 || best(&purities[a + 1]) != 1 {
+            continue;
+        }
+        let fit = fit.get_or_insert_with(|| TtFit::new(alpha));
+        let (v0, v1) = q[a * n..b * n].split_at_mut(n);
+        let partner = fit.partner(v0);
+        let dot: f64 = v1.iter().zip(m).zip(&partner).map(|((x, w), y)| x * w * y).sum();
+        if dot < 0.0 {
+            v1.iter_mut().for_each(|x| *x = -*x);
+        }
+    }
+    Some(Canonical { multiplicity, purities })
+}
+
+/// Index of the largest purity, the first on ties (numpy's argmax).
+fn best(p: &[f64; 3]) -> usize {
+    let mut k = 0;
+    for t in 1..3 {
+        if p[t] > p[k] {
+            k = t;
+        }
+    }
+    k
+}
+
+/// The degenerate groups [a, b) of ascending `vals` (`classify.group_ids`).
+fn groups(vals: &[f64], rtol: f64) -> Vec<(usize, usize)> {
+    let atol = GROUP_ATOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=vals.len() {
+        if i == vals.len() || (vals[i] - vals[i - 1]).abs() > rtol * vals[i].abs() + atol {
+            out.push((start, i));
+            start = i;
+        }
+    }
+    out
+}
+
+/// Buffers of the pivoted Gram-Schmidt of one group (reused between groups).
+#[derive(Default)]
+struct Block {
+    /// W = sqrt(M) U, row-major n x g (row d: DOF d's coordinates in the group)
+    w: Vec<f64>,
+    /// what remains of W, R = W (I - B^T B), row-major n x g
+    rest: Vec<f64>,
+    /// chosen coefficient rows, g x g
+    b: Vec<f64>,
+    /// the new vectors, column-major n x g
+    out: Vec<f64>,
+    r: Vec<f64>,
+    c: Vec<f64>,
+    energy: Vec<f64>,
+}
+
+impl Block {
+    /// The pivot rule on the group `u` (n x g column-major, M-orthonormal), in place.
+    /// The rest R = W (I - B^T B) is kept by deflation, R -= (R r) r^T per chosen row r
+    /// (modified Gram-Schmidt: O(n g) a step), and the energies |R[d]|^2 are summed from
+    /// it afresh at every step (no downdate of squared norms, whose cancellation would
+    /// blur the tie rule).
+    fn canonical(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
+        let n = sm.len();
+        self.w.clear();
+        self.w.resize(n * g, 0.0);
+        for j in 0..g {
+            for d in 0..n {
+                self.w[d * g + j] = sm[d] * u[j * n + d];
+            }
+        }
+        self.rest.clear();
+        self.rest.extend_from_slice(&self.w);
+        self.b.clear();
+        self.b.resize(g * g, 0.0);
+        self.out.clear();
+        self.out.resize(n * g, 0.0);
+        self.r.resize(g, 0.0);
+        self.c.resize(g, 0.0);
+        self.energy.resize(n, 0.0);
+        for k in 0..g {
+            let mut top = 0.0f64;
+            for (e, row) in self.energy.iter_mut().zip(self.rest.chunks_exact(g)) {
+                *e = row.iter().map(|x| x * x).sum();
+                top = top.max(*e);
+            }
+            let cut = top * (1.0 - TIE);
+            let piv = self.energy.iter().position(|&e| e >= cut).unwrap_or(0);
+            self.r.copy_from_slice(&self.w[piv * g..(piv + 1) * g]);
+            for _ in 0..2 {
+                project_out(&mut self.r, &self.b[..k * g], &mut self.c[..k], g);
+            }
+            let mut norm = self.r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if !(norm > 0.0) {
+                // round-off only: the longest column of I - B^T B, a unit vector of the rest
+                norm = self.rest_direction(k, g);
+            }
+            for x in self.r.iter_mut() {
+                *x /= norm;
+            }
+            self.b[k * g..(k + 1) * g].copy_from_slice(&self.r);
+            if k + 1 < g {
+                for row in self.rest.chunks_exact_mut(g) {
+                    let c: f64 = row.iter().zip(&self.r).map(|(x, y)| x * y).sum();
+                    for (x, &y) in row.iter_mut().zip(&self.r) {
+                        *x -= c * y;
+                    }
+                }
+            }
+            let col = &mut self.out[k * n..(k + 1) * n];
+            for (j, &rj) in self.r.iter().enumerate() {
+                for (o, &x) in col.iter_mut().zip(&u[j * n..(j + 1) * n]) {
+                    *o += x * rj;
+                }
+            }
+        }
+        u.copy_from_slice(&self.out);
+    }
+
+    /// Writes into `r` the longest column of I - B^T B (B: the first k rows) and returns
+    /// its norm (1 when there is none, k = 0).
+    fn rest_direction(&mut self, k: usize, g: usize) -> f64 {
+        let mut best = (0.0, 0);
+        for j in 0..g {
+            self.r.fill(0.0);
+            self.r[j] = 1.0;
+            project_out(&mut self.r, &self.b[..k * g], &mut self.c[..k], g);
+            let nrm = self.r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if nrm > best.0 {
+                best = (nrm, j);
+            }
+        }
+        self.r.fill(0.0);
+        self.r[best.1] = 1.0;
+        project_out(&mut self.r, &self.b[..k * g], &mut self.c[..k], g);
+        if best.0 > 0.0 {
+            best.0
+        } else {
+            self.r[0] = 1.0;
+            1.0
+        }
+    }
+}
+
+/// r -= B^T (B r) for the rows B (k x g row-major; `c`: k scratch).
+fn project_out(r: &mut [f64], b: &[f64], c: &mut [f64], g: usize) {
+    for (ci, row) in c.iter_mut().zip(b.chunks_exact(g)) {
+        *ci = row.iter().zip(r.iter()).map(|(x, y)| x * y).sum();
+    }
+    for (ci, row) in c.iter().zip(b.chunks_exact(g)) {
+        for (x, &y) in r.iter_mut().zip(row) {
+            *x -= ci * y;
+        }
+    }
+}
+
+/// The partner map J of translational-tilting modes (Eqs. 34-35): central members
+/// (phi, theta, x, y) -> (theta, -phi, y, -x); the planet columns v_i = cos a_i a + sin a_i b
+/// (least-squares fit, `numpy.linalg.pinv` with rcond eps max(p, 2)) -> cos a_i b - sin a_i a.
+struct TtFit {
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+    /// pinv of the p x 2 basis [cos sin]: 2 x p
+    pinv: DMatrix<f64>,
+}
+
+impl TtFit {
+    fn new(alpha: &[f64]) -> Self {
+        let p = alpha.len();
+        let cos: Vec<f64> = alpha.iter().map(|a| a.cos()).collect();
+        let sin: Vec<f64> = alpha.iter().map(|a| a.sin()).collect();
+        let basis = DMatrix::from_fn(p, 2, |i, k| if k == 0 { cos[i] } else { sin[i] });
+        let svd = basis.svd(true, true);
+        let top = svd.singular_values.iter().fold(0.0f64, |a, &s| a.max(s));
+        let cut = f64::EPSILON * p.max(2) as f64 * top;
+        let (u, vt) = (svd.u.expect("u asked for"), svd.v_t.expect("v_t asked for"));
+        let mut pinv = DMatrix::zeros(2, p);
+        for (s, &sv) in svd.singular_values.iter().enumerate() {
+            if sv > cut {
+                pinv += vt.row(s).transpose() * u.column(s).transpose() / sv;
+            }
+        }
+        TtFit { cos, sin, pinv }
+    }
+
+    /// J v of one mode shape v (n).
+    fn partner(&self, v: &[f64]) -> Vec<f64> {
+        let p = self.cos.len();
+        let mut out = vec![0.0; v.len()];
+        for &h in &CENTRAL {
+            let at = |d| Layout::dof(h, d);
+            out[at(PHI)] = v[at(THETA)];
+            out[at(THETA)] = -v[at(PHI)];
+            out[at(X)] = v[at(Y)];
+            out[at(Y)] = -v[at(X)];
+        }
+        for d in 0..DOFS {
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..p {
+                let x = v[Layout::dof(Layout::planet_body(i), d)];
+                a += self.pinv[(0, i)] * x;
+                b += self.pinv[(1, i)] * x;
+            }
+            for i in 0..p {
+                out[Layout::dof(Layout::planet_body(i), d)] = self.cos[i] * b - self.sin[i] * a;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An M-orthonormal group of g random vectors in n DOFs.
+    fn group(n: usize, g: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut s = seed;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let m: Vec<f64> = (0..n).map(|_| 0.1 + rnd().abs() * 4.0).collect();
+        let a = DMatrix::from_fn(n, g, |_, _| rnd());
+        let qr = a.qr().q();
+        let u: Vec<f64> = (0..g).flat_map(|j| (0..n).map(move |d| (j, d))).map(|(j, d)| qr[(d, j)] / m[d].sqrt()).collect();
+        (m, u)
+    }
+
+    #[test]
+    fn canonical_block_is_m_orthonormal_span_preserving_and_basis_independent() {
+        let (n, g) = (30, 4);
+        let (m, u) = group(n, g, 7);
+        let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
+        let mut a = u.clone();
+        Block::default().canonical(&mut a, &sm, g);
+        // another basis of the same span (a rotation and a sign flip) gives the same vectors
+        let (c, s) = (0.6f64, 0.8f64);
+        let mut rot = u.clone();
+        for d in 0..n {
+            let (x, y) = (u[d], u[n + d]);
+            rot[d] = c * x - s * y;
+            rot[n + d] = -(s * x + c * y);
+        }
+        Block::default().canonical(&mut rot, &sm, g);
+        for (x, y) in a.iter().zip(&rot) {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
+        for i in 0..g {
+            for j in 0..g {
+                let dot: f64 = (0..n).map(|d| a[i * n + d] * m[d] * a[j * n + d]).sum();
+                assert!((dot - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn groups_follow_the_tolerance() {
+        assert_eq!(groups(&[0.0, 0.0, 1.0, 1.0 + 1e-10, 2.0], 1e-8), vec![(0, 2), (2, 4), (4, 5)]);
+        assert_eq!(groups(&[], 1e-8), vec![]);
+    }
+}
