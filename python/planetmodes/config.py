@@ -34,6 +34,7 @@ import copy
 import datetime
 import math
 import numbers
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -77,6 +78,9 @@ def _spec(fields: Mapping[str, parameters.Parameter]) -> dict:
 _BODY_FIELDS = _spec(parameters.BODY)
 _BEARING_FIELDS = _spec(parameters.BEARING)
 _MESH_FIELDS = _spec(parameters.MESH)
+_BODY_SPECS = {name: {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
+               for name in BODY_TABLES}
+"""The fields of each body table (the carrier has no base_radius)."""
 _TOP_KEYS = (
     "name",
     "planets",
@@ -239,6 +243,8 @@ def _table(value: Any, path: str) -> Mapping:
 
 def _check_keys(table: Mapping, allowed, path: str) -> None:
     """Reject any key of ``table`` that is not in ``allowed``."""
+    if table.keys() <= _key_set(allowed):
+        return
     for key, value in table.items():
         if key not in allowed:
             # an empty, blank, unprintable or non-text key is named by its repr
@@ -254,11 +260,13 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
     present are returned.
     """
     out = {}
-    for name, (kind, default) in spec.items():
-        if name in table:   # `_number`, the field's key being `name`
-            value, limits = table[name], field_range(name)
-            if type(value) is float and _accepted(value, kind, limits):
-                out[name] = value   # what `number` returns, without building the path
+    for name, kind, default, limits, low, strict, high in _field_plan(spec):
+        value = table[name] if name in table else _MISSING
+        if value is not _MISSING:   # `_number`, the field's key being `name`
+            # a plain float that `number` accepts is returned as it is: `_field_plan`'s
+            # bounds are `_accepted`'s checks in two comparisons (NaN and inf fail them)
+            if type(value) is float and (value > low if strict else value >= low) and value <= high:
+                out[name] = value
             else:
                 out[name] = number(value, _join(path, name), kind, limits)
         elif partial:
@@ -268,6 +276,40 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
         else:
             out[name] = float(default)
     return out
+
+
+_PLANS: dict[int, tuple] = {}
+_KEY_SETS: dict[tuple, frozenset] = {}
+
+
+def _key_set(allowed) -> frozenset:
+    """`allowed` (a tuple of keys, or a spec dict) as a frozenset, cached."""
+    key = tuple(allowed)
+    out = _KEY_SETS.get(key)
+    if out is None:
+        out = _KEY_SETS[key] = frozenset(key)
+    return out
+
+
+def _field_plan(spec: Mapping) -> tuple:
+    """Per field of ``spec`` (a module-level spec: cached by identity): (name, kind,
+    default, limits, low, strict, high) with `_accepted`'s test of a float x as
+    ``(x > low if strict else x >= low) and x <= high`` (the kind's bound and the
+    representable range folded together; finite by the finite bounds)."""
+    plan = _PLANS.get(id(spec))
+    if plan is None or plan[0] is not spec:
+        rows = []
+        for name, (kind, default) in spec.items():
+            limits = field_range(name)
+            low, strict = {"positive": (0.0, True), "nonneg": (0.0, False)}.get(kind, (-sys.float_info.max, False))
+            high = sys.float_info.max
+            if limits is not None:
+                if limits[0] > low:
+                    low, strict = float(limits[0]), False
+                high = min(high, float(limits[1]))
+            rows.append((name, kind, default, limits, low, strict, high))
+        plan = _PLANS[id(spec)] = (spec, tuple(rows))
+    return plan[1]
 
 
 # --------------------------------------------------------------------------
@@ -328,7 +370,7 @@ def _body(value: Any, name: str) -> dict:
     `_held`.
     """
     table = _table(value, name)
-    spec = {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
+    spec = _BODY_SPECS[name]
     _check_keys(table, (*spec, "bearings", *HELD_KEYS), name)
     out = _fields(table, spec, name)
     out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))

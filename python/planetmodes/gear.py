@@ -5,14 +5,15 @@ from __future__ import annotations
 import math
 from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from . import _core, parameters
 from .config import ConfigError, ResolvedGear, _accepted, number, resolve_normalized, validate
 from .overlap import check_planets
-from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, body_names, field_range
+from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
 from .units import to_si
 from .toml import dumps_toml, load_toml
 
@@ -20,27 +21,46 @@ __all__ = ["PlanetaryGear", "flat_parameters", "mesh_spring_indices", "MESH_TABL
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
-    """The Rust core's flat view of a resolved gear: (bearing counts, params).
+    """The Rust core's flat view of a resolved gear (or a `_FlatView`): (bearing counts, params).
 
     Slots are named by their parameter paths (`_core.param_names`,
     docs/INTERNAL_INTERFACES.md); angles in rad. Where each slot's value sits in a
-    resolved gear is worked out once per layout (`_slot_plan`).
+    resolved gear is worked out once per layout (`_slot_plan`, in runs `_slot_runs`).
     """
     counts = [len(b["bearings"]) for b in rg.bodies]
     angles = (rg.phi_sp, rg.phi_rp, rg.psi)
-    out = []
-    for kind, a, b, c in _slot_plan(rg.planets, tuple(counts)):
+    out: list = []
+    extend = out.extend
+    for kind, a, b, keys in _slot_runs(rg.planets, tuple(counts)):
         if kind == 0:
-            out.append(angles[a])
+            extend([angles[k] for k in keys])
         elif kind == 1:
-            out.append(rg.alpha[a])
+            extend([rg.alpha[k] for k in keys])
         elif kind == 2:
-            out.append(rg.bodies[a][b])
+            body = rg.bodies[a]
+            extend([body[k] for k in keys])
         elif kind == 3:
-            out.append(rg.bodies[a]["bearings"][b][c])
+            bearing = rg.bodies[a]["bearings"][b]
+            extend([bearing[k] for k in keys])
         else:
-            out.append((rg.sun_meshes if kind == 4 else rg.ring_meshes)[a][b])
+            mesh = (rg.sun_meshes if kind == 4 else rg.ring_meshes)[a]
+            extend([mesh[k] for k in keys])
     return counts, np.array(out, dtype=float)
+
+
+@lru_cache(maxsize=256)
+def _slot_runs(planets: int, counts: tuple[int, ...]) -> tuple:
+    """`_slot_plan` in runs of consecutive slots read from one place: (kind, a, b, keys),
+    keys the angle or planet indices (kinds 0, 1) or the field names read in turn."""
+    runs: list = []
+    for kind, a, b, c in _slot_plan(planets, counts):
+        where, key = {0: ((0, None, None), a), 1: ((1, None, None), a), 2: ((2, a, None), b),
+                      3: ((3, a, b), c)}.get(kind, ((kind, a, None), b))
+        if runs and tuple(runs[-1][:3]) == where:
+            runs[-1][3].append(key)
+        else:
+            runs.append([*where, [key]])
+    return tuple((k, a, b, tuple(keys)) for k, a, b, keys in runs)
 
 
 @lru_cache(maxsize=256)
@@ -64,6 +84,37 @@ def _slot_plan(planets: int, counts: tuple[int, ...]) -> tuple:
             where[path(f"sun_mesh.{f}", i + 1)] = (4, i, f, None)
             where[path(f"ring_mesh.{f}", i + 1)] = (5, i, f, None)
     return tuple(where[n] for n in parameters.slot_names(planets, counts))
+
+
+class _FlatView:
+    """What `flat_parameters` reads of a `ResolvedGear`, straight from a normalized config
+    (the same numbers: angles by math.radians, a planet's body, bearings and meshes the
+    nominal tables merged with its override), without resolving a copy of every planet's
+    tables; ``held`` as `ResolvedGear.held` (() when no table holds a DOF)."""
+
+    __slots__ = ("planets", "alpha", "phi_sp", "phi_rp", "psi", "bodies", "sun_meshes", "ring_meshes", "held")
+
+    def __init__(self, cfg: Mapping[str, Any]):
+        p = self.planets = cfg["planets"]
+        rad = math.radians
+        self.alpha = [rad(a) for a in cfg["planet_angles_deg"]]
+        self.phi_sp, self.phi_rp, self.psi = (rad(cfg[k]) for k in parameters.GEAR_ANGLES)
+        carrier = cfg["carrier"]
+        planet, sun_mesh, ring_mesh = cfg["planet"], cfg["sun_mesh"], cfg["ring_mesh"]
+        bodies = [cfg["sun"], cfg["ring"], carrier if "base_radius" in carrier else {"base_radius": 0.0, **carrier}]
+        bodies += [planet] * p
+        sun, ring = [sun_mesh] * p, [ring_mesh] * p
+        overrides = cfg["planet_overrides"]
+        for o in overrides:
+            i = o["planet"] - 1
+            bodies[3 + i] = {**planet, **{k: v for k, v in o.items() if k in parameters.BODY or k == "bearings"}}
+            if "sun_mesh" in o:
+                sun[i] = {**sun_mesh, **o["sun_mesh"]}
+            if "ring_mesh" in o:
+                ring[i] = {**ring_mesh, **o["ring_mesh"]}
+        self.bodies, self.sun_meshes, self.ring_meshes = bodies, sun, ring
+        tables = (cfg["sun"], cfg["ring"], carrier, planet, *overrides)
+        self.held = resolve_normalized(cfg).held if any(k in t for t in tables for k in HELD_KEYS) else ()
 
 
 MESH_TABLES = ("sun_mesh", "ring_mesh")
@@ -94,10 +145,11 @@ class PlanetaryGear:
 
     def __init__(self, config: Mapping[str, Any]):
         self._config = validate(config)
-        self._resolved = resolve_normalized(self._config)
-        self._counts, self._params = flat_parameters(self._resolved)
+        self._resolved = None   # resolved on first use
+        view = _FlatView(self._config)
+        self._counts, self._params = flat_parameters(view)
         check_planets(self._config, self._counts, self._params)
-        held = self._resolved.held or ((),) * (self.planets + 3)
+        held = view.held or ((),) * (self.planets + 3)
         self._held_mask = np.array([d in h for h in held for d in DOF_NAMES], dtype=bool)
         self._held_mask.setflags(write=False)
         if self._held_mask.all():
@@ -177,7 +229,8 @@ class PlanetaryGear:
                     if key in cfg:
                         cfg[key] = _plain_copy(cfg[key])
                     copied.add(key)
-                set_config_value(cfg, t, v, self.resolved)
+                # the resolved view only for a planet's bearings (their nominal list is copied)
+                set_config_value(cfg, t, v, self.resolved if t.path.startswith("planet.bearings") else None)
                 # config units -> the core's: math.radians is to_internal's product
                 params[slots[t.label]] = math.radians(v) if t.is_angle else float(v)
         gear = object.__new__(PlanetaryGear)

@@ -91,23 +91,27 @@ def to_si(value, unit: str, path: str) -> float:
 
 def _has_string(value) -> bool:
     """True when a string is anywhere in the (nested) config data `value` (an explicit
-    stack: no call per number)."""
+    stack of containers: no call and no push per number)."""
     stack = [value]
+    pop, push = stack.pop, stack.append
     while stack:
-        v = stack.pop()
+        v = pop()
         kind = type(v)
-        if kind is float or kind is int or kind is bool:
-            continue
-        if kind is dict:
-            stack.extend(v.values())
-        elif kind is list or kind is tuple:
-            stack.extend(v)
+        if kind is dict or (kind is not list and kind is not tuple and isinstance(v, Mapping)):
+            items = v.values()
+        elif kind is list or kind is tuple or isinstance(v, (list, tuple)):
+            items = v
         elif kind is str or isinstance(v, str):
             return True
-        elif isinstance(v, Mapping):
-            stack.extend(v.values())
-        elif isinstance(v, (list, tuple)):
-            stack.extend(v)
+        else:
+            continue
+        for x in items:
+            t = type(x)
+            if t is float or t is int or t is bool:
+                continue
+            if t is str:
+                return True
+            push(x)
     return False
 
 

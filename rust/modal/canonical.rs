@@ -175,7 +175,7 @@ impl Block {
                 project_out(&mut self.r, &self.b[..k * g], &mut self.c[..k], g);
             }
             let mut norm = self.r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if !(norm > 0.0) {
+            if norm.is_nan() || norm <= 0.0 {
                 // round-off only: the longest column of I - B^T B, a unit vector of the rest
                 norm = self.rest_direction(k, g);
             }

@@ -62,7 +62,7 @@ pub(crate) fn canonical_modes<'py>(
     let vals = vector_f64(eigenvalues, "eigenvalues", None)?;
     let (mut q, rows, count) = matrix_col_major(shapes, "shapes", false, Some((n, vals.len())))?;
     debug_assert_eq!((rows, count), (n, vals.len()));
-    if !(rtol >= 0.0) {
+    if rtol.is_nan() || rtol < 0.0 {
         return Err(PyValueError::new_err(format!("rtol: must be >= 0, got {rtol}")));
     }
     let out = run_detached(py, move || Ok(canonical::canonical_modes(&alpha, &m, &vals, &mut q, rtol).map(|c| (q, c))))?;
