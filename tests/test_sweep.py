@@ -283,3 +283,88 @@ def test_tracking_does_not_depend_on_how_the_points_are_split_into_calls(gear, m
         assert np.array_equal(split.order, whole.order)
         assert np.array_equal(split.eigenvalues, whole.eigenvalues)
         assert split.veering == whole.veering
+
+
+# ---- the veering and crossing rule, one pair at a time (the readable definition) --------
+# `sweep._veering` finds the same events with every pair's gaps and signs in one array.
+from planetmodes.studies.sweep import DEGENERATE_RTOL, PURE, VEER_RATIO, _veering  # noqa: E402
+
+
+def _veering_reference(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
+    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events
+    between every two tracked modes that are neighbours in frequency somewhere in the sweep.
+
+    Two pure modes of different types (purity > `PURE`) are uncoupled (Section 3): a gap
+    minimum between them is a near approach, not a veering. MAC tracking follows the shapes,
+    so a veering sampled more coarsely than its width shows as a crossing of two modes of
+    the same type: events carry `same_type` so such a case can be told apart. Degenerate
+    groups of the first point (TT pairs, planet groups) count once: `modes` names the first
+    member of each, `groups` all members. Mode numbers and `point` count from 1 (the
+    event at point k is at row k - 1 of the result's arrays)."""
+    events = []
+    pts = f.shape[0]
+    if pts < 3:
+        return events
+    rank0 = np.argsort(np.argsort(f[0], kind="stable"), kind="stable")  # order at the first point
+    # degenerate groups of the first point move together: one event per pair of groups
+    group_of = np.empty(f.shape[1], dtype=int)
+    groups = degenerate_groups(np.sort(f[0]) ** 2)
+    for gi, g in enumerate(groups):
+        group_of[np.argsort(f[0], kind="stable")[g]] = gi
+    members = [sorted(int(c) + 1 for c in np.flatnonzero(group_of == gi)) for gi in range(len(groups))]
+    lead = np.array([min(np.flatnonzero(group_of == gi), key=lambda c: rank0[c]) for gi in range(len(groups))])
+    reps = lead[np.unique(group_of)]
+    by_f = reps[np.argsort(f[:, reps], axis=1, kind="stable")]      # (points, groups)
+    lo, hi = by_f[:, :-1].ravel(), by_f[:, 1:].ravel()                 # neighbours in frequency
+    swap = rank0[lo] > rank0[hi]
+    n = f.shape[1]
+    codes = np.unique(np.where(swap, hi, lo) * n + np.where(swap, lo, hi))
+    pairs = {(int(c // n), int(c % n)) for c in codes}
+    tol = lambda a, b: DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b]))  # noqa: E731
+    for a, b in sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]])):
+        if np.all(f[:, a] == 0):
+            continue
+        d = f[:, b] - f[:, a]
+        # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
+        # its noise must not read as crossings
+        sign = np.where(np.abs(d) > tol(a, b), np.sign(d), 0.0)
+        if not sign.any():
+            continue
+        same = (lambda k: bool(types[k, a] == types[k, b])) if types is not None else (lambda k: None)
+        nz = np.flatnonzero(sign)
+        flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
+        for k in flips:
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k) + 1,
+                           "value": float(x[k]), "gap_hz": float(abs(d[k])), "same_type": same(k),
+                           "groups": [members[group_of[a]], members[group_of[b]]]})
+        if flips.size or sign[0] == 0 or sign[-1] == 0:
+            continue
+        g = d * sign[0]
+        k = int(np.argmin(g[1:-1])) + 1
+        if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
+            continue
+        lo, hi = sorted((f[k, a], f[k, b]))
+        between = (f[k] > lo * (1 + DEGENERATE_RTOL)) & (f[k] < hi * (1 - DEGENERATE_RTOL))
+        if between.any():
+            continue  # not neighbours where they come closest
+        if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
+            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k + 1,
+                           "value": float(x[k]), "gap_hz": float(g[k]), "same_type": same(k),
+                           "groups": [members[group_of[a]], members[group_of[b]]]})
+    events.sort(key=lambda e: (e["point"], e["modes"]))
+    return events
+
+
+@pytest.mark.parametrize("which", ["ring", "crossing", "veering", "mistuned"])
+def test_veering_events_equal_the_one_pair_at_a_time_rule(gear, which, ring_sweep, crossing_sweep, veering_sweep):
+    if which == "mistuned":
+        x = np.linspace(4e9, 8e9, 60)
+        out = pm.sweep(gear, "sun_mesh.stiffness@1", x)
+    else:
+        out = {"ring": ring_sweep[1], "crossing": crossing_sweep, "veering": veering_sweep[1]}[which]
+    f = out.tracked_frequencies_hz
+    x = out.values[:, 0]
+    want = _veering_reference(f, x, out.types, out.purity)
+    assert want, "expected events"
+    assert _veering(f, x, out.types, out.purity) == want
+    assert _veering(f, x) == _veering_reference(f, x)

@@ -498,26 +498,38 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     n = f.shape[1]
     codes = np.unique(np.where(swap, hi, lo) * n + np.where(swap, lo, hi))
     pairs = {(int(c // n), int(c % n)) for c in codes}
-    tol = lambda a, b: DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b]))  # noqa: E731
-    for a, b in sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]])):
-        if np.all(f[:, a] == 0):
-            continue
-        d = f[:, b] - f[:, a]
-        # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
-        # its noise must not read as crossings
-        sign = np.where(np.abs(d) > tol(a, b), np.sign(d), 0.0)
-        if not sign.any():
-            continue
-        same = (lambda k: bool(types[k, a] == types[k, b])) if types is not None else (lambda k: None)
-        nz = np.flatnonzero(sign)
-        flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
-        for k in flips:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k) + 1,
-                           "value": float(x[k]), "gap_hz": float(abs(d[k])), "same_type": same(k),
-                           "groups": [members[group_of[a]], members[group_of[b]]]})
-        if flips.size or sign[0] == 0 or sign[-1] == 0:
-            continue
-        g = d * sign[0]
+    pairs = sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]]))
+    a_all = np.array([a for a, _ in pairs], dtype=np.intp)
+    b_all = np.array([b for _, b in pairs], dtype=np.intp)
+    keep = ~np.all(f[:, a_all] == 0, axis=0) if a_all.size else np.zeros(0, dtype=bool)
+    a_all, b_all = a_all[keep], b_all[keep]
+    fa, fb = f[:, a_all], f[:, b_all]                                  # (points, pairs)
+    d = fb - fa
+    # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
+    # its noise must not read as crossings
+    sign = np.where(np.abs(d) > DEGENERATE_RTOL * np.maximum(np.abs(fa), np.abs(fb)), np.sign(d), 0.0)
+    live = sign.any(axis=0)
+    # crossings: a sign change between consecutive signed points of a pair
+    rows = np.arange(pts)[:, None]
+    last = np.maximum.accumulate(np.where(sign != 0, rows, -1), axis=0)   # last signed row <= k
+    before = np.vstack([np.full((1, sign.shape[1]), -1), last[:-1]])     # ... < k
+    cols = np.arange(sign.shape[1])[None, :]
+    flip = (sign != 0) & (before >= 0) & (sign != sign[np.maximum(before, 0), cols])
+    flip &= live[None, :]
+    same = (lambda k, a, b: bool(types[k, a] == types[k, b])) if types is not None else (lambda k, a, b: None)
+
+    def event(kind, k, c, gap):
+        a, b = int(a_all[c]), int(b_all[c])
+        return {"modes": [a + 1, b + 1], "kind": kind, "point": int(k) + 1, "value": float(x[k]),
+                "gap_hz": float(gap), "same_type": same(k, a, b), "groups": [members[group_of[a]], members[group_of[b]]]}
+
+    for k, c in zip(*np.nonzero(flip)):
+        events.append(event("crossing", k, c, abs(d[k, c])))
+    # veerings: pairs without a crossing whose gap has an interior minimum
+    cand = live & ~flip.any(axis=0) & (sign[0] != 0) & (sign[-1] != 0)
+    for c in np.flatnonzero(cand).tolist():
+        a, b = int(a_all[c]), int(b_all[c])
+        g = d[:, c] * sign[0, c]
         k = int(np.argmin(g[1:-1])) + 1
         if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
             continue
@@ -526,8 +538,6 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         if between.any():
             continue  # not neighbours where they come closest
         if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k + 1,
-                           "value": float(x[k]), "gap_hz": float(g[k]), "same_type": same(k),
-                           "groups": [members[group_of[a]], members[group_of[b]]]})
+            events.append(event("veering", k, c, g[k]))
     events.sort(key=lambda e: (e["point"], e["modes"]))
     return events
