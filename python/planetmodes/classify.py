@@ -192,9 +192,9 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
     pur = type_purities(gear, shapes) if purities is None else np.asarray(purities)
     idx = np.argmax(pur, axis=1)
-    best = [TYPES[i] for i in idx]
+    best = [TYPES[i] for i in idx.tolist()]
     purity = pur[np.arange(len(idx)), idx]
-    types = [t if pu >= min_purity else MIXED for t, pu in zip(best, purity)]
+    types = [t if pu >= min_purity else MIXED for t, pu in zip(best, purity.tolist())]
     return types, purity, best
 
 

@@ -485,6 +485,22 @@ def _plain_copy(value: Any, path: str, depth: int = 0) -> Any:
                       "or date)", value)
 
 
+_NEIGHBOURS: tuple = ()
+
+
+def _neighbours() -> tuple:
+    """(`units.convert_quantities`, `operating.validate_tables`): imported on first use (both
+    modules import this one; pint itself is imported only for a string value), then
+    read from a global, not imported again on every call."""
+    global _NEIGHBOURS
+    if not _NEIGHBOURS:
+        from .operating import validate_tables
+        from .units import convert_quantities
+
+        _NEIGHBOURS = (convert_quantities, validate_tables)
+    return _NEIGHBOURS
+
+
 def validate(d: Mapping) -> dict:
     """Check a configuration and return a normalized deep copy.
 
@@ -505,8 +521,7 @@ def validate(d: Mapping) -> dict:
     Raises ``ConfigError`` naming the first offending field.
     """
     _table(d, "config")
-    from .units import convert_quantities  # pint is imported only for a string value
-
+    convert_quantities, validate_tables = _neighbours()
     d = convert_quantities(d)
     _check_keys(d, _TOP_KEYS, "")
     for key in ("planets", *parameters.GEAR_ANGLES, *BODY_NAMES, "sun_mesh", "ring_mesh"):
@@ -531,8 +546,6 @@ def validate(d: Mapping) -> dict:
     for key in ("montecarlo", "sweep"):
         if key in d:
             out[key] = _plain_copy(_table(d[key], key), key)
-    from .operating import validate_tables  # [operating] and [teeth]: planetmodes.operating
-
     out.update(validate_tables(d, out))
     return out
 

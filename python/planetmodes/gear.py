@@ -203,28 +203,26 @@ class PlanetaryGear:
         the value); the rest of the config is not validated again, and the gear equals
         `from_dict` of the edited config. Planets that would overlap are refused as there.
         """
-        from .studies.paths import config_key, resolve_path, set_config_value
-
+        set_config_value = _paths().set_config_value
         if not isinstance(changes, Mapping):
             raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
         # copy on write: the new config shares every table the changes do not touch (both
         # gears are immutable), and copies the ones they write into
         cfg, params, copied = dict(self._config), self._params.copy(), set()
-        slots = self._slot_index()
         moved = False   # a change that moves planet centres (the overlap rule)
+        layout = (self.planets, tuple(self._counts))
         for path, value in changes.items():
-            targets = resolve_path(self, path)
-            moved |= any(t.path in _GEOMETRY or t.path.endswith("base_radius") for t in targets)
+            plan = _edit_plan(path, *layout) if type(path) is str else _edit_plan_of(self, path)
             if isinstance(value, (list, tuple, np.ndarray)):
-                if len(value) != len(targets):
-                    raise ConfigError(path, f"addresses {len(targets)} values: give one value or "
-                                      f"{len(targets)}", value)
+                if len(value) != len(plan):
+                    raise ConfigError(path, f"addresses {len(plan)} values: give one value or "
+                                      f"{len(plan)}", value)
                 values = list(value)
             else:
-                values = [value] * len(targets)
-            for t, v in zip(targets, values):
+                values = [value] * len(plan)
+            for (t, slot, key, moves), v in zip(plan, values):
                 v = _field_value(t, v)
-                key = config_key(t)
+                moved |= moves
                 if key not in copied:
                     if key in cfg:
                         cfg[key] = _plain_copy(cfg[key])
@@ -232,7 +230,7 @@ class PlanetaryGear:
                 # the resolved view only for a planet's bearings (their nominal list is copied)
                 set_config_value(cfg, t, v, self.resolved if t.path.startswith("planet.bearings") else None)
                 # config units -> the core's: math.radians is to_internal's product
-                params[slots[t.label]] = math.radians(v) if t.is_angle else float(v)
+                params[slot] = math.radians(v) if t.is_angle else float(v)
         gear = object.__new__(PlanetaryGear)
         gear._config, gear._resolved = cfg, None   # resolved on first use
         gear._counts, gear._params = list(self._counts), params
@@ -378,12 +376,9 @@ class PlanetaryGear:
         method "full", "structured" or "auto", the structured solve at speed when the gear
         qualifies).
         """
-        from .modes import solve_modes
-
         if operating is not None:
             return self.spinning_modes(operating, method)
-
-        return solve_modes(self, method)
+        return _solve_modes()(self, method)
 
     def natural_frequencies_hz(self) -> np.ndarray:
         """Natural frequencies, shape (n_free,), Hz, ascending (eigenvalues only, no shapes),
@@ -477,6 +472,58 @@ class PlanetaryGear:
 _BY_NAME = {p.name: p for p in parameters.TABLE}
 _GEOMETRY = ("planet_angles_deg", "sun_pressure_angle_deg")
 """Paths (besides base radii) that move planet centres: the overlap rule checks them."""
+
+
+class _Layout:
+    """What `studies.paths.resolve_path` reads of a gear: its planet and bearing counts."""
+
+    __slots__ = ("planets", "_counts")
+
+    def __init__(self, planets: int, counts: tuple[int, ...]):
+        self.planets, self._counts = planets, list(counts)
+
+
+@lru_cache(maxsize=1024)
+def _edit_plan(path: str, planets: int, counts: tuple[int, ...]) -> tuple:
+    """Per target of `path` on a gear layout: (target, slot of the core's flat vector, the
+    config key `set_config_value` writes under, whether it moves planet centres). Depends
+    on the layout only, so it is worked out once (errors are raised, not cached)."""
+    return _plan_targets(_Layout(planets, counts), path)
+
+
+def _edit_plan_of(gear, path) -> tuple:
+    """`_edit_plan` uncached (a path that is not a str: resolve_path names it in its error)."""
+    return _plan_targets(gear, path)
+
+
+def _paths():
+    """`planetmodes.studies.paths` (imported on first use: it imports this module's
+    neighbours; a plain attribute read afterwards, not an import statement per call)."""
+    global _PATHS
+    if _PATHS is None:
+        from .studies import paths
+
+        _PATHS = paths
+    return _PATHS
+
+
+_PATHS = None
+
+
+@lru_cache(maxsize=1)
+def _solve_modes():
+    """`modes.solve_modes` (imported on first use: planetmodes.modes imports classify, which
+    this module's importers may not need)."""
+    from .modes import solve_modes
+
+    return solve_modes
+
+
+def _plan_targets(gear, path) -> tuple:
+    config_key, resolve_path = _paths().config_key, _paths().resolve_path
+    slots = parameters.slot_index(gear.planets, tuple(gear._counts))
+    return tuple((t, slots[t.label], config_key(t), t.path in _GEOMETRY or t.path.endswith("base_radius"))
+                 for t in resolve_path(gear, path))
 
 
 def _field_value(target, value) -> float:

@@ -258,7 +258,7 @@ def solve_modes(gear, method: str = "auto") -> Modes:
                                                             True, gear._held)
     # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
     norms = np.einsum("ij,i,ij->j", shapes, gear._mass_diagonal, shapes)
-    if not np.all(np.abs(norms - 1.0) <= NORM_TOL):
+    if not np.abs(norms - 1.0).max(initial=0.0) <= NORM_TOL:   # NaN fails it too
         bad = int(np.argmax(np.abs(norms - 1.0)))
         raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "
                                f"{norms[bad]:.6g} (expected 1): the shapes are not usable")
