@@ -78,9 +78,14 @@ def _spec(fields: Mapping[str, parameters.Parameter]) -> dict:
 _BODY_FIELDS = _spec(parameters.BODY)
 _BEARING_FIELDS = _spec(parameters.BEARING)
 _MESH_FIELDS = _spec(parameters.MESH)
+_ANGLE_SPEC = {"planet_angles_deg": ("finite", _MISSING)}
+"""A planet angle's checks as a field spec (`_field_plan`: `_number`'s fast path)."""
 _BODY_SPECS = {name: {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
                for name in BODY_TABLES}
 """The fields of each body table (the carrier has no base_radius)."""
+_BODY_KEYS = {name: frozenset((*spec, "bearings", *HELD_KEYS)) for name, spec in _BODY_SPECS.items()}
+_BEARING_KEYS, _MESH_KEYS = frozenset(_BEARING_FIELDS), frozenset(_MESH_FIELDS)
+"""The keys allowed in each table (`_check_keys`)."""
 _TOP_KEYS = (
     "name",
     "planets",
@@ -236,14 +241,14 @@ def _angle(value: Any, path: str, low: float, high: float) -> float:
 
 def _table(value: Any, path: str) -> Mapping:
     """Check that ``value`` is a table (mapping)."""
-    if not isinstance(value, Mapping):
+    if type(value) is not dict and not isinstance(value, Mapping):
         raise ConfigError(path, "must be a table", value)
     return value
 
 
 def _check_keys(table: Mapping, allowed, path: str) -> None:
     """Reject any key of ``table`` that is not in ``allowed``."""
-    if table.keys() <= _key_set(allowed):
+    if table.keys() <= (allowed if type(allowed) is frozenset else _key_set(allowed)):
         return
     for key, value in table.items():
         if key not in allowed:
@@ -320,13 +325,13 @@ def _field_plan(spec: Mapping) -> tuple:
 def _bearing(value: Any, path: str) -> dict:
     """Validate one bearing table: axial_position (m) and four stiffnesses."""
     table = _table(value, path)
-    _check_keys(table, _BEARING_FIELDS, path)
+    _check_keys(table, _BEARING_KEYS, path)
     return _fields(table, _BEARING_FIELDS, path)
 
 
 def _bearings(value: Any, path: str) -> list:
     """Validate a list of bearing tables (at most `schema.MAX_BEARINGS`)."""
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of tables", value)
     if len(value) > MAX_BEARINGS:
         raise ConfigError(path, f"at most {MAX_BEARINGS} bearings per body", f"{len(value)} bearings")
@@ -371,7 +376,7 @@ def _body(value: Any, name: str) -> dict:
     """
     table = _table(value, name)
     spec = _BODY_SPECS[name]
-    _check_keys(table, (*spec, "bearings", *HELD_KEYS), name)
+    _check_keys(table, _BODY_KEYS[name], name)
     out = _fields(table, spec, name)
     out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))
     out.update(_held(table, name))
@@ -381,7 +386,7 @@ def _body(value: Any, name: str) -> dict:
 def _mesh(value: Any, path: str, partial: bool = False) -> dict:
     """Validate a mesh table: stiffness (N/m), tilt_stiffness (N m/rad), stiffness_center (m)."""
     table = _table(value, path)
-    _check_keys(table, _MESH_FIELDS, path)
+    _check_keys(table, _MESH_KEYS, path)
     return _fields(table, _MESH_FIELDS, path, partial=partial)
 
 
@@ -391,13 +396,15 @@ def _planet_angles(value: Any, planets: int) -> list:
     path = "planet_angles_deg"
     if value is _MISSING:
         return [360.0 * i / planets for i in range(planets)]
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of numbers", value)
     if len(value) != planets:
         raise ConfigError(
             path, f"must have {planets} entries (one per planet), has {len(value)}", _short(value)
         )
-    angles = [_number(a, f"{path}[{i}]") for i, a in enumerate(value)]
+    low, strict, high = _field_plan(_ANGLE_SPEC)[0][4:]
+    angles = [a if type(a) is float and (a > low if strict else a >= low) and a <= high
+              else _number(a, f"{path}[{i}]") for i, a in enumerate(value)]
     order = sorted(range(planets), key=lambda i: angles[i] % 360.0)
     for a, b in zip(order, order[1:] + order[:1]):
         if a == b:
@@ -448,7 +455,7 @@ def _override(value: Any, path: str, planets: int, seen: set) -> dict:
 def _overrides(value: Any, planets: int) -> list:
     """Validate the optional list of planet overrides."""
     path = "planet_overrides"
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of tables", value)
     if len(value) > planets:
         raise ConfigError(path, f"at most one override per planet ({planets})", f"{len(value)} overrides")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property, lru_cache
+from operator import itemgetter
 from pathlib import Path
 from collections.abc import Mapping
 from typing import Any
@@ -27,31 +28,30 @@ def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
     docs/INTERNAL_INTERFACES.md); angles in rad. Where each slot's value sits in a
     resolved gear is worked out once per layout (`_slot_plan`, in runs `_slot_runs`).
     """
-    counts = [len(b["bearings"]) for b in rg.bodies]
+    bodies = rg.bodies
+    counts = [len(b["bearings"]) for b in bodies]
     angles = (rg.phi_sp, rg.phi_rp, rg.psi)
     out: list = []
     extend = out.extend
-    for kind, a, b, keys in _slot_runs(rg.planets, tuple(counts)):
-        if kind == 0:
-            extend([angles[k] for k in keys])
-        elif kind == 1:
-            extend([rg.alpha[k] for k in keys])
+    for kind, a, b, get in _slot_runs(rg.planets, tuple(counts)):
+        if kind == 3:
+            extend(get(bodies[a]["bearings"][b]))
         elif kind == 2:
-            body = rg.bodies[a]
-            extend([body[k] for k in keys])
-        elif kind == 3:
-            bearing = rg.bodies[a]["bearings"][b]
-            extend([bearing[k] for k in keys])
+            extend(get(bodies[a]))
+        elif kind == 4:
+            extend(get(rg.sun_meshes[a]))
+        elif kind == 5:
+            extend(get(rg.ring_meshes[a]))
         else:
-            mesh = (rg.sun_meshes if kind == 4 else rg.ring_meshes)[a]
-            extend([mesh[k] for k in keys])
+            extend(get(angles if kind == 0 else rg.alpha))
     return counts, np.array(out, dtype=float)
 
 
 @lru_cache(maxsize=256)
 def _slot_runs(planets: int, counts: tuple[int, ...]) -> tuple:
-    """`_slot_plan` in runs of consecutive slots read from one place: (kind, a, b, keys),
-    keys the angle or planet indices (kinds 0, 1) or the field names read in turn."""
+    """`_slot_plan` in runs of consecutive slots read from one place: (kind, a, b, get),
+    get(place) the tuple of the run's values (an itemgetter of the angle or planet indices,
+    kinds 0, 1, or of the field names read in turn)."""
     runs: list = []
     for kind, a, b, c in _slot_plan(planets, counts):
         where, key = {0: ((0, None, None), a), 1: ((1, None, None), a), 2: ((2, a, None), b),
@@ -60,7 +60,13 @@ def _slot_runs(planets: int, counts: tuple[int, ...]) -> tuple:
             runs[-1][3].append(key)
         else:
             runs.append([*where, [key]])
-    return tuple((k, a, b, tuple(keys)) for k, a, b, keys in runs)
+    return tuple((k, a, b, _getter(keys)) for k, a, b, keys in runs)
+
+
+def _getter(keys):
+    """operator.itemgetter of `keys`, always returning a tuple (also for one key)."""
+    get = itemgetter(*keys)
+    return get if len(keys) > 1 else (lambda x: (get(x),))
 
 
 @lru_cache(maxsize=256)
@@ -84,6 +90,14 @@ def _slot_plan(planets: int, counts: tuple[int, ...]) -> tuple:
             where[path(f"sun_mesh.{f}", i + 1)] = (4, i, f, None)
             where[path(f"ring_mesh.{f}", i + 1)] = (5, i, f, None)
     return tuple(where[n] for n in parameters.slot_names(planets, counts))
+
+
+@lru_cache(maxsize=64)
+def _no_held(n: int) -> np.ndarray:
+    """The held mask of a gear of n DOFs that holds none: (n,) all False, read-only, shared."""
+    out = np.zeros(n, dtype=bool)
+    out.setflags(write=False)
+    return out
 
 
 class _FlatView:
@@ -149,14 +163,16 @@ class PlanetaryGear:
         view = _FlatView(self._config)
         self._counts, self._params = flat_parameters(view)
         check_planets(self._config, self._counts, self._params)
-        held = view.held or ((),) * (self.planets + 3)
-        self._held_mask = np.array([d in h for h in held for d in DOF_NAMES], dtype=bool)
+        if not any(view.held):
+            self._held_mask, self._held = _no_held(self.n_dof), None
+            return
+        self._held_mask = np.array([d in h for h in view.held for d in DOF_NAMES], dtype=bool)
         self._held_mask.setflags(write=False)
         if self._held_mask.all():
             raise ConfigError(f"{FIXED}, {FIXED_DOFS}", "every DOF of the gear is held: nothing is "
                               "left free to vibrate", f"{self.n_dof} held DOFs")
         # the core's `held` argument: None when nothing is held (the unreduced solve)
-        self._held = self._held_mask.tolist() if self._held_mask.any() else None
+        self._held = self._held_mask.tolist()
 
     # ---- construction and round trip -------------------------------------------------
     @classmethod
