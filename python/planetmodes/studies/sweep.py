@@ -447,9 +447,12 @@ class _Tracker:
             prev = np.array([self.previous(int(k)) for k in ks])
             inside = prev >= start
             modes = shapes.transpose(0, 2, 1)     # (c, N, n): the batch's layout, each mode a row
-            ref = modes[np.where(inside, prev - start, 0)]
-            for i in np.flatnonzero(~inside):
-                ref[i] = self.kept[int(prev[i])][0].T
+            if inside.all() and np.all(np.diff(prev) == 1):
+                ref = modes[prev[0] - start:prev[-1] - start + 1]     # consecutive: a view, no copy
+            else:
+                ref = modes[np.where(inside, prev - start, 0)]
+                for i in np.flatnonzero(~inside):
+                    ref[i] = self.kept[int(prev[i])][0].T
             rows = slice(ks[0] - start, count)    # the tracked points of this call
             labels = group_ids(eigenvalues[rows], DEGENERATE_RTOL)
             perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(modes[rows]),
@@ -485,13 +488,15 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         return events
     rank0 = np.argsort(np.argsort(f[0], kind="stable"), kind="stable")  # order at the first point
     # degenerate groups of the first point move together: one event per pair of groups
+    by_rank = np.argsort(f[0], kind="stable")
+    ids = group_ids(f[0][by_rank] ** 2)                      # `degenerate_groups` of the first point
     group_of = np.empty(f.shape[1], dtype=int)
-    groups = degenerate_groups(np.sort(f[0]) ** 2)
-    for gi, g in enumerate(groups):
-        group_of[np.argsort(f[0], kind="stable")[g]] = gi
-    members = [sorted(int(c) + 1 for c in np.flatnonzero(group_of == gi)) for gi in range(len(groups))]
-    lead = np.array([min(np.flatnonzero(group_of == gi), key=lambda c: rank0[c]) for gi in range(len(groups))])
-    reps = lead[np.unique(group_of)]
+    group_of[by_rank] = ids
+    sizes = np.bincount(ids)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    # each group's columns ascending (1-based), and its member of lowest rank (its first)
+    members = [[c + 1 for c in cols.tolist()] for cols in np.split(np.argsort(group_of, kind="stable"), starts[1:])]
+    reps = by_rank[starts]
     by_f = reps[np.argsort(f[:, reps], axis=1, kind="stable")]      # (points, groups)
     lo, hi = by_f[:, :-1].ravel(), by_f[:, 1:].ravel()                 # neighbours in frequency
     swap = rank0[lo] > rank0[hi]
@@ -527,10 +532,11 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         events.append(event("crossing", k, c, abs(d[k, c])))
     # veerings: pairs without a crossing whose gap has an interior minimum
     cand = live & ~flip.any(axis=0) & (sign[0] != 0) & (sign[-1] != 0)
+    gaps = d * sign[0][None, :]                                         # (points, pairs)
+    lowest = np.argmin(gaps[1:-1], axis=0) + 1                          # interior minimum
     for c in np.flatnonzero(cand).tolist():
         a, b = int(a_all[c]), int(b_all[c])
-        g = d[:, c] * sign[0, c]
-        k = int(np.argmin(g[1:-1])) + 1
+        g, k = gaps[:, c], int(lowest[c])
         if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
             continue
         lo, hi = sorted((f[k, a], f[k, b]))
