@@ -345,10 +345,13 @@ def canonical_shapes(gear, eigenvalues, shapes, rtol: float = DEFAULT_RTOL):
     that order, and each part gets this basis. A TT pair comes out in the (v, R v)
     form of Eq. (34). Returns the new shapes (n, N) and the multiplicity of each mode (N,).
 
-    The rule is `canonical_shapes_reference`, computed for all groups together: single
-    modes by one sign rule over all of them, the groups of each size as one stack
-    (`_canonical_stack`), the type split tried only where a group's type energies do not
-    already show it is of one type (`_one_type`), the TT pairs' orientation in one pass.
+    The rule is `canonical_shapes_reference`, computed in one call to the core
+    (`_core.canonical_modes`, rust/modal/canonical.rs: pivoted Gram-Schmidt per group,
+    O(n g^2)); a gear with a group of several types takes the numpy path
+    (`_canonical_modes_numpy`: all groups together, single modes by one sign rule over all
+    of them, the groups of each size as one stack (`_canonical_stack`), the type split
+    tried only where a group's type energies do not already show it is of one type
+    (`_one_type`), the TT pairs' orientation in one pass).
     """
     q, mult, _ = canonical_modes(gear, eigenvalues, shapes, rtol)
     return q, mult
