@@ -137,3 +137,54 @@ def test_config_comments_come_from_the_table():
         assert f"{p.name} = " in text
         assert f"# {p.unit}, {p.description}" in text
 
+
+
+# ---- from_dict reads the flat parameters straight from the normalized config ------------
+
+from hypothesis import given, settings  # noqa: E402
+
+from gear_strategies import gear_configs  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(gear_configs(min_planets=1, max_planets=8, tuned=False, equal_spacing=False, overrides=True))
+def test_flat_view_of_a_config_equals_its_resolved_gear(cfg):
+    # `gear._FlatView` (no per-planet copies) and `config.resolve_normalized` give the
+    # same layout, the same slot values bit for bit and the same held DOFs
+    from planetmodes.config import resolve_normalized
+    from planetmodes.gear import _FlatView, flat_parameters
+
+    norm = validate(cfg)
+    view, rg = _FlatView(norm), resolve_normalized(norm)
+    counts, params = flat_parameters(view)
+    counts_rg, params_rg = flat_parameters(rg)
+    assert counts == counts_rg
+    assert np.array_equal(params, params_rg)
+    assert any(view.held) == any(rg.held)
+    if any(view.held):
+        assert view.held == rg.held
+    gear = pm.PlanetaryGear.from_dict(cfg)
+    assert np.array_equal(gear.planet_angles_rad, np.array(rg.alpha))
+    assert np.array_equal(gear.held_dofs(), np.array([d in h for h in (rg.held or ((),) * (norm["planets"] + 3))
+                                                      for d in pm.schema.DOF_NAMES]))
+
+
+def _held_configs():
+    over = pm.examples.eritenel_parker_2009_config(4)
+    over["planet_overrides"] = [{"planet": 2, "fixed_dofs": ["z", "phi"]}, {"planet": 3, "fixed": False}]
+    sun = pm.examples.eritenel_parker_2009_config(4)
+    sun["sun"]["fixed_dofs"] = ["theta", "phi"]
+    return [pm.examples.held_ring_config(fixed=True), sun, over]
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_flat_view_holds_the_resolved_gears_held_dofs(k):
+    from planetmodes.config import resolve_normalized
+    from planetmodes.gear import _FlatView
+
+    norm = validate(_held_configs()[k])
+    rg = resolve_normalized(norm)
+    assert _FlatView(norm).held == rg.held and any(rg.held)
+    gear = pm.PlanetaryGear.from_dict(norm)
+    want = np.array([d in h for h in rg.held for d in pm.schema.DOF_NAMES])
+    assert np.array_equal(gear.held_dofs(), want) and gear._held == want.tolist()
