@@ -34,14 +34,13 @@ import copy
 import datetime
 import math
 import numbers
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from . import parameters
 from .schema import (BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS,
-                     MAX_BEARINGS, MAX_NESTING, MAX_PLANETS, field_range)
+                     MAX_BEARINGS, MAX_NESTING, MAX_PLANETS, field_bounds, field_range)
 
 __all__ = [
     "ConfigError",
@@ -298,22 +297,13 @@ def _key_set(allowed) -> frozenset:
 
 def _field_plan(spec: Mapping) -> tuple:
     """Per field of ``spec`` (a module-level spec: cached by identity): (name, kind,
-    default, limits, low, strict, high) with `_accepted`'s test of a float x as
-    ``(x > low if strict else x >= low) and x <= high`` (the kind's bound and the
-    representable range folded together; finite by the finite bounds)."""
+    default, limits, low, strict, high), the last three `schema.field_bounds`: `_accepted`'s
+    test of a float x as ``(x > low if strict else x >= low) and x <= high``."""
     plan = _PLANS.get(id(spec))
     if plan is None or plan[0] is not spec:
-        rows = []
-        for name, (kind, default) in spec.items():
-            limits = field_range(name)
-            low, strict = {"positive": (0.0, True), "nonneg": (0.0, False)}.get(kind, (-sys.float_info.max, False))
-            high = sys.float_info.max
-            if limits is not None:
-                if limits[0] > low:
-                    low, strict = float(limits[0]), False
-                high = min(high, float(limits[1]))
-            rows.append((name, kind, default, limits, low, strict, high))
-        plan = _PLANS[id(spec)] = (spec, tuple(rows))
+        rows = tuple((name, kind, default, field_range(name), *field_bounds(name, kind))
+                     for name, (kind, default) in spec.items())
+        plan = _PLANS[id(spec)] = (spec, rows)
     return plan[1]
 
 
@@ -645,35 +635,6 @@ def resolve_normalized(cfg: Mapping) -> ResolvedGear:
         ring_meshes=tuple(ring_meshes),
         held=tuple(held),
     )
-
-
-# --------------------------------------------------------------------------
-# Field descriptions (unit, meaning): the comments of a commented TOML config
-# --------------------------------------------------------------------------
-
-_COMMENTS = {
-    "name": "label of this configuration",
-    "planets": "number of planets",
-    **{p.name: parameters.comment(p) for p in parameters.TABLE},
-    "planet": "which planet (1-based)",
-    "bearings": "no bearings",
-    FIXED: "held exactly (all six DOFs; a constraint, not a spring)",
-    FIXED_DOFS: f"DOFs held exactly (any of {', '.join(DOF_NAMES)})",
-}
-_HEADER_COMMENTS = {
-    "sun": "sun gear",
-    "ring": "ring gear",
-    "carrier": "carrier (no base radius)",
-    "planet": "nominal planet (all planets unless overridden)",
-    "sun_mesh": "nominal sun-planet mesh",
-    "ring_mesh": "nominal ring-planet mesh",
-    "sun.bearings": "sun bearing to ground",
-    "ring.bearings": "ring bearing to ground",
-    "carrier.bearings": "carrier bearing to ground",
-    "planet.bearings": "planet bearing to the carrier",
-    "planet_overrides": "mistuned planet: replaces the nominal values",
-    "planet_overrides.bearings": "replaces the nominal planet bearings",
-}
 
 
 def __getattr__(name: str):

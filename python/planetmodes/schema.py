@@ -25,6 +25,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from . import _core, parameters
 
 __all__ = [
@@ -34,7 +36,7 @@ __all__ = [
     "FIXED", "FIXED_DOFS", "HELD_KEYS",
     "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL", "BATCH_RTOL",
     "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
-    "QUANTITIES", "FIELD_QUANTITY", "field_range", "MAX_PLANETS", "MAX_BEARINGS",
+    "QUANTITIES", "FIELD_QUANTITY", "field_range", "field_bounds", "MAX_PLANETS", "MAX_BEARINGS",
     "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_FRAMES", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
     "MAX_NESTING", "MEMORY_FRACTION", "machine_threads", "memory_budget",
 ]
@@ -174,6 +176,21 @@ def field_range(name: str) -> tuple[float, float, str] | None:
 
 
 _FIELD_RANGES = {name: (*QUANTITIES[kind], FIELD_UNITS[name]) for name, kind in FIELD_QUANTITY.items()}
+
+
+def field_bounds(name: str, bound: str) -> tuple[float, bool, float]:
+    """(low, strict, high): the checks of a field `name` of bound kind `bound` ("positive",
+    "nonneg", "finite") and its representable range (`field_range`) folded together, so a
+    float x passes both when ``(x > low if strict else x >= low) and x <= high`` (NaN and
+    inf fail: the bounds are finite)."""
+    low, strict = {"positive": (0.0, True), "nonneg": (0.0, False)}.get(bound, (-sys.float_info.max, False))
+    high = sys.float_info.max
+    limits = field_range(name)
+    if limits is not None:
+        if limits[0] > low:
+            low, strict = float(limits[0]), False
+        high = min(high, float(limits[1]))
+    return low, strict, high
 
 
 MAX_PLANETS = 256

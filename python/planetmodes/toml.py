@@ -26,11 +26,41 @@ import tomllib
 from collections.abc import Mapping
 from typing import Any, Callable
 
+from . import parameters
 from ._files import read_regular
-from .config import _COMMENTS, _HEADER_COMMENTS, BODY_NAMES, ConfigError, validate
-from .schema import MAX_CONFIG_BYTES
+from .config import BODY_NAMES, ConfigError, validate
+from .schema import DOF_NAMES, FIXED, FIXED_DOFS, MAX_CONFIG_BYTES
 
 __all__ = ["load_toml", "loads_toml", "dumps_toml"]
+
+
+# --------------------------------------------------------------------------
+# Field descriptions (unit, meaning): the comments of a commented TOML config
+# --------------------------------------------------------------------------
+
+_COMMENTS = {
+    "name": "label of this configuration",
+    "planets": "number of planets",
+    **{p.name: parameters.comment(p) for p in parameters.TABLE},
+    "planet": "which planet (1-based)",
+    "bearings": "no bearings",
+    FIXED: "held exactly (all six DOFs; a constraint, not a spring)",
+    FIXED_DOFS: f"DOFs held exactly (any of {', '.join(DOF_NAMES)})",
+}
+_HEADER_COMMENTS = {
+    "sun": "sun gear",
+    "ring": "ring gear",
+    "carrier": "carrier (no base radius)",
+    "planet": "nominal planet (all planets unless overridden)",
+    "sun_mesh": "nominal sun-planet mesh",
+    "ring_mesh": "nominal ring-planet mesh",
+    "sun.bearings": "sun bearing to ground",
+    "ring.bearings": "ring bearing to ground",
+    "carrier.bearings": "carrier bearing to ground",
+    "planet.bearings": "planet bearing to the carrier",
+    "planet_overrides": "mistuned planet: replaces the nominal values",
+    "planet_overrides.bearings": "replaces the nominal planet bearings",
+}
 
 
 # --------------------------------------------------------------------------

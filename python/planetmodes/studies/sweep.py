@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core
-from ..classify import degenerate_groups, group_ids
+from ..classify import group_ids
 from ..config import ConfigError
 from ..export import TableExport, format_hz
 from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
