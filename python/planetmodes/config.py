@@ -40,7 +40,7 @@ from typing import Any
 
 from . import parameters
 from .schema import (BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS,
-                     MAX_BEARINGS, MAX_NESTING, MAX_PLANETS, field_range)
+                     MAX_BEARINGS, MAX_NESTING, MAX_PLANETS, field_bounds, field_range)
 
 __all__ = [
     "ConfigError",
@@ -77,6 +77,14 @@ def _spec(fields: Mapping[str, parameters.Parameter]) -> dict:
 _BODY_FIELDS = _spec(parameters.BODY)
 _BEARING_FIELDS = _spec(parameters.BEARING)
 _MESH_FIELDS = _spec(parameters.MESH)
+_ANGLE_SPEC = {"planet_angles_deg": ("finite", _MISSING)}
+"""A planet angle's checks as a field spec (`_field_plan`: `_number`'s fast path)."""
+_BODY_SPECS = {name: {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
+               for name in BODY_TABLES}
+"""The fields of each body table (the carrier has no base_radius)."""
+_BODY_KEYS = {name: frozenset((*spec, "bearings", *HELD_KEYS)) for name, spec in _BODY_SPECS.items()}
+_BEARING_KEYS, _MESH_KEYS = frozenset(_BEARING_FIELDS), frozenset(_MESH_FIELDS)
+"""The keys allowed in each table (`_check_keys`)."""
 _TOP_KEYS = (
     "name",
     "planets",
@@ -232,13 +240,15 @@ def _angle(value: Any, path: str, low: float, high: float) -> float:
 
 def _table(value: Any, path: str) -> Mapping:
     """Check that ``value`` is a table (mapping)."""
-    if not isinstance(value, Mapping):
+    if type(value) is not dict and not isinstance(value, Mapping):
         raise ConfigError(path, "must be a table", value)
     return value
 
 
 def _check_keys(table: Mapping, allowed, path: str) -> None:
     """Reject any key of ``table`` that is not in ``allowed``."""
+    if table.keys() <= (allowed if type(allowed) is frozenset else _key_set(allowed)):
+        return
     for key, value in table.items():
         if key not in allowed:
             # an empty, blank, unprintable or non-text key is named by its repr
@@ -254,11 +264,13 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
     present are returned.
     """
     out = {}
-    for name, (kind, default) in spec.items():
-        if name in table:   # `_number`, the field's key being `name`
-            value, limits = table[name], field_range(name)
-            if type(value) is float and _accepted(value, kind, limits):
-                out[name] = value   # what `number` returns, without building the path
+    for name, kind, default, limits, low, strict, high in _field_plan(spec):
+        value = table[name] if name in table else _MISSING
+        if value is not _MISSING:   # `_number`, the field's key being `name`
+            # a plain float that `number` accepts is returned as it is: `_field_plan`'s
+            # bounds are `_accepted`'s checks in two comparisons (NaN and inf fail them)
+            if type(value) is float and (value > low if strict else value >= low) and value <= high:
+                out[name] = value
             else:
                 out[name] = number(value, _join(path, name), kind, limits)
         elif partial:
@@ -270,6 +282,31 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
     return out
 
 
+_PLANS: dict[int, tuple] = {}
+_KEY_SETS: dict[tuple, frozenset] = {}
+
+
+def _key_set(allowed) -> frozenset:
+    """`allowed` (a tuple of keys, or a spec dict) as a frozenset, cached."""
+    key = tuple(allowed)
+    out = _KEY_SETS.get(key)
+    if out is None:
+        out = _KEY_SETS[key] = frozenset(key)
+    return out
+
+
+def _field_plan(spec: Mapping) -> tuple:
+    """Per field of ``spec`` (a module-level spec: cached by identity): (name, kind,
+    default, limits, low, strict, high), the last three `schema.field_bounds`: `_accepted`'s
+    test of a float x as ``(x > low if strict else x >= low) and x <= high``."""
+    plan = _PLANS.get(id(spec))
+    if plan is None or plan[0] is not spec:
+        rows = tuple((name, kind, default, field_range(name), *field_bounds(name, kind))
+                     for name, (kind, default) in spec.items())
+        plan = _PLANS[id(spec)] = (spec, rows)
+    return plan[1]
+
+
 # --------------------------------------------------------------------------
 # Table validators
 # --------------------------------------------------------------------------
@@ -278,13 +315,13 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
 def _bearing(value: Any, path: str) -> dict:
     """Validate one bearing table: axial_position (m) and four stiffnesses."""
     table = _table(value, path)
-    _check_keys(table, _BEARING_FIELDS, path)
+    _check_keys(table, _BEARING_KEYS, path)
     return _fields(table, _BEARING_FIELDS, path)
 
 
 def _bearings(value: Any, path: str) -> list:
     """Validate a list of bearing tables (at most `schema.MAX_BEARINGS`)."""
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of tables", value)
     if len(value) > MAX_BEARINGS:
         raise ConfigError(path, f"at most {MAX_BEARINGS} bearings per body", f"{len(value)} bearings")
@@ -328,8 +365,8 @@ def _body(value: Any, name: str) -> dict:
     `_held`.
     """
     table = _table(value, name)
-    spec = {k: v for k, v in _BODY_FIELDS.items() if name in parameters.BODY[k].tables}
-    _check_keys(table, (*spec, "bearings", *HELD_KEYS), name)
+    spec = _BODY_SPECS[name]
+    _check_keys(table, _BODY_KEYS[name], name)
     out = _fields(table, spec, name)
     out["bearings"] = _bearings(table.get("bearings", []), _join(name, "bearings"))
     out.update(_held(table, name))
@@ -339,7 +376,7 @@ def _body(value: Any, name: str) -> dict:
 def _mesh(value: Any, path: str, partial: bool = False) -> dict:
     """Validate a mesh table: stiffness (N/m), tilt_stiffness (N m/rad), stiffness_center (m)."""
     table = _table(value, path)
-    _check_keys(table, _MESH_FIELDS, path)
+    _check_keys(table, _MESH_KEYS, path)
     return _fields(table, _MESH_FIELDS, path, partial=partial)
 
 
@@ -349,13 +386,15 @@ def _planet_angles(value: Any, planets: int) -> list:
     path = "planet_angles_deg"
     if value is _MISSING:
         return [360.0 * i / planets for i in range(planets)]
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of numbers", value)
     if len(value) != planets:
         raise ConfigError(
             path, f"must have {planets} entries (one per planet), has {len(value)}", _short(value)
         )
-    angles = [_number(a, f"{path}[{i}]") for i, a in enumerate(value)]
+    low, strict, high = _field_plan(_ANGLE_SPEC)[0][4:]
+    angles = [a if type(a) is float and (a > low if strict else a >= low) and a <= high
+              else _number(a, f"{path}[{i}]") for i, a in enumerate(value)]
     order = sorted(range(planets), key=lambda i: angles[i] % 360.0)
     for a, b in zip(order, order[1:] + order[:1]):
         if a == b:
@@ -406,7 +445,7 @@ def _override(value: Any, path: str, planets: int, seen: set) -> dict:
 def _overrides(value: Any, planets: int) -> list:
     """Validate the optional list of planet overrides."""
     path = "planet_overrides"
-    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+    if type(value) is not list and (isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple))):
         raise ConfigError(path, "must be a list of tables", value)
     if len(value) > planets:
         raise ConfigError(path, f"at most one override per planet ({planets})", f"{len(value)} overrides")
@@ -443,6 +482,22 @@ def _plain_copy(value: Any, path: str, depth: int = 0) -> Any:
                       "or date)", value)
 
 
+_NEIGHBOURS: tuple = ()
+
+
+def _neighbours() -> tuple:
+    """(`units.convert_quantities`, `operating.validate_tables`): imported on first use (both
+    modules import this one; pint itself is imported only for a string value), then
+    read from a global, not imported again on every call."""
+    global _NEIGHBOURS
+    if not _NEIGHBOURS:
+        from .operating import validate_tables
+        from .units import convert_quantities
+
+        _NEIGHBOURS = (convert_quantities, validate_tables)
+    return _NEIGHBOURS
+
+
 def validate(d: Mapping) -> dict:
     """Check a configuration and return a normalized deep copy.
 
@@ -463,8 +518,7 @@ def validate(d: Mapping) -> dict:
     Raises ``ConfigError`` naming the first offending field.
     """
     _table(d, "config")
-    from .units import convert_quantities  # pint is imported only for a string value
-
+    convert_quantities, validate_tables = _neighbours()
     d = convert_quantities(d)
     _check_keys(d, _TOP_KEYS, "")
     for key in ("planets", *parameters.GEAR_ANGLES, *BODY_NAMES, "sun_mesh", "ring_mesh"):
@@ -489,8 +543,6 @@ def validate(d: Mapping) -> dict:
     for key in ("montecarlo", "sweep"):
         if key in d:
             out[key] = _plain_copy(_table(d[key], key), key)
-    from .operating import validate_tables  # [operating] and [teeth]: planetmodes.operating
-
     out.update(validate_tables(d, out))
     return out
 
@@ -583,35 +635,6 @@ def resolve_normalized(cfg: Mapping) -> ResolvedGear:
         ring_meshes=tuple(ring_meshes),
         held=tuple(held),
     )
-
-
-# --------------------------------------------------------------------------
-# Field descriptions (unit, meaning): the comments of a commented TOML config
-# --------------------------------------------------------------------------
-
-_COMMENTS = {
-    "name": "label of this configuration",
-    "planets": "number of planets",
-    **{p.name: parameters.comment(p) for p in parameters.TABLE},
-    "planet": "which planet (1-based)",
-    "bearings": "no bearings",
-    FIXED: "held exactly (all six DOFs; a constraint, not a spring)",
-    FIXED_DOFS: f"DOFs held exactly (any of {', '.join(DOF_NAMES)})",
-}
-_HEADER_COMMENTS = {
-    "sun": "sun gear",
-    "ring": "ring gear",
-    "carrier": "carrier (no base radius)",
-    "planet": "nominal planet (all planets unless overridden)",
-    "sun_mesh": "nominal sun-planet mesh",
-    "ring_mesh": "nominal ring-planet mesh",
-    "sun.bearings": "sun bearing to ground",
-    "ring.bearings": "ring bearing to ground",
-    "carrier.bearings": "carrier bearing to ground",
-    "planet.bearings": "planet bearing to the carrier",
-    "planet_overrides": "mistuned planet: replaces the nominal values",
-    "planet_overrides.bearings": "replaces the nominal planet bearings",
-}
 
 
 def __getattr__(name: str):

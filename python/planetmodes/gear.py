@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cached_property, lru_cache
+from operator import itemgetter
 from pathlib import Path
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from . import _core, parameters
 from .config import ConfigError, ResolvedGear, _accepted, number, resolve_normalized, validate
 from .overlap import check_planets
-from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, body_names, field_range
+from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
 from .units import to_si
 from .toml import dumps_toml, load_toml
 
@@ -20,27 +22,51 @@ __all__ = ["PlanetaryGear", "flat_parameters", "mesh_spring_indices", "MESH_TABL
 
 
 def flat_parameters(rg: ResolvedGear) -> tuple[list[int], np.ndarray]:
-    """The Rust core's flat view of a resolved gear: (bearing counts, params).
+    """The Rust core's flat view of a resolved gear (or a `_FlatView`): (bearing counts, params).
 
     Slots are named by their parameter paths (`_core.param_names`,
     docs/INTERNAL_INTERFACES.md); angles in rad. Where each slot's value sits in a
-    resolved gear is worked out once per layout (`_slot_plan`).
+    resolved gear is worked out once per layout (`_slot_plan`, in runs `_slot_runs`).
     """
-    counts = [len(b["bearings"]) for b in rg.bodies]
+    bodies = rg.bodies
+    counts = [len(b["bearings"]) for b in bodies]
     angles = (rg.phi_sp, rg.phi_rp, rg.psi)
-    out = []
-    for kind, a, b, c in _slot_plan(rg.planets, tuple(counts)):
-        if kind == 0:
-            out.append(angles[a])
-        elif kind == 1:
-            out.append(rg.alpha[a])
+    out: list = []
+    extend = out.extend
+    for kind, a, b, get in _slot_runs(rg.planets, tuple(counts)):
+        if kind == 3:
+            extend(get(bodies[a]["bearings"][b]))
         elif kind == 2:
-            out.append(rg.bodies[a][b])
-        elif kind == 3:
-            out.append(rg.bodies[a]["bearings"][b][c])
+            extend(get(bodies[a]))
+        elif kind == 4:
+            extend(get(rg.sun_meshes[a]))
+        elif kind == 5:
+            extend(get(rg.ring_meshes[a]))
         else:
-            out.append((rg.sun_meshes if kind == 4 else rg.ring_meshes)[a][b])
+            extend(get(angles if kind == 0 else rg.alpha))
     return counts, np.array(out, dtype=float)
+
+
+@lru_cache(maxsize=256)
+def _slot_runs(planets: int, counts: tuple[int, ...]) -> tuple:
+    """`_slot_plan` in runs of consecutive slots read from one place: (kind, a, b, get),
+    get(place) the tuple of the run's values (an itemgetter of the angle or planet indices,
+    kinds 0, 1, or of the field names read in turn)."""
+    runs: list = []
+    for kind, a, b, c in _slot_plan(planets, counts):
+        where, key = {0: ((0, None, None), a), 1: ((1, None, None), a), 2: ((2, a, None), b),
+                      3: ((3, a, b), c)}.get(kind, ((kind, a, None), b))
+        if runs and tuple(runs[-1][:3]) == where:
+            runs[-1][3].append(key)
+        else:
+            runs.append([*where, [key]])
+    return tuple((k, a, b, _getter(keys)) for k, a, b, keys in runs)
+
+
+def _getter(keys):
+    """operator.itemgetter of `keys`, always returning a tuple (also for one key)."""
+    get = itemgetter(*keys)
+    return get if len(keys) > 1 else (lambda x: (get(x),))
 
 
 @lru_cache(maxsize=256)
@@ -64,6 +90,45 @@ def _slot_plan(planets: int, counts: tuple[int, ...]) -> tuple:
             where[path(f"sun_mesh.{f}", i + 1)] = (4, i, f, None)
             where[path(f"ring_mesh.{f}", i + 1)] = (5, i, f, None)
     return tuple(where[n] for n in parameters.slot_names(planets, counts))
+
+
+@lru_cache(maxsize=64)
+def _no_held(n: int) -> np.ndarray:
+    """The held mask of a gear of n DOFs that holds none: (n,) all False, read-only, shared."""
+    out = np.zeros(n, dtype=bool)
+    out.setflags(write=False)
+    return out
+
+
+class _FlatView:
+    """What `flat_parameters` reads of a `ResolvedGear`, straight from a normalized config
+    (the same numbers: angles by math.radians, a planet's body, bearings and meshes the
+    nominal tables merged with its override), without resolving a copy of every planet's
+    tables; ``held`` as `ResolvedGear.held` (() when no table holds a DOF)."""
+
+    __slots__ = ("planets", "alpha", "phi_sp", "phi_rp", "psi", "bodies", "sun_meshes", "ring_meshes", "held")
+
+    def __init__(self, cfg: Mapping[str, Any]):
+        p = self.planets = cfg["planets"]
+        rad = math.radians
+        self.alpha = [rad(a) for a in cfg["planet_angles_deg"]]
+        self.phi_sp, self.phi_rp, self.psi = (rad(cfg[k]) for k in parameters.GEAR_ANGLES)
+        carrier = cfg["carrier"]
+        planet, sun_mesh, ring_mesh = cfg["planet"], cfg["sun_mesh"], cfg["ring_mesh"]
+        bodies = [cfg["sun"], cfg["ring"], carrier if "base_radius" in carrier else {"base_radius": 0.0, **carrier}]
+        bodies += [planet] * p
+        sun, ring = [sun_mesh] * p, [ring_mesh] * p
+        overrides = cfg["planet_overrides"]
+        for o in overrides:
+            i = o["planet"] - 1
+            bodies[3 + i] = {**planet, **{k: v for k, v in o.items() if k in parameters.BODY or k == "bearings"}}
+            if "sun_mesh" in o:
+                sun[i] = {**sun_mesh, **o["sun_mesh"]}
+            if "ring_mesh" in o:
+                ring[i] = {**ring_mesh, **o["ring_mesh"]}
+        self.bodies, self.sun_meshes, self.ring_meshes = bodies, sun, ring
+        tables = (cfg["sun"], cfg["ring"], carrier, planet, *overrides)
+        self.held = resolve_normalized(cfg).held if any(k in t for t in tables for k in HELD_KEYS) else ()
 
 
 MESH_TABLES = ("sun_mesh", "ring_mesh")
@@ -94,17 +159,20 @@ class PlanetaryGear:
 
     def __init__(self, config: Mapping[str, Any]):
         self._config = validate(config)
-        self._resolved = resolve_normalized(self._config)
-        self._counts, self._params = flat_parameters(self._resolved)
+        self._resolved = None   # resolved on first use
+        view = _FlatView(self._config)
+        self._counts, self._params = flat_parameters(view)
         check_planets(self._config, self._counts, self._params)
-        held = self._resolved.held or ((),) * (self.planets + 3)
-        self._held_mask = np.array([d in h for h in held for d in DOF_NAMES], dtype=bool)
+        if not any(view.held):
+            self._held_mask, self._held = _no_held(self.n_dof), None
+            return
+        self._held_mask = np.array([d in h for h in view.held for d in DOF_NAMES], dtype=bool)
         self._held_mask.setflags(write=False)
         if self._held_mask.all():
             raise ConfigError(f"{FIXED}, {FIXED_DOFS}", "every DOF of the gear is held: nothing is "
                               "left free to vibrate", f"{self.n_dof} held DOFs")
         # the core's `held` argument: None when nothing is held (the unreduced solve)
-        self._held = self._held_mask.tolist() if self._held_mask.any() else None
+        self._held = self._held_mask.tolist()
 
     # ---- construction and round trip -------------------------------------------------
     @classmethod
@@ -151,35 +219,34 @@ class PlanetaryGear:
         the value); the rest of the config is not validated again, and the gear equals
         `from_dict` of the edited config. Planets that would overlap are refused as there.
         """
-        from .studies.paths import config_key, resolve_path, set_config_value
-
+        set_config_value = _paths().set_config_value
         if not isinstance(changes, Mapping):
             raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
         # copy on write: the new config shares every table the changes do not touch (both
         # gears are immutable), and copies the ones they write into
         cfg, params, copied = dict(self._config), self._params.copy(), set()
-        slots = self._slot_index()
         moved = False   # a change that moves planet centres (the overlap rule)
+        layout = (self.planets, tuple(self._counts))
         for path, value in changes.items():
-            targets = resolve_path(self, path)
-            moved |= any(t.path in _GEOMETRY or t.path.endswith("base_radius") for t in targets)
+            plan = _edit_plan(path, *layout) if type(path) is str else _edit_plan_of(self, path)
             if isinstance(value, (list, tuple, np.ndarray)):
-                if len(value) != len(targets):
-                    raise ConfigError(path, f"addresses {len(targets)} values: give one value or "
-                                      f"{len(targets)}", value)
+                if len(value) != len(plan):
+                    raise ConfigError(path, f"addresses {len(plan)} values: give one value or "
+                                      f"{len(plan)}", value)
                 values = list(value)
             else:
-                values = [value] * len(targets)
-            for t, v in zip(targets, values):
+                values = [value] * len(plan)
+            for (t, slot, key, moves), v in zip(plan, values):
                 v = _field_value(t, v)
-                key = config_key(t)
+                moved |= moves
                 if key not in copied:
                     if key in cfg:
                         cfg[key] = _plain_copy(cfg[key])
                     copied.add(key)
-                set_config_value(cfg, t, v, self.resolved)
+                # the resolved view only for a planet's bearings (their nominal list is copied)
+                set_config_value(cfg, t, v, self.resolved if t.path.startswith("planet.bearings") else None)
                 # config units -> the core's: math.radians is to_internal's product
-                params[slots[t.label]] = math.radians(v) if t.is_angle else float(v)
+                params[slot] = math.radians(v) if t.is_angle else float(v)
         gear = object.__new__(PlanetaryGear)
         gear._config, gear._resolved = cfg, None   # resolved on first use
         gear._counts, gear._params = list(self._counts), params
@@ -233,7 +300,32 @@ class PlanetaryGear:
     @property
     def planet_angles_rad(self) -> np.ndarray:
         """Planet angular positions alpha_i, shape (p,), rad."""
-        return np.array(self.resolved.alpha)
+        return self._alpha.copy()
+
+    @cached_property
+    def _alpha(self) -> np.ndarray:
+        """The planet angles (p,) rad, read-only: the core's slots (`resolved.alpha`)."""
+        index = self._slot_index()
+        name = parameters.PLANET_ANGLES.name
+        out = self._params[[index[parameters.path(name, i + 1)] for i in range(self.planets)]]
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def _mass_diagonal(self) -> np.ndarray:
+        """diag(M) (n,), read-only (`mass_matrix`)."""
+        out = _core.mass_diagonal(self.planets, self._counts, self._params)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def _free_mass_diagonal(self) -> np.ndarray:
+        """diag(M) (n,) with the held DOFs' masses 0, read-only (`classify._free_masses`)."""
+        if self._held is None:
+            return self._mass_diagonal
+        out = np.where(self._held_mask, 0.0, self._mass_diagonal)
+        out.setflags(write=False)
+        return out
 
     def dof_labels(self) -> list[str]:
         """Names of the n DOFs in matrix order: "sun.phi", ..., "planet3.z" (held ones
@@ -247,7 +339,7 @@ class PlanetaryGear:
     # ---- matrices ----------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:
         """M, shape (n, n), diagonal: (J^x, J^x, J^z, m, m, m) per body, kg m^2 and kg."""
-        return np.diag(_core.mass_diagonal(self.planets, self._counts, self._params))
+        return np.diag(self._mass_diagonal)
 
     def stiffness_matrix(self) -> np.ndarray:
         """K, shape (n, n), symmetric positive semi-definite, SI units."""
@@ -300,12 +392,9 @@ class PlanetaryGear:
         method "full", "structured" or "auto", the structured solve at speed when the gear
         qualifies).
         """
-        from .modes import solve_modes
-
         if operating is not None:
             return self.spinning_modes(operating, method)
-
-        return solve_modes(self, method)
+        return _solve_modes()(self, method)
 
     def natural_frequencies_hz(self) -> np.ndarray:
         """Natural frequencies, shape (n_free,), Hz, ascending (eigenvalues only, no shapes),
@@ -399,6 +488,58 @@ class PlanetaryGear:
 _BY_NAME = {p.name: p for p in parameters.TABLE}
 _GEOMETRY = ("planet_angles_deg", "sun_pressure_angle_deg")
 """Paths (besides base radii) that move planet centres: the overlap rule checks them."""
+
+
+class _Layout:
+    """What `studies.paths.resolve_path` reads of a gear: its planet and bearing counts."""
+
+    __slots__ = ("planets", "_counts")
+
+    def __init__(self, planets: int, counts: tuple[int, ...]):
+        self.planets, self._counts = planets, list(counts)
+
+
+@lru_cache(maxsize=1024)
+def _edit_plan(path: str, planets: int, counts: tuple[int, ...]) -> tuple:
+    """Per target of `path` on a gear layout: (target, slot of the core's flat vector, the
+    config key `set_config_value` writes under, whether it moves planet centres). Depends
+    on the layout only, so it is worked out once (errors are raised, not cached)."""
+    return _plan_targets(_Layout(planets, counts), path)
+
+
+def _edit_plan_of(gear, path) -> tuple:
+    """`_edit_plan` uncached (a path that is not a str: resolve_path names it in its error)."""
+    return _plan_targets(gear, path)
+
+
+def _paths():
+    """`planetmodes.studies.paths` (imported on first use: it imports this module's
+    neighbours; a plain attribute read afterwards, not an import statement per call)."""
+    global _PATHS
+    if _PATHS is None:
+        from .studies import paths
+
+        _PATHS = paths
+    return _PATHS
+
+
+_PATHS = None
+
+
+@lru_cache(maxsize=1)
+def _solve_modes():
+    """`modes.solve_modes` (imported on first use: planetmodes.modes imports classify, which
+    this module's importers may not need)."""
+    from .modes import solve_modes
+
+    return solve_modes
+
+
+def _plan_targets(gear, path) -> tuple:
+    config_key, resolve_path = _paths().config_key, _paths().resolve_path
+    slots = parameters.slot_index(gear.planets, tuple(gear._counts))
+    return tuple((t, slots[t.label], config_key(t), t.path in _GEOMETRY or t.path.endswith("base_radius"))
+                 for t in resolve_path(gear, path))
 
 
 def _field_value(target, value) -> float:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core
-from ..classify import degenerate_groups, group_ids
+from ..classify import group_ids
 from ..config import ConfigError
 from ..export import TableExport, format_hz
 from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANTITIES, field_unit
@@ -447,9 +447,12 @@ class _Tracker:
             prev = np.array([self.previous(int(k)) for k in ks])
             inside = prev >= start
             modes = shapes.transpose(0, 2, 1)     # (c, N, n): the batch's layout, each mode a row
-            ref = modes[np.where(inside, prev - start, 0)]
-            for i in np.flatnonzero(~inside):
-                ref[i] = self.kept[int(prev[i])][0].T
+            if inside.all() and np.all(np.diff(prev) == 1):
+                ref = modes[prev[0] - start:prev[-1] - start + 1]     # consecutive: a view, no copy
+            else:
+                ref = modes[np.where(inside, prev - start, 0)]
+                for i in np.flatnonzero(~inside):
+                    ref[i] = self.kept[int(prev[i])][0].T
             rows = slice(ks[0] - start, count)    # the tracked points of this call
             labels = group_ids(eigenvalues[rows], DEGENERATE_RTOL)
             perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(modes[rows]),
@@ -485,40 +488,55 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         return events
     rank0 = np.argsort(np.argsort(f[0], kind="stable"), kind="stable")  # order at the first point
     # degenerate groups of the first point move together: one event per pair of groups
+    by_rank = np.argsort(f[0], kind="stable")
+    ids = group_ids(f[0][by_rank] ** 2)                      # `degenerate_groups` of the first point
     group_of = np.empty(f.shape[1], dtype=int)
-    groups = degenerate_groups(np.sort(f[0]) ** 2)
-    for gi, g in enumerate(groups):
-        group_of[np.argsort(f[0], kind="stable")[g]] = gi
-    members = [sorted(int(c) + 1 for c in np.flatnonzero(group_of == gi)) for gi in range(len(groups))]
-    lead = np.array([min(np.flatnonzero(group_of == gi), key=lambda c: rank0[c]) for gi in range(len(groups))])
-    reps = lead[np.unique(group_of)]
+    group_of[by_rank] = ids
+    sizes = np.bincount(ids)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    # each group's columns ascending (1-based), and its member of lowest rank (its first)
+    members = [[c + 1 for c in cols.tolist()] for cols in np.split(np.argsort(group_of, kind="stable"), starts[1:])]
+    reps = by_rank[starts]
     by_f = reps[np.argsort(f[:, reps], axis=1, kind="stable")]      # (points, groups)
     lo, hi = by_f[:, :-1].ravel(), by_f[:, 1:].ravel()                 # neighbours in frequency
     swap = rank0[lo] > rank0[hi]
     n = f.shape[1]
     codes = np.unique(np.where(swap, hi, lo) * n + np.where(swap, lo, hi))
     pairs = {(int(c // n), int(c % n)) for c in codes}
-    tol = lambda a, b: DEGENERATE_RTOL * np.maximum(np.abs(f[:, a]), np.abs(f[:, b]))  # noqa: E731
-    for a, b in sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]])):
-        if np.all(f[:, a] == 0):
-            continue
-        d = f[:, b] - f[:, a]
-        # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
-        # its noise must not read as crossings
-        sign = np.where(np.abs(d) > tol(a, b), np.sign(d), 0.0)
-        if not sign.any():
-            continue
-        same = (lambda k: bool(types[k, a] == types[k, b])) if types is not None else (lambda k: None)
-        nz = np.flatnonzero(sign)
-        flips = nz[1:][sign[nz[1:]] != sign[nz[:-1]]]
-        for k in flips:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "crossing", "point": int(k) + 1,
-                           "value": float(x[k]), "gap_hz": float(abs(d[k])), "same_type": same(k),
-                           "groups": [members[group_of[a]], members[group_of[b]]]})
-        if flips.size or sign[0] == 0 or sign[-1] == 0:
-            continue
-        g = d * sign[0]
-        k = int(np.argmin(g[1:-1])) + 1
+    pairs = sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]]))
+    a_all = np.array([a for a, _ in pairs], dtype=np.intp)
+    b_all = np.array([b for _, b in pairs], dtype=np.intp)
+    keep = ~np.all(f[:, a_all] == 0, axis=0) if a_all.size else np.zeros(0, dtype=bool)
+    a_all, b_all = a_all[keep], b_all[keep]
+    fa, fb = f[:, a_all], f[:, b_all]                                  # (points, pairs)
+    d = fb - fa
+    # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
+    # its noise must not read as crossings
+    sign = np.where(np.abs(d) > DEGENERATE_RTOL * np.maximum(np.abs(fa), np.abs(fb)), np.sign(d), 0.0)
+    live = sign.any(axis=0)
+    # crossings: a sign change between consecutive signed points of a pair
+    rows = np.arange(pts)[:, None]
+    last = np.maximum.accumulate(np.where(sign != 0, rows, -1), axis=0)   # last signed row <= k
+    before = np.vstack([np.full((1, sign.shape[1]), -1), last[:-1]])     # ... < k
+    cols = np.arange(sign.shape[1])[None, :]
+    flip = (sign != 0) & (before >= 0) & (sign != sign[np.maximum(before, 0), cols])
+    flip &= live[None, :]
+    same = (lambda k, a, b: bool(types[k, a] == types[k, b])) if types is not None else (lambda k, a, b: None)
+
+    def event(kind, k, c, gap):
+        a, b = int(a_all[c]), int(b_all[c])
+        return {"modes": [a + 1, b + 1], "kind": kind, "point": int(k) + 1, "value": float(x[k]),
+                "gap_hz": float(gap), "same_type": same(k, a, b), "groups": [members[group_of[a]], members[group_of[b]]]}
+
+    for k, c in zip(*np.nonzero(flip)):
+        events.append(event("crossing", k, c, abs(d[k, c])))
+    # veerings: pairs without a crossing whose gap has an interior minimum
+    cand = live & ~flip.any(axis=0) & (sign[0] != 0) & (sign[-1] != 0)
+    gaps = d * sign[0][None, :]                                         # (points, pairs)
+    lowest = np.argmin(gaps[1:-1], axis=0) + 1                          # interior minimum
+    for c in np.flatnonzero(cand).tolist():
+        a, b = int(a_all[c]), int(b_all[c])
+        g, k = gaps[:, c], int(lowest[c])
         if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
             continue
         lo, hi = sorted((f[k, a], f[k, b]))
@@ -526,8 +544,6 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         if between.any():
             continue  # not neighbours where they come closest
         if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
-            events.append({"modes": [int(a) + 1, int(b) + 1], "kind": "veering", "point": k + 1,
-                           "value": float(x[k]), "gap_hz": float(g[k]), "same_type": same(k),
-                           "groups": [members[group_of[a]], members[group_of[b]]]})
+            events.append(event("veering", k, c, g[k]))
     events.sort(key=lambda e: (e["point"], e["modes"]))
     return events
