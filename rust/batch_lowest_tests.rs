@@ -175,3 +175,72 @@ fn lowest_timing() {
         }
     }
 }
+
+/// The best (least loaded) time of `f` in microseconds per call: `reps` rounds of `inner` calls.
+fn best_us(reps: usize, inner: usize, mut f: impl FnMut()) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let t = std::time::Instant::now();
+        for _ in 0..inner {
+            f();
+        }
+        best = best.min(t.elapsed().as_secs_f64() * 1e6 / inner as f64);
+    }
+    best
+}
+
+/// A profile of one `modes=12` sample of the p = 4 mistuned study (one thread, best of
+/// many rounds: robust to a loaded machine), not a test:
+/// `cargo test --release --lib lowest_profile -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn lowest_profile() {
+    use crate::linalg::symmetric::SymEigen;
+    let (l, x0) = sample_gear(4);
+    let (n, held) = (l.n_dof(), Held::none(&l));
+    let nom = nominal(&l, &x0, &held);
+    let (slots, values) = mistuned(&l, &x0, 3);
+    let mut x = x0.clone();
+    load_sample(&l, &x0, &slots, &values[slots.len()..2 * slots.len()], &mut x).unwrap();
+    let k = nom.closed(12);
+    let mut s = FullSolver::new(&l, false);
+    let (mut vals, mut q) = (vec![0.0; n], vec![0.0; n * k]);
+    let t_vals = best_us(30, 200, || s.solve(&x, &mut vals, None).unwrap());
+    let t_vecs = best_us(30, 200, || s.lowest(k, &mut q).unwrap());
+    // the symmetric solver alone: inverse iteration against the back-transformation
+    let mut a = vec![0.0; n * n];
+    let mut kk = crate::model::assembly::BlockMatrix::zeros(l.planets);
+    crate::model::assembly::assemble_with(&l, &x, &[], &mut kk).unwrap();
+    let ms: Vec<f64> = s.masses().iter().map(|v| 1.0 / v.sqrt()).collect();
+    kk.write_scaled_lower(&ms, &mut a);
+    let mut se = SymEigen::new(n, false);
+    let mut v2 = vec![0.0; n];
+    se.solve(&a, &mut v2, None).unwrap();
+    let mut u = vec![0.0; n * k];
+    let t_sym = best_us(30, 200, || se.lowest(k, &mut u).unwrap());
+    let (td, te, raw) = se.kept();
+    let (td, te, raw) = (td.to_vec(), te.to_vec(), raw.to_vec());
+    let mut st = crate::linalg::stein::Stein::new(n);
+    let ld = n.div_ceil(8) * 8;
+    let mut z = vec![0.0; ld * k];
+    let t_stein = best_us(30, 200, || st.vectors(&td, &te, &raw[..k], &mut z, ld).unwrap());
+    for kq in [1, 4, 8, 9, 13] {
+        let t = best_us(30, 200, || st.vectors(&td, &te, &raw[..kq], &mut z, ld).unwrap());
+        println!("inverse iteration of {kq} vectors: {t:.2} us");
+    }
+    println!("vectors computed again by the single-vector loop: {} of {k}", st.redone());
+    let m = s.masses().to_vec();
+    let alpha = x[l.planet_angles()].to_vec();
+    let basis = PurityBasis::new(&alpha, &m);
+    let (mut types, mut pur, mut scratch) = (vec![0u8; k], vec![0.0; k], Vec::new());
+    let t_pur = best_us(30, 200, || basis.classify_lowest(&vals, k, &q, &m, &mut types, &mut pur, &mut scratch));
+    let mut tr = Tracker::new(&nom);
+    let (mut order, mut mac) = (vec![0u32; k], vec![0.0; k]);
+    let t_track = best_us(30, 200, || tr.track_lowest(&nom, k, &q, &m, &mut order, &mut mac));
+    let top = raw[n - 1];
+    let gaps: Vec<String> = raw[..k].windows(2).map(|w| format!("{:.1e}", (w[1] - w[0]) / top)).collect();
+    println!("p = 4, k = {k}: eigenvalues (assembly, checks, sterf) {t_vals:.1} us; vectors {t_vecs:.1} us \
+              (SymEigen::lowest {t_sym:.1} us: inverse iteration {t_stein:.1} us, the rest back-transformation); \
+              purity {t_pur:.1} us; tracking {t_track:.1} us");
+    println!("relative gaps of the kept eigenvalues (ortol 1e-3 of ||T||_1 >= lambda_max): {gaps:?}");
+}

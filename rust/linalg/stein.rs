@@ -9,12 +9,26 @@
 //! iterate rescaled each time, until its largest entry has grown past
 //! `sqrt(0.1 / n)` on [`EXTRA`] + 1 solves. Eigenvalues closer than `pertol = 10 eps
 //! |w_j|` are first separated by that much (so exactly repeated eigenvalues, the
-//! degenerate pairs of tuned gears, factor differently), and every iterate of a
-//! cluster (consecutive eigenvalues within `ortol = 1e-3 ||T||_1`) is
-//! re-orthogonalized against the cluster's earlier vectors by modified Gram-Schmidt,
-//! as in `dstein`. Vectors outside a cluster are orthogonal to round-off over the gap
-//! (at least 1e-3 ||T||). The start vectors come from a fixed-seed generator reset on
-//! every call: the result depends on the input only.
+//! degenerate pairs of tuned gears, factor differently). A cluster is a chain of
+//! consecutive eigenvalues within `ortol = 1e-3 ||T||_1`; vectors outside a cluster are
+//! orthogonal to round-off over the gap (at least 1e-3 ||T||). The start vectors come
+//! from a fixed-seed generator reset on every call: the result depends on the input only.
+//!
+//! Lanes, then re-orthogonalization: the factorizations and solves of [`LANES`]
+//! eigenvalues run together, one per SIMD lane (the same recurrences, pivots chosen per
+//! lane by selects: each lane's iterate is bit for bit the one a single-vector loop
+//! computes), without `dstein`'s Gram-Schmidt inside the iteration, which would chain the
+//! vectors of a cluster one after the other (the lowest eigenvalues of a gear are all one
+//! cluster: they are below 1e-6 ||T||). Each converged iterate, normalized, is then
+//! orthogonalized against the cluster's earlier vectors by two passes of modified
+//! Gram-Schmidt. It is kept when at least [`KEEP`] of its norm survives: an inverse
+//! iterate's component along eigenvector u_i is at most its residual over |lambda_i -
+//! w_j|, so the orthogonalized vector's residual is within about 1 / KEEP (times the
+//! iterates' own) of round-off and its orthogonality at round-off. Otherwise (its
+//! eigenvalue within round-off of an earlier one, as in a degenerate pair, where two
+//! independent iterates span the eigenspace at a random angle), or when its lane did not
+//! converge, the vector is computed again by `dstein`'s own loop: Gram-Schmidt against
+//! the cluster's earlier vectors after every solve, from the same start.
 //!
 //! A vector that does not converge is reported ([`NotConverged`]); the callers then
 //! fall back to a solver that computes every vector (QL/QR or the factored path).
@@ -28,6 +42,22 @@ const MAXITS: usize = 5;
 const EXTRA: usize = 2;
 /// Relative width of a cluster re-orthogonalized by Gram-Schmidt (dstein's 1e-3).
 const ORTOL: f64 = 1e-3;
+/// Eigenvalues iterated together, one per lane.
+pub(crate) const LANES: usize = 16;
+/// The part of a normalized lane iterate's norm that must survive its re-orthogonalization
+/// for it to be kept (see the module doc); below it the vector is computed again.
+const KEEP: f64 = 0.5;
+
+/// One row of the [`LANES`] iterates or factors, 64-byte aligned.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Lanes([f64; LANES]);
+
+const ZERO: Lanes = Lanes([0.0; LANES]);
+
+/// A Gram-Schmidt pass that leaves at least this part of the norm needs no second pass
+/// (Daniel, Gragg, Kaufman and Stewart's criterion, 1 / sqrt(2)); otherwise one more.
+const ONE_PASS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// Reusable buffers of inverse iteration for tridiagonal matrices of size n.
 pub(crate) struct Stein {
@@ -43,12 +73,58 @@ pub(crate) struct Stein {
     d: Vec<f64>,
     piv: Vec<bool>,
     x: Vec<f64>,
+    /// the same factors for [`LANES`] shifts (row-major: one lane per shift), the iterates
+    lr: Vec<Lanes>,
+    lb: Vec<Lanes>,
+    lc: Vec<Lanes>,
+    ld: Vec<Lanes>,
+    lpiv: Vec<[bool; LANES]>,
+    lx: Vec<Lanes>,
+    /// per vector of a call: its shift, its cluster's first vector, its start (n each), its
+    /// lane iterate (n each) and whether that converged
+    shift: Vec<f64>,
+    first: Vec<usize>,
+    start: Vec<f64>,
+    iterate: Vec<f64>,
+    converged: Vec<bool>,
+    /// vectors computed again by the single-vector loop in the last call
+    redone: usize,
 }
 
 impl Stein {
     pub(crate) fn new(n: usize) -> Self {
         let z = || vec![0.0; n];
-        Stein { n, td: z(), te: z(), r: z(), b: z(), c: z(), d: z(), piv: vec![false; n], x: z() }
+        let lz = || vec![ZERO; n];
+        Stein {
+            n,
+            td: z(),
+            te: z(),
+            r: z(),
+            b: z(),
+            c: z(),
+            d: z(),
+            piv: vec![false; n],
+            x: z(),
+            lr: lz(),
+            lb: lz(),
+            lc: lz(),
+            ld: lz(),
+            lpiv: vec![[false; LANES]; n],
+            lx: lz(),
+            shift: Vec::new(),
+            first: Vec::new(),
+            start: Vec::new(),
+            iterate: Vec::new(),
+            converged: Vec::new(),
+            redone: 0,
+        }
+    }
+
+    /// How many vectors of the last [`Stein::vectors`] call were computed again by the
+    /// single-vector loop (their lane iterate not converged or not kept).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn redone(&self) -> usize {
+        self.redone
     }
 
     /// The orthonormal eigenvectors of the tridiagonal (`diag` n, `off` n-1 entries at
@@ -57,6 +133,7 @@ impl Stein {
     pub(crate) fn vectors(&mut self, diag: &[f64], off: &[f64], w: &[f64], z: &mut [f64], ld: usize) -> Result<(), NotConverged> {
         let n = self.n;
         assert!(diag.len() >= n && off.len() + 1 >= n && z.len() >= w.len() * ld && ld >= n);
+        self.redone = 0;
         if n == 0 {
             return Ok(());
         }
@@ -86,10 +163,17 @@ impl Stein {
         }
         let onenrm = onenrm * down;
         let ortol = ORTOL * onenrm;
-        let dtpcrt = (0.1 / n as f64).sqrt();
-        let mut rng = Uniform::new();
+        // the shifts (separated by pertol), the clusters and the start vectors, in order
+        let k = w.len();
+        if self.start.len() < k * n {
+            // the generator's stream is the same on every call: drawn once, kept
+            let mut rng = Uniform::new();
+            self.start.clear();
+            self.start.extend((0..k * n).map(|_| rng.next()));
+        }
         let (mut xjm, mut first) = (0.0, 0);
-        let mut failed = false;
+        self.shift.clear();
+        self.first.clear();
         for (j, &wj) in w.iter().enumerate() {
             let mut xj = wj * down;
             if j > 0 {
@@ -101,49 +185,110 @@ impl Stein {
                     first = j;
                 }
             }
-            for v in &mut self.x {
-                *v = rng.next();
-            }
-            let last = self.factor(xj);
-            let (mut checks, mut ok) = (0, false);
-            for _ in 0..MAXITS {
-                let sum: f64 = self.x.iter().map(|v| v.abs()).sum();
-                let scl = n as f64 * onenrm * EPS.max(last) / if sum > 0.0 { sum } else { 1.0 };
-                self.x.iter_mut().for_each(|v| *v *= scl);
-                self.solve();
-                // modified Gram-Schmidt against the cluster's earlier vectors
-                for i in first..j {
-                    let zi = &z[i * ld..i * ld + n];
-                    let dot = dot4(&self.x, zi);
-                    self.x.iter_mut().zip(zi).for_each(|(a, &b)| *a -= dot * b);
-                }
-                let big = self.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                if !big.is_finite() {
-                    break;
-                }
-                if big < dtpcrt {
-                    continue;
-                }
-                checks += 1;
-                if checks > EXTRA {
-                    ok = true;
-                    break;
-                }
-            }
-            failed |= !ok;
-            let norm = dot4(&self.x, &self.x).sqrt();
-            let jmax = self.x.iter().enumerate().fold((0, -1.0), |(k, m), (i, v)| if v.abs() > m { (i, v.abs()) } else { (k, m) }).0;
-            let scl = if norm > 0.0 && norm.is_finite() { 1.0 / norm } else { 0.0 };
-            let scl = if self.x[jmax] < 0.0 { -scl } else { scl };
-            for (o, &v) in z[j * ld..j * ld + n].iter_mut().zip(&self.x) {
-                *o = v * scl;
-            }
+            self.shift.push(xj);
+            self.first.push(first);
             xjm = xj;
         }
-        if failed {
-            Err(NotConverged)
-        } else {
+        self.iterate.resize(k * n, 0.0);
+        self.converged.clear();
+        self.converged.resize(k, false);
+        if dispatch(self, onenrm, z, ld) {
             Ok(())
+        } else {
+            Err(NotConverged)
+        }
+    }
+
+    /// The lane iterations, then each vector orthogonalized or computed again, into `z`;
+    /// false if a vector did not converge.
+    #[inline(always)]
+    fn iterate_all(&mut self, onenrm: f64, z: &mut [f64], ld: usize) -> bool {
+        run_lanes(self, onenrm);
+        let mut ok = true;
+        for j in 0..self.shift.len() {
+            if !(self.converged[j] && self.orthogonalize(j, z, ld)) {
+                self.redone += 1;
+                ok &= self.single(j, onenrm, z, ld);
+            }
+            self.store(j, z, ld);
+        }
+        ok
+    }
+
+    /// Lane iterate j, normalized, into `x` and orthogonalized against the earlier vectors
+    /// of its cluster in `z` by modified Gram-Schmidt, a second pass when the first
+    /// removed more than [`ONE_PASS`] of it: true when at least [`KEEP`] of it is left.
+    #[inline(always)]
+    fn orthogonalize(&mut self, j: usize, z: &[f64], ld: usize) -> bool {
+        let n = self.n;
+        let x = &mut self.x[..n];
+        x.copy_from_slice(&self.iterate[j * n..(j + 1) * n]);
+        let norm = dot4(x, x).sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return false;
+        }
+        x.iter_mut().for_each(|v| *v /= norm);
+        let mut left = 1.0;
+        for _ in 0..2 {
+            for i in self.first[j]..j {
+                let zi = &z[i * ld..i * ld + n];
+                let dot = dot4(x, zi);
+                x.iter_mut().zip(zi).for_each(|(a, &b)| *a -= dot * b);
+            }
+            let after = dot4(x, x).sqrt();
+            if after >= ONE_PASS * left {
+                return after >= KEEP;
+            }
+            left = after;
+        }
+        left >= KEEP
+    }
+
+    /// `dstein`'s loop for vector j alone, into `x`: from its start, up to [`MAXITS`]
+    /// solves, each followed by modified Gram-Schmidt against the earlier vectors of its
+    /// cluster in `z`. False when it did not converge.
+    #[inline(always)]
+    fn single(&mut self, j: usize, onenrm: f64, z: &[f64], ld: usize) -> bool {
+        let n = self.n;
+        let dtpcrt = (0.1 / n as f64).sqrt();
+        self.x.copy_from_slice(&self.start[j * n..(j + 1) * n]);
+        let last = self.factor(self.shift[j]);
+        let mut checks = 0;
+        for _ in 0..MAXITS {
+            let sum: f64 = self.x.iter().map(|v| v.abs()).sum();
+            let scl = n as f64 * onenrm * EPS.max(last) / if sum > 0.0 { sum } else { 1.0 };
+            self.x.iter_mut().for_each(|v| *v *= scl);
+            self.solve();
+            for i in self.first[j]..j {
+                let zi = &z[i * ld..i * ld + n];
+                let dot = dot4(&self.x, zi);
+                self.x.iter_mut().zip(zi).for_each(|(a, &b)| *a -= dot * b);
+            }
+            let big = self.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if !big.is_finite() {
+                return false;
+            }
+            if big < dtpcrt {
+                continue;
+            }
+            checks += 1;
+            if checks > EXTRA {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// `x` normalized, the largest |entry| made positive, into column j of `z`.
+    #[inline(always)]
+    fn store(&self, j: usize, z: &mut [f64], ld: usize) {
+        let n = self.n;
+        let norm = dot4(&self.x, &self.x).sqrt();
+        let jmax = self.x.iter().enumerate().fold((0, -1.0), |(k, m), (i, v)| if v.abs() > m { (i, v.abs()) } else { (k, m) }).0;
+        let scl = if norm > 0.0 && norm.is_finite() { 1.0 / norm } else { 0.0 };
+        let scl = if self.x[jmax] < 0.0 { -scl } else { scl };
+        for (o, &v) in z[j * ld..j * ld + n].iter_mut().zip(&self.x) {
+            *o = v * scl;
         }
     }
 
@@ -152,6 +297,7 @@ impl Stein {
     /// pivot of |u| below tol = eps max|U| replaced by tol (its sign kept; the
     /// perturbation of `dlagts` with job = -1, applied once per factorization) and
     /// inverted. Returns |u_nn| (of the unperturbed factor).
+    #[inline(always)]
     fn factor(&mut self, lambda: f64) -> f64 {
         let n = self.n;
         let (td, te) = (&self.td, &self.te);
@@ -200,6 +346,7 @@ impl Stein {
     }
 
     /// x <- (T - lambda I)^-1 x from the factors (`dlagts`, job = -1).
+    #[inline(always)]
     fn solve(&mut self) {
         let n = self.n;
         let (r, b, c, d, piv, y) = (&self.r, &self.b[..n], &self.c[..n], &self.d[..n], &self.piv[..n], &mut self.x[..n]);
@@ -218,7 +365,197 @@ impl Stein {
     }
 }
 
+/// [`Stein::iterate_all`] compiled for the CPU's instruction set (no FMA: each lane's
+/// arithmetic is that of [`Stein::factor`] and [`Stein::solve`], and the results do not
+/// depend on the CPU).
+fn dispatch(s: &mut Stein, onenrm: f64, z: &mut [f64], ld: usize) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { iterate_avx512(s, onenrm, z, ld) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { iterate_avx2(s, onenrm, z, ld) };
+        }
+    }
+    s.iterate_all(onenrm, z, ld)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn iterate_avx512(s: &mut Stein, onenrm: f64, z: &mut [f64], ld: usize) -> bool {
+    s.iterate_all(onenrm, z, ld)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn iterate_avx2(s: &mut Stein, onenrm: f64, z: &mut [f64], ld: usize) -> bool {
+    s.iterate_all(onenrm, z, ld)
+}
+
+/// For each group of [`LANES`] shifts: the factorizations, then `dstein`'s iteration
+/// without Gram-Schmidt, one vector per lane; a lane's iterate is copied out (and
+/// `converged` set) as soon as it meets the growth criterion [`EXTRA`] + 1 times. The
+/// lanes past the last vector iterate zeros and are ignored.
+#[inline(always)]
+fn run_lanes(s: &mut Stein, onenrm: f64) {
+    let (n, k) = (s.n, s.shift.len());
+    let dtpcrt = (0.1 / n as f64).sqrt();
+    for g in (0..k).step_by(LANES) {
+        let m = (k - g).min(LANES);
+        let lambda: [f64; LANES] = std::array::from_fn(|l| s.shift[g + l.min(m - 1)]);
+        let last = factor_lanes(n, &s.td, &s.te, lambda, (&mut s.lr, &mut s.lb, &mut s.lc, &mut s.ld, &mut s.lpiv));
+        for (i, x) in s.lx.iter_mut().enumerate() {
+            x.0 = std::array::from_fn(|l| if l < m { s.start[(g + l) * n + i] } else { 0.0 });
+        }
+        let mut active: [bool; LANES] = std::array::from_fn(|l| l < m);
+        let mut checks = [0usize; LANES];
+        let scale: [f64; LANES] = std::array::from_fn(|l| n as f64 * onenrm * EPS.max(last[l]));
+        for _ in 0..MAXITS {
+            if !active.iter().any(|&a| a) {
+                break;
+            }
+            let mut sum = [0.0f64; LANES];
+            for x in s.lx.iter() {
+                for l in 0..LANES {
+                    sum[l] += x.0[l].abs();
+                }
+            }
+            let scl: [f64; LANES] = std::array::from_fn(|l| scale[l] / if sum[l] > 0.0 { sum[l] } else { 1.0 });
+            for x in s.lx.iter_mut() {
+                for l in 0..LANES {
+                    x.0[l] *= scl[l];
+                }
+            }
+            solve_lanes(n, (&s.lr, &s.lb, &s.lc, &s.ld, &s.lpiv), &mut s.lx);
+            let mut big = [0.0f64; LANES];
+            for x in s.lx.iter() {
+                for l in 0..LANES {
+                    big[l] = big[l].max(x.0[l].abs());
+                }
+            }
+            for l in 0..LANES {
+                if !active[l] {
+                    continue;
+                }
+                if !big[l].is_finite() {
+                    active[l] = false;
+                } else if big[l] >= dtpcrt {
+                    checks[l] += 1;
+                    if checks[l] > EXTRA {
+                        active[l] = false;
+                        s.converged[g + l] = true;
+                        for (o, x) in s.iterate[(g + l) * n..(g + l + 1) * n].iter_mut().zip(s.lx.iter()) {
+                            *o = x.0[l];
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The factors of [`Stein`]'s lanes: 1 / U's diagonal, U's superdiagonals, L's
+/// multipliers, the pivots.
+type LaneFactors<'a> = (&'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [[bool; LANES]]);
+
+/// [`Stein::factor`] of T - lambda_l I in every lane l (the same operations, the pivot
+/// choice a select per lane); returns |u_nn| per lane.
+#[inline(always)]
+fn factor_lanes(n: usize, td: &[f64], te: &[f64], lambda: [f64; LANES], (a, b, c, d, piv): LaneFactors) -> [f64; LANES] {
+    a[0].0 = std::array::from_fn(|l| td[0] - lambda[l]);
+    for kk in 0..n {
+        b[kk].0 = [if kk + 1 < n { te[kk] } else { 0.0 }; LANES];
+        d[kk] = ZERO;
+    }
+    let mut scale1: [f64; LANES] = std::array::from_fn(|l| a[0].0[l].abs() + te[0].abs());
+    // a_k and b_k of the step, carried in registers from the last
+    let (mut ak, mut bk) = (a[0].0, b[0].0);
+    for kk in 0..n - 1 {
+        // c_k (still T's off-diagonal) and b_{k+1} (still T's) are the same in every lane
+        let ck = te[kk];
+        let bk1 = if kk + 2 < n { te[kk + 1] } else { 0.0 };
+        let ak1: [f64; LANES] = std::array::from_fn(|l| td[kk + 1] - lambda[l]);
+        let scale2: [f64; LANES] = std::array::from_fn(|l| ck.abs() + ak1[l].abs() + bk1.abs());
+        if ck == 0.0 {
+            piv[kk] = [false; LANES];
+            c[kk].0 = [ck; LANES];
+            (a[kk].0, b[kk].0) = (ak, bk);
+            (ak, bk) = (ak1, [bk1; LANES]);
+            scale1 = scale2;
+            continue;
+        }
+        let (mut na, mut na1, mut nb, mut nc, mut nd, mut nb1, mut sw) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [false; LANES]);
+        for l in 0..LANES {
+            let swap = ck.abs() * scale1[l] > ak[l].abs() * scale2[l];
+            // no interchange: the multiplier c / a; interchange: a / c, rows swapped
+            let m = ck / ak[l];
+            let mult = ak[l] / ck;
+            na[l] = if swap { ck } else { ak[l] };
+            na1[l] = if swap { bk[l] - mult * ak1[l] } else { ak1[l] - m * bk[l] };
+            nb[l] = if swap { ak1[l] } else { bk[l] };
+            nc[l] = if swap { mult } else { m };
+            nd[l] = if swap { bk1 } else { 0.0 };
+            nb1[l] = if swap { -mult * bk1 } else { bk1 };
+            scale1[l] = if swap { scale1[l] } else { scale2[l] };
+            sw[l] = swap;
+        }
+        (a[kk].0, b[kk].0, c[kk].0, piv[kk]) = (na, nb, nc, sw);
+        if kk + 2 < n {
+            d[kk].0 = nd;
+        }
+        (ak, bk) = (na1, nb1);
+    }
+    (a[n - 1].0, b[n - 1].0) = (ak, [0.0; LANES]);
+    let last: [f64; LANES] = std::array::from_fn(|l| a[n - 1].0[l].abs());
+    let mut t = [0.0f64; LANES];
+    for kk in 0..n {
+        for l in 0..LANES {
+            t[l] = t[l].max(a[kk].0[l].abs()).max(b[kk].0[l].abs()).max(d[kk].0[l].abs());
+        }
+    }
+    let tol: [f64; LANES] = std::array::from_fn(|l| if t[l] * EPS > 0.0 { t[l] * EPS } else { EPS });
+    for x in a[..n].iter_mut() {
+        for l in 0..LANES {
+            let u = if x.0[l].abs() < tol[l] { tol[l].copysign(x.0[l]) } else { x.0[l] };
+            x.0[l] = 1.0 / u;
+        }
+    }
+    last
+}
+
+/// [`Stein::solve`] in every lane: y <- (T - lambda_l I)^-1 y from [`factor_lanes`]'s factors.
+#[inline(always)]
+fn solve_lanes(n: usize, (r, b, c, d, piv): (&[Lanes], &[Lanes], &[Lanes], &[Lanes], &[[bool; LANES]]), y: &mut [Lanes]) {
+    // the running row carried in registers
+    let mut p = y[0].0;
+    for kk in 1..n {
+        let (q, ck, pv) = (y[kk].0, c[kk - 1].0, piv[kk - 1]);
+        let mut lo = [0.0; LANES];
+        for l in 0..LANES {
+            lo[l] = if pv[l] { q[l] } else { p[l] };
+            let other = if pv[l] { p[l] } else { q[l] };
+            p[l] = other - ck[l] * lo[l];
+        }
+        y[kk - 1].0 = lo;
+    }
+    y[n - 1].0 = p;
+    let (mut y1, mut y2) = ([0.0f64; LANES], [0.0f64; LANES]);
+    for kk in (0..n).rev() {
+        let (bk, dk, rk) = (b[kk].0, d[kk].0, r[kk].0);
+        let mut v = y[kk].0;
+        for l in 0..LANES {
+            v[l] = (v[l] - bk[l] * y1[l] - dk[l] * y2[l]) * rk[l];
+        }
+        y[kk].0 = v;
+        (y1, y2) = (v, y1);
+    }
+}
+
 /// x . y with four partial sums.
+#[inline(always)]
 fn dot4(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));

@@ -201,6 +201,12 @@ impl SymEigen {
         Ok(())
     }
 
+    /// The kept tridiagonal (diagonal, off-diagonal) and sorted eigenvalues (tests, profiles).
+    #[cfg(test)]
+    pub(crate) fn kept(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.td, &self.te, &self.raw)
+    }
+
     /// Ascending order (stable), then gather the eigenvalues and vectors.
     fn gather(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) {
         let n = self.n;
