@@ -205,8 +205,8 @@ fn lowest_profile() {
     let k = nom.closed(12);
     let mut s = FullSolver::new(&l, false);
     let (mut vals, mut q) = (vec![0.0; n], vec![0.0; n * k]);
-    let t_vals = best_us(30, 200, || s.solve(&x, &mut vals, None).unwrap());
-    let t_vecs = best_us(30, 200, || s.lowest(k, &mut q).unwrap());
+    let t_vals = best_us(400, 20, || s.solve(&x, &mut vals, None).unwrap());
+    let t_vecs = best_us(400, 20, || s.lowest(k, &mut q).unwrap());
     // the symmetric solver alone: inverse iteration against the back-transformation
     let mut a = vec![0.0; n * n];
     let mut kk = crate::model::assembly::BlockMatrix::zeros(l.planets);
@@ -217,15 +217,17 @@ fn lowest_profile() {
     let mut v2 = vec![0.0; n];
     se.solve(&a, &mut v2, None).unwrap();
     let mut u = vec![0.0; n * k];
-    let t_sym = best_us(30, 200, || se.lowest(k, &mut u).unwrap());
+    let t_sym = best_us(400, 20, || se.lowest(k, &mut u).unwrap());
+    let t_apply = best_us(400, 20, || se.apply_only(k));
+    println!("back-transformation of {k} columns: {t_apply:.2} us");
     let (td, te, raw) = se.kept();
     let (td, te, raw) = (td.to_vec(), te.to_vec(), raw.to_vec());
     let mut st = crate::linalg::stein::Stein::new(n);
     let ld = n.div_ceil(8) * 8;
     let mut z = vec![0.0; ld * k];
-    let t_stein = best_us(30, 200, || st.vectors(&td, &te, &raw[..k], &mut z, ld).unwrap());
+    let t_stein = best_us(400, 20, || st.vectors(&td, &te, &raw[..k], &mut z, ld).unwrap());
     for kq in [1, 4, 8, 9, 13] {
-        let t = best_us(30, 200, || st.vectors(&td, &te, &raw[..kq], &mut z, ld).unwrap());
+        let t = best_us(400, 20, || st.vectors(&td, &te, &raw[..kq], &mut z, ld).unwrap());
         println!("inverse iteration of {kq} vectors: {t:.2} us");
     }
     println!("vectors computed again by the single-vector loop: {} of {k}", st.redone());
@@ -233,10 +235,10 @@ fn lowest_profile() {
     let alpha = x[l.planet_angles()].to_vec();
     let basis = PurityBasis::new(&alpha, &m);
     let (mut types, mut pur, mut scratch) = (vec![0u8; k], vec![0.0; k], Vec::new());
-    let t_pur = best_us(30, 200, || basis.classify_lowest(&vals, k, &q, &m, &mut types, &mut pur, &mut scratch));
+    let t_pur = best_us(400, 20, || basis.classify_lowest(&vals, k, &q, &m, &mut types, &mut pur, &mut scratch));
     let mut tr = Tracker::new(&nom);
     let (mut order, mut mac) = (vec![0u32; k], vec![0.0; k]);
-    let t_track = best_us(30, 200, || tr.track_lowest(&nom, k, &q, &m, &mut order, &mut mac));
+    let t_track = best_us(400, 20, || tr.track_lowest(&nom, k, &q, &m, &mut order, &mut mac));
     let top = raw[n - 1];
     let gaps: Vec<String> = raw[..k].windows(2).map(|w| format!("{:.1e}", (w[1] - w[0]) / top)).collect();
     println!("p = 4, k = {k}: eigenvalues (assembly, checks, sterf) {t_vals:.1} us; vectors {t_vecs:.1} us \

@@ -6,7 +6,8 @@
 //! * [`householder`]: real tridiagonalization and Q in aligned lanes (`dsytd2`, `dorg2r`).
 //! * [`qlqr`]: the QL/QR block control shared by `dsteqr` and `dsterf`, and paired runs.
 //! * [`steqr`]: Givens QL/QR, rotations applied to Q as they come (`dsteqr`), and `dstev`.
-//! * [`stein`]: inverse iteration for the eigenvectors of given eigenvalues (`dstein`).
+//! * [`stein`]: inverse iteration for the eigenvectors of given eigenvalues (`dstein`), its
+//!   lane kernels in [`stein_lanes`].
 //! * [`sterf`]: the root-free QL/QR for eigenvalues only (`dsterf`).
 //! * [`hermitian`]: small Hermitian and real eigenproblems (`zhetd2`, then QL/QR).
 //! * [`lapack2`]: 2x2 eigen (`dlae2`, `dlaev2`), `dlartg`, `dlapy2`, exact scaling, constants.
@@ -21,6 +22,7 @@ pub(crate) mod lapack2;
 pub(crate) mod qlqr;
 pub(crate) mod stack;
 pub(crate) mod stein;
+pub(crate) mod stein_lanes;
 pub(crate) mod steqr;
 pub(crate) mod sterf;
 pub(crate) mod symmetric;

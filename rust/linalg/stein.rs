@@ -20,8 +20,8 @@
 //! computes), without `dstein`'s Gram-Schmidt inside the iteration, which would chain the
 //! vectors of a cluster one after the other (the lowest eigenvalues of a gear are all one
 //! cluster: they are below 1e-6 ||T||). Each converged iterate, normalized, is then
-//! orthogonalized against the cluster's earlier vectors by two passes of modified
-//! Gram-Schmidt. It is kept when at least [`KEEP`] of its norm survives: an inverse
+//! orthogonalized against the cluster's earlier vectors by classical Gram-Schmidt, twice
+//! when the first pass removes more than 1 - 1/sqrt(2) of it ("twice is enough"). It is kept when at least [`KEEP`] of its norm survives: an inverse
 //! iterate's component along eigenvector u_i is at most its residual over |lambda_i -
 //! w_j|, so the orthogonalized vector's residual is within about 1 / KEEP (times the
 //! iterates' own) of round-off and its orthogonality at round-off. Otherwise (its
@@ -34,6 +34,7 @@
 //! fall back to a solver that computes every vector (QL/QR or the factored path).
 
 use crate::linalg::lapack2::EPS;
+use crate::linalg::stein_lanes::{factor_lanes, solve_lanes, Lanes, LANES, ZERO};
 use crate::linalg::qlqr::NotConverged;
 
 /// Solves per vector (LAPACK's MAXITS).
@@ -42,18 +43,9 @@ const MAXITS: usize = 5;
 const EXTRA: usize = 2;
 /// Relative width of a cluster re-orthogonalized by Gram-Schmidt (dstein's 1e-3).
 const ORTOL: f64 = 1e-3;
-/// Eigenvalues iterated together, one per lane.
-pub(crate) const LANES: usize = 16;
 /// The part of a normalized lane iterate's norm that must survive its re-orthogonalization
 /// for it to be kept (see the module doc); below it the vector is computed again.
 const KEEP: f64 = 0.5;
-
-/// One row of the [`LANES`] iterates or factors, 64-byte aligned.
-#[derive(Clone, Copy)]
-#[repr(C, align(64))]
-struct Lanes([f64; LANES]);
-
-const ZERO: Lanes = Lanes([0.0; LANES]);
 
 /// A Gram-Schmidt pass that leaves at least this part of the norm needs no second pass
 /// (Daniel, Gragg, Kaufman and Stewart's criterion, 1 / sqrt(2)); otherwise one more.
@@ -87,8 +79,32 @@ pub(crate) struct Stein {
     start: Vec<f64>,
     iterate: Vec<f64>,
     converged: Vec<bool>,
+    /// the projections of one Gram-Schmidt pass
+    dots: Vec<f64>,
     /// vectors computed again by the single-vector loop in the last call
     redone: usize,
+    /// every vector by the single-vector loop (`dstein` itself; the tests' reference)
+    pub(crate) sequential: bool,
+}
+
+#[cfg(test)]
+impl Stein {
+    /// [`Stein::factor`] of T (`diag`, `off`, unscaled) - lambda I: (1 / U's diagonal, U's
+    /// superdiagonals, L's multipliers, pivots, |u_nn|), for the lanes' tests.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn scalar_factors(&mut self, diag: &[f64], off: &[f64], lambda: f64) -> ([Vec<f64>; 4], Vec<bool>, f64) {
+        self.td.copy_from_slice(diag);
+        self.te[..self.n - 1].copy_from_slice(off);
+        let last = self.factor(lambda);
+        ([self.r.clone(), self.b.clone(), self.c.clone(), self.d.clone()], self.piv.clone(), last)
+    }
+
+    /// [`Stein::solve`] of `x` with the factors of the last [`Stein::scalar_factors`].
+    pub(crate) fn scalar_solve(&mut self, x: &[f64]) -> Vec<f64> {
+        self.x.copy_from_slice(x);
+        self.solve();
+        self.x.clone()
+    }
 }
 
 impl Stein {
@@ -116,7 +132,9 @@ impl Stein {
             start: Vec::new(),
             iterate: Vec::new(),
             converged: Vec::new(),
+            dots: Vec::new(),
             redone: 0,
+            sequential: false,
         }
     }
 
@@ -206,7 +224,7 @@ impl Stein {
         run_lanes(self, onenrm);
         let mut ok = true;
         for j in 0..self.shift.len() {
-            if !(self.converged[j] && self.orthogonalize(j, z, ld)) {
+            if self.sequential || !(self.converged[j] && self.orthogonalize(j, z, ld)) {
                 self.redone += 1;
                 ok &= self.single(j, onenrm, z, ld);
             }
@@ -216,24 +234,27 @@ impl Stein {
     }
 
     /// Lane iterate j, normalized, into `x` and orthogonalized against the earlier vectors
-    /// of its cluster in `z` by modified Gram-Schmidt, a second pass when the first
-    /// removed more than [`ONE_PASS`] of it: true when at least [`KEEP`] of it is left.
+    /// of its cluster in `z` by classical Gram-Schmidt (all the projections of one pass
+    /// from the same `x`: independent dot products), a second pass when the first removed
+    /// more than [`ONE_PASS`] of it ("twice is enough"): true when at least [`KEEP`] of it
+    /// is left.
     #[inline(always)]
     fn orthogonalize(&mut self, j: usize, z: &[f64], ld: usize) -> bool {
         let n = self.n;
-        let x = &mut self.x[..n];
+        let (x, dots) = (&mut self.x[..n], &mut self.dots);
         x.copy_from_slice(&self.iterate[j * n..(j + 1) * n]);
         let norm = dot4(x, x).sqrt();
         if !(norm > 0.0 && norm.is_finite()) {
             return false;
         }
         x.iter_mut().for_each(|v| *v /= norm);
+        let earlier = self.first[j]..j;
         let mut left = 1.0;
         for _ in 0..2 {
-            for i in self.first[j]..j {
-                let zi = &z[i * ld..i * ld + n];
-                let dot = dot4(x, zi);
-                x.iter_mut().zip(zi).for_each(|(a, &b)| *a -= dot * b);
+            dots.clear();
+            dots.extend(earlier.clone().map(|i| dot4(x, &z[i * ld..i * ld + n])));
+            for (i, &dot) in earlier.clone().zip(dots.iter()) {
+                x.iter_mut().zip(&z[i * ld..i * ld + n]).for_each(|(a, &b)| *a -= dot * b);
             }
             let after = dot4(x, x).sqrt();
             if after >= ONE_PASS * left {
@@ -454,103 +475,6 @@ fn run_lanes(s: &mut Stein, onenrm: f64) {
                 }
             }
         }
-    }
-}
-
-/// The factors of [`Stein`]'s lanes: 1 / U's diagonal, U's superdiagonals, L's
-/// multipliers, the pivots.
-type LaneFactors<'a> = (&'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [[bool; LANES]]);
-
-/// [`Stein::factor`] of T - lambda_l I in every lane l (the same operations, the pivot
-/// choice a select per lane); returns |u_nn| per lane.
-#[inline(always)]
-fn factor_lanes(n: usize, td: &[f64], te: &[f64], lambda: [f64; LANES], (a, b, c, d, piv): LaneFactors) -> [f64; LANES] {
-    a[0].0 = std::array::from_fn(|l| td[0] - lambda[l]);
-    for kk in 0..n {
-        b[kk].0 = [if kk + 1 < n { te[kk] } else { 0.0 }; LANES];
-        d[kk] = ZERO;
-    }
-    let mut scale1: [f64; LANES] = std::array::from_fn(|l| a[0].0[l].abs() + te[0].abs());
-    // a_k and b_k of the step, carried in registers from the last
-    let (mut ak, mut bk) = (a[0].0, b[0].0);
-    for kk in 0..n - 1 {
-        // c_k (still T's off-diagonal) and b_{k+1} (still T's) are the same in every lane
-        let ck = te[kk];
-        let bk1 = if kk + 2 < n { te[kk + 1] } else { 0.0 };
-        let ak1: [f64; LANES] = std::array::from_fn(|l| td[kk + 1] - lambda[l]);
-        let scale2: [f64; LANES] = std::array::from_fn(|l| ck.abs() + ak1[l].abs() + bk1.abs());
-        if ck == 0.0 {
-            piv[kk] = [false; LANES];
-            c[kk].0 = [ck; LANES];
-            (a[kk].0, b[kk].0) = (ak, bk);
-            (ak, bk) = (ak1, [bk1; LANES]);
-            scale1 = scale2;
-            continue;
-        }
-        let (mut na, mut na1, mut nb, mut nc, mut nd, mut nb1, mut sw) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES], [false; LANES]);
-        for l in 0..LANES {
-            let swap = ck.abs() * scale1[l] > ak[l].abs() * scale2[l];
-            // no interchange: the multiplier c / a; interchange: a / c, rows swapped
-            let m = ck / ak[l];
-            let mult = ak[l] / ck;
-            na[l] = if swap { ck } else { ak[l] };
-            na1[l] = if swap { bk[l] - mult * ak1[l] } else { ak1[l] - m * bk[l] };
-            nb[l] = if swap { ak1[l] } else { bk[l] };
-            nc[l] = if swap { mult } else { m };
-            nd[l] = if swap { bk1 } else { 0.0 };
-            nb1[l] = if swap { -mult * bk1 } else { bk1 };
-            scale1[l] = if swap { scale1[l] } else { scale2[l] };
-            sw[l] = swap;
-        }
-        (a[kk].0, b[kk].0, c[kk].0, piv[kk]) = (na, nb, nc, sw);
-        if kk + 2 < n {
-            d[kk].0 = nd;
-        }
-        (ak, bk) = (na1, nb1);
-    }
-    (a[n - 1].0, b[n - 1].0) = (ak, [0.0; LANES]);
-    let last: [f64; LANES] = std::array::from_fn(|l| a[n - 1].0[l].abs());
-    let mut t = [0.0f64; LANES];
-    for kk in 0..n {
-        for l in 0..LANES {
-            t[l] = t[l].max(a[kk].0[l].abs()).max(b[kk].0[l].abs()).max(d[kk].0[l].abs());
-        }
-    }
-    let tol: [f64; LANES] = std::array::from_fn(|l| if t[l] * EPS > 0.0 { t[l] * EPS } else { EPS });
-    for x in a[..n].iter_mut() {
-        for l in 0..LANES {
-            let u = if x.0[l].abs() < tol[l] { tol[l].copysign(x.0[l]) } else { x.0[l] };
-            x.0[l] = 1.0 / u;
-        }
-    }
-    last
-}
-
-/// [`Stein::solve`] in every lane: y <- (T - lambda_l I)^-1 y from [`factor_lanes`]'s factors.
-#[inline(always)]
-fn solve_lanes(n: usize, (r, b, c, d, piv): (&[Lanes], &[Lanes], &[Lanes], &[Lanes], &[[bool; LANES]]), y: &mut [Lanes]) {
-    // the running row carried in registers
-    let mut p = y[0].0;
-    for kk in 1..n {
-        let (q, ck, pv) = (y[kk].0, c[kk - 1].0, piv[kk - 1]);
-        let mut lo = [0.0; LANES];
-        for l in 0..LANES {
-            lo[l] = if pv[l] { q[l] } else { p[l] };
-            let other = if pv[l] { p[l] } else { q[l] };
-            p[l] = other - ck[l] * lo[l];
-        }
-        y[kk - 1].0 = lo;
-    }
-    y[n - 1].0 = p;
-    let (mut y1, mut y2) = ([0.0f64; LANES], [0.0f64; LANES]);
-    for kk in (0..n).rev() {
-        let (bk, dk, rk) = (b[kk].0, d[kk].0, r[kk].0);
-        let mut v = y[kk].0;
-        for l in 0..LANES {
-            v[l] = (v[l] - bk[l] * y1[l] - dk[l] * y2[l]) * rk[l];
-        }
-        y[kk].0 = v;
-        (y1, y2) = (v, y1);
     }
 }
 

@@ -207,6 +207,24 @@ impl SymEigen {
         (&self.td, &self.te, &self.raw)
     }
 
+    /// Vectors of the last [`SymEigen::lowest`] computed again by `dstein`'s own loop (tests).
+    #[cfg(test)]
+    pub(crate) fn redone(&self) -> usize {
+        self.stein.as_ref().map_or(0, |s| s.redone())
+    }
+
+    /// Every vector of [`SymEigen::lowest`] by `dstein`'s own loop (the tests' reference).
+    #[cfg(test)]
+    pub(crate) fn set_sequential(&mut self) {
+        self.stein.get_or_insert_with(|| Stein::new(self.n)).sequential = true;
+    }
+
+    /// The back-transformation of [`SymEigen::lowest`] alone, on whatever `low` holds (profiles).
+    #[cfg(test)]
+    pub(crate) fn apply_only(&mut self, k: usize) {
+        dispatch_apply(self, k);
+    }
+
     /// Ascending order (stable), then gather the eigenvalues and vectors.
     fn gather(&mut self, vals: &mut [f64], vecs: Option<&mut [f64]>) {
         let n = self.n;

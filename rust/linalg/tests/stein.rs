@@ -30,7 +30,21 @@ fn scaled_errors(a: &[f64], n: usize, vals: &[f64], u: &[f64]) -> (f64, f64) {
 }
 
 fn tuned_gear() -> (usize, Vec<f64>) {
-    let (l, x) = crate::model::assembly::tests::sample_gear(4);
+    gear_matrix(4, None)
+}
+
+/// The scaled matrix (full, symmetric) of the p-planet example gear, its 2p mesh
+/// stiffnesses mistuned +-5 % with `seed` (tuned without).
+fn gear_matrix(p: usize, seed: Option<u64>) -> (usize, Vec<f64>) {
+    let (l, mut x) = crate::model::assembly::tests::sample_gear(p);
+    if let Some(seed) = seed {
+        let mut r = super::Lcg(seed);
+        for i in 0..p {
+            for s in [l.sun_mesh(i, crate::model::MeshField::Stiffness), l.ring_mesh(i, crate::model::MeshField::Stiffness)] {
+                x[s] *= 0.95 + 0.1 * r.next();
+            }
+        }
+    }
     let n = l.n_dof();
     let mut k = crate::model::assembly::BlockMatrix::zeros(l.planets);
     crate::model::assembly::assemble_with(&l, &x, &[], &mut k).unwrap();
@@ -73,6 +87,70 @@ fn lowest_vectors_meet_lapack_contract() {
                 assert!((inside - 1.0).abs() < 1e-6, "{name}, k = {k}, mode {j}: {inside} of the vector in QL/QR's subspace");
             }
         }
+    }
+}
+
+/// The eigenvalues-only solve of `a`, then its `k` lowest vectors (every one by `dstein`'s
+/// own loop when `sequential`): (vals, vectors, redone).
+fn lowest_of(n: usize, a: &[f64], k: usize, sequential: bool) -> (Vec<f64>, Vec<f64>, usize) {
+    let mut s = SymEigen::new(n, false);
+    if sequential {
+        s.set_sequential();
+    }
+    let mut vals = vec![0.0; n];
+    s.solve(a, &mut vals, None).unwrap();
+    let mut u = vec![0.0; n * k];
+    s.lowest(k, &mut u).unwrap();
+    (vals, u, s.redone())
+}
+
+#[test]
+fn mistuned_gears_keep_every_lane_iterate() {
+    // the Monte Carlo case: the lowest eigenvalues one dstein cluster (all below 1e-3
+    // ||T||), split pairs 1e-11 ||T|| apart; every lane iterate of the lowest modes
+    // survives its re-orthogonalization (no vector computed again), and residual and
+    // orthogonality are those of dstein's own loop (within 1.5x, or below 10 n eps: the
+    // p = 6 gear's residual is 22 n eps ||A||_1 both ways, and over all modes, where
+    // clusters end at 1e-3 ||T||, dstein's orthogonality is 1e3 n eps at p = 6 and 12)
+    for (p, seed) in [(3, 1), (4, 2), (4, 3), (6, 4), (12, 5)] {
+        let (n, a) = gear_matrix(p, Some(seed));
+        for k in [13, 16, 17, n] {
+            let (vals, u, redone) = lowest_of(n, &a, k, false);
+            let (res, orth) = scaled_errors(&a, n, &vals, &u);
+            let (_, v, _) = lowest_of(n, &a, k, true);
+            let (res0, orth0) = scaled_errors(&a, n, &vals, &v);
+            let msg = format!("p = {p}, k = {k}: residual {res:.2}, orthogonality {orth:.2} against dstein's {res0:.2}, {orth0:.2} (n eps units)");
+            assert!(res <= (1.5 * res0).max(10.0) && orth <= (1.5 * orth0).max(10.0), "{msg}");
+            if k <= 17 {
+                assert!(orth < 10.0, "{msg}");
+                assert_eq!(redone, 0, "p = {p}, k = {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn exactly_repeated_eigenvalues_take_dsteins_loop() {
+    // the identity and a block-diagonal matrix with a 4-fold eigenvalue: independent lane
+    // iterates span each eigenspace at random angles, so some are computed again with
+    // Gram-Schmidt inside the iteration; the contract holds either way
+    let n = 12;
+    let eye: Vec<f64> = (0..n * n).map(|i| if i % (n + 1) == 0 { 1.0 } else { 0.0 }).collect();
+    let mut blocks = vec![0.0; n * n];
+    for b in 0..n / 3 {
+        // [[2, 1, 0], [1, 2, 1], [0, 1, 2]] on the diagonal: eigenvalues 2 - sqrt 2, 2, 2 + sqrt 2, each 4 times
+        for i in 0..3usize {
+            for j in 0..3usize {
+                let v = if i == j { 2.0 } else if i.abs_diff(j) == 1 { 1.0 } else { 0.0 };
+                blocks[(3 * b + i) * n + 3 * b + j] = v;
+            }
+        }
+    }
+    for (name, a) in [("identity", eye), ("blocks", blocks)] {
+        let (vals, u, redone) = lowest_of(n, &a, n, false);
+        let (res, orth) = scaled_errors(&a, n, &vals, &u);
+        assert!(res < 10.0 && orth < 10.0, "{name}: residual {res:.2}, orthogonality {orth:.2} (n eps units)");
+        assert!(redone > 0, "{name}: no vector computed again");
     }
 }
 
