@@ -421,6 +421,7 @@ unsafe fn iterate_avx2(s: &mut Stein, onenrm: f64, z: &mut [f64], ld: usize) -> 
 /// `converged` set) as soon as it meets the growth criterion [`EXTRA`] + 1 times. The
 /// lanes past the last vector iterate zeros and are ignored.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // one index per lane, across several arrays
 fn run_lanes(s: &mut Stein, onenrm: f64) {
     let (n, k) = (s.n, s.shift.len());
     let dtpcrt = (0.1 / n as f64).sqrt();

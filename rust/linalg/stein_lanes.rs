@@ -22,9 +22,10 @@ pub(crate) const ZERO: Lanes = Lanes([0.0; LANES]);
 /// multipliers, the pivots.
 pub(crate) type LaneFactors<'a> = (&'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes], &'a mut [[bool; LANES]]);
 
-/// [`Stein::factor`] of T - lambda_l I in every lane l (the same operations, the pivot
+/// `Stein::factor` of T - lambda_l I in every lane l (the same operations, the pivot
 /// choice a select per lane); returns |u_nn| per lane.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // one index per lane, across several arrays
 pub(crate) fn factor_lanes(n: usize, td: &[f64], te: &[f64], lambda: [f64; LANES], (a, b, c, d, piv): LaneFactors) -> [f64; LANES] {
     a[0].0 = std::array::from_fn(|l| td[0] - lambda[l]);
     for kk in 0..n {
@@ -87,9 +88,12 @@ pub(crate) fn factor_lanes(n: usize, td: &[f64], te: &[f64], lambda: [f64; LANES
     last
 }
 
-/// [`Stein::solve`] in every lane: y <- (T - lambda_l I)^-1 y from [`factor_lanes`]'s factors.
+/// The factors of [`factor_lanes`], read.
+pub(crate) type Factors<'a> = (&'a [Lanes], &'a [Lanes], &'a [Lanes], &'a [Lanes], &'a [[bool; LANES]]);
+
+/// `Stein::solve` in every lane: y <- (T - lambda_l I)^-1 y from [`factor_lanes`]'s factors.
 #[inline(always)]
-pub(crate) fn solve_lanes(n: usize, (r, b, c, d, piv): (&[Lanes], &[Lanes], &[Lanes], &[Lanes], &[[bool; LANES]]), y: &mut [Lanes]) {
+pub(crate) fn solve_lanes(n: usize, (r, b, c, d, piv): Factors, y: &mut [Lanes]) {
     // the running row carried in registers
     let mut p = y[0].0;
     for kk in 1..n {
