@@ -19,8 +19,8 @@ for p = 3, 4, 6, 12 on 1 and 2 threads. For p = 4 also:
   number of repeats as planetmodes), and then that loop and ``MonteCarlo.run(threads=1)``
   measured alternately for five rounds (the target's ratio within one phase of the machine);
 * with ``--million``: peak memory (max RSS, ``resource.getrusage``) and time of a
-  10^6-sample study of p = 4 (default classification, all cores), run in a fresh
-  subprocess so the RSS is that study's alone.
+  10^6-sample study of p = 4 (default classification, all cores), and of the same study
+  with ``modes=12``, each run in a fresh subprocess so the RSS is that study's alone.
 
 Writes its report section to benches/out/montecarlo_throughput.md (overwritten,
 unless --no-write); fold its numbers into RESULTS.md.
@@ -61,11 +61,11 @@ from planetmodes.studies.batch import solve_slots  # noqa: E402
 PLANETS = (3, 4, 6, 12)
 
 
-def study(p: int, samples: int, seed: int = 1, chunk_size: int = 4096) -> pm.MonteCarlo:
+def study(p: int, samples: int, seed: int = 1, chunk_size: int = 4096, modes: int | None = None) -> pm.MonteCarlo:
     gear = compare.bench_gear(p)
     pert = [pm.Uniform("sun_mesh.stiffness", rel=0.05, per_planet=True),
             pm.Uniform("ring_mesh.stiffness", rel=0.05, per_planet=True)]
-    return pm.MonteCarlo(gear, pert, samples=samples, seed=seed, chunk_size=chunk_size)
+    return pm.MonteCarlo(gear, pert, samples=samples, seed=seed, chunk_size=chunk_size, modes=modes)
 
 
 def run_frequencies(mc: pm.MonteCarlo, threads: int) -> int:
@@ -141,13 +141,13 @@ def alternating_ratio(mc: pm.MonteCarlo, ref_count: int, rounds: int) -> tuple[f
     return pm_best, ref_best, ratios
 
 
-def million(samples: int) -> dict:
-    """One study in a fresh interpreter: wall time and max RSS."""
+def million(samples: int, modes: int | None = None) -> dict:
+    """One study in a fresh interpreter (`modes`: track the lowest ones only): wall time and max RSS."""
     code = f"""
 import json, resource, sys, time
 sys.path.insert(0, {str(HERE)!r})
 import montecarlo_throughput as mt
-mc = mt.study(4, {samples})
+mc = mt.study(4, {samples}, modes={modes!r})
 t = time.perf_counter()
 res = mc.run(progress=False)
 dt = time.perf_counter() - t
@@ -202,6 +202,9 @@ def main() -> None:
         print("10^6-sample study of p = 4 (all cores) ...", flush=True)
         mil = million(10**6)
         print(mil, flush=True)
+        print("10^6-sample study of p = 4 (all cores), modes=12 ...", flush=True)
+        mil12 = million(10**6, modes=12)
+        print(mil12, flush=True)
 
     now = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
     r4 = next(r for r in rows if r["p"] == 4)
@@ -235,6 +238,8 @@ def main() -> None:
         lines.append(f"10^6-sample study, p = 4, all cores, default classification: {mil['seconds']:.1f} s "
                      f"({1e6 / mil['seconds']:.0f} samples/s), {mil['accepted']} accepted, peak RSS "
                      f"{mil['maxrss_kb'] / 1024:.0f} MiB (result arrays {mil['result_mb']:.0f} MiB).")
+        lines.append(f"The same with `modes=12` (vectors, purity and tracking of the 13 lowest): {mil12['seconds']:.1f} s "
+                     f"({1e6 / mil12['seconds']:.0f} samples/s, target < 30 s), peak RSS {mil12['maxrss_kb'] / 1024:.0f} MiB.")
     lines.append("")
     text = "\n".join(lines)
     print()
