@@ -2,17 +2,14 @@
 another process leaves its complete chunks; the rerun finishes a store identical to an
 uninterrupted run's."""
 
-import os
 import signal
-import subprocess
-import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
 
 import planetmodes as pm
+from child_process import SLOW_STUDY_RUN, start_and_stop
 from planetmodes.studies import store as stores
 from test_store import assert_same_store
 
@@ -28,18 +25,7 @@ STUDY = textwrap.dedent("""
                              samples=2400, seed=11, chunk_size=200)
 """)
 
-CHILD = STUDY + textwrap.dedent("""
-    import sys, time
-    from planetmodes.studies import store
-
-    write = store.write_chunk
-    def slow_write(*args):           # a slow study: a chunk every 0.25 s
-        write(*args)
-        time.sleep(0.25)
-    store.write_chunk = slow_write
-    study().run(store=sys.argv[1], threads=1, progress=False)
-    print("finished")
-""")
+CHILD = STUDY + SLOW_STUDY_RUN
 
 
 def _study():
@@ -63,19 +49,7 @@ def _complete(path) -> int:
 
 
 def _start_and_stop(path, sig, tmp_path):
-    script = tmp_path / "child.py"
-    script.write_text(CHILD)
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    proc = subprocess.Popen([sys.executable, str(script), str(path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
-    deadline = time.monotonic() + 120
-    while _complete(path) < 3:
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "the child wrote no chunks"
-        time.sleep(0.02)
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
-    return proc.returncode, out, err
+    return start_and_stop(CHILD, path, _complete, 3, sig, tmp_path)
 
 
 def test_a_killed_run_resumes_to_the_same_store(reference, tmp_path):

@@ -3,18 +3,15 @@ wide, the eigenvalues n wide; equal to the in-memory run (lazy summaries too), i
 of the chunk size, resumed after a kill, written by dask tasks, refused for another choice
 of modes (naming it); `.save` / `.open` / `.npz` round trips."""
 
-import os
 import shutil
 import signal
-import subprocess
-import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
 
 import planetmodes as pm
+from child_process import SLOW_STUDY_RUN, start_and_stop
 from planetmodes.studies import store as stores
 from planetmodes.studies import stored
 from result_checks import assert_same_result
@@ -132,40 +129,19 @@ def test_resume_after_lost_chunks_with_modes(stored_run, tmp_path):
     assert_same_store(path, stored_run.path)
 
 
-CHILD = STUDY + textwrap.dedent("""
-    import sys, time
-    from planetmodes.studies import store
-
-    write = store.write_chunk
-    def slow_write(*args):           # a slow study: a chunk every 0.25 s
-        write(*args)
-        time.sleep(0.25)
-    store.write_chunk = slow_write
-    study().run(store=sys.argv[1], threads=1, progress=False)
-    print("finished")
-""")
+CHILD = STUDY + SLOW_STUDY_RUN
 
 
 def test_a_killed_run_with_modes_resumes_to_the_same_store(stored_run, tmp_path):
     path = tmp_path / "killed.zarr"
-    script = tmp_path / "child.py"
-    script.write_text(CHILD)
-    proc = subprocess.Popen([sys.executable, str(script), str(path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
-    deadline = time.monotonic() + 120
 
-    def complete() -> int:
+    def complete(path) -> int:
         try:
             return int(stores.complete_chunks(zarr.open_group(str(path), mode="r")).sum())
         except Exception:
             return 0
-    while complete() < 2:
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "the child wrote no chunks"
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    out, _ = proc.communicate(timeout=60)
-    assert proc.returncode == -signal.SIGKILL and "finished" not in out
+    code, out, _ = start_and_stop(CHILD, path, complete, 2, signal.SIGKILL, tmp_path)
+    assert code == -signal.SIGKILL and "finished" not in out
     part = pm.MonteCarloResult.open(path)
     assert not part.complete and part.tracked_modes == 10
     assert _study().run(store=path, progress=False).complete

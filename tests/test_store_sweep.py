@@ -14,6 +14,7 @@ import planetmodes as pm
 from planetmodes.cli import main
 from planetmodes.config import dumps_toml
 from planetmodes.studies import sweep_store
+from child_process import start_and_stop
 
 P4 = pm.examples.eritenel_parker_2009_config(4)
 GEAR = pm.PlanetaryGear.from_dict(P4)
@@ -279,25 +280,12 @@ def _chunks_done(path) -> int:
 @pytest.mark.parametrize("sig", ["SIGKILL", "SIGINT"])
 def test_a_sweep_killed_in_another_process_resumes_to_the_same_store(tmp_path, sig):
     import signal
-    import subprocess
-    import sys
-    import time
 
     whole = tmp_path / "whole.zarr"
     pm.sweep(GEAR, "sun_mesh.stiffness", VALUES, store=whole, chunk_size=2)
     path = tmp_path / "killed.zarr"
-    script = tmp_path / "child.py"
-    script.write_text(CHILD)
-    proc = subprocess.Popen([sys.executable, str(script), str(path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
-    deadline = time.monotonic() + 120
-    while _chunks_done(path) < 3:
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "the child wrote no chunks"
-        time.sleep(0.02)
-    proc.send_signal(getattr(signal, sig))
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode != 0 and "finished" not in out
+    code, out, err = start_and_stop(CHILD, path, _chunks_done, 3, getattr(signal, sig), tmp_path)
+    assert code != 0 and "finished" not in out
     if sig == "SIGINT":
         assert "again to resume" in err and str(path) in err
     with pytest.raises(pm.ConfigError, match="not complete"):

@@ -291,16 +291,8 @@ from planetmodes.studies.sweep import DEGENERATE_RTOL, PURE, VEER_RATIO, _veerin
 
 
 def _veering_reference(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:
-    """Veering (interior gap minimum, no crossing) and crossing (tracked order swaps) events
-    between every two tracked modes that are neighbours in frequency somewhere in the sweep.
-
-    Two pure modes of different types (purity > `PURE`) are uncoupled (Section 3): a gap
-    minimum between them is a near approach, not a veering. MAC tracking follows the shapes,
-    so a veering sampled more coarsely than its width shows as a crossing of two modes of
-    the same type: events carry `same_type` so such a case can be told apart. Degenerate
-    groups of the first point (TT pairs, planet groups) count once: `modes` names the first
-    member of each, `groups` all members. Mode numbers and `point` count from 1 (the
-    event at point k is at row k - 1 of the result's arrays)."""
+    """The events of `sweep._veering` (its docstring states the rule), found one pair of
+    modes at a time."""
     events = []
     pts = f.shape[0]
     if pts < 3:
