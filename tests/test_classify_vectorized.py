@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import planetmodes as pm
 from gear_strategies import gear_configs
 from planetmodes import classify
-from planetmodes.schema import TYPES
+from planetmodes.schema import SPLIT_TOL, TYPES
 from planetmodes.studies.paths import nominal_value, resolve_path
 
 
@@ -40,12 +40,25 @@ def _assert_same_as_reference(gear, modes, seed):
     assert np.array_equal(mult, mult_ref)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())
     # the two pseudo-inverses of the pattern Grams (an eigen-decomposition in Rust, an SVD
-    # in numpy) round differently where a Gram is nearly singular (two planets: sin = 0)
+    # in numpy) round differently where a Gram is nearly singular (two planets nearly
+    # opposite: the TT pattern [cos, sin] nearly of rank 1), by about eps times its
+    # condition number
+    tol = _pattern_tol(gear)
     pur = classify.type_purities(gear, got)
-    np.testing.assert_allclose(pur, classify.type_purities_reference(gear, got), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(pur, classify.type_purities_reference(gear, got), rtol=0, atol=tol)
     # what Modes keeps is what classify would compute from its shapes
     np.testing.assert_allclose(modes.type_purities(), classify.type_purities_reference(gear, modes.shapes),
-                               rtol=0, atol=1e-10)
+                               rtol=0, atol=tol)
+
+
+def _pattern_tol(gear) -> float:
+    """1e-10, or 100 eps times the condition number of the TT pattern Gram B^T B
+    (B = [cos a_i, sin a_i], its eigenvalues above the pseudo-inverse's cutoff) when larger."""
+    a = np.asarray(gear.planet_angles_rad)
+    b = np.stack([np.cos(a), np.sin(a)], axis=1)
+    s = np.linalg.eigvalsh(b.T @ b)
+    kept = s[s > 1e-12 * s.max()]
+    return max(1e-10, 100 * np.finfo(float).eps * s.max() / kept.min())
 
 
 @settings(max_examples=25, deadline=None)
@@ -96,9 +109,11 @@ def test_core_and_numpy_canonical_bases_agree(cfg, seed):
     core = pm._core.canonical_modes(gear.planet_angles_rad, classify._free_masses(gear), modes.eigenvalues,
                                     q, modes.rtol)
     ref = classify._canonical_modes_numpy(gear, modes.eigenvalues, q, modes.rtol)
-    if core is None:   # a group of several types: the numpy path's type split
-        assert not all(len({modes.best_types[i] for i in g}) == 1
-                       for g in classify.degenerate_groups(modes.eigenvalues, modes.rtol))
+    if core is None:   # a group not wholly of one type (by its summed purities, a basis
+        # invariant: the core's rule): the numpy path's type split
+        pur = classify.type_purities_reference(gear, q)
+        assert any(len(g) > 1 and not (pur[g].sum(axis=0) >= len(g) - 0.5 * SPLIT_TOL).any()
+                   for g in classify.degenerate_groups(modes.eigenvalues, modes.rtol))
         return
     np.testing.assert_allclose(core[0], ref[0], rtol=0, atol=1e-9 * np.abs(ref[0]).max())
     assert np.array_equal(core[1], ref[1])

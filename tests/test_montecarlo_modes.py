@@ -129,6 +129,16 @@ def test_bad_modes_in_a_study_file_name_the_key(table, field):
     assert err.value.path == field and str(err.value).startswith(field + ":")
 
 
+@pytest.mark.parametrize("table, field", [
+    (dict(modes="4"), "montecarlo.modes"), (dict(modes=4, max_frequency_hz=5000.0), "montecarlo.max_frequency_hz"),
+])
+def test_bad_modes_in_a_study_file_name_the_key_when_overridden(table, field):
+    # the command line's choice replaces the table's keys; a bad table is still refused
+    with pytest.raises(pm.ConfigError) as err:
+        pm.MonteCarlo.from_config(_config(**table), modes=3)
+    assert err.value.path == field
+
+
 def test_cli_montecarlo_modes_and_max_frequency(tmp_path, capsys):
     from planetmodes.cli import main
     from planetmodes.toml import dumps_toml

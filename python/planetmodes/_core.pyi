@@ -14,6 +14,9 @@ GROUP_ATOL: float
 SPLIT_TOL: float
 """How close to whole numbers (of modes) the type content of a degenerate group must be
 for the group to be split into pure-type blocks."""
+TIE: float
+"""Entries within this relative distance of the largest count as tied (the pivot of a
+canonical degenerate basis)."""
 BATCH_RTOL: float
 """Default relative error bound a batch asks of every eigenvalue (the fast path's result
 of a sample stands only within it; otherwise the accurate path solves the sample)."""

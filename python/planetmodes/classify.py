@@ -35,7 +35,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import _core
-from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA,
+from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA, TIE,
                      TYPES, X, Y, Z)
 
 __all__ = [
@@ -57,7 +57,7 @@ _TT_CENTRAL = [PHI, THETA, X, Y]
 _LSTSQ_RCOND = np.finfo(float).eps
 """Relative singular-value cutoff of the TT planet-pattern fit (numpy.linalg.lstsq's
 default, per matrix dimension)."""
-_TIE = 1e-6                 # entries within this relative distance of the largest count as tied
+_TIE = TIE                   # entries within this relative distance of the largest count as tied (schema.TIE)
 
 
 def canonical_type(name: str) -> str:

@@ -34,7 +34,7 @@ __all__ = [
     "DOF_NAMES", "DOFS_PER_BODY", "PHI", "THETA", "BETA", "X", "Y", "Z",
     "CENTRAL_MEMBERS", "BODY_TABLES", "body_names", "body_index",
     "FIXED", "FIXED_DOFS", "HELD_KEYS",
-    "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL", "BATCH_RTOL",
+    "GROUP_RTOL", "GROUP_ATOL", "SPLIT_TOL", "TIE", "BATCH_RTOL",
     "FIELD_UNITS", "UNIT_QUANTITIES", "field_unit", "mode_number",
     "QUANTITIES", "FIELD_QUANTITY", "field_range", "field_bounds", "MAX_PLANETS", "MAX_BEARINGS",
     "MAX_SAMPLES", "MAX_SWEEP_POINTS", "MAX_DPI", "MAX_FRAMES", "MAX_CONFIG_BYTES", "MAX_STUDY_META_BYTES",
@@ -110,6 +110,9 @@ lambda_min is within it, otherwise the accurate factored path solves the sample.
 SPLIT_TOL: float = _core.SPLIT_TOL
 """A degenerate group is split into pure-type blocks only when its type content is this
 close to whole numbers of modes."""
+TIE: float = _core.TIE
+"""Entries within this relative distance of the largest count as tied (the pivot rule of
+the canonical degenerate bases, `classify.canonical_shapes`)."""
 
 
 # ---- units of the config fields ------------------------------------------------------------

@@ -24,11 +24,12 @@
 //! when the first pass removes more than 1 - 1/sqrt(2) of it ("twice is enough"). It is kept when at least [`KEEP`] of its norm survives: an inverse
 //! iterate's component along eigenvector u_i is at most its residual over |lambda_i -
 //! w_j|, so the orthogonalized vector's residual is within about 1 / KEEP (times the
-//! iterates' own) of round-off and its orthogonality at round-off. Otherwise (its
-//! eigenvalue within round-off of an earlier one, as in a degenerate pair, where two
-//! independent iterates span the eigenspace at a random angle), or when its lane did not
-//! converge, the vector is computed again by `dstein`'s own loop: Gram-Schmidt against
-//! the cluster's earlier vectors after every solve, from the same start.
+//! iterates' own) of round-off and its orthogonality at round-off. When less than
+//! [`KEEP`] survives (often, not always, in a degenerate pair: two independent iterates
+//! span the eigenspace at a random angle, so the second keeps a random part of its
+//! norm), or when its lane did not converge, the vector is computed again by `dstein`'s
+//! own loop: Gram-Schmidt against the cluster's earlier vectors after every solve, from
+//! the same start.
 //!
 //! A vector that does not converge is reported ([`NotConverged`]); the callers then
 //! fall back to a solver that computes every vector (QL/QR or the factored path).

@@ -26,11 +26,11 @@
 
 use nalgebra::DMatrix;
 
-use crate::modal::purity::{PurityBasis, GROUP_ATOL, SPLIT_TOL};
+use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
 use crate::model::{Layout, CENTRAL, DOFS, PHI, THETA, X, Y};
 
 /// Entries within this relative distance of the largest energy count as tied (the first
-/// of them is the pivot): `classify._TIE`.
+/// of them is the pivot); Python reads it as `_core.TIE` (`schema.TIE`).
 pub const TIE: f64 = 1e-6;
 
 /// The canonical modes of one gear: the shapes turned in place and, per mode, the size of
@@ -113,11 +113,10 @@ fn groups(vals: &[f64], rtol: f64) -> Vec<(usize, usize)> {
     let atol = GROUP_ATOL * vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let mut out = Vec::new();
     let mut start = 0;
-    for i in 1..=vals.len() {
-        if i == vals.len() || (vals[i] - vals[i - 1]).abs() > rtol * vals[i].abs() + atol {
-            out.push((start, i));
-            start = i;
-        }
+    while start < vals.len() {
+        let end = group_end_rtol(vals, start + 1, rtol, atol);
+        out.push((start, end));
+        start = end;
     }
     out
 }

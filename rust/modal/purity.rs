@@ -243,8 +243,13 @@ fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
 /// ascending eigenvalues each within `GROUP_RTOL |lambda| + atol` of the previous one)
 /// that holds mode `end - 1` of `vals`, scanning from `end`; `atol` = `GROUP_ATOL` times
 /// the largest |eigenvalue| (of all the sample's modes).
-pub fn group_end(vals: &[f64], mut end: usize, atol: f64) -> usize {
-    while end < vals.len() && (vals[end] - vals[end - 1]).abs() <= GROUP_RTOL * vals[end].abs() + atol {
+pub fn group_end(vals: &[f64], end: usize, atol: f64) -> usize {
+    group_end_rtol(vals, end, GROUP_RTOL, atol)
+}
+
+/// [`group_end`] with the relative tolerance `rtol` in place of `GROUP_RTOL`.
+pub fn group_end_rtol(vals: &[f64], mut end: usize, rtol: f64, atol: f64) -> usize {
+    while end < vals.len() && (vals[end] - vals[end - 1]).abs() <= rtol * vals[end].abs() + atol {
         end += 1;
     }
     end

@@ -502,6 +502,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GROUP_RTOL", crate::modal::purity::GROUP_RTOL)?;
     m.add("GROUP_ATOL", crate::modal::purity::GROUP_ATOL)?;
     m.add("SPLIT_TOL", crate::modal::purity::SPLIT_TOL)?;
+    m.add("TIE", crate::modal::canonical::TIE)?;
     m.add("BATCH_RTOL", crate::batch::DEFAULT_RTOL)?;
     m.add_function(wrap_pyfunction!(eigh_scaled, m)?)?;
     m.add_function(wrap_pyfunction!(param_names, m)?)?;

@@ -104,8 +104,8 @@ pub(crate) fn assign<'py>(py: Python<'py>, score: &Bound<'py, PyAny>) -> PyResul
     if let Some(bad) = s.iter().find(|v| !v.is_finite()) {
         return Err(PyValueError::new_err(format!("score: must be finite, got {bad}")));
     }
-    let top = s.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // minimize the negated score: finite for every finite score
     let mut col = vec![0usize; nr];
-    crate::modal::assignment::Assignment::default().solve(nr, nc, |i, j| top - s[j * nr + i], &mut col);
+    crate::modal::assignment::Assignment::default().solve(nr, nc, |i, j| -s[j * nr + i], &mut col);
     Ok(col.into_iter().map(|j| j as i64).collect::<Vec<_>>().into_pyarray(py))
 }

@@ -58,12 +58,11 @@ def from_config(cls, cfg: dict, samples: int | None = None, seed: int | None = N
     from .speed import speed_spec
 
     spec = speed_spec(gear, mc.get("operating"), mc.get("torque"), mc.get("outputs"), "montecarlo.")
+    where = "montecarlo."
+    k, f = check_choice(gear, mc.get("modes"), mc.get("max_frequency_hz"), where)  # checked even when overridden
     if modes is not None or max_frequency_hz is not None:   # the command line's choice
         where = ""
         k, f = check_choice(gear, modes, max_frequency_hz)
-    else:
-        where = "montecarlo."
-        k, f = check_choice(gear, mc.get("modes"), mc.get("max_frequency_hz"), where)
     if spec is not None:
         if k is not None or f is not None:
             name = "modes" if k is not None else "max_frequency_hz"

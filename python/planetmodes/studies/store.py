@@ -351,6 +351,10 @@ def write_chunk(g, k: int, start: int, rows: dict) -> None:
     stop = start + len(rows["status"])
     for name in rows:
         if name not in ("status", "failures"):
+            want = g[name].shape[1:]
+            if np.shape(rows[name])[1:] != want:   # the store's layout is fixed at creation
+                raise RuntimeError(f"the store's chunk {k} has {name} of shape {np.shape(rows[name])}, "
+                                   f"the store holds rows of shape {want}")
             g[name][start:stop] = rows[name]
     if rows["failures"]:   # none: the fill values stand (no file written)
         index = np.full((1, KEEP_MESSAGES), -1, dtype=np.int64)
