@@ -5,7 +5,8 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use super::{columns_to_py, gear_args, held_arg, run_detached, vector_f64};
-use crate::modal::spinning::{solve_spinning, SpinPath};
+use crate::modal::spinning::{solve_spinning, SpinPath, SpinningModes};
+use crate::model::{Held, Layout};
 use crate::modal::structured::not_tuned_reason;
 use crate::modal::structured_speed::{held_reason, solve_structured_spinning};
 use crate::model::speed::{body_terms, write_centripetal_force, write_centripetal_stiffness, write_gyroscopic};
@@ -40,14 +41,25 @@ type SpinResult<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Op
 #[pyo3(signature = (planets, bearing_counts, params, body_speeds, carrier_speed, vectors = true, held = None))]
 #[allow(clippy::too_many_arguments)]
 fn solve_spinning_modes<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, body_speeds: &Bound<'py, PyAny>, carrier_speed: f64, vectors: bool, held: Option<Vec<bool>>) -> PyResult<SpinResult<'py>> {
+    let (l, x, held, w) = spin_args(planets, bearing_counts, params, body_speeds, held)?;
+    let nf = held.n_free();
+    let r = run_detached(py, move || solve_spinning(&l, &x, &held, &w, carrier_speed, vectors))?;
+    Ok(spin_result(py, nf, r, vectors))
+}
+
+/// The gear, its held DOFs and body speeds of a spinning solve's arguments.
+fn spin_args(planets: usize, bearing_counts: Vec<usize>, params: &Bound<'_, PyAny>, body_speeds: &Bound<'_, PyAny>, held: Option<Vec<bool>>) -> PyResult<(Layout, Vec<f64>, Held, Vec<f64>)> {
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let held = held_arg(&l, held)?;
     let w = vector_f64(body_speeds, "body_speeds", Some(l.bodies()))?;
-    let (n, nf) = (l.n_dof(), held.n_free());
-    let r = run_detached(py, move || solve_spinning(&l, &x, &held, &w, carrier_speed, vectors))?;
-    let path = path_name(r.path);
+    Ok((l, x, held, w))
+}
+
+/// The Python tuple of spinning modes (`nf` free DOFs; the shapes only with `vectors`).
+fn spin_result(py: Python<'_>, nf: usize, r: SpinningModes, vectors: bool) -> SpinResult<'_> {
+    let n = r.n;
     let shapes = vectors.then(|| (columns_to_py(py, n, nf, r.shapes_re), columns_to_py(py, n, nf, r.shapes_im)));
-    Ok((r.frequencies.into_pyarray(py), r.growth.into_pyarray(py), shapes, path))
+    (r.frequencies.into_pyarray(py), r.growth.into_pyarray(py), shapes, path_name(r.path))
 }
 
 type StructuredSpinResult<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Option<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)>, &'static str, Bound<'py, PyArray1<u8>>);
@@ -66,14 +78,11 @@ fn path_name(p: SpinPath) -> &'static str {
 #[pyo3(signature = (planets, bearing_counts, params, body_speeds, carrier_speed, vectors = true, held = None))]
 #[allow(clippy::too_many_arguments)]
 fn solve_structured_spinning_modes<'py>(py: Python<'py>, planets: usize, bearing_counts: Vec<usize>, params: &Bound<'py, PyAny>, body_speeds: &Bound<'py, PyAny>, carrier_speed: f64, vectors: bool, held: Option<Vec<bool>>) -> PyResult<StructuredSpinResult<'py>> {
-    let (l, x) = gear_args(planets, bearing_counts, params)?;
-    let held = held_arg(&l, held)?;
-    let w = vector_f64(body_speeds, "body_speeds", Some(l.bodies()))?;
-    let (n, nf) = (l.n_dof(), held.n_free());
+    let (l, x, held, w) = spin_args(planets, bearing_counts, params, body_speeds, held)?;
+    let nf = held.n_free();
     let r = run_detached(py, move || solve_structured_spinning(&l, &x, &held, &w, carrier_speed, vectors))?;
-    let m = r.modes;
-    let shapes = vectors.then(|| (columns_to_py(py, n, nf, m.shapes_re), columns_to_py(py, n, nf, m.shapes_im)));
-    Ok((m.frequencies.into_pyarray(py), m.growth.into_pyarray(py), shapes, path_name(m.path), r.types.into_pyarray(py)))
+    let (freq, growth, shapes, path) = spin_result(py, nf, r.modes, vectors);
+    Ok((freq, growth, shapes, path, r.types.into_pyarray(py)))
 }
 
 /// Why the structured solve at speed does not apply to this gear with `held` held (the
