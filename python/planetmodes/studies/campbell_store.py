@@ -13,7 +13,6 @@ harmonics}; arrays speeds_rpm (S,) rev/min, frequencies_hz (S, N) Hz, growth_rat
 
 from __future__ import annotations
 
-import numbers
 
 import numpy as np
 
@@ -109,5 +108,3 @@ def check(c, meta: dict, arrays: dict | None) -> None:
     c.codes(arrays, "whirl", (s, n), len(WHIRL_CODES) - 1)
     if optional:
         c.real(arrays, "mesh_frequency_hz", (s,), low=0.0)
-    if isinstance(meta["harmonics"], bool) or not isinstance(meta["harmonics"], numbers.Integral):
-        c.fail("harmonics", "must be an integer", meta["harmonics"])

@@ -58,7 +58,7 @@ def plan_at_speed(gear, paths, values, operating, threads=None, relative=False):
     op = operating_arg(operating, gear)
     spec = SpeedSpec(op)
     threads = threads_arg(threads)
-    paths, rel, axes, grid, shape = _axes(gear, paths, values, relative)
+    paths, rel, axes, grid, shape = _axes(paths, values, relative)
     speed_axes = [a for a, p in enumerate(paths) if p == SPEED_PATH]
     if len(speed_axes) > 1:
         raise ConfigError("paths", f"{SPEED_PATH} can be one axis only", paths)
@@ -119,5 +119,5 @@ def plan_at_speed(gear, paths, values, operating, threads=None, relative=False):
               "order": ("i2", True)}
     identity = {"config": gear.to_dict(), "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
                 "operating": op.to_dict()}
-    return _Plan(gear, paths, rel, shape, grid, n, max(1, CALL_BYTES // (16 * gear.n_dof * n)), arrays, solve,
+    return _Plan(shape, grid, n, max(1, CALL_BYTES // (16 * gear.n_dof * n)), arrays, solve,
                  finish, identity, complex_shapes=True)

@@ -218,7 +218,7 @@ def sweep(gear, paths, values, threads: int | None = None, relative=False,
     if store is not None:
         from .sweep_store import run
 
-        return run(gear, plan, store, chunk_size)
+        return run(plan, store, chunk_size)
     arrays = {name: np.zeros((plan.points,) + ((plan.n,) if wide else ()), dtype=dtype)
               for name, (dtype, wide) in plan.arrays.items()}
     state: dict = {}
@@ -238,9 +238,6 @@ class _Plan:
     every chunk), and made a result by `finish` from the full arrays. `identity`: what
     makes two runs the same sweep (a JSON table)."""
 
-    gear: object
-    paths: list
-    rel: list
     shape: tuple
     grid: np.ndarray
     n: int
@@ -256,7 +253,7 @@ class _Plan:
         return int(self.grid.shape[0])
 
 
-def _axes(gear, paths, values, relative, speed_path=None):
+def _axes(paths, values, relative):
     """(paths, relative flags, axis value arrays, grid, shape) of a sweep's arguments, checked."""
     paths, values = _axis_paths(paths, values)
     if not 1 <= len(paths) <= 2 or len(values) != len(paths):
@@ -319,7 +316,7 @@ def raise_failure(res, start: int, shape: tuple) -> None:
 
 
 def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
-    paths, rel, axes, grid, shape = _axes(gear, paths, values, relative)
+    paths, rel, axes, grid, shape = _axes(paths, values, relative)
     threads = threads_arg(threads)
     rtol = rtol_arg(rtol)
     points = grid.shape[0]
@@ -353,7 +350,7 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
               "order": ("i2", True), "solver_path": ("i1", False), "error_bound": ("f8", False)}
     identity = {"config": gear.to_dict(), "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
                 "rtol": rtol}
-    return _Plan(gear, paths, rel, shape, grid, n, max(1, CALL_BYTES // (8 * gear.n_dof * n)), arrays, solve,
+    return _Plan(shape, grid, n, max(1, CALL_BYTES // (8 * gear.n_dof * n)), arrays, solve,
                  finish, identity)
 
 
