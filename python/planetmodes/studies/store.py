@@ -223,9 +223,8 @@ def create(path, study, nominal, chunk_size: int | None = None, tracked: int | N
     K' (`tracked_modes`) for a study with `modes`."""
     from .speed import PER_SAMPLE, mode_count
 
-    zarr = _zarr()
     where = location(path)
-    g = zarr.open_group(store=where, mode="w")
+    g = group(where, mode="w")
     s, chunk = study.samples, chunk_size or study.chunk_size
     n = study.gear.n_free if study.speed is None else mode_count(study.gear, study.speed.operating)
     widths = {"target_values": len(study.targets), "parameters": len(study.parameter_names)}
@@ -278,7 +277,7 @@ def _unfinished_create(where: str) -> bool:
     """A group that `create` left without its attributes (killed while creating it): only
     arrays of the layout, no attributes; it is created again."""
     try:
-        g = _zarr().open_group(store=where, mode="r")
+        g = group(where)
         names = set(g.array_keys()) | set(g.group_keys())
         from .speed import store_arrays
 

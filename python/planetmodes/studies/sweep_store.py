@@ -60,11 +60,11 @@ def _chunk_arg(chunk_size, plan) -> int:
 
 
 def _create(where: str, plan, ident: dict):
-    from .store import ATTR, FORMAT, _zarr, codec
+    from .store import ATTR, FORMAT, codec, group
 
     from .. import __version__
 
-    g = _zarr().open_group(store=where, mode="w")
+    g = group(where, mode="w")
     chunk = ident["chunk_size"]
     r = g.create_group("run")
     p, n = plan.points, plan.n
@@ -213,7 +213,7 @@ def _load_state(r, k: int, plan, chunk: int, where: str) -> dict:
     return out
 
 
-def run(gear, plan, path, chunk_size=None):
+def run(plan, path, chunk_size=None):
     """`pm.sweep(..., store=path)`: solve the chunks the store lacks, write each as it is
     solved, then the result; returns the `SweepResult` (see the module docs)."""
     from .store import ATTR, location

@@ -16,13 +16,10 @@ import numpy as np
 
 from ..config import ConfigError
 from ..schema import memory_budget
+from .filecheck import _short
 
 __all__ = ["save", "read", "ROWS"]
 
-
-def _short(value, keep: int = 80):
-    text = repr(value)
-    return value if len(text) <= keep else text[:keep] + "..."
 
 ROWS = 16384
 """Rows per storage chunk."""
@@ -32,9 +29,9 @@ def save(path, kind: str, meta: dict, arrays: dict, mode: str = "w"):
     """Write `arrays` and `meta` (JSON-serializable) of a study of `kind`, the metadata last;
     returns `path`. mode "w": a new store; "a": into an existing one (arrays replaced)."""
     from .. import __version__
-    from .store import ATTR, FORMAT, _zarr, codec, location
+    from .store import ATTR, FORMAT, codec, group, location
 
-    g = _zarr().open_group(store=location(path), mode=mode)
+    g = group(location(path), mode=mode)
     for name, a in arrays.items():
         a = np.ascontiguousarray(a)
         chunks = (min(ROWS, max(1, a.shape[0])),) + a.shape[1:] if a.ndim else ()
