@@ -30,7 +30,7 @@ from . import _core
 from .classify import degenerate_groups
 from .export import TableExport
 from .operating import OperatingPoint
-from .spinning import solve_spinning
+from .spinning import solve_spinning, spinning_method
 
 __all__ = ["campbell", "CampbellResult", "complex_mac", "DEFAULT_HARMONICS", "MAX_SPEEDS"]
 
@@ -215,6 +215,7 @@ def campbell(gear, speeds_rpm, fixed: str | None = None, input: str | None = Non
     input = input or (base.input if base else ("carrier" if fixed != "carrier" else "sun"))
     op = OperatingPoint(fixed, input, float(s[0]))
     m = np.diag(gear.mass_matrix())
+    method = spinning_method(gear, op, method)   # the same solver at every speed
     first = solve_spinning(gear, op, method=method)
     S, N = s.size, len(first)
     freq, growth = np.empty((S, N)), np.empty((S, N))

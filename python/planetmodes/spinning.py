@@ -231,25 +231,36 @@ def structured_reason(gear, operating: OperatingPoint) -> str | None:
                                          held_mask(gear, operating).tolist())
 
 
+def spinning_method(gear, operating: OperatingPoint, method: str = "auto") -> str:
+    """The solver `solve_spinning` runs for `method` ("full" or "structured"; "auto":
+    structured when the gear holds no DOF of its own and qualifies at `operating`, whose
+    speed does not enter). ValueError for an unknown method; ConfigError naming why for
+    "structured" on a gear that does not qualify."""
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {', '.join(map(repr, METHODS))} at speed, "
+                         f"got {method!r}")
+    if method == "full":
+        return method
+    why = structured_reason(gear, operating)
+    if method == "auto":
+        return "structured" if gear._held is None and why is None else "full"
+    if why is not None:
+        from .config import ConfigError
+
+        raise ConfigError("method", f"the structured solver {why}; use method='full'", method)
+    return method
+
+
 def solve_spinning(gear, operating: OperatingPoint, vectors: bool = True, method: str = "auto"):
     """The modes of `gear` at `operating` (a `SpinningModes`; frequencies only when
     ``vectors=False``: a tuple (omega rad/s, growth rates 1/s, path)). `method`: one of
     `METHODS` (module docs); "structured" raises ConfigError naming why for a gear that
-    does not qualify."""
-    if method not in METHODS:
-        raise ValueError(f"method: must be one of {', '.join(map(repr, METHODS))} at speed, "
-                         f"got {method!r}")
-    if method == "auto":
-        method = "structured" if gear.is_tuned() and structured_reason(gear, operating) is None else "full"
+    does not qualify (`spinning_method`)."""
+    method = spinning_method(gear, operating, method)
     sp = speeds(gear, operating)
     held = held_mask(gear, operating)
     codes = None
     if method == "structured":
-        why = structured_reason(gear, operating)
-        if why is not None:
-            from .config import ConfigError
-
-            raise ConfigError("method", f"the structured solver {why}; use method='full'", method)
         omega, growth, shapes, path, codes = _core.solve_structured_spinning_modes(
             gear.planets, gear._counts, gear._params, sp.bodies, sp.carrier, vectors, held.tolist())
     else:
