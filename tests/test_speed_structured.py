@@ -63,7 +63,7 @@ def assert_same_modes(full, structured, gear):
             continue   # a nearly defective or rigid group: its span is not determined
         a, b = _orthonormal(full.shapes[:, g], sqrt_m), _orthonormal(structured.shapes[:, g], sqrt_m)
         cosines = np.linalg.svd(a.conj().T @ b, compute_uv=False)
-        assert cosines.min() >= 1 - SUBSPACE_TOL, f"modes {g} at {f[g]} rad/s: cosines {cosines}"
+        assert cosines.min() >= 1 - SUBSPACE_TOL, f"modes {g} at {f[g]} rad/s: cosines {cosines} sv {sv} path {full.path} growth {full.growth_rates[g]} neighbours {f[max(0, g[0]-1):g[-1]+2]}"
         compared += g.size
         if g.size == 1 and full.types[g[0]] != "mixed":
             assert structured.types[g[0]] == full.types[g[0]], f"mode {g[0]}"
@@ -153,3 +153,78 @@ def test_campbell_with_either_solver_has_the_same_frequencies():
     b = pm.campbell(gear, speeds, fixed="ring", input="carrier", method="full")
     fa, fb = np.sort(a.frequencies_hz, axis=1), np.sort(b.frequencies_hz, axis=1)
     np.testing.assert_allclose(fa, fb, rtol=0, atol=1e-10 * fb.max())
+
+
+# a spur gear whose full spinning solve (general path, -475712 rpm) met a semisimple double
+# eigenvalue: the real Schur back-substitution gave one vector of the pair with residual
+# 4e-7 (found by hypothesis); the vectors of such a group now come from the null space of
+# A - lambda I
+DOUBLE_EIGENVALUE_GEAR = (
+    {'name': 'eritenel-parker-2009',
+     'planets': 4,
+     'sun_pressure_angle_deg': 15.0,
+     'ring_pressure_angle_deg': 15.0,
+     'helix_angle_deg': 0.0,
+     'sun': {'base_radius': 0.03125,
+             'mass': 0.3,
+             'tilt_inertia': 0.005,
+             'polar_inertia': 0.01,
+             'mass_center': 0.0,
+             'bearings': [{'axial_position': 0.0,
+                           'radial': 10000000.0,
+                           'axial': 10000000.0,
+                           'tilt': 100000.0,
+                           'torsional': 0.0}]},
+     'ring': {'base_radius': 0.0625,
+              'mass': 2.512,
+              'tilt_inertia': 1e-05,
+              'polar_inertia': 2e-05,
+              'mass_center': 0.0,
+              'bearings': [{'axial_position': 0.0,
+                            'radial': 10000000.0,
+                            'axial': 10000000.0,
+                            'tilt': 100000.0,
+                            'torsional': 1000000.0}]},
+     'carrier': {'mass': 0.5,
+                 'tilt_inertia': 0.002,
+                 'polar_inertia': 0.004,
+                 'mass_center': 0.0,
+                 'bearings': []},
+     'planet': {'base_radius': 0.015625,
+                'mass': 0.2,
+                'tilt_inertia': 0.0001,
+                'polar_inertia': 0.0001,
+                'mass_center': 0.0,
+                'bearings': [{'axial_position': 0.0,
+                              'radial': 10000000.0,
+                              'axial': 10000000.0,
+                              'tilt': 100000.0,
+                              'torsional': 0.0},
+                             {'axial_position': 0.0,
+                              'radial': 10000000.0,
+                              'axial': 10000000.0,
+                              'tilt': 100000.0,
+                              'torsional': 1000000.0}]},
+     'sun_mesh': {'stiffness': 6190000000.0, 'tilt_stiffness': 643000.0, 'stiffness_center': 0.0},
+     'ring_mesh': {'stiffness': 22300000000.0, 'tilt_stiffness': 2310000.0, 'stiffness_center': 0.0},
+     'planet_overrides': [],
+     'planet_angles_deg': [0.0, 90.0, 180.0, 270.0]}
+)
+
+
+@pytest.mark.parametrize("method", ["full", "structured"])
+def test_every_shape_at_speed_solves_its_equation_to_round_off(method):
+    from planetmodes.operating import held_mask, speeds
+
+    gear = pm.PlanetaryGear.from_dict(DOUBLE_EIGENVALUE_GEAR)
+    op = pm.OperatingPoint(fixed="ring", input="carrier", speed_rpm=-475712.0)
+    modes = gear.modes(operating=op, method=method)
+    assert modes.path == "general"
+    sp, free = speeds(gear, op), ~held_mask(gear, op)
+    g, c, _ = pm._core.speed_matrices(gear.planets, gear._counts, gear._params, sp.bodies, sp.carrier)
+    k, m = gear.stiffness_matrix(), gear.mass_matrix()
+    scale = np.linalg.norm(k, 2)
+    for j, lam in enumerate(modes.growth_rates + 1j * modes.angular_frequencies):
+        a = (lam**2 * m + lam * g + k - c)[np.ix_(free, free)]
+        q = modes.shapes[free, j]
+        assert np.linalg.norm(a @ q) <= 1e-12 * scale * np.linalg.norm(q), f"mode {j + 1}"

@@ -138,20 +138,15 @@ pub fn solve_spinning(layout: &Layout, x: &[f64], held: &Held, body_speeds: &[f6
     if vectors {
         let (ur, ui) = (std::mem::take(&mut out.shapes_re), std::mem::take(&mut out.shapes_im));
         let (mut qr, mut qi) = (vec![0.0; n * nf], vec![0.0; n * nf]);
+        let mut q = vec![C64::new(0.0, 0.0); n];
         for j in 0..nf {
-            let (cr, ci) = (&ur[j * nf..(j + 1) * nf], &ui[j * nf..(j + 1) * nf]);
-            let norm = cr.iter().zip(ci).map(|(a, b)| a * a + b * b).sum::<f64>().sqrt();
-            let big = (0..nf).max_by(|&a, &b| (cr[a] * cr[a] + ci[a] * ci[a]).total_cmp(&(cr[b] * cr[b] + ci[b] * ci[b]))).unwrap_or(0);
-            let mag = (cr[big] * cr[big] + ci[big] * ci[big]).sqrt();
-            if norm == 0.0 || !norm.is_finite() {
-                return Err(SolveError::NonFinite { what: format!("shape of spinning mode {}", j + 1) });
-            }
-            // multiply by conj(u_big) / (|u_big| norm)
-            let (pr, pi) = (cr[big] / (mag * norm), -ci[big] / (mag * norm));
             for (i, &d) in free.iter().enumerate() {
-                let (a, b) = (cr[i] * pr - ci[i] * pi, cr[i] * pi + ci[i] * pr);
-                qr[j * n + d] = a * s[i];
-                qi[j * n + d] = b * s[i];
+                q[d] = C64::new(ur[j * nf + i], ui[j * nf + i]) * s[i];
+            }
+            normalize_shape(&mut q, &m, j)?;
+            for (d, v) in q.iter().enumerate() {
+                qr[j * n + d] = v.re;
+                qi[j * n + d] = v.im;
             }
         }
         out.shapes_re = qr;
@@ -160,6 +155,23 @@ pub fn solve_spinning(layout: &Layout, x: &[f64], held: &Held, body_speeds: &[f6
     check_finite("spinning frequencies", &out.frequencies)?;
     check_finite("spinning growth rates", &out.growth)?;
     Ok(out)
+}
+
+/// Scales the full shape `q` of mode `j` to `q^H M q = 1` with its entry of most kinetic
+/// energy (`m |q|^2`, `m` the mass diagonal) real and positive: the shapes of the full
+/// and the structured spinning solves.
+pub(crate) fn normalize_shape(q: &mut [C64], m: &[f64], j: usize) -> Result<(), SolveError> {
+    let e = |d: usize| m[d] * q[d].norm_sqr();
+    let norm = (0..q.len()).map(e).sum::<f64>().sqrt();
+    let big = (0..q.len()).max_by(|&a, &b| e(a).total_cmp(&e(b))).unwrap_or(0);
+    if norm == 0.0 || !norm.is_finite() {
+        return Err(SolveError::NonFinite { what: format!("shape of spinning mode {}", j + 1) });
+    }
+    let phase = q[big].conj() / (q[big].norm() * norm);
+    for v in q.iter_mut() {
+        *v *= phase;
+    }
+    Ok(())
 }
 
 /// The Hermitian path: `Kw = R^T R` with `r` the kept x nf factor (the last nf - kept
@@ -271,20 +283,38 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
     let mut w = Mat::<C64>::zeros(if vectors { nf } else { 0 }, if vectors { nf } else { 0 });
     if vectors {
         let u = evd.U();
+        let anorm = a.norm_l2();
+        // the eigenvector; where the real Schur back-substitution broke down (not finite:
+        // a defective eigenvalue, the free motions seen from a turning frame) or lost
+        // accuracy (residual above round-off: seen for one vector of a semisimple double
+        // eigenvalue), the null space of A - lambda I from its SVD, one basis for every
+        // candidate within sqrt(eps) of lambda (a multiple eigenvalue's vectors together)
+        let mut z: Vec<Option<Vec<C64>>> = cand
+            .iter()
+            .map(|&(_, _, is_rigid, k)| {
+                let zk: Vec<C64> = (0..n2).map(|i| u[(i, k)]).collect();
+                let ok = !is_rigid && zk.iter().all(|v| v.re.is_finite() && v.im.is_finite()) && residual(&a, s[k], &zk) <= RESIDUAL_FACTOR * n2 as f64 * f64::EPSILON * anorm;
+                ok.then_some(zk)
+            })
+            .collect();
+        for col in 0..cand.len() {
+            let (_, _, is_rigid, k) = cand[col];
+            if is_rigid || z[col].is_some() {
+                continue;
+            }
+            let l = s[k];
+            let group: Vec<usize> = (0..cand.len()).filter(|&c| !cand[c].2 && (s[cand[c].3] - l).norm() <= f64::EPSILON.sqrt() * lmax).collect();
+            for (v, &c) in null_space(&a, l, group.len())?.into_iter().zip(&group) {
+                z[c] = Some(v);
+            }
+        }
         for (col, &(_, _, is_rigid, k)) in cand.iter().enumerate() {
             if is_rigid {
                 w[(k, col)] = C64::new(1.0, 0.0);
                 continue;
             }
             let l = s[k];
-            // the eigenvector; where the real Schur back-substitution broke down (a
-            // defective eigenvalue: the free motions seen from a turning frame), the
-            // null vector of A - lambda I from its SVD
-            let z: Vec<C64> = if (0..n2).all(|i| u[(i, k)].re.is_finite() && u[(i, k)].im.is_finite()) {
-                (0..n2).map(|i| u[(i, k)]).collect()
-            } else {
-                null_vector(&a, l)?
-            };
+            let z = z[col].as_ref().expect("every non-rigid candidate has its vector");
             if l.re != 0.0 || l.im != 0.0 {
                 // w = w' / lambda
                 for i in 0..nf {
@@ -300,14 +330,31 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
     Ok((SpinningModes { n: 0, frequencies, growth, shapes_re: Vec::new(), shapes_im: Vec::new(), path: SpinPath::General }, w))
 }
 
-/// The right singular vector of the smallest singular value of `a - l I`.
-fn null_vector(a: &Mat<f64>, l: C64) -> Result<Vec<C64>, SolveError> {
+/// An eigenvector of the general path is kept when `||A z - lambda z|| <= RESIDUAL_FACTOR
+/// n eps ||A||_F ||z||` (a backward stable eigenvector's residual is a modest multiple of
+/// n eps ||A||).
+const RESIDUAL_FACTOR: f64 = 64.0;
+
+/// `||a z - l z|| / ||z||`.
+fn residual(a: &Mat<f64>, l: C64, z: &[C64]) -> f64 {
+    let n = a.nrows();
+    let r = (0..n)
+        .map(|i| (0..n).fold(-l * z[i], |acc, j| acc + z[j] * a[(i, j)]).norm_sqr())
+        .sum::<f64>()
+        .sqrt();
+    r / z.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt()
+}
+
+/// The right singular vectors of the `r` smallest singular values of `a - l I`, smallest
+/// first: an orthonormal basis of its (numerical) null space of dimension `r`.
+fn null_space(a: &Mat<f64>, l: C64, r: usize) -> Result<Vec<Vec<C64>>, SolveError> {
     let n = a.nrows();
     let shifted = Mat::<C64>::from_fn(n, n, |i, j| C64::new(a[(i, j)], 0.0) - if i == j { l } else { C64::new(0.0, 0.0) });
     let svd = shifted.svd().map_err(|e| SolveError::Eigen(format!("spinning state matrix: {e:?}")))?;
     let v = svd.V();
-    let last = (0..n).min_by(|&x, &y| svd.S()[x].re.total_cmp(&svd.S()[y].re)).unwrap_or(0);
-    Ok((0..n).map(|i| v[(i, last)]).collect())
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&x, &y| svd.S()[x].re.total_cmp(&svd.S()[y].re).then(x.cmp(&y)));
+    Ok(idx[..r.min(n)].iter().map(|&c| (0..n).map(|i| v[(i, c)]).collect()).collect())
 }
 
 #[cfg(test)]

@@ -52,7 +52,7 @@ use crate::model::{mass_diagonal, params, Held, Layout, DOFS, DOF_NAMES, FIRST_P
 use faer::{c64 as C64, Mat};
 
 use super::factored::inverse_moment_arm;
-use super::spinning::{general, hermitian, SpinPath, SpinningModes};
+use super::spinning::{general, hermitian, normalize_shape, SpinPath, SpinningModes};
 use super::spinning_basis::SpeedBasis;
 use super::structured::{not_tuned_reason, PLANET, RA, TT};
 use super::structured_basis::{mass, patterns, planet_columns, ra_columns, tt_columns, Col, Virtual, OTHER};
@@ -192,7 +192,7 @@ pub fn solve_structured_spinning(layout: &Layout, x: &[f64], held: &Held, body_s
                     }
                 }
             }
-            normalize(&mut q, &m, out)?;
+            normalize_shape(&mut q, &m, out)?;
             for d in 0..n {
                 shapes_re[out * n + d] = q[d].re;
                 shapes_im[out * n + d] = q[d].im;
@@ -251,22 +251,6 @@ fn solve_reduced(factor: &mut TypeFactor, cols: Vec<Col>, virt: &Virtual, m: &[f
         Mat::<C64>::zeros(0, 0)
     };
     Ok(Reduced { spin, q, cols })
-}
-
-/// Scales the full shape `q` of mode `j` to `q^H M q = 1` with its entry of most kinetic
-/// energy (`m |q|^2`) real and positive, as the full spinning solve does.
-fn normalize(q: &mut [C64], m: &[f64], j: usize) -> Result<(), SolveError> {
-    let e = |d: usize| m[d] * q[d].norm_sqr();
-    let norm = (0..q.len()).map(e).sum::<f64>().sqrt();
-    let big = (0..q.len()).max_by(|&a, &b| e(a).total_cmp(&e(b))).unwrap_or(0);
-    if norm == 0.0 || !norm.is_finite() {
-        return Err(SolveError::NonFinite { what: format!("shape of spinning mode {}", j + 1) });
-    }
-    let phase = q[big].conj() / (q[big].norm() * norm);
-    for v in q.iter_mut() {
-        *v *= phase;
-    }
-    Ok(())
 }
 
 #[cfg(test)]
