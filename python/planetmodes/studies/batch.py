@@ -16,7 +16,7 @@ from ..config import ConfigError, integer
 from ..export import TableExport
 from ..schema import BATCH_RTOL, TYPES, field_range, machine_threads, memory_budget
 from .paths import Target, resolve_path, slot_name, to_internal
-from .selection import modes_arg, select_modes
+from .selection import select_modes
 
 __all__ = ["BatchResult", "TrackNominal", "solve_batch", "STATUS", "PATHS", "solve_slots", "user_message", "as_gear",
            "threads_arg", "check_memory", "rtol_arg", "fast_bound"]

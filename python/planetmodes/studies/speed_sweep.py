@@ -7,7 +7,7 @@ are tracked point to point as `pm.campbell` tracks them across speed (`campbell.
 complex MAC, the nominal gear's masses, of the previous point's tracked shapes against the
 point's, a degenerate group scoring by its subspace, assigned optimally); in a grid along the last
 axis, each row's first point linked to the first point of the row before (as
-`sweep._Tracker`). ``eigenvalues`` hold omega^2 of the carrier-frame frequencies,
+`sweep_tracking.Tracker`). ``eigenvalues`` hold omega^2 of the carrier-frame frequencies,
 ``growth_rates`` and ``stable`` per point (`SpeedSweepResult`).
 """
 
@@ -21,6 +21,7 @@ from ..config import ConfigError
 from .batch import check_memory, threads_arg
 from .speed import SPEED_ARRAYS, SPEED_PATH, SpeedSpec, mode_count, operating_arg, solve_slots_at_speed
 from .sweep import CALL_BYTES, SweepResult, _veering
+from .sweep_tracking import kept_points, previous_point
 
 __all__ = ["plan_at_speed", "SpeedSweepResult"]
 
@@ -88,13 +89,12 @@ def plan_at_speed(gear, paths, values, operating, threads=None, relative=False):
             if k == 0:
                 order[0] = np.arange(n)
             else:
-                prev = k - shape[-1] if len(shape) == 2 and k % shape[-1] == 0 else k - 1
+                prev = previous_point(k, shape)
                 # the state of a point: its tracked shapes, order and frequencies
                 order[k - start] = match(kept[prev][0], kept[prev][2], q, m)[0]
             w = res.angular_frequencies[k - start][order[k - start]]
             kept[k] = (q[:, order[k - start]], order[k - start], w)
-            # later points need the last point and, in a grid, the first point of its row
-            need = {k, k - k % shape[-1]} if len(shape) == 2 else {k}
+            need = kept_points(k, shape)
             kept = {p: s for p, s in kept.items() if p in need}
         return {"omega": res.angular_frequencies, "growth_rates": res.growth_rates, "stable": res.stable,
                 "spin_path": res.spin_path, "raw_types": res.types, "raw_purity": res.purity, "order": order}, kept

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _core
 from ..classify import group_ids
 from ..config import ConfigError
 from ..export import TableExport, format_hz
@@ -21,6 +20,7 @@ from ..schema import BATCH_RTOL, GROUP_RTOL, MAX_SWEEP_POINTS, TYPES, UNIT_QUANT
 from . import studyfile
 from .batch import _float_array, as_gear, check_memory, fast_bound, rtol_arg, solve_slots, threads_arg
 from .paths import join_tie, nominal_value, resolve_path
+from .sweep_tracking import Tracker
 
 __all__ = ["sweep", "SweepResult", "sweep_spec", "SWEEP_KEYS"]
 
@@ -330,7 +330,7 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
         res = solve_slots(gear, targets, target_values[start:stop], shapes=True, purity=True,
                           threads=threads, rtol=rtol)
         raise_failure(res, start, shape)
-        tracker = _Tracker(shape, m_diag, threads)
+        tracker = Tracker(shape, m_diag, threads)
         tracker.kept = state
         order = tracker.add(start, res.eigenvalues, res.shapes)
         return {"eigenvalues": res.eigenvalues, "raw_types": res.types, "raw_purity": res.purity,
@@ -410,62 +410,6 @@ def sweep_spec(table, where: str = "sweep") -> dict:
     rtol = rtol_arg(table.get("rtol", BATCH_RTOL), f"{where}.rtol")
     return {"path": path, "values": values, "relative": relative, "log": spacing == "log", "rtol": rtol,
             "operating": table.get("operating")}
-
-
-class _Tracker:
-    """Chain MAC tracking point to point, fed one call of points at a time: along the last
-    axis, rows linked on their first point. Keeps only the shapes later points are tracked
-    against (the last point of the call, and in a grid the first point of its row). Each
-    step is the Rust core's two-stage optimal assignment (`tracking.track_shapes`, the one
-    of the Monte Carlo too), all pairs of a call in one `_core.track_stack`. Every point,
-    the first included, holds the batch solver's raw shapes, so the reference of `order`
-    (the first point) is in the same solver basis as the points tracked to it; the first
-    point's order is the identity."""
-
-    def __init__(self, shape: tuple, m_diag: np.ndarray, threads: int | None = None):
-        self.shape = shape
-        self.m_diag = np.asarray(m_diag, dtype=float)
-        self.threads = threads
-        self.kept: dict = {}     # point -> (shapes, order)
-
-    def previous(self, k: int) -> int:
-        if len(self.shape) == 2 and k % self.shape[1] == 0:
-            return k - self.shape[1]  # first point of a row: the first point of the row before
-        return k - 1
-
-    def add(self, start: int, eigenvalues: np.ndarray, shapes: np.ndarray) -> np.ndarray:
-        """The orders (c, N) of points start .. start + c - 1 (column tracked to each mode of
-        the first point), from their eigenvalues (c, N) ascending and shapes (c, n, N)."""
-        count, n_modes = eigenvalues.shape
-        stop = start + count
-        order = np.empty((count, n_modes), dtype=np.intp)
-        ks = np.arange(max(start, 1), stop)
-        if ks.size:
-            prev = np.array([self.previous(int(k)) for k in ks])
-            inside = prev >= start
-            modes = shapes.transpose(0, 2, 1)     # (c, N, n): the batch's layout, each mode a row
-            if inside.all() and np.all(np.diff(prev) == 1):
-                ref = modes[prev[0] - start:prev[-1] - start + 1]     # consecutive: a view, no copy
-            else:
-                ref = modes[np.where(inside, prev - start, 0)]
-                for i in np.flatnonzero(~inside):
-                    ref[i] = self.kept[int(prev[i])][0].T
-            rows = slice(ks[0] - start, count)    # the tracked points of this call
-            labels = group_ids(eigenvalues[rows], DEGENERATE_RTOL)
-            perm, _ = _core.track_stack(np.ascontiguousarray(ref), np.ascontiguousarray(modes[rows]),
-                                        self.m_diag, labels, threads=self.threads)
-        if start == 0:
-            order[0] = np.arange(n_modes)
-        for i, k in enumerate(ks.tolist()):
-            p = prev[i]
-            before = order[p - start] if p >= start else self.kept[int(p)][1]
-            order[k - start] = perm[i][before]
-        # later calls need the last point and, in a grid, the first point of its row
-        last = stop - 1
-        need = {last, last - last % self.shape[1]} if len(self.shape) == 2 else {last}
-        self.kept = {k: (self.kept[k] if k < start else (np.array(shapes[k - start]), order[k - start]))
-                     for k in need}
-        return order
 
 
 def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict]:

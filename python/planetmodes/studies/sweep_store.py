@@ -36,6 +36,7 @@ import sys
 import numpy as np
 
 from ..config import ConfigError
+from .sweep_tracking import kept_points
 
 __all__ = ["run", "CHUNK"]
 
@@ -169,7 +170,7 @@ def _save_state(r, k: int, state: dict, complex_shapes: bool) -> None:
     r["track_shapes"][k:k + 1] = block
     r["track_order"][k:k + 1] = order
     r["track_points"][k:k + 1] = index
-    if len(state[pts[0]]) > 2:
+    if complex_shapes:
         # at speed: the tracked frequencies too (a degenerate group tracks by its subspace)
         if "track_omega" not in r:
             r.create_array("track_omega", shape=(r["chunk_done"].shape[0], _KEPT, order.shape[2]),
@@ -193,7 +194,7 @@ def _load_state(r, k: int, plan, chunk: int, where: str) -> dict:
         raise ConfigError(where, "run/track_shapes: the tracking state does not fit this sweep (delete the "
                           "store to start afresh)")
     last = min(plan.points, (k + 1) * chunk) - 1
-    need = {last, last - last % plan.shape[1]} if len(plan.shape) == 2 else {last}
+    need = kept_points(last, plan.shape)
     if set(index.tolist()) - {-1} != need:
         raise ConfigError(where, f"run/track_points[{k}]: {index.tolist()}, the tracking state of points "
                           f"{sorted(need)} expected (delete the store to start afresh)")
