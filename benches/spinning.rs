@@ -6,14 +6,15 @@
 //! carrier), the ring's rotation held as at speed. `campbell_200` is 200 spinning solves
 //! with vectors from 0 to 10000 rpm (a Campbell diagram without the tracking): one gear at
 //! many speeds, whose static solve each thread keeps; `spinning_new_gear` alternates two
-//! gears, so every call solves its static problem anew.
+//! gears, so every call solves its static problem anew. `spinning_general` is the solve
+//! past divergence (carrier at 2e5 rpm), where the general real-Schur path runs.
 //! `structured_spinning` is the structured solve at speed (`solve_structured_spinning`:
 //! the reduced RA, TT and planet problems) of the same tuned gear.
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use planetmodes::{solve_spinning, solve_structured_spinning, FactoredSolver, FullSolver, Held};
+use planetmodes::{solve_spinning, solve_structured_spinning, FactoredSolver, FullSolver, Held, SpinPath};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -55,6 +56,12 @@ fn bench_spinning(c: &mut Criterion) {
             });
             group.bench_with_input(BenchmarkId::new(format!("structured_spinning_{suffix}"), p), &p, |bch, _| {
                 bch.iter(|| black_box(solve_structured_spinning(&l, black_box(&x), &held, &body, wc, vectors).unwrap().modes.frequencies[0]))
+            });
+            // past divergence (carrier at 2e5 rpm): the general (real Schur) path
+            let (body_g, wc_g) = speeds(p, 2.0e5);
+            assert_eq!(solve_spinning(&l, &x, &held, &body_g, wc_g, false).unwrap().path, SpinPath::General);
+            group.bench_with_input(BenchmarkId::new(format!("spinning_general_{suffix}"), p), &p, |bch, _| {
+                bch.iter(|| black_box(solve_spinning(&l, black_box(&x), &held, &body_g, wc_g, vectors).unwrap().frequencies[0]))
             });
             let mut s = FactoredSolver::new(&l);
             group.bench_with_input(BenchmarkId::new(format!("static_factored_{suffix}"), p), &p, |bch, _| {

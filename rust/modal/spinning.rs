@@ -57,7 +57,8 @@ use crate::linalg::hermitian::HermEigen;
 use crate::model::speed::{body_terms, write_centripetal_stiffness, write_gyroscopic};
 use crate::modal::spinning_basis::{SpeedBasis, ROUNDOFF_FACTOR};
 use crate::model::{mass_diagonal, Held, Layout};
-use faer::{c64 as C64, Mat, Side};
+use faer::linalg::matmul::matmul;
+use faer::{c64 as C64, Accum, Mat, Par, Side};
 
 /// Relative size below which a frequency or growth rate of the general path is 0.
 pub const GROWTH_TOL: f64 = 1e-9;
@@ -293,10 +294,17 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
             .iter()
             .map(|&(_, _, is_rigid, k)| {
                 let zk: Vec<C64> = (0..n2).map(|i| u[(i, k)]).collect();
-                let ok = !is_rigid && zk.iter().all(|v| v.re.is_finite() && v.im.is_finite()) && residual(&a, s[k], &zk) <= RESIDUAL_FACTOR * n2 as f64 * f64::EPSILON * anorm;
-                ok.then_some(zk)
+                (!is_rigid && zk.iter().all(|v| v.re.is_finite() && v.im.is_finite())).then_some(zk)
             })
             .collect();
+        let lambdas: Vec<C64> = cand.iter().map(|c| s[c.3]).collect();
+        let tol = RESIDUAL_FACTOR * n2 as f64 * f64::EPSILON * anorm;
+        let res = residuals(&a, &lambdas, &z);
+        for (zk, r) in z.iter_mut().zip(res) {
+            if r > tol {
+                *zk = None;
+            }
+        }
         for col in 0..cand.len() {
             let (_, _, is_rigid, k) = cand[col];
             if is_rigid || z[col].is_some() {
@@ -304,7 +312,11 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
             }
             let l = s[k];
             let group: Vec<usize> = (0..cand.len()).filter(|&c| !cand[c].2 && (s[cand[c].3] - l).norm() <= f64::EPSILON.sqrt() * lmax).collect();
-            for (v, &c) in null_space(&a, l, group.len())?.into_iter().zip(&group) {
+            let basis = match inverse_iteration(&a, l, anorm, group.len(), tol) {
+                Some(b) => b,
+                None => null_space(&a, l, group.len())?,
+            };
+            for (v, &c) in basis.into_iter().zip(&group) {
                 z[c] = Some(v);
             }
         }
@@ -335,14 +347,103 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
 /// n eps ||A||).
 const RESIDUAL_FACTOR: f64 = 64.0;
 
-/// `||a z - l z|| / ||z||`.
-fn residual(a: &Mat<f64>, l: C64, z: &[C64]) -> f64 {
+/// `||a z - l z|| / ||z||` of every given vector `z[c]` with its eigenvalue `l[c]`
+/// (0 for a missing one): `a Z` as two real products (the real and imaginary parts of
+/// the vectors side by side), each a matrix product, not one matrix-vector product per vector.
+fn residuals(a: &Mat<f64>, l: &[C64], z: &[Option<Vec<C64>>]) -> Vec<f64> {
     let n = a.nrows();
-    let r = (0..n)
-        .map(|i| (0..n).fold(-l * z[i], |acc, j| acc + z[j] * a[(i, j)]).norm_sqr())
-        .sum::<f64>()
-        .sqrt();
-    r / z.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt()
+    let cols: Vec<usize> = (0..z.len()).filter(|&c| z[c].is_some()).collect();
+    let k = cols.len();
+    // [Re Z, Im Z] (n x 2k)
+    let parts = Mat::<f64>::from_fn(n, 2 * k, |i, j| {
+        let v = z[cols[j % k]].as_ref().expect("kept above")[i];
+        if j < k { v.re } else { v.im }
+    });
+    let mut az = Mat::<f64>::zeros(n, 2 * k);
+    matmul(az.as_mut(), Accum::Replace, a.as_ref(), parts.as_ref(), 1.0, Par::Seq);
+    let mut out = vec![0.0; z.len()];
+    for (j, &c) in cols.iter().enumerate() {
+        let zc = z[c].as_ref().expect("kept above");
+        let r = (0..n).map(|i| (C64::new(az[(i, j)], az[(i, k + j)]) - l[c] * zc[i]).norm_sqr()).sum::<f64>().sqrt();
+        out[c] = r / zc.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+    }
+    out
+}
+
+/// An orthonormal basis of the `r`-dimensional eigenspace of the (multiple) eigenvalue
+/// `l` of `a`: inverse iteration with the shift `l + INVERSE_SHIFT n eps ||A||_F` (one LU
+/// of the shifted matrix, at most two steps, each followed by Gram-Schmidt twice) from `r`
+/// fixed pseudo-random start vectors (the group's Schur vectors are nearly dependent where
+/// they failed, so they cannot span the eigenspace), kept only when every vector's
+/// residual is within `tol`; None otherwise (a defective eigenvalue has fewer than `r`
+/// eigenvectors: the caller takes the SVD's null space, [`null_space`]). About a tenth of
+/// the cost of that SVD.
+fn inverse_iteration(a: &Mat<f64>, l: C64, anorm: f64, r: usize, tol: f64) -> Option<Vec<Vec<C64>>> {
+    let n = a.nrows();
+    if r == 0 || r > n {
+        return None;
+    }
+    let mu = l + C64::new(INVERSE_SHIFT * n as f64 * f64::EPSILON * anorm.max(f64::MIN_POSITIVE), 0.0);
+    let shifted = Mat::<C64>::from_fn(n, n, |i, j| C64::new(a[(i, j)], 0.0) - if i == j { mu } else { C64::new(0.0, 0.0) });
+    let lu = shifted.partial_piv_lu();
+    // splitmix64: entries uniform in [-1, 1), the same for every call
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut v = state;
+        v = (v ^ (v >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        v = (v ^ (v >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((v ^ (v >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    let mut x = Mat::<C64>::from_fn(n, r, |_, _| C64::new(next(), next()));
+    let lambdas = vec![l; r];
+    for _ in 0..2 {
+        use faer::linalg::solvers::Solve;
+        x = lu.solve(&x);
+        let mut cols: Vec<Vec<C64>> = (0..r).map(|j| (0..n).map(|i| x[(i, j)]).collect()).collect();
+        if !orthonormalize(&mut cols) {
+            return None;
+        }
+        let z: Vec<Option<Vec<C64>>> = cols.iter().cloned().map(Some).collect();
+        if residuals(a, &lambdas, &z).iter().all(|&e| e <= tol) {
+            return Some(cols);
+        }
+        x = Mat::<C64>::from_fn(n, r, |i, j| cols[j][i]);
+    }
+    None
+}
+
+/// The shift of [`inverse_iteration`] from the eigenvalue, in units of `n eps ||A||_F`:
+/// far enough that the LU stays finite, close enough that one step removes the error of
+/// a Schur vector (the amplification of the eigenspace is the gap over the shift).
+const INVERSE_SHIFT: f64 = 16.0;
+
+/// Modified Gram-Schmidt, twice, on the complex vectors `cols` in place; false when a
+/// vector is not finite or (numerically) dependent on the ones before it.
+fn orthonormalize(cols: &mut [Vec<C64>]) -> bool {
+    for j in 0..cols.len() {
+        let (done, rest) = cols.split_at_mut(j);
+        let c = &mut rest[0];
+        let before = c.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        if !before.is_finite() || before == 0.0 {
+            return false;
+        }
+        for _ in 0..2 {
+            for d in done.iter() {
+                // h = d^H c
+                let h = d.iter().zip(c.iter()).fold(C64::new(0.0, 0.0), |acc, (x, y)| acc + x.conj() * *y);
+                for (y, x) in c.iter_mut().zip(d) {
+                    *y -= h * *x;
+                }
+            }
+        }
+        let norm = c.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        if !(norm > 1e-8 * before) {
+            return false;
+        }
+        c.iter_mut().for_each(|v| *v = *v / norm);
+    }
+    true
 }
 
 /// The right singular vectors of the `r` smallest singular values of `a - l I`, smallest

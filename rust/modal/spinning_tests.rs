@@ -196,3 +196,60 @@ fn the_kept_static_solve_is_that_of_the_same_gear() {
     }
     assert_ne!(want_x.frequencies, want_y.frequencies);
 }
+
+/// A real matrix `S D S^T` (S orthogonal from a fixed QR) with the rotation block
+/// `[[0, w], [-w, 0]]` (eigenvalues -/+ i w) repeated `copies` times beside distinct ones,
+/// and, if `jordan`, the repeated pair made defective (a coupling between two copies).
+fn repeated_pair(copies: usize, jordan: bool) -> (Mat<f64>, C64) {
+    let n = 2 * copies + 4;
+    let mut d = Mat::<f64>::zeros(n, n);
+    for c in 0..copies {
+        d[(2 * c, 2 * c + 1)] = 3.0;
+        d[(2 * c + 1, 2 * c)] = -3.0;
+    }
+    if jordan {
+        d[(0, 2)] = 1.0;
+        d[(1, 3)] = 1.0;
+    }
+    for (k, w) in [5.0, 7.5].iter().enumerate() {
+        let i = 2 * copies + 2 * k;
+        d[(i, i + 1)] = *w;
+        d[(i + 1, i)] = -*w;
+        d[(i, i)] = -0.1 * (k as f64 + 1.0);
+        d[(i + 1, i + 1)] = -0.1 * (k as f64 + 1.0);
+    }
+    let g = Mat::<f64>::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 11) as f64 / 11.0 - 0.5 + if i == j { 1.0 } else { 0.0 });
+    let q = g.qr().compute_Q();
+    (&q * &d * q.transpose(), C64::new(0.0, 3.0))
+}
+
+#[test]
+fn inverse_iteration_spans_a_semisimple_multiple_eigenvalue() {
+    let (a, l) = repeated_pair(3, false);
+    let n = a.nrows();
+    let anorm = a.norm_l2();
+    let tol = RESIDUAL_FACTOR * n as f64 * f64::EPSILON * anorm;
+    let basis = inverse_iteration(&a, l, anorm, 3, tol).expect("three eigenvectors of i w");
+    assert_eq!(basis.len(), 3);
+    let z: Vec<Option<Vec<C64>>> = basis.iter().cloned().map(Some).collect();
+    for r in residuals(&a, &[l; 3], &z) {
+        assert!(r <= tol, "residual {r} above {tol}");
+    }
+    for i in 0..3 {
+        for j in 0..3 {
+            let h = basis[i].iter().zip(&basis[j]).fold(C64::new(0.0, 0.0), |acc, (x, y)| acc + x.conj() * *y);
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((h - C64::new(want, 0.0)).norm() < 1e-13, "<{i}, {j}> = {h:?}");
+        }
+    }
+}
+
+#[test]
+fn inverse_iteration_declines_a_defective_eigenvalue() {
+    // i w of algebraic multiplicity 3 and only two eigenvectors: three cannot all solve
+    let (a, l) = repeated_pair(3, true);
+    let n = a.nrows();
+    let anorm = a.norm_l2();
+    let tol = RESIDUAL_FACTOR * n as f64 * f64::EPSILON * anorm;
+    assert!(inverse_iteration(&a, l, anorm, 3, tol).is_none());
+}
