@@ -438,10 +438,10 @@ fn orthonormalize(cols: &mut [Vec<C64>]) -> bool {
             }
         }
         let norm = c.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
-        if !(norm > 1e-8 * before) {
+        if norm.is_nan() || norm <= 1e-8 * before {
             return false;
         }
-        c.iter_mut().for_each(|v| *v = *v / norm);
+        c.iter_mut().for_each(|v| *v /= norm);
     }
     true
 }
