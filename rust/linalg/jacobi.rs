@@ -10,14 +10,20 @@
 //! 4. Householder QR without pivoting of the transpose, `R^T = Q1 R1` (Drmac-Veselic's
 //!    second preconditioning step: one step of the QR algorithm on the Gram matrix, so
 //!    the columns of `R1^T` are much closer to orthogonal than those of `R^T`);
-//! 5. one-sided (Hestenes) Jacobi on the columns of `X = R1^T` (`k x k`, `k = min(m, n)`):
-//!    cyclic sweeps over the pairs (p, q), de Rijk's pivoting (before each p the column of
-//!    largest norm among p..k moves to p), a rotation whenever
-//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a sweep
-//!    without rotation. Then `X V = U S` with orthogonal columns, and since
+//! 5. a third preconditioner (not in dgejsv): `X = R1^T` (`k x k`, `k = min(m, n)`)
+//!    becomes `X V0`, `V0` the eigenvectors of `X^T X` from the fast dense symmetric
+//!    solver, so that its columns are already orthogonal to the resolution of that solve
+//!    (`V0 = I` above its size limit or when it declines);
+//! 6. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
+//!    (p, q) with de Rijk's pivoting, a rotation whenever
+//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(k) eps`, stopping after a sweep
+//!    without rotation (steps 5 and 6 in [`crate::linalg::jacobi_sweeps`], which states
+//!    why step 5 keeps the accuracy below). Then `X V = U S` with orthogonal columns,
+//!    `V = V0 J` (`J` the rotations), and since
 //!    `A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T`, the singular values of `A` are the column
 //!    norms of `X V` and its right singular vectors are `P Q1 V` (the rotations are
-//!    accumulated into `V` only when vectors are wanted).
+//!    accumulated into `V` only when vectors are wanted; `V0` is computed either way, so
+//!    both paths give the same bits).
 //!
 //! Accuracy (Demmel-Veselic 1992, Drmac 1997, Drmac-Veselic 2008): write `A = D1 C D2`
 //! with `D1`, `D2` diagonal and `C` of full column rank. The QR step is backward stable
@@ -34,14 +40,20 @@
 //!
 //! Range: entries below `1e-150` times the largest are lost to underflow of their squares.
 //!
+//! Cost: without step 5 the sweeps of a gear factor rotate almost every pair five or
+//! six times; with it, one sweep with rotations (about a third of the pairs at p = 4)
+//! and one or two to confirm (docs/performance.md has the measured times).
+//!
+//! Reproducibility: the QR steps and the sweeps use no FMA (the same bits with or
+//! without AVX2); `V0` comes from a solver compiled per instruction set, so the bits
+//! are those of one machine (the values agree across machines to the bound).
+//!
 //! A [`JacobiSvd`] owns every buffer (rows up to a capacity that grows only when a
 //! larger matrix is given), so repeated solves do not allocate.
 
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
-
-/// At most this many Jacobi sweeps (2 to 6 are typical after the two QR steps).
-pub const MAX_SWEEPS: usize = 40;
+use crate::linalg::jacobi_sweeps::{sort_desc, sweeps, Preconditioner};
 
 /// Reusable buffers of the Jacobi SVD of matrices with `n` columns.
 pub struct JacobiSvd {
@@ -67,6 +79,8 @@ pub struct JacobiSvd {
     cn0: Vec<f64>,
     /// squared column norms of X during Jacobi
     sq: Vec<f64>,
+    /// `V0` (step 5) and its buffers
+    pre: Preconditioner,
 }
 
 /// What a solve did, for tests and diagnostics.
@@ -74,6 +88,9 @@ pub struct JacobiSvd {
 pub struct SvdInfo {
     /// Jacobi sweeps, the last one without rotation included
     pub sweeps: usize,
+    /// whether the columns were preconditioned by the eigenvectors of `X^T X` (false:
+    /// `V0 = I`, the plain dgejsv path)
+    pub preconditioned: bool,
 }
 
 impl JacobiSvd {
@@ -95,7 +112,15 @@ impl JacobiSvd {
             cn: vec![0.0; n],
             cn0: vec![0.0; n],
             sq: vec![0.0; n],
+            pre: Preconditioner::new(),
         }
+    }
+
+    /// Whether the Jacobi step starts from `X V0` (the default, `true`) or from `X`
+    /// itself (`V0 = I`, the plain dgejsv path: for comparisons and tests). Both give the
+    /// singular values to the same bound; the preconditioned path in fewer sweeps.
+    pub fn set_preconditioning(&mut self, on: bool) {
+        self.pre.enabled = on;
     }
 
     /// Singular values of the row-major `m x n` matrix `a`, descending, into `sigma` (n;
@@ -203,14 +228,14 @@ impl JacobiSvd {
         }
         sigma.fill(0.0);
         if n == 0 {
-            return Ok(SvdInfo { sweeps: 0 });
+            return Ok(SvdInfo { sweeps: 0, preconditioned: false });
         }
         let k = m.min(n);
         if amax == 0.0 || k == 0 {
             if let Some(v) = v {
                 identity(v, n);
             }
-            return Ok(SvdInfo { sweeps: 0 });
+            return Ok(SvdInfo { sweeps: 0, preconditioned: false });
         }
         // a power of two near 1/amax: exact scaling, squares far from overflow
         let scale = 2f64.powi(-amax.log2().ceil() as i32);
@@ -233,11 +258,13 @@ impl JacobiSvd {
                 x[i * k + j] = y[j * n + i];
             }
         }
+        // X <- X V0 with V = V0 (or V0 = I): the same in both paths
         let vk = &mut self.v[..k * k];
-        if v.is_some() {
+        let preconditioned = self.pre.apply(x, k, vk);
+        if v.is_some() && !preconditioned {
             identity(vk, k);
         }
-        let sweeps = jacobi(x, k, k, &mut self.sq[..k], v.is_some().then_some(vk))?;
+        let sweeps = sweeps(x, k, k, &mut self.sq[..k], v.is_some().then_some(vk))?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
             let c = &x[j * k..(j + 1) * k];
@@ -270,7 +297,7 @@ impl JacobiSvd {
             }
             complete_basis(v, n, k);
         }
-        Ok(SvdInfo { sweeps })
+        Ok(SvdInfo { sweeps, preconditioned })
     }
 
     /// Row norms, the order by decreasing norm, and the scaled sorted copy (column-major).
@@ -404,114 +431,6 @@ fn householder_qr(y: &mut [f64], rows: usize, cols: usize, tau: &mut [f64]) {
     }
 }
 
-/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
-/// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
-/// squared column norms. Sweeps until every pair has
-/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
-#[inline(always)]
-fn jacobi(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
-    let (n, k) = (rows, cols);
-    let tol = (n as f64).sqrt() * f64::EPSILON;
-    for sweep in 1..=MAX_SWEEPS {
-        // exact norms at the start of every sweep (the updates below drift by ~eps)
-        for j in 0..k {
-            let c = &x[j * n..(j + 1) * n];
-            sq[j] = dot(c, c);
-        }
-        let mut rotated = false;
-        for p in 0..k.saturating_sub(1) {
-            // de Rijk: the largest remaining column first
-            let mut big = p;
-            for q in p + 1..k {
-                if sq[q] > sq[big] {
-                    big = q;
-                }
-            }
-            if big != p {
-                swap_cols(x, n, p, big);
-                if let Some(v) = v.as_deref_mut() {
-                    swap_cols(v, k, p, big);
-                }
-                sq.swap(p, big);
-            }
-            if sq[p] == 0.0 {
-                break; // every remaining column is zero
-            }
-            for q in p + 1..k {
-                if sq[q] == 0.0 {
-                    continue;
-                }
-                let (lo, hi) = x.split_at_mut(q * n);
-                let xp = &mut lo[p * n..(p + 1) * n];
-                let xq = &mut hi[..n];
-                let g = dot(xp, xq);
-                let (alpha, beta) = (sq[p], sq[q]);
-                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
-                    continue;
-                }
-                rotated = true;
-                // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
-                let zeta = (beta - alpha) / (2.0 * g);
-                let t = if zeta.abs() > 1e150 {
-                    0.5 / zeta
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                if c == 1.0 {
-                    rotate_small(xp, xq, s);
-                } else {
-                    rotate(xp, xq, c, s);
-                }
-                // norms by the update formulas (exact in exact arithmetic); the shrinking
-                // one is recomputed when cancellation could cost more than a few eps
-                let (new_p, new_q) = (alpha - t * g, beta + t * g);
-                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
-                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
-                if let Some(v) = v.as_deref_mut() {
-                    let (lo, hi) = v.split_at_mut(q * k);
-                    if c == 1.0 {
-                        rotate_small(&mut lo[p * k..(p + 1) * k], &mut hi[..k], s);
-                    } else {
-                        rotate(&mut lo[p * k..(p + 1) * k], &mut hi[..k], c, s);
-                    }
-                }
-            }
-        }
-        if !rotated {
-            return Ok(sweep);
-        }
-    }
-    Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
-}
-
-#[inline(always)]
-fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
-    let (lo, hi) = x.split_at_mut(q * n);
-    lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
-}
-
-/// x_p <- c x_p - s x_q, x_q <- s x_p + c x_q.
-#[inline(always)]
-fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
-    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
-        let (u, w) = (*a, *b);
-        *a = c * u - s * w;
-        *b = s * u + c * w;
-    }
-}
-
-/// [`rotate`] with `c == 1` (the rounded cosine of a tiny angle): two axpys.
-#[inline(always)]
-fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
-    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
-        let (u, w) = (*a, *b);
-        *a = u - s * w;
-        *b = s * u + w;
-    }
-}
-
 /// Dot product with eight accumulators (two 4-wide vectors: vectorizes without
 /// reassociation by the compiler and halves the latency chain), in a fixed order.
 #[inline(always)]
@@ -529,26 +448,9 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[inline(always)]
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (b, &a) in y.iter_mut().zip(x) {
         *b += alpha * a;
-    }
-}
-
-/// Insertion sort of `sq` descending, moving the columns (length n) of `x` and, if
-/// given, of `v` (length `sq.len()`) alike.
-fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&mut [f64]>) {
-    let k = sq.len();
-    for i in 1..k {
-        let mut j = i;
-        while j > 0 && sq[j - 1] < sq[j] {
-            sq.swap(j - 1, j);
-            swap_cols(x, n, j - 1, j);
-            if let Some(v) = v.as_deref_mut() {
-                swap_cols(v, k, j - 1, j);
-            }
-            j -= 1;
-        }
     }
 }
 

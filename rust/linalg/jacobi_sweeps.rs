@@ -1,0 +1,235 @@
+//! The one-sided Jacobi sweeps of [`crate::linalg::jacobi`] and their preconditioner.
+//!
+//! Algorithm, on the square lower-triangular `X = R1^T` (`k x k`, column-major) that
+//! the two QR steps of the Jacobi SVD leave:
+//! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
+//!    triangle, each entry one fixed-order dot product), its eigenvectors `V0` by the
+//!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
+//!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (each
+//!    column of the product a sum of axpys in a fixed order, so the bits do not depend
+//!    on anything but the inputs and the CPU). `X V0` has columns orthogonal up to the
+//!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps below that
+//!    finish the job rotate few pairs: on the factor of the example gear, mistuned,
+//!    one sweep with rotations and one or two without, instead of five or six sweeps
+//!    that rotate almost every pair. Above [`FAST_MAX_N`] columns, or when the fast
+//!    solver declines `G` (out of its range, not converged), `V0 = I`: the plain path.
+//! 2. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
+//!    p the column of largest norm among p..k moves to p), a rotation whenever
+//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(k) eps`, stopping after a
+//!    sweep without rotation; the rotations are accumulated into `V` (which starts at
+//!    `V0`) only when vectors are wanted. The values-only and the vectors paths compute
+//!    the same `V0` and the same `X V0`, so their singular values are bit-identical.
+//!
+//! Accuracy of the preconditioner. The computed `X V0` is `(X + dX) W` with `W` exactly
+//! orthogonal (the nearest orthogonal matrix to the computed `V0`, which is orthonormal
+//! to `O(k eps)`) and `dX` small row by row: row `i` of the product is the row `x_i` of
+//! `X` times `V0`, so its error is at most `k eps ||x_i||` (fixed-order sums), and the
+//! departure of `V0` from `W` adds `O(k eps) ||x_i||` more. That is the class of error
+//! the Jacobi rotations themselves commit (each rotation of two columns changes every
+//! row by `O(eps)` times that row's norm), so the whole Jacobi step, preconditioner
+//! included, is row-wise backward stable, and the dgejsv bound
+//! `|sigma~_i - sigma_i| <= c n eps kappa(C) sigma_i` of [`crate::linalg::jacobi`] stands
+//! with a slightly larger `c`. Nothing of the accuracy rests on the quality of `V0`:
+//! for a graded matrix the fast solve resolves the eigenvectors of `G`'s small
+//! eigenvalues poorly (`eps ||G||` absolutely), which leaves `X V0`'s small columns
+//! mixed, and the sweeps then rotate them apart as they would have without `V0`; a
+//! poor `V0` costs sweeps, never accuracy. Measured (jacobi_sweeps tests, factored and
+//! structured tests, the 40-digit references of tests/test_accuracy.py): the singular
+//! values of the preconditioned and the plain paths agree to a few `k eps` relatively on
+//! graded random matrices with spreads up to 1e13 and on the gear factors.
+
+use crate::error::SolveError;
+use crate::linalg::eigen::FAST_MAX_N;
+use crate::linalg::jacobi::{axpy, dot};
+use crate::linalg::symmetric::SymEigen;
+
+/// At most this many Jacobi sweeps (2 or 3 are typical with the preconditioner, 5 or 6
+/// without).
+pub const MAX_SWEEPS: usize = 40;
+
+/// Buffers of the preconditioner: the fast symmetric solver (built for the size of the
+/// first `X` it meets, rebuilt only when the size changes), `G` and scratch.
+pub(crate) struct Preconditioner {
+    /// off: always `V0 = I` (the plain path; tests and comparisons)
+    pub(crate) enabled: bool,
+    eig: Option<SymEigen>,
+    /// `G = X^T X` (k x k, column-major, lower triangle), then a copy of `X`
+    g: Vec<f64>,
+    /// eigenvalues of `G` (ascending), then the eigenvectors before reordering
+    vals: Vec<f64>,
+    vecs: Vec<f64>,
+}
+
+impl Preconditioner {
+    pub(crate) fn new() -> Self {
+        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
+    }
+
+    /// `V0` into `v` (k x k column-major, orthonormal columns by decreasing eigenvalue of
+    /// `X^T X`) and `X <- X V0` for the lower-triangular `x` (k x k column-major: column
+    /// `i` is zero above row `i`, which the Gram matrix and the product skip). Returns
+    /// false, with `x` and `v` untouched, when the preconditioner is off, `k` exceeds
+    /// [`FAST_MAX_N`] or the fast solver declines `G`: then `V0 = I`.
+    pub(crate) fn apply(&mut self, x: &mut [f64], k: usize, v: &mut [f64]) -> bool {
+        if !self.enabled || k < 2 || k > FAST_MAX_N {
+            return false;
+        }
+        if self.eig.as_ref().map_or(true, |e| e.n() != k) {
+            self.eig = Some(SymEigen::new(k, true));
+            self.g.resize(k * k, 0.0);
+            self.vals.resize(k, 0.0);
+            self.vecs.resize(k * k, 0.0);
+        }
+        let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
+        // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j)
+        for j in 0..k {
+            let xj = &x[j * k..(j + 1) * k];
+            for i in j..k {
+                g[j * k + i] = dot(&x[i * k + i..(i + 1) * k], &xj[i..]);
+            }
+        }
+        let Some(eig) = self.eig.as_mut() else { return false };
+        if eig.solve(g, vals, Some(vecs)).is_err() {
+            return false;
+        }
+        // V0 by decreasing eigenvalue: the order de Rijk's pivoting would pick
+        for j in 0..k {
+            v[j * k..(j + 1) * k].copy_from_slice(&vecs[(k - 1 - j) * k..(k - j) * k]);
+        }
+        // X <- X V0, column j = sum_l V0[l, j] x_l (x_l zero above row l), l ascending
+        g.copy_from_slice(&x[..k * k]);
+        for j in 0..k {
+            let out = &mut x[j * k..(j + 1) * k];
+            out.fill(0.0);
+            for l in 0..k {
+                axpy(v[j * k + l], &g[l * k + l..(l + 1) * k], &mut out[l..]);
+            }
+        }
+        true
+    }
+}
+
+/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
+/// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
+/// squared column norms. Sweeps until every pair has
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
+#[inline(always)]
+pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
+    let (n, k) = (rows, cols);
+    let tol = (n as f64).sqrt() * f64::EPSILON;
+    for sweep in 1..=MAX_SWEEPS {
+        // exact norms at the start of every sweep (the updates below drift by ~eps)
+        for j in 0..k {
+            let c = &x[j * n..(j + 1) * n];
+            sq[j] = dot(c, c);
+        }
+        let mut rotated = false;
+        for p in 0..k.saturating_sub(1) {
+            // de Rijk: the largest remaining column first
+            let mut big = p;
+            for q in p + 1..k {
+                if sq[q] > sq[big] {
+                    big = q;
+                }
+            }
+            if big != p {
+                swap_cols(x, n, p, big);
+                if let Some(v) = v.as_deref_mut() {
+                    swap_cols(v, k, p, big);
+                }
+                sq.swap(p, big);
+            }
+            if sq[p] == 0.0 {
+                break; // every remaining column is zero
+            }
+            for q in p + 1..k {
+                if sq[q] == 0.0 {
+                    continue;
+                }
+                let (lo, hi) = x.split_at_mut(q * n);
+                let xp = &mut lo[p * n..(p + 1) * n];
+                let xq = &mut hi[..n];
+                let g = dot(xp, xq);
+                let (alpha, beta) = (sq[p], sq[q]);
+                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
+                    continue;
+                }
+                rotated = true;
+                // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
+                let zeta = (beta - alpha) / (2.0 * g);
+                let t = if zeta.abs() > 1e150 {
+                    0.5 / zeta
+                } else {
+                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                if c == 1.0 {
+                    rotate_small(xp, xq, s);
+                } else {
+                    rotate(xp, xq, c, s);
+                }
+                // norms by the update formulas (exact in exact arithmetic); the shrinking
+                // one is recomputed when cancellation could cost more than a few eps
+                let (new_p, new_q) = (alpha - t * g, beta + t * g);
+                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
+                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
+                if let Some(v) = v.as_deref_mut() {
+                    let (lo, hi) = v.split_at_mut(q * k);
+                    if c == 1.0 {
+                        rotate_small(&mut lo[p * k..(p + 1) * k], &mut hi[..k], s);
+                    } else {
+                        rotate(&mut lo[p * k..(p + 1) * k], &mut hi[..k], c, s);
+                    }
+                }
+            }
+        }
+        if !rotated {
+            return Ok(sweep);
+        }
+    }
+    Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
+}
+
+#[inline(always)]
+pub(crate) fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
+    let (lo, hi) = x.split_at_mut(q * n);
+    lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
+}
+
+/// x_p <- c x_p - s x_q, x_q <- s x_p + c x_q.
+#[inline(always)]
+fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
+    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+        let (u, w) = (*a, *b);
+        *a = c * u - s * w;
+        *b = s * u + c * w;
+    }
+}
+
+/// [`rotate`] with `c == 1` (the rounded cosine of a tiny angle): two axpys.
+#[inline(always)]
+fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
+    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+        let (u, w) = (*a, *b);
+        *a = u - s * w;
+        *b = s * u + w;
+    }
+}
+
+/// Insertion sort of `sq` descending, moving the columns (length n) of `x` and, if
+/// given, of `v` (length `sq.len()`) alike.
+pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&mut [f64]>) {
+    let k = sq.len();
+    for i in 1..k {
+        let mut j = i;
+        while j > 0 && sq[j - 1] < sq[j] {
+            sq.swap(j - 1, j);
+            swap_cols(x, n, j - 1, j);
+            if let Some(v) = v.as_deref_mut() {
+                swap_cols(v, k, j - 1, j);
+            }
+            j -= 1;
+        }
+    }
+}
