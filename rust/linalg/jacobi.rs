@@ -499,4 +499,4 @@ fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
 
 #[cfg(test)]
 #[path = "jacobi_tests.rs"]
-mod tests;
+pub(crate) mod tests;

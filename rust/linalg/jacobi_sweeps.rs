@@ -7,7 +7,9 @@
 //!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
 //!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (each
 //!    column of the product a sum of axpys in a fixed order, so the bits do not depend
-//!    on anything but the inputs and the CPU). `X V0` has columns orthogonal up to the
+//!    on anything but the inputs and the CPU). When no pair of columns of `X` is
+//!    beyond the sweeps' rotation tolerance (read off `G`), `V0 = I`: the plain sweep
+//!    rotates nothing and `V0` could only mix the columns. `X V0` has columns orthogonal up to the
 //!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps below that
 //!    finish the job rotate few pairs: on the factor of the example gear, mistuned,
 //!    one sweep with rotations and one or two without, instead of five or six sweeps
@@ -69,7 +71,8 @@ impl Preconditioner {
     /// `X^T X`) and `X <- X V0` for the lower-triangular `x` (k x k column-major: column
     /// `i` is zero above row `i`, which the Gram matrix and the product skip). Returns
     /// false, with `x` and `v` untouched, when the preconditioner is off, `k` exceeds
-    /// [`FAST_MAX_N`] or the fast solver declines `G`: then `V0 = I`.
+    /// [`FAST_MAX_N`], the columns are already orthogonal to the sweeps' tolerance or
+    /// the fast solver declines `G`: then `V0 = I`.
     pub(crate) fn apply(&mut self, x: &mut [f64], k: usize, v: &mut [f64]) -> bool {
         if !self.enabled || k < 2 || k > FAST_MAX_N {
             return false;
@@ -87,6 +90,13 @@ impl Preconditioner {
             for i in j..k {
                 g[j * k + i] = dot(&x[i * k + i..(i + 1) * k], &xj[i..]);
             }
+        }
+        // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
+        // nothing, V0 would only mix them (a column-graded Q D2, for example)
+        let tol = rotation_tol(k);
+        let orthogonal = (0..k).all(|j| (j + 1..k).all(|i| g[j * k + i].abs() <= tol * (g[j * k + j].sqrt() * g[i * k + i].sqrt())));
+        if orthogonal {
+            return false;
         }
         let Some(eig) = self.eig.as_mut() else { return false };
         if eig.solve(g, vals, Some(vecs)).is_err() {
@@ -109,6 +119,13 @@ impl Preconditioner {
     }
 }
 
+/// The sweeps rotate a pair of columns (length `rows`) when
+/// `|x_p . x_q| > rotation_tol(rows) ||x_p|| ||x_q||`: `sqrt(rows) eps`.
+#[inline(always)]
+fn rotation_tol(rows: usize) -> f64 {
+    (rows as f64).sqrt() * f64::EPSILON
+}
+
 /// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
 /// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
 /// squared column norms. Sweeps until every pair has
@@ -116,7 +133,7 @@ impl Preconditioner {
 #[inline(always)]
 pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
     let (n, k) = (rows, cols);
-    let tol = (n as f64).sqrt() * f64::EPSILON;
+    let tol = rotation_tol(n);
     for sweep in 1..=MAX_SWEEPS {
         // exact norms at the start of every sweep (the updates below drift by ~eps)
         for j in 0..k {
@@ -233,3 +250,7 @@ pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&
         }
     }
 }
+
+#[cfg(test)]
+#[path = "jacobi_sweeps_tests.rs"]
+mod tests;

@@ -6,16 +6,16 @@
 use super::*;
 
 /// Deterministic pseudo-random numbers in (-1, 1) (64-bit LCG, top bits).
-struct Lcg(u64);
+pub(crate) struct Lcg(pub(crate) u64);
 impl Lcg {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
 
 /// A random orthogonal n x n matrix (row-major): the product of n Householder reflectors.
-fn orthogonal(n: usize, rng: &mut Lcg) -> Vec<f64> {
+pub(crate) fn orthogonal(n: usize, rng: &mut Lcg) -> Vec<f64> {
     let mut q = vec![0.0; n * n];
     for i in 0..n {
         q[i * n + i] = 1.0;
@@ -33,7 +33,7 @@ fn orthogonal(n: usize, rng: &mut Lcg) -> Vec<f64> {
 }
 
 /// Spread `spread` over n values, geometric, in a shuffled order.
-fn graded(n: usize, spread: f64, rng: &mut Lcg) -> Vec<f64> {
+pub(crate) fn graded(n: usize, spread: f64, rng: &mut Lcg) -> Vec<f64> {
     let mut d: Vec<f64> = (0..n).map(|i| spread.powf(i as f64 / (n - 1) as f64)).collect();
     for i in (1..n).rev() {
         let j = ((rng.next() + 1.0) * 0.5 * (i + 1) as f64) as usize % (i + 1);
@@ -42,17 +42,17 @@ fn graded(n: usize, spread: f64, rng: &mut Lcg) -> Vec<f64> {
     d
 }
 
-fn sorted_desc(mut d: Vec<f64>) -> Vec<f64> {
+pub(crate) fn sorted_desc(mut d: Vec<f64>) -> Vec<f64> {
     d.iter_mut().for_each(|x| *x = x.abs());
     d.sort_by(|a, b| b.total_cmp(a));
     d
 }
 
-fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn max_rel(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| ((x - y) / y).abs()).fold(0.0, f64::max)
 }
 
-fn svd(a: &[f64], m: usize, n: usize) -> (Vec<f64>, Vec<f64>, SvdInfo) {
+pub(crate) fn svd(a: &[f64], m: usize, n: usize) -> (Vec<f64>, Vec<f64>, SvdInfo) {
     let mut ws = JacobiSvd::new(n);
     let (mut s, mut v) = (vec![0.0; n], vec![0.0; n * n]);
     let info = ws.with_vectors(a, m, &mut s, &mut v).unwrap();
@@ -60,7 +60,7 @@ fn svd(a: &[f64], m: usize, n: usize) -> (Vec<f64>, Vec<f64>, SvdInfo) {
 }
 
 /// max |V^T V - I|
-fn orthonormality(v: &[f64], n: usize) -> f64 {
+pub(crate) fn orthonormality(v: &[f64], n: usize) -> f64 {
     let mut worst = 0.0f64;
     for i in 0..n {
         for j in 0..n {

@@ -1,0 +1,197 @@
+//! The preconditioned Jacobi step (`X V0`) against the plain one (`V0 = I`): the same
+//! singular values to the accuracy bound on graded matrices and on the factors
+//! `F = diag(sqrt k) B M^-1/2` of the example gear, in fewer sweeps; the values and the
+//! vectors paths bit-identical; the plain fallback above the fast solver's limit.
+
+use crate::linalg::eigen::FAST_MAX_N;
+use crate::linalg::jacobi::dot;
+use crate::linalg::jacobi::tests::{graded, max_rel, orthogonal, orthonormality, sorted_desc, Lcg};
+use crate::linalg::jacobi::{JacobiSvd, SvdInfo};
+use crate::model::elements::for_each_element;
+use crate::model::{example_gear, mass_diagonal, MeshField};
+
+const EPS: f64 = f64::EPSILON;
+
+/// Singular values and right singular vectors of the row-major `m x n` matrix `a`, with
+/// or without the preconditioner.
+fn solve(a: &[f64], m: usize, n: usize, pre: bool) -> (Vec<f64>, Vec<f64>, SvdInfo) {
+    let mut ws = JacobiSvd::new(n);
+    ws.set_preconditioning(pre);
+    let (mut s, mut v) = (vec![0.0; n], vec![0.0; n * n]);
+    let info = ws.with_vectors(a, m, &mut s, &mut v).unwrap();
+    (s, v, info)
+}
+
+/// The factor `F` (row-major, one row per spring with k > 0) of the example gear with
+/// `p` planets (the benches' sun radius), planet 1's sun mesh 5 % stiffer if `mistuned`.
+fn gear_factor(p: usize, mistuned: bool) -> (Vec<f64>, usize, usize) {
+    let rs = if p <= 6 { 0.024 } else { (1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0)).max(0.024) };
+    let (l, mut x) = example_gear(p, rs);
+    if mistuned {
+        x[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
+    }
+    let n = l.n_dof();
+    let mut m = vec![0.0; n];
+    mass_diagonal(&l, &x, &mut m);
+    let mut f = Vec::new();
+    for_each_element(&l, &x, |e| {
+        if e.stiffness <= 0.0 {
+            return;
+        }
+        let mut row = vec![0.0; n];
+        let (a, b) = e.coupling().bodies();
+        for (body, r) in [(Some(a), &e.row_a), (b, &e.row_b)] {
+            let Some(body) = body else { continue };
+            for d in 0..6 {
+                row[6 * body + d] = (e.stiffness.sqrt() * r[d]) / m[6 * body + d].sqrt();
+            }
+        }
+        f.extend(row);
+    });
+    let rows = f.len() / n;
+    (f, rows, n)
+}
+
+/// The 2-norm condition number of the row-major `m x n` matrix `c` (full column rank).
+fn kappa(c: &[f64], m: usize, n: usize) -> f64 {
+    let (s, _, _) = solve(c, m, n, false);
+    s[0] / s[n - 1]
+}
+
+#[test]
+fn preconditioned_and_plain_agree_on_graded_matrices() {
+    let mut rng = Lcg(21);
+    for n in [12, 24, 42, 90] {
+        let q = orthogonal(n, &mut rng);
+        let d = graded(n, 1e13, &mut rng);
+        let exact = sorted_desc(d.clone());
+        // rows graded (D1 Q) and columns graded (Q D2): singular values |d| to O(n eps)
+        for (rows_graded, a) in [(true, (0..n * n).map(|e| d[e / n] * q[e]).collect::<Vec<_>>()), (false, (0..n * n).map(|e| q[e] * d[e % n]).collect())] {
+            let (s0, _, plain) = solve(&a, n, n, false);
+            let (s1, v1, pre) = solve(&a, n, n, true);
+            assert!(!plain.preconditioned);
+            // Q D2: the pivoted QR leaves X = R1^T orthogonal already, no V0 (one sweep)
+            assert_eq!(pre.preconditioned, rows_graded, "n={n}");
+            assert!(pre.sweeps <= plain.sweeps, "n={n}: {} sweeps preconditioned, {} plain", pre.sweeps, plain.sweeps);
+            assert!(pre.sweeps <= 3, "n={n}: {} sweeps preconditioned", pre.sweeps);
+            let bound = 4.0 * n as f64 * EPS;
+            for (what, s) in [("plain", &s0), ("preconditioned", &s1)] {
+                let err = max_rel(s, &exact);
+                assert!(err < bound, "n={n} {what}: relative error {err:e} > {bound:e}");
+            }
+            assert!(orthonormality(&v1, n) < 4.0 * n as f64 * EPS);
+        }
+        // D1 C D2 with a random C (kappa(C) moderate): the two paths within c n eps kappa(C)
+        let c: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
+        let d2 = graded(n, 1e10, &mut rng);
+        let a: Vec<f64> = (0..n * n).map(|e| d[e / n] * c[e] * d2[e % n]).collect();
+        let (s0, _, _) = solve(&a, n, n, false);
+        let (s1, _, _) = solve(&a, n, n, true);
+        let bound = 4.0 * n as f64 * EPS * kappa(&c, n, n);
+        let diff = max_rel(&s1, &s0);
+        assert!(diff < bound, "n={n}: D1 C D2 paths differ by {diff:e} > {bound:e}");
+    }
+}
+
+#[test]
+fn gear_factors_need_at_most_three_sweeps() {
+    for (p, mistuned) in [(3, false), (4, false), (4, true), (12, false), (12, true)] {
+        let (f, rows, n) = gear_factor(p, mistuned);
+        let (s0, _, plain) = solve(&f, rows, n, false);
+        let (s1, v1, pre) = solve(&f, rows, n, true);
+        assert!(pre.preconditioned, "p={p}");
+        assert!(pre.sweeps <= 3, "p={p} mistuned={mistuned}: {} sweeps (plain {})", pre.sweeps, plain.sweeps);
+        assert!(plain.sweeps > pre.sweeps, "p={p}: plain {} sweeps, preconditioned {}", plain.sweeps, pre.sweeps);
+        // the gear's factor is well conditioned once graded out (kappa(G) ~ 10): every
+        // value agrees to a few n eps (lambda = sigma^2 spans 1e5 here)
+        let diff = max_rel(&s1, &s0);
+        assert!(diff < 4.0 * n as f64 * EPS, "p={p} mistuned={mistuned}: {diff:e}");
+        assert!(orthonormality(&v1, n) < 4.0 * n as f64 * EPS);
+        // ||F v_j|| = sigma_j: the vectors belong to the values
+        for j in 0..n {
+            let fv = (0..rows).map(|i| dot(&f[i * n..(i + 1) * n], &v1[j * n..(j + 1) * n]).powi(2)).sum::<f64>().sqrt();
+            assert!((fv - s1[j]).abs() <= 1e-13 * s1[0], "p={p}: ||F v_{j}|| = {fv:e}, sigma = {:e}", s1[j]);
+        }
+    }
+}
+
+#[test]
+fn values_and_vectors_bitwise_when_preconditioned() {
+    for (p, mistuned) in [(4, true), (12, false), (12, true)] {
+        let (f, rows, n) = gear_factor(p, mistuned);
+        let (s, _, info) = solve(&f, rows, n, true);
+        let mut ws = JacobiSvd::new(n);
+        let mut s2 = vec![0.0; n];
+        let info2 = ws.values(&f, rows, &mut s2).unwrap();
+        assert!(info.preconditioned && info2.preconditioned);
+        assert_eq!(info, info2);
+        assert_eq!(s, s2, "p={p}");
+        // reused workspace, after a solve of another size (the fast solver is rebuilt)
+        ws.values(&f[..20 * n], 20, &mut s2).unwrap();
+        ws.values(&f, rows, &mut s2).unwrap();
+        assert_eq!(s, s2, "p={p}: reused workspace");
+    }
+}
+
+#[test]
+fn plain_fallback_above_the_fast_limit_and_when_forced() {
+    // k > FAST_MAX_N: V0 = I, still relatively accurate on a graded matrix
+    let mut rng = Lcg(33);
+    let n = FAST_MAX_N + 8;
+    let q = orthogonal(n, &mut rng);
+    let d = graded(n, 1e12, &mut rng);
+    let a: Vec<f64> = (0..n * n).map(|e| d[e / n] * q[e]).collect();
+    let (s, v, info) = solve(&a, n, n, true);
+    assert!(!info.preconditioned);
+    assert!(max_rel(&s, &sorted_desc(d)) < 4.0 * n as f64 * EPS);
+    assert!(orthonormality(&v, n) < 4.0 * n as f64 * EPS);
+    // forced off: the plain path on a gear factor, values and vectors paths alike
+    let (f, rows, n) = gear_factor(4, true);
+    let mut ws = JacobiSvd::new(n);
+    ws.set_preconditioning(false);
+    let (mut s0, mut s1, mut v) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n]);
+    let i0 = ws.values(&f, rows, &mut s0).unwrap();
+    let i1 = ws.with_vectors(&f, rows, &mut s1, &mut v).unwrap();
+    assert!(!i0.preconditioned && !i1.preconditioned);
+    assert_eq!(s0, s1);
+    let (s_pre, _, _) = solve(&f, rows, n, true);
+    assert!(max_rel(&s_pre, &s0) < 4.0 * n as f64 * EPS);
+}
+
+/// Sweeps and the two paths' difference on the gear factors (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn report_sweeps() {
+    for (p, mistuned) in [(3, false), (4, false), (4, true), (12, false), (12, true)] {
+        let (f, rows, n) = gear_factor(p, mistuned);
+        let (s0, _, plain) = solve(&f, rows, n, false);
+        let (s1, _, pre) = solve(&f, rows, n, true);
+        println!("p={p} mistuned={mistuned}: {rows}x{n}, sweeps plain {} preconditioned {}, max rel diff {:e}, sigma range {:e}", plain.sweeps, pre.sweeps, max_rel(&s1, &s0), s0[n - 1] / s0[0]);
+    }
+}
+
+/// Sweeps of the two paths on graded matrices (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn report_graded_sweeps() {
+    let mut rng = Lcg(5);
+    for n in [24, 42, 90] {
+        for spread in [1e1, 1e3, 1e6, 1e9, 1e13] {
+            let q = orthogonal(n, &mut rng);
+            let c: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
+            let d = graded(n, spread, &mut rng);
+            let d2 = graded(n, spread, &mut rng);
+            let cases: [(&str, Vec<f64>); 4] = [
+                ("D1 Q", (0..n * n).map(|e| d[e / n] * q[e]).collect()),
+                ("Q D2", (0..n * n).map(|e| q[e] * d[e % n]).collect()),
+                ("D1 C", (0..n * n).map(|e| d[e / n] * c[e]).collect()),
+                ("D1 C D2", (0..n * n).map(|e| d[e / n] * c[e] * d2[e % n]).collect()),
+            ];
+            for (what, a) in cases {
+                let (s0, _, plain) = solve(&a, n, n, false);
+                let (s1, _, pre) = solve(&a, n, n, true);
+                println!("n={n} spread={spread:e} {what}: sweeps plain {} pre {} diff {:e}", plain.sweeps, pre.sweeps, max_rel(&s1, &s0));
+            }
+        }
+    }
+}
