@@ -7,44 +7,43 @@
 //! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major;
 //! 3. Householder QR with column pivoting `A P = Q R` (LAPACK `dlaqp2`, with the
 //!    Drmac-Bujanovic test for recomputing the downdated column norms);
-//! 4. Householder QR without pivoting of the transpose, `R^T = Q1 R1` (Drmac-Veselic's
-//!    second preconditioning step: one step of the QR algorithm on the Gram matrix, so
-//!    the columns of `R1^T` are much closer to orthogonal than those of `R^T`);
-//! 5. a third preconditioner (not in dgejsv): `X = R1^T` (`k x k`, `k = min(m, n)`)
-//!    becomes `X V0`, `V0` the eigenvectors of `X^T X` from the fast dense symmetric
-//!    solver, so that its columns are already orthogonal to the resolution of that solve
-//!    (`V0 = I` above its size limit or when it declines);
-//! 6. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
+//! 4. preconditioning of `X = R^T` (`n x k`, `k = min(m, n)`): `X <- X V0`, `V0` the
+//!    eigenvectors of `X^T X = R R^T` from the fast dense symmetric solver, so that the
+//!    columns are orthogonal to the resolution of that solve before any rotation (`V0 = I`
+//!    above its size limit, when it declines, or when the columns of `X` are orthogonal
+//!    already). It takes the place of dgejsv's further QR factorizations of `R^T`
+//!    (which only speed up the convergence of the sweeps) and does more: a gear factor
+//!    needs two or three sweeps, one of them with rotations, instead of five to seven;
+//! 5. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
 //!    (p, q) with de Rijk's pivoting, a rotation whenever
-//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(k) eps`, stopping after a sweep
-//!    without rotation (steps 5 and 6 in [`crate::linalg::jacobi_sweeps`], which states
-//!    why step 5 keeps the accuracy below). Then `X V = U S` with orthogonal columns,
-//!    `V = V0 J` (`J` the rotations), and since
-//!    `A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T`, the singular values of `A` are the column
-//!    norms of `X V` and its right singular vectors are `P Q1 V` (the rotations are
-//!    accumulated into `V` only when vectors are wanted; `V0` is computed either way, so
-//!    both paths give the same bits).
+//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a sweep
+//!    without rotation (steps 4 and 5 in [`crate::linalg::jacobi_sweeps`], which states
+//!    why step 4 keeps the accuracy below). Then `X V0 J = U S` (`J` the rotations, never
+//!    formed) with orthogonal columns, so `A P = Q R = (Q V0 J) S U^T`: the singular values
+//!    of `A` are the column norms and its right singular vectors `P U`, the normalized
+//!    columns (dgejsv's path for almost orthogonal columns, `dgesvj` with `jobu = 'U'` on
+//!    `R^T`). The values-only and the vectors paths run the same steps, so their values
+//!    are the same bits; the vectors cost one normalization more.
 //!
 //! Accuracy (Demmel-Veselic 1992, Drmac 1997, Drmac-Veselic 2008): write `A = D1 C D2`
 //! with `D1`, `D2` diagonal and `C` of full column rank. The QR step is backward stable
-//! row-wise (sorted rows, pivoted columns), the second QR column-wise and Jacobi on `X`
-//! row-wise, so the computed singular values satisfy
+//! row-wise (sorted rows, pivoted columns) and the Jacobi step on `X`, preconditioner
+//! included, row-wise, so the computed singular values satisfy
 //! `|sigma~_i - sigma_i| <= c n eps kappa(C) sigma_i` (c a modest constant, kappa the
 //! 2-norm condition number) however large the spread of `D1` and `D2`. A solver
 //! that forms `A^T A`, or any normwise backward stable SVD, only guarantees
 //! `eps sigma_max` absolutely. When `A` has a null space, the computed singular
 //! values of the null directions are of order `eps sigma_max` (not 0) and the others keep
 //! their relative accuracy; telling them apart is the caller's business (structure).
-//! The right singular vectors are orthonormal to about `n eps`; each is accurate to
-//! about `n eps kappa(C)` divided by its relative gap to the other singular values.
+//! The right singular vectors are orthonormal to about `sqrt(n) eps` (the sweeps' stopping
+//! test on the columns); each is accurate to about `n eps kappa(C)` divided by its
+//! relative gap to the other singular values (the left singular vectors of a one-sided
+//! Jacobi are as accurate as the right ones: the computed `U S` is the exact rotation of
+//! a row-wise perturbed `X`).
 //!
 //! Range: entries below `1e-150` times the largest are lost to underflow of their squares.
 //!
-//! Cost: without step 5 the sweeps of a gear factor rotate almost every pair five or
-//! six times; with it, one sweep with rotations (about a third of the pairs at p = 4)
-//! and one or two to confirm (docs/performance.md has the measured times).
-//!
-//! Reproducibility: the QR steps and the sweeps use no FMA (the same bits with or
+//! Reproducibility: the QR and the sweeps use no FMA (the same bits with or
 //! without AVX2); `V0` comes from a solver compiled per instruction set, so the bits
 //! are those of one machine (the values agree across machines to the bound).
 //!
@@ -61,13 +60,8 @@ pub struct JacobiSvd {
     /// the sorted, scaled matrix and then its QR factor in the upper triangle, column-major, `cap x n`
     a: Vec<f64>,
     cap: usize,
-    /// `R^T` (n x k) and then its QR factor `R1` (upper k x k) and reflectors, column-major
-    y: Vec<f64>,
-    tau: Vec<f64>,
-    /// `X = R1^T`, column-major `k x k`, and the accumulated rotations `V` (k x k)
+    /// `X = R^T V0` (n x k, column-major) and a scratch column
     x: Vec<f64>,
-    v: Vec<f64>,
-    /// a column of `Q1 [V; 0]`
     w: Vec<f64>,
     /// column permutation of the QR: column j of `A P` is column `perm[j]` of `A`
     perm: Vec<usize>,
@@ -79,7 +73,7 @@ pub struct JacobiSvd {
     cn0: Vec<f64>,
     /// squared column norms of X during Jacobi
     sq: Vec<f64>,
-    /// `V0` (step 5) and its buffers
+    /// `V0` (step 4) and its buffers
     pre: Preconditioner,
 }
 
@@ -101,10 +95,7 @@ impl JacobiSvd {
             n,
             a: vec![0.0; cap * n],
             cap,
-            y: vec![0.0; n * n],
-            tau: vec![0.0; n],
             x: vec![0.0; n * n],
-            v: vec![0.0; n * n],
             w: vec![0.0; n],
             perm: vec![0; n],
             order: Vec::with_capacity(cap),
@@ -241,61 +232,38 @@ impl JacobiSvd {
         let scale = 2f64.powi(-amax.log2().ceil() as i32);
         self.sort_rows(a, m, scale);
         self.qr_pivoted(m);
-        // Y = R^T (n x k): column i of Y is row i of R; then Y = Q1 R1
-        let y = &mut self.y[..n * k];
-        y.fill(0.0);
-        for i in 0..k {
-            for j in i..n {
-                y[i * n + j] = self.a[j * m + i];
-            }
-        }
-        householder_qr(y, n, k, &mut self.tau[..k]);
-        // X = R1^T (k x k): column i of X is row i of R1
-        let x = &mut self.x[..k * k];
+        // X = R^T (n x k): column i of X is row i of R (zero above row i)
+        let x = &mut self.x[..n * k];
         x.fill(0.0);
         for i in 0..k {
-            for j in i..k {
-                x[i * k + j] = y[j * n + i];
+            for j in i..n {
+                x[i * n + j] = self.a[j * m + i];
             }
         }
-        // X <- X V0 with V = V0 (or V0 = I): the same in both paths
-        let vk = &mut self.v[..k * k];
-        let preconditioned = self.pre.apply(x, k, vk);
-        if v.is_some() && !preconditioned {
-            identity(vk, k);
-        }
-        let sweeps = sweeps(x, k, k, &mut self.sq[..k], v.is_some().then_some(vk))?;
+        // X <- X V0 (or V0 = I), the same in both paths; then the sweeps
+        let preconditioned = self.pre.apply(x, n, k);
+        let sweeps = sweeps(x, n, k, &mut self.sq[..k])?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
-            let c = &x[j * k..(j + 1) * k];
+            let c = &x[j * n..(j + 1) * n];
             self.sq[j] = dot(c, c);
         }
-        sort_desc(&mut self.sq[..k], x, k, v.is_some().then_some(&mut self.v[..k * k]));
+        sort_desc(&mut self.sq[..k], x, n);
         for j in 0..k {
             sigma[j] = self.sq[j].sqrt() / scale;
         }
         if let Some(v) = v {
-            // A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T: the right singular vectors are P Q1 V
-            for j in 0..k {
-                let w = &mut self.w;
-                w[..k].copy_from_slice(&self.v[j * k..(j + 1) * k]);
-                w[k..].fill(0.0);
-                for i in (0..k).rev() {
-                    let tau = self.tau[i];
-                    if tau == 0.0 {
-                        continue;
-                    }
-                    let refl = &self.y[i * n + i + 1..(i + 1) * n];
-                    let h = tau * (w[i] + dot(refl, &w[i + 1..]));
-                    w[i] -= h;
-                    axpy(-h, refl, &mut w[i + 1..]);
-                }
+            // R^T V0 J = U S and A P = Q R = Q (U S (V0 J)^T)^T = (Q V0 J) S U^T: the
+            // right singular vectors are P U, the normalized columns
+            let filled = self.sq[..k].iter().take_while(|&&s| s > 0.0).count();
+            for j in 0..filled {
+                let norm = self.sq[j].sqrt();
                 let out = &mut v[j * n..(j + 1) * n];
-                for (r, &e) in w.iter().enumerate() {
-                    out[self.perm[r]] = e;
+                for (r, &e) in x[j * n..(j + 1) * n].iter().enumerate() {
+                    out[self.perm[r]] = e / norm;
                 }
             }
-            complete_basis(v, n, k);
+            complete_basis(v, n, filled);
         }
         Ok(SvdInfo { sweeps, preconditioned })
     }
@@ -409,26 +377,6 @@ fn reflector(col: &mut [f64]) -> f64 {
     col[1..].iter_mut().for_each(|e| *e *= inv);
     col[0] = beta;
     (beta - alpha) / beta
-}
-
-/// Householder QR without pivoting of the `rows x cols` column-major `y` (rows >= cols):
-/// R in the upper triangle, the reflectors below it, their factors in `tau`.
-#[inline(always)]
-fn householder_qr(y: &mut [f64], rows: usize, cols: usize, tau: &mut [f64]) {
-    for i in 0..cols {
-        let (left, right) = y.split_at_mut((i + 1) * rows);
-        let col = &mut left[i * rows + i..(i + 1) * rows];
-        tau[i] = reflector(col);
-        if tau[i] != 0.0 {
-            let v = &col[1..];
-            for c in right.chunks_exact_mut(rows).take(cols - i - 1) {
-                let c = &mut c[i..];
-                let w = tau[i] * (c[0] + dot(v, &c[1..]));
-                c[0] -= w;
-                axpy(-w, v, &mut c[1..]);
-            }
-        }
-    }
 }
 
 /// Dot product with eight accumulators (two 4-wide vectors: vectorizes without

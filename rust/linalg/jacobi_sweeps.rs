@@ -1,26 +1,27 @@
 //! The one-sided Jacobi sweeps of [`crate::linalg::jacobi`] and their preconditioner.
 //!
-//! Algorithm, on the square lower-triangular `X = R1^T` (`k x k`, column-major) that
-//! the two QR steps of the Jacobi SVD leave:
+//! Algorithm, on the lower-trapezoidal `X = R^T` (`n x k`, column-major, `n >= k`) of the
+//! pivoted QR `A P = Q R`:
 //! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
 //!    triangle, each entry one fixed-order dot product), its eigenvectors `V0` by the
 //!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
 //!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (each
-//!    column of the product a sum of axpys in a fixed order, so the bits do not depend
-//!    on anything but the inputs and the CPU). When no pair of columns of `X` is
-//!    beyond the sweeps' rotation tolerance (read off `G`), `V0 = I`: the plain sweep
-//!    rotates nothing and `V0` could only mix the columns. `X V0` has columns orthogonal up to the
-//!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps below that
-//!    finish the job rotate few pairs: on the factor of the example gear, mistuned,
-//!    one sweep with rotations and one or two without, instead of five or six sweeps
-//!    that rotate almost every pair. Above [`FAST_MAX_N`] columns, or when the fast
-//!    solver declines `G` (out of its range, not converged), `V0 = I`: the plain path.
+//!    column of the product a sum of axpys in a fixed order, so the bits depend only on
+//!    the inputs and the CPU). When no pair of columns of `X` is beyond the sweeps'
+//!    rotation tolerance (read off `G`), `V0 = I`: the plain sweep rotates nothing and
+//!    `V0` could only mix the columns. `X V0` has columns orthogonal up to the
+//!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps that finish the
+//!    job rotate few pairs: on the factor of the example gear one sweep with rotations
+//!    and one or two without, instead of five to seven sweeps that rotate almost every
+//!    pair. Above [`FAST_MAX_N`] columns, or when the fast solver declines `G` (out of
+//!    its range, not converged), `V0 = I`: the plain path.
 //! 2. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
 //!    p the column of largest norm among p..k moves to p), a rotation whenever
-//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(k) eps`, stopping after a
-//!    sweep without rotation; the rotations are accumulated into `V` (which starts at
-//!    `V0`) only when vectors are wanted. The values-only and the vectors paths compute
-//!    the same `V0` and the same `X V0`, so their singular values are bit-identical.
+//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a
+//!    sweep without rotation. The rotations are not accumulated: the right singular
+//!    vectors of `A` are the normalized columns (see [`crate::linalg::jacobi`]), so the
+//!    values-only and the vectors paths run the same arithmetic and their singular
+//!    values are bit-identical.
 //!
 //! Accuracy of the preconditioner. The computed `X V0` is `(X + dX) W` with `W` exactly
 //! orthogonal (the nearest orthogonal matrix to the computed `V0`, which is orthonormal
@@ -67,33 +68,34 @@ impl Preconditioner {
         Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
     }
 
-    /// `V0` into `v` (k x k column-major, orthonormal columns by decreasing eigenvalue of
-    /// `X^T X`) and `X <- X V0` for the lower-triangular `x` (k x k column-major: column
-    /// `i` is zero above row `i`, which the Gram matrix and the product skip). Returns
-    /// false, with `x` and `v` untouched, when the preconditioner is off, `k` exceeds
-    /// [`FAST_MAX_N`], the columns are already orthogonal to the sweeps' tolerance or
-    /// the fast solver declines `G`: then `V0 = I`.
-    pub(crate) fn apply(&mut self, x: &mut [f64], k: usize, v: &mut [f64]) -> bool {
+    /// `X <- X V0` for the lower-trapezoidal `x` (`rows x cols`, column-major, `rows >=
+    /// cols`: column `i` is zero above row `i`, which the Gram matrix and the product
+    /// skip), `V0` the orthonormal eigenvectors of `X^T X` by decreasing eigenvalue.
+    /// Returns false, with `x` untouched, when the preconditioner is off, `cols` exceeds
+    /// [`FAST_MAX_N`], the columns are already orthogonal to the sweeps' tolerance or the
+    /// fast solver declines `X^T X`: then `V0 = I`.
+    pub(crate) fn apply(&mut self, x: &mut [f64], rows: usize, cols: usize) -> bool {
+        let (n, k) = (rows, cols);
         if !self.enabled || k < 2 || k > FAST_MAX_N {
             return false;
         }
         if self.eig.as_ref().map_or(true, |e| e.n() != k) {
             self.eig = Some(SymEigen::new(k, true));
-            self.g.resize(k * k, 0.0);
             self.vals.resize(k, 0.0);
             self.vecs.resize(k * k, 0.0);
         }
+        self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
         // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j)
         for j in 0..k {
-            let xj = &x[j * k..(j + 1) * k];
+            let xj = &x[j * n..(j + 1) * n];
             for i in j..k {
-                g[j * k + i] = dot(&x[i * k + i..(i + 1) * k], &xj[i..]);
+                g[j * k + i] = dot(&x[i * n + i..(i + 1) * n], &xj[i..]);
             }
         }
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
         // nothing, V0 would only mix them (a column-graded Q D2, for example)
-        let tol = rotation_tol(k);
+        let tol = rotation_tol(n);
         let orthogonal = (0..k).all(|j| (j + 1..k).all(|i| g[j * k + i].abs() <= tol * (g[j * k + j].sqrt() * g[i * k + i].sqrt())));
         if orthogonal {
             return false;
@@ -102,17 +104,16 @@ impl Preconditioner {
         if eig.solve(g, vals, Some(vecs)).is_err() {
             return false;
         }
-        // V0 by decreasing eigenvalue: the order de Rijk's pivoting would pick
+        // X <- X V0, column j = sum_l V0[l, j] x_l (x_l zero above row l), l ascending;
+        // V0's columns by decreasing eigenvalue, the order de Rijk's pivoting would pick
+        let g = &mut self.g[..n * k];
+        g.copy_from_slice(&x[..n * k]);
         for j in 0..k {
-            v[j * k..(j + 1) * k].copy_from_slice(&vecs[(k - 1 - j) * k..(k - j) * k]);
-        }
-        // X <- X V0, column j = sum_l V0[l, j] x_l (x_l zero above row l), l ascending
-        g.copy_from_slice(&x[..k * k]);
-        for j in 0..k {
-            let out = &mut x[j * k..(j + 1) * k];
+            let v0 = &vecs[(k - 1 - j) * k..(k - j) * k];
+            let out = &mut x[j * n..(j + 1) * n];
             out.fill(0.0);
-            for l in 0..k {
-                axpy(v[j * k + l], &g[l * k + l..(l + 1) * k], &mut out[l..]);
+            for (l, &c) in v0.iter().enumerate() {
+                axpy(c, &g[l * n + l..(l + 1) * n], &mut out[l..]);
             }
         }
         true
@@ -126,12 +127,12 @@ fn rotation_tol(rows: usize) -> f64 {
     (rows as f64).sqrt() * f64::EPSILON
 }
 
-/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
-/// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
-/// squared column norms. Sweeps until every pair has
+/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major); `sq`
+/// receives squared column norms (the rotations are not accumulated: the caller
+/// normalizes the columns). Sweeps until every pair has
 /// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
 #[inline(always)]
-pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
+pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64]) -> Result<usize, SolveError> {
     let (n, k) = (rows, cols);
     let tol = rotation_tol(n);
     for sweep in 1..=MAX_SWEEPS {
@@ -151,9 +152,6 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mu
             }
             if big != p {
                 swap_cols(x, n, p, big);
-                if let Some(v) = v.as_deref_mut() {
-                    swap_cols(v, k, p, big);
-                }
                 sq.swap(p, big);
             }
             if sq[p] == 0.0 {
@@ -191,14 +189,6 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mu
                 let (new_p, new_q) = (alpha - t * g, beta + t * g);
                 sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
                 sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
-                if let Some(v) = v.as_deref_mut() {
-                    let (lo, hi) = v.split_at_mut(q * k);
-                    if c == 1.0 {
-                        rotate_small(&mut lo[p * k..(p + 1) * k], &mut hi[..k], s);
-                    } else {
-                        rotate(&mut lo[p * k..(p + 1) * k], &mut hi[..k], c, s);
-                    }
-                }
             }
         }
         if !rotated {
@@ -209,7 +199,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mu
 }
 
 #[inline(always)]
-pub(crate) fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
+fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
     let (lo, hi) = x.split_at_mut(q * n);
     lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
 }
@@ -234,18 +224,14 @@ fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
     }
 }
 
-/// Insertion sort of `sq` descending, moving the columns (length n) of `x` and, if
-/// given, of `v` (length `sq.len()`) alike.
-pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&mut [f64]>) {
+/// Insertion sort of `sq` descending, moving the columns (length n) of `x` alike.
+pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize) {
     let k = sq.len();
     for i in 1..k {
         let mut j = i;
         while j > 0 && sq[j - 1] < sq[j] {
             sq.swap(j - 1, j);
             swap_cols(x, n, j - 1, j);
-            if let Some(v) = v.as_deref_mut() {
-                swap_cols(v, k, j - 1, j);
-            }
             j -= 1;
         }
     }
