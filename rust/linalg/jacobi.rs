@@ -379,19 +379,21 @@ fn reflector(col: &mut [f64]) -> f64 {
     (beta - alpha) / beta
 }
 
-/// Dot product with eight accumulators (two 4-wide vectors: vectorizes without
-/// reassociation by the compiler and halves the latency chain), in a fixed order.
+/// Dot product with eight accumulators (two 4-wide vectors, `lo` for the entries 8i..8i+4
+/// and `hi` for 8i+4..8i+8: vectorizes without reassociation by the compiler and halves
+/// the latency chain), in a fixed order.
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let mut acc = [0.0; 8];
+    let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
     for (x, y) in ca.zip(cb) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
+        for l in 0..4 {
+            lo[l] += x[l] * y[l];
+            hi[l] += x[4 + l] * y[4 + l];
         }
     }
-    let four = [acc[0] + acc[4], acc[1] + acc[5], acc[2] + acc[6], acc[3] + acc[7]];
+    let four = [lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2], lo[3] + hi[3]];
     (four[0] + four[2]) + (four[1] + four[3]) + tail
 }
 

@@ -73,7 +73,9 @@ impl Preconditioner {
     /// skip), `V0` the orthonormal eigenvectors of `X^T X` by decreasing eigenvalue.
     /// Returns false, with `x` untouched, when the preconditioner is off, `cols` exceeds
     /// [`FAST_MAX_N`], the columns are already orthogonal to the sweeps' tolerance or the
-    /// fast solver declines `X^T X`: then `V0 = I`.
+    /// fast solver declines `X^T X`: then `V0 = I`. Inlined into the caller's code for
+    /// its instruction set (the Jacobi SVD's AVX2 build).
+    #[inline(always)]
     pub(crate) fn apply(&mut self, x: &mut [f64], rows: usize, cols: usize) -> bool {
         let (n, k) = (rows, cols);
         if !self.enabled || k < 2 || k > FAST_MAX_N {

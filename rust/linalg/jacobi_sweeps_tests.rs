@@ -195,3 +195,36 @@ fn report_graded_sweeps() {
         }
     }
 }
+
+/// CPU time per solve of the gear factors, plain and preconditioned, values and vectors
+/// (`--ignored --nocapture`; thread CPU time from /proc, so other load matters little).
+#[test]
+#[ignore]
+fn report_cpu_time() {
+    fn cpu_ticks() -> u64 {
+        let s = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+        let f: Vec<&str> = s.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+        f.get(11).and_then(|u| u.parse().ok()).unwrap_or(0) + f.get(12).and_then(|u| u.parse().ok()).unwrap_or(0)
+    }
+    for (p, mistuned) in [(4, true), (12, true)] {
+        let (f, rows, n) = gear_factor(p, mistuned);
+        for pre in [false, true] {
+            for vectors in [false, true] {
+                let mut ws = JacobiSvd::new(n);
+                ws.set_preconditioning(pre);
+                let (mut s, mut v) = (vec![0.0; n], vec![0.0; n * n]);
+                let reps = if p == 4 { 2000 } else { 300 };
+                let t0 = cpu_ticks();
+                for _ in 0..reps {
+                    if vectors {
+                        ws.with_vectors(&f, rows, &mut s, &mut v).unwrap();
+                    } else {
+                        ws.values(&f, rows, &mut s).unwrap();
+                    }
+                }
+                let us = (cpu_ticks() - t0) as f64 * 1e4 / reps as f64;
+                println!("p={p} preconditioned={pre} vectors={vectors}: {us:.0} us CPU per SVD");
+            }
+        }
+    }
+}
