@@ -228,3 +228,35 @@ fn report_cpu_time() {
         }
     }
 }
+
+/// CPU time per solve of small graded matrices of the structured solver's shapes, plain
+/// and preconditioned (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn report_cpu_time_small() {
+    fn cpu_ticks() -> u64 {
+        let s = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+        let f: Vec<&str> = s.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+        f.get(11).and_then(|u| u.parse().ok()).unwrap_or(0) + f.get(12).and_then(|u| u.parse().ok()).unwrap_or(0)
+    }
+    let mut rng = Lcg(77);
+    for (m, n) in [(14, 6), (24, 12), (40, 16), (66, 24), (76, 36)] {
+        let c: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+        let d1 = graded(m, 1e3, &mut rng);
+        let d2 = graded(n, 1e2, &mut rng);
+        let a: Vec<f64> = (0..m * n).map(|e| d1[e / n] * c[e] * d2[e % n]).collect();
+        for pre in [false, true] {
+            let mut ws = JacobiSvd::new(n);
+            ws.set_preconditioning(pre);
+            let mut s = vec![0.0; n];
+            let reps = 200_000 / n;
+            let mut info = None;
+            let t0 = cpu_ticks();
+            for _ in 0..reps {
+                info = Some(ws.values(&a, m, &mut s).unwrap());
+            }
+            let us = (cpu_ticks() - t0) as f64 * 1e4 / reps as f64;
+            println!("{m}x{n} preconditioned={pre}: {us:.1} us CPU per SVD, {:?}", info.unwrap());
+        }
+    }
+}
