@@ -81,7 +81,7 @@ impl Preconditioner {
         if !self.enabled || k < 2 || k > FAST_MAX_N {
             return false;
         }
-        if self.eig.as_ref().map_or(true, |e| e.n() != k) {
+        if !self.eig.as_ref().is_some_and(|e| e.n() == k) {
             self.eig = Some(SymEigen::new(k, true));
             self.vals.resize(k, 0.0);
             self.vecs.resize(k * k, 0.0);
