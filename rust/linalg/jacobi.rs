@@ -7,41 +7,52 @@
 //! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major;
 //! 3. Householder QR with column pivoting `A P = Q R` (LAPACK `dlaqp2`, with the
 //!    Drmac-Bujanovic test for recomputing the downdated column norms);
-//! 4. Householder QR without pivoting of the transpose, `R^T = Q1 R1` (Drmac-Veselic's
-//!    second preconditioning step: one step of the QR algorithm on the Gram matrix, so
-//!    the columns of `R1^T` are much closer to orthogonal than those of `R^T`);
-//! 5. one-sided (Hestenes) Jacobi on the columns of `X = R1^T` (`k x k`, `k = min(m, n)`):
-//!    cyclic sweeps over the pairs (p, q), de Rijk's pivoting (before each p the column of
-//!    largest norm among p..k moves to p), a rotation whenever
+//! 4. preconditioning of `X = R^T` (`n x k`, `k = min(m, n)`): `X <- X V0`, `V0` the
+//!    eigenvectors of `X^T X = R R^T` from the fast dense symmetric solver, so that the
+//!    columns are orthogonal to the resolution of that solve before any rotation (`V0 = I`
+//!    above its size limit, when it declines, or when the columns of `X` are orthogonal
+//!    already). It takes the place of dgejsv's further QR factorizations of `R^T`
+//!    (which only speed up the convergence of the sweeps) and does more: a gear factor
+//!    needs two or three sweeps, one of them with rotations, instead of five to seven;
+//! 5. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
+//!    (p, q) with de Rijk's pivoting, a rotation whenever
 //!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a sweep
-//!    without rotation. Then `X V = U S` with orthogonal columns, and since
-//!    `A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T`, the singular values of `A` are the column
-//!    norms of `X V` and its right singular vectors are `P Q1 V` (the rotations are
-//!    accumulated into `V` only when vectors are wanted).
+//!    without rotation (steps 4 and 5 in [`crate::linalg::jacobi_sweeps`], which states
+//!    why step 4 keeps the accuracy below). Then `X V0 J = U S` (`J` the rotations, never
+//!    formed) with orthogonal columns, so `A P = Q R = (Q V0 J) S U^T`: the singular values
+//!    of `A` are the column norms and its right singular vectors `P U`, the normalized
+//!    columns (dgejsv's path for almost orthogonal columns, `dgesvj` with `jobu = 'U'` on
+//!    `R^T`). The values-only and the vectors paths run the same steps, so their values
+//!    are the same bits; the vectors cost one normalization more.
 //!
 //! Accuracy (Demmel-Veselic 1992, Drmac 1997, Drmac-Veselic 2008): write `A = D1 C D2`
 //! with `D1`, `D2` diagonal and `C` of full column rank. The QR step is backward stable
-//! row-wise (sorted rows, pivoted columns), the second QR column-wise and Jacobi on `X`
-//! row-wise, so the computed singular values satisfy
+//! row-wise (sorted rows, pivoted columns) and the Jacobi step on `X`, preconditioner
+//! included, row-wise, so the computed singular values satisfy
 //! `|sigma~_i - sigma_i| <= c n eps kappa(C) sigma_i` (c a modest constant, kappa the
 //! 2-norm condition number) however large the spread of `D1` and `D2`. A solver
 //! that forms `A^T A`, or any normwise backward stable SVD, only guarantees
 //! `eps sigma_max` absolutely. When `A` has a null space, the computed singular
 //! values of the null directions are of order `eps sigma_max` (not 0) and the others keep
 //! their relative accuracy; telling them apart is the caller's business (structure).
-//! The right singular vectors are orthonormal to about `n eps`; each is accurate to
-//! about `n eps kappa(C)` divided by its relative gap to the other singular values.
+//! The right singular vectors are orthonormal to about `sqrt(n) eps` (the sweeps' stopping
+//! test on the columns); each is accurate to about `n eps kappa(C)` divided by its
+//! relative gap to the other singular values (the left singular vectors of a one-sided
+//! Jacobi are as accurate as the right ones: the computed `U S` is the exact rotation of
+//! a row-wise perturbed `X`).
 //!
 //! Range: entries below `1e-150` times the largest are lost to underflow of their squares.
+//!
+//! Reproducibility: the QR and the sweeps use no FMA (the same bits with or
+//! without AVX2); `V0` comes from a solver compiled per instruction set, so the bits
+//! are those of one machine (the values agree across machines to the bound).
 //!
 //! A [`JacobiSvd`] owns every buffer (rows up to a capacity that grows only when a
 //! larger matrix is given), so repeated solves do not allocate.
 
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
-
-/// At most this many Jacobi sweeps (2 to 6 are typical after the two QR steps).
-pub const MAX_SWEEPS: usize = 40;
+use crate::linalg::jacobi_sweeps::{sort_desc, sweeps, Preconditioner};
 
 /// Reusable buffers of the Jacobi SVD of matrices with `n` columns.
 pub struct JacobiSvd {
@@ -49,13 +60,8 @@ pub struct JacobiSvd {
     /// the sorted, scaled matrix and then its QR factor in the upper triangle, column-major, `cap x n`
     a: Vec<f64>,
     cap: usize,
-    /// `R^T` (n x k) and then its QR factor `R1` (upper k x k) and reflectors, column-major
-    y: Vec<f64>,
-    tau: Vec<f64>,
-    /// `X = R1^T`, column-major `k x k`, and the accumulated rotations `V` (k x k)
+    /// `X = R^T V0` (n x k, column-major) and a scratch column
     x: Vec<f64>,
-    v: Vec<f64>,
-    /// a column of `Q1 [V; 0]`
     w: Vec<f64>,
     /// column permutation of the QR: column j of `A P` is column `perm[j]` of `A`
     perm: Vec<usize>,
@@ -67,6 +73,8 @@ pub struct JacobiSvd {
     cn0: Vec<f64>,
     /// squared column norms of X during Jacobi
     sq: Vec<f64>,
+    /// `V0` (step 4) and its buffers
+    pre: Preconditioner,
 }
 
 /// What a solve did, for tests and diagnostics.
@@ -74,6 +82,9 @@ pub struct JacobiSvd {
 pub struct SvdInfo {
     /// Jacobi sweeps, the last one without rotation included
     pub sweeps: usize,
+    /// whether the columns were preconditioned by the eigenvectors of `X^T X` (false:
+    /// `V0 = I`, the plain dgejsv path)
+    pub preconditioned: bool,
 }
 
 impl JacobiSvd {
@@ -84,10 +95,7 @@ impl JacobiSvd {
             n,
             a: vec![0.0; cap * n],
             cap,
-            y: vec![0.0; n * n],
-            tau: vec![0.0; n],
             x: vec![0.0; n * n],
-            v: vec![0.0; n * n],
             w: vec![0.0; n],
             perm: vec![0; n],
             order: Vec::with_capacity(cap),
@@ -95,7 +103,15 @@ impl JacobiSvd {
             cn: vec![0.0; n],
             cn0: vec![0.0; n],
             sq: vec![0.0; n],
+            pre: Preconditioner::new(),
         }
+    }
+
+    /// Whether the Jacobi step starts from `X V0` (the default, `true`) or from `X`
+    /// itself (`V0 = I`, the plain dgejsv path: for comparisons and tests). Both give the
+    /// singular values to the same bound; the preconditioned path in fewer sweeps.
+    pub fn set_preconditioning(&mut self, on: bool) {
+        self.pre.enabled = on;
     }
 
     /// Singular values of the row-major `m x n` matrix `a`, descending, into `sigma` (n;
@@ -203,74 +219,53 @@ impl JacobiSvd {
         }
         sigma.fill(0.0);
         if n == 0 {
-            return Ok(SvdInfo { sweeps: 0 });
+            return Ok(SvdInfo { sweeps: 0, preconditioned: false });
         }
         let k = m.min(n);
         if amax == 0.0 || k == 0 {
             if let Some(v) = v {
                 identity(v, n);
             }
-            return Ok(SvdInfo { sweeps: 0 });
+            return Ok(SvdInfo { sweeps: 0, preconditioned: false });
         }
         // a power of two near 1/amax: exact scaling, squares far from overflow
         let scale = 2f64.powi(-amax.log2().ceil() as i32);
         self.sort_rows(a, m, scale);
         self.qr_pivoted(m);
-        // Y = R^T (n x k): column i of Y is row i of R; then Y = Q1 R1
-        let y = &mut self.y[..n * k];
-        y.fill(0.0);
-        for i in 0..k {
-            for j in i..n {
-                y[i * n + j] = self.a[j * m + i];
-            }
-        }
-        householder_qr(y, n, k, &mut self.tau[..k]);
-        // X = R1^T (k x k): column i of X is row i of R1
-        let x = &mut self.x[..k * k];
+        // X = R^T (n x k): column i of X is row i of R (zero above row i)
+        let x = &mut self.x[..n * k];
         x.fill(0.0);
         for i in 0..k {
-            for j in i..k {
-                x[i * k + j] = y[j * n + i];
+            for j in i..n {
+                x[i * n + j] = self.a[j * m + i];
             }
         }
-        let vk = &mut self.v[..k * k];
-        if v.is_some() {
-            identity(vk, k);
-        }
-        let sweeps = jacobi(x, k, k, &mut self.sq[..k], v.is_some().then_some(vk))?;
+        // X <- X V0 (or V0 = I), the same in both paths; then the sweeps
+        let preconditioned = self.pre.apply(x, n, k);
+        let sweeps = sweeps(x, n, k, &mut self.sq[..k])?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
-            let c = &x[j * k..(j + 1) * k];
+            let c = &x[j * n..(j + 1) * n];
             self.sq[j] = dot(c, c);
         }
-        sort_desc(&mut self.sq[..k], x, k, v.is_some().then_some(&mut self.v[..k * k]));
+        sort_desc(&mut self.sq[..k], x, n);
         for j in 0..k {
             sigma[j] = self.sq[j].sqrt() / scale;
         }
         if let Some(v) = v {
-            // A P = Q R = Q X^T Q1^T = Q U S (Q1 V)^T: the right singular vectors are P Q1 V
-            for j in 0..k {
-                let w = &mut self.w;
-                w[..k].copy_from_slice(&self.v[j * k..(j + 1) * k]);
-                w[k..].fill(0.0);
-                for i in (0..k).rev() {
-                    let tau = self.tau[i];
-                    if tau == 0.0 {
-                        continue;
-                    }
-                    let refl = &self.y[i * n + i + 1..(i + 1) * n];
-                    let h = tau * (w[i] + dot(refl, &w[i + 1..]));
-                    w[i] -= h;
-                    axpy(-h, refl, &mut w[i + 1..]);
-                }
+            // R^T V0 J = U S and A P = Q R = Q (U S (V0 J)^T)^T = (Q V0 J) S U^T: the
+            // right singular vectors are P U, the normalized columns
+            let filled = self.sq[..k].iter().take_while(|&&s| s > 0.0).count();
+            for j in 0..filled {
+                let norm = self.sq[j].sqrt();
                 let out = &mut v[j * n..(j + 1) * n];
-                for (r, &e) in w.iter().enumerate() {
-                    out[self.perm[r]] = e;
+                for (r, &e) in x[j * n..(j + 1) * n].iter().enumerate() {
+                    out[self.perm[r]] = e / norm;
                 }
             }
-            complete_basis(v, n, k);
+            complete_basis(v, n, filled);
         }
-        Ok(SvdInfo { sweeps })
+        Ok(SvdInfo { sweeps, preconditioned })
     }
 
     /// Row norms, the order by decreasing norm, and the scaled sorted copy (column-major).
@@ -384,171 +379,28 @@ fn reflector(col: &mut [f64]) -> f64 {
     (beta - alpha) / beta
 }
 
-/// Householder QR without pivoting of the `rows x cols` column-major `y` (rows >= cols):
-/// R in the upper triangle, the reflectors below it, their factors in `tau`.
-#[inline(always)]
-fn householder_qr(y: &mut [f64], rows: usize, cols: usize, tau: &mut [f64]) {
-    for i in 0..cols {
-        let (left, right) = y.split_at_mut((i + 1) * rows);
-        let col = &mut left[i * rows + i..(i + 1) * rows];
-        tau[i] = reflector(col);
-        if tau[i] != 0.0 {
-            let v = &col[1..];
-            for c in right.chunks_exact_mut(rows).take(cols - i - 1) {
-                let c = &mut c[i..];
-                let w = tau[i] * (c[0] + dot(v, &c[1..]));
-                c[0] -= w;
-                axpy(-w, v, &mut c[1..]);
-            }
-        }
-    }
-}
-
-/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major), the
-/// rotations applied to the columns (length `cols`) of `v` too if given; `sq` receives
-/// squared column norms. Sweeps until every pair has
-/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
-#[inline(always)]
-fn jacobi(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], mut v: Option<&mut [f64]>) -> Result<usize, SolveError> {
-    let (n, k) = (rows, cols);
-    let tol = (n as f64).sqrt() * f64::EPSILON;
-    for sweep in 1..=MAX_SWEEPS {
-        // exact norms at the start of every sweep (the updates below drift by ~eps)
-        for j in 0..k {
-            let c = &x[j * n..(j + 1) * n];
-            sq[j] = dot(c, c);
-        }
-        let mut rotated = false;
-        for p in 0..k.saturating_sub(1) {
-            // de Rijk: the largest remaining column first
-            let mut big = p;
-            for q in p + 1..k {
-                if sq[q] > sq[big] {
-                    big = q;
-                }
-            }
-            if big != p {
-                swap_cols(x, n, p, big);
-                if let Some(v) = v.as_deref_mut() {
-                    swap_cols(v, k, p, big);
-                }
-                sq.swap(p, big);
-            }
-            if sq[p] == 0.0 {
-                break; // every remaining column is zero
-            }
-            for q in p + 1..k {
-                if sq[q] == 0.0 {
-                    continue;
-                }
-                let (lo, hi) = x.split_at_mut(q * n);
-                let xp = &mut lo[p * n..(p + 1) * n];
-                let xq = &mut hi[..n];
-                let g = dot(xp, xq);
-                let (alpha, beta) = (sq[p], sq[q]);
-                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
-                    continue;
-                }
-                rotated = true;
-                // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
-                let zeta = (beta - alpha) / (2.0 * g);
-                let t = if zeta.abs() > 1e150 {
-                    0.5 / zeta
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                if c == 1.0 {
-                    rotate_small(xp, xq, s);
-                } else {
-                    rotate(xp, xq, c, s);
-                }
-                // norms by the update formulas (exact in exact arithmetic); the shrinking
-                // one is recomputed when cancellation could cost more than a few eps
-                let (new_p, new_q) = (alpha - t * g, beta + t * g);
-                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
-                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
-                if let Some(v) = v.as_deref_mut() {
-                    let (lo, hi) = v.split_at_mut(q * k);
-                    if c == 1.0 {
-                        rotate_small(&mut lo[p * k..(p + 1) * k], &mut hi[..k], s);
-                    } else {
-                        rotate(&mut lo[p * k..(p + 1) * k], &mut hi[..k], c, s);
-                    }
-                }
-            }
-        }
-        if !rotated {
-            return Ok(sweep);
-        }
-    }
-    Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
-}
-
-#[inline(always)]
-fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
-    let (lo, hi) = x.split_at_mut(q * n);
-    lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
-}
-
-/// x_p <- c x_p - s x_q, x_q <- s x_p + c x_q.
-#[inline(always)]
-fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
-    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
-        let (u, w) = (*a, *b);
-        *a = c * u - s * w;
-        *b = s * u + c * w;
-    }
-}
-
-/// [`rotate`] with `c == 1` (the rounded cosine of a tiny angle): two axpys.
-#[inline(always)]
-fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
-    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
-        let (u, w) = (*a, *b);
-        *a = u - s * w;
-        *b = s * u + w;
-    }
-}
-
-/// Dot product with eight accumulators (two 4-wide vectors: vectorizes without
-/// reassociation by the compiler and halves the latency chain), in a fixed order.
+/// Dot product with eight accumulators (two 4-wide vectors, `lo` for the entries 8i..8i+4
+/// and `hi` for 8i+4..8i+8: vectorizes without reassociation by the compiler and halves
+/// the latency chain), in a fixed order.
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let mut acc = [0.0; 8];
+    let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
     for (x, y) in ca.zip(cb) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
+        for l in 0..4 {
+            lo[l] += x[l] * y[l];
+            hi[l] += x[4 + l] * y[4 + l];
         }
     }
-    let four = [acc[0] + acc[4], acc[1] + acc[5], acc[2] + acc[6], acc[3] + acc[7]];
+    let four = [lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2], lo[3] + hi[3]];
     (four[0] + four[2]) + (four[1] + four[3]) + tail
 }
 
 #[inline(always)]
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (b, &a) in y.iter_mut().zip(x) {
         *b += alpha * a;
-    }
-}
-
-/// Insertion sort of `sq` descending, moving the columns (length n) of `x` and, if
-/// given, of `v` (length `sq.len()`) alike.
-fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize, mut v: Option<&mut [f64]>) {
-    let k = sq.len();
-    for i in 1..k {
-        let mut j = i;
-        while j > 0 && sq[j - 1] < sq[j] {
-            sq.swap(j - 1, j);
-            swap_cols(x, n, j - 1, j);
-            if let Some(v) = v.as_deref_mut() {
-                swap_cols(v, k, j - 1, j);
-            }
-            j -= 1;
-        }
     }
 }
 
@@ -597,4 +449,4 @@ fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
 
 #[cfg(test)]
 #[path = "jacobi_tests.rs"]
-mod tests;
+pub(crate) mod tests;

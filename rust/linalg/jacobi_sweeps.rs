@@ -1,0 +1,244 @@
+//! The one-sided Jacobi sweeps of [`crate::linalg::jacobi`] and their preconditioner.
+//!
+//! Algorithm, on the lower-trapezoidal `X = R^T` (`n x k`, column-major, `n >= k`) of the
+//! pivoted QR `A P = Q R`:
+//! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
+//!    triangle, each entry one fixed-order dot product), its eigenvectors `V0` by the
+//!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
+//!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (each
+//!    column of the product a sum of axpys in a fixed order, so the bits depend only on
+//!    the inputs and the CPU). When no pair of columns of `X` is beyond the sweeps'
+//!    rotation tolerance (read off `G`), `V0 = I`: the plain sweep rotates nothing and
+//!    `V0` could only mix the columns. `X V0` has columns orthogonal up to the
+//!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps that finish the
+//!    job rotate few pairs: on the factor of the example gear one sweep with rotations
+//!    and one or two without, instead of five to seven sweeps that rotate almost every
+//!    pair. Above [`FAST_MAX_N`] columns, or when the fast solver declines `G` (out of
+//!    its range, not converged), `V0 = I`: the plain path.
+//! 2. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
+//!    p the column of largest norm among p..k moves to p), a rotation whenever
+//!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a
+//!    sweep without rotation. The rotations are not accumulated: the right singular
+//!    vectors of `A` are the normalized columns (see [`crate::linalg::jacobi`]), so the
+//!    values-only and the vectors paths run the same arithmetic and their singular
+//!    values are bit-identical.
+//!
+//! Accuracy of the preconditioner. The computed `X V0` is `(X + dX) W` with `W` exactly
+//! orthogonal (the nearest orthogonal matrix to the computed `V0`, which is orthonormal
+//! to `O(k eps)`) and `dX` small row by row: row `i` of the product is the row `x_i` of
+//! `X` times `V0`, so its error is at most `k eps ||x_i||` (fixed-order sums), and the
+//! departure of `V0` from `W` adds `O(k eps) ||x_i||` more. That is the class of error
+//! the Jacobi rotations themselves commit (each rotation of two columns changes every
+//! row by `O(eps)` times that row's norm), so the whole Jacobi step, preconditioner
+//! included, is row-wise backward stable, and the dgejsv bound
+//! `|sigma~_i - sigma_i| <= c n eps kappa(C) sigma_i` of [`crate::linalg::jacobi`] stands
+//! with a slightly larger `c`. Nothing of the accuracy rests on the quality of `V0`:
+//! for a graded matrix the fast solve resolves the eigenvectors of `G`'s small
+//! eigenvalues poorly (`eps ||G||` absolutely), which leaves `X V0`'s small columns
+//! mixed, and the sweeps then rotate them apart as they would have without `V0`; a
+//! poor `V0` costs sweeps, never accuracy. Measured (jacobi_sweeps tests, factored and
+//! structured tests, the 40-digit references of tests/test_accuracy.py): the singular
+//! values of the preconditioned and the plain paths agree to a few `k eps` relatively on
+//! graded random matrices with spreads up to 1e13 and on the gear factors.
+
+use crate::error::SolveError;
+use crate::linalg::eigen::FAST_MAX_N;
+use crate::linalg::jacobi::{axpy, dot};
+use crate::linalg::symmetric::SymEigen;
+
+/// At most this many Jacobi sweeps (2 or 3 are typical with the preconditioner, 5 or 6
+/// without).
+pub const MAX_SWEEPS: usize = 40;
+
+/// Buffers of the preconditioner: the fast symmetric solver (built for the size of the
+/// first `X` it meets, rebuilt only when the size changes), `G` and scratch.
+pub(crate) struct Preconditioner {
+    /// off: always `V0 = I` (the plain path; tests and comparisons)
+    pub(crate) enabled: bool,
+    eig: Option<SymEigen>,
+    /// `G = X^T X` (k x k, column-major, lower triangle), then a copy of `X`
+    g: Vec<f64>,
+    /// eigenvalues of `G` (ascending), then the eigenvectors before reordering
+    vals: Vec<f64>,
+    vecs: Vec<f64>,
+}
+
+impl Preconditioner {
+    pub(crate) fn new() -> Self {
+        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
+    }
+
+    /// `X <- X V0` for the lower-trapezoidal `x` (`rows x cols`, column-major, `rows >=
+    /// cols`: column `i` is zero above row `i`, which the Gram matrix and the product
+    /// skip), `V0` the orthonormal eigenvectors of `X^T X` by decreasing eigenvalue.
+    /// Returns false, with `x` untouched, when the preconditioner is off, `cols` exceeds
+    /// [`FAST_MAX_N`], the columns are already orthogonal to the sweeps' tolerance or the
+    /// fast solver declines `X^T X`: then `V0 = I`. Inlined into the caller's code for
+    /// its instruction set (the Jacobi SVD's AVX2 build).
+    #[inline(always)]
+    pub(crate) fn apply(&mut self, x: &mut [f64], rows: usize, cols: usize) -> bool {
+        let (n, k) = (rows, cols);
+        if !self.enabled || k < 2 || k > FAST_MAX_N {
+            return false;
+        }
+        if !self.eig.as_ref().is_some_and(|e| e.n() == k) {
+            self.eig = Some(SymEigen::new(k, true));
+            self.vals.resize(k, 0.0);
+            self.vecs.resize(k * k, 0.0);
+        }
+        self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
+        let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
+        // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j)
+        for j in 0..k {
+            let xj = &x[j * n..(j + 1) * n];
+            for i in j..k {
+                g[j * k + i] = dot(&x[i * n + i..(i + 1) * n], &xj[i..]);
+            }
+        }
+        // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
+        // nothing, V0 would only mix them (a column-graded Q D2, for example)
+        let tol = rotation_tol(n);
+        let orthogonal = (0..k).all(|j| (j + 1..k).all(|i| g[j * k + i].abs() <= tol * (g[j * k + j].sqrt() * g[i * k + i].sqrt())));
+        if orthogonal {
+            return false;
+        }
+        let Some(eig) = self.eig.as_mut() else { return false };
+        if eig.solve(g, vals, Some(vecs)).is_err() {
+            return false;
+        }
+        // X <- X V0, column j = sum_l V0[l, j] x_l (x_l zero above row l), l ascending;
+        // V0's columns by decreasing eigenvalue, the order de Rijk's pivoting would pick
+        let g = &mut self.g[..n * k];
+        g.copy_from_slice(&x[..n * k]);
+        for j in 0..k {
+            let v0 = &vecs[(k - 1 - j) * k..(k - j) * k];
+            let out = &mut x[j * n..(j + 1) * n];
+            out.fill(0.0);
+            for (l, &c) in v0.iter().enumerate() {
+                axpy(c, &g[l * n + l..(l + 1) * n], &mut out[l..]);
+            }
+        }
+        true
+    }
+}
+
+/// The sweeps rotate a pair of columns (length `rows`) when
+/// `|x_p . x_q| > rotation_tol(rows) ||x_p|| ||x_q||`: `sqrt(rows) eps`.
+#[inline(always)]
+fn rotation_tol(rows: usize) -> f64 {
+    (rows as f64).sqrt() * f64::EPSILON
+}
+
+/// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major); `sq`
+/// receives squared column norms (the rotations are not accumulated: the caller
+/// normalizes the columns). Sweeps until every pair has
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
+#[inline(always)]
+pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64]) -> Result<usize, SolveError> {
+    let (n, k) = (rows, cols);
+    let tol = rotation_tol(n);
+    for sweep in 1..=MAX_SWEEPS {
+        // exact norms at the start of every sweep (the updates below drift by ~eps)
+        for j in 0..k {
+            let c = &x[j * n..(j + 1) * n];
+            sq[j] = dot(c, c);
+        }
+        let mut rotated = false;
+        for p in 0..k.saturating_sub(1) {
+            // de Rijk: the largest remaining column first
+            let mut big = p;
+            for q in p + 1..k {
+                if sq[q] > sq[big] {
+                    big = q;
+                }
+            }
+            if big != p {
+                swap_cols(x, n, p, big);
+                sq.swap(p, big);
+            }
+            if sq[p] == 0.0 {
+                break; // every remaining column is zero
+            }
+            for q in p + 1..k {
+                if sq[q] == 0.0 {
+                    continue;
+                }
+                let (lo, hi) = x.split_at_mut(q * n);
+                let xp = &mut lo[p * n..(p + 1) * n];
+                let xq = &mut hi[..n];
+                let g = dot(xp, xq);
+                let (alpha, beta) = (sq[p], sq[q]);
+                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
+                    continue;
+                }
+                rotated = true;
+                // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
+                let zeta = (beta - alpha) / (2.0 * g);
+                let t = if zeta.abs() > 1e150 {
+                    0.5 / zeta
+                } else {
+                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                if c == 1.0 {
+                    rotate_small(xp, xq, s);
+                } else {
+                    rotate(xp, xq, c, s);
+                }
+                // norms by the update formulas (exact in exact arithmetic); the shrinking
+                // one is recomputed when cancellation could cost more than a few eps
+                let (new_p, new_q) = (alpha - t * g, beta + t * g);
+                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
+                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
+            }
+        }
+        if !rotated {
+            return Ok(sweep);
+        }
+    }
+    Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
+}
+
+#[inline(always)]
+fn swap_cols(x: &mut [f64], n: usize, p: usize, q: usize) {
+    let (lo, hi) = x.split_at_mut(q * n);
+    lo[p * n..(p + 1) * n].swap_with_slice(&mut hi[..n]);
+}
+
+/// x_p <- c x_p - s x_q, x_q <- s x_p + c x_q.
+#[inline(always)]
+fn rotate(xp: &mut [f64], xq: &mut [f64], c: f64, s: f64) {
+    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+        let (u, w) = (*a, *b);
+        *a = c * u - s * w;
+        *b = s * u + c * w;
+    }
+}
+
+/// [`rotate`] with `c == 1` (the rounded cosine of a tiny angle): two axpys.
+#[inline(always)]
+fn rotate_small(xp: &mut [f64], xq: &mut [f64], s: f64) {
+    for (a, b) in xp.iter_mut().zip(xq.iter_mut()) {
+        let (u, w) = (*a, *b);
+        *a = u - s * w;
+        *b = s * u + w;
+    }
+}
+
+/// Insertion sort of `sq` descending, moving the columns (length n) of `x` alike.
+pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize) {
+    let k = sq.len();
+    for i in 1..k {
+        let mut j = i;
+        while j > 0 && sq[j - 1] < sq[j] {
+            sq.swap(j - 1, j);
+            swap_cols(x, n, j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "jacobi_sweeps_tests.rs"]
+mod tests;
