@@ -24,10 +24,12 @@
 //! split of an accidental degeneracy into its type parts; [`canonical_modes`] returns None
 //! for it and the caller takes the numpy path, which has that split.
 
+use std::cell::RefCell;
+
 use nalgebra::DMatrix;
 
 use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
-use crate::model::{Layout, CENTRAL, DOFS, PHI, THETA, X, Y};
+use crate::model::{Layout, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y};
 
 /// Entries within this relative distance of the largest energy count as tied (the first
 /// of them is the pivot); Python reads it as `_core.TIE` (`schema.TIE`).
@@ -40,27 +42,70 @@ pub struct Canonical {
     pub purities: Vec<[f64; 3]>,
 }
 
+/// What [`canonical_modes`] keeps per thread between calls: the purity basis and TT fit
+/// of the last gear (the small eigen-solves and pseudo-inverses of `PurityBasis::new`,
+/// `TtFit::new`), keyed by the exact bits of its planet angles and planet masses (all
+/// they depend on), and the buffers. The batch engine rebuilds its basis on the same rule
+/// (`batch::post_process`); a cached basis is the one `new` would build, bit for bit.
+struct Shared {
+    alpha: Vec<u64>,
+    masses: Vec<u64>,
+    basis: PurityBasis,
+    fit: Option<TtFit>,
+    block: Block,
+    scratch: Vec<f64>,
+}
+
+thread_local! {
+    static SHARED: RefCell<Option<Shared>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` on this thread's [`Shared`] for the planet angles `alpha` and masses `m`
+/// (rebuilt unless both match bit for bit).
+fn with_shared<R>(alpha: &[f64], m: &[f64], f: impl FnOnce(&mut Shared) -> R) -> R {
+    let planet = &m[Layout::dof(FIRST_PLANET, PHI).min(m.len())..];
+    let same = |a: &[u64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| *x == y.to_bits());
+    SHARED.with(|cell| {
+        let mut cell = cell.borrow_mut();
+        if !cell.as_ref().is_some_and(|s| same(&s.alpha, alpha) && same(&s.masses, planet)) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+            let (block, scratch) = cell.take().map_or_else(Default::default, |s| (s.block, s.scratch));
+            *cell = Some(Shared { alpha: bits(alpha), masses: bits(planet), basis: PurityBasis::new(alpha, m), fit: None, block, scratch });
+        }
+        f(cell.as_mut().expect("made above"))
+    })
+}
+
 /// The canonical basis of the modes `q` (n x N column-major, n = `m.len()`, overwritten)
 /// with eigenvalues `vals` (N, ascending): see the module documentation. `alpha`: the p
 /// planet angles (rad); `m`: the n diagonal masses, 0 at the held DOFs; `rtol`: the
 /// relative group tolerance. None (and `q` unchanged) when a degenerate group is not of
-/// one type.
+/// one type. The per-gear data is kept per thread ([`Shared`]).
 pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
+    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol))
+}
+
+fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
     let n = m.len();
     let count = vals.len();
     debug_assert_eq!(q.len(), n * count);
     let groups = groups(vals, rtol);
     let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
-    let mut block = Block::default();
     let mut multiplicity = vec![1; count];
-    let input = q.to_vec();
+    // the input of the groups of several modes, to give back unchanged (a single mode
+    // only changes sign)
+    let mut input = Vec::new();
+    let mut flipped = Vec::new();
     for &(a, b) in &groups {
         multiplicity[a..b].fill(b - a);
-        block.canonical(&mut q[a * n..b * n], &sm, b - a);
+        if b - a > 1 {
+            input.extend_from_slice(&q[a * n..b * n]);
+            s.block.canonical(&mut q[a * n..b * n], &sm, b - a);
+        } else if single(&mut q[a * n..b * n], &sm) {
+            flipped.push(a);
+        }
     }
-    let basis = PurityBasis::new(alpha, m);
-    let mut scratch = Vec::new();
-    let purities: Vec<[f64; 3]> = (0..count).map(|j| basis.purities(&q[j * n..(j + 1) * n], m, &mut scratch)).collect();
+    let purities: Vec<[f64; 3]> = (0..count).map(|j| s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch)).collect();
     // every group of several modes must be of one type (else: the caller's type split).
     // The summed RA and TT purities of a group are traces of its projected Grams, the
     // same in every basis; a summed P purity this close to g puts the P Gram's trace, and
@@ -76,17 +121,16 @@ pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rt
                 }
             }
             if !sum.iter().any(|&s| s >= g as f64 - 0.5 * SPLIT_TOL) {
-                q.copy_from_slice(&input);
+                restore(q, &input, &flipped, &groups, n);
                 return None;
             }
         }
     }
-    let mut fit = None;
     for &(a, b) in &groups {
         if b - a != 2 || best(&purities[a]) != 1 || best(&purities[a + 1]) != 1 {
             continue;
         }
-        let fit = fit.get_or_insert_with(|| TtFit::new(alpha));
+        let fit = s.fit.get_or_insert_with(|| TtFit::new(alpha));
         let (v0, v1) = q[a * n..b * n].split_at_mut(n);
         let partner = fit.partner(v0);
         let dot: f64 = v1.iter().zip(m).zip(&partner).map(|((x, w), y)| x * w * y).sum();
@@ -95,6 +139,21 @@ pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rt
         }
     }
     Some(Canonical { multiplicity, purities })
+}
+
+/// Undoes [`canonical_with`]'s changes to `q`: the saved `input` of the groups of several
+/// modes back in place and the `flipped` single modes turned back.
+fn restore(q: &mut [f64], input: &[f64], flipped: &[usize], groups: &[(usize, usize)], n: usize) {
+    let mut at = 0;
+    for &(a, b) in groups {
+        if b - a > 1 {
+            q[a * n..b * n].copy_from_slice(&input[at..at + (b - a) * n]);
+            at += (b - a) * n;
+        }
+    }
+    for &j in flipped {
+        q[j * n..(j + 1) * n].iter_mut().for_each(|x| *x = -*x);
+    }
 }
 
 /// Index of the largest purity, the first on ties (numpy's argmax).
@@ -121,12 +180,13 @@ fn groups(vals: &[f64], rtol: f64) -> Vec<(usize, usize)> {
     out
 }
 
-/// Buffers of the pivoted Gram-Schmidt of one group (reused between groups).
+/// Buffers of the pivoted Gram-Schmidt of one group (reused between groups and, through
+/// [`Shared`], between calls).
 #[derive(Default)]
 struct Block {
-    /// W = sqrt(M) U, row-major n x g (row d: DOF d's coordinates in the group)
+    /// W = sqrt(M) U, column-major n x g (entry d of column j: DOF d's coordinate j)
     w: Vec<f64>,
-    /// what remains of W, R = W (I - B^T B), row-major n x g
+    /// what remains of W, R = W (I - B^T B), column-major n x g
     rest: Vec<f64>,
     /// chosen coefficient rows, g x g
     b: Vec<f64>,
@@ -134,6 +194,8 @@ struct Block {
     out: Vec<f64>,
     r: Vec<f64>,
     c: Vec<f64>,
+    /// per DOF: R[d] . r, then |R[d]|^2 (the energies)
+    dots: Vec<f64>,
     energy: Vec<f64>,
 }
 
@@ -142,15 +204,19 @@ impl Block {
     /// The rest R = W (I - B^T B) is kept by deflation, R -= (R r) r^T per chosen row r
     /// (modified Gram-Schmidt: O(n g) a step), and the energies |R[d]|^2 are summed from
     /// it afresh at every step (no downdate of squared norms, whose cancellation would
-    /// blur the tie rule).
+    /// blur the tie rule), in the same pass. Every loop runs over the DOFs innermost
+    /// (column-major buffers: independent sums, not one serial chain per DOF); each DOF's
+    /// sums still add the group's coordinates in their order, so the numbers are those of
+    /// the row-by-row definition.
     fn canonical(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
         let n = sm.len();
+        if g == 1 {
+            single(u, sm);
+            return;
+        }
         self.w.clear();
-        self.w.resize(n * g, 0.0);
-        for j in 0..g {
-            for d in 0..n {
-                self.w[d * g + j] = sm[d] * u[j * n + d];
-            }
+        for col in u.chunks_exact(n) {
+            self.w.extend(col.iter().zip(sm).map(|(x, s)| s * x));
         }
         self.rest.clear();
         self.rest.extend_from_slice(&self.w);
@@ -160,16 +226,21 @@ impl Block {
         self.out.resize(n * g, 0.0);
         self.r.resize(g, 0.0);
         self.c.resize(g, 0.0);
+        self.dots.resize(n, 0.0);
+        self.energy.clear();
         self.energy.resize(n, 0.0);
-        for k in 0..g {
-            let mut top = 0.0f64;
-            for (e, row) in self.energy.iter_mut().zip(self.rest.chunks_exact(g)) {
-                *e = row.iter().map(|x| x * x).sum();
-                top = top.max(*e);
+        for col in self.rest.chunks_exact(n) {
+            for (e, x) in self.energy.iter_mut().zip(col) {
+                *e += x * x;
             }
+        }
+        for k in 0..g {
+            let top = self.energy.iter().fold(0.0f64, |a, &e| a.max(e));
             let cut = top * (1.0 - TIE);
             let piv = self.energy.iter().position(|&e| e >= cut).unwrap_or(0);
-            self.r.copy_from_slice(&self.w[piv * g..(piv + 1) * g]);
+            for (j, r) in self.r.iter_mut().enumerate() {
+                *r = self.w[j * n + piv];
+            }
             for _ in 0..2 {
                 project_out(&mut self.r, &self.b[..k * g], &mut self.c[..k], g);
             }
@@ -183,21 +254,34 @@ impl Block {
             }
             self.b[k * g..(k + 1) * g].copy_from_slice(&self.r);
             if k + 1 < g {
-                for row in self.rest.chunks_exact_mut(g) {
-                    let c: f64 = row.iter().zip(&self.r).map(|(x, y)| x * y).sum();
-                    for (x, &y) in row.iter_mut().zip(&self.r) {
-                        *x -= c * y;
-                    }
-                }
+                self.deflate();
             }
             let col = &mut self.out[k * n..(k + 1) * n];
-            for (j, &rj) in self.r.iter().enumerate() {
-                for (o, &x) in col.iter_mut().zip(&u[j * n..(j + 1) * n]) {
+            for (&rj, uj) in self.r.iter().zip(u.chunks_exact(n)) {
+                for (o, &x) in col.iter_mut().zip(uj) {
                     *o += x * rj;
                 }
             }
         }
         u.copy_from_slice(&self.out);
+    }
+
+    /// R -= (R r) r^T for the new row r, and the energies |R[d]|^2 of the new rest.
+    fn deflate(&mut self) {
+        let n = self.dots.len();
+        self.dots.fill(0.0);
+        for (&rj, col) in self.r.iter().zip(self.rest.chunks_exact(n)) {
+            for (c, &x) in self.dots.iter_mut().zip(col) {
+                *c += x * rj;
+            }
+        }
+        self.energy.fill(0.0);
+        for (&rj, col) in self.r.iter().zip(self.rest.chunks_exact_mut(n)) {
+            for ((x, &c), e) in col.iter_mut().zip(&self.dots).zip(self.energy.iter_mut()) {
+                *x -= c * rj;
+                *e += *x * *x;
+            }
+        }
     }
 
     /// Writes into `r` the longest column of I - B^T B (B: the first k rows) and returns
@@ -223,6 +307,23 @@ impl Block {
             1.0
         }
     }
+}
+
+/// [`Block::canonical`] of a single mode u (n), in place: the sign that makes its
+/// largest-energy entry positive, by the same arithmetic (r = w_d / |w_d| = +-1).
+/// True when it turned the sign.
+fn single(u: &mut [f64], sm: &[f64]) -> bool {
+    let w = |d: usize| sm[d] * u[d];
+    let top = (0..u.len()).fold(0.0f64, |a, d| a.max(w(d) * w(d)));
+    let cut = top * (1.0 - TIE);
+    let piv = (0..u.len()).position(|d| w(d) * w(d) >= cut).unwrap_or(0);
+    let x = w(piv);
+    let norm = (x * x).sqrt();
+    let r = if norm.is_nan() || norm <= 0.0 { 1.0 } else { x / norm };
+    for v in u.iter_mut() {
+        *v = 0.0 + *v * r;
+    }
+    r < 0.0
 }
 
 /// r -= B^T (B r) for the rows B (k x g row-major; `c`: k scratch).
@@ -295,6 +396,7 @@ impl TtFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::modal::purity::GROUP_RTOL;
 
     /// An M-orthonormal group of g random vectors in n DOFs.
     fn group(n: usize, g: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
@@ -335,6 +437,113 @@ mod tests {
                 assert!((dot - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
             }
         }
+    }
+
+    /// The pivot rule row by row, as first written (row-major W and rest, the energies
+    /// summed per row): the definition `Block::canonical` must reproduce bit for bit.
+    fn row_block(u: &mut [f64], sm: &[f64], g: usize) {
+        let n = sm.len();
+        let mut w = vec![0.0; n * g];
+        for j in 0..g {
+            for d in 0..n {
+                w[d * g + j] = sm[d] * u[j * n + d];
+            }
+        }
+        let mut rest = w.clone();
+        let (mut b, mut out, mut c) = (vec![0.0; g * g], vec![0.0; n * g], vec![0.0; g]);
+        for k in 0..g {
+            let energy: Vec<f64> = rest.chunks_exact(g).map(|row| row.iter().map(|x| x * x).sum()).collect();
+            let top = energy.iter().fold(0.0f64, |a, &e| a.max(e));
+            let piv = energy.iter().position(|&e| e >= top * (1.0 - TIE)).unwrap_or(0);
+            let mut r = w[piv * g..(piv + 1) * g].to_vec();
+            for _ in 0..2 {
+                project_out(&mut r, &b[..k * g], &mut c[..k], g);
+            }
+            let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(norm > 0.0, "the test groups have no round-off-only rests");
+            r.iter_mut().for_each(|x| *x /= norm);
+            b[k * g..(k + 1) * g].copy_from_slice(&r);
+            for row in rest.chunks_exact_mut(g) {
+                let c: f64 = row.iter().zip(&r).map(|(x, y)| x * y).sum();
+                row.iter_mut().zip(&r).for_each(|(x, &y)| *x -= c * y);
+            }
+            for (j, &rj) in r.iter().enumerate() {
+                for (o, &x) in out[k * n..(k + 1) * n].iter_mut().zip(&u[j * n..(j + 1) * n]) {
+                    *o += x * rj;
+                }
+            }
+        }
+        u.copy_from_slice(&out);
+    }
+
+    #[test]
+    fn canonical_block_is_the_row_by_row_rule_bit_for_bit() {
+        let mut block = Block::default();
+        for (g, seed) in (1..=10).zip(11..) {
+            let (m, u) = group(37, g, seed);
+            let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
+            let (mut got, mut want) = (u.clone(), u.clone());
+            block.canonical(&mut got, &sm, g);
+            row_block(&mut want, &sm, g);
+            assert!(got.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()), "g = {g}");
+        }
+        // ties: equal masses and entries equal by symmetry take the first DOF
+        let sm = vec![1.0; 4];
+        let h = 0.5f64;
+        let mut u = vec![h, h, h, h, h, -h, h, -h];
+        let mut want = u.clone();
+        block.canonical(&mut u, &sm, 2);
+        row_block(&mut want, &sm, 2);
+        assert_eq!(u, want);
+        assert!(u[0] > 0.0 && u[4].abs() < 1e-15, "{u:?}");
+    }
+
+    /// (alpha, masses, eigenvalues, shapes) of the Table 1 gear with p planets, planet 1's
+    /// mass (and inertias) scaled by `scale`.
+    fn solved(p: usize, scale: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        use crate::model::BodyField;
+        let (layout, mut params) = crate::model::example_gear(p, 0.024);
+        for f in [BodyField::Mass, BodyField::TiltInertia, BodyField::PolarInertia] {
+            params[layout.body(Layout::planet_body(0), f)] *= scale;
+        }
+        let n = layout.n_dof();
+        let mut m = vec![0.0; n];
+        crate::model::mass_diagonal(&layout, &params, &mut m);
+        let alpha = params[layout.planet_angles()].to_vec();
+        let mut solver = crate::modal::factored::FactoredSolver::new(&layout);
+        let (mut vals, mut vecs, mut bounds) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n]);
+        solver.solve(&params, &mut vals, Some(&mut vecs), &mut bounds).unwrap();
+        (alpha, m, vals, vecs)
+    }
+
+    type Out = (Vec<u64>, Vec<usize>, Vec<u64>);
+
+    fn run((alpha, m, vals, vecs): &(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)) -> Out {
+        let mut q = vecs.clone();
+        let c = canonical_modes(alpha, m, vals, &mut q, GROUP_RTOL).expect("of one type");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+        (bits(&q), c.multiplicity, bits(&c.purities.concat()))
+    }
+
+    #[test]
+    fn the_per_thread_basis_is_a_fresh_one_and_follows_the_gear() {
+        let tuned = solved(4, 1.0);
+        let heavy = solved(4, 1.3);
+        let mut turned = tuned.clone();
+        turned.0[1] += 1e-3;   // other planet angles, the same masses and shapes
+        let cases = [tuned.clone(), heavy, turned, tuned];
+        // each case computed alone on a fresh thread (nothing cached)
+        let fresh: Vec<Out> = cases.iter().map(|c| {
+            let c = c.clone();
+            std::thread::spawn(move || run(&c)).join().unwrap()
+        }).collect();
+        // one after the other on one thread: every call after the first finds the basis
+        // of the call before
+        let reused: Vec<Out> = std::thread::spawn(move || cases.iter().map(run).collect()).join().unwrap();
+        assert_eq!(reused, fresh);
+        // and the cases differ: a stale basis would have shown
+        assert_ne!(fresh[0].2, fresh[1].2);
+        assert_ne!(fresh[0].2, fresh[2].2);
     }
 
     #[test]

@@ -61,6 +61,13 @@ impl PurityBasis {
     /// share their right-hand sides r = B^T W v: the energy of a projection is
     /// r^T pinv(B^T W B) r, and the complement's is v^T W v minus that of [1 cos sin].
     fn fractions(&self, q: &[f64], m: &[f64]) -> (f64, [f64; 3]) {
+        self.fractions_and_residual(q, m, None)
+    }
+
+    /// [`Self::fractions`], and the weighted complement residual of [`Self::residual`]
+    /// into `resid` (6 p) when given, from the same right-hand sides (the same numbers
+    /// as computing them apart).
+    fn fractions_and_residual(&self, q: &[f64], m: &[f64], mut resid: Option<&mut [f64]>) -> (f64, [f64; 3]) {
         // 8 independent partial sums (a serial sum would be a 4-cycle add chain per entry)
         let mut acc = [0.0f64; 8];
         for (qs, ms) in q.chunks(8).zip(m.chunks(8)) {
@@ -78,7 +85,11 @@ impl PurityBasis {
             let rt = Vector2::new(r.y, r.z);
             e_ra += r.x * r.x * self.pinv_ra[d];
             e_tt += rt.dot(&(self.pinv_tt[d] * rt));
-            e_rest += (vwv - r.dot(&(self.pinv_all[d] * r))).max(0.0);
+            let c = self.pinv_all[d] * r;
+            e_rest += (vwv - r.dot(&c)).max(0.0);
+            if let Some(resid) = resid.as_deref_mut() {
+                self.residual_row(q, d, &c, resid);
+            }
         }
         (total, [e_ra / total, e_tt / total, e_rest / total])
     }
@@ -99,13 +110,20 @@ impl PurityBasis {
 
     /// The weighted complement residual of mode `q` (DOF-major 6 x p) into `resid`.
     fn residual(&self, q: &[f64], resid: &mut [f64]) {
-        let p = self.p;
         for d in 0..DOFS {
             let c = self.pinv_all[d] * self.rhs(q, d).0;
-            for i in 0..p {
-                let proj = c.x * self.pats[0][i] + c.y * self.pats[1][i] + c.z * self.pats[2][i];
-                resid[d * p + i] = (q[Layout::dof(Layout::planet_body(i), d)] - proj) * self.sqrt_w[DOFS * i + d];
-            }
+            self.residual_row(q, d, &c, resid);
+        }
+    }
+
+    /// Row `d` of the residual: the planet column of DOF `d` minus its projection with
+    /// coefficients `c` on [1 cos sin], weighted by sqrt(m).
+    #[inline(always)]
+    fn residual_row(&self, q: &[f64], d: usize, c: &Vector3<f64>, resid: &mut [f64]) {
+        let p = self.p;
+        for i in 0..p {
+            let proj = c.x * self.pats[0][i] + c.y * self.pats[1][i] + c.z * self.pats[2][i];
+            resid[d * p + i] = (q[Layout::dof(Layout::planet_body(i), d)] - proj) * self.sqrt_w[DOFS * i + d];
         }
     }
 
@@ -133,8 +151,9 @@ impl PurityBasis {
     /// the binding `_core.type_purities` (the single-gear path).
     #[cfg_attr(not(feature = "python"), allow(dead_code))]
     pub fn purities(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> [f64; 3] {
-        let (total, [ra, tt, _]) = self.fractions(q, m);
-        [ra, tt, self.planet_fraction(q, total, scratch)].map(|v| v.clamp(0.0, 1.0))
+        scratch.resize(DOFS * self.p, 0.0);
+        let (total, [ra, tt, _]) = self.fractions_and_residual(q, m, Some(&mut scratch[..]));
+        [ra, tt, self.residual_fraction(&scratch[..DOFS * self.p], total)].map(|v| v.clamp(0.0, 1.0))
     }
 
     /// The P purity of mode `q`: the largest squared singular value of its weighted
@@ -143,8 +162,23 @@ impl PurityBasis {
         let p = self.p;
         scratch.resize(DOFS * p, 0.0);
         self.residual(q, scratch);
-        let resid = &scratch[..DOFS * p];
-        let g = Matrix6::<f64>::from_fn(|a, b| (0..p).map(|i| resid[a * p + i] * resid[b * p + i]).sum::<f64>());
+        self.residual_fraction(&scratch[..DOFS * p], total)
+    }
+
+    /// [`Self::planet_fraction`] of the residual `resid` (6 p, DOF-major). The Gram is
+    /// symmetric: each off-diagonal sum is formed once (the same products, so the same
+    /// matrix as summing both halves).
+    fn residual_fraction(&self, resid: &[f64], total: f64) -> f64 {
+        let p = self.p;
+        let mut g = Matrix6::<f64>::zeros();
+        for a in 0..DOFS {
+            let ra = &resid[a * p..(a + 1) * p];
+            for b in a..DOFS {
+                let v = ra.iter().zip(&resid[b * p..(b + 1) * p]).map(|(x, y)| x * y).sum::<f64>();
+                g[(a, b)] = v;
+                g[(b, a)] = v;
+            }
+        }
         top_eigenvalue(&g) / total
     }
 
@@ -286,6 +320,9 @@ mod tests {
             let (t, p) = basis.best(q, &m, &mut scratch);
             let top = all.iter().cloned().fold(0.0f64, f64::max);
             assert!((top - p).abs() < 1e-12 && (all[t as usize] - p).abs() < 1e-12, "mode {j}: {all:?} vs ({t}, {p})");
+            // the fused residual of `purities` is `best`'s, bit for bit
+            let (total, _) = basis.fractions(q, &m);
+            assert_eq!(all[2].to_bits(), basis.planet_fraction(q, total, &mut scratch).clamp(0.0, 1.0).to_bits());
         }
     }
 
