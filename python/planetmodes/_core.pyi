@@ -350,6 +350,31 @@ def canonical_modes(
     a degenerate group is not of one type (the caller splits it by type).
     """
 
+def gear_modes(
+    planets: int,
+    bearing_counts: list[int],
+    params: npt.ArrayLike,
+    method: str,
+    held: list[bool] | None,
+    rtol: float,
+    norm_tol: float,
+) -> tuple[str, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64] | None,
+           npt.NDArray[np.float64] | None, npt.NDArray[np.float64], tuple[int, float]]:
+    """One gear's modes in one call: the accurate solve, the M-norm check's numbers and the
+    canonical basis (`canonical_modes`) without a round trip of the shapes.
+
+    method: "structured" (`solve_structured`), "full" (`solve_factored`) or "auto"
+    (structured when no DOF is held and `tuned_reason` is None, else full). held: a mask
+    over the n DOFs (True = held) or None.
+
+    Returns (method that ran, eigenvalues (N,) rad^2/s^2, shapes (n, N), multiplicity (N,)
+    or None, purities (N, 3) or None, relative error bounds (N,), (j, q_j^T M q_j) of the
+    mode whose squared M-norm is farthest from 1, the first NaN if any). When that norm is
+    within `norm_tol` of 1 the shapes are `canonical_modes`' (groups by relative tolerance
+    `rtol`) with its multiplicities and purities; otherwise, or when a degenerate group is
+    not of one type, the solver's shapes and None, None.
+    """
+
 def track(
     shapes_a: npt.ArrayLike,
     shapes_b: npt.ArrayLike,

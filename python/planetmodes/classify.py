@@ -192,10 +192,14 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
     pur = type_purities(gear, shapes) if purities is None else np.asarray(purities)
     idx = np.argmax(pur, axis=1)
-    best = [TYPES[i] for i in idx.tolist()]
     purity = pur[np.arange(len(idx)), idx]
-    types = [t if pu >= min_purity else MIXED for t, pu in zip(best, purity.tolist())]
+    best = _NAMES[idx].tolist()
+    types = _NAMES[np.where(purity >= min_purity, idx, len(TYPES))].tolist()
     return types, purity, best
+
+
+_NAMES = np.array(list(TYPES) + [MIXED], dtype=object)
+"""The type names by code (`TYPES`' order), then "mixed": `classify`'s lookup."""
 
 
 def group_ids(eigenvalues, rtol: float = DEFAULT_RTOL) -> np.ndarray:

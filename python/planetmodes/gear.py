@@ -305,9 +305,7 @@ class PlanetaryGear:
     @cached_property
     def _alpha(self) -> np.ndarray:
         """The planet angles (p,) rad, read-only: the core's slots (`resolved.alpha`)."""
-        index = self._slot_index()
-        name = parameters.PLANET_ANGLES.name
-        out = self._params[[index[parameters.path(name, i + 1)] for i in range(self.planets)]]
+        out = self._params[_angle_slots(self.planets, tuple(self._counts))]
         out.setflags(write=False)
         return out
 
@@ -505,6 +503,16 @@ def _edit_plan(path: str, planets: int, counts: tuple[int, ...]) -> tuple:
     config key `set_config_value` writes under, whether it moves planet centres). Depends
     on the layout only, so it is worked out once (errors are raised, not cached)."""
     return _plan_targets(_Layout(planets, counts), path)
+
+
+@lru_cache(maxsize=256)
+def _angle_slots(planets: int, counts: tuple[int, ...]) -> np.ndarray:
+    """(p,) read-only: the slots of the planet angles in the core's flat vector of a layout."""
+    index = parameters.slot_index(planets, counts)
+    name = parameters.PLANET_ANGLES.name
+    out = np.array([index[parameters.path(name, i + 1)] for i in range(planets)], dtype=np.intp)
+    out.setflags(write=False)
+    return out
 
 
 def _edit_plan_of(gear, path) -> tuple:

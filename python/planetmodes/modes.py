@@ -74,7 +74,10 @@ class Modes(TypedModes, TableExport):
 
     def __init__(self, gear, eigenvalues, shapes, method: str,
                  rtol: float = DEFAULT_RTOL, min_purity: float = DEFAULT_MIN_PURITY,
-                 error_bounds=None):
+                 error_bounds=None, *, canonical=None):
+        """`shapes` (n, N): any M-orthonormal modes of `eigenvalues` (N,), put into the
+        canonical basis here; or, with `canonical` = (shapes, multiplicity, purities) of
+        `classify.canonical_modes` for them (tolerance `rtol`), taken as they are."""
         self.gear = gear
         self.method = method
         self.rtol = rtol
@@ -82,7 +85,9 @@ class Modes(TypedModes, TableExport):
         self.eigenvalues = np.asarray(eigenvalues, dtype=float)
         self.error_bounds = (fast_path_bounds(self.eigenvalues) if error_bounds is None
                              else np.asarray(error_bounds, dtype=float))
-        self.shapes, self.multiplicity, self._purities = canonical_modes(gear, self.eigenvalues, shapes, rtol)
+        if canonical is None:
+            canonical = canonical_modes(gear, self.eigenvalues, shapes, rtol)
+        self.shapes, self.multiplicity, self._purities = canonical
         self._purities.setflags(write=False)
 
     @property
@@ -236,33 +241,43 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     """
     if method not in ("auto", "full", "fast", "structured"):
         raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
-    if method == "auto":
-        method = "structured" if gear.is_tuned() else "full"
-    if method == "structured":
-        if gear._held is not None:
-            from .config import ConfigError
+    if method == "structured" and gear._held is not None:
+        from .config import ConfigError
 
-            raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
-                              "method='full' or 'fast'", method)
-        lam, shapes, _types, _n_zero, bounds = _core.solve_structured(gear.planets, gear._counts,
-                                                                      gear._params, True)
-    elif method == "fast":
+        raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
+                          "method='full' or 'fast'", method)
+    if method == "fast":
         lam, shapes, accurate = _fast(gear)
-        bounds = None   # the fast path's: `fast_path_bounds`
-        if accurate:
-            method = "full"
-            lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params,
-                                                                True, gear._held)
-    else:
-        lam, shapes, _n_zero, bounds = _core.solve_factored(gear.planets, gear._counts, gear._params,
-                                                            True, gear._held)
-    # never hand out degenerate shapes as if valid (all-zero columns were once "mixed" modes)
-    norms = np.einsum("ij,i,ij->j", shapes, gear._mass_diagonal, shapes)
-    if not np.abs(norms - 1.0).max(initial=0.0) <= NORM_TOL:   # NaN fails it too
-        bad = int(np.argmax(np.abs(norms - 1.0)))
+        if not accurate:
+            _check_norm(method, *_worst_norm(shapes, gear._mass_diagonal))
+            return Modes(gear, lam, shapes, method)   # bounds: the fast path's, `fast_path_bounds`
+        method = "full"
+    # the accurate solve, the M-norm check's numbers and the canonical basis in one call
+    # (`_core.gear_modes`); None, None from it: a group not of one type, split in numpy
+    method, lam, shapes, mult, pur, bounds, worst = _core.gear_modes(
+        gear.planets, gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL)
+    _check_norm(method, *worst)
+    canonical = None if mult is None else (shapes, mult, pur)
+    return Modes(gear, lam, shapes, method, error_bounds=bounds, canonical=canonical)
+
+
+def _worst_norm(shapes, m) -> tuple[int, float]:
+    """(j, q_j^T M q_j) of the column of `shapes` (n, N) whose squared M-norm (masses `m`
+    (n,)) is farthest from 1, the first NaN if any (`_core.gear_modes` reports the same)."""
+    norms = np.einsum("ij,i,ij->j", shapes, m, shapes)
+    if not norms.size:
+        return 0, 1.0
+    bad = int(np.argmax(np.abs(norms - 1.0)))
+    return bad, float(norms[bad])
+
+
+def _check_norm(method: str, bad: int, norm: float) -> None:
+    """Never hand out degenerate shapes as if valid (all-zero columns were once "mixed"
+    modes): a SolveError unless the squared M-norm `norm` of mode `bad` (0-based), the one
+    farthest from 1, is within `NORM_TOL` of 1."""
+    if not abs(norm - 1.0) <= NORM_TOL:   # NaN fails it too
         raise _core.SolveError(f"the {method} solver returned mode {bad + 1} with M-norm^2 "
-                               f"{norms[bad]:.6g} (expected 1): the shapes are not usable")
-    return Modes(gear, lam, shapes, method, error_bounds=bounds)
+                               f"{norm:.6g} (expected 1): the shapes are not usable")
 
 
 def _fast(gear):

@@ -10,7 +10,8 @@ use super::{cached, columns_to_py, gear_args, held_arg, run_detached};
 use crate::modal::factored::FactoredSolver;
 
 thread_local! {
-    static FACTORED: RefCell<Option<FactoredSolver>> = const { RefCell::new(None) };
+    // shared with `_core.gear_modes` (super::modes): one factored solver per thread
+    pub(super) static FACTORED: RefCell<Option<FactoredSolver>> = const { RefCell::new(None) };
 }
 
 type FactoredResult<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray2<f64>>>, usize, Bound<'py, PyArray1<f64>>);

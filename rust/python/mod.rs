@@ -31,6 +31,7 @@ mod batch_speed;
 mod classify;
 mod factored;
 mod linalg;
+mod modes;
 mod overlap;
 mod response;
 mod schema;
@@ -169,6 +170,7 @@ pub(crate) fn vector_f64(
 thread_local! {
     static WORKSPACE: RefCell<Option<EigenWorkspace>> = const { RefCell::new(None) };
     static FULL: RefCell<Option<(bool, FullSolver)>> = const { RefCell::new(None) };
+    // shared with `_core.gear_modes` (modes.rs)
     static STRUCTURED: RefCell<Option<StructuredSolver>> = const { RefCell::new(None) };
 }
 
@@ -516,6 +518,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     classify::register(m)?;
     response::register(m)?;
     factored::register(m)?;
+    modes::register(m)?;
     linalg::register(m)?;
     sensitivity::register(m)?;
     speed::register(m)?;

@@ -1,0 +1,121 @@
+//! Binding of one gear's modes in one call (`_core.gear_modes`, read by
+//! `planetmodes.modes.solve_modes`): the accurate solve (structured or factored, the
+//! solvers of `_core.solve_structured` and `_core.solve_factored`, kept per thread the
+//! same way), the M-norm check's numbers and the canonical basis with its purities
+//! (`modal::canonical`, as `_core.canonical_modes`), without handing the shapes to Python
+//! and back between the steps.
+
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use super::factored::FACTORED;
+use super::{cached, columns_to_py, gear_args, held_arg, run_detached, STRUCTURED};
+use crate::modal::canonical;
+use crate::modal::factored::FactoredSolver;
+use crate::modal::structured::{self, StructuredSolver};
+use crate::model;
+
+type GearModes<'py> = (
+    &'static str,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Option<Bound<'py, PyArray1<i64>>>,
+    Option<Bound<'py, PyArray2<f64>>>,
+    Bound<'py, PyArray1<f64>>,
+    (usize, f64),
+);
+
+/// The modes of one gear: (method, eigenvalues (N,), shapes (n, N), multiplicity (N,) int64
+/// or None, purities (N, 3) or None, bounds (N,), (worst, its M-norm^2)).
+///
+/// `method`: "structured", "full" or "auto" (structured when the gear qualifies: no DOF
+/// held and `_core.tuned_reason` None; else full); the first item names the solver that
+/// ran. `held`: optional mask over the n DOFs (True = held). The shapes are M-normalized
+/// columns, zero at the held DOFs; `worst` is the mode whose squared M-norm is farthest
+/// from 1 (the first NaN if any). When that distance is within `norm_tol`, the shapes are
+/// the canonical basis of `_core.canonical_modes` (relative group tolerance `rtol`) with
+/// the multiplicities and purities (RA, TT, P) of it; otherwise, or when a degenerate
+/// group is not of one type, the solver's shapes and None, None.
+#[pyfunction]
+#[pyo3(signature = (planets, bearing_counts, params, method, held, rtol, norm_tol))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gear_modes<'py>(
+    py: Python<'py>,
+    planets: usize,
+    bearing_counts: Vec<usize>,
+    params: &Bound<'py, PyAny>,
+    method: &str,
+    held: Option<Vec<bool>>,
+    rtol: f64,
+    norm_tol: f64,
+) -> PyResult<GearModes<'py>> {
+    let (l, x) = gear_args(planets, bearing_counts, params)?;
+    let held = held_arg(&l, held)?;
+    if rtol.is_nan() || rtol < 0.0 {
+        return Err(PyValueError::new_err(format!("rtol: must be >= 0, got {rtol}")));
+    }
+    let structured = match method {
+        "structured" => true,
+        "full" => false,
+        "auto" => held.is_none() && structured::not_tuned_reason(&l, &x).is_none(),
+        _ => return Err(PyValueError::new_err(format!("method: must be 'auto', 'full' or 'structured', got {method:?}"))),
+    };
+    let (n, nf) = (l.n_dof(), held.n_free());
+    let out = run_detached(py, move || {
+        let (vals, q, bounds) = if structured {
+            let r = cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.modes(&x, true))?;
+            (r.eigenvalues, r.shapes, r.bounds)
+        } else {
+            let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
+            (r.eigenvalues, r.shapes, r.bounds)
+        };
+        let mut q = q.expect("vectors asked for");
+        let mut m = vec![0.0; n];
+        model::mass_diagonal(&l, &x, &mut m);
+        let worst = worst_norm(&q, &m, nf);
+        // the canonical basis of usable shapes only (the caller raises for the others)
+        let canon = if (worst.1 - 1.0).abs() <= norm_tol {
+            (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+            canonical::canonical_modes(&x[l.planet_angles()], &m, &vals, &mut q, rtol)
+        } else {
+            None
+        };
+        Ok((vals, q, bounds, worst, canon))
+    })?;
+    let (vals, q, bounds, worst, canon) = out;
+    let count = vals.len();
+    let (mult, pur) = match canon {
+        Some(c) => {
+            let mult: Vec<i64> = c.multiplicity.iter().map(|&g| g as i64).collect();
+            let pur: Vec<f64> = c.purities.iter().flatten().copied().collect();
+            let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode");
+            (Some(mult.into_pyarray(py)), Some(pur.into_pyarray(py)))
+        }
+        None => (None, None),
+    };
+    let name = if structured { "structured" } else { "full" };
+    Ok((name, vals.into_pyarray(py), columns_to_py(py, n, count, q), mult, pur, bounds.into_pyarray(py), worst))
+}
+
+/// (j, q_j^T M q_j) of the column j (of the `count` columns of `q`, n = `m.len()` rows)
+/// whose squared M-norm is farthest from 1, the first NaN if any (numpy's argmax of
+/// |norms - 1|); (0, 1) for no columns.
+fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
+    let n = m.len();
+    let mut worst = (0, 1.0f64);
+    for j in 0..count {
+        let norm: f64 = q[j * n..(j + 1) * n].iter().zip(m).map(|(x, w)| x * x * w).sum();
+        if norm.is_nan() {
+            return (j, norm);
+        }
+        if (norm - 1.0).abs() > (worst.1 - 1.0).abs() {
+            worst = (j, norm);
+        }
+    }
+    worst
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(gear_modes, m)?)
+}
