@@ -208,12 +208,43 @@ impl Block {
     /// (column-major buffers: independent sums, not one serial chain per DOF); each DOF's
     /// sums still add the group's coordinates in their order, so the numbers are those of
     /// the row-by-row definition.
+    ///
+    /// Compiled for AVX-512 / AVX2 when the CPU has them (chosen per group; the same
+    /// numbers either way: no FMA, each DOF's sums in the same order).
     fn canonical(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
-        let n = sm.len();
         if g == 1 {
             single(u, sm);
             return;
         }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the feature was detected at run time.
+                return unsafe { self.canonical_avx512(u, sm, g) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the feature was detected at run time.
+                return unsafe { self.canonical_avx2(u, sm, g) };
+            }
+        }
+        self.canonical_any(u, sm, g)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2")]
+    unsafe fn canonical_avx512(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
+        self.canonical_any(u, sm, g)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn canonical_avx2(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
+        self.canonical_any(u, sm, g)
+    }
+
+    #[inline(always)]
+    fn canonical_any(&mut self, u: &mut [f64], sm: &[f64], g: usize) {
+        let n = sm.len();
         self.w.clear();
         for col in u.chunks_exact(n) {
             self.w.extend(col.iter().zip(sm).map(|(x, s)| s * x));
@@ -267,6 +298,7 @@ impl Block {
     }
 
     /// R -= (R r) r^T for the new row r, and the energies |R[d]|^2 of the new rest.
+    #[inline(always)]
     fn deflate(&mut self) {
         let n = self.dots.len();
         self.dots.fill(0.0);
@@ -550,5 +582,63 @@ mod tests {
     fn groups_follow_the_tolerance() {
         assert_eq!(groups(&[0.0, 0.0, 1.0, 1.0 + 1e-10, 2.0], 1e-8), vec![(0, 2), (2, 4), (4, 5)]);
         assert_eq!(groups(&[], 1e-8), vec![]);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::modal::purity::GROUP_RTOL;
+
+    /// Where the time of one call goes, p = 12 tuned (structured solve): `cargo test
+    /// --release --lib canonical_timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn canonical_timing() {
+        for p in [4, 12] {
+            let (layout, params) = crate::model::example_gear(p, 0.024);
+            let n = layout.n_dof();
+            let mut m = vec![0.0; n];
+            crate::model::mass_diagonal(&layout, &params, &mut m);
+            let alpha = params[layout.planet_angles()].to_vec();
+            let mut s = crate::modal::structured::StructuredSolver::new(&layout);
+            let r = s.modes(&params, true).unwrap();
+            let (vals, vecs) = (r.eigenvalues, r.shapes.unwrap());
+            let best = |f: &mut dyn FnMut()| {
+                let mut t = f64::MAX;
+                for _ in 0..200 {
+                    let t0 = std::time::Instant::now();
+                    for _ in 0..10 {
+                        f();
+                    }
+                    t = t.min(t0.elapsed().as_secs_f64() / 10.0);
+                }
+                t * 1e6
+            };
+            let all = best(&mut || {
+                let mut q = vecs.clone();
+                canonical_modes(&alpha, &m, &vals, &mut q, GROUP_RTOL).unwrap();
+            });
+            let basis = PurityBasis::new(&alpha, &m);
+            let mut scratch = Vec::new();
+            let pur = best(&mut || {
+                for j in 0..n {
+                    std::hint::black_box(basis.purities(&vecs[j * n..(j + 1) * n], &m, &mut scratch));
+                }
+            });
+            let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
+            let gr = groups(&vals, GROUP_RTOL);
+            let mut block = Block::default();
+            let gs = best(&mut || {
+                let mut q = vecs.clone();
+                for &(a, b) in &gr {
+                    block.canonical(&mut q[a * n..b * n], &sm, b - a);
+                }
+            });
+            let newb = best(&mut || {
+                std::hint::black_box(PurityBasis::new(&alpha, &m));
+            });
+            println!("p={p}: canonical_modes {all:.1} us, purities {pur:.1}, Gram-Schmidt {gs:.1}, PurityBasis::new {newb:.1}");
+        }
     }
 }

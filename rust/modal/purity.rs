@@ -80,8 +80,9 @@ impl PurityBasis {
         let central = |dofs: &[usize]| CENTRAL.iter().map(|&h| dofs.iter().map(|&d| q[Layout::dof(h, d)].powi(2) * m[Layout::dof(h, d)]).sum::<f64>()).sum::<f64>();
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
         let mut e_rest = 0.0;
+        let (rs, vwvs) = self.rhs_all(q);
         for d in 0..DOFS {
-            let (r, vwv) = self.rhs(q, d);
+            let (r, vwv) = (rs[d], vwvs[d]);
             let rt = Vector2::new(r.y, r.z);
             e_ra += r.x * r.x * self.pinv_ra[d];
             e_tt += rt.dot(&(self.pinv_tt[d] * rt));
@@ -104,6 +105,24 @@ impl PurityBasis {
             let wv = self.w[DOFS * i + d] * v;
             r += Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]) * wv;
             vwv += wv * v;
+        }
+        (r, vwv)
+    }
+
+    /// [`Self::rhs`] of every DOF in one pass over the planets (each DOF's sums in the
+    /// same order: the same numbers).
+    #[inline(always)]
+    fn rhs_all(&self, q: &[f64]) -> ([Vector3<f64>; DOFS], [f64; DOFS]) {
+        let (mut r, mut vwv) = ([Vector3::zeros(); DOFS], [0.0; DOFS]);
+        for i in 0..self.p {
+            let at = Layout::dof(Layout::planet_body(i), 0);
+            let (v, w) = (&q[at..at + DOFS], &self.w[DOFS * i..DOFS * (i + 1)]);
+            let pat = Vector3::new(self.pats[0][i], self.pats[1][i], self.pats[2][i]);
+            for d in 0..DOFS {
+                let wv = w[d] * v[d];
+                r[d] += pat * wv;
+                vwv[d] += wv * v[d];
+            }
         }
         (r, vwv)
     }
