@@ -267,9 +267,19 @@ impl PurityBasis {
 /// when the Rayleigh quotient is certified to 1e-15 relative (its error is at most
 /// res^2 / gap, and no other eigenvalue exceeds trace - lambda), otherwise the
 /// dense symmetric eigenvalues decide.
+///
+/// Certification needs a Rayleigh quotient above trace / 2 (gap > 0), and no Rayleigh
+/// quotient exceeds the largest absolute row sum (Gershgorin; the margin covers round-off).
+/// When that bound is below trace / 2 (a spread spectrum: the round-off residual of a mode
+/// of another type) no iteration can certify, and the dense solve decides at once: the
+/// same number as after the iterations.
 fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
     let trace = g.trace();
     if !(trace > 0.0) {
+        return g.symmetric_eigenvalues().max();
+    }
+    let rows = (0..6).map(|a| g.row(a).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
+    if rows * (1.0 + 1e-10) < 0.5 * trace {
         return g.symmetric_eigenvalues().max();
     }
     let k = g.diagonal().imax();
@@ -356,5 +366,8 @@ mod tests {
             let got = top_eigenvalue(&g);
             assert!((got - want).abs() <= 1e-14 * want.abs().max(1e-300), "a={a} b={b}: {got} vs {want}");
         }
+        // a spread spectrum (row sums below trace / 2): the dense solve's number exactly
+        let g = Matrix6::<f64>::from_diagonal(&nalgebra::Vector6::new(1.0, 1.1, 0.9, 1.2, 0.8, 1.05)) + Matrix6::repeat(1e-3);
+        assert_eq!(top_eigenvalue(&g).to_bits(), g.symmetric_eigenvalues().max().to_bits());
     }
 }
