@@ -20,9 +20,9 @@
 //!    `z_RA + z_TT + (p - 3) z_P`, the structural zeros of the three problems.
 
 use crate::error::SolveError;
-use crate::model::{mass_diagonal, Layout};
+use crate::model::{mass_diagonal, Layout, DOFS, FIRST_PLANET};
 
-use super::factored::{fix_sign, inverse_moment_arm};
+use super::factored::fix_sign;
 use super::structured_basis::{patterns, Col, Virtual, OTHER};
 use super::structured_factor::TypeFactor;
 use super::structured_fast::FastReduction;
@@ -67,16 +67,56 @@ struct Pick {
     j: usize,
 }
 
+/// How the reduced vectors of one problem expand to modes, `q = Y u`: each central
+/// column is one DOF of q; the planet columns come in groups of one pattern, one
+/// column per planet DOF, so the block of planet i is `sum_groups pattern_i u_group`, a
+/// structured product (never the dense n x n_T `Y`).
+struct Expansion {
+    /// (column, DOF of q) of each central column
+    central: Vec<(usize, usize)>,
+    /// per group, in column order: its pattern and the column of each planet DOF
+    groups: Vec<(usize, [usize; DOFS])>,
+}
+
+impl Expansion {
+    /// The expansion of the columns `cols` (a problem's full set: every planet
+    /// pattern with all six DOFs).
+    fn new(cols: &[Col]) -> Self {
+        let mut central = Vec::new();
+        let mut groups: Vec<(usize, [Option<usize>; DOFS])> = Vec::new();
+        for (k, &c) in cols.iter().enumerate() {
+            match c {
+                Col::Central { body, dof } => central.push((k, Layout::dof(body, dof))),
+                Col::Planet { pattern, dof } => match groups.iter_mut().find(|(w, _)| *w == pattern) {
+                    Some((_, at)) => at[dof] = Some(k),
+                    None => {
+                        let mut at = [None; DOFS];
+                        at[dof] = Some(k);
+                        groups.push((pattern, at));
+                    }
+                },
+            }
+        }
+        let groups = groups.into_iter().map(|(w, at)| (w, at.map(|k| k.expect("a planet pattern has a column for each planet DOF")))).collect();
+        Expansion { central, groups }
+    }
+}
+
 /// The structured solver with its buffers, for repeated solves of one layout.
 pub struct StructuredSolver {
     layout: Layout,
     virt: Virtual,
     m: Vec<f64>,
-    /// the factored problems RA, TT, planet
+    /// the factored problems RA, TT, planet, and the expansion of their vectors
     factors: [TypeFactor; 3],
+    expansions: [Expansion; 3],
     fast: FastReduction,
     reduced: ReducedModes,
     order: Vec<Pick>,
+    /// the planet patterns (`structured_basis::patterns`, p x p row-major: pattern w
+    /// at planet i is `pats[w * p + i]`) of the planet angles whose bits are `pat_angles`
+    pats: Vec<f64>,
+    pat_angles: Vec<u64>,
 }
 
 /// The sizes of the three reduced problems.
@@ -86,10 +126,14 @@ impl StructuredSolver {
     pub fn new(l: &Layout) -> Self {
         let virt = Virtual::new(l);
         let factors = [RA, TT, PLANET].map(|t| TypeFactor::new(t, &virt.layout));
+        let expansions = [0, 1, 2].map(|t| Expansion::new(&factors[t].cols));
         StructuredSolver {
             layout: l.clone(),
             m: vec![0.0; l.n_dof()],
             factors,
+            expansions,
+            pats: vec![0.0; l.planets * l.planets],
+            pat_angles: Vec::with_capacity(l.planets),
             fast: FastReduction::new(l),
             virt,
             reduced: ReducedModes { vals: SIZES.map(|n| vec![0.0; n]), bounds: SIZES.map(|n| vec![0.0; n]), vecs: SIZES.map(|n| vec![0.0; n * n]) },
@@ -120,7 +164,7 @@ impl StructuredSolver {
             return Err(SolveError::InvalidInput(format!("bounds: expected length {}, got {}", vals.len(), bounds.len())));
         }
         let p = self.layout.planets;
-        let inv_l = inverse_moment_arm(&self.virt.layout, &self.virt.x);
+        let inv_l = self.virt.inverse_moment_arm();
         let mut zeros = [0usize; 3];
         let vectors = shapes.is_some();
         let r = &mut self.reduced;
@@ -182,7 +226,9 @@ impl StructuredSolver {
             next[t] += 1;
         }
 
-        let pats = if shapes.is_some() { patterns(&(0..p).map(|i| x[l.planet_angle(i)]).collect::<Vec<_>>()) } else { Vec::new() };
+        if shapes.is_some() {
+            self.fill_patterns(x);
+        }
         let mut out = 0;
         let mut g = 0;
         while g < self.order.len() {
@@ -202,7 +248,7 @@ impl StructuredSolver {
                     }
                     if let Some(q) = shapes.as_deref_mut() {
                         let col = &mut q[out * n..(out + 1) * n];
-                        self.expand(r, w, &pats, col);
+                        self.expand(r, w, col);
                         fix_sign(col);
                     }
                     out += 1;
@@ -213,21 +259,42 @@ impl StructuredSolver {
         debug_assert_eq!(out, n);
     }
 
-    /// Full mode `q = Y u` of the reduced eigenvector of `r` (planet-mode pattern `w`) into `col`.
-    fn expand(&self, r: &Pick, w: usize, pats: &[Vec<f64>], col: &mut [f64]) {
+    /// The planet patterns of the angles of `x`, unless they are those of the last call.
+    fn fill_patterns(&mut self, x: &[f64]) {
+        let l = &self.layout;
+        let p = l.planets;
+        let angles = &x[l.planet_angles()];
+        if self.pat_angles.len() == p && self.pat_angles.iter().zip(angles).all(|(&b, a)| b == a.to_bits()) {
+            return;
+        }
+        for (row, pat) in self.pats.chunks_exact_mut(p).zip(patterns(angles)) {
+            row.copy_from_slice(&pat);
+        }
+        self.pat_angles.clear();
+        self.pat_angles.extend(angles.iter().map(|a| a.to_bits()));
+    }
+
+    /// Full mode `q = Y u` of the reduced eigenvector of `r` (planet-mode pattern `w`)
+    /// into `col` ([`Expansion`]; each entry summed from 0 in column order, as the
+    /// product with the dense `Y` would).
+    fn expand(&self, r: &Pick, w: usize, col: &mut [f64]) {
         let p = self.layout.planets;
         let t = r.ty as usize;
-        let cols = &self.factors[t].cols;
-        let u = &self.reduced.vecs[t][r.j * cols.len()..(r.j + 1) * cols.len()];
-        col.fill(0.0);
-        for (&c, &uc) in cols.iter().zip(u) {
-            match c {
-                Col::Central { body, dof } => col[Layout::dof(body, dof)] += uc,
-                Col::Planet { pattern, dof } => {
-                    let pat = &pats[if pattern == OTHER { w } else { pattern }];
-                    for (i, &pi) in pat.iter().enumerate().take(p) {
-                        col[Layout::dof(Layout::planet_body(i), dof)] += pi * uc;
-                    }
+        let nt = self.factors[t].cols.len();
+        let u = &self.reduced.vecs[t][r.j * nt..(r.j + 1) * nt];
+        let e = &self.expansions[t];
+        let (central, planets) = col.split_at_mut(DOFS * FIRST_PLANET);
+        central.fill(0.0);
+        for &(k, d) in &e.central {
+            central[d] += u[k];
+        }
+        planets.fill(0.0);
+        for &(pattern, at) in &e.groups {
+            let row = if pattern == OTHER { w } else { pattern };
+            let ug = at.map(|k| u[k]);
+            for (block, &a) in planets.chunks_exact_mut(DOFS).zip(&self.pats[row * p..(row + 1) * p]) {
+                for (q, &g) in block.iter_mut().zip(&ug) {
+                    *q += a * g;
                 }
             }
         }

@@ -56,6 +56,14 @@ pub(super) struct TypeFactor {
     rank: RankCache,
     sigma: Vec<f64>,
     v: Vec<f64>,
+    /// the rows of the last geometry: per row the slot of its stiffness k in the virtual
+    /// gear and its weight w, and the projected row `a` (row-major, entries flushed in G
+    /// zero), so that a row of F is `sqrt(k) w a M_T^-1/2`
+    rows: Vec<(usize, f64)>,
+    a: Vec<f64>,
+    /// (geometry id, bits of 1 / L) of `rows`, `a`, `g`, and their (rank, kappa) once known
+    built: Option<(u64, u64)>,
+    rank_kappa: Option<(usize, f64)>,
 }
 
 impl TypeFactor {
@@ -76,7 +84,22 @@ impl TypeFactor {
         let n = cols.len();
         let planet_rows = 6 * lv.bearing_counts[FIRST_PLANET] + 4;
         let cap = 6 * lv.bearing_counts[..3].iter().sum::<usize>() + 3 * planet_rows;
-        TypeFactor { ty, cols, f: vec![0.0; cap * n], g: vec![0.0; cap * n], cap, s: vec![0.0; n], svd: JacobiSvd::new(n), rank: RankCache::new(), sigma: vec![0.0; n], v: vec![0.0; n * n] }
+        TypeFactor {
+            ty,
+            cols,
+            f: vec![0.0; cap * n],
+            g: vec![0.0; cap * n],
+            cap,
+            s: vec![0.0; n],
+            svd: JacobiSvd::new(n),
+            rank: RankCache::new(),
+            sigma: vec![0.0; n],
+            v: vec![0.0; n * n],
+            rows: Vec::with_capacity(cap),
+            a: vec![0.0; cap * n],
+            built: None,
+            rank_kappa: None,
+        }
     }
 
     /// The modes of this problem for the virtual gear `virt` (filled), `m` the mass
@@ -91,7 +114,10 @@ impl TypeFactor {
             *s = 1.0 / mass(m, c).sqrt();
         }
         let rows = self.build_rows(virt, inv_l)?;
-        let (rank, kappa) = self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?;
+        let (rank, kappa) = match self.rank_kappa {
+            Some(rk) => rk,
+            None => *self.rank_kappa.insert(self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?),
+        };
         let n_zero = n - rank;
         if self.ty == TT && n_zero % 2 == 1 {
             return Err(SolveError::Eigen(format!("the translational-tilting problem has an odd structural zero count {n_zero} (its modes come in pairs); use method=\"full\"")));
@@ -144,9 +170,33 @@ impl TypeFactor {
         pinned_zeros(&mut self.svd, &self.g[..rows * n], rows, n, &cols)
     }
 
-    /// Writes the projected rows of F and G of the active springs that enter this
-    /// problem; returns their number.
+    /// Writes the rows of F of the active springs that enter this problem, and G with
+    /// them when the geometry of `virt` (or `inv_l`) is not that of the last call;
+    /// returns their number. F is `sqrt(k) w a M_T^-1/2` either way, so a kept geometry
+    /// gives the rows of a fresh one bit for bit.
     fn build_rows(&mut self, virt: &Virtual, inv_l: f64) -> Result<usize, SolveError> {
+        let id = (virt.geometry(), inv_l.to_bits());
+        if self.built != Some(id) {
+            self.built = None;
+            self.rank_kappa = None;
+            self.project(virt, inv_l)?;
+            self.built = Some(id);
+        }
+        let n = self.cols.len();
+        for (r, &(slot, w)) in self.rows.iter().enumerate() {
+            let sk = virt.x[slot].sqrt() * w;
+            let (fr, ar) = (&mut self.f[r * n..(r + 1) * n], &self.a[r * n..(r + 1) * n]);
+            for ((f, &a), &s) in fr.iter_mut().zip(ar).zip(&self.s) {
+                *f = (sk * a) * s;
+            }
+        }
+        Ok(self.rows.len())
+    }
+
+    /// The active springs that enter this problem (`rows`), their projections on the
+    /// columns (`a`) and the rows of G: the rotation columns scaled by `inv_l`, each
+    /// row normalized, entries below [`super::factored::ROW_FLUSH`] zero in G and `a`.
+    fn project(&mut self, virt: &Virtual, inv_l: f64) -> Result<(), SolveError> {
         let n = self.cols.len();
         let p = virt.planets as f64;
         // which virtual planets enter, and the weight of their rows
@@ -155,10 +205,11 @@ impl TypeFactor {
             TT => (3, (p / 3.0).sqrt(), true),
             _ => (1, 1.0, false),
         };
-        let (cols, s, cap) = (&self.cols, &self.s, self.cap);
-        let (f, g) = (&mut self.f, &mut self.g);
-        let mut rows = 0;
-        let mut a = [0.0f64; 24];
+        let (cols, cap) = (&self.cols, self.cap);
+        let (rows, a, g) = (&mut self.rows, &mut self.a, &mut self.g);
+        rows.clear();
+        let lv = &virt.layout;
+        let mut status = Ok(());
         virt.for_each_element(|e| {
             if e.stiffness <= 0.0 {
                 return;
@@ -170,29 +221,28 @@ impl TypeFactor {
                 (Coupling::Pair(..), Some(v)) if v < planets => weight,
                 _ => return,
             };
+            let r = rows.len();
+            debug_assert!(r < cap);
+            let (ar, gr) = (&mut a[r * n..(r + 1) * n], &mut g[r * n..(r + 1) * n]);
             let mut any = false;
-            for (ac, &c) in a.iter_mut().zip(cols) {
+            for ((ac, gc), &c) in ar.iter_mut().zip(gr.iter_mut()).zip(cols) {
                 *ac = match c {
                     Col::Central { body, dof } if body == body_a => e.row_a[dof],
                     Col::Central { body, dof } if Some(body) == body_b => e.row_b[dof],
                     Col::Central { .. } => 0.0,
                     Col::Planet { pattern, dof } => planet.map_or(0.0, |v| e.row_b[dof] * virt.pats[pattern][v]),
                 };
+                *gc = if c.is_rotation() { *ac * inv_l } else { *ac };
                 any |= *ac != 0.0;
             }
-            if !any {
-                return;
+            if any {
+                normalize(gr, ar);
+                match e.tag.stiffness_slot(lv) {
+                    Some(slot) => rows.push((slot, w)),
+                    None => status = Err(SolveError::InvalidInput(format!("the structured solver reduces the gear's own elements only, not {}", e.tag.name()))),
+                }
             }
-            debug_assert!(rows < cap);
-            let sk = e.stiffness.sqrt() * w;
-            let (fr, gr) = (&mut f[rows * n..(rows + 1) * n], &mut g[rows * n..(rows + 1) * n]);
-            for k in 0..n {
-                fr[k] = (sk * a[k]) * s[k];
-                gr[k] = if cols[k].is_rotation() { a[k] * inv_l } else { a[k] };
-            }
-            normalize(gr, fr);
-            rows += 1;
         })?;
-        Ok(rows)
+        status
     }
 }

@@ -221,3 +221,126 @@ fn patterns_are_orthonormal() {
         }
     }
 }
+
+/// Every output of a solve: eigenvalues, types, bounds and shapes (bits), zero count.
+type Outputs = (Vec<u64>, Vec<u8>, Vec<u64>, Vec<u64>, usize);
+
+fn outputs(st: &mut StructuredSolver, x: &[f64]) -> Outputs {
+    let r = st.modes(x, true).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+    (bits(&r.eigenvalues), r.types, bits(&r.bounds), bits(r.shapes.as_deref().unwrap()), r.n_zero)
+}
+
+/// `x` with every planet's mesh stiffnesses, planet bearing radial stiffness and planet
+/// mass scaled, and a central bearing and mass changed: a tuned gear of the same geometry.
+fn stiffness_and_mass_study(l: &Layout, x: &[f64], f: f64) -> Vec<f64> {
+    let mut v = x.to_vec();
+    for i in 0..l.planets {
+        v[l.sun_mesh(i, MeshField::Stiffness)] *= f;
+        v[l.ring_mesh(i, MeshField::TiltStiffness)] *= 1.0 / f;
+        let b = Layout::planet_body(i);
+        v[l.body(b, BodyField::Mass)] *= f;
+        v[l.bearing(b, 0, BearingField::Radial)] *= f * f;
+    }
+    v[l.body(SUN, BodyField::PolarInertia)] *= f;
+    if l.bearing_counts[CARRIER] > 0 {
+        v[l.bearing(CARRIER, 0, BearingField::Axial)] *= 1.0 / f;
+    }
+    v
+}
+
+/// A stiffness or mass study and a repeated solve keep the geometry: the solver keeps
+/// its projected rows and structural ranks, and every output equals that of a fresh
+/// solver bit for bit.
+#[test]
+fn a_kept_geometry_is_reused_and_gives_a_fresh_solve_bit_for_bit() {
+    for p in [3, 4, 12] {
+        for (what, l, x) in variants(p) {
+            let mut st = StructuredSolver::new(&l);
+            let first = outputs(&mut st, &x);
+            let id = st.virt.geometry();
+            assert_eq!(first, outputs(&mut StructuredSolver::new(&l), &x), "{what} p={p}");
+            for f in [1.3, 0.7] {
+                let v = stiffness_and_mass_study(&l, &x, f);
+                assert!(not_tuned_reason(&l, &v).is_none());
+                let kept = outputs(&mut st, &v);
+                assert_eq!(st.virt.geometry(), id, "{what} p={p}: a stiffness and mass study keeps the geometry");
+                assert_eq!(kept, outputs(&mut StructuredSolver::new(&l), &v), "{what} p={p} f={f}");
+                assert_ne!(kept.0, first.0, "{what} p={p}: the study changes the eigenvalues");
+            }
+            assert_eq!(outputs(&mut st, &x), first, "{what} p={p}: back to the first gear");
+        }
+    }
+}
+
+/// A changed geometry (a spring switched off or on, a turned carrier, a moved bearing
+/// or mass centre) gets a new geometry id, and the solve is the fresh solve of the new
+/// gear: never the old structural rank or rows.
+#[test]
+fn a_changed_geometry_is_never_served_the_old_rank() {
+    for p in [3, 4, 12] {
+        let all = variants(p);
+        let (_, l, plain) = &all[0];
+        let free = &all[3].2;
+        let mut turned = plain.clone();
+        for i in 0..p {
+            turned[l.planet_angle(i)] += 0.2;
+        }
+        let mut moved = plain.clone();
+        moved[l.bearing(RING, 0, BearingField::AxialPosition)] += 1e-3;
+        moved[l.body(CARRIER, BodyField::MassCenter)] += 1e-3;
+        let gears = [("plain", plain), ("free", free), ("plain", plain), ("turned", &turned), ("moved", &moved), ("free", free)];
+        let mut st = StructuredSolver::new(l);
+        let mut ids = Vec::new();
+        let mut zeros = Vec::new();
+        for (what, v) in gears {
+            let kept = outputs(&mut st, v);
+            assert_eq!(kept, outputs(&mut StructuredSolver::new(l), v), "p={p} {what} after another geometry");
+            ids.push(st.virt.geometry());
+            zeros.push(kept.4);
+        }
+        assert!(ids.windows(2).all(|w| w[0] != w[1]), "p={p}: every change of geometry gets a new id: {ids:?}");
+        // the free gear has the two rigid rotations the others have not
+        assert_eq!((zeros[1], zeros[5]), (zeros[0] + 2, zeros[0] + 2), "p={p}: {zeros:?}");
+    }
+}
+
+/// The structured expansion of every reduced vector equals its product with the dense
+/// reduction Y (built here from the columns and `patterns`), sums in column order.
+#[test]
+fn expansion_is_the_product_with_the_dense_basis() {
+    for p in [3, 4, 5, 12] {
+        let (l, x) = gear(p);
+        let n = l.n_dof();
+        let mut st = StructuredSolver::new(&l);
+        st.modes(&x, true).unwrap();
+        let pats = patterns(&(0..p).map(|i| x[l.planet_angle(i)]).collect::<Vec<_>>());
+        let mut col = vec![0.0; n];
+        for t in 0..if p > 3 { 3 } else { 2 } {
+            let cols = st.factors[t].cols.clone();
+            let nt = cols.len();
+            for w in if t == PLANET as usize { 3..p } else { 0..1 } {
+                // Y (n x nt, column-major)
+                let mut y = vec![0.0; n * nt];
+                for (k, &c) in cols.iter().enumerate() {
+                    match c {
+                        Col::Central { body, dof } => y[k * n + Layout::dof(body, dof)] = 1.0,
+                        Col::Planet { pattern, dof } => {
+                            for i in 0..p {
+                                y[k * n + Layout::dof(Layout::planet_body(i), dof)] = pats[if pattern == OTHER { w } else { pattern }][i];
+                            }
+                        }
+                    }
+                }
+                for j in 0..nt {
+                    let u = &st.reduced.vecs[t][j * nt..(j + 1) * nt];
+                    st.expand(&Pick { value: 0.0, ty: t as u8, j }, w, &mut col);
+                    for (d, &q) in col.iter().enumerate() {
+                        let dense = (0..nt).fold(0.0, |acc, k| acc + y[k * n + d] * u[k]);
+                        assert_eq!(q, dense, "p={p} type {t} vector {j} pattern {w} DOF {d}");
+                    }
+                }
+            }
+        }
+    }
+}

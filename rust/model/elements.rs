@@ -80,6 +80,19 @@ impl Tag {
         })
     }
 
+    /// The slot of that parameter in the flat vector of `l` (the element's stiffness is
+    /// `x[slot]`); None for a custom element.
+    pub fn stiffness_slot(&self, l: &Layout) -> Option<usize> {
+        Some(match *self {
+            Tag::Bearing { body, k, dof } => l.bearing(body, k, BearingField::stiffness_for(dof)),
+            Tag::SunMesh { planet } => l.sun_mesh(planet, MeshField::Stiffness),
+            Tag::SunTilt { planet } => l.sun_mesh(planet, MeshField::TiltStiffness),
+            Tag::RingMesh { planet } => l.ring_mesh(planet, MeshField::Stiffness),
+            Tag::RingTilt { planet } => l.ring_mesh(planet, MeshField::TiltStiffness),
+            Tag::Custom { .. } => return None,
+        })
+    }
+
     /// The bodies the element couples: central bearings to ground, planet bearings
     /// (carrier, planet), meshes (sun or ring, planet).
     #[inline(always)]
@@ -243,6 +256,7 @@ mod tests {
             let path = e.tag.parameter().unwrap();
             let slot = names.iter().position(|n| *n == path).unwrap_or_else(|| panic!("{path}"));
             assert_eq!(e.stiffness, x[slot], "{} <- {path}", e.tag.name());
+            assert_eq!(e.tag.stiffness_slot(&l), Some(slot), "{path}");
         }
         let tilt = els.iter().find(|e| e.tag.name() == "planet2.bearings[0].theta").unwrap();
         assert_eq!(tilt.tag.parameter().unwrap(), "planet.bearings[0].tilt@2");
