@@ -22,7 +22,7 @@
 use crate::error::SolveError;
 use crate::model::{mass_diagonal, Layout, DOFS, FIRST_PLANET};
 
-use super::factored::fix_sign;
+use crate::linalg::eigen::{amax_finite, apply_sign_rule};
 use super::structured_basis::{patterns, Col, Virtual, OTHER};
 use super::structured_factor::TypeFactor;
 use super::structured_fast::FastReduction;
@@ -117,6 +117,8 @@ pub struct StructuredSolver {
     /// at planet i is `pats[w * p + i]`) of the planet angles whose bits are `pat_angles`
     pats: Vec<f64>,
     pat_angles: Vec<u64>,
+    /// max |pattern w| of each
+    pat_max: Vec<f64>,
 }
 
 /// The sizes of the three reduced problems.
@@ -134,6 +136,7 @@ impl StructuredSolver {
             expansions,
             pats: vec![0.0; l.planets * l.planets],
             pat_angles: Vec::with_capacity(l.planets),
+            pat_max: vec![0.0; l.planets],
             fast: FastReduction::new(l),
             virt,
             reduced: ReducedModes { vals: SIZES.map(|n| vec![0.0; n]), bounds: SIZES.map(|n| vec![0.0; n]), vecs: SIZES.map(|n| vec![0.0; n * n]) },
@@ -171,7 +174,7 @@ impl StructuredSolver {
         for (t, f) in self.factors.iter_mut().enumerate().take(if p > 3 { 3 } else { 2 }) {
             zeros[t] = f.solve(&self.virt, &self.m, inv_l, &mut r.vals[t], &mut r.bounds[t], vectors.then_some(&mut r.vecs[t][..]))?;
         }
-        self.finish(x, vals, types, shapes, Some(bounds));
+        self.finish(x, vals, types, shapes, Some(bounds))?;
         Ok(zeros[0] + zeros[1] + (p - 3) * zeros[2])
     }
 
@@ -181,7 +184,7 @@ impl StructuredSolver {
     pub fn solve_fast(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], shapes: Option<&mut [f64]>) -> Result<(), SolveError> {
         self.prepare(x, vals, types, &shapes)?;
         self.fast.solve(&self.virt, &self.m, self.layout.planets, shapes.is_some(), &mut self.reduced)?;
-        self.finish(x, vals, types, shapes, None);
+        self.finish(x, vals, types, shapes, None)?;
         Ok(())
     }
 
@@ -202,8 +205,9 @@ impl StructuredSolver {
         Ok(())
     }
 
-    /// Merges the reduced modes into `vals`, `types`, `bounds` and `shapes`.
-    fn finish(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>, mut bounds: Option<&mut [f64]>) {
+    /// Merges the reduced modes into `vals`, `types`, `bounds` and `shapes` (with the
+    /// sign rule of the full solvers); an error for a non-finite reduced shape.
+    fn finish(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>, mut bounds: Option<&mut [f64]>) -> Result<(), SolveError> {
         let l = &self.layout;
         let (n, p) = (l.n_dof(), l.planets);
         let counts = [12, 24, if p > 3 { 6 } else { 0 }];
@@ -228,6 +232,10 @@ impl StructuredSolver {
 
         if shapes.is_some() {
             self.fill_patterns(x);
+            // finite reduced vectors give finite shapes (products with patterns <= 1, sums of two)
+            if self.reduced.vecs.iter().take(if p > 3 { 3 } else { 2 }).any(|v| !amax_finite(v).1) {
+                return Err(SolveError::NonFinite { what: "the reduced mode shapes".into() });
+            }
         }
         let mut out = 0;
         let mut g = 0;
@@ -248,8 +256,8 @@ impl StructuredSolver {
                     }
                     if let Some(q) = shapes.as_deref_mut() {
                         let col = &mut q[out * n..(out + 1) * n];
-                        self.expand(r, w, col);
-                        fix_sign(col);
+                        let big = self.expand(r, w, col);
+                        apply_sign_rule(col, big);
                     }
                     out += 1;
                 }
@@ -257,6 +265,7 @@ impl StructuredSolver {
             g = end;
         }
         debug_assert_eq!(out, n);
+        Ok(())
     }
 
     /// The planet patterns of the angles of `x`, unless they are those of the last call.
@@ -267,8 +276,9 @@ impl StructuredSolver {
         if self.pat_angles.len() == p && self.pat_angles.iter().zip(angles).all(|(&b, a)| b == a.to_bits()) {
             return;
         }
-        for (row, pat) in self.pats.chunks_exact_mut(p).zip(patterns(angles)) {
+        for ((row, big), pat) in self.pats.chunks_exact_mut(p).zip(&mut self.pat_max).zip(patterns(angles)) {
             row.copy_from_slice(&pat);
+            *big = max_abs(&pat);
         }
         self.pat_angles.clear();
         self.pat_angles.extend(angles.iter().map(|a| a.to_bits()));
@@ -276,8 +286,10 @@ impl StructuredSolver {
 
     /// Full mode `q = Y u` of the reduced eigenvector of `r` (planet-mode pattern `w`)
     /// into `col` ([`Expansion`]; each entry summed from 0 in column order, as the
-    /// product with the dense `Y` would).
-    fn expand(&self, r: &Pick, w: usize, col: &mut [f64]) {
+    /// product with the dense `Y` would). Returns `max |q_i|` (`u` finite): the
+    /// largest central entry or, one pattern per problem, `max |pattern| max |u_group|`
+    /// (rounding is monotone, so that is the largest product exactly).
+    fn expand(&self, r: &Pick, w: usize, col: &mut [f64]) -> f64 {
         let p = self.layout.planets;
         let t = r.ty as usize;
         let nt = self.factors[t].cols.len();
@@ -288,17 +300,58 @@ impl StructuredSolver {
         for &(k, d) in &e.central {
             central[d] += u[k];
         }
-        planets.fill(0.0);
-        for &(pattern, at) in &e.groups {
-            let row = if pattern == OTHER { w } else { pattern };
-            let ug = at.map(|k| u[k]);
-            for (block, &a) in planets.chunks_exact_mut(DOFS).zip(&self.pats[row * p..(row + 1) * p]) {
-                for (q, &g) in block.iter_mut().zip(&ug) {
-                    *q += a * g;
+        let pattern = |g: usize| {
+            let row = if e.groups[g].0 == OTHER { w } else { e.groups[g].0 };
+            (&self.pats[row * p..(row + 1) * p], e.groups[g].1.map(|k| u[k]))
+        };
+        let big = e.central.iter().fold(0.0, |m: f64, &(k, _)| m.max(u[k].abs()));
+        let blocks = planets.chunks_exact_mut(DOFS);
+        match e.groups.len() {
+            1 => {
+                let (pat, ug) = pattern(0);
+                for (block, &a) in blocks.zip(pat) {
+                    for (q, &g) in block.iter_mut().zip(&ug) {
+                        *q = 0.0 + a * g;
+                    }
                 }
+                let row = if e.groups[0].0 == OTHER { w } else { e.groups[0].0 };
+                big.max(self.pat_max[row] * max_abs(&ug))
+            }
+            2 => {
+                let ((pat0, ug0), (pat1, ug1)) = (pattern(0), pattern(1));
+                for ((block, &a), &b) in blocks.zip(pat0).zip(pat1) {
+                    for ((q, &g), &h) in block.iter_mut().zip(&ug0).zip(&ug1) {
+                        *q = 0.0 + a * g + b * h;
+                    }
+                }
+                big.max(max_abs(planets))
+            }
+            _ => {
+                planets.fill(0.0);
+                for g in 0..e.groups.len() {
+                    let (pat, ug) = pattern(g);
+                    for (block, &a) in planets.chunks_exact_mut(DOFS).zip(pat) {
+                        for (q, &h) in block.iter_mut().zip(&ug) {
+                            *q += a * h;
+                        }
+                    }
+                }
+                big.max(max_abs(planets))
             }
         }
     }
+}
+
+/// `max |x_i|` of finite `x`, in four lanes (the comparison form vectorizes).
+fn max_abs(x: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for (m, &v) in m.iter_mut().zip(c) {
+            *m = if v.abs() > *m { v.abs() } else { *m };
+        }
+    }
+    chunks.remainder().iter().fold(m[0].max(m[1]).max(m[2].max(m[3])), |a, v| a.max(v.abs()))
 }
 
 /// One-off structured solve (allocates a [`StructuredSolver`]).

@@ -306,7 +306,8 @@ fn a_changed_geometry_is_never_served_the_old_rank() {
 }
 
 /// The structured expansion of every reduced vector equals its product with the dense
-/// reduction Y (built here from the columns and `patterns`), sums in column order.
+/// reduction Y (built here from the columns and `patterns`), sums in column order, and
+/// the largest entry it reports for the sign rule is that of the column.
 #[test]
 fn expansion_is_the_product_with_the_dense_basis() {
     for p in [3, 4, 5, 12] {
@@ -334,7 +335,8 @@ fn expansion_is_the_product_with_the_dense_basis() {
                 }
                 for j in 0..nt {
                     let u = &st.reduced.vecs[t][j * nt..(j + 1) * nt];
-                    st.expand(&Pick { value: 0.0, ty: t as u8, j }, w, &mut col);
+                    let big = st.expand(&Pick { value: 0.0, ty: t as u8, j }, w, &mut col);
+                    assert_eq!(big, col.iter().fold(0.0f64, |m, q| m.max(q.abs())), "p={p} type {t} vector {j} pattern {w}: max |q|");
                     for (d, &q) in col.iter().enumerate() {
                         let dense = (0..nt).fold(0.0, |acc, k| acc + y[k * n + d] * u[k]);
                         assert_eq!(q, dense, "p={p} type {t} vector {j} pattern {w} DOF {d}");
