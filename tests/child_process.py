@@ -27,8 +27,8 @@ SLOW_STUDY_RUN = textwrap.dedent("""
 
 def start_and_stop(script: str, path, chunks_done, chunks: int, sig, tmp_path) -> tuple[int, str, str]:
     """Runs `script` (Python text; argv[1] = `path`) in a child process, waits until
-    `chunks_done(path)` reaches `chunks` (at most 120 s), sends `sig` and returns the
-    child's (returncode, stdout, stderr)."""
+    `chunks_done(path)` reaches `chunks` (at most 120 s), sends `sig` (again every 0.5 s
+    until the child stops) and returns the child's (returncode, stdout, stderr)."""
     child = tmp_path / "child.py"
     child.write_text(script)
     proc = subprocess.Popen([sys.executable, str(child), str(path)], stdout=subprocess.PIPE,
@@ -38,6 +38,14 @@ def start_and_stop(script: str, path, chunks_done, chunks: int, sig, tmp_path) -
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "the child wrote no chunks"
         time.sleep(0.02)
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
+    # a signal handled while the child runs a finalizer is swallowed there ("Exception
+    # ignored in ..."), so an interrupt is sent again every 0.5 s until the child stops
+    deadline = time.monotonic() + 60
+    while True:
+        proc.send_signal(sig)
+        try:
+            out, err = proc.communicate(timeout=0.5)
+            break
+        except subprocess.TimeoutExpired:
+            assert time.monotonic() < deadline, "the child did not stop"
     return proc.returncode, out, err
