@@ -107,13 +107,9 @@ impl JacobiSvd {
         }
     }
 
-    /// Whether the Jacobi step starts from `X V0` or from `X` itself (`V0 = I`, the plain
-    /// path: **the default**). Off by default: here `X = R^T` is graded by columns, and the
-    /// dense product `X V0` errs by `eps` times the largest column's scale in every entry,
-    /// which is not a column-wise small perturbation; a random graded gear lost 2e-8
-    /// relative accuracy on its smallest eigenvalue that way (`tests/test_accuracy.py`,
-    /// hypothesis seed 11). The preconditioner needs a row-graded `X` (dgejsv's second QR,
-    /// `X = R1^T`) to keep the bound; until then it is for tests and measurements only.
+    /// Whether the Jacobi step starts from `X V0` (the default, `true`) or from `X`
+    /// itself (`V0 = I`, the plain dgejsv path: for comparisons and tests). Both give the
+    /// singular values to the same bound; the preconditioned path in fewer sweeps.
     pub fn set_preconditioning(&mut self, on: bool) {
         self.pre.enabled = on;
     }

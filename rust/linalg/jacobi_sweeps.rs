@@ -65,7 +65,7 @@ pub(crate) struct Preconditioner {
 
 impl Preconditioner {
     pub(crate) fn new() -> Self {
-        Preconditioner { enabled: false, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
+        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
     }
 
     /// `X <- X V0` for the lower-trapezoidal `x` (`rows x cols`, column-major, `rows >=

@@ -121,7 +121,6 @@ fn values_and_vectors_bitwise_when_preconditioned() {
         let (f, rows, n) = gear_factor(p, mistuned);
         let (s, _, info) = solve(&f, rows, n, true);
         let mut ws = JacobiSvd::new(n);
-        ws.set_preconditioning(true);
         let mut s2 = vec![0.0; n];
         let info2 = ws.values(&f, rows, &mut s2).unwrap();
         assert!(info.preconditioned && info2.preconditioned);
