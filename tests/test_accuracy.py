@@ -5,6 +5,15 @@ The reference is the eigenvalues of F^T F, F = diag(sqrt k) B M^-1/2 built in 40
 arithmetic from the double-precision rows, stiffnesses and masses: exact for the model
 as the core evaluates it, to ~1e-40 lambda_max absolute (our gears span less than 1e22).
 For a gear with held DOFs (constraints) F keeps the free columns only.
+
+What the reference holds the solve to is the accuracy any solver of the double-precision
+factor can have: an entry-wise relative change of eps in F moves an eigenvalue by up to
+about n eps kappa(C) relatively, C = D1^-1 F D2^-1 the factor with its rows and columns
+scaled to unit norm and kappa(C) its condition on the row space (Demmel-Veselic). A gear's
+geometry sets kappa(C): about 4 to 20 for the gears of the paper, so 1e-12; a random
+geometry can come near a mechanism (a drawn gear with kappa(C) = 6.5e9 has a mode at
+6e-28 lambda_max, which eps changes in F move by 1e-10), and then the tolerance is
+n eps kappa(C), computed here in numpy independently of the core.
 """
 
 from __future__ import annotations
@@ -23,10 +32,14 @@ from planetmodes.schema import DOF_NAMES
 from gear_strategies import gear_configs
 
 DPS = 40
-# a reference eigenvalue below this fraction of the largest belongs to the null space of
-# the springs: the double-precision rows make it ~1e-32 lambda_max, not exactly 0, while
-# the gears below have no mode under ~1e-24 lambda_max
+# a reference eigenvalue of a structural zero mode is below this fraction of the largest:
+# the double-precision rows make it ~1e-32 lambda_max, not exactly 0
 NULL_FRACTION = 1e-27
+# a singular value of the scaled factor C below this fraction of its largest belongs to
+# its null space: the rounding of the rows makes it ~1e-16, a real mode's is >= 1/kappa(C)
+NULL_SCALED = 1e-13
+# the relative accuracy asked of every mode of a well-conditioned gear (kappa(C) <~ 100)
+TOL = 1e-12
 EPS = np.finfo(float).eps
 
 
@@ -65,17 +78,45 @@ def reference(gear) -> list:
         return sorted(mp.eigsy(f.T * f, eigvals_only=True))
 
 
+def scaled_factor_spectrum(gear) -> np.ndarray:
+    """Singular values (descending) of C = D1^-1 F D2^-1: the factor F of `reference` in
+    double precision with its rows, then its columns, scaled to unit Euclidean norm."""
+    _, k, bodies, rows = gear.elements()
+    m = np.diag(gear.mass_matrix())
+    free = np.flatnonzero(~gear.held_dofs())
+    column = {int(d): c for c, d in enumerate(free)}
+    f = np.zeros((len(k), len(free)))
+    for e in np.flatnonzero(k > 0):
+        for side in range(2):
+            b = int(bodies[e, side])
+            for d in range(6) if b >= 0 else ():
+                if 6 * b + d in column:
+                    f[e, column[6 * b + d]] += math.sqrt(k[e]) * rows[e, side, d] / math.sqrt(m[6 * b + d])
+    f = f[np.any(f != 0.0, axis=1)]
+    c = f / np.linalg.norm(f, axis=1)[:, None]
+    norms = np.linalg.norm(c, axis=0)
+    c[:, norms > 0] /= norms[norms > 0]   # a DOF no spring touches: a zero column, a null direction
+    return np.linalg.svd(c, compute_uv=False)
+
+
 def hz(lam) -> float:
     return float(mp.sqrt(max(lam, 0))) / (2 * math.pi)
 
 
-def check_against_reference(gear, tol=1e-12, solve=factored):
+def check_against_reference(gear, tol=TOL, solve=factored):
     """Eigenvalues, zero count, bounds and shapes of the accurate solve `solve` (factored
-    or structured) of `gear`."""
+    or structured) of `gear`: every mode to `tol` relatively, or to n eps kappa(C) when the
+    gear's geometry is worse conditioned than that (the module doc)."""
     lam, q, n_zero, bounds = solve(gear)
     ref = reference(gear)
     top = ref[-1]
-    assert n_zero == sum(1 for r in ref if r < NULL_FRACTION * top)
+    s = scaled_factor_spectrum(gear)
+    # the structural zeros: the null space of the scaled factor (independent of the core's
+    # rank rule on G), and each of them null in the 40-digit reference too
+    assert n_zero == len(lam) - np.count_nonzero(s > NULL_SCALED * s[0])
+    assert all(r < NULL_FRACTION * top for r in ref[:n_zero])
+    if n_zero < len(lam):
+        tol = max(tol, len(lam) * EPS * s[0] / s[len(lam) - n_zero - 1])
     assert np.all(lam[:n_zero] == 0.0) and np.all(bounds[:n_zero] == 0.0)
     assert np.all(lam[n_zero:] > 0.0)
     for j in range(n_zero, len(lam)):
@@ -192,6 +233,51 @@ def test_random_graded_gears_match_the_reference(gear):
     check_against_reference(gear)
 
 
+def near_mechanism_config(helix_deg: float) -> dict:
+    """A 5-planet gear whose carrier has no bearings, with the sun held axially: in the spur
+    limit the carrier and planets float axially (one structural zero); a helix angle beta
+    holds them through the meshes' axial components, lambda ~ sin(beta)^2. Drawn once by
+    the graded strategy above (kappa(C) ~ 1 / sin(beta)), its values rounded."""
+    bearing = lambda pos, r, a, t, tor: {"axial_position": pos, "radial": r, "axial": a, "tilt": t,  # noqa: E731
+                                         "torsional": tor}
+    return {
+        "planets": 5, "planet_angles_deg": [5.0, 65.0, 137.0, 219.0, 285.0],
+        "sun_pressure_angle_deg": 17.0, "ring_pressure_angle_deg": 17.0, "helix_angle_deg": helix_deg,
+        "sun": {"base_radius": 0.01, "mass": 0.45, "tilt_inertia": 0.0032, "polar_inertia": 0.0074,
+                "bearings": [bearing(-6e-8, 7.7e8, 6.6e8, 6e6, 1e6)], "fixed_dofs": ["phi", "theta", "z"]},
+        "ring": {"base_radius": 0.03, "mass": 1.9, "tilt_inertia": 1.4e-5, "polar_inertia": 2.7e-5,
+                 "mass_center": 0.0089, "bearings": [bearing(0.0, 3.4e8, 3.4e8, 1e8, 62.0)]},
+        "carrier": {"mass": 0.3, "tilt_inertia": 0.0066, "polar_inertia": 0.0086, "mass_center": -0.002,
+                    "bearings": []},
+        "planet": {"base_radius": 0.01, "mass": 0.29, "tilt_inertia": 7.5e-5, "polar_inertia": 1.8e-4,
+                   "mass_center": -0.0085,
+                   "bearings": [bearing(0.015, 9e8, 4.8e7, 3.3e6, 9e10), bearing(0.0, 1e9, 6.2e8, 1e8, 1e6),
+                                bearing(0.04, 7.6e8, 7.1e8, 6.5e7, 9e10)]},
+        "sun_mesh": {"stiffness": 1.9e9, "tilt_stiffness": 9600.0},
+        "ring_mesh": {"stiffness": 4.5e8, "tilt_stiffness": 2.1e7, "stiffness_center": -0.0092},
+    }
+
+
+def test_near_mechanism_keeps_its_soft_mode_to_the_accuracy_of_its_geometry():
+    """A real mode at ~1e-27 lambda_max is not a structural zero: kept, with lambda /
+    sin(beta)^2 the same for beta = 5e-8 and 1e-5 deg, and matching the reference to n eps
+    kappa(C) (kappa ~ 1 / sin(beta) ~ 1e9: the accuracy any solve of the rounded factor has)."""
+    spur = pm.PlanetaryGear.from_dict(near_mechanism_config(0.0))
+    assert factored(spur, vectors=False)[2] == 1
+    per_sin2 = []
+    for beta in (5e-8, 1e-5):
+        gear = pm.PlanetaryGear.from_dict(near_mechanism_config(beta))
+        lam, _, n_zero, bounds = factored(gear, vectors=False)
+        assert n_zero == 0
+        per_sin2.append(lam[0] / math.sin(math.radians(beta)) ** 2)
+        s = scaled_factor_spectrum(gear)
+        assert s[0] / s[-1] > 1.0 / math.sin(math.radians(beta))   # the geometry is near a mechanism
+    assert abs(per_sin2[0] / per_sin2[1] - 1.0) <= 1e-8
+    lam, ref = check_against_reference(pm.PlanetaryGear.from_dict(near_mechanism_config(5e-8)))
+    # kept although below the fraction of lambda_max that a structural zero has in the reference
+    assert lam[0] > 0.0 and ref[0] < NULL_FRACTION * ref[-1]
+
+
 # ---- held DOFs (constraints) ------------------------------------------------------------
 
 
@@ -236,11 +322,8 @@ def test_structured_graded_gear_keeps_its_lowest_mode(make):
     assert abs(hz(lam[0]) - hz(ref[0])) <= 1e-10 * hz(ref[0])
 
 
-@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(gear=graded_gears(tuned=True))
 def test_structured_random_tuned_graded_gears_match_the_reference(gear):
-    # derandomized: once in many random runs a tuned gear with a mode near 1e-27 lambda_max
-    # was seen 4e-9 from the reference (not reproduced in 1650 further examples); the
-    # examples here are fixed so the suite does not depend on that draw
     assert gear.is_tuned()
     check_against_reference(gear, solve=structured)
