@@ -299,7 +299,7 @@ pub(crate) fn general(kw: &Mat<f64>, gw: &Mat<f64>, vectors: bool) -> Result<(Sp
             .collect();
         let lambdas: Vec<C64> = cand.iter().map(|c| s[c.3]).collect();
         let tol = RESIDUAL_FACTOR * n2 as f64 * f64::EPSILON * anorm;
-        let res = residuals(&a, &lambdas, &z);
+        let res = residuals(&a, &lambdas, &z.iter().map(|v| v.as_deref()).collect::<Vec<_>>());
         for (zk, r) in z.iter_mut().zip(res) {
             if r > tol {
                 *zk = None;
@@ -350,20 +350,20 @@ const RESIDUAL_FACTOR: f64 = 64.0;
 /// `||a z - l z|| / ||z||` of every given vector `z[c]` with its eigenvalue `l[c]`
 /// (0 for a missing one): `a Z` as two real products (the real and imaginary parts of
 /// the vectors side by side), each a matrix product, not one matrix-vector product per vector.
-fn residuals(a: &Mat<f64>, l: &[C64], z: &[Option<Vec<C64>>]) -> Vec<f64> {
+fn residuals(a: &Mat<f64>, l: &[C64], z: &[Option<&[C64]>]) -> Vec<f64> {
     let n = a.nrows();
     let cols: Vec<usize> = (0..z.len()).filter(|&c| z[c].is_some()).collect();
     let k = cols.len();
     // [Re Z, Im Z] (n x 2k)
     let parts = Mat::<f64>::from_fn(n, 2 * k, |i, j| {
-        let v = z[cols[j % k]].as_ref().expect("kept above")[i];
+        let v = z[cols[j % k]].expect("kept above")[i];
         if j < k { v.re } else { v.im }
     });
     let mut az = Mat::<f64>::zeros(n, 2 * k);
     matmul(az.as_mut(), Accum::Replace, a.as_ref(), parts.as_ref(), 1.0, Par::Seq);
     let mut out = vec![0.0; z.len()];
     for (j, &c) in cols.iter().enumerate() {
-        let zc = z[c].as_ref().expect("kept above");
+        let zc = z[c].expect("kept above");
         let r = (0..n).map(|i| (C64::new(az[(i, j)], az[(i, k + j)]) - l[c] * zc[i]).norm_sqr()).sum::<f64>().sqrt();
         out[c] = r / zc.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
     }
@@ -404,7 +404,7 @@ fn inverse_iteration(a: &Mat<f64>, l: C64, anorm: f64, r: usize, tol: f64) -> Op
         if !orthonormalize(&mut cols) {
             return None;
         }
-        let z: Vec<Option<Vec<C64>>> = cols.iter().cloned().map(Some).collect();
+        let z: Vec<Option<&[C64]>> = cols.iter().map(|c| Some(c.as_slice())).collect();
         if residuals(a, &lambdas, &z).iter().all(|&e| e <= tol) {
             return Some(cols);
         }

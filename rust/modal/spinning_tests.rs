@@ -231,7 +231,7 @@ fn inverse_iteration_spans_a_semisimple_multiple_eigenvalue() {
     let tol = RESIDUAL_FACTOR * n as f64 * f64::EPSILON * anorm;
     let basis = inverse_iteration(&a, l, anorm, 3, tol).expect("three eigenvectors of i w");
     assert_eq!(basis.len(), 3);
-    let z: Vec<Option<Vec<C64>>> = basis.iter().cloned().map(Some).collect();
+    let z: Vec<Option<&[C64]>> = basis.iter().map(|c| Some(c.as_slice())).collect();
     for r in residuals(&a, &[l; 3], &z) {
         assert!(r <= tol, "residual {r} above {tol}");
     }
