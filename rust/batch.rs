@@ -163,10 +163,10 @@ pub fn solve_batch_cancellable(l: &Layout, nominal: &[f64], slots: &[usize], val
     if let Some(&s) = slots.iter().find(|&&s| s >= l.len()) {
         return Err(SolveError::InvalidInput(format!("slots: {s} is out of range for a layout of {} parameters", l.len())));
     }
-    if ns == 0 && !values.is_empty() || ns > 0 && values.len() % ns != 0 {
+    if ns == 0 && !values.is_empty() || ns > 0 && !values.len().is_multiple_of(ns) {
         return Err(SolveError::InvalidInput(format!("values: length {} is not a multiple of {} slots", values.len(), ns)));
     }
-    let samples = if ns == 0 { 0 } else { values.len() / ns };
+    let samples = values.len().checked_div(ns).unwrap_or(0);
     if !(opts.rtol > 0.0) {
         return Err(SolveError::InvalidInput(format!("rtol: must be > 0, got {:?}", opts.rtol)));
     }

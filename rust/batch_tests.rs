@@ -103,7 +103,7 @@ fn each_sample_takes_the_path_its_bound_allows() {
     let slots: Vec<usize> = (0..l.bearing_counts[CARRIER]).map(|k| l.bearing(CARRIER, k, BearingField::Torsional)).collect();
     let stock = x[slots[0]];
     let c = slots.len();
-    let values: Vec<f64> = [250.0, stock, 250.0].iter().flat_map(|&v| std::iter::repeat(v).take(c)).collect();
+    let values: Vec<f64> = [250.0, stock, 250.0].iter().flat_map(|&v| std::iter::repeat_n(v, c)).collect();
     let n = l.n_dof();
     for shapes in [false, true] {
         let opts = BatchOptions { shapes, threads: Some(1), ..Default::default() };
@@ -142,7 +142,7 @@ fn the_zero_count_follows_the_samples_that_free_a_member() {
     let slots: Vec<usize> = (0..l.bearing_counts[CARRIER]).map(|k| l.bearing(CARRIER, k, BearingField::Torsional)).collect();
     let c = slots.len();
     let rows = [1e6, 0.0, 0.0, 1e6, 0.0];
-    let values: Vec<f64> = rows.iter().flat_map(|&v| std::iter::repeat(v).take(c)).collect();
+    let values: Vec<f64> = rows.iter().flat_map(|&v| std::iter::repeat_n(v, c)).collect();
     let n = l.n_dof();
     for threads in [1, 2] {
         let out = solve_batch(&l, &x, &slots, &values, &BatchOptions { threads: Some(threads), ..Default::default() }).unwrap();

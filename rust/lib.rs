@@ -11,6 +11,10 @@
 //! `cargo bench` need no interpreter. The modules are private; this page lists the
 //! public API.
 
+// `!(x > 0.0)` is how this crate rejects NaN along with the values out of range: the
+// comparison is the check, so it stays written that way
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod batch;
 mod batch_speed;
 mod error;

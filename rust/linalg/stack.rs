@@ -37,7 +37,7 @@ pub struct StackError {
 /// with index `count` (no problem is blamed).
 pub fn eigh_stack(a: &[f64], m: Option<&[f64]>, n: usize, vals: &mut [f64], vecs: Option<&mut [f64]>, threads: Option<usize>) -> Result<(), StackError> {
     let whole = |what: String| StackError { index: vals.len() / n.max(1), error: SolveError::InvalidInput(what) };
-    let count = if n == 0 { 0 } else { vals.len() / n };
+    let count = vals.len().checked_div(n).unwrap_or(0);
     if n == 0 || vals.len() != count * n || a.len() != count * n * n {
         if n == 0 && vals.is_empty() && a.is_empty() {
             return Ok(());

@@ -399,10 +399,9 @@ pub(crate) mod tests {
     fn single_element_adds_k_a_at() {
         let (l, mut x) = sample_gear(1);
         // keep only the first sun-planet mesh
-        for s in 0..l.len() {
-            let name = &l.names()[s];
+        for (v, name) in x.iter_mut().zip(l.names()) {
             if name.contains("bearings") && !name.contains("axial_position") || name.contains("tilt_stiffness") || name.starts_with("ring_mesh.stiffness@") {
-                x[s] = 0.0;
+                *v = 0.0;
             }
         }
         let els = crate::model::elements::elements(&l, &x);
