@@ -360,3 +360,23 @@ def test_veering_events_equal_the_one_pair_at_a_time_rule(gear, which, ring_swee
     assert want, "expected events"
     assert _veering(f, x, out.types, out.purity) == want
     assert _veering(f, x) == _veering_reference(f, x)
+
+
+def test_veering_events_with_exact_coincidences_equal_the_one_pair_at_a_time_rule():
+    # gaps exactly zero at some points (no sign there): a crossing through an exact
+    # coincidence, a touch without a crossing, a degenerate pair, and a veering
+    x = np.linspace(0.0, 1.0, 21)
+    f = np.column_stack([
+        10.0 + 10.0 * x,                        # crosses column 1 exactly at x = 0.5
+        20.0 - 10.0 * x,
+        30.0 + 0.0 * x,                         # touches column 3 at x = 0.25, x = 0.75
+        30.0 + 40.0 * (x - 0.25) ** 2 * (x - 0.75) ** 2 * 16.0,
+        50.0 + 0.0 * x, 50.0 + 0.0 * x,         # a degenerate pair: never signed
+        60.0 + 4.0 * np.abs(x - 0.4), 70.0 - 4.0 * np.abs(x - 0.4),   # a veering at x = 0.4
+    ])
+    types = np.zeros(f.shape, dtype=np.int8)
+    purity = np.full(f.shape, 0.5)
+    want = _veering_reference(f, x, types, purity)
+    assert {e["kind"] for e in want} == {"crossing", "veering"}
+    assert _veering(f, x, types, purity) == want
+    assert _veering(f, x) == _veering_reference(f, x)

@@ -324,7 +324,8 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
     # kept: values, eigenvalues, order, types, purity, and the raw types and purity per point
     check_memory("values", points * (8 * len(paths) + n * (8 + 8 + 1 + 8 + 1 + 8)), f"{points} points")
     targets, target_values = _targets(gear, paths, rel, grid)
-    m_diag = np.diag(gear.mass_matrix())
+    m_diag = gear._mass_diagonal
+    config = gear.to_dict()
 
     def solve(start, stop, state):
         res = solve_slots(gear, targets, target_values[start:stop], shapes=True, purity=True,
@@ -340,7 +341,7 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
         order = a["order"].astype(np.intp)
         types = np.take_along_axis(a["raw_types"], order, axis=1)
         purity = np.take_along_axis(a["raw_purity"], order, axis=1)
-        out = SweepResult(paths, shape, grid, a["eigenvalues"], order, types, purity, gear.to_dict(), relative=rel,
+        out = SweepResult(paths, shape, grid, a["eigenvalues"], order, types, purity, config, relative=rel,
                           solver_path=a["solver_path"], error_bound=a["error_bound"], rtol=rtol)
         if len(shape) == 1:
             out.veering = _veering(out.tracked_frequencies_hz, grid[:, 0], types, purity)
@@ -348,7 +349,7 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
 
     arrays = {"eigenvalues": ("f8", True), "raw_types": ("i1", True), "raw_purity": ("f8", True),
               "order": ("i2", True), "solver_path": ("i1", False), "error_bound": ("f8", False)}
-    identity = {"config": gear.to_dict(), "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
+    identity = {"config": config, "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
                 "rtol": rtol}
     return _Plan(shape, grid, n, max(1, CALL_BYTES // (8 * gear.n_dof * n)), arrays, solve,
                  finish, identity)
@@ -436,18 +437,22 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     sizes = np.bincount(ids)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     # each group's columns ascending (1-based), and its member of lowest rank (its first)
-    members = [[c + 1 for c in cols.tolist()] for cols in np.split(np.argsort(group_of, kind="stable"), starts[1:])]
+    members = [[] for _ in range(sizes.size)]
+    for col, gi in enumerate(group_of.tolist()):
+        members[gi].append(col + 1)
     reps = by_rank[starts]
     by_f = reps[np.argsort(f[:, reps], axis=1, kind="stable")]      # (points, groups)
     lo, hi = by_f[:, :-1].ravel(), by_f[:, 1:].ravel()                 # neighbours in frequency
     swap = rank0[lo] > rank0[hi]
     n = f.shape[1]
-    codes = np.unique(np.where(swap, hi, lo) * n + np.where(swap, lo, hi))
-    pairs = {(int(c // n), int(c % n)) for c in codes}
-    pairs = sorted(pairs, key=lambda ab: (rank0[ab[0]], rank0[ab[1]]))
-    a_all = np.array([a for a, _ in pairs], dtype=np.intp)
-    b_all = np.array([b for _, b in pairs], dtype=np.intp)
-    keep = ~np.all(f[:, a_all] == 0, axis=0) if a_all.size else np.zeros(0, dtype=bool)
+    # every pair (a, b) once, a the one of lower first-point rank, in the order of those ranks
+    seen = np.zeros(n * n, dtype=bool)
+    seen[np.where(swap, hi, lo) * n + np.where(swap, lo, hi)] = True
+    codes = np.flatnonzero(seen)
+    a_all, b_all = codes // n, codes % n
+    ranked = np.lexsort((rank0[b_all], rank0[a_all]))
+    a_all, b_all = a_all[ranked], b_all[ranked]
+    keep = ~np.all(f[:, a_all] == 0, axis=0)
     a_all, b_all = a_all[keep], b_all[keep]
     fa, fb = f[:, a_all], f[:, b_all]                                  # (points, pairs)
     d = fb - fa
@@ -455,13 +460,17 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     # its noise must not read as crossings
     sign = np.where(np.abs(d) > DEGENERATE_RTOL * np.maximum(np.abs(fa), np.abs(fb)), np.sign(d), 0.0)
     live = sign.any(axis=0)
-    # crossings: a sign change between consecutive signed points of a pair
-    rows = np.arange(pts)[:, None]
-    last = np.maximum.accumulate(np.where(sign != 0, rows, -1), axis=0)   # last signed row <= k
-    before = np.vstack([np.full((1, sign.shape[1]), -1), last[:-1]])     # ... < k
-    cols = np.arange(sign.shape[1])[None, :]
-    flip = (sign != 0) & (before >= 0) & (sign != sign[np.maximum(before, 0), cols])
-    flip &= live[None, :]
+    # crossings: a sign change between consecutive signed points of a pair; where both
+    # points are signed (every point of most pairs) that is a change from the point before
+    signed = sign != 0
+    flip = np.zeros_like(signed)
+    flip[1:] = signed[1:] & signed[:-1] & (sign[1:] != sign[:-1])
+    gappy = np.flatnonzero(live & ~signed.all(axis=0))    # pairs with unsigned points among signed
+    if gappy.size:
+        s, on = sign[:, gappy], signed[:, gappy]
+        last = np.maximum.accumulate(np.where(on, np.arange(pts)[:, None], -1), axis=0)  # last signed row <= k
+        before = np.vstack([np.full((1, gappy.size), -1), last[:-1]])                    # ... < k
+        flip[:, gappy] = on & (before >= 0) & (s != s[np.maximum(before, 0), np.arange(gappy.size)[None, :]])
     same = (lambda k, a, b: bool(types[k, a] == types[k, b])) if types is not None else (lambda k, a, b: None)
 
     def event(kind, k, c, gap):
@@ -469,22 +478,24 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         return {"modes": [a + 1, b + 1], "kind": kind, "point": int(k) + 1, "value": float(x[k]),
                 "gap_hz": float(gap), "same_type": same(k, a, b), "groups": [members[group_of[a]], members[group_of[b]]]}
 
-    for k, c in zip(*np.nonzero(flip)):
+    for k, c in zip(*(ix.tolist() for ix in np.nonzero(flip))):
         events.append(event("crossing", k, c, abs(d[k, c])))
-    # veerings: pairs without a crossing whose gap has an interior minimum
-    cand = live & ~flip.any(axis=0) & (sign[0] != 0) & (sign[-1] != 0)
-    gaps = d * sign[0][None, :]                                         # (points, pairs)
-    lowest = np.argmin(gaps[1:-1], axis=0) + 1                          # interior minimum
-    for c in np.flatnonzero(cand).tolist():
-        a, b = int(a_all[c]), int(b_all[c])
-        g, k = gaps[:, c], int(lowest[c])
-        if types is not None and types[k, a] != types[k, b] and min(purity[k, a], purity[k, b]) > PURE:
-            continue
-        lo, hi = sorted((f[k, a], f[k, b]))
-        between = (f[k] > lo * (1 + DEGENERATE_RTOL)) & (f[k] < hi * (1 - DEGENERATE_RTOL))
-        if between.any():
-            continue  # not neighbours where they come closest
-        if g[k] < VEER_RATIO * min(g[0], g[-1]) and g[k] <= g[k - 1] and g[k] <= g[k + 1]:
-            events.append(event("veering", k, c, g[k]))
+    # veerings: pairs without a crossing whose gap has an interior minimum, all candidates
+    # at once (c: candidate pairs, k: the point of each one's smallest interior gap)
+    c = np.flatnonzero(live & ~flip.any(axis=0) & signed[0] & signed[-1])
+    gaps = d[:, c] * sign[0, c][None, :]                                # (points, candidates)
+    k = np.argmin(gaps[1:-1], axis=0) + 1                               # interior minimum
+    at = np.arange(c.size)
+    g = gaps[k, at]
+    veer = (g < VEER_RATIO * np.minimum(gaps[0], gaps[-1])) & (g <= gaps[k - 1, at]) & (g <= gaps[k + 1, at])
+    a, b = a_all[c], b_all[c]
+    if types is not None:   # two pure modes of different types do not interact
+        veer &= ~((types[k, a] != types[k, b]) & (np.minimum(purity[k, a], purity[k, b]) > PURE))
+    lo, hi = np.minimum(f[k, a], f[k, b]), np.maximum(f[k, a], f[k, b])
+    fk = f[k]                                                           # (candidates, n)
+    between = (fk > (lo * (1 + DEGENERATE_RTOL))[:, None]) & (fk < (hi * (1 - DEGENERATE_RTOL))[:, None])
+    veer &= ~between.any(axis=1)                                        # neighbours where closest
+    for i in np.flatnonzero(veer).tolist():
+        events.append(event("veering", k[i], c[i], g[i]))
     events.sort(key=lambda e: (e["point"], e["modes"]))
     return events

@@ -16,11 +16,19 @@ from ..classify import group_ids
 from ..schema import GROUP_RTOL
 
 
+def previous_points(ks: np.ndarray, shape: tuple) -> np.ndarray:
+    """The points (flat indices) that the points `ks` (flat indices, each >= 1, any array
+    shape) of a sweep of `shape` are tracked to: the point before, or for the first point
+    of a grid's row the first point of the row before."""
+    ks = np.asarray(ks)
+    if len(shape) == 2:
+        return np.where(ks % shape[1] == 0, ks - shape[1], ks - 1)
+    return ks - 1
+
+
 def previous_point(k: int, shape: tuple) -> int:
-    """The point (flat index, >= 1) that point `k` of a sweep of `shape` is tracked to."""
-    if len(shape) == 2 and k % shape[1] == 0:
-        return k - shape[1]  # first point of a row: the first point of the row before
-    return k - 1
+    """`previous_points` of one point `k`."""
+    return int(previous_points(k, shape))
 
 
 def kept_points(last: int, shape: tuple) -> set:
@@ -52,8 +60,8 @@ class Tracker:
         stop = start + count
         order = np.empty((count, n_modes), dtype=np.intp)
         ks = np.arange(max(start, 1), stop)
+        prev = previous_points(ks, self.shape)
         if ks.size:
-            prev = np.array([previous_point(int(k), self.shape) for k in ks])
             inside = prev >= start
             modes = shapes.transpose(0, 2, 1)     # (c, N, n): the batch's layout, each mode a row
             if inside.all() and np.all(np.diff(prev) == 1):
@@ -68,9 +76,8 @@ class Tracker:
                                         self.m_diag, labels, threads=self.threads)
         if start == 0:
             order[0] = np.arange(n_modes)
-        for i, k in enumerate(ks.tolist()):
-            p = prev[i]
-            before = order[p - start] if p >= start else self.kept[int(p)][1]
+        for i, (k, p) in enumerate(zip(ks.tolist(), prev.tolist())):
+            before = order[p - start] if p >= start else self.kept[p][1]
             order[k - start] = perm[i][before]
         self.kept = {k: (self.kept[k] if k < start else (np.array(shapes[k - start]), order[k - start]))
                      for k in kept_points(stop - 1, self.shape)}
