@@ -191,11 +191,13 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
     if not 0.0 <= min_purity <= 1.0:
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
     pur = type_purities(gear, shapes) if purities is None else np.asarray(purities)
-    idx = np.argmax(pur, axis=1)
-    purity = pur[np.arange(len(idx)), idx]
+    idx = pur.argmax(axis=1)
+    # pur[i, idx[i]] by flat index and "mixed" set in place: fewer numpy calls (a single
+    # gear's modes are classified in a few microseconds)
+    purity = pur.ravel()[idx + np.arange(0, pur.size, pur.shape[1])]
     best = _NAMES[idx].tolist()
-    types = _NAMES[np.where(purity >= min_purity, idx, len(TYPES))].tolist()
-    return types, purity, best
+    idx[~(purity >= min_purity)] = len(TYPES)   # "mixed" (a NaN purity too)
+    return _NAMES[idx].tolist(), purity, best
 
 
 _NAMES = np.array(list(TYPES) + [MIXED], dtype=object)

@@ -239,26 +239,28 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     modes, shapes zero at the held DOFs); "structured" refuses them (`ConfigError` naming
     ``method`` and the held DOFs), and "auto" takes "full" for them.
     """
-    if method not in ("auto", "full", "fast", "structured"):
-        raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
-    if method == "structured" and gear._held is not None:
-        from .config import ConfigError
+    if method != "auto":   # (the default goes straight to the core)
+        if method not in ("full", "fast", "structured"):
+            raise ValueError(f"method: must be 'auto', 'full', 'fast' or 'structured', got {method!r}")
+        if method == "structured" and gear._held is not None:
+            from .config import ConfigError
 
-        raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
-                          "method='full' or 'fast'", method)
-    if method == "fast":
-        lam, shapes, accurate = _fast(gear)
-        if not accurate:
-            _check_norm(method, *_worst_norm(shapes, gear._mass_diagonal))
-            return Modes(gear, lam, shapes, method)   # bounds: the fast path's, `fast_path_bounds`
-        method = "full"
+            raise ConfigError("method", f"the structured solver {gear.structured_reason()}; use "
+                              "method='full' or 'fast'", method)
+        if method == "fast":
+            lam, shapes, accurate = _fast(gear)
+            if not accurate:
+                _check_norm(method, *_worst_norm(shapes, gear._mass_diagonal))
+                return Modes(gear, lam, shapes, method)   # bounds: the fast path's, `fast_path_bounds`
+            method = "full"
     # the accurate solve, the M-norm check's numbers and the canonical basis in one call
     # (`_core.gear_modes`); None, None from it: a group not of one type, split in numpy
-    method, lam, shapes, mult, pur, bounds, worst = _core.gear_modes(
-        gear.planets, gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL)
-    _check_norm(method, *worst)
-    canonical = None if mult is None else (shapes, mult, pur)
-    return Modes(gear, lam, shapes, method, error_bounds=bounds, canonical=canonical)
+    method, lam, shapes, mult, pur, bounds, (bad, norm) = _core.gear_modes(
+        gear._config["planets"], gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL)
+    _check_norm(method, bad, norm)
+    if mult is None:
+        return Modes(gear, lam, shapes, method, error_bounds=bounds)
+    return Modes(gear, lam, shapes, method, error_bounds=bounds, canonical=(shapes, mult, pur))
 
 
 def _worst_norm(shapes, m) -> tuple[int, float]:
