@@ -339,8 +339,9 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
 
     def finish(a):
         order = a["order"].astype(np.intp)
-        types = np.take_along_axis(a["raw_types"], order, axis=1)
-        purity = np.take_along_axis(a["raw_purity"], order, axis=1)
+        tracked = order + np.arange(0, order.size, n)[:, None]    # flat indices of the tracked modes
+        types = a["raw_types"].ravel()[tracked]
+        purity = a["raw_purity"].ravel()[tracked]
         out = SweepResult(paths, shape, grid, a["eigenvalues"], order, types, purity, config, relative=rel,
                           solver_path=a["solver_path"], error_bound=a["error_bound"], rtol=rtol)
         if len(shape) == 1:
@@ -452,9 +453,10 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     a_all, b_all = codes // n, codes % n
     ranked = np.lexsort((rank0[b_all], rank0[a_all]))
     a_all, b_all = a_all[ranked], b_all[ranked]
-    keep = ~np.all(f[:, a_all] == 0, axis=0)
+    fa = f[:, a_all]
+    keep = fa.any(axis=0)                 # not a mode that is zero at every point (rigid)
     a_all, b_all = a_all[keep], b_all[keep]
-    fa, fb = f[:, a_all], f[:, b_all]                                  # (points, pairs)
+    fa, fb = fa[:, keep], f[:, b_all]                                  # (points, pairs)
     d = fb - fa
     # a gap within round-off of zero (the two modes of a degenerate pair) has no sign:
     # its noise must not read as crossings
