@@ -240,6 +240,23 @@ def test_a_campbell_diagram_without_teeth_and_wrong_paths(tmp_path):
         pm.SweepResult.load(tmp_path / "c.zarr")
 
 
+def test_loading_a_campbell_store_builds_its_gear_once(tmp_path, monkeypatch):
+    # the check of the stored config builds the gear; load takes that one
+    ref = pm.campbell(GEAR, [0.0, 3000.0])
+    ref.save(tmp_path / "c.zarr")
+    built = []
+    real = pm.PlanetaryGear.__init__
+
+    def counting(self, config):
+        built.append(config)
+        real(self, config)
+
+    monkeypatch.setattr(pm.PlanetaryGear, "__init__", counting)
+    got = pm.CampbellResult.load(tmp_path / "c.zarr")
+    assert len(built) == 1
+    assert got.gear == GEAR
+
+
 def test_the_command_line_saves_a_campbell_store(tmp_path, capsys):
     cfg = tmp_path / "g.toml"
     cfg.write_text(dumps_toml(P4))

@@ -28,6 +28,8 @@ WHIRL_CODES = (None, "forward", "backward")
 _META = ("config", "operating", "harmonics")
 _ARRAYS = ("speeds_rpm", "frequencies_hz", "growth_rates", "mac", "types", "whirl")
 _PURITY_TOL = 1e-9
+_GEAR = "_gear"
+"""The key under which `check` leaves the gear it built in the metadata it checked."""
 
 
 def _codes(names: np.ndarray, vocabulary: tuple, what: str) -> np.ndarray:
@@ -61,12 +63,11 @@ def save(result, path):
 def load(path):
     """The `CampbellResult` saved at `path` (a .zarr store), checked."""
     from ..campbell import CampbellResult
-    from ..gear import PlanetaryGear
     from ..operating import OperatingPoint
     from . import zarrfile
 
     meta, arrays = zarrfile.read(path, "campbell")
-    gear = PlanetaryGear.from_dict(meta["config"])
+    gear = meta.pop(_GEAR)   # built from the config by `check` while reading
     op = OperatingPoint(**meta["operating"])
     types = np.array(TYPE_CODES, dtype=object)[arrays["types"]]
     whirl = np.array(WHIRL_CODES, dtype=object)[arrays["whirl"]]
@@ -77,12 +78,14 @@ def load(path):
 
 
 def check(c, meta: dict, arrays: dict | None) -> None:
-    """The checks of a saved Campbell diagram (`filecheck.check`; `c` its `_Checker`)."""
+    """The checks of a saved Campbell diagram (`filecheck.check`; `c` its `_Checker`).
+    The gear built from the config to check it is left in `meta` (key `_GEAR`, the
+    reader's own copy of the metadata) for `load`."""
     from ..campbell import MAX_SPEEDS
     from ..operating import OperatingPoint
 
     c.keys("metadata", meta, _META)
-    c.gear(meta["config"])
+    meta[_GEAR] = c.gear(meta["config"])
     op = meta["operating"]
     if not isinstance(op, dict) or set(op) != {"fixed", "input", "speed_rpm"}:
         c.fail("operating", "must be a table {fixed, input, speed_rpm}", op)
