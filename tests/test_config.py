@@ -701,15 +701,33 @@ def test_example_planet_count():
         assert info.value.path == "planets"
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["finite", "nonneg", "positive"]),
-       st.sampled_from([None, (1e-9, 1e12, "kg"), (-1.0, 1.0, "m"), (0.0, 0.0, "m")]))
-def test_the_fields_fast_path_accepts_exactly_what_number_accepts(x, kind, limits):
-    from planetmodes.config import ConfigError, _accepted, number
+def _field_cases():
+    from planetmodes.config import _BEARING_FIELDS, _BODY_FIELDS, _MESH_FIELDS
 
+    return [(spec, name) for spec in (_BODY_FIELDS, _BEARING_FIELDS, _MESH_FIELDS) for name in spec]
+
+
+_EDGES = [0.0, -0.0, 5e-324, -5e-324, 1e-12, 1e-9, 1e12, 1e30, 1e300, -1.0, float("nan"), float("inf"),
+          -float("inf")]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(_EDGES)),
+       st.sampled_from(_field_cases()))
+def test_the_fields_fast_path_accepts_exactly_what_number_accepts(x, case):
+    # `_fields` returns a plain float its bounds (`schema.field_bounds`) pass as it is, and
+    # sends every other value to `number`: both must accept the same floats
+    from planetmodes.config import ConfigError, _fields, number
+    from planetmodes.schema import field_range
+
+    spec, name = case
     try:
-        number(x, "f", kind, limits)
-        ok = True
+        want = number(x, "f", spec[name][0], field_range(name))
     except ConfigError:
-        ok = False
-    assert _accepted(x, kind, limits) == ok
+        want = None
+    try:
+        got = _fields({name: x}, spec, "t", partial=True)[name]
+    except ConfigError:
+        got = None
+    assert (got is None) == (want is None)
+    assert got is None or got == want

@@ -176,13 +176,6 @@ def number(value: Any, path: str, kind: str = "finite", limits: tuple | None = N
     return x
 
 
-def _accepted(x: float, kind: str, limits) -> bool:
-    """True when `number` accepts the float `x` of this kind and limits (its checks, in
-    one expression: the fast path of the config's fields; `number` gives the message)."""
-    return (math.isfinite(x) and (x > 0.0 if kind == "positive" else x >= 0.0 if kind == "nonneg" else True)
-            and (limits is None or limits[0] <= x <= limits[1]))
-
-
 def integer(value: Any, path: str, low: int | None = None, high: int | None = None) -> int:
     """Check an integer (bool, float and text rejected) in [low, high]; return an int."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
@@ -267,7 +260,8 @@ def _fields(table: Mapping, spec: Mapping, path: str, partial: bool = False) -> 
         value = table[name] if name in table else _MISSING
         if value is not _MISSING:   # `_number`, the field's key being `name`
             # a plain float that `number` accepts is returned as it is: `_field_plan`'s
-            # bounds are `_accepted`'s checks in two comparisons (NaN and inf fail them)
+            # bounds are `number`'s checks in two comparisons (`schema.field_bounds`; NaN
+            # and inf fail them)
             if type(value) is float and (value > low if strict else value >= low) and value <= high:
                 out[name] = value
             else:
@@ -296,7 +290,7 @@ def _key_set(allowed) -> frozenset:
 
 def _field_plan(spec: Mapping) -> tuple:
     """Per field of ``spec`` (a module-level spec: cached by identity): (name, kind,
-    default, limits, low, strict, high), the last three `schema.field_bounds`: `_accepted`'s
+    default, limits, low, strict, high), the last three `schema.field_bounds`: `number`'s
     test of a float x as ``(x > low if strict else x >= low) and x <= high``."""
     plan = _PLANS.get(id(spec))
     if plan is None or plan[0] is not spec:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import _core, parameters
-from .config import ConfigError, ResolvedGear, _accepted, number, resolve_normalized, validate
+from .config import ConfigError, ResolvedGear, number, resolve_normalized, validate
 from .overlap import check_planets
 from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
 from .units import to_si
@@ -220,7 +220,7 @@ class PlanetaryGear:
         `from_dict` of the edited config. Planets that would overlap are refused as there.
         """
         set_config_value = _paths().set_config_value
-        if not isinstance(changes, Mapping):
+        if type(changes) is not dict and not isinstance(changes, Mapping):
             raise ConfigError("changes", "must be a mapping of parameter paths to values", changes)
         # copy on write: the new config shares every table the changes do not touch (both
         # gears are immutable), and copies the ones they write into
@@ -553,17 +553,22 @@ def _plan_targets(gear, path) -> tuple:
 def _field_value(target, value) -> float:
     """One value for `target` (a `studies.paths.Target`) in config units, checked like the
     config checks its field (quantity strings converted; ConfigError naming the path)."""
-    name = target.path.rsplit(".", 1)[-1]
-    p = _BY_NAME[name]
+    p, limits = _field_rule(target.path)
+    x = to_si(value, p.unit, target.label)
     if p.bound == "range":
-        x = number(to_si(value, p.unit, target.label), target.label)
+        x = number(x, target.label)
         if not p.low < x < p.high:
             raise ConfigError(target.label, f"must be in ({p.low:g}, {p.high:g})", x)
         return x
-    limits = field_range(name)
-    if type(value) is float and _accepted(value, p.bound, limits):
-        return value   # what `number` returns for a plain float in range
-    return number(to_si(value, p.unit, target.label), target.label, p.bound, limits)
+    return number(x, target.label, p.bound, limits)
+
+
+@lru_cache(maxsize=None)
+def _field_rule(path: str) -> tuple:
+    """(parameter of `parameters.TABLE`, representable range `schema.field_range`) of the
+    config field a target's path ends with."""
+    name = path.rsplit(".", 1)[-1]
+    return _BY_NAME[name], field_range(name)
 
 
 def _plain_copy(value):
