@@ -85,6 +85,31 @@ def test_a_stored_sweep_at_speed_equals_the_in_memory_one(tmp_path):
         assert_same(ref, pm.SweepResult.load(tmp_path / f"v{chunk}.zarr"), SPEED_ARRAYS)
 
 
+@pytest.mark.parametrize("at_speed", [False, True])
+def test_a_new_store_holds_every_tracking_array_before_its_first_chunk(tmp_path, monkeypatch, at_speed):
+    # interrupted before any chunk is written: the layout is complete, and the resume fills it
+    kw = {"operating": pm.OperatingPoint("ring", "carrier", 0.0)} if at_speed else {}
+    path, values = ("operating.speed_rpm", np.linspace(0.0, 4000.0, 5)) if at_speed else ("sun_mesh.stiffness", VALUES)
+    real = sweep_store._save_state
+    monkeypatch.setattr(sweep_store, "_save_state", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        pm.sweep(GEAR, path, values, store=tmp_path / "s.zarr", chunk_size=2, **kw)
+    import zarr
+
+    run = zarr.open_group(str(tmp_path / "s.zarr"), mode="r")["run"]
+    ref = pm.sweep(GEAR, path, values, **kw)
+    chunks, n, modes = -(-len(values) // 2), GEAR.n_dof, ref.eigenvalues.shape[1]
+    width = 2 * modes if at_speed else modes
+    assert run["track_shapes"].shape == (chunks, 2, n, width)
+    assert ("track_omega" in run) == at_speed
+    if at_speed:
+        assert run["track_omega"].shape == (chunks, 2, modes)
+    monkeypatch.setattr(sweep_store, "_save_state", real)
+    got = pm.sweep(GEAR, path, values, store=tmp_path / "s.zarr", chunk_size=2, **kw)
+    np.testing.assert_array_equal(got.order, ref.order)
+    np.testing.assert_array_equal(got.eigenvalues, ref.eigenvalues)
+
+
 def _interrupt_after(monkeypatch, chunks: int):
     """Ctrl-C after `chunks` chunks are written (in the middle of the next one's rows)."""
     real = sweep_store._save_state

@@ -120,4 +120,4 @@ def plan_at_speed(gear, paths, values, operating, threads=None, relative=False):
     identity = {"config": gear.to_dict(), "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
                 "operating": op.to_dict()}
     return _Plan(shape, grid, n, max(1, CALL_BYTES // (16 * gear.n_dof * n)), arrays, solve,
-                 finish, identity, complex_shapes=True)
+                 finish, identity, complex_shapes=True, dofs=gear.n_dof)

@@ -247,6 +247,8 @@ class _Plan:
     finish: object
     identity: dict
     complex_shapes: bool = False
+    dofs: int = 0
+    """Rows of every point's shapes (the gear's n DOFs): the tracking state's shapes (n, N)."""
 
     @property
     def points(self) -> int:
@@ -353,7 +355,7 @@ def _plan(gear, paths, values, relative, rtol, threads) -> _Plan:
     identity = {"config": config, "paths": paths, "axes": [a.tolist() for a in axes], "relative": rel,
                 "rtol": rtol}
     return _Plan(shape, grid, n, max(1, CALL_BYTES // (8 * gear.n_dof * n)), arrays, solve,
-                 finish, identity)
+                 finish, identity, dofs=gear.n_dof)
 
 
 SWEEP_KEYS = ("path", "start", "stop", "count", "spacing", "relative", "rtol", "operating")

@@ -22,7 +22,8 @@ Layout (a zarr v3 group):
   `arrays`: eigenvalues or omega, raw types and purity, order, ...), chunk_done (chunks,)
   uint8, track_points (chunks, 2) int64 (-1: none), track_order (chunks, 2, N) int16,
   track_shapes (chunks, 2, n, W) float64 (complex shapes at speed as (re, im) pairs,
-  W = 2N); deleted once the result is written;
+  W = 2N) and at speed track_omega (chunks, 2, N) float64, all created with the store;
+  deleted once the result is written;
 * the result arrays of `SweepResult.save` (values, eigenvalues, order, types, purity, ...).
 
 A store of another sweep (any entry of the identity) is refused with a ConfigError naming
@@ -60,6 +61,16 @@ def _chunk_arg(chunk_size, plan) -> int:
     return int(chunk_size)
 
 
+def _tracking_arrays(plan) -> dict:
+    """{name: shape per chunk} of the float tracking state: track_shapes (2, n, W) and, at
+    speed, track_omega (2, N)."""
+    width = 2 * plan.n if plan.complex_shapes else plan.n
+    out = {"track_shapes": (_KEPT, plan.dofs, width)}
+    if plan.complex_shapes:
+        out["track_omega"] = (_KEPT, plan.n)
+    return out
+
+
 def _create(where: str, plan, ident: dict):
     from .store import ATTR, FORMAT, codec, group
 
@@ -76,6 +87,8 @@ def _create(where: str, plan, ident: dict):
     r.create_array("chunk_done", shape=(c,), chunks=(1,), dtype="u1", fill_value=0)
     r.create_array("track_points", shape=(c, _KEPT), chunks=(1, _KEPT), dtype="i8", fill_value=-1)
     r.create_array("track_order", shape=(c, _KEPT, n), chunks=(1, _KEPT, n), dtype="i2", fill_value=0)
+    for name, shape in _tracking_arrays(plan).items():
+        r.create_array(name, shape=(c, *shape), chunks=(1, *shape), dtype="f8", fill_value=0, compressors=codec())
     g.attrs[ATTR] = {"kind": "sweep", "format": FORMAT, "version": __version__, "run": {**ident, "complete": False}}
     return g
 
@@ -109,14 +122,17 @@ def _prepare(where: str, plan, ident: dict):
     if old.get("complete") is not True:
         try:
             r = g["run"]
-            missing = [k for k in (*plan.arrays, "chunk_done", "track_points", "track_order") if k not in r]
+            missing = [k for k in (*plan.arrays, "chunk_done", "track_points", "track_order", *_tracking_arrays(plan))
+                       if k not in r]
         except Exception as exc:
             raise ConfigError(where, f"run: not a readable group ({type(exc).__name__}: {exc})") from None
         if missing:
             raise ConfigError(where, f"run/{missing[0]}: missing from the store (delete it to start afresh)")
         check_codecs(r, where)
         c = -(-plan.points // ident["chunk_size"])
-        for k, want in (("chunk_done", (c,)), ("track_points", (c, _KEPT)), ("track_order", (c, _KEPT, plan.n))):
+        tracking = [(k, (c, *shape)) for k, shape in _tracking_arrays(plan).items()]
+        for k, want in (("chunk_done", (c,)), ("track_points", (c, _KEPT)), ("track_order", (c, _KEPT, plan.n)),
+                        *tracking):
             if tuple(r[k].shape) != want:
                 raise ConfigError(where, f"run/{k}: shape {r[k].shape}, {want} expected (delete the store to "
                                   "start afresh)")
@@ -151,17 +167,10 @@ def _done(r) -> np.ndarray:
 
 
 def _save_state(r, k: int, state: dict, complex_shapes: bool) -> None:
-    from .store import codec
-
     pts = sorted(state)
     shapes = [np.ascontiguousarray(state[p][0]) for p in pts]
     if complex_shapes:
         shapes = [s.astype(np.complex128).view(np.float64) for s in shapes]
-    if "track_shapes" not in r:
-        rows, cols = shapes[0].shape
-        c = r["chunk_done"].shape[0]
-        r.create_array("track_shapes", shape=(c, _KEPT, rows, cols), chunks=(1, _KEPT, rows, cols), dtype="f8",
-                       fill_value=0, compressors=codec())
     block = np.zeros((1,) + r["track_shapes"].shape[1:])
     order = np.zeros((1,) + r["track_order"].shape[1:], dtype=np.int16)
     index = np.full((1, _KEPT), -1, dtype=np.int64)
@@ -172,9 +181,6 @@ def _save_state(r, k: int, state: dict, complex_shapes: bool) -> None:
     r["track_points"][k:k + 1] = index
     if complex_shapes:
         # at speed: the tracked frequencies too (a degenerate group tracks by its subspace)
-        if "track_omega" not in r:
-            r.create_array("track_omega", shape=(r["chunk_done"].shape[0], _KEPT, order.shape[2]),
-                           chunks=(1, _KEPT, order.shape[2]), dtype="f8", fill_value=0, compressors=codec())
         omega = np.zeros((1,) + r["track_omega"].shape[1:])
         for j, p in enumerate(pts):
             omega[0, j] = state[p][2]
@@ -183,8 +189,6 @@ def _save_state(r, k: int, state: dict, complex_shapes: bool) -> None:
 
 def _load_state(r, k: int, plan, chunk: int, where: str) -> dict:
     """The tracking state after chunk `k`, checked: exactly the points later chunks need."""
-    if "track_shapes" not in r:
-        raise ConfigError(where, "run/track_shapes: missing from the store (delete it to start afresh)")
     index = _read(r, "track_points", where, k)
     block = _read(r, "track_shapes", where, k)
     order = _read(r, "track_order", where, k).astype(np.intp)
@@ -200,8 +204,6 @@ def _load_state(r, k: int, plan, chunk: int, where: str) -> dict:
                           f"{sorted(need)} expected (delete the store to start afresh)")
     omega = None
     if plan.complex_shapes:
-        if "track_omega" not in r:
-            raise ConfigError(where, "run/track_omega: missing from the store (delete it to start afresh)")
         omega = _read(r, "track_omega", where, k)
         if omega.shape != (_KEPT, n) or omega.dtype != np.float64 or not np.all(np.isfinite(omega)):
             raise ConfigError(where, "run/track_omega: the tracking state does not fit this sweep (delete the "
