@@ -35,7 +35,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import _core
-from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA, TIE,
+from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MAX_PLANETS, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA, TIE,
                      TYPES, X, Y, Z)
 
 __all__ = [
@@ -192,9 +192,10 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
     pur = type_purities(gear, shapes) if purities is None else np.asarray(purities)
     idx = pur.argmax(axis=1)
-    # pur[i, idx[i]] by flat index and "mixed" set in place: fewer numpy calls (a single
-    # gear's modes are classified in a few microseconds)
-    purity = pur.ravel()[idx + np.arange(0, pur.size, pur.shape[1])]
+    # pur[i, idx[i]] by flat index (row offsets cached) and "mixed" set in place: few and
+    # cheap numpy calls (a single gear's modes are classified in a few microseconds)
+    rows = _ROW_OFFSETS[:idx.size] if idx.size <= _ROW_OFFSETS.size else np.arange(0, pur.size, len(TYPES))
+    purity = pur.ravel()[idx + rows]
     best = _NAMES[idx].tolist()
     idx[~(purity >= min_purity)] = len(TYPES)   # "mixed" (a NaN purity too)
     return _NAMES[idx].tolist(), purity, best
@@ -202,6 +203,9 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
 
 _NAMES = np.array(list(TYPES) + [MIXED], dtype=object)
 """The type names by code (`TYPES`' order), then "mixed": `classify`'s lookup."""
+_ROW_OFFSETS = np.arange(0, len(TYPES) * 6 * (MAX_PLANETS + 3), len(TYPES))
+"""Flat index of the first purity of each mode's row (N, 3), for as many modes as a gear
+can have (`classify`'s lookup)."""
 
 
 def group_ids(eigenvalues, rtol: float = DEFAULT_RTOL) -> np.ndarray:
