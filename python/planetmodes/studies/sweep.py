@@ -475,15 +475,19 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
         last = np.maximum.accumulate(np.where(on, np.arange(pts)[:, None], -1), axis=0)  # last signed row <= k
         before = np.vstack([np.full((1, gappy.size), -1), last[:-1]])                    # ... < k
         flip[:, gappy] = on & (before >= 0) & (s != s[np.maximum(before, 0), np.arange(gappy.size)[None, :]])
-    same = (lambda k, a, b: bool(types[k, a] == types[k, b])) if types is not None else (lambda k, a, b: None)
+    group_of = group_of.tolist()
 
-    def event(kind, k, c, gap):
-        a, b = int(a_all[c]), int(b_all[c])
-        return {"modes": [a + 1, b + 1], "kind": kind, "point": int(k) + 1, "value": float(x[k]),
-                "gap_hz": float(gap), "same_type": same(k, a, b), "groups": [members[group_of[a]], members[group_of[b]]]}
+    def add_events(kind, k, c, gap):
+        """The events of `kind` at points k (E,) of pairs c (E,) with gaps gap (E,)."""
+        a, b = a_all[c], b_all[c]
+        same = (types[k, a] == types[k, b]).tolist() if types is not None else [None] * len(c)
+        values = np.asarray(x, dtype=float)[k].tolist()
+        for k_, a_, b_, v, g_, s_ in zip(k.tolist(), a.tolist(), b.tolist(), values, gap.tolist(), same):
+            events.append({"modes": [a_ + 1, b_ + 1], "kind": kind, "point": k_ + 1, "value": v, "gap_hz": g_,
+                           "same_type": s_, "groups": [members[group_of[a_]], members[group_of[b_]]]})
 
-    for k, c in zip(*(ix.tolist() for ix in np.nonzero(flip))):
-        events.append(event("crossing", k, c, abs(d[k, c])))
+    k, c = np.nonzero(flip)
+    add_events("crossing", k, c, np.abs(d[k, c]))
     # veerings: pairs without a crossing whose gap has an interior minimum, all candidates
     # at once (c: candidate pairs, k: the point of each one's smallest interior gap)
     c = np.flatnonzero(live & ~flip.any(axis=0) & signed[0] & signed[-1])
@@ -499,7 +503,6 @@ def _veering(f: np.ndarray, x: np.ndarray, types=None, purity=None) -> list[dict
     fk = f[k]                                                           # (candidates, n)
     between = (fk > (lo * (1 + DEGENERATE_RTOL))[:, None]) & (fk < (hi * (1 - DEGENERATE_RTOL))[:, None])
     veer &= ~between.any(axis=1)                                        # neighbours where closest
-    for i in np.flatnonzero(veer).tolist():
-        events.append(event("veering", k[i], c[i], g[i]))
+    add_events("veering", k[veer], c[veer], g[veer])
     events.sort(key=lambda e: (e["point"], e["modes"]))
     return events
