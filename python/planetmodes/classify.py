@@ -35,8 +35,8 @@ from functools import lru_cache
 import numpy as np
 
 from . import _core
-from .schema import (BETA, GROUP_ATOL, GROUP_RTOL, MAX_PLANETS, MIXED, PHI, SHORT_CODES, SPLIT_TOL, THETA, TIE,
-                     TYPES, X, Y, Z)
+from .schema import (BETA, CENTRAL_MEMBERS, DOF_NAMES, GROUP_ATOL, GROUP_RTOL, MAX_PLANETS, MIXED, PHI,
+                     SHORT_CODES, SPLIT_TOL, THETA, TIE, TYPES, X, Y, Z)
 
 __all__ = [
     "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "type_purities_reference", "classify",
@@ -203,7 +203,7 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
 
 _NAMES = np.array(list(TYPES) + [MIXED], dtype=object)
 """The type names by code (`TYPES`' order), then "mixed": `classify`'s lookup."""
-_ROW_OFFSETS = np.arange(0, len(TYPES) * 6 * (MAX_PLANETS + 3), len(TYPES))
+_ROW_OFFSETS = np.arange(0, len(TYPES) * len(DOF_NAMES) * (MAX_PLANETS + len(CENTRAL_MEMBERS)), len(TYPES))
 """Flat index of the first purity of each mode's row (N, 3), for as many modes as a gear
 can have (`classify`'s lookup)."""
 
