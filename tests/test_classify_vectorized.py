@@ -163,6 +163,8 @@ def test_single_gear_and_batch_give_the_same_types_and_purities(cfg):
             assert TYPES[res.types[0][g[0]]] == single.best_types[g[0]]
             assert abs(res.purity[0][g[0]] - single.purity[g[0]]) <= 1e-9
         else:             # a group's summed best purity is basis independent when of one type
+            # (trace of the type's projector over the group): the batch keeps the solver's
+            # basis, Modes the canonical one, so the single vectors' purities may differ
             if len({single.best_types[i] for i in g}) == 1 and single.purity[g].min() > 1 - 1e-9:
                 assert {TYPES[c] for c in res.types[0][g]} == {single.best_types[g[0]]}
-                assert res.purity[0][g].min() > 1 - 1e-9
+                assert abs(res.purity[0][g].sum() - single.purity[g].sum()) <= 1e-12 * len(g)
