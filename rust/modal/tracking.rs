@@ -80,6 +80,19 @@ fn check_labels(group_of: &[usize], bound: usize) -> Result<(), SolveError> {
 
 /// Every entry of the column-major `a` (`rows` rows) finite; the error names the entry.
 fn check_finite(name: &str, a: &[f64], rows: usize) -> Result<(), SolveError> {
+    // x * 0 is 0 for a finite x and NaN otherwise: eight lanes of sums, then the position
+    // only when one is not finite
+    let mut acc = [0.0f64; 8];
+    let chunks = a.chunks_exact(8);
+    let tail = chunks.remainder().iter().fold(0.0, |s, &x| s + x * 0.0);
+    for c in chunks {
+        for l in 0..8 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    if acc.iter().sum::<f64>() + tail == 0.0 {
+        return Ok(());
+    }
     match a.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(k) if name == "mass" => Err(SolveError::NonFinite { what: format!("{name}[{k}] ({})", a[k]) }),
@@ -274,49 +287,101 @@ impl Matcher {
 /// nominal mode matched to each sample mode, and its subspace score (ns,) in [0, 1].
 #[cfg_attr(not(feature = "python"), allow(dead_code))] // the binding's, and the tests'
 pub fn track(n: usize, ns: usize, nn: usize, sample: &[f64], nominal: &[f64], m: &[f64], group_of: &[usize]) -> Result<(Vec<usize>, Vec<f64>), SolveError> {
-    let size = |name: &str, got: usize, want: usize| match got == want {
-        true => Ok(()),
-        false => Err(SolveError::InvalidInput(format!("{name}: expected {want} entries, got {got}"))),
-    };
-    size("shapes_a", sample.len(), n * ns)?;
-    size("shapes_b", nominal.len(), n * nn)?;
-    size("mass", m.len(), n)?;
-    size("group_of", group_of.len(), nn)?;
-    if ns > nn {
-        return Err(SolveError::InvalidInput(format!("shapes_a: {ns} modes cannot each get a distinct one of the {nn} modes of shapes_b")));
-    }
-    check_finite("shapes_a", sample, n)?;
-    check_finite("shapes_b", nominal, n)?;
-    check_finite("mass", m, n)?;
-    check_labels(group_of, nn)?;
-    let groups = group_of.iter().max().map_or(0, |g| g + 1);
-    // cross = A^T (M B), (sample i, nominal j)
-    let mb: Vec<f64> = nominal.chunks_exact(n.max(1)).flat_map(|b| b.iter().zip(m).map(|(x, w)| w * x)).collect();
-    let mut mac = vec![0.0; ns * nn];
-    if n > 0 {
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut mac, ns, nn),
-            Accum::Replace,
-            MatRef::from_column_major_slice(sample, n, ns).transpose(),
-            MatRef::from_column_major_slice(&mb, n, nn),
-            1.0,
-            Par::Seq,
-        );
-    }
-    let norm = |q: &[f64]| -> Vec<f64> {
-        q.chunks_exact(n.max(1)).map(|c| c.iter().zip(m).map(|(x, w)| w * x * x).sum::<f64>()).map(|s| if s > 0.0 { s } else { 1.0 }).collect()
-    };
-    let (na, nb) = if n > 0 { (norm(sample), norm(nominal)) } else { (vec![1.0; ns], vec![1.0; nn]) };
-    for (j, column) in mac.chunks_exact_mut(ns.max(1)).enumerate().take(nn) {
-        for (i, c) in column.iter_mut().enumerate() {
-            *c = *c * *c / (na[i] * nb[j]);
+    let mut pair = PairTracker::default();
+    pair.track(n, ns, nn, sample, nominal, m, group_of)?;
+    Ok((pair.nominal_of, pair.score))
+}
+
+/// The buffers of [`track`], reused from one pair to the next (a sweep's chain of points:
+/// one per worker).
+#[derive(Default)]
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
+pub struct PairTracker {
+    mb: Vec<f64>,
+    /// one sample column times the masses
+    wa: Vec<f64>,
+    mac: Vec<f64>,
+    na: Vec<f64>,
+    nb: Vec<f64>,
+    matcher: Matcher,
+    /// the result of the last [`PairTracker::track`]: the nominal mode of each sample mode
+    /// and its subspace score
+    pub nominal_of: Vec<usize>,
+    pub score: Vec<f64>,
+}
+
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
+impl PairTracker {
+    /// [`track`] into this tracker's `nominal_of` and `score` (ns each), the same numbers.
+    #[allow(clippy::too_many_arguments)]
+    pub fn track(&mut self, n: usize, ns: usize, nn: usize, sample: &[f64], nominal: &[f64], m: &[f64], group_of: &[usize]) -> Result<(), SolveError> {
+        let size = |name: &str, got: usize, want: usize| match got == want {
+            true => Ok(()),
+            false => Err(SolveError::InvalidInput(format!("{name}: expected {want} entries, got {got}"))),
+        };
+        size("shapes_a", sample.len(), n * ns)?;
+        size("shapes_b", nominal.len(), n * nn)?;
+        size("mass", m.len(), n)?;
+        size("group_of", group_of.len(), nn)?;
+        if ns > nn {
+            return Err(SolveError::InvalidInput(format!("shapes_a: {ns} modes cannot each get a distinct one of the {nn} modes of shapes_b")));
         }
+        check_finite("shapes_a", sample, n)?;
+        check_finite("shapes_b", nominal, n)?;
+        check_finite("mass", m, n)?;
+        check_labels(group_of, nn)?;
+        let groups = group_of.iter().max().map_or(0, |g| g + 1);
+        // cross = A^T (M B), (sample i, nominal j)
+        self.mb.clear();
+        self.mb.resize(n * nn, 0.0);
+        for (mb, b) in self.mb.chunks_exact_mut(n.max(1)).zip(nominal.chunks_exact(n.max(1))) {
+            for ((o, &x), &w) in mb.iter_mut().zip(b).zip(m) {
+                *o = w * x;
+            }
+        }
+        self.mac.clear();
+        self.mac.resize(ns * nn, 0.0);
+        if n > 0 {
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut self.mac, ns, nn),
+                Accum::Replace,
+                MatRef::from_column_major_slice(sample, n, ns).transpose(),
+                MatRef::from_column_major_slice(&self.mb, n, nn),
+                1.0,
+                Par::Seq,
+            );
+        }
+        // squared M-norms q^T M q (eight partial sums), 1 for a zero column (then its MAC is 0)
+        let positive = |s: f64| if s > 0.0 { s } else { 1.0 };
+        self.nb.clear();
+        self.nb.extend(nominal.chunks_exact(n.max(1)).zip(self.mb.chunks_exact(n.max(1))).map(|(b, mb)| positive(dot(b, mb))));
+        self.nb.resize(nn, 1.0);
+        self.na.clear();
+        let wa = &mut self.wa;
+        wa.resize(n, 0.0);
+        self.na.extend(sample.chunks_exact(n.max(1)).map(|a| {
+            for ((o, &x), &w) in wa.iter_mut().zip(a).zip(m) {
+                *o = w * x;
+            }
+            positive(dot(a, wa))
+        }));
+        self.na.resize(ns, 1.0);
+        // MAC = cross^2 / (|a|^2 |b|^2), by the reciprocals (products vectorize, quotients do not)
+        self.na.iter_mut().for_each(|v| *v = 1.0 / *v);
+        for (column, &nb) in self.mac.chunks_exact_mut(ns.max(1)).zip(&self.nb) {
+            let inv_nb = 1.0 / nb;
+            for (c, &inv_na) in column.iter_mut().zip(&self.na) {
+                *c = (*c * *c) * (inv_na * inv_nb);
+            }
+        }
+        self.nominal_of.clear();
+        self.nominal_of.resize(ns, 0);
+        self.matcher.assign(ns, nn, &self.mac, group_of, groups, &mut self.nominal_of);
+        let (matcher, nominal_of) = (&self.matcher, &self.nominal_of);
+        self.score.clear();
+        self.score.extend(nominal_of.iter().enumerate().map(|(i, &j)| matcher.score(i, group_of[j]).clamp(0.0, 1.0)));
+        Ok(())
     }
-    let mut matcher = Matcher::default();
-    let mut nominal_of = vec![0; ns];
-    matcher.assign(ns, nn, &mac, group_of, groups, &mut nominal_of);
-    let score = nominal_of.iter().enumerate().map(|(i, &j)| matcher.score(i, group_of[j]).clamp(0.0, 1.0)).collect();
-    Ok((nominal_of, score))
 }
 
 /// a . b with eight partial sums (vectorizes).

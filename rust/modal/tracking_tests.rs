@@ -339,3 +339,29 @@ fn batch_checks_the_nominal() {
     let err = run(&nom);
     assert!(err.contains(&format!("group_of[2]: must be below {}", nom.groups)), "{err}");
 }
+
+#[test]
+fn a_non_finite_entry_is_named_wherever_it_is() {
+    // in the eight-lane part and in the tail of a 3 x 7 column-major array
+    let finite: Vec<f64> = (0..21).map(|i| i as f64 * 1e300).collect();
+    assert!(check_finite("shapes_a", &finite, 3).is_ok());
+    for (k, bad) in [(0, f64::NAN), (9, f64::INFINITY), (17, f64::NEG_INFINITY), (20, f64::NAN)] {
+        let mut a = finite.clone();
+        a[k] = bad;
+        let e = check_finite("shapes_a", &a, 3).unwrap_err().to_string();
+        assert!(e.contains(&format!("shapes_a[{}, {}]", k % 3, k / 3)), "{e}");
+    }
+}
+
+#[test]
+fn a_reused_pair_tracker_gives_the_fresh_result() {
+    let (n, q, m, g) = gear_modes(4, 1.02);
+    let (n0, q0, _, g0) = gear_modes(4, 1.0);
+    let mut pair = PairTracker::default();
+    for (a, b, labels) in [(&q, &q0, &g0), (&q0, &q, &g), (&q, &q0, &g0)] {
+        pair.track(n, n, n, a, b, &m, labels).unwrap();
+        let (of, score) = track(n, n, n, a, b, &m, labels).unwrap();
+        assert_eq!(pair.nominal_of, of);
+        assert_eq!(pair.score, score);
+    }
+}

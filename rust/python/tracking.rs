@@ -68,22 +68,33 @@ pub(crate) fn track_stack<'py>(
     let b = modes_b.as_slice().map_err(|_| contiguous("modes_b"))?;
     let labels = group_of.as_slice().map_err(|_| contiguous("group_of"))?;
     let (perm, mac) = run_detached(py, move || {
-        let pairs = parallel::install(threads, || {
-            (0..count)
-                .into_par_iter()
-                .map(|s| {
-                    let qa = &a[s * n * na..(s + 1) * n * na];
-                    let qb = &b[s * n * nb..(s + 1) * n * nb];
-                    let g: Vec<usize> = labels[s * nb..(s + 1) * nb].iter().map(|&l| usize::try_from(l).unwrap_or(usize::MAX)).collect();
-                    tracking::track(n, na, nb, qa, qb, &m, &g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
-                })
-                .collect::<Result<Vec<_>, SolveError>>()
-        })??;
-        let mut perm = Vec::with_capacity(count * na);
-        let mut mac = Vec::with_capacity(count * na);
-        for (p, c) in pairs {
-            perm.extend(p.into_iter().map(|j| j as i64));
-            mac.extend(c);
+        let mut perm = vec![0i64; count * na];
+        let mut mac = vec![0.0; count * na];
+        let one = |pair: &mut tracking::PairTracker, g: &mut Vec<usize>, s: usize| {
+            g.clear();
+            g.extend(labels[s * nb..(s + 1) * nb].iter().map(|&l| usize::try_from(l).unwrap_or(usize::MAX)));
+            let (qa, qb) = (&a[s * n * na..(s + 1) * n * na], &b[s * n * nb..(s + 1) * n * nb]);
+            pair.track(n, na, nb, qa, qb, &m, g).map_err(|e| SolveError::InvalidInput(format!("pair {s} of the stack: {e}")))
+        };
+        if na == 0 {
+            // no rows to write: every pair is still checked
+            let (mut pair, mut g) = (tracking::PairTracker::default(), Vec::new());
+            (0..count).try_for_each(|s| one(&mut pair, &mut g, s))?;
+        } else {
+            // one tracker (buffers) per worker, each pair written into its own rows
+            parallel::install(threads, || {
+                perm.par_chunks_mut(na).zip(mac.par_chunks_mut(na)).enumerate().try_for_each_init(
+                    || (tracking::PairTracker::default(), Vec::new()),
+                    |(pair, g), (s, (perm, mac))| {
+                        one(pair, g, s)?;
+                        for (p, &j) in perm.iter_mut().zip(&pair.nominal_of) {
+                            *p = j as i64;
+                        }
+                        mac.copy_from_slice(&pair.score);
+                        Ok::<(), SolveError>(())
+                    },
+                )
+            })??;
         }
         Ok((perm, mac))
     })?;
