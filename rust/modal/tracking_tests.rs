@@ -356,7 +356,7 @@ fn a_non_finite_entry_is_named_wherever_it_is() {
 #[test]
 fn a_reused_pair_tracker_gives_the_fresh_result() {
     let (n, q, m, g) = gear_modes(4, 1.02);
-    let (n0, q0, _, g0) = gear_modes(4, 1.0);
+    let (_, q0, _, g0) = gear_modes(4, 1.0);
     let mut pair = PairTracker::default();
     for (a, b, labels) in [(&q, &q0, &g0), (&q0, &q, &g), (&q, &q0, &g0)] {
         pair.track(n, n, n, a, b, &m, labels).unwrap();
