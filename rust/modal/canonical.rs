@@ -29,6 +29,8 @@ use std::cell::RefCell;
 use nalgebra::DMatrix;
 
 use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
+use crate::modal::structured::PLANET;
+use crate::modal::structured_canonical::{Known, PatternBlock};
 use crate::model::{Layout, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y};
 
 /// Entries within this relative distance of the largest energy count as tied (the first
@@ -53,6 +55,7 @@ struct Shared {
     basis: PurityBasis,
     fit: Option<TtFit>,
     block: Block,
+    patterns: PatternBlock,
     scratch: Vec<f64>,
 }
 
@@ -69,8 +72,8 @@ fn with_shared<R>(alpha: &[f64], m: &[f64], f: impl FnOnce(&mut Shared) -> R) ->
         let mut cell = cell.borrow_mut();
         if !cell.as_ref().is_some_and(|s| same(&s.alpha, alpha) && same(&s.masses, planet)) {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
-            let (block, scratch) = cell.take().map_or_else(Default::default, |s| (s.block, s.scratch));
-            *cell = Some(Shared { alpha: bits(alpha), masses: bits(planet), basis: PurityBasis::new(alpha, m), fit: None, block, scratch });
+            let (block, patterns, scratch) = cell.take().map_or_else(Default::default, |s| (s.block, s.patterns, s.scratch));
+            *cell = Some(Shared { alpha: bits(alpha), masses: bits(planet), basis: PurityBasis::new(alpha, m), fit: None, block, patterns, scratch });
         }
         f(cell.as_mut().expect("made above"))
     })
@@ -82,10 +85,18 @@ fn with_shared<R>(alpha: &[f64], m: &[f64], f: impl FnOnce(&mut Shared) -> R) ->
 /// relative group tolerance. None (and `q` unchanged) when a degenerate group is not of
 /// one type. The per-gear data is kept per thread ([`Shared`]).
 pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
-    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol))
+    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol, None))
 }
 
-fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
+/// [`canonical_modes`] of the modes of the last structured solve, `known` their
+/// structure (`StructuredSolver::known`): each group that is one whole reduced eigenspace
+/// gets the unit purities of its type and, a planet-mode group, the pivot rule on its
+/// pattern block ([`super::structured_canonical`]); the same rule's results to round-off.
+pub fn canonical_modes_known(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64, known: &Known) -> Option<Canonical> {
+    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol, Some(known)))
+}
+
+fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64, known: Option<&Known>) -> Option<Canonical> {
     let n = m.len();
     let count = vals.len();
     debug_assert_eq!(q.len(), n * count);
@@ -96,16 +107,28 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
     // only changes sign)
     let mut input = Vec::new();
     let mut flipped = Vec::new();
+    // per mode, the type whose unit purities are exact (a whole reduced eigenspace)
+    let mut exact = vec![None; count];
     for &(a, b) in &groups {
         multiplicity[a..b].fill(b - a);
+        let space = known.and_then(|k| k.eigenspace(a, b));
         if b - a > 1 {
             input.extend_from_slice(&q[a * n..b * n]);
-            s.block.canonical(&mut q[a * n..b * n], &sm, b - a);
+            match (space, known) {
+                (Some(PLANET), Some(k)) => k.planet_canonical(a, b, m, &mut q[a * n..b * n], &mut s.patterns),
+                _ => s.block.canonical(&mut q[a * n..b * n], &sm, b - a),
+            }
         } else if single(&mut q[a * n..b * n], &sm) {
             flipped.push(a);
         }
+        exact[a..b].fill(space);
     }
-    let purities: Vec<[f64; 3]> = (0..count).map(|j| s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch)).collect();
+    let purities: Vec<[f64; 3]> = (0..count)
+        .map(|j| match exact[j] {
+            Some(t) => std::array::from_fn(|k| if k == t as usize { 1.0 } else { 0.0 }),
+            None => s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch),
+        })
+        .collect();
     // every group of several modes must be of one type (else: the caller's type split).
     // The summed RA and TT purities of a group are traces of its projected Grams, the
     // same in every basis; a summed P purity this close to g puts the P Gram's trace, and

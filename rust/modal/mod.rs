@@ -28,6 +28,7 @@ pub(crate) mod spinning;
 pub(crate) mod spinning_basis;
 pub(crate) mod structured;
 pub(crate) mod structured_basis;
+pub(crate) mod structured_canonical;
 pub(crate) mod structured_factor;
 pub(crate) mod structured_fast;
 pub(crate) mod structured_speed;

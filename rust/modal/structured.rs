@@ -24,6 +24,8 @@ use crate::model::{mass_diagonal, Layout, DOFS, FIRST_PLANET};
 
 use crate::linalg::eigen::{amax_finite, apply_sign_rule};
 use super::structured_basis::{patterns, Col, Virtual, OTHER};
+use super::canonical::canonical_modes_known;
+use super::structured_canonical::Known;
 use super::structured_factor::TypeFactor;
 use super::structured_fast::FastReduction;
 use super::tuned::parameter_reason;
@@ -119,6 +121,21 @@ pub struct StructuredSolver {
     pat_angles: Vec<u64>,
     /// max |pattern w| of each
     pat_max: Vec<f64>,
+    /// per mode of the last solve with shapes: which reduced eigenvector and pattern it
+    /// is ([`ModeColumn`]; empty after a solve without shapes)
+    columns: Vec<ModeColumn>,
+}
+
+/// What one mode of a structured solve is: the type `ty`, the eigenspace `id` of its
+/// reduced eigenvalue (the index of the reduced eigenvector `j`, a TT pair counted once:
+/// the modes of one id span one eigenspace lying in the type's subspace), `j`, and the
+/// planet pattern `w` of a planet mode (0 otherwise).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ModeColumn {
+    pub(crate) ty: u8,
+    pub(crate) id: usize,
+    pub(crate) j: usize,
+    pub(crate) w: usize,
 }
 
 /// The sizes of the three reduced problems.
@@ -137,6 +154,7 @@ impl StructuredSolver {
             pats: vec![0.0; l.planets * l.planets],
             pat_angles: Vec::with_capacity(l.planets),
             pat_max: vec![0.0; l.planets],
+            columns: Vec::with_capacity(l.n_dof()),
             fast: FastReduction::new(l),
             virt,
             reduced: ReducedModes { vals: SIZES.map(|n| vec![0.0; n]), bounds: SIZES.map(|n| vec![0.0; n]), vecs: SIZES.map(|n| vec![0.0; n * n]) },
@@ -146,6 +164,31 @@ impl StructuredSolver {
 
     pub fn layout(&self) -> &Layout {
         &self.layout
+    }
+
+    /// The structure of the modes of the last solve with shapes (which reduced
+    /// eigenvector and pattern each mode is), for the canonical basis on the factors
+    /// ([`super::structured_canonical`]); None after a solve without shapes.
+    fn known(&self) -> Option<Known<'_>> {
+        let n = self.layout.n_dof();
+        (self.columns.len() == n).then(|| Known { columns: &self.columns, planet_vecs: &self.reduced.vecs[2], pats: &self.pats, p: self.layout.planets })
+    }
+
+    /// The canonical basis (`modal::canonical`, the rule of `classify.canonical_shapes`)
+    /// of the modes of the last solve with shapes: `x` the gear solved, `vals` and `q`
+    /// (n x n column-major, overwritten) its eigenvalues and shapes as returned, `rtol`
+    /// the relative group tolerance. Returns per mode the size of its degenerate group
+    /// and its purities [RA, TT, P], or None (`q` unchanged) when a group is not of one
+    /// type or the last solve had no shapes. On the solve's factors
+    /// ([`super::structured_canonical`]): the same results as the dense rule to round-off.
+    pub fn canonical(&self, x: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<(Vec<usize>, Vec<[f64; 3]>)> {
+        let n = self.layout.n_dof();
+        if vals.len() != n || q.len() != n * n {
+            return None;
+        }
+        let known = self.known()?;
+        let c = canonical_modes_known(&x[self.layout.planet_angles()], &self.m, vals, q, rtol, &known)?;
+        Some((c.multiplicity, c.purities))
     }
 
     /// [`StructuredSolver::solve`] into newly allocated outputs.
@@ -239,6 +282,8 @@ impl StructuredSolver {
         }
         let mut out = 0;
         let mut g = 0;
+        // stale columns would describe another solve's shapes
+        self.columns.clear();
         while g < self.order.len() {
             let head = self.order[g];
             let mut end = g + 1;
@@ -258,6 +303,8 @@ impl StructuredSolver {
                         let col = &mut q[out * n..(out + 1) * n];
                         let big = self.expand(r, w, col);
                         apply_sign_rule(col, big);
+                        let id = if r.ty == TT { r.j / 2 } else { r.j };
+                        self.columns.push(ModeColumn { ty: r.ty, id, j: r.j, w: if r.ty == PLANET { w } else { 0 } });
                     }
                     out += 1;
                 }

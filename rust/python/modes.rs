@@ -63,25 +63,39 @@ pub(crate) fn gear_modes<'py>(
     };
     let (n, nf) = (l.n_dof(), held.n_free());
     let out = run_detached(py, move || {
-        let (vals, q, bounds) = if structured {
-            let r = cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.modes(&x, true))?;
-            (r.eigenvalues, r.shapes, r.bounds)
-        } else {
-            let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
-            (r.eigenvalues, r.shapes, r.bounds)
-        };
-        let mut q = q.expect("vectors asked for");
         let mut m = vec![0.0; n];
         model::mass_diagonal(&l, &x, &mut m);
-        let worst = worst_norm(&q, &m, nf);
+        let alpha = &x[l.planet_angles()];
         // the canonical basis of usable shapes only (the caller raises for the others)
-        let canon = if (worst.1 - 1.0).abs() <= norm_tol {
-            (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
-            canonical::canonical_modes(&x[l.planet_angles()], &m, &vals, &mut q, rtol)
+        let usable = |worst: (usize, f64)| (worst.1 - 1.0).abs() <= norm_tol;
+        if structured {
+            // the structured solve's factors give the canonical basis (when no DOF is held)
+            cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| {
+                let r = s.modes(&x, true)?;
+                let mut q = r.shapes.expect("vectors asked for");
+                let worst = worst_norm(&q, &m, nf);
+                let canon = if !usable(worst) {
+                    None
+                } else if held.n_free() == n {
+                    s.canonical(&x, &r.eigenvalues, &mut q, rtol).map(|(multiplicity, purities)| canonical::Canonical { multiplicity, purities })
+                } else {
+                    (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+                    canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
+                };
+                Ok((r.eigenvalues, q, r.bounds, worst, canon))
+            })
         } else {
-            None
-        };
-        Ok((vals, q, bounds, worst, canon))
+            let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
+            let mut q = r.shapes.expect("vectors asked for");
+            let worst = worst_norm(&q, &m, nf);
+            let canon = if usable(worst) {
+                (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+                canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
+            } else {
+                None
+            };
+            Ok((r.eigenvalues, q, r.bounds, worst, canon))
+        }
     })?;
     let (vals, q, bounds, worst, canon) = out;
     let count = vals.len();
