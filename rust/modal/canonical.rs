@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 
 use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
 use crate::modal::structured::PLANET;
-use crate::modal::structured_canonical::{Known, PatternBlock};
+use crate::modal::structured_canonical::Known;
 use crate::model::{Layout, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y};
 
 /// Entries within this relative distance of the largest energy count as tied (the first
@@ -55,7 +55,6 @@ struct Shared {
     basis: PurityBasis,
     fit: Option<TtFit>,
     block: Block,
-    patterns: PatternBlock,
     scratch: Vec<f64>,
 }
 
@@ -72,8 +71,8 @@ fn with_shared<R>(alpha: &[f64], m: &[f64], f: impl FnOnce(&mut Shared) -> R) ->
         let mut cell = cell.borrow_mut();
         if !cell.as_ref().is_some_and(|s| same(&s.alpha, alpha) && same(&s.masses, planet)) {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
-            let (block, patterns, scratch) = cell.take().map_or_else(Default::default, |s| (s.block, s.patterns, s.scratch));
-            *cell = Some(Shared { alpha: bits(alpha), masses: bits(planet), basis: PurityBasis::new(alpha, m), fit: None, block, patterns, scratch });
+            let (block, scratch) = cell.take().map_or_else(Default::default, |s| (s.block, s.scratch));
+            *cell = Some(Shared { alpha: bits(alpha), masses: bits(planet), basis: PurityBasis::new(alpha, m), fit: None, block, scratch });
         }
         f(cell.as_mut().expect("made above"))
     })
@@ -107,16 +106,24 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
     // only changes sign)
     let mut input = Vec::new();
     let mut flipped = Vec::new();
-    // per mode, the type whose unit purities are exact (a whole reduced eigenspace)
+    // per group, the type of the whole reduced eigenspace it is (its unit purities are
+    // exact, and it passes the one-type test below): when every group of several modes
+    // is one, the input need not be kept
+    let spaces: Vec<Option<u8>> = groups.iter().map(|&(a, b)| known.and_then(|k| k.eigenspace(a, b))).collect();
+    let keep = groups.iter().zip(&spaces).any(|(&(a, b), s)| b - a > 1 && s.is_none());
     let mut exact = vec![None; count];
-    for &(a, b) in &groups {
+    for (&(a, b), &space) in groups.iter().zip(&spaces) {
         multiplicity[a..b].fill(b - a);
-        let space = known.and_then(|k| k.eigenspace(a, b));
         if b - a > 1 {
-            input.extend_from_slice(&q[a * n..b * n]);
-            match (space, known) {
-                (Some(PLANET), Some(k)) => k.planet_canonical(a, b, m, &mut q[a * n..b * n], &mut s.patterns),
-                _ => s.block.canonical(&mut q[a * n..b * n], &sm, b - a),
+            if keep {
+                input.extend_from_slice(&q[a * n..b * n]);
+            }
+            let done = match (space, known) {
+                (Some(PLANET), Some(k)) => k.planet_canonical(a, b, m, &mut q[a * n..b * n]),
+                _ => false,
+            };
+            if !done {
+                s.block.canonical(&mut q[a * n..b * n], &sm, b - a);
             }
         } else if single(&mut q[a * n..b * n], &sm) {
             flipped.push(a);

@@ -208,6 +208,18 @@ fn canonical_timing() {
         let newb = best(&mut || {
             std::hint::black_box(PurityBasis::new(&alpha, &m));
         });
-        println!("p={p}: canonical_modes {all:.1} us, purities {pur:.1}, Gram-Schmidt {gs:.1}, PurityBasis::new {newb:.1}");
+        let known = best(&mut || {
+            let mut q = vecs.clone();
+            s.canonical(&params, &vals, &mut q, GROUP_RTOL).unwrap();
+        });
+        let copy = best(&mut || {
+            std::hint::black_box(vecs.clone());
+        });
+        let (mut v, mut t, mut q, mut bd) = (vec![0.0; n], vec![0u8; n], vec![0.0; n * n], vec![0.0; n]);
+        let solve = best(&mut || {
+            s.solve(&params, &mut v, &mut t, Some(&mut q), &mut bd).unwrap();
+        });
+        println!("p={p}: canonical_modes {all:.1} us, purities {pur:.1}, Gram-Schmidt {gs:.1}, PurityBasis::new {newb:.1}; structured: solve {solve:.1}, canonical on the factors {known:.1} (copy of the shapes {copy:.1})");
     }
 }
+

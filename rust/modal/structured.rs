@@ -25,7 +25,7 @@ use crate::model::{mass_diagonal, Layout, DOFS, FIRST_PLANET};
 use crate::linalg::eigen::{amax_finite, apply_sign_rule};
 use super::structured_basis::{patterns, Col, Virtual, OTHER};
 use super::canonical::canonical_modes_known;
-use super::structured_canonical::Known;
+use super::structured_canonical::{Known, PatternCanon};
 use super::structured_factor::TypeFactor;
 use super::structured_fast::FastReduction;
 use super::tuned::parameter_reason;
@@ -121,6 +121,8 @@ pub struct StructuredSolver {
     pat_angles: Vec<u64>,
     /// max |pattern w| of each
     pat_max: Vec<f64>,
+    /// the pattern part of the canonical basis of planet-mode groups, of `pats`
+    canon: PatternCanon,
     /// per mode of the last solve with shapes: which reduced eigenvector and pattern it
     /// is ([`ModeColumn`]; empty after a solve without shapes)
     columns: Vec<ModeColumn>,
@@ -154,6 +156,7 @@ impl StructuredSolver {
             pats: vec![0.0; l.planets * l.planets],
             pat_angles: Vec::with_capacity(l.planets),
             pat_max: vec![0.0; l.planets],
+            canon: PatternCanon::new(&[], 0),
             columns: Vec::with_capacity(l.n_dof()),
             fast: FastReduction::new(l),
             virt,
@@ -171,7 +174,7 @@ impl StructuredSolver {
     /// ([`super::structured_canonical`]); None after a solve without shapes.
     fn known(&self) -> Option<Known<'_>> {
         let n = self.layout.n_dof();
-        (self.columns.len() == n).then(|| Known { columns: &self.columns, planet_vecs: &self.reduced.vecs[2], pats: &self.pats, p: self.layout.planets })
+        (self.columns.len() == n).then(|| Known { columns: &self.columns, planet_vecs: &self.reduced.vecs[2], canon: &self.canon, p: self.layout.planets })
     }
 
     /// The canonical basis (`modal::canonical`, the rule of `classify.canonical_shapes`)
@@ -327,6 +330,7 @@ impl StructuredSolver {
             row.copy_from_slice(&pat);
             *big = max_abs(&pat);
         }
+        self.canon = PatternCanon::new(&self.pats, p);
         self.pat_angles.clear();
         self.pat_angles.extend(angles.iter().map(|a| a.to_bits()));
     }

@@ -18,8 +18,11 @@
 //!   `sign(u_d) P[i, :] (I - B^T B)` normalized: the pivoted Gram-Schmidt of the module
 //!   doc of `canonical.rs` runs on the p x g pattern block (the pivot the first (planet,
 //!   DOF) within `TIE` of the largest product, DOFs planet by planet as in the layout),
-//!   and the new mode k is `q[planet i, d] = u_d (P r_k)_i`. O(p g^2 + n g) a group
-//!   instead of O(n g^2).
+//!   and the new mode k is `q[planet i, d] = sign(u_d*) u_d (P r_k)_i`. The pivot planet
+//!   is the first whose `e_i` is within `TIE` of the largest (the DOF factor is common),
+//!   so the pattern part is the same for every planet-mode eigenvalue and is done once
+//!   per gear geometry ([`PatternCanon`]); each group costs O(n g) writes instead of
+//!   O(n g^2).
 //!
 //! Any group that is not one whole reduced eigenspace (an accidental degeneracy, equal
 //! reduced eigenvalues, the rigid-body zeros) takes the dense rule and its purities.
@@ -35,24 +38,57 @@ pub(crate) struct Known<'a> {
     /// the reduced planet-mode vectors, 6 x 6 column-major (column j: the M-orthonormal
     /// `u` of planet eigenvalue j)
     pub(crate) planet_vecs: &'a [f64],
-    /// the planet patterns, p x p row-major (pattern w at planet i: `pats[w * p + i]`)
-    pub(crate) pats: &'a [f64],
+    /// the pattern part of the rule on planet-mode groups
+    pub(crate) canon: &'a PatternCanon,
     pub(crate) p: usize,
 }
 
-/// Buffers of [`Known::planet_canonical`] (reused between groups and calls).
-#[derive(Default)]
-pub(crate) struct PatternBlock {
-    /// the group's patterns P (p x g row-major: planet i's row at i g) and what remains
-    /// of them, P (I - B^T B)
-    pats: Vec<f64>,
-    rest: Vec<f64>,
-    /// chosen rows, g x g row-major
-    b: Vec<f64>,
-    r: Vec<f64>,
-    c: Vec<f64>,
-    energy: Vec<f64>,
+/// The pivoted Gram-Schmidt of the pattern block of a planet-mode eigenspace: its modes
+/// are the patterns w = 3..p (`P`, p x g, g = p - 3, orthonormal columns) times one
+/// reduced vector, the same patterns for every planet-mode eigenvalue of a gear, so the
+/// pattern part of the rule is done once per set of planet angles. Per step k: the
+/// pivot planet `i_k` (the first within `TIE` of the largest energy `e_i`), the ratio
+/// `e_{i_k} / max e` (which DOF of that planet is the pivot depends on the reduced
+/// vector) and the new pattern vector `v_k = P r_k` (p).
+pub(crate) struct PatternCanon {
+    steps: Vec<(usize, f64)>,
+    /// v_k of step k at `v[k * p..(k + 1) * p]`
     v: Vec<f64>,
+}
+
+impl PatternCanon {
+    /// The rule on the patterns 3..p of `pats` (p x p row-major, pattern w at planet i:
+    /// `pats[w * p + i]`).
+    pub(crate) fn new(pats: &[f64], p: usize) -> Self {
+        let g = p.saturating_sub(3);
+        let block: Vec<f64> = (0..p).flat_map(|i| (3..p).map(move |w| pats[w * p + i])).collect();
+        let mut rest = block.clone();
+        let (mut b, mut r, mut c) = (vec![0.0; g * g], vec![0.0; g], vec![0.0; g]);
+        let mut energy: Vec<f64> = rest.chunks_exact(g.max(1)).map(|row| row.iter().map(|x| x * x).sum()).collect();
+        let (mut steps, mut v) = (Vec::with_capacity(g), Vec::with_capacity(g * p));
+        for k in 0..g {
+            let emax = energy.iter().fold(0.0f64, |a, &e| a.max(e));
+            let piv = energy.iter().position(|&e| e >= emax * (1.0 - TIE)).unwrap_or(0);
+            steps.push((piv, if emax > 0.0 { energy[piv] / emax } else { 1.0 }));
+            r.copy_from_slice(&block[piv * g..(piv + 1) * g]);
+            for _ in 0..2 {
+                project_out(&mut r, &b[..k * g], &mut c[..k], g);
+            }
+            let mut norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm.is_nan() || norm <= 0.0 {
+                norm = rest_direction(&mut r, &b[..k * g], &mut c[..k], g);
+            }
+            r.iter_mut().for_each(|x| *x /= norm);
+            b[k * g..(k + 1) * g].copy_from_slice(&r);
+            for (row, e) in rest.chunks_exact_mut(g).zip(energy.iter_mut()) {
+                let dot: f64 = row.iter().zip(&r).map(|(x, y)| x * y).sum();
+                row.iter_mut().zip(&r).for_each(|(x, &y)| *x -= dot * y);
+                *e = row.iter().map(|x| x * x).sum();
+            }
+            v.extend(block.chunks_exact(g).map(|row| row.iter().zip(&r).map(|(x, y)| x * y).sum::<f64>()));
+        }
+        PatternCanon { steps, v }
+    }
 }
 
 impl Known<'_> {
@@ -70,12 +106,18 @@ impl Known<'_> {
     }
 
     /// The canonical basis of the planet-mode group `a..b` (one whole eigenspace,
-    /// [`Known::eigenspace`]) into `q` (its n x g columns, n = `m.len()`), on the pattern
-    /// block (module documentation). `m`: the mass diagonal (planet 1's masses are those
-    /// of every planet).
-    pub(crate) fn planet_canonical(&self, a: usize, b: usize, m: &[f64], q: &mut [f64], ws: &mut PatternBlock) {
+    /// [`Known::eigenspace`]) into `q` (its n x g columns, n = `m.len()`), from the
+    /// pattern part of the rule ([`PatternCanon`]) and the group's reduced vector `u`:
+    /// at step k the pivot is DOF d of planet `i_k`, the first with `m_d u_d^2 ratio_k`
+    /// within `TIE` of the largest `m_d u_d^2` (planet 1's masses are every planet's), and
+    /// the new mode is `q[planet i, d] = sign(u_d*) u_d v_k[i]`. False (`q` unchanged)
+    /// when the group's patterns are not 3..p in order.
+    pub(crate) fn planet_canonical(&self, a: usize, b: usize, m: &[f64], q: &mut [f64]) -> bool {
         let (p, g, n) = (self.p, b - a, m.len());
         debug_assert!(self.columns[a].ty == PLANET && q.len() == n * g);
+        if self.canon.steps.len() != g || self.columns[a..b].iter().enumerate().any(|(k, c)| c.w != 3 + k) {
+            return false;
+        }
         let j = self.columns[a].j;
         let u = &self.planet_vecs[j * DOFS..(j + 1) * DOFS];
         let first = Layout::dof(FIRST_PLANET, 0);
@@ -85,56 +127,17 @@ impl Known<'_> {
             x * x
         });
         let wmax = wt.iter().fold(0.0f64, |s, &x| s.max(x));
-        ws.pats.clear();
-        for i in 0..p {
-            ws.pats.extend(self.columns[a..b].iter().map(|c| self.pats[c.w * p + i]));
-        }
-        ws.rest.clear();
-        ws.rest.extend_from_slice(&ws.pats);
-        ws.b.clear();
-        ws.b.resize(g * g, 0.0);
-        ws.r.resize(g, 0.0);
-        ws.c.resize(g, 0.0);
-        ws.v.resize(p, 0.0);
-        ws.energy.clear();
-        ws.energy.extend(ws.rest.chunks_exact(g).map(|row| row.iter().map(|x| x * x).sum::<f64>()));
-        q.fill(0.0);
-        for k in 0..g {
-            let emax = ws.energy.iter().fold(0.0f64, |s, &e| s.max(e));
-            let cut = emax * wmax * (1.0 - TIE);
-            // the first (planet, DOF) within TIE of the largest energy
-            let (pi, pd) = (0..p)
-                .flat_map(|i| (0..DOFS).map(move |d| (i, d)))
-                .find(|&(i, d)| wt[d] * ws.energy[i] >= cut)
-                .unwrap_or((0, 0));
-            ws.r.copy_from_slice(&ws.pats[pi * g..(pi + 1) * g]);
-            for _ in 0..2 {
-                project_out(&mut ws.r, &ws.b[..k * g], &mut ws.c[..k], g);
-            }
-            let mut norm = ws.r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if norm.is_nan() || norm <= 0.0 {
-                norm = rest_direction(&mut ws.r, &ws.b[..k * g], &mut ws.c[..k], g);
-            }
-            let scale = if u[pd] < 0.0 { -1.0 / norm } else { 1.0 / norm };
-            ws.r.iter_mut().for_each(|x| *x *= scale);
-            ws.b[k * g..(k + 1) * g].copy_from_slice(&ws.r);
-            // deflate the rest and its energies
-            for (row, e) in ws.rest.chunks_exact_mut(g).zip(ws.energy.iter_mut()) {
-                let c: f64 = row.iter().zip(&ws.r).map(|(x, y)| x * y).sum();
-                row.iter_mut().zip(&ws.r).for_each(|(x, &y)| *x -= c * y);
-                *e = row.iter().map(|x| x * x).sum();
-            }
-            // the new mode: q[planet i, d] = u_d (P r)_i
-            for (v, row) in ws.v.iter_mut().zip(ws.pats.chunks_exact(g)) {
-                *v = row.iter().zip(&ws.r).map(|(x, y)| x * y).sum();
-            }
-            let col = &mut q[k * n..(k + 1) * n];
-            for (block, &v) in col[first..].chunks_exact_mut(DOFS).zip(&ws.v) {
-                for (x, &ud) in block.iter_mut().zip(u) {
+        for (k, (col, &(_, ratio))) in q.chunks_exact_mut(n).zip(&self.canon.steps).enumerate() {
+            let pd = wt.iter().position(|&w| w * ratio >= wmax * (1.0 - TIE)).unwrap_or(0);
+            let us: [f64; DOFS] = std::array::from_fn(|d| if u[pd] < 0.0 { -u[d] } else { u[d] });
+            col[..first].fill(0.0);
+            for (block, &v) in col[first..].chunks_exact_mut(DOFS).zip(&self.canon.v[k * p..(k + 1) * p]) {
+                for (x, &ud) in block.iter_mut().zip(&us) {
                     *x = ud * v;
                 }
             }
         }
+        true
     }
 }
 
