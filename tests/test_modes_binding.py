@@ -1,7 +1,9 @@
-"""`gear.modes()` through one core call (`_core.gear_modes`): the same modes, bit for bit,
-as the separate solve followed by the canonical basis of `classify.canonical_modes`, the
-solver chosen by the documented rule, and the numpy type split where a group is of
-several types."""
+"""`gear.modes()` through one core call (`_core.gear_modes`): the same modes as the separate
+solve followed by the canonical basis of `classify.canonical_modes` (bit for bit on the
+full path; on the structured path, whose canonical basis is computed on the solve's
+factors, the same eigenvalues, bounds, multiplicities and types bit for bit and the shapes
+and purities to round-off), the solver chosen by the documented rule, and the numpy type
+split where a group is of several types."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ from hypothesis import given, settings
 
 import planetmodes as pm
 from gear_strategies import gear_configs
-from planetmodes import _core
+from planetmodes import _core, classify
 from planetmodes.classify import DEFAULT_RTOL
 from planetmodes.modes import NORM_TOL, Modes
 
@@ -26,12 +28,27 @@ def _separate(gear, method):
     return Modes(gear, lam, shapes, method, error_bounds=bounds)
 
 
+# The structured path's canonical basis on the solve's factors against the dense rule on
+# the expanded shapes: the same arithmetic up to the order of its sums (shapes, relative
+# to the largest entry) and the unit purities of whole eigenspaces against their dense
+# evaluation (round-off: the dense one is 1 - O(eps), the others O(eps^2)).
+SHAPES_RTOL = 1e-12
+PURITY_ATOL = 1e-13
+
+
 def _assert_identical(got, want):
     assert got.method == want.method
-    for name in ("eigenvalues", "shapes", "multiplicity", "error_bounds"):
+    for name in ("eigenvalues", "multiplicity", "error_bounds"):
         a, b = getattr(got, name), getattr(want, name)
         assert a.shape == b.shape and np.array_equal(a, b), name
-    assert np.array_equal(got.type_purities(), want.type_purities())
+    assert got.shapes.shape == want.shapes.shape
+    if got.method == "structured":
+        scale = np.abs(want.shapes).max(initial=0.0)
+        np.testing.assert_allclose(got.shapes, want.shapes, rtol=0, atol=SHAPES_RTOL * scale)
+        np.testing.assert_allclose(got.type_purities(), want.type_purities(), rtol=0, atol=PURITY_ATOL)
+    else:
+        assert np.array_equal(got.shapes, want.shapes)
+        assert np.array_equal(got.type_purities(), want.type_purities())
     assert got.types == want.types and got.best_types == want.best_types
 
 
@@ -96,3 +113,54 @@ def test_bad_arguments_name_themselves():
         _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, -1.0, NORM_TOL)
     with pytest.raises(ValueError, match="method: must be"):
         gear.modes("dense")
+
+
+def _equally_spaced(planets, **edits):
+    """The example gear with `planets` equally spaced planets (sun and ring widened beyond
+    the example's room, as the benches do), with `edits` applied to its config."""
+    cfg = pm.examples.eritenel_parker_2009_config(planets=min(planets, pm.examples.max_planets()))
+    cfg["planets"] = planets
+    cfg.pop("planet_angles_deg", None)
+    if planets > pm.examples.max_planets():
+        rp = 0.016
+        rs = 1.15 * rp * (1.0 / np.sin(np.pi / planets) - 1.0)
+        cfg["sun"]["base_radius"] = rs
+        cfg["ring"]["base_radius"] = rs + 2 * rp
+    cfg.update(edits)
+    return pm.PlanetaryGear.from_dict(cfg)
+
+
+@pytest.mark.parametrize("planets", [4, 5, 8, 12])
+def test_structured_canonical_basis_is_the_numpy_rule(planets):
+    # the canonical basis on the structured solve's factors (planet-mode groups of p - 3
+    # modes pivoted on their pattern block, unit purities) against the readable numpy
+    # definitions on the expanded shapes of the same solve
+    gear = _equally_spaced(planets)
+    got = gear.modes()
+    assert got.method == "structured"
+    lam, shapes, *_ = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+    q, mult = classify.canonical_shapes_reference(gear, lam, shapes)
+    assert np.array_equal(got.multiplicity, mult)
+    assert (mult == max(planets - 3, 2)).any()
+    np.testing.assert_allclose(got.shapes, q, rtol=0, atol=SHAPES_RTOL * np.abs(q).max())
+    np.testing.assert_allclose(got.type_purities(), classify.type_purities_reference(gear, q), rtol=0,
+                               atol=PURITY_ATOL)
+    # M-orthonormal, and each mode of one type
+    m = np.diag(gear.mass_matrix())
+    np.testing.assert_allclose(got.shapes.T @ (m[:, None] * got.shapes), np.eye(len(lam)), rtol=0, atol=1e-12)
+    assert set(np.unique(got.type_purities())) <= {0.0, 1.0}
+
+
+def test_structured_groups_of_several_types_are_declined():
+    # a spur gear: RA and planet-mode eigenvalues coincide (groups of several types), so
+    # the one call declines them (q unchanged) and Python's type split runs, as on the
+    # full path
+    gear = _equally_spaced(5, helix_angle_deg=0.0)
+    got = gear.modes()
+    assert got.method == "structured"
+    out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, NORM_TOL)
+    assert out[0] == "structured" and out[3] is None and out[4] is None
+    # declined: the solver's shapes come back as the separate solve gives them
+    lam, shapes, *_ = _core.solve_structured(gear.planets, gear._counts, gear._params, True)
+    assert np.array_equal(out[1], lam) and np.array_equal(out[2], shapes)
+    _assert_identical(got, _separate(gear, "structured"))

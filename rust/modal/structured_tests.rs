@@ -6,7 +6,7 @@ use super::*;
 use crate::modal::factored::FactoredSolver;
 use crate::modal::full::FullSolver;
 use crate::model::assembly::{assemble, BlockMatrix};
-use crate::model::{example_gear, BearingField, BodyField, MeshField, CARRIER, RING, SUN};
+use crate::model::{example_gear, BearingField, BodyField, GearAngle, MeshField, CARRIER, RING, SUN};
 use std::f64::consts::PI;
 
 /// The example gear with `p` planets (a wider sun above 6, as the benches).
@@ -345,4 +345,91 @@ fn expansion_is_the_product_with_the_dense_basis() {
             }
         }
     }
+}
+
+/// (multiplicity, purities) of the canonical basis of `shapes` by the dense rule
+/// (`canonical::canonical_modes`), the shapes turned in place.
+fn dense_canonical(l: &Layout, x: &[f64], vals: &[f64], shapes: &mut [f64]) -> Option<(Vec<usize>, Vec<[f64; 3]>)> {
+    let mut m = vec![0.0; l.n_dof()];
+    mass_diagonal(l, x, &mut m);
+    let c = crate::modal::canonical::canonical_modes(&x[l.planet_angles()], &m, vals, shapes, crate::modal::purity::GROUP_RTOL)?;
+    Some((c.multiplicity, c.purities))
+}
+
+#[test]
+fn canonical_basis_on_the_factors_is_the_dense_rule() {
+    // every variant (rigid-body zeros and spur gears included: their groups take the
+    // dense rule, or both decline) and both solves: the same multiplicities, the shapes
+    // to 1e-12 of the largest entry, the purities to 1e-13
+    use crate::modal::purity::GROUP_RTOL;
+    let mut checked = [0usize; 2];
+    for p in [3, 4, 5, 6, 8, 12] {
+        let mut cases = variants(p);
+        let (l, mut x) = gear(p);
+        x[l.gear_angles()][GearAngle::Helix as usize] = 0.0;
+        cases.push(("spur", l, x));
+        for (what, l, x) in cases {
+            let n = l.n_dof();
+            let mut st = StructuredSolver::new(&l);
+            for fast in [false, true] {
+                let (mut vals, mut types, mut q, mut bounds) = (vec![0.0; n], vec![0u8; n], vec![0.0; n * n], vec![0.0; n]);
+                if fast {
+                    st.solve_fast(&x, &mut vals, &mut types, Some(&mut q)).unwrap();
+                } else {
+                    st.solve(&x, &mut vals, &mut types, Some(&mut q), &mut bounds).unwrap();
+                }
+                let (mut got, mut want) = (q.clone(), q.clone());
+                let a = st.canonical(&x, &vals, &mut got, GROUP_RTOL);
+                let b = dense_canonical(&l, &x, &vals, &mut want);
+                let ((ma, pa), (mb, pb)) = match (a, b) {
+                    (Some(a), Some(b)) => (a, b),
+                    (None, None) => {
+                        assert_eq!(got, q, "{what} p={p}: declined, q unchanged");
+                        checked[1] += 1;
+                        continue;
+                    }
+                    (a, b) => panic!("{what} p={p} fast={fast}: {} vs {}", a.is_some(), b.is_some()),
+                };
+                assert_eq!(ma, mb, "{what} p={p} fast={fast}");
+                let scale = want.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                for (k, (u, v)) in got.iter().zip(&want).enumerate() {
+                    assert!((u - v).abs() <= 1e-12 * scale, "{what} p={p} fast={fast} mode {}: {u} vs {v}", k / n);
+                }
+                for (j, (u, v)) in pa.iter().zip(&pb).enumerate() {
+                    assert!(u.iter().zip(v).all(|(s, t)| (s - t).abs() <= 1e-13), "{what} p={p} fast={fast} mode {j}: {u:?} vs {v:?}");
+                }
+                checked[0] += 1;
+            }
+        }
+    }
+    assert!(checked[0] > 40 && checked[1] > 0, "{checked:?}");
+}
+
+#[test]
+fn the_kept_pattern_rule_is_a_fresh_one_bit_for_bit() {
+    // one solver through gears of other planet angles and back: the canonical basis of
+    // each is that of a fresh solver, bit for bit
+    use crate::modal::purity::GROUP_RTOL;
+    let (l, x) = gear(8);
+    let mut turned = x.clone();
+    for i in 0..8 {
+        turned[l.planet_angle(i)] += 0.3;
+    }
+    let n = l.n_dof();
+    let run = |st: &mut StructuredSolver, x: &[f64]| {
+        let (mut vals, mut types, mut q, mut bounds) = (vec![0.0; n], vec![0u8; n], vec![0.0; n * n], vec![0.0; n]);
+        st.solve(x, &mut vals, &mut types, Some(&mut q), &mut bounds).unwrap();
+        let (mult, pur) = st.canonical(x, &vals, &mut q, GROUP_RTOL).expect("of one type");
+        (q.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), mult, pur.concat().iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+    };
+    let fresh: Vec<_> = [&x, &turned].iter().map(|x| run(&mut StructuredSolver::new(&l), x)).collect();
+    let mut st = StructuredSolver::new(&l);
+    for (k, x) in [&x, &turned, &x, &turned].into_iter().enumerate() {
+        assert!(run(&mut st, x) == fresh[k % 2], "call {k}");
+    }
+    assert_ne!(fresh[0].0, fresh[1].0);
+    // a solve without shapes leaves nothing to canonicalize
+    let (mut vals, mut types, mut bounds) = (vec![0.0; n], vec![0u8; n], vec![0.0; n]);
+    st.solve(&x, &mut vals, &mut types, None, &mut bounds).unwrap();
+    assert!(st.canonical(&x, &vals, &mut vec![0.0; n * n], GROUP_RTOL).is_none());
 }
