@@ -3,14 +3,16 @@
 //! 8, 12: `structured` (factored reduced problems, `StructuredSolver::solve`, the
 //! accurate path), `structured_fast` (reduced K formed, `solve_fast`), `factored` (the
 //! accurate full solve, `FactoredSolver::solve`, what `method="full"` runs) and `full`
-//! (the fast path, `FullSolver::solve`: assembly + scaling + eigen-solve). All reuse
-//! their buffers across iterations.
+//! (the fast path, `FullSolver::solve`: assembly + scaling + eigen-solve), and
+//! `structured_canonical` (the accurate structured solve with vectors followed by the
+//! canonical basis of its modes on the solve's factors, `StructuredSolver::canonical`).
+//! All reuse their buffers across iterations.
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use planetmodes::{FactoredSolver, FullSolver};
-use planetmodes::StructuredSolver;
+use planetmodes::{StructuredSolver, GROUP_RTOL};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -39,6 +41,17 @@ fn bench_structured(c: &mut Criterion) {
                     black_box(vals[0])
                 })
             });
+            if vectors {
+                // the solve with the canonical basis of its modes on the factors (what
+                // `gear.modes()` runs on a tuned gear)
+                let mut q = vec![0.0; n * n];
+                group.bench_with_input(BenchmarkId::new("structured_canonical", n), &n, |bch, _| {
+                    bch.iter(|| {
+                        st.solve(black_box(&x), &mut vals, &mut types, Some(q.as_mut_slice()), &mut bounds).unwrap();
+                        black_box(st.canonical(&x, &vals, &mut q, GROUP_RTOL).is_some())
+                    })
+                });
+            }
             let mut f = FactoredSolver::new(&l);
             let name = if vectors { "factored_vectors" } else { "factored_values" };
             group.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| {

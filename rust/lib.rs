@@ -31,6 +31,7 @@ pub use linalg::stack::{eigh_stack, StackError};
 pub use linalg::symmetric::SymEigen;
 pub use modal::factored::{fast_path_bound, FactoredModes, FactoredSolver};
 pub use modal::full::FullSolver;
+pub use modal::purity::GROUP_RTOL;
 pub use modal::response::modal_response;
 pub use modal::sensitivity::{block_len, projected_derivatives};
 pub use modal::spinning::{solve_spinning, SpinPath, SpinningModes, GROWTH_TOL};

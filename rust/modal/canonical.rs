@@ -162,8 +162,9 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
         }
         let fit = s.fit.get_or_insert_with(|| TtFit::new(alpha));
         let (v0, v1) = q[a * n..b * n].split_at_mut(n);
-        let partner = fit.partner(v0);
-        let dot: f64 = v1.iter().zip(m).zip(&partner).map(|((x, w), y)| x * w * y).sum();
+        let partner = &mut s.scratch;
+        fit.partner(v0, partner);
+        let dot: f64 = v1.iter().zip(m).zip(partner.iter()).map(|((x, w), y)| x * w * y).sum();
         if dot < 0.0 {
             v1.iter_mut().for_each(|x| *x = -*x);
         }
@@ -429,10 +430,11 @@ impl TtFit {
         TtFit { cos, sin, pinv }
     }
 
-    /// J v of one mode shape v (n).
-    fn partner(&self, v: &[f64]) -> Vec<f64> {
+    /// J v of one mode shape v (n) into `out` (resized to n).
+    fn partner(&self, v: &[f64], out: &mut Vec<f64>) {
         let p = self.cos.len();
-        let mut out = vec![0.0; v.len()];
+        out.clear();
+        out.resize(v.len(), 0.0);
         for &h in &CENTRAL {
             let at = |d| Layout::dof(h, d);
             out[at(PHI)] = v[at(THETA)];
@@ -451,7 +453,6 @@ impl TtFit {
                 out[Layout::dof(Layout::planet_body(i), d)] = self.cos[i] * b - self.sin[i] * a;
             }
         }
-        out
     }
 }
 

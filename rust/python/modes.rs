@@ -119,7 +119,7 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
     let n = m.len();
     let mut worst = (0, 1.0f64);
     for j in 0..count {
-        let norm: f64 = q[j * n..(j + 1) * n].iter().zip(m).map(|(x, w)| x * x * w).sum();
+        let norm = m_norm2(&q[j * n..(j + 1) * n], m);
         if norm.is_nan() {
             return (j, norm);
         }
@@ -128,6 +128,23 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
         }
     }
     worst
+}
+
+/// `sum_i x_i^2 m_i` in eight independent partial sums (a serial sum is one add chain
+/// per column; the bits are those of this order on every machine).
+fn m_norm2(x: &[f64], m: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (xc, mc) = (x.chunks_exact(8), m.chunks_exact(8));
+    let (xr, mr) = (xc.remainder(), mc.remainder());
+    for (xs, ms) in xc.zip(mc) {
+        for ((a, &v), &w) in acc.iter_mut().zip(xs).zip(ms) {
+            *a += v * v * w;
+        }
+    }
+    for ((a, &v), &w) in acc.iter_mut().zip(xr).zip(mr) {
+        *a += v * v * w;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
