@@ -23,6 +23,11 @@
 //! `SPLIT_TOL / 2` of the group size: then no type split applies) would first need the
 //! split of an accidental degeneracy into its type parts; [`canonical_modes`] returns None
 //! for it and the caller takes the numpy path, which has that split.
+//!
+//! The modes of a structured solve ([`canonical_modes_known`]): a group that is one whole
+//! reduced eigenspace takes the unit purities of its type in step 2, and a planet-mode
+//! group step 1 on its pattern block (`structured_canonical`, the same rule's results
+//! to round-off); every other group runs as above.
 
 use std::cell::RefCell;
 
