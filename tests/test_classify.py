@@ -430,7 +430,9 @@ def test_classify_contract():
     modes = gear.modes()
     types, purity, best = classify(gear, modes.shapes)
     assert types == modes.types and best == modes.best_types
-    np.testing.assert_array_equal(purity, modes.purity)
+    # a tuned gear solves structured: its modes' purities are the exact unit purities of
+    # their types, of which classify's dense evaluation of the same shapes is round-off
+    np.testing.assert_allclose(purity, modes.purity, rtol=0, atol=1e-14)
     pur = type_purities(gear, modes.shapes)
     assert pur.shape == (len(modes), 3) and np.all((pur >= 0) & (pur <= 1))
     # purity is a property of the direction: scale and sign do not matter
