@@ -23,12 +23,19 @@
 //! `SPLIT_TOL / 2` of the group size: then no type split applies) would first need the
 //! split of an accidental degeneracy into its type parts; [`canonical_modes`] returns None
 //! for it and the caller takes the numpy path, which has that split.
+//!
+//! The modes of a structured solve ([`canonical_modes_known`]): a group that is one whole
+//! reduced eigenspace takes the unit purities of its type in step 2, and a planet-mode
+//! group step 1 on its pattern block (`structured_canonical`, the same rule's results
+//! to round-off); every other group runs as above.
 
 use std::cell::RefCell;
 
 use nalgebra::DMatrix;
 
 use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
+use crate::modal::structured::PLANET;
+use crate::modal::structured_canonical::Known;
 use crate::model::{Layout, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y};
 
 /// Entries within this relative distance of the largest energy count as tied (the first
@@ -82,10 +89,18 @@ fn with_shared<R>(alpha: &[f64], m: &[f64], f: impl FnOnce(&mut Shared) -> R) ->
 /// relative group tolerance. None (and `q` unchanged) when a degenerate group is not of
 /// one type. The per-gear data is kept per thread ([`Shared`]).
 pub fn canonical_modes(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
-    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol))
+    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol, None))
 }
 
-fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64) -> Option<Canonical> {
+/// [`canonical_modes`] of the modes of the last structured solve, `known` their
+/// structure (`StructuredSolver::known`): each group that is one whole reduced eigenspace
+/// gets the unit purities of its type and, a planet-mode group, the pivot rule on its
+/// pattern block ([`super::structured_canonical`]); the same rule's results to round-off.
+pub fn canonical_modes_known(alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64, known: &Known) -> Option<Canonical> {
+    with_shared(alpha, m, |s| canonical_with(s, alpha, m, vals, q, rtol, Some(known)))
+}
+
+fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mut [f64], rtol: f64, known: Option<&Known>) -> Option<Canonical> {
     let n = m.len();
     let count = vals.len();
     debug_assert_eq!(q.len(), n * count);
@@ -96,16 +111,36 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
     // only changes sign)
     let mut input = Vec::new();
     let mut flipped = Vec::new();
-    for &(a, b) in &groups {
+    // per group, the type of the whole reduced eigenspace it is (its unit purities are
+    // exact, and it passes the one-type test below): when every group of several modes
+    // is one, the input need not be kept
+    let spaces: Vec<Option<u8>> = groups.iter().map(|&(a, b)| known.and_then(|k| k.eigenspace(a, b))).collect();
+    let keep = groups.iter().zip(&spaces).any(|(&(a, b), s)| b - a > 1 && s.is_none());
+    let mut exact = vec![None; count];
+    for (&(a, b), &space) in groups.iter().zip(&spaces) {
         multiplicity[a..b].fill(b - a);
         if b - a > 1 {
-            input.extend_from_slice(&q[a * n..b * n]);
-            s.block.canonical(&mut q[a * n..b * n], &sm, b - a);
+            if keep {
+                input.extend_from_slice(&q[a * n..b * n]);
+            }
+            let done = match (space, known) {
+                (Some(PLANET), Some(k)) => k.planet_canonical(a, b, m, &mut q[a * n..b * n]),
+                _ => false,
+            };
+            if !done {
+                s.block.canonical(&mut q[a * n..b * n], &sm, b - a);
+            }
         } else if single(&mut q[a * n..b * n], &sm) {
             flipped.push(a);
         }
+        exact[a..b].fill(space);
     }
-    let purities: Vec<[f64; 3]> = (0..count).map(|j| s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch)).collect();
+    let purities: Vec<[f64; 3]> = (0..count)
+        .map(|j| match exact[j] {
+            Some(t) => std::array::from_fn(|k| if k == t as usize { 1.0 } else { 0.0 }),
+            None => s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch),
+        })
+        .collect();
     // every group of several modes must be of one type (else: the caller's type split).
     // The summed RA and TT purities of a group are traces of its projected Grams, the
     // same in every basis; a summed P purity this close to g puts the P Gram's trace, and
@@ -132,8 +167,9 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
         }
         let fit = s.fit.get_or_insert_with(|| TtFit::new(alpha));
         let (v0, v1) = q[a * n..b * n].split_at_mut(n);
-        let partner = fit.partner(v0);
-        let dot: f64 = v1.iter().zip(m).zip(&partner).map(|((x, w), y)| x * w * y).sum();
+        let partner = &mut s.scratch;
+        fit.partner(v0, partner);
+        let dot: f64 = v1.iter().zip(m).zip(partner.iter()).map(|((x, w), y)| x * w * y).sum();
         if dot < 0.0 {
             v1.iter_mut().for_each(|x| *x = -*x);
         }
@@ -399,10 +435,11 @@ impl TtFit {
         TtFit { cos, sin, pinv }
     }
 
-    /// J v of one mode shape v (n).
-    fn partner(&self, v: &[f64]) -> Vec<f64> {
+    /// J v of one mode shape v (n) into `out` (resized to n).
+    fn partner(&self, v: &[f64], out: &mut Vec<f64>) {
         let p = self.cos.len();
-        let mut out = vec![0.0; v.len()];
+        out.clear();
+        out.resize(v.len(), 0.0);
         for &h in &CENTRAL {
             let at = |d| Layout::dof(h, d);
             out[at(PHI)] = v[at(THETA)];
@@ -421,7 +458,6 @@ impl TtFit {
                 out[Layout::dof(Layout::planet_body(i), d)] = self.cos[i] * b - self.sin[i] * a;
             }
         }
-        out
     }
 }
 

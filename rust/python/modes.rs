@@ -63,25 +63,39 @@ pub(crate) fn gear_modes<'py>(
     };
     let (n, nf) = (l.n_dof(), held.n_free());
     let out = run_detached(py, move || {
-        let (vals, q, bounds) = if structured {
-            let r = cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| s.modes(&x, true))?;
-            (r.eigenvalues, r.shapes, r.bounds)
-        } else {
-            let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
-            (r.eigenvalues, r.shapes, r.bounds)
-        };
-        let mut q = q.expect("vectors asked for");
         let mut m = vec![0.0; n];
         model::mass_diagonal(&l, &x, &mut m);
-        let worst = worst_norm(&q, &m, nf);
+        let alpha = &x[l.planet_angles()];
         // the canonical basis of usable shapes only (the caller raises for the others)
-        let canon = if (worst.1 - 1.0).abs() <= norm_tol {
-            (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
-            canonical::canonical_modes(&x[l.planet_angles()], &m, &vals, &mut q, rtol)
+        let usable = |worst: (usize, f64)| (worst.1 - 1.0).abs() <= norm_tol;
+        if structured {
+            // the structured solve's factors give the canonical basis (when no DOF is held)
+            cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| {
+                let r = s.modes(&x, true)?;
+                let mut q = r.shapes.expect("vectors asked for");
+                let worst = worst_norm(&q, &m, nf);
+                let canon = if !usable(worst) {
+                    None
+                } else if held.n_free() == n {
+                    s.canonical(&x, &r.eigenvalues, &mut q, rtol).map(|(multiplicity, purities)| canonical::Canonical { multiplicity, purities })
+                } else {
+                    (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+                    canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
+                };
+                Ok((r.eigenvalues, q, r.bounds, worst, canon))
+            })
         } else {
-            None
-        };
-        Ok((vals, q, bounds, worst, canon))
+            let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
+            let mut q = r.shapes.expect("vectors asked for");
+            let worst = worst_norm(&q, &m, nf);
+            let canon = if usable(worst) {
+                (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+                canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
+            } else {
+                None
+            };
+            Ok((r.eigenvalues, q, r.bounds, worst, canon))
+        }
     })?;
     let (vals, q, bounds, worst, canon) = out;
     let count = vals.len();
@@ -105,7 +119,7 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
     let n = m.len();
     let mut worst = (0, 1.0f64);
     for j in 0..count {
-        let norm: f64 = q[j * n..(j + 1) * n].iter().zip(m).map(|(x, w)| x * x * w).sum();
+        let norm = m_norm2(&q[j * n..(j + 1) * n], m);
         if norm.is_nan() {
             return (j, norm);
         }
@@ -114,6 +128,23 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
         }
     }
     worst
+}
+
+/// `sum_i x_i^2 m_i` in eight independent partial sums (a serial sum is one add chain
+/// per column; the bits are those of this order on every machine).
+fn m_norm2(x: &[f64], m: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (xc, mc) = (x.chunks_exact(8), m.chunks_exact(8));
+    let (xr, mr) = (xc.remainder(), mc.remainder());
+    for (xs, ms) in xc.zip(mc) {
+        for ((a, &v), &w) in acc.iter_mut().zip(xs).zip(ms) {
+            *a += v * v * w;
+        }
+    }
+    for ((a, &v), &w) in acc.iter_mut().zip(xr).zip(mr) {
+        *a += v * v * w;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
