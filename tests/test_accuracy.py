@@ -93,9 +93,12 @@ def scaled_factor_spectrum(gear) -> np.ndarray:
                 if 6 * b + d in column:
                     f[e, column[6 * b + d]] += math.sqrt(k[e]) * rows[e, side, d] / math.sqrt(m[6 * b + d])
     f = f[np.any(f != 0.0, axis=1)]
-    c = f / np.linalg.norm(f, axis=1)[:, None]
-    norms = np.linalg.norm(c, axis=0)
-    c[:, norms > 0] /= norms[norms > 0]   # a DOF no spring touches: a zero column, a null direction
+    c = f / np.abs(f).max(axis=1)[:, None]   # first by the largest entry: no square underflows
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    top = np.abs(c).max(axis=0)
+    used = top > 0   # a DOF no spring touches: a zero column, a null direction
+    c[:, used] /= top[used]
+    c[:, used] /= np.linalg.norm(c[:, used], axis=0)
     return np.linalg.svd(c, compute_uv=False)
 
 
