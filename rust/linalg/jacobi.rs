@@ -52,7 +52,9 @@
 
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
-use crate::linalg::jacobi_sweeps::{sort_desc, sweeps, Preconditioner};
+pub(crate) use crate::linalg::jacobi_kernels::{axpy, dot};
+use crate::linalg::jacobi_kernels::{axpys, dots};
+use crate::linalg::jacobi_sweeps::{sort_desc, sweeps, Preconditioner, SweepMarks};
 
 /// Reusable buffers of the Jacobi SVD of matrices with `n` columns.
 pub struct JacobiSvd {
@@ -75,6 +77,8 @@ pub struct JacobiSvd {
     sq: Vec<f64>,
     /// `V0` (step 4) and its buffers
     pre: Preconditioner,
+    /// what the sweeps know of the pairs of columns
+    marks: SweepMarks,
 }
 
 /// What a solve did, for tests and diagnostics.
@@ -104,6 +108,7 @@ impl JacobiSvd {
             cn0: vec![0.0; n],
             sq: vec![0.0; n],
             pre: Preconditioner::new(),
+            marks: SweepMarks::new(),
         }
     }
 
@@ -242,7 +247,7 @@ impl JacobiSvd {
         }
         // X <- X V0 (or V0 = I), the same in both paths; then the sweeps
         let preconditioned = self.pre.apply(x, n, k);
-        let sweeps = sweeps(x, n, k, &mut self.sq[..k])?;
+        let sweeps = sweeps(x, n, k, &mut self.sq[..k], &mut self.marks)?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
             let c = &x[j * n..(j + 1) * n];
@@ -334,13 +339,7 @@ impl JacobiSvd {
             let col = &mut left[i * m + i..(i + 1) * m];
             let tau = reflector(col);
             if tau != 0.0 {
-                let v = &col[1..];
-                for c in right.chunks_exact_mut(m) {
-                    let c = &mut c[i..];
-                    let w = tau * (c[0] + dot(v, &c[1..]));
-                    c[0] -= w;
-                    axpy(-w, v, &mut c[1..]);
-                }
+                reflect(tau, &col[1..], right, m, i);
             }
             // downdate the column norms (dlaqp2), recomputing when cancellation threatens
             for j in i + 1..n {
@@ -363,6 +362,34 @@ impl JacobiSvd {
     }
 }
 
+/// `c <- H c` for the columns `c` (rows `i..m`) of the column-major `right` (lda = m),
+/// `H = I - tau u u^T` with `u = (1, v)`: `w = tau (c_i + v . c[i+1..])`, `c_i -= w`,
+/// `c[i+1..] -= w v`, four columns at a time with the one-column arithmetic.
+#[inline(always)]
+fn reflect(tau: f64, v: &[f64], right: &mut [f64], m: usize, i: usize) {
+    let mut quads = right.chunks_exact_mut(4 * m);
+    for q in quads.by_ref() {
+        let (c01, c23) = q.split_at_mut(2 * m);
+        let (c0, c1) = c01.split_at_mut(m);
+        let (c2, c3) = c23.split_at_mut(m);
+        let cs = [&mut c0[i..], &mut c1[i..], &mut c2[i..], &mut c3[i..]];
+        let d = dots(v, [&cs[0][1..], &cs[1][1..], &cs[2][1..], &cs[3][1..]]);
+        let w: [f64; 4] = std::array::from_fn(|c| tau * (cs[c][0] + d[c]));
+        let [c0, c1, c2, c3] = cs;
+        c0[0] -= w[0];
+        c1[0] -= w[1];
+        c2[0] -= w[2];
+        c3[0] -= w[3];
+        axpys([-w[0], -w[1], -w[2], -w[3]], v, [&mut c0[1..], &mut c1[1..], &mut c2[1..], &mut c3[1..]]);
+    }
+    for c in quads.into_remainder().chunks_exact_mut(m) {
+        let c = &mut c[i..];
+        let w = tau * (c[0] + dot(v, &c[1..]));
+        c[0] -= w;
+        axpy(-w, v, &mut c[1..]);
+    }
+}
+
 /// Householder reflector `H = I - tau v v^T`, `v = (1, col[1..])`, with `H col = beta e_1`:
 /// `col` becomes `(beta, v[1..])`; returns tau (0 when `col[1..]` is zero).
 #[inline(always)]
@@ -377,31 +404,6 @@ fn reflector(col: &mut [f64]) -> f64 {
     col[1..].iter_mut().for_each(|e| *e *= inv);
     col[0] = beta;
     (beta - alpha) / beta
-}
-
-/// Dot product with eight accumulators (two 4-wide vectors, `lo` for the entries 8i..8i+4
-/// and `hi` for 8i+4..8i+8: vectorizes without reassociation by the compiler and halves
-/// the latency chain), in a fixed order.
-#[inline(always)]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
-    for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
-            lo[l] += x[l] * y[l];
-            hi[l] += x[4 + l] * y[4 + l];
-        }
-    }
-    let four = [lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2], lo[3] + hi[3]];
-    (four[0] + four[2]) + (four[1] + four[3]) + tail
-}
-
-#[inline(always)]
-pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    for (b, &a) in y.iter_mut().zip(x) {
-        *b += alpha * a;
-    }
 }
 
 fn identity(v: &mut [f64], n: usize) {

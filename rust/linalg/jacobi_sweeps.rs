@@ -43,7 +43,7 @@
 
 use crate::error::SolveError;
 use crate::linalg::eigen::FAST_MAX_N;
-use crate::linalg::jacobi::{axpy, dot};
+use crate::linalg::jacobi_kernels::{axpy, axpys, dot, dots};
 use crate::linalg::symmetric::SymEigen;
 
 /// At most this many Jacobi sweeps (2 or 3 are typical with the preconditioner, 5 or 6
@@ -88,11 +88,20 @@ impl Preconditioner {
         }
         self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
-        // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j)
-        for j in 0..k {
-            let xj = &x[j * n..(j + 1) * n];
-            for i in j..k {
-                g[j * k + i] = dot(&x[i * n + i..(i + 1) * n], &xj[i..]);
+        // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j), four j at a time
+        for i in 0..k {
+            let xi = &x[i * n + i..(i + 1) * n];
+            let col = |j: usize| &x[j * n + i..(j + 1) * n];
+            let mut j = 0;
+            while j + 4 <= i + 1 {
+                let d = dots(xi, [col(j), col(j + 1), col(j + 2), col(j + 3)]);
+                for (c, d) in d.into_iter().enumerate() {
+                    g[(j + c) * k + i] = d;
+                }
+                j += 4;
+            }
+            for j in j..=i {
+                g[j * k + i] = dot(xi, col(j));
             }
         }
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
@@ -110,13 +119,25 @@ impl Preconditioner {
         // V0's columns by decreasing eigenvalue, the order de Rijk's pivoting would pick
         let g = &mut self.g[..n * k];
         g.copy_from_slice(&x[..n * k]);
-        for j in 0..k {
-            let v0 = &vecs[(k - 1 - j) * k..(k - j) * k];
-            let out = &mut x[j * n..(j + 1) * n];
-            out.fill(0.0);
-            for (l, &c) in v0.iter().enumerate() {
-                axpy(c, &g[l * n + l..(l + 1) * n], &mut out[l..]);
+        x[..n * k].fill(0.0);
+        let v0 = |j: usize, l: usize| vecs[(k - 1 - j) * k + l];
+        let mut quads = x[..n * k].chunks_exact_mut(4 * n);
+        let mut j = 0;
+        for q in quads.by_ref() {
+            let (o01, o23) = q.split_at_mut(2 * n);
+            let (o0, o1) = o01.split_at_mut(n);
+            let (o2, o3) = o23.split_at_mut(n);
+            for l in 0..k {
+                let c = [v0(j, l), v0(j + 1, l), v0(j + 2, l), v0(j + 3, l)];
+                axpys(c, &g[l * n + l..(l + 1) * n], [&mut o0[l..], &mut o1[l..], &mut o2[l..], &mut o3[l..]]);
             }
+            j += 4;
+        }
+        for out in quads.into_remainder().chunks_exact_mut(n) {
+            for l in 0..k {
+                axpy(v0(j, l), &g[l * n + l..(l + 1) * n], &mut out[l..]);
+            }
+            j += 1;
         }
         true
     }
@@ -129,19 +150,100 @@ fn rotation_tol(rows: usize) -> f64 {
     (rows as f64).sqrt() * f64::EPSILON
 }
 
+/// What the sweeps know of each pair of columns, so that a pair whose columns have not
+/// changed since it last passed the test is not tested again: the test would compute
+/// the same dot product from the same columns, compare it with the same exact norms and
+/// pass again. Columns are named by an id that moves with them (de Rijk's swaps); a
+/// column's `stamp` is the time of its last change, a pair's `passed` the time of its
+/// last pass with both norms exact (`exact`: the norm is `dot(c, c)` of the column as it
+/// is, not an update formula's). Skipping such a pair changes no operation of the
+/// sweeps, so the results are the same bits; it saves most of the dot products of the
+/// last sweeps, which rotate few pairs or none.
+pub(crate) struct SweepMarks {
+    id: Vec<usize>,
+    stamp: Vec<u32>,
+    exact: Vec<bool>,
+    /// k x k, indexed by (id_a * k + id_b) with id_a < id_b
+    passed: Vec<u32>,
+    time: u32,
+    /// `sqrt(sq[j])` by position, kept with `sq` (the same bits as taking the root at
+    /// every test, without a root per pair)
+    norm: Vec<f64>,
+}
+
+impl SweepMarks {
+    pub(crate) fn new() -> Self {
+        SweepMarks { id: Vec::new(), stamp: Vec::new(), exact: Vec::new(), passed: Vec::new(), time: 0, norm: Vec::new() }
+    }
+
+    /// Nothing known, `k` columns in their order.
+    fn reset(&mut self, k: usize) {
+        self.id.clear();
+        self.id.extend(0..k);
+        self.stamp.clear();
+        self.stamp.resize(k, 1);
+        self.exact.clear();
+        self.exact.resize(k, true);
+        self.passed.clear();
+        self.passed.resize(k * k, 0);
+        self.time = 1;
+        self.norm.clear();
+        self.norm.resize(k, 0.0);
+    }
+
+    #[inline(always)]
+    fn slot(&self, k: usize, p: usize, q: usize) -> usize {
+        let (a, b) = (self.id[p], self.id[q]);
+        if a < b { a * k + b } else { b * k + a }
+    }
+
+    /// Whether the pair at positions (p, q) passed with exact norms and neither column changed since.
+    #[inline(always)]
+    fn known(&self, k: usize, p: usize, q: usize) -> bool {
+        let t = self.passed[self.slot(k, p, q)];
+        t > self.stamp[self.id[p]] && t > self.stamp[self.id[q]]
+    }
+
+    #[inline(always)]
+    fn pass(&mut self, k: usize, p: usize, q: usize) {
+        if self.exact[self.id[p]] && self.exact[self.id[q]] {
+            self.time += 1;
+            let s = self.slot(k, p, q);
+            self.passed[s] = self.time;
+        }
+    }
+
+    #[inline(always)]
+    fn changed(&mut self, p: usize, exact: bool) {
+        self.time += 1;
+        let id = self.id[p];
+        self.stamp[id] = self.time;
+        self.exact[id] = exact;
+    }
+}
+
 /// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major); `sq`
 /// receives squared column norms (the rotations are not accumulated: the caller
 /// normalizes the columns). Sweeps until every pair has
-/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number.
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number. A pair is
+/// tested with a fresh dot product unless `marks` shows that the test would repeat its
+/// last pass ([`SweepMarks`]); the dot products of `x_p` with the pairs to test are
+/// formed four at a time (the same bits as one at a time; after a rotation, which
+/// changes `x_p`, the rest anew).
 #[inline(always)]
-pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64]) -> Result<usize, SolveError> {
+pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], marks: &mut SweepMarks) -> Result<usize, SolveError> {
     let (n, k) = (rows, cols);
     let tol = rotation_tol(n);
+    marks.reset(k);
     for sweep in 1..=MAX_SWEEPS {
         // exact norms at the start of every sweep (the updates below drift by ~eps)
         for j in 0..k {
             let c = &x[j * n..(j + 1) * n];
             sq[j] = dot(c, c);
+        }
+        marks.exact[..k].fill(true);
+        for (r, &s) in marks.norm.iter_mut().zip(sq.iter()) {
+            *r = s.sqrt();
         }
         let mut rotated = false;
         for p in 0..k.saturating_sub(1) {
@@ -155,42 +257,69 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64]) ->
             if big != p {
                 swap_cols(x, n, p, big);
                 sq.swap(p, big);
+                marks.id.swap(p, big);
+                marks.norm.swap(p, big);
             }
             if sq[p] == 0.0 {
                 break; // every remaining column is zero
             }
-            for q in p + 1..k {
-                if sq[q] == 0.0 {
-                    continue;
+            let mut q0 = p + 1;
+            while q0 < k {
+                // the next (up to) four pairs to test and their dot products
+                let (mut cand, mut nc, mut r) = ([0usize; 4], 0, q0);
+                while r < k && nc < 4 {
+                    if sq[r] != 0.0 && !marks.known(k, p, r) {
+                        cand[nc] = r;
+                        nc += 1;
+                    }
+                    r += 1;
                 }
-                let (lo, hi) = x.split_at_mut(q * n);
-                let xp = &mut lo[p * n..(p + 1) * n];
-                let xq = &mut hi[..n];
-                let g = dot(xp, xq);
-                let (alpha, beta) = (sq[p], sq[q]);
-                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
-                    continue;
-                }
-                rotated = true;
-                // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
-                let zeta = (beta - alpha) / (2.0 * g);
-                let t = if zeta.abs() > 1e150 {
-                    0.5 / zeta
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                let d = {
+                    let (xp, col) = (&x[p * n..(p + 1) * n], |c: usize| &x[c * n..(c + 1) * n]);
+                    if nc == 4 {
+                        dots(xp, [col(cand[0]), col(cand[1]), col(cand[2]), col(cand[3])])
+                    } else {
+                        std::array::from_fn(|b| if b < nc { dot(xp, col(cand[b])) } else { 0.0 })
+                    }
                 };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                if c == 1.0 {
-                    rotate_small(xp, xq, s);
-                } else {
-                    rotate(xp, xq, c, s);
+                q0 = r;
+                for (&q, &g) in cand[..nc].iter().zip(&d) {
+                    let (alpha, beta) = (sq[p], sq[q]);
+                    if g.abs() <= tol * (marks.norm[p] * marks.norm[q]) {
+                        marks.pass(k, p, q);
+                        continue;
+                    }
+                    rotated = true;
+                    let (lo, hi) = x.split_at_mut(q * n);
+                    let (xp, xq) = (&mut lo[p * n..(p + 1) * n], &mut hi[..n]);
+                    // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
+                    let zeta = (beta - alpha) / (2.0 * g);
+                    let t = if zeta.abs() > 1e150 {
+                        0.5 / zeta
+                    } else {
+                        zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                    };
+                    let c = 1.0 / (1.0 + t * t).sqrt();
+                    let s = c * t;
+                    if c == 1.0 {
+                        rotate_small(xp, xq, s);
+                    } else {
+                        rotate(xp, xq, c, s);
+                    }
+                    // norms by the update formulas (exact in exact arithmetic); the shrinking
+                    // one is recomputed when cancellation could cost more than a few eps
+                    let (new_p, new_q) = (alpha - t * g, beta + t * g);
+                    let (redo_p, redo_q) = (new_p < 0.5 * alpha, new_q < 0.5 * beta);
+                    sq[p] = if redo_p { dot(xp, xp) } else { new_p };
+                    sq[q] = if redo_q { dot(xq, xq) } else { new_q };
+                    marks.norm[p] = sq[p].sqrt();
+                    marks.norm[q] = sq[q].sqrt();
+                    marks.changed(p, redo_p);
+                    marks.changed(q, redo_q);
+                    // x_p changed: the pairs after q get fresh dot products
+                    q0 = q + 1;
+                    break;
                 }
-                // norms by the update formulas (exact in exact arithmetic); the shrinking
-                // one is recomputed when cancellation could cost more than a few eps
-                let (new_p, new_q) = (alpha - t * g, beta + t * g);
-                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
-                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
             }
         }
         if !rotated {

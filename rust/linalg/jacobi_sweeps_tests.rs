@@ -260,3 +260,126 @@ fn report_cpu_time_small() {
         }
     }
 }
+
+/// Wall time of the SVD's steps on the mistuned gear factors (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn report_steps() {
+    for (p, reps) in [(4, 2000), (12, 300)] {
+        let (f, rows, n) = gear_factor(p, true);
+        let t = crate::linalg::jacobi::tests::probe_steps(&f, rows, n, reps);
+        println!("p={p} {rows}x{n}: sort {:.1} qr {:.1} x {:.1} pre {:.1} (eig {:.1}) sweeps {:.1} us ({} sweeps; best of {reps})", t[0], t[1], t[2], t[3], t[5], t[4], t[6]);
+    }
+}
+
+/// The sweeps as they were before [`SweepMarks`] and the four-at-a-time dot products:
+/// every pair tested with a fresh dot product, one at a time.
+fn sweeps_reference(x: &mut [f64], n: usize, k: usize, sq: &mut [f64]) -> usize {
+    let tol = (n as f64).sqrt() * EPS;
+    for sweep in 1..=super::MAX_SWEEPS {
+        for j in 0..k {
+            sq[j] = dot(&x[j * n..(j + 1) * n], &x[j * n..(j + 1) * n]);
+        }
+        let mut rotated = false;
+        for p in 0..k.saturating_sub(1) {
+            let mut big = p;
+            for q in p + 1..k {
+                if sq[q] > sq[big] {
+                    big = q;
+                }
+            }
+            if big != p {
+                super::swap_cols(x, n, p, big);
+                sq.swap(p, big);
+            }
+            if sq[p] == 0.0 {
+                break;
+            }
+            for q in p + 1..k {
+                if sq[q] == 0.0 {
+                    continue;
+                }
+                let (lo, hi) = x.split_at_mut(q * n);
+                let (xp, xq) = (&mut lo[p * n..(p + 1) * n], &mut hi[..n]);
+                let g = dot(xp, xq);
+                let (alpha, beta) = (sq[p], sq[q]);
+                if g.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * g);
+                let t = if zeta.abs() > 1e150 { 0.5 / zeta } else { zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt()) };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                if c == 1.0 {
+                    super::rotate_small(xp, xq, s);
+                } else {
+                    super::rotate(xp, xq, c, s);
+                }
+                let (new_p, new_q) = (alpha - t * g, beta + t * g);
+                sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
+                sq[q] = if new_q < 0.5 * beta { dot(xq, xq) } else { new_q };
+            }
+        }
+        if !rotated {
+            return sweep;
+        }
+    }
+    panic!("reference sweeps did not converge");
+}
+
+#[test]
+fn sweeps_skip_only_pairs_that_would_pass_again() {
+    // the same rotations, sweeps and bits as testing every pair afresh, on X = R^T V0
+    // of gear factors and on graded matrices (preconditioned and not)
+    let mut rng = Lcg(21);
+    let mut cases: Vec<(Vec<f64>, usize, usize)> = [(4, true), (12, true), (12, false)].iter().map(|&(p, m)| gear_factor(p, m)).collect();
+    for (n, spread) in [(24, 1e6), (42, 1e12), (17, 1e3)] {
+        let q = orthogonal(n, &mut rng);
+        let d = graded(n, spread, &mut rng);
+        cases.push(((0..n * n).map(|e| d[e / n] * q[e] * (1.0 + 0.3 * rng.next())).collect(), n, n));
+    }
+    for (a, m, n) in &cases {
+        for pre in [true, false] {
+            let mut ws = JacobiSvd::new(*n);
+            ws.set_preconditioning(pre);
+            let (x, k) = ws.preconditioned_columns(a, *m);
+            let (mut x1, mut x2, mut sq) = (x.clone(), x, vec![0.0; k]);
+            let mut marks = super::SweepMarks::new();
+            let s1 = super::sweeps(&mut x1, *n, k, &mut sq, &mut marks).unwrap();
+            let s2 = sweeps_reference(&mut x2, *n, k, &mut sq);
+            assert_eq!(s1, s2, "{m}x{n} pre={pre}: sweeps");
+            assert!(x1.iter().zip(&x2).all(|(a, b)| a.to_bits() == b.to_bits()), "{m}x{n} pre={pre}: columns differ");
+        }
+    }
+}
+
+/// Wall time of the sweeps alone against the reference sweeps, interleaved, on the
+/// mistuned gear factors (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn report_sweeps_against_reference() {
+    #[target_feature(enable = "avx2")]
+    unsafe fn both(x: &[f64], n: usize, k: usize, reps: usize) -> (f64, f64) {
+        let (mut t_new, mut t_ref) = (f64::INFINITY, f64::INFINITY);
+        let (mut sq, mut marks, mut y) = (vec![0.0; k], super::SweepMarks::new(), x.to_vec());
+        for _ in 0..reps {
+            y.copy_from_slice(x);
+            let t0 = std::time::Instant::now();
+            std::hint::black_box(super::sweeps(&mut y, n, k, &mut sq, &mut marks).unwrap());
+            t_new = t_new.min(t0.elapsed().as_secs_f64() * 1e6);
+            y.copy_from_slice(x);
+            let t0 = std::time::Instant::now();
+            std::hint::black_box(sweeps_reference(&mut y, n, k, &mut sq));
+            t_ref = t_ref.min(t0.elapsed().as_secs_f64() * 1e6);
+        }
+        (t_new, t_ref)
+    }
+    for (p, reps) in [(4, 2000), (12, 300)] {
+        let (f, rows, n) = gear_factor(p, true);
+        let (x, k) = JacobiSvd::new(n).preconditioned_columns(&f, rows);
+        // SAFETY: probes run on x86_64 machines with AVX2 only
+        let (a, b) = unsafe { both(&x, n, k, reps) };
+        println!("p={p}: sweeps {a:.1} us, reference {b:.1} us");
+    }
+}

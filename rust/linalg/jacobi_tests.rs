@@ -200,3 +200,78 @@ fn zero_and_non_finite_inputs() {
     ws.values(&a, 3, &mut s).unwrap();
     assert_eq!(s, vec![3e200, 5e100, 4e80]);
 }
+
+/// Wall time of the steps of one SVD of the row-major `m x n` matrix `a` (best of
+/// `reps`, microseconds): sort, QR, X, preconditioner, sweeps; for the probes of
+/// jacobi_sweeps_tests (`--ignored`).
+pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7] {
+    #[target_feature(enable = "avx2")]
+    unsafe fn run(ws: &mut JacobiSvd, a: &[f64], m: usize, n: usize, t: &mut [f64; 7]) {
+        use std::time::Instant;
+        let (amax, _) = amax_finite(a);
+        let scale = 2f64.powi(-amax.log2().ceil() as i32);
+        let k = m.min(n);
+        let t0 = Instant::now();
+        ws.sort_rows(a, m, scale);
+        let t1 = Instant::now();
+        ws.qr_pivoted(m);
+        let t2 = Instant::now();
+        let x = &mut ws.x[..n * k];
+        x.fill(0.0);
+        for i in 0..k {
+            for j in i..n {
+                x[i * n + j] = ws.a[j * m + i];
+            }
+        }
+        let t3 = Instant::now();
+        ws.pre.apply(x, n, k);
+        let t4 = Instant::now();
+        let sw = sweeps(x, n, k, &mut ws.sq[..k], &mut ws.marks).unwrap();
+        let t5 = Instant::now();
+        // the eigen-solve of the preconditioner alone, on X^T X of the final X
+        let mut g = vec![0.0; k * k];
+        for j in 0..k {
+            for i in j..k {
+                g[j * k + i] = dot(&x[i * n..(i + 1) * n], &x[j * n..(j + 1) * n]);
+            }
+        }
+        let mut eig = crate::linalg::symmetric::SymEigen::new(k, true);
+        let (mut vals, mut vecs) = (vec![0.0; k], vec![0.0; k * k]);
+        let t6 = Instant::now();
+        eig.solve(&g, &mut vals, Some(&mut vecs)).unwrap();
+        let t7 = Instant::now();
+        t[6] = sw as f64;
+        let d = [t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t7 - t6];
+        for (b, d) in t.iter_mut().zip(d) {
+            *b = b.min(d.as_secs_f64() * 1e6);
+        }
+    }
+    let mut ws = JacobiSvd::new(n);
+    let mut t = [f64::INFINITY; 7];
+    for _ in 0..reps {
+        // SAFETY: probes run on x86_64 machines with AVX2 only
+        unsafe { run(&mut ws, a, m, n, &mut t) };
+    }
+    t
+}
+
+impl JacobiSvd {
+    /// The columns the sweeps start from (`X = R^T V0`, n x k column-major) for the
+    /// row-major `m x n` matrix `a`, and k: the steps before the sweeps, for their tests.
+    pub(crate) fn preconditioned_columns(&mut self, a: &[f64], m: usize) -> (Vec<f64>, usize) {
+        let n = self.n;
+        let (amax, _) = amax_finite(a);
+        let scale = 2f64.powi(-amax.log2().ceil() as i32);
+        let k = m.min(n);
+        self.sort_rows(a, m, scale);
+        self.qr_pivoted(m);
+        let mut x = vec![0.0; n * k];
+        for i in 0..k {
+            for j in i..n {
+                x[i * n + j] = self.a[j * m + i];
+            }
+        }
+        self.pre.apply(&mut x, n, k);
+        (x, k)
+    }
+}

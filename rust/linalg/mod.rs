@@ -12,13 +12,15 @@
 //! * [`hermitian`]: small Hermitian and real eigenproblems (`zhetd2`, then QL/QR).
 //! * [`lapack2`]: 2x2 eigen (`dlae2`, `dlaev2`), `dlartg`, `dlapy2`, exact scaling, constants.
 //! * [`jacobi`]: the one-sided Jacobi SVD of high relative accuracy (`dgejsv`), its sweeps
-//!   and their eigenvector preconditioner in [`jacobi_sweeps`].
+//!   and their eigenvector preconditioner in [`jacobi_sweeps`], the multi-column
+//!   dot and axpy kernels in [`jacobi_kernels`].
 //! * [`lanes`]: aligned 8-row column storage and the lane kernels' arithmetic.
 
 pub(crate) mod eigen;
 pub(crate) mod hermitian;
 pub(crate) mod householder;
 pub(crate) mod jacobi;
+pub(crate) mod jacobi_kernels;
 pub(crate) mod jacobi_sweeps;
 pub(crate) mod lanes;
 pub(crate) mod lapack2;
