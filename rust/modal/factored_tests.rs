@@ -215,3 +215,38 @@ fn profile_time() {
         }
     }
 }
+
+#[test]
+fn rank_cache_gives_the_fresh_result_and_never_another_geometrys() {
+    let (l, x) = example_gear(4, 0.024);
+    let n = l.n_dof();
+    let mut s = FactoredSolver::new(&l);
+    mass_diagonal(&l, &x, &mut s.m);
+    for (w, &m) in s.m_inv_sqrt.iter_mut().zip(&s.m) {
+        *w = 1.0 / m.sqrt();
+    }
+    let rows = s.build_rows(&x);
+    let g = s.g[..rows * n].to_vec();
+    let fresh = |g: &[f64], rows: usize| JacobiSvd::new(n).rank_and_condition(g, rows, RANK_TOL_FACTOR * rows.max(n) as f64 * f64::EPSILON).unwrap();
+    let bits = |(r, k): (usize, f64)| (r, k.to_bits());
+    let (mut cache, mut svd) = (RankCache::new(), JacobiSvd::new(n));
+    let first = fresh(&g, rows);
+    assert_eq!(first.0, n, "the example gear is held by its bearings");
+    for _ in 0..2 {
+        assert_eq!(bits(cache.rank_and_condition(&mut svd, &g, rows, n).unwrap()), bits(first));
+    }
+    // one entry one ulp away: recomputed, the fresh bits of that geometry
+    let mut g1 = g.clone();
+    let e = g1.iter().position(|&v| v != 0.0).unwrap();
+    g1[e] = f64::from_bits(g1[e].to_bits() + 1);
+    assert_eq!(bits(cache.rank_and_condition(&mut svd, &g1, rows, n).unwrap()), bits(fresh(&g1, rows)));
+    // a geometry of lower rank (the first DOF free of every spring): its own rank
+    let mut g2 = g.clone();
+    (0..rows).for_each(|r| g2[r * n] = 0.0);
+    let low = fresh(&g2, rows);
+    assert!(low.0 < first.0);
+    assert_eq!(bits(cache.rank_and_condition(&mut svd, &g2, rows, n).unwrap()), bits(low));
+    // fewer rows (a prefix of the same buffer), then the first geometry again
+    assert_eq!(bits(cache.rank_and_condition(&mut svd, &g[..(rows - 1) * n], rows - 1, n).unwrap()), bits(fresh(&g[..(rows - 1) * n], rows - 1)));
+    assert_eq!(bits(cache.rank_and_condition(&mut svd, &g, rows, n).unwrap()), bits(first));
+}
