@@ -21,7 +21,11 @@
 //!    sweep without rotation. The rotations are not accumulated: the right singular
 //!    vectors of `A` are the normalized columns (see [`crate::linalg::jacobi`]), so the
 //!    values-only and the vectors paths run the same arithmetic and their singular
-//!    values are bit-identical.
+//!    values are bit-identical. A pair whose columns are unchanged since it last passed
+//!    the test with exact norms is not tested again ([`SweepMarks`]: the test would
+//!    repeat itself bit for bit), and the dot products of `x_p` are formed four at a time
+//!    ([`crate::linalg::jacobi_kernels`], the one-column arithmetic): the same operations
+//!    and bits as testing every pair afresh, one at a time.
 //!
 //! Accuracy of the preconditioner. The computed `X V0` is `(X + dX) W` with `W` exactly
 //! orthogonal (the nearest orthogonal matrix to the computed `V0`, which is orthonormal
