@@ -254,8 +254,8 @@ impl JacobiSvd {
             self.sq[j] = dot(c, c);
         }
         sort_desc(&mut self.sq[..k], x, n);
-        for j in 0..k {
-            sigma[j] = self.sq[j].sqrt() / scale;
+        for (s, &sq) in sigma[..k].iter_mut().zip(&self.sq[..k]) {
+            *s = sq.sqrt() / scale;
         }
         if let Some(v) = v {
             // R^T V0 J = U S and A P = Q R = Q (U S (V0 J)^T)^T = (Q V0 J) S U^T: the

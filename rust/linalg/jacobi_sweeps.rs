@@ -82,10 +82,10 @@ impl Preconditioner {
     #[inline(always)]
     pub(crate) fn apply(&mut self, x: &mut [f64], rows: usize, cols: usize) -> bool {
         let (n, k) = (rows, cols);
-        if !self.enabled || k < 2 || k > FAST_MAX_N {
+        if !self.enabled || !(2..=FAST_MAX_N).contains(&k) {
             return false;
         }
-        if !self.eig.as_ref().is_some_and(|e| e.n() == k) {
+        if self.eig.as_ref().is_none_or(|e| e.n() != k) {
             self.eig = Some(SymEigen::new(k, true));
             self.vals.resize(k, 0.0);
             self.vecs.resize(k * k, 0.0);
