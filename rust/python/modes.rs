@@ -68,6 +68,11 @@ pub(crate) fn gear_modes<'py>(
         let alpha = &x[l.planet_angles()];
         // the canonical basis of usable shapes only (the caller raises for the others)
         let usable = |worst: (usize, f64)| (worst.1 - 1.0).abs() <= norm_tol;
+        // the dense rule on the shapes: the held DOFs weigh nothing in it
+        let dense = |m: &mut [f64], vals: &[f64], q: &mut [f64]| {
+            (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
+            canonical::canonical_modes(alpha, m, vals, q, rtol)
+        };
         if structured {
             // the structured solve's factors give the canonical basis (when no DOF is held)
             cached(&STRUCTURED, |s| s.layout() == &l, || StructuredSolver::new(&l), |s| {
@@ -79,8 +84,7 @@ pub(crate) fn gear_modes<'py>(
                 } else if held.n_free() == n {
                     s.canonical(&x, &r.eigenvalues, &mut q, rtol).map(|(multiplicity, purities)| canonical::Canonical { multiplicity, purities })
                 } else {
-                    (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
-                    canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
+                    dense(&mut m, &r.eigenvalues, &mut q)
                 };
                 Ok((r.eigenvalues, q, r.bounds, worst, canon))
             })
@@ -88,12 +92,7 @@ pub(crate) fn gear_modes<'py>(
             let r = cached(&FACTORED, |s| s.layout() == &l && s.held() == &held, || FactoredSolver::with_held(&l, &held), |s| s.modes(&x, true))?;
             let mut q = r.shapes.expect("vectors asked for");
             let worst = worst_norm(&q, &m, nf);
-            let canon = if usable(worst) {
-                (0..n).filter(|&d| held.is_held(d)).for_each(|d| m[d] = 0.0);
-                canonical::canonical_modes(alpha, &m, &r.eigenvalues, &mut q, rtol)
-            } else {
-                None
-            };
+            let canon = if usable(worst) { dense(&mut m, &r.eigenvalues, &mut q) } else { None };
             Ok((r.eigenvalues, q, r.bounds, worst, canon))
         }
     })?;
