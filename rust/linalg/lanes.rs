@@ -40,6 +40,36 @@ pub(crate) fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// `a . b` in eight independent lanes (vectorizes), the lanes summed by [`hsum`], then
+/// the tail past the last whole lane in order.
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ac.remainder().iter().zip(bc.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ac.zip(bc) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    hsum(acc) + tail
+}
+
+/// Whether every entry of `x` is finite: `x * 0` is 0 for a finite `x` and NaN otherwise,
+/// summed in eight lanes (vectorizes; no branch per entry).
+#[inline(always)]
+pub(crate) fn all_finite(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let tail = chunks.remainder().iter().fold(0.0, |s, &v| s + v * 0.0);
+    for c in chunks {
+        for l in 0..8 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    hsum(acc) + tail == 0.0
+}
+
 /// The sum of one lane's eight partial sums.
 #[inline(always)]
 pub(crate) fn hsum(acc: [f64; 8]) -> f64 {

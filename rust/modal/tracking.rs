@@ -33,6 +33,7 @@ use faer::{Accum, MatMut, MatRef, Par};
 
 use super::assignment::Assignment;
 use crate::error::SolveError;
+use crate::linalg::lanes::{all_finite, dot};
 
 /// Nominal modes to track against.
 pub struct Nominal {
@@ -80,17 +81,7 @@ fn check_labels(group_of: &[usize], bound: usize) -> Result<(), SolveError> {
 
 /// Every entry of the column-major `a` (`rows` rows) finite; the error names the entry.
 fn check_finite(name: &str, a: &[f64], rows: usize) -> Result<(), SolveError> {
-    // x * 0 is 0 for a finite x and NaN otherwise: eight lanes of sums, then the position
-    // only when one is not finite
-    let mut acc = [0.0f64; 8];
-    let chunks = a.chunks_exact(8);
-    let tail = chunks.remainder().iter().fold(0.0, |s, &x| s + x * 0.0);
-    for c in chunks {
-        for l in 0..8 {
-            acc[l] += c[l] * 0.0;
-        }
-    }
-    if acc.iter().sum::<f64>() + tail == 0.0 {
+    if all_finite(a) {
         return Ok(());
     }
     match a.iter().position(|x| !x.is_finite()) {
@@ -382,19 +373,6 @@ impl PairTracker {
         self.score.extend(nominal_of.iter().enumerate().map(|(i, &j)| matcher.score(i, group_of[j]).clamp(0.0, 1.0)));
         Ok(())
     }
-}
-
-/// a . b with eight partial sums (vectorizes).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ac.remainder().iter().zip(bc.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ac.zip(bc) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
 }
 
 /// Per-thread buffers for tracking in the batch engine.
