@@ -42,6 +42,10 @@ use crate::linalg::jacobi::JacobiSvd;
 use crate::model::elements::for_each_element;
 use crate::model::{mass_diagonal, Held, Layout};
 
+#[path = "factored_rows.rs"]
+mod rows;
+use rows::RowCache;
+
 /// Structural rank threshold: pivots of the QR of `G` at most
 /// `RANK_TOL_FACTOR * max(m, n) * eps * |r_11|` are structural zeros.
 pub const RANK_TOL_FACTOR: f64 = 16.0;
@@ -80,8 +84,15 @@ pub struct FactoredModes {
     pub n_zero: usize,
     /// relative error bound of each eigenvalue (0 for the structural zeros)
     pub bounds: Vec<f64>,
-    /// for comparison, the fast path's bound of the same eigenvalues ([`fast_path_bound`])
-    pub fast_bounds: Vec<f64>,
+}
+
+impl FactoredModes {
+    /// For comparison, the fast path's bound of the same eigenvalues ([`fast_path_bound`]).
+    pub fn fast_bounds(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.eigenvalues.len()];
+        fast_path_bound(&self.eigenvalues, &mut out);
+        out
+    }
 }
 
 /// Reusable buffers for factored solves of gears of one layout (one per thread).
@@ -98,8 +109,10 @@ pub struct FactoredSolver {
     svd: JacobiSvd,
     sigma: Vec<f64>,
     v: Vec<f64>,
-    /// the structural rank of the last geometry, reused by a gear with the same G
+    /// the structural rank of the last G, reused by a gear with the same G
     rank: RankCache,
+    /// the rows of the last geometry, reused by a gear with the same geometry key
+    kept: RowCache,
 }
 
 impl FactoredSolver {
@@ -130,6 +143,7 @@ impl FactoredSolver {
             sigma: vec![0.0; nf],
             v: vec![0.0; nf * nf],
             rank: RankCache::new(),
+            kept: RowCache::new(layout),
         }
     }
 
@@ -164,7 +178,7 @@ impl FactoredSolver {
         let rows = self.build_rows(x);
 
         // structural rank and conditioning from the geometry alone
-        let (rank, kappa) = self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?;
+        let (rank, kappa) = self.rank_and_condition(rows)?;
         let n_zero = n - rank;
 
         // the modes from the stiffness-weighted factor
@@ -205,8 +219,7 @@ impl FactoredSolver {
             *s = 1.0 / m.sqrt();
         }
         let rows = self.build_rows(x);
-        let n = self.held.n_free();
-        Ok(n - self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?.0)
+        Ok(self.held.n_free() - self.rank_and_condition(rows)?.0)
     }
 
     /// The number of structural zero modes of gear `x` when, besides the springs, the
@@ -237,44 +250,31 @@ impl FactoredSolver {
         let (mut vals, mut bounds) = (vec![0.0; n], vec![0.0; n]);
         let mut shapes = vectors.then(|| vec![0.0; self.layout.n_dof() * n]);
         let n_zero = self.solve(x, &mut vals, shapes.as_deref_mut(), &mut bounds)?;
-        let mut fast_bounds = vec![0.0; n];
-        fast_path_bound(&vals, &mut fast_bounds);
-        Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds, fast_bounds })
+        Ok(FactoredModes { eigenvalues: vals, shapes, n_zero, bounds })
     }
 
     /// Writes the rows of F and G of the active springs (their free columns; a row
-    /// without a free entry is left out); returns their number.
+    /// without a free entry is left out); returns their number. G and the unit rows are
+    /// kept ([`RowCache`]): for a gear of the last geometry only F's entries are written
+    /// again (the same bits).
     fn build_rows(&mut self, x: &[f64]) -> usize {
+        if self.kept.same_geometry(x) {
+            self.kept.write_f(x, &self.m_inv_sqrt, &mut self.f);
+            return self.kept.rows;
+        }
+        self.kept.build(&self.layout, x, &self.col, &self.m_inv_sqrt, &mut self.f, &mut self.g)
+    }
+
+    /// (rank, kappa) of the geometry of the last [`Self::build_rows`] (`rows` rows),
+    /// computed once per geometry.
+    fn rank_and_condition(&mut self, rows: usize) -> Result<(usize, f64), SolveError> {
+        if let Some(r) = self.kept.rank {
+            return Ok(r);
+        }
         let n = self.held.n_free();
-        let inv_l = inverse_moment_arm(&self.layout, x);
-        let (f, g, w, col) = (&mut self.f, &mut self.g, &self.m_inv_sqrt, &self.col);
-        let mut rows = 0;
-        for_each_element(&self.layout, x, |e| {
-            if e.stiffness <= 0.0 {
-                return;
-            }
-            let sk = e.stiffness.sqrt();
-            let (fr, gr) = (&mut f[rows * n..(rows + 1) * n], &mut g[rows * n..(rows + 1) * n]);
-            fr.fill(0.0);
-            gr.fill(0.0);
-            let (body_a, body_b) = e.coupling().bodies();
-            for (body, a) in [(Some(body_a), &e.row_a), (body_b, &e.row_b)] {
-                let Some(b) = body else { continue };
-                for d in 0..6 {
-                    let (dof, c) = (6 * b + d, col[6 * b + d]);
-                    if c == usize::MAX {
-                        continue; // held
-                    }
-                    fr[c] = (sk * a[d]) * w[dof];
-                    gr[c] = if d < 3 { a[d] * inv_l } else { a[d] };
-                }
-            }
-            // a row without a free entry (a spring between held DOFs) is left out
-            if normalize(gr, fr) {
-                rows += 1;
-            }
-        });
-        rows
+        let r = self.rank.rank_and_condition(&mut self.svd, &self.g[..rows * n], rows, n)?;
+        self.kept.rank = Some(r);
+        Ok(r)
     }
 }
 

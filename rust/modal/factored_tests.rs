@@ -250,3 +250,42 @@ fn rank_cache_gives_the_fresh_result_and_never_another_geometrys() {
     assert_eq!(bits(cache.rank_and_condition(&mut svd, &g[..(rows - 1) * n], rows - 1, n).unwrap()), bits(fresh(&g[..(rows - 1) * n], rows - 1)));
     assert_eq!(bits(cache.rank_and_condition(&mut svd, &g, rows, n).unwrap()), bits(first));
 }
+
+#[test]
+fn kept_rows_give_the_bits_of_a_fresh_build() {
+    // one solver through a study: stiffness, activity (a stiffness to 0 and back), mass
+    // and geometry changes, then the first gear again; each solve bit for bit that of a
+    // new solver (F and G built afresh), with and without held DOFs
+    let (l, x0) = example_gear(4, 0.024);
+    let mut steps = vec![x0.clone()];
+    let mut x = x0.clone();
+    x[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
+    steps.push(x.clone());
+    x[l.bearing(RING, 0, BearingField::Torsional)] = 0.0;
+    steps.push(x.clone());
+    x[l.bearing(RING, 0, BearingField::Torsional)] = 3e8;
+    steps.push(x.clone());
+    x[l.body(Layout::planet_body(2), BodyField::Mass)] *= 1.1;
+    x[l.body(SUN, BodyField::TiltInertia)] *= 0.9;
+    steps.push(x.clone());
+    x[l.planet_angle(3)] += 0.01;
+    steps.push(x.clone());
+    x[l.sun_mesh(0, MeshField::StiffnessCenter)] += 1e-3;
+    steps.push(x.clone());
+    steps.push(x0);
+    let mut mask = vec![false; l.n_dof()];
+    Layout::body_dofs(RING).for_each(|d| mask[d] = true);
+    for held in [Held::none(&l), Held::from_mask(&l, &mask).unwrap()] {
+        let mut kept = FactoredSolver::with_held(&l, &held);
+        for (i, x) in steps.iter().enumerate() {
+            let a = kept.modes(x, true).unwrap();
+            let b = FactoredSolver::with_held(&l, &held).modes(x, true).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(a.n_zero, b.n_zero, "step {i}");
+            assert_eq!(bits(&a.eigenvalues), bits(&b.eigenvalues), "step {i}");
+            assert_eq!(bits(&a.bounds), bits(&b.bounds), "step {i}");
+            assert_eq!(bits(a.shapes.as_deref().unwrap()), bits(b.shapes.as_deref().unwrap()), "step {i}");
+            assert_eq!(kept.structural_zeros(x).unwrap(), b.n_zero, "step {i}");
+        }
+    }
+}
