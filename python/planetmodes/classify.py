@@ -197,6 +197,8 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
     rows = _ROW_OFFSETS[:idx.size] if idx.size <= _ROW_OFFSETS.size else np.arange(0, pur.size, len(TYPES))
     purity = pur.ravel()[idx + rows]
     best = _NAMES[idx].tolist()
+    if purity.min(initial=1.0) >= min_purity:   # none "mixed" (a NaN fails the test)
+        return list(best), purity, best
     idx[~(purity >= min_purity)] = len(TYPES)   # "mixed" (a NaN purity too)
     return _NAMES[idx].tolist(), purity, best
 

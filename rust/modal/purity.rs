@@ -271,20 +271,16 @@ impl PurityBasis {
 /// Certification needs a Rayleigh quotient above trace / 2 (gap > 0), and no Rayleigh
 /// quotient exceeds the largest absolute row sum (Gershgorin; the margin covers round-off).
 /// When that bound is below trace / 2 (a spread spectrum: the round-off residual of a mode
-/// of another type) no iteration can certify, and the dense solve decides at once: the
-/// same number as after the iterations.
+/// of another type) no iteration can certify, and the dense solve decides after the first
+/// step: the same number as after all the iterations.
 fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
     let trace = g.trace();
     if !(trace > 0.0) {
         return g.symmetric_eigenvalues().max();
     }
-    let rows = (0..6).map(|a| g.row(a).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
-    if rows * (1.0 + 1e-10) < 0.5 * trace {
-        return g.symmetric_eigenvalues().max();
-    }
     let k = g.diagonal().imax();
     let mut x = g.column(k).into_owned();
-    for _ in 0..16 {
+    for it in 0..16 {
         let norm = x.norm();
         if !(norm > 0.0) {
             break;
@@ -296,6 +292,15 @@ fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
         let gap = 2.0 * rq - trace - 2.0 * res;
         if gap > 0.0 && res * res <= 1e-15 * rq * gap {
             return rq;
+        }
+        // the Gershgorin test after the first step (which certifies most modes): an
+        // iteration that cannot certify is not tried again (a certified first step is
+        // above trace / 2, so the test would not have stopped it: the same numbers)
+        if it == 0 {
+            let rows = (0..6).map(|a| g.row(a).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
+            if rows * (1.0 + 1e-10) < 0.5 * trace {
+                return g.symmetric_eigenvalues().max();
+            }
         }
         x = y;
     }
