@@ -190,9 +190,16 @@ impl FactoredSolver {
                 for j in 0..n {
                     let src = &self.v[(n - 1 - j) * n..(n - j) * n];
                     let dst = &mut q[j * full..(j + 1) * full];
-                    dst.fill(0.0);
-                    for (&s, &d) in src.iter().zip(self.held.free()) {
-                        dst[d] = s * self.m_inv_sqrt[d];
+                    if n == full {
+                        // nothing held: the free DOFs are 0..n in order
+                        for ((o, &s), &w) in dst.iter_mut().zip(src).zip(&self.m_inv_sqrt) {
+                            *o = s * w;
+                        }
+                    } else {
+                        dst.fill(0.0);
+                        for (&s, &d) in src.iter().zip(self.held.free()) {
+                            dst[d] = s * self.m_inv_sqrt[d];
+                        }
                     }
                     fix_sign(dst);
                 }
@@ -390,7 +397,8 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 
 /// The sign rule of [`crate::linalg::eigen`] on one shape.
 pub(crate) fn fix_sign(q: &mut [f64]) {
-    let big = q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // the largest |entry| in independent lanes (the same maximum as a serial fold)
+    let big = crate::linalg::eigen::amax_finite(q).0;
     crate::linalg::eigen::apply_sign_rule(q, big);
 }
 
