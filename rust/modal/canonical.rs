@@ -382,7 +382,19 @@ impl Block {
 /// True when it turned the sign.
 fn single(u: &mut [f64], sm: &[f64]) -> bool {
     let w = |d: usize| sm[d] * u[d];
-    let top = (0..u.len()).fold(0.0f64, |a, d| a.max(w(d) * w(d)));
+    // the largest energy in 8 independent lanes (the same maximum as a serial fold)
+    let mut lanes = [0.0f64; 8];
+    let (uc, sc) = (u.chunks_exact(8), sm.chunks_exact(8));
+    let (ur, sr) = (uc.remainder(), sc.remainder());
+    for (us, ss) in uc.zip(sc) {
+        for ((l, &x), &s) in lanes.iter_mut().zip(us).zip(ss) {
+            *l = l.max((s * x) * (s * x));
+        }
+    }
+    for (&x, &s) in ur.iter().zip(sr) {
+        lanes[0] = lanes[0].max((s * x) * (s * x));
+    }
+    let top = lanes.iter().fold(0.0f64, |a, &l| a.max(l));
     let cut = top * (1.0 - TIE);
     let piv = (0..u.len()).position(|d| w(d) * w(d) >= cut).unwrap_or(0);
     let x = w(piv);
