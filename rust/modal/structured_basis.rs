@@ -256,9 +256,15 @@ impl Virtual {
 
     /// Calls `f` on every element of the virtual gear; an error for an element the
     /// reduction has no place for ([`unsupported_coupling`]: none of the gear's own).
-    pub(super) fn for_each_element(&self, mut f: impl FnMut(&Element)) -> Result<(), SolveError> {
+    pub(super) fn for_each_element(&self, f: impl FnMut(&Element)) -> Result<(), SolveError> {
+        self.for_each_element_of(&self.x, f)
+    }
+
+    /// [`Virtual::for_each_element`] of the parameters `x` of the virtual layout (the
+    /// virtual gear with its planets moved, `structured_factor`'s TT rows).
+    pub(super) fn for_each_element_of(&self, x: &[f64], mut f: impl FnMut(&Element)) -> Result<(), SolveError> {
         let mut status = Ok(());
-        for_each_element(&self.layout, &self.x, |e| match unsupported_coupling(&e) {
+        for_each_element(&self.layout, x, |e| match unsupported_coupling(&e) {
             Some(why) => status = Err(SolveError::InvalidInput(format!("the structured solver {why}; use method=\"full\""))),
             None => f(&e),
         });

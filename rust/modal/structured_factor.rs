@@ -39,7 +39,14 @@ use crate::model::elements::Coupling;
 use crate::model::{Layout, FIRST_PLANET};
 
 use super::factored::{normalize, pinned_zeros, zeros_and_bounds, RankCache};
-use super::structured_basis::{mass, planet_columns, ra_columns, tt_columns, Col, Virtual};
+use super::structured_basis::{mass, planet_columns, ra_columns, tt_columns, Col, Virtual, COS, SIN};
+use std::f64::consts::PI;
+
+/// Relative tolerance of the first-harmonic test of the TT rows
+/// ([`TypeFactor::collect_tt`]): `|r(alpha) + r(alpha + pi)| <= HARMONIC_TOL max |r|`
+/// entry by entry. The rows are evaluated by trigonometry at angles half a turn apart,
+/// so a first harmonic passes at a few eps; a constant part is of the order of the row.
+const HARMONIC_TOL: f64 = 1e-12;
 use super::structured::{RA, TT};
 
 /// The factor of one reduced problem and its buffers.
@@ -61,6 +68,10 @@ pub(super) struct TypeFactor {
     /// zero), so that a row of F is `sqrt(k) w a M_T^-1/2`
     rows: Vec<(usize, f64)>,
     a: Vec<f64>,
+    /// the merged single-entry rows after `rows` ([`TypeFactor::merge_single`]): per row
+    /// its column and its springs `members[from..to]`, each (slot of k, w a)
+    merged: Vec<(usize, usize, usize)>,
+    members: Vec<(usize, f64)>,
     /// (geometry id, bits of 1 / L) of `rows`, `a`, `g`, and their (rank, kappa) once known
     built: Option<(u64, u64)>,
     rank_kappa: Option<(usize, f64)>,
@@ -97,6 +108,8 @@ impl TypeFactor {
             v: vec![0.0; n * n],
             rows: Vec::with_capacity(cap),
             a: vec![0.0; cap * n],
+            merged: Vec::with_capacity(n),
+            members: Vec::with_capacity(cap),
             built: None,
             rank_kappa: None,
         }
@@ -172,7 +185,8 @@ impl TypeFactor {
 
     /// Writes the rows of F of the active springs that enter this problem, and G with
     /// them when the geometry of `virt` (or `inv_l`) is not that of the last call;
-    /// returns their number. F is `sqrt(k) w a M_T^-1/2` either way, so a kept geometry
+    /// returns their number. F is `sqrt(k) w a M_T^-1/2` either way (a merged row:
+    /// `sqrt(sum_i (sqrt(k_i) w_i a_i)^2) M_T^-1/2` in its one column), so a kept geometry
     /// gives the rows of a fresh one bit for bit.
     fn build_rows(&mut self, virt: &Virtual, inv_l: f64) -> Result<usize, SolveError> {
         let id = (virt.geometry(), inv_l.to_bits());
@@ -190,27 +204,90 @@ impl TypeFactor {
                 *f = (sk * a) * s;
             }
         }
-        Ok(self.rows.len())
+        let plain = self.rows.len();
+        for (r, &(c, from, to)) in self.merged.iter().enumerate() {
+            let sum: f64 = self.members[from..to].iter().map(|&(slot, wa)| (virt.x[slot].sqrt() * wa).powi(2)).sum();
+            let fr = &mut self.f[(plain + r) * n..(plain + r + 1) * n];
+            fr.fill(0.0);
+            fr[c] = sum.sqrt() * self.s[c];
+        }
+        Ok(plain + self.merged.len())
     }
 
-    /// The active springs that enter this problem (`rows`), their projections on the
-    /// columns (`a`) and the rows of G: the rotation columns scaled by `inv_l`, each
-    /// row normalized, entries below [`super::factored::ROW_FLUSH`] zero in G and `a`.
+    /// The active springs that enter this problem, their projections on the columns and
+    /// the rows of G ([`TypeFactor::collect`]): the rows of one virtual planet (RA,
+    /// planet) or, TT, of two at a quarter turn ([`TypeFactor::collect_tt`]); then the
+    /// rows with a single entry merged per column ([`TypeFactor::merge_single`]).
     fn project(&mut self, virt: &Virtual, inv_l: f64) -> Result<(), SolveError> {
-        let n = self.cols.len();
         let p = virt.planets as f64;
-        // which virtual planets enter, and the weight of their rows
-        let (planets, weight, central) = match self.ty {
-            RA => (1, p.sqrt(), true),
-            TT => (3, (p / 3.0).sqrt(), true),
-            _ => (1, 1.0, false),
-        };
+        if self.ty != TT || !self.collect_tt(virt, inv_l)? {
+            // which virtual planets enter, and the weight of their rows
+            let (planets, weight, central) = match self.ty {
+                RA => (1, p.sqrt(), true),
+                TT => (3, (p / 3.0).sqrt(), true),
+                _ => (1, 1.0, false),
+            };
+            self.collect(virt, &virt.x, &virt.pats, planets, weight, central, inv_l)?;
+        }
+        self.merge_single();
+        Ok(())
+    }
+
+    /// The TT rows from two virtual planets at `alpha_1` and `alpha_1 + pi / 2`, weight
+    /// `sqrt(p / 2)`: every TT-projected row of a planet's element is a pure first
+    /// harmonic of the planet angle, `r(alpha) = a cos alpha + b sin alpha` (central x, y,
+    /// phi, theta turn with the planet as vectors; planet DOFs, in the planet's frame,
+    /// times the cos / sin pattern), so `sum_i r(alpha_i)^T r(alpha_i)` over p equally
+    /// spaced planets is `p / 2 (a^T a + b^T b)`, which the two planets a quarter turn
+    /// apart give exactly, with two thirds of the three virtual planets' rows. Checked on
+    /// the rows themselves (a constant part would show as `r(alpha + pi) != -r(alpha)`):
+    /// false, nothing kept, when a row is not a first harmonic to `HARMONIC_TOL`.
+    fn collect_tt(&mut self, virt: &Virtual, inv_l: f64) -> Result<bool, SolveError> {
+        let lv = &virt.layout;
+        let pf = virt.planets as f64;
+        let a0 = virt.x[lv.planet_angle(0)];
+        let alpha = [a0, a0 + 0.5 * PI, a0 + PI];
+        let mut x = virt.x.clone();
+        for (k, &a) in alpha.iter().enumerate() {
+            x[lv.planet_angle(k)] = a;
+        }
+        let mut pats = virt.pats;
+        for (v, &a) in alpha.iter().enumerate() {
+            pats[COS][v] = (2.0 / pf).sqrt() * a.cos();
+            pats[SIN][v] = (2.0 / pf).sqrt() * a.sin();
+        }
+        // the rows of planet 3 (at alpha + pi) against those of planet 1
+        self.collect(virt, &x, &pats, 3, 1.0, false, inv_l)?;
+        let n = self.cols.len();
+        let rows = self.rows.len();
+        let per = rows / 3;
+        let harmonic = (0..per).all(|r| {
+            let (r0, r2) = (&self.a[r * n..(r + 1) * n], &self.a[(2 * per + r) * n..(2 * per + r + 1) * n]);
+            let big = r0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            r0.iter().zip(r2).all(|(u, v)| (u + v).abs() <= HARMONIC_TOL * big)
+        });
+        if !harmonic || 3 * per != rows {
+            return Ok(false);
+        }
+        self.collect(virt, &x, &pats, 2, (pf / 2.0).sqrt(), true, inv_l)?;
+        Ok(true)
+    }
+
+    /// Into `rows`, `a` and `g`: the active springs of the gear `x` (the virtual layout)
+    /// that enter this problem (central bearings when `central`, the elements of the
+    /// virtual planets `0..planets` with weight `weight`), their projections on the
+    /// columns with the planet patterns `pats`, and the rows of G: the rotation columns
+    /// scaled by `inv_l`, each row normalized, entries below
+    /// [`super::factored::ROW_FLUSH`] zero in G and `a`.
+    #[allow(clippy::too_many_arguments)]
+    fn collect(&mut self, virt: &Virtual, x: &[f64], pats: &[[f64; 3]; 4], planets: usize, weight: f64, central: bool, inv_l: f64) -> Result<(), SolveError> {
+        let n = self.cols.len();
         let (cols, cap) = (&self.cols, self.cap);
         let (rows, a, g) = (&mut self.rows, &mut self.a, &mut self.g);
         rows.clear();
         let lv = &virt.layout;
         let mut status = Ok(());
-        virt.for_each_element(|e| {
+        virt.for_each_element_of(x, |e| {
             if e.stiffness <= 0.0 {
                 return;
             }
@@ -230,7 +307,7 @@ impl TypeFactor {
                     Col::Central { body, dof } if body == body_a => e.row_a[dof],
                     Col::Central { body, dof } if Some(body) == body_b => e.row_b[dof],
                     Col::Central { .. } => 0.0,
-                    Col::Planet { pattern, dof } => planet.map_or(0.0, |v| e.row_b[dof] * virt.pats[pattern][v]),
+                    Col::Planet { pattern, dof } => planet.map_or(0.0, |v| e.row_b[dof] * pats[pattern][v]),
                 };
                 *gc = if c.is_rotation() { *ac * inv_l } else { *ac };
                 any |= *ac != 0.0;
@@ -244,5 +321,137 @@ impl TypeFactor {
             }
         })?;
         status
+    }
+
+    /// Merges the rows with a single nonzero entry (a tilt, torsion or axial spring of
+    /// a body: `c_i e_j`) per column j, when there are several: their Gram
+    /// `sum_i c_i^2 e_j e_j^T` is that of the one row `sqrt(sum_i c_i^2) e_j`, exactly
+    /// parallel rows, so the singular values and the structural rank are those of the
+    /// unmerged factor (the row is a unit row of G). The other rows keep their order;
+    /// the merged ones follow them (`merged`, their springs in `members`).
+    fn merge_single(&mut self) {
+        let n = self.cols.len();
+        self.merged.clear();
+        self.members.clear();
+        let single = |a: &[f64]| {
+            let mut it = a.iter().enumerate().filter(|(_, v)| **v != 0.0);
+            match (it.next(), it.next()) {
+                (Some((c, &v)), None) => Some((c, v)),
+                _ => None,
+            }
+        };
+        let mut count = vec![0usize; n];
+        for r in 0..self.rows.len() {
+            if let Some((c, _)) = single(&self.a[r * n..(r + 1) * n]) {
+                count[c] += 1;
+            }
+        }
+        let mut keep = 0;
+        let mut groups: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        for r in 0..self.rows.len() {
+            let (slot, w) = self.rows[r];
+            match single(&self.a[r * n..(r + 1) * n]) {
+                Some((c, v)) if count[c] > 1 => groups[c].push((slot, w * v)),
+                _ => {
+                    if keep != r {
+                        self.a.copy_within(r * n..(r + 1) * n, keep * n);
+                        self.g.copy_within(r * n..(r + 1) * n, keep * n);
+                    }
+                    self.rows[keep] = (slot, w);
+                    keep += 1;
+                }
+            }
+        }
+        self.rows.truncate(keep);
+        for (c, members) in groups.into_iter().enumerate().filter(|(_, m)| !m.is_empty()) {
+            let r = keep + self.merged.len();
+            let gr = &mut self.g[r * n..(r + 1) * n];
+            gr.fill(0.0);
+            gr[c] = 1.0;
+            self.merged.push((c, self.members.len(), self.members.len() + members.len()));
+            self.members.extend(members);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{example_gear, mass_diagonal, BearingField, MeshField, CARRIER, RING};
+
+    /// F^T F (n x n, row-major) of the first `rows` rows of the factor.
+    fn gram(f: &TypeFactor, rows: usize) -> Vec<f64> {
+        let n = f.cols.len();
+        let mut out = vec![0.0; n * n];
+        for r in 0..rows {
+            let row = &f.f[r * n..(r + 1) * n];
+            for i in 0..n {
+                for j in 0..n {
+                    out[i * n + j] += row[i] * row[j];
+                }
+            }
+        }
+        out
+    }
+
+    /// The rows as built (TT from two virtual planets a quarter turn apart, single-entry
+    /// rows merged) have the Gram of the three virtual planets' rows, unmerged, to
+    /// round-off, and fewer rows: the same reduced K.
+    #[test]
+    fn reduced_rows_keep_the_gram_of_the_virtual_planets() {
+        for p in [3, 4, 5, 7, 12] {
+            let rs = if p <= 6 { 0.024 } else { 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0) };
+            let (l, mut x) = example_gear(p, rs);
+            for i in 0..p {
+                x[l.planet_angle(i)] += 0.3;
+                x[l.ring_mesh(i, MeshField::TiltStiffness)] *= 0.2;
+            }
+            x[l.bearing(RING, 0, BearingField::Torsional)] = 5e12;
+            x[l.bearing(CARRIER, 1, BearingField::Torsional)] = 250.0;
+            let mut virt = Virtual::new(&l);
+            virt.fill(&l, &x);
+            let mut m = vec![0.0; l.n_dof()];
+            mass_diagonal(&l, &x, &mut m);
+            let inv_l = virt.inverse_moment_arm();
+            for t in [RA, TT, super::super::structured::PLANET] {
+                let mut f = TypeFactor::new(t, &virt.layout);
+                let n = f.cols.len();
+                for (s, &c) in f.s.iter_mut().zip(&f.cols) {
+                    *s = 1.0 / mass(&m, c).sqrt();
+                }
+                let rows = f.build_rows(&virt, inv_l).unwrap();
+                let reduced = gram(&f, rows);
+                // the plain rows: three virtual planets (TT), nothing merged
+                let pf = p as f64;
+                let (planets, weight, central) = match t {
+                    RA => (1, pf.sqrt(), true),
+                    TT => (3, (pf / 3.0).sqrt(), true),
+                    _ => (1, 1.0, false),
+                };
+                let mut plain = TypeFactor::new(t, &virt.layout);
+                plain.s.copy_from_slice(&f.s);
+                plain.collect(&virt, &virt.x, &virt.pats, planets, weight, central, inv_l).unwrap();
+                let count = plain.rows.len();
+                for (r, &(slot, w)) in plain.rows.iter().enumerate() {
+                    let sk = virt.x[slot].sqrt() * w;
+                    for j in 0..n {
+                        plain.f[r * n + j] = (sk * plain.a[r * n + j]) * plain.s[j];
+                    }
+                }
+                let full = gram(&plain, count);
+                assert!(rows < count, "p = {p}, type {t}: {rows} rows, {count} unreduced");
+                if t == TT {
+                    let mut q = TypeFactor::new(t, &virt.layout);
+                    assert!(q.collect_tt(&virt, inv_l).unwrap(), "p = {p}: the TT rows are first harmonics");
+                }
+                for i in 0..n {
+                    for j in 0..n {
+                        let scale = (full[i * n + i] * full[j * n + j]).sqrt();
+                        let d = (reduced[i * n + j] - full[i * n + j]).abs();
+                        assert!(d <= 1e-13 * scale, "p = {p}, type {t}, ({i}, {j}): {} vs {}", reduced[i * n + j], full[i * n + j]);
+                    }
+                }
+            }
+        }
     }
 }
