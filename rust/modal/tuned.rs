@@ -3,7 +3,7 @@
 //! (central members to ground and to the planets). A reason in words when it does not,
 //! so `method="auto"` can fall back to the full solve and say why.
 
-use crate::model::elements::{for_each_element, Coupling, Element};
+use crate::model::elements::{Coupling, Element};
 use crate::model::{Layout, FIRST_PLANET};
 use std::f64::consts::PI;
 
@@ -18,8 +18,8 @@ pub const TUNED_TOL: f64 = 1e-12;
 pub const SPACING_TOL: f64 = 1e-12;
 
 /// Why a gear does not qualify for the structured solver, or None if it does: the
-/// parameters ([`parameter_reason`]) and the couplings of its elements
-/// ([`unsupported_coupling`]).
+/// parameters ([`parameter_reason`]; the couplings of the gear's own elements are all
+/// ones the reduction models, [`unsupported_coupling`]).
 pub fn not_tuned_reason(l: &Layout, x: &[f64]) -> Option<String> {
     not_tuned_reason_with(l, x, &[])
 }
@@ -31,15 +31,10 @@ pub fn not_tuned_reason_with(l: &Layout, x: &[f64], extra: &[Element]) -> Option
     if let Some(why) = parameter_reason(l, x) {
         return Some(why);
     }
-    let mut why = None;
-    for_each_element(l, x, |e| {
-        if why.is_none() {
-            why = unsupported_coupling(&e);
-        }
-    });
-    why.or_else(|| {
-        extra.first().map(|e| unsupported_coupling(e).unwrap_or_else(|| format!("reduces the gear's own elements only, not the extra element {}", e.tag.name())))
-    })
+    // the gear's own elements need no look: their tags couple a central member to ground
+    // or to a planet (`Tag::coupling`; test `own_elements_are_reduced`), and the
+    // structured solve checks each element it reduces again (`Virtual::for_each_element`)
+    extra.first().map(|e| unsupported_coupling(e).unwrap_or_else(|| format!("reduces the gear's own elements only, not the extra element {}", e.tag.name())))
 }
 
 /// "sun", "ring", "carrier", "planet 2".
@@ -97,3 +92,27 @@ pub(crate) fn parameter_reason(l: &Layout, x: &[f64]) -> Option<String> {
     None
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::elements::for_each_element;
+    use crate::model::example_gear;
+
+    /// Every element a gear's parameters generate (bearings of every body, both meshes,
+    /// any planet count) is one the reduction models, so `not_tuned_reason` need not
+    /// look at them.
+    #[test]
+    fn own_elements_are_reduced() {
+        for p in [3, 4, 12] {
+            let (l, x) = example_gear(p, if p > 6 { 0.1 } else { 0.024 });
+            assert!(l.bearing_counts.iter().all(|&c| c > 0));
+            let mut count = 0;
+            for_each_element(&l, &x, |e| {
+                count += 1;
+                assert_eq!(unsupported_coupling(&e), None, "{}", e.tag.name());
+            });
+            assert!(count > 12 * p);
+        }
+    }
+}
