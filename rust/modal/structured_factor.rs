@@ -49,6 +49,15 @@ use std::f64::consts::PI;
 const HARMONIC_TOL: f64 = 1e-12;
 use super::structured::{RA, TT};
 
+/// The columns of problem `ty` (RA, TT or PLANET), `structured_basis`'s.
+pub(super) fn type_columns(ty: u8) -> Vec<Col> {
+    match ty {
+        RA => ra_columns(),
+        TT => tt_columns(),
+        _ => planet_columns(),
+    }
+}
+
 /// The factor of one reduced problem and its buffers.
 pub(super) struct TypeFactor {
     ty: u8,
@@ -80,12 +89,7 @@ pub(super) struct TypeFactor {
 impl TypeFactor {
     /// The factor of problem `ty` (RA, TT or PLANET) of gears whose virtual gear has layout `lv`.
     pub(super) fn new(ty: u8, lv: &Layout) -> Self {
-        let cols = match ty {
-            RA => ra_columns(),
-            TT => tt_columns(),
-            _ => planet_columns(),
-        };
-        Self::with_columns(ty, cols, lv)
+        Self::with_columns(ty, type_columns(ty), lv)
     }
 
     /// The factor of problem `ty` on the columns `cols` (the type's columns less some
@@ -173,14 +177,25 @@ impl TypeFactor {
     /// [`crate::modal::factored::pinned_zeros`]. At speed
     /// the pinned columns are those the centripetal stiffness acts on, and this is the
     /// dimension of `null K_T ∩ null C_T`.
-    pub(super) fn structural_zeros_pinned(&mut self, virt: &Virtual, m: &[f64], inv_l: f64, pinned: &[bool]) -> Result<usize, SolveError> {
+    /// Only G enters (the masses do not): the rows of F are not rebuilt.
+    pub(super) fn structural_zeros_pinned(&mut self, virt: &Virtual, inv_l: f64, pinned: &[bool]) -> Result<usize, SolveError> {
         let n = self.cols.len();
-        for (s, &c) in self.s.iter_mut().zip(&self.cols) {
-            *s = 1.0 / mass(m, c).sqrt();
-        }
-        let rows = self.build_rows(virt, inv_l)?;
+        let rows = self.geometry(virt, inv_l)?;
         let cols: Vec<usize> = pinned.iter().enumerate().filter(|(_, &b)| b).map(|(k, _)| k).collect();
         pinned_zeros(&mut self.svd, &self.g[..rows * n], rows, n, &cols)
+    }
+
+    /// The projected rows and G of the geometry of `virt` (and `inv_l`), made unless they
+    /// are those of the last call; returns the number of rows.
+    fn geometry(&mut self, virt: &Virtual, inv_l: f64) -> Result<usize, SolveError> {
+        let id = (virt.geometry(), inv_l.to_bits());
+        if self.built != Some(id) {
+            self.built = None;
+            self.rank_kappa = None;
+            self.project(virt, inv_l)?;
+            self.built = Some(id);
+        }
+        Ok(self.rows.len() + self.merged.len())
     }
 
     /// Writes the rows of F of the active springs that enter this problem, and G with
@@ -189,13 +204,7 @@ impl TypeFactor {
     /// `sqrt(sum_i (sqrt(k_i) w_i a_i)^2) M_T^-1/2` in its one column), so a kept geometry
     /// gives the rows of a fresh one bit for bit.
     fn build_rows(&mut self, virt: &Virtual, inv_l: f64) -> Result<usize, SolveError> {
-        let id = (virt.geometry(), inv_l.to_bits());
-        if self.built != Some(id) {
-            self.built = None;
-            self.rank_kappa = None;
-            self.project(virt, inv_l)?;
-            self.built = Some(id);
-        }
+        self.geometry(virt, inv_l)?;
         let n = self.cols.len();
         for (r, &(slot, w)) in self.rows.iter().enumerate() {
             let sk = virt.x[slot].sqrt() * w;

@@ -55,8 +55,8 @@ use super::factored::inverse_moment_arm;
 use super::spinning::{general, hermitian, normalize_shape, SpinPath, SpinningModes};
 use super::spinning_basis::SpeedBasis;
 use super::structured::{not_tuned_reason, PLANET, RA, TT};
-use super::structured_basis::{mass, patterns, planet_columns, ra_columns, tt_columns, Col, Virtual, OTHER};
-use super::structured_factor::TypeFactor;
+use super::structured_basis::{mass, patterns, Col, Virtual, OTHER};
+use super::structured_factor::{type_columns, TypeFactor};
 
 /// The modes of a tuned gear at speed: those of [`super::spinning::solve_spinning`]
 /// and the type (RA, TT, PLANET) of each.
@@ -147,14 +147,7 @@ pub fn solve_structured_spinning(layout: &Layout, x: &[f64], held: &Held, body_s
     let types: &[u8] = if p > 3 { &[RA, TT, PLANET] } else { &[RA, TT] };
     let mut reduced = Vec::with_capacity(3);
     for &t in types {
-        let cols: Vec<Col> = match t {
-            RA => ra_columns(),
-            TT => tt_columns(),
-            _ => planet_columns(),
-        }
-        .into_iter()
-        .filter(free_col)
-        .collect();
+        let cols: Vec<Col> = type_columns(t).into_iter().filter(free_col).collect();
         let mut factor = TypeFactor::with_columns(t, cols.clone(), &virt.layout);
         reduced.push(solve_reduced(&mut factor, cols, &virt, &m, inv_l, &blocks, vectors)?);
     }
@@ -236,7 +229,7 @@ fn solve_reduced(factor: &mut TypeFactor, cols: Vec<Col>, virt: &Virtual, m: &[f
     let gh = Mat::<f64>::from_fn(nt, nt, |i, j| entry(0, i, j));
     let ch = Mat::<f64>::from_fn(nt, nt, |i, j| entry(1, i, j));
     let pinned: Vec<bool> = (0..nt).map(|i| (0..nt).any(|j| ch[(i, j)] != 0.0)).collect();
-    let r = if pinned.iter().any(|&b| b) { factor.structural_zeros_pinned(virt, m, inv_l, &pinned)? } else { r0 };
+    let r = if pinned.iter().any(|&b| b) { factor.structural_zeros_pinned(virt, inv_l, &pinned)? } else { r0 };
     // v = M_T^1/2 q_T: orthonormal eigenvectors of the mass-scaled reduced K
     let v = Mat::<f64>::from_fn(nt, nt, |i, j| vecs[j * nt + i] / s[i]);
     let basis = SpeedBasis::from_static(&vals, &v, r0, r, &gh, &ch)?;
