@@ -47,7 +47,8 @@
 
 use crate::error::SolveError;
 use crate::linalg::eigen::FAST_MAX_N;
-use crate::linalg::jacobi_kernels::{axpy, axpys, dot, dots};
+use crate::linalg::jacobi_gemm::{panel, Inner};
+use crate::linalg::jacobi_kernels::{dot, dots};
 use crate::linalg::symmetric::SymEigen;
 
 /// At most this many Jacobi sweeps (2 or 3 are typical with the preconditioner, 5 or 6
@@ -65,11 +66,14 @@ pub(crate) struct Preconditioner {
     /// eigenvalues of `G` (ascending), then the eigenvectors before reordering
     vals: Vec<f64>,
     vecs: Vec<f64>,
+    /// `X^T` (for the Gram matrix) and one packed panel of the right factor
+    xt: Vec<f64>,
+    bq: Vec<f64>,
 }
 
 impl Preconditioner {
     pub(crate) fn new() -> Self {
-        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new() }
+        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new(), xt: Vec::new(), bq: Vec::new() }
     }
 
     /// `X <- X V0` for the lower-trapezoidal `x` (`rows x cols`, column-major, `rows >=
@@ -92,21 +96,26 @@ impl Preconditioner {
         }
         self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
-        // G = X^T X, lower triangle: g_ij = x_i . x_j over rows >= i (i >= j), four j at a time
+        // G = X^T X, lower triangle (and a little above): g_ij = sum over rows l >= j0 of
+        // x_i[l] x_j[l] (j0 = j rounded down to 4; x_j is zero above row j), as the
+        // product X^T X of the transposed copy and X, four columns j at a time
+        let xt = &mut self.xt;
+        xt.resize(n * k, 0.0);
         for i in 0..k {
-            let xi = &x[i * n + i..(i + 1) * n];
-            let col = |j: usize| &x[j * n + i..(j + 1) * n];
-            let mut j = 0;
-            while j + 4 <= i + 1 {
-                let d = dots(xi, [col(j), col(j + 1), col(j + 2), col(j + 3)]);
-                for (c, d) in d.into_iter().enumerate() {
-                    g[(j + c) * k + i] = d;
+            for l in 0..n {
+                xt[l * k + i] = x[i * n + l];
+            }
+        }
+        let bq = &mut self.bq;
+        bq.resize(4 * n.max(k), 0.0);
+        for j0 in (0..k).step_by(4) {
+            let nc = (k - j0).min(4);
+            for l in 0..n {
+                for c in 0..4 {
+                    bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
                 }
-                j += 4;
             }
-            for j in j..=i {
-                g[j * k + i] = dot(xi, col(j));
-            }
+            panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(j0, n), true);
         }
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
         // nothing, V0 would only mix them (a column-graded Q D2, for example)
@@ -123,25 +132,15 @@ impl Preconditioner {
         // V0's columns by decreasing eigenvalue, the order de Rijk's pivoting would pick
         let g = &mut self.g[..n * k];
         g.copy_from_slice(&x[..n * k]);
-        x[..n * k].fill(0.0);
-        let v0 = |j: usize, l: usize| vecs[(k - 1 - j) * k + l];
-        let mut quads = x[..n * k].chunks_exact_mut(4 * n);
-        let mut j = 0;
-        for q in quads.by_ref() {
-            let (o01, o23) = q.split_at_mut(2 * n);
-            let (o0, o1) = o01.split_at_mut(n);
-            let (o2, o3) = o23.split_at_mut(n);
+        let bq = &mut self.bq;
+        for j0 in (0..k).step_by(4) {
+            let nc = (k - j0).min(4);
             for l in 0..k {
-                let c = [v0(j, l), v0(j + 1, l), v0(j + 2, l), v0(j + 3, l)];
-                axpys(c, &g[l * n + l..(l + 1) * n], [&mut o0[l..], &mut o1[l..], &mut o2[l..], &mut o3[l..]]);
+                for c in 0..4 {
+                    bq[4 * l + c] = if c < nc { vecs[(k - 1 - (j0 + c)) * k + l] } else { 0.0 };
+                }
             }
-            j += 4;
-        }
-        for out in quads.into_remainder().chunks_exact_mut(n) {
-            for l in 0..k {
-                axpy(v0(j, l), &g[l * n + l..(l + 1) * n], &mut out[l..]);
-            }
-            j += 1;
+            panel(&mut x[j0 * n..n * k], n, nc, 0, n, g, n, bq, Inner::Lower(0, k), true);
         }
         true
     }

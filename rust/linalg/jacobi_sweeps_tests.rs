@@ -383,3 +383,38 @@ fn report_sweeps_against_reference() {
         println!("p={p}: sweeps {a:.1} us, reference {b:.1} us");
     }
 }
+
+/// Probe: V0 by QL/QR with vectors against values + inverse iteration + back-transform.
+#[test]
+#[ignore]
+fn probe_v0_stein() {
+    use crate::linalg::symmetric::SymEigen;
+    use std::time::Instant;
+    for (p, reps) in [(4, 2000), (12, 300)] {
+        let (f, rows, n) = gear_factor(p, true);
+        let mut ws = JacobiSvd::new(n);
+        ws.set_preconditioning(false);
+        let (x, k) = ws.preconditioned_columns(&f, rows);
+        let mut g = vec![0.0; k * k];
+        for j in 0..k {
+            for i in j..k {
+                g[j * k + i] = dot(&x[i * n..(i + 1) * n], &x[j * n..(j + 1) * n]);
+            }
+        }
+        let mut e1 = SymEigen::new(k, true);
+        let mut e2 = SymEigen::new(k, false);
+        let (mut vals, mut v1, mut v2) = (vec![0.0; k], vec![0.0; k * k], vec![0.0; k * k]);
+        let (mut t1, mut t2) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            e1.solve(&g, &mut vals, Some(&mut v1)).unwrap();
+            let ta = Instant::now();
+            e2.solve(&g, &mut vals, None).unwrap();
+            e2.lowest(k, &mut v2).unwrap();
+            let tb = Instant::now();
+            t1 = t1.min((ta - t0).as_secs_f64() * 1e6);
+            t2 = t2.min((tb - ta).as_secs_f64() * 1e6);
+        }
+        println!("p={p} k={k}: ql {t1:.1} us, stein {t2:.1} us, orth ql {:e} stein {:e}, redone {}, range {:e}", orthonormality(&v1, k), orthonormality(&v2, k), e2.redone(), vals[0] / vals[k - 1]);
+    }
+}

@@ -20,6 +20,7 @@ pub(crate) mod eigen;
 pub(crate) mod hermitian;
 pub(crate) mod householder;
 pub(crate) mod jacobi;
+pub(crate) mod jacobi_gemm;
 pub(crate) mod jacobi_kernels;
 pub(crate) mod jacobi_sweeps;
 pub(crate) mod lanes;

@@ -1,0 +1,160 @@
+//! The matrix-product kernel of the Jacobi SVD ([`crate::linalg::jacobi`]): the Gram
+//! matrix `X^T X` and the product `X V0` of its preconditioner, and the trailing update
+//! of its blocked pivoted QR, all as `C (+)= A B` on panels of four columns of `C`.
+//!
+//! Arithmetic: every entry is one sequential sum in the order of the inner index,
+//! `c_rj <- (((c_rj + a_r,l0 b_l0,j) + a_r,l0+1 b_l0+1,j) + ...)` (from 0 when the
+//! panel is overwritten), each product rounded before its addition (no FMA). So the
+//! bits of an entry depend on its operands and the range of the inner index only, not
+//! on the blocking, the instruction set or the thread. The speed comes from the
+//! register block: eight rows by four columns of `C` in sixteen accumulators (two
+//! 4-wide vectors per column), each loaded element of `A` used four times and each of
+//! `B` eight times, which makes the product bound by the floating-point units rather
+//! than by loads and stores as the one-column axpys and dots are.
+//!
+//! `B` is packed by the caller, one panel at a time: `bq[4 l + c] = B[l, j0 + c]`
+//! (columns past the end of `B` zero), so the four values of one inner step are
+//! adjacent.
+
+/// How far the inner index runs for a block of rows.
+#[derive(Clone, Copy)]
+pub(crate) enum Inner {
+    /// `l0..l1` for every row
+    Range(usize, usize),
+    /// `l0..min(l1, r_end)` for the rows `..r_end` of a block: `A[r, l] = 0` for `l > r`
+    /// (a lower-trapezoidal `A`, whose stored zeros above the diagonal are skipped
+    /// eight rows at a time: each skipped term is an exact zero)
+    Lower(usize, usize),
+}
+
+/// `C[r, c] (+)= sum_l A[r, l] bq[4 l + c]` for the rows `r0..r1` and the columns
+/// `c < nc <= 4` of the column-major `c` (leading dimension `ldc`), `A` column-major
+/// (`lda`), the inner index as `inner` says; `C` overwritten (from 0) when `zero`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn panel(c: &mut [f64], ldc: usize, nc: usize, r0: usize, r1: usize, a: &[f64], lda: usize, bq: &[f64], inner: Inner, zero: bool) {
+    assert!(nc <= 4 && r1 <= ldc && r1 <= lda && (nc == 0 || (nc - 1) * ldc + r1 <= c.len()), "gemm panel: C out of range");
+    let l1 = match inner {
+        Inner::Range(_, l1) | Inner::Lower(_, l1) => l1,
+    };
+    assert!(bq.len() >= 4 * l1 && (l1 == 0 || (l1 - 1) * lda + r1 <= a.len()), "gemm panel: A or B out of range");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time; the ranges were checked.
+        return unsafe { avx2::panel(c, ldc, nc, r0, r1, a, lda, bq, inner, zero) };
+    }
+    let mut r = r0;
+    while r < r1 {
+        let re = (r + 8).min(r1);
+        let (l0, le) = bounds(inner, r + 8);
+        for rr in r..re {
+            for j in 0..nc {
+                let mut s = if zero { 0.0 } else { c[j * ldc + rr] };
+                for l in l0..le {
+                    s += a[l * lda + rr] * bq[4 * l + j];
+                }
+                c[j * ldc + rr] = s;
+            }
+        }
+        r = re;
+    }
+}
+
+/// The inner range of a block of rows ending before `r_end` (blocks of eight rows from
+/// `r0`, the same in both builds).
+#[inline(always)]
+fn bounds(inner: Inner, r_end: usize) -> (usize, usize) {
+    match inner {
+        Inner::Range(l0, l1) => (l0, l1),
+        Inner::Lower(l0, l1) => (l0, l1.min(r_end)),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{bounds, Inner};
+    use std::arch::x86_64::*;
+
+    /// SAFETY: AVX2 present; ranges checked by the caller.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn panel(c: &mut [f64], ldc: usize, nc: usize, r0: usize, r1: usize, a: &[f64], lda: usize, bq: &[f64], inner: Inner, zero: bool) {
+        let (pc, pa, pb) = (c.as_mut_ptr(), a.as_ptr(), bq.as_ptr());
+        let mut r = r0;
+        while r + 8 <= r1 {
+            let (l0, le) = bounds(inner, r + 8);
+            let mut acc = [[_mm256_setzero_pd(); 2]; 4];
+            if !zero {
+                for j in 0..nc {
+                    acc[j] = [_mm256_loadu_pd(pc.add(j * ldc + r)), _mm256_loadu_pd(pc.add(j * ldc + r + 4))];
+                }
+            }
+            for l in l0..le {
+                let col = pa.add(l * lda + r);
+                let (x0, x1) = (_mm256_loadu_pd(col), _mm256_loadu_pd(col.add(4)));
+                let b = pb.add(4 * l);
+                for j in 0..4 {
+                    let bj = _mm256_broadcast_sd(&*b.add(j));
+                    acc[j][0] = _mm256_add_pd(acc[j][0], _mm256_mul_pd(x0, bj));
+                    acc[j][1] = _mm256_add_pd(acc[j][1], _mm256_mul_pd(x1, bj));
+                }
+            }
+            for j in 0..nc {
+                _mm256_storeu_pd(pc.add(j * ldc + r), acc[j][0]);
+                _mm256_storeu_pd(pc.add(j * ldc + r + 4), acc[j][1]);
+            }
+            r += 8;
+        }
+        // the last rows (fewer than eight), one at a time in the same order
+        let (l0, le) = bounds(inner, r + 8);
+        for rr in r..r1 {
+            for j in 0..nc {
+                let mut s = if zero { 0.0 } else { *pc.add(j * ldc + rr) };
+                for l in l0..le {
+                    s += *pa.add(l * lda + rr) * *pb.add(4 * l + j);
+                }
+                *pc.add(j * ldc + rr) = s;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn panel_is_the_sequential_sum_bit_for_bit() {
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 9) as i32 - 4)
+        };
+        for (rows, kd, nc) in [(21, 13, 4), (8, 5, 3), (37, 40, 1), (3, 2, 2), (90, 90, 4)] {
+            let lda = rows + 3;
+            let a: Vec<f64> = (0..lda * kd).map(|_| rnd()).collect();
+            let bq: Vec<f64> = (0..4 * kd).map(|_| rnd()).collect();
+            let c0: Vec<f64> = (0..lda * 4).map(|_| rnd()).collect();
+            for (inner, zero) in [(Inner::Range(0, kd), true), (Inner::Range(2.min(kd), kd), false), (Inner::Lower(0, kd), true)] {
+                let mut c = c0.clone();
+                panel(&mut c, lda, nc, 1, rows, &a, lda, &bq, inner, zero);
+                for j in 0..4 {
+                    for r in 0..lda {
+                        let want = if j >= nc || r < 1 || r >= rows {
+                            c0[j * lda + r]
+                        } else {
+                            let (l0, le) = bounds(inner, 1 + (r - 1) / 8 * 8 + 8);
+                            let mut t = if zero { 0.0 } else { c0[j * lda + r] };
+                            for l in l0..le {
+                                t += a[l * lda + r] * bq[4 * l + j];
+                            }
+                            t
+                        };
+                        assert_eq!(c[j * lda + r].to_bits(), want.to_bits(), "{rows}x{kd} col {j} row {r}");
+                    }
+                }
+            }
+        }
+    }
+}
