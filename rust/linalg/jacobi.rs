@@ -5,8 +5,10 @@
 //! Algorithm:
 //! 1. scaling by a power of two (exact) so that `max |a_ij|` is about 1;
 //! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major;
-//! 3. Householder QR with column pivoting `A P = Q R` (LAPACK `dlaqp2`, with the
-//!    Drmac-Bujanovic test for recomputing the downdated column norms);
+//! 3. Householder QR with column pivoting `A P = Q R`, blocked as LAPACK `dgeqp3` /
+//!    `dlaqps` (panels of [`crate::linalg::jacobi_qr::NB`] columns, the trailing update
+//!    one matrix product; the Drmac-Bujanovic test for recomputing the downdated column
+//!    norms), in [`crate::linalg::jacobi_qr`];
 //! 4. preconditioning of `X = R^T` (`n x k`, `k = min(m, n)`): `X <- X V0`, `V0` the
 //!    eigenvectors of `X^T X = R R^T` from the fast dense symmetric solver, so that the
 //!    columns are orthogonal to the resolution of that solve before any rotation (`V0 = I`
@@ -43,8 +45,9 @@
 //!
 //! Range: entries below `1e-150` times the largest are lost to underflow of their squares.
 //!
-//! Reproducibility: the QR and the sweeps use no FMA (the same bits with or
-//! without AVX2); `V0` comes from a solver compiled per instruction set, so the bits
+//! Reproducibility: the QR, the products of the preconditioner
+//! ([`crate::linalg::jacobi_gemm`]: each entry one sequential sum) and the sweeps use no
+//! FMA (the same bits with or without AVX2); `V0` comes from a solver compiled per instruction set, so the bits
 //! are those of one machine (the values agree across machines to the bound).
 //!
 //! A [`JacobiSvd`] owns every buffer (rows up to a capacity that grows only when a
@@ -53,7 +56,7 @@
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
 pub(crate) use crate::linalg::jacobi_kernels::{axpy, dot};
-use crate::linalg::jacobi_kernels::{axpys, dots};
+use crate::linalg::jacobi_qr::{qr_pivoted, QrBuffers};
 use crate::linalg::jacobi_sweeps::{sort_desc, sweeps, Preconditioner, SweepMarks};
 
 /// Reusable buffers of the Jacobi SVD of matrices with `n` columns.
@@ -79,6 +82,8 @@ pub struct JacobiSvd {
     pre: Preconditioner,
     /// what the sweeps know of the pairs of columns
     marks: SweepMarks,
+    /// the blocked QR's panel
+    qr: QrBuffers,
 }
 
 /// What a solve did, for tests and diagnostics.
@@ -109,6 +114,7 @@ impl JacobiSvd {
             sq: vec![0.0; n],
             pre: Preconditioner::new(),
             marks: SweepMarks::new(),
+            qr: QrBuffers::new(),
         }
     }
 
@@ -302,108 +308,11 @@ impl JacobiSvd {
     }
 
     /// Householder QR with column pivoting of the `m x n` column-major `self.a` (lda = m):
-    /// R in the upper triangle, the permutation in `self.perm`.
+    /// R in the upper triangle, the permutation in `self.perm` ([`crate::linalg::jacobi_qr`]).
     #[inline(always)]
     fn qr_pivoted(&mut self, m: usize) {
-        let n = self.n;
-        let a = &mut self.a[..m * n];
-        let tol3z = f64::EPSILON.sqrt();
-        for j in 0..n {
-            self.perm[j] = j;
-            let c = &a[j * m..(j + 1) * m];
-            self.cn[j] = dot(c, c).sqrt();
-            self.cn0[j] = self.cn[j];
-        }
-        for i in 0..m.min(n) {
-            let mut pvt = i;
-            for j in i + 1..n {
-                if self.cn[j] > self.cn[pvt] {
-                    pvt = j;
-                }
-            }
-            if pvt != i {
-                let (lo, hi) = a.split_at_mut(pvt * m);
-                lo[i * m..(i + 1) * m].swap_with_slice(&mut hi[..m]);
-                self.perm.swap(pvt, i);
-                self.cn.swap(pvt, i);
-                self.cn0.swap(pvt, i);
-            }
-            if self.cn[i] == 0.0 {
-                // the trailing block is exactly zero: R's remaining rows are zero
-                for j in i..n {
-                    a[j * m + i..(j + 1) * m].fill(0.0);
-                }
-                break;
-            }
-            let (left, right) = a.split_at_mut((i + 1) * m);
-            let col = &mut left[i * m + i..(i + 1) * m];
-            let tau = reflector(col);
-            if tau != 0.0 {
-                reflect(tau, &col[1..], right, m, i);
-            }
-            // downdate the column norms (dlaqp2), recomputing when cancellation threatens
-            for j in i + 1..n {
-                if self.cn[j] == 0.0 {
-                    continue;
-                }
-                let c = &a[j * m..(j + 1) * m];
-                let t = (c[i].abs() / self.cn[j]).powi(2);
-                let t = (1.0 - t).max(0.0);
-                let t2 = t * (self.cn[j] / self.cn0[j]).powi(2);
-                if t2 <= tol3z {
-                    let tail = &c[i + 1..];
-                    self.cn[j] = dot(tail, tail).sqrt();
-                    self.cn0[j] = self.cn[j];
-                } else {
-                    self.cn[j] *= t.sqrt();
-                }
-            }
-        }
+        qr_pivoted(&mut self.a[..m * self.n], m, self.n, &mut self.perm, &mut self.cn, &mut self.cn0, &mut self.qr);
     }
-}
-
-/// `c <- H c` for the columns `c` (rows `i..m`) of the column-major `right` (lda = m),
-/// `H = I - tau u u^T` with `u = (1, v)`: `w = tau (c_i + v . c[i+1..])`, `c_i -= w`,
-/// `c[i+1..] -= w v`, four columns at a time with the one-column arithmetic.
-#[inline(always)]
-fn reflect(tau: f64, v: &[f64], right: &mut [f64], m: usize, i: usize) {
-    let mut quads = right.chunks_exact_mut(4 * m);
-    for q in quads.by_ref() {
-        let (c01, c23) = q.split_at_mut(2 * m);
-        let (c0, c1) = c01.split_at_mut(m);
-        let (c2, c3) = c23.split_at_mut(m);
-        let cs = [&mut c0[i..], &mut c1[i..], &mut c2[i..], &mut c3[i..]];
-        let d = dots(v, [&cs[0][1..], &cs[1][1..], &cs[2][1..], &cs[3][1..]]);
-        let w: [f64; 4] = std::array::from_fn(|c| tau * (cs[c][0] + d[c]));
-        let [c0, c1, c2, c3] = cs;
-        c0[0] -= w[0];
-        c1[0] -= w[1];
-        c2[0] -= w[2];
-        c3[0] -= w[3];
-        axpys([-w[0], -w[1], -w[2], -w[3]], v, [&mut c0[1..], &mut c1[1..], &mut c2[1..], &mut c3[1..]]);
-    }
-    for c in quads.into_remainder().chunks_exact_mut(m) {
-        let c = &mut c[i..];
-        let w = tau * (c[0] + dot(v, &c[1..]));
-        c[0] -= w;
-        axpy(-w, v, &mut c[1..]);
-    }
-}
-
-/// Householder reflector `H = I - tau v v^T`, `v = (1, col[1..])`, with `H col = beta e_1`:
-/// `col` becomes `(beta, v[1..])`; returns tau (0 when `col[1..]` is zero).
-#[inline(always)]
-fn reflector(col: &mut [f64]) -> f64 {
-    let alpha = col[0];
-    let xnorm = dot(&col[1..], &col[1..]).sqrt();
-    if xnorm == 0.0 {
-        return 0.0;
-    }
-    let beta = -alpha.signum() * alpha.hypot(xnorm);
-    let inv = 1.0 / (alpha - beta);
-    col[1..].iter_mut().for_each(|e| *e *= inv);
-    col[0] = beta;
-    (beta - alpha) / beta
 }
 
 fn identity(v: &mut [f64], n: usize) {

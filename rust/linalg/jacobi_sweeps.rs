@@ -3,11 +3,12 @@
 //! Algorithm, on the lower-trapezoidal `X = R^T` (`n x k`, column-major, `n >= k`) of the
 //! pivoted QR `A P = Q R`:
 //! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
-//!    triangle, each entry one fixed-order dot product), its eigenvectors `V0` by the
+//!    triangle, each entry one sequential sum, by the register-blocked product of
+//!    [`crate::linalg::jacobi_gemm`]), its eigenvectors `V0` by the
 //!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
-//!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (each
-//!    column of the product a sum of axpys in a fixed order, so the bits depend only on
-//!    the inputs and the CPU). When no pair of columns of `X` is beyond the sweeps'
+//!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (the same
+//!    product kernel, each entry a sequential sum over the rows of `V0`, so the bits
+//!    depend only on the inputs and the CPU). When no pair of columns of `X` is beyond the sweeps'
 //!    rotation tolerance (read off `G`), `V0 = I`: the plain sweep rotates nothing and
 //!    `V0` could only mix the columns. `X V0` has columns orthogonal up to the
 //!    resolution of the fast solve (`eps ||G||` on `G`), so the sweeps that finish the

@@ -12,8 +12,9 @@
 //! * [`hermitian`]: small Hermitian and real eigenproblems (`zhetd2`, then QL/QR).
 //! * [`lapack2`]: 2x2 eigen (`dlae2`, `dlaev2`), `dlartg`, `dlapy2`, exact scaling, constants.
 //! * [`jacobi`]: the one-sided Jacobi SVD of high relative accuracy (`dgejsv`), its sweeps
-//!   and their eigenvector preconditioner in [`jacobi_sweeps`], the multi-column
-//!   dot and axpy kernels in [`jacobi_kernels`].
+//!   and their eigenvector preconditioner in [`jacobi_sweeps`], its blocked pivoted QR
+//!   (`dgeqp3`) in [`jacobi_qr`], the multi-column dot and axpy kernels in
+//!   [`jacobi_kernels`] and the register-blocked product in [`jacobi_gemm`].
 //! * [`lanes`]: aligned 8-row column storage and the lane kernels' arithmetic.
 
 pub(crate) mod eigen;
@@ -22,6 +23,7 @@ pub(crate) mod householder;
 pub(crate) mod jacobi;
 pub(crate) mod jacobi_gemm;
 pub(crate) mod jacobi_kernels;
+pub(crate) mod jacobi_qr;
 pub(crate) mod jacobi_sweeps;
 pub(crate) mod lanes;
 pub(crate) mod lapack2;
