@@ -76,7 +76,7 @@ mod avx2 {
     use std::arch::x86_64::*;
 
     /// SAFETY: AVX2 present; ranges checked by the caller.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)] // j indexes C's columns and the accumulators
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn panel(c: &mut [f64], ldc: usize, nc: usize, r0: usize, r1: usize, a: &[f64], lda: usize, bq: &[f64], inner: Inner, zero: bool) {
