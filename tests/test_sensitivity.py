@@ -127,8 +127,11 @@ def test_degenerate_pairs_split_at_the_rates():
     pairs = [grp for grp in s.groups if len(grp) == 2]
     assert len(pairs) >= 6
     h = 1e-4 * nominal_value(g, resolve_path(g, path)[0])
-    lp = shifted(g, path, h).modes("full").eigenvalues
-    lm = shifted(g, path, -h).modes("full").eigenvalues
+    mp, mm = shifted(g, path, h).modes("full"), shifted(g, path, -h).modes("full")
+    lp, lm = mp.eigenvalues, mm.eigenvalues
+    # what the solves' own errors (their relative bounds times lambda) can move a central
+    # difference by: a finite difference of computed eigenvalues is held to that, no closer
+    noise = (mp.error_bounds * lp + mm.error_bounds * lm) / (2 * h)
     split = 0
     for grp in pairs:
         rates, basis = s.splitting(grp[0] + 1, path)
@@ -138,8 +141,8 @@ def test_degenerate_pairs_split_at_the_rates():
         lo, hi = grp
         fd_lo = (lp[lo] - lm[hi]) / (2 * h)
         fd_hi = (lp[hi] - lm[lo]) / (2 * h)
-        scale = np.abs(rates).max() + 1e-12 * m.eigenvalues[lo] / h
-        assert abs(fd_lo - rates[0]) <= 1e-4 * scale and abs(fd_hi - rates[1]) <= 1e-4 * scale, (grp, rates, fd_lo, fd_hi)
+        tol = 1e-4 * np.abs(rates).max() + noise[lo] + noise[hi]
+        assert abs(fd_lo - rates[0]) <= tol and abs(fd_hi - rates[1]) <= tol, (grp, rates, fd_lo, fd_hi, tol)
         split += rates[1] - rates[0] > 1e-3 * np.abs(rates).max()
         # a tuned change moves the pair as a pair
         tuned_rates, _ = s.splitting(grp[0] + 1, "sun_mesh.stiffness")
