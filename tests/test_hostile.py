@@ -198,10 +198,14 @@ def test_a_huge_config_file_is_refused(tmp_path):
 
 
 def test_ctrl_c_stops_a_long_batch_promptly(gear):
-    # a batch of ~20 s (measured on a small one first), interrupted after 0.3 s
-    t = time.perf_counter()
-    pm.solve_batch(gear, "sun.mass", np.full(512, 0.3), threads=1)
-    per_sample = (time.perf_counter() - t) / 512
+    # a batch of ~20 s (measured on small ones first: the best of three, so that a load
+    # spike during one cannot make the long batch short), interrupted after 0.3 s
+    def small() -> float:
+        t = time.perf_counter()
+        pm.solve_batch(gear, "sun.mass", np.full(512, 0.3), threads=1)
+        return time.perf_counter() - t
+
+    per_sample = min(small() for _ in range(3)) / 512
     samples = int(min(2e7, max(20.0 / per_sample, 4096)))
     timer = threading.Timer(0.3, _thread.interrupt_main)
     start = time.perf_counter()
