@@ -74,18 +74,7 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
         let mut zero = false;
         while kb < width && b.marked.is_empty() {
             let i = j + kb;
-            let mut pvt = i;
-            for c in i + 1..n {
-                if cn[c] > cn[pvt] {
-                    pvt = c;
-                }
-            }
-            if pvt != i {
-                let (lo, hi) = a.split_at_mut(pvt * m);
-                lo[i * m..(i + 1) * m].swap_with_slice(&mut hi[..m]);
-                perm.swap(pvt, i);
-                cn.swap(pvt, i);
-                cn0.swap(pvt, i);
+            if let Some(pvt) = pivot(a, m, n, i, perm, cn, cn0) {
                 for t in 0..kb {
                     f.swap(t * nf + (pvt - j), t * nf + (i - j));
                 }
@@ -191,6 +180,28 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
         }
         j = r0;
     }
+}
+
+/// Column pivoting at step `i`: the column of largest (downdated) norm among `i..n` of
+/// the column-major `a` (lda = `m`; the first of equal norms) swapped to position `i`,
+/// with its entries of `perm`, `cn` and `cn0`; returns its old position if it moved.
+#[inline(always)]
+pub(crate) fn pivot(a: &mut [f64], m: usize, n: usize, i: usize, perm: &mut [usize], cn: &mut [f64], cn0: &mut [f64]) -> Option<usize> {
+    let mut pvt = i;
+    for c in i + 1..n {
+        if cn[c] > cn[pvt] {
+            pvt = c;
+        }
+    }
+    if pvt == i {
+        return None;
+    }
+    let (lo, hi) = a.split_at_mut(pvt * m);
+    lo[i * m..(i + 1) * m].swap_with_slice(&mut hi[..m]);
+    perm.swap(pvt, i);
+    cn.swap(pvt, i);
+    cn0.swap(pvt, i);
+    Some(pvt)
 }
 
 /// Householder reflector `H = I - tau v v^T`, `v = (1, col[1..])`, with `H col = beta e_1`:

@@ -1,7 +1,7 @@
 //! The blocked pivoted QR against the unblocked one (`dlaqp2`, the reference kept here):
 //! the same pivots and `R` to rounding on graded, rank-deficient and wide matrices.
 
-use super::{qr_pivoted, reflector, QrBuffers};
+use super::{pivot, qr_pivoted, reflector, QrBuffers};
 use crate::linalg::jacobi::tests::{graded, Lcg};
 use crate::linalg::jacobi_kernels::{axpy, dot};
 
@@ -17,19 +17,7 @@ pub(crate) fn qr_unblocked(a: &mut [f64], m: usize, n: usize, perm: &mut [usize]
         cn0[j] = cn[j];
     }
     for i in 0..m.min(n) {
-        let mut pvt = i;
-        for j in i + 1..n {
-            if cn[j] > cn[pvt] {
-                pvt = j;
-            }
-        }
-        if pvt != i {
-            let (lo, hi) = a.split_at_mut(pvt * m);
-            lo[i * m..(i + 1) * m].swap_with_slice(&mut hi[..m]);
-            perm.swap(pvt, i);
-            cn.swap(pvt, i);
-            cn0.swap(pvt, i);
-        }
+        pivot(a, m, n, i, perm, &mut cn, &mut cn0);
         if cn[i] == 0.0 {
             for j in i..n {
                 a[j * m + i..(j + 1) * m].fill(0.0);
