@@ -85,7 +85,7 @@ def report(rows: list[dict], studies: dict) -> str:
     for r in rows:
         e = r["eigh"]
         lines.append(f"| {r['p']} | {'mistuned' if r['mistuned'] else 'tuned'} | {r['method']} | {us(r['modes'])} "
-                     f"| {us(e)} | {r['modes'] / e:.1f} | {us(r['from_dict'])} | {r['from_dict'] / e:.2f} "
+                     f"| {us(e)} | {r['modes'] / e:.2f} | {us(r['from_dict'])} | {r['from_dict'] / e:.2f} "
                      f"| {us(r['replace'])} | {r['replace'] / e:.2f} |")
     s, m = studies["sweep"], studies["montecarlo"]
     lines += ["", f"`pm.sweep` per point {us(s)} us, `MonteCarlo.run` per sample {us(m)} us: {s / m:.2f}x "
