@@ -4,8 +4,9 @@
 //!
 //! What a row depends on: `G` (the normalized rows `a_e S`, the active set `k_e > 0`, the
 //! moment-arm scale `S` and the flush of [`super::normalize`]) only on the slots of `x`
-//! that are neither an element's stiffness nor a body's mass or inertia, and on which
-//! stiffnesses are positive: the *geometry key*. `F`'s entry of a row is
+//! that are neither a stiffness nor a mass or inertia, and on which stiffnesses are
+//! positive: the geometry key ([`GeometryKey`], the structured solver's too). `F`'s
+//! entry of a row is
 //! `(sqrt(k_e) a_e[d]) w_dof` (`w = M^-1/2`), or `+0.0` where `G`'s entry is flushed or
 //! zero. When the key of `x` is that of the last build, only the entries of `F` that are
 //! not `+0.0` are written again, from the kept `a_e[d]`, in the same arithmetic: the same
@@ -14,15 +15,15 @@
 //! rank and `kappa(G)` of a kept geometry are kept with it.
 
 use crate::model::elements::for_each_element;
-use crate::model::{BodyField, Layout};
+use crate::model::Layout;
+
+use super::super::geometry_key::GeometryKey;
 
 /// The kept rows of one geometry (see the module documentation).
 pub(super) struct RowCache {
-    /// per slot of `x`: what it is to the geometry key
-    kind: Vec<Slot>,
-    /// the geometry key of the last build: the bits of the geometry slots, `k > 0` of
-    /// the stiffness slots (0 or 1), 0 for the mass slots; empty before the first build
-    key: Vec<u64>,
+    /// the geometry key of the last gear seen (every gear whose key differs from the one
+    /// before is built: the kept rows are those of this key)
+    key: GeometryKey,
     /// the number of rows of the last build
     pub(super) rows: usize,
     /// per kept row: the slot of its stiffness
@@ -37,27 +38,15 @@ pub(super) struct RowCache {
     pub(super) rank: Option<(usize, f64)>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Slot {
-    Geometry,
-    Stiffness,
-    Mass,
-}
-
 impl RowCache {
     pub(super) fn new(layout: &Layout) -> Self {
-        let mut kind = vec![Slot::Geometry; layout.len()];
-        for b in 0..layout.bodies() {
-            for f in [BodyField::Mass, BodyField::TiltInertia, BodyField::PolarInertia] {
-                kind[layout.body(b, f)] = Slot::Mass;
-            }
-        }
-        RowCache { kind, key: Vec::new(), rows: 0, slot: Vec::new(), start: Vec::new(), at: Vec::new(), a: Vec::new(), dof: Vec::new(), rank: None }
+        RowCache { key: GeometryKey::new(layout), rows: 0, slot: Vec::new(), start: Vec::new(), at: Vec::new(), a: Vec::new(), dof: Vec::new(), rank: None }
     }
 
-    /// Whether `x` has the geometry key of the last build (false before the first).
-    pub(super) fn same_geometry(&self, x: &[f64]) -> bool {
-        !self.key.is_empty() && self.key.iter().zip(&self.kind).zip(x).all(|((&k, &s), &v)| k == key_of(s, v))
+    /// Whether `x` has the geometry of the kept rows (false the first time); records the
+    /// key of `x` either way: a false must be followed by [`RowCache::build`] of `x`.
+    pub(super) fn same_geometry(&mut self, x: &[f64]) -> bool {
+        self.key.update(x)
     }
 
     /// Writes the entries of F of the kept rows for gear `x` (of the kept geometry) with
@@ -87,7 +76,6 @@ impl RowCache {
         let mut rows = 0;
         for_each_element(layout, x, |e| {
             let slot = e.tag.stiffness_slot(layout).expect("an element of the gear's parameters names its stiffness slot");
-            self.kind[slot] = Slot::Stiffness;
             if e.stiffness <= 0.0 {
                 return;
             }
@@ -123,21 +111,7 @@ impl RowCache {
                 rows += 1;
             }
         });
-        // the key after the elements have marked their stiffness slots
-        self.key.clear();
-        self.key.extend(self.kind.iter().zip(x).map(|(&s, &v)| key_of(s, v)));
         self.rows = rows;
         rows
-    }
-}
-
-/// The entry of the geometry key of a slot of kind `s` with value `v`.
-#[inline(always)]
-fn key_of(s: Slot, v: f64) -> u64 {
-    match s {
-        Slot::Geometry => v.to_bits(),
-        // active (`k > 0`, as the build's test `k <= 0` skips) or not
-        Slot::Stiffness => u64::from(!(v <= 0.0)),
-        Slot::Mass => 0,
     }
 }

@@ -14,6 +14,7 @@
 //! * [`tracking`]: matching modes to nominal modes by the mass-weighted MAC.
 //! * [`assignment`]: the optimal assignment (Jonker-Volgenant) tracking uses.
 //! * [`factored`]: every mode to high relative accuracy from the spring factor, zero modes from structure.
+//! * [`geometry_key`]: what a gear's spring rows and structural rank depend on, as a key solvers keep their rows by.
 //! * [`sensitivity`]: eigenvalue derivatives (and degenerate groups' projected derivatives) per parameter slot.
 
 pub(crate) mod assignment;
@@ -21,6 +22,7 @@ pub(crate) mod assignment;
 pub(crate) mod canonical;
 pub(crate) mod factored;
 pub(crate) mod full;
+pub(crate) mod geometry_key;
 pub(crate) mod purity;
 pub(crate) mod response;
 pub(crate) mod sensitivity;

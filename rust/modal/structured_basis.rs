@@ -29,12 +29,12 @@
 
 use crate::error::SolveError;
 use crate::model::elements::{for_each_element, Element};
-use crate::model::params::RankRole;
 use crate::model::{Layout, MeshField, BETA, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y, Z};
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::factored::inverse_moment_arm;
+use super::geometry_key::GeometryKey;
 use super::tuned::unsupported_coupling;
 
 /// A column of the reduction Y: one central DOF, or one planet DOF times a pattern over planets.
@@ -124,7 +124,7 @@ pub(super) fn mass(m: &[f64], c: Col) -> f64 {
 /// [`Virtual::fill`] also names the gear's geometry, what its element rows, the
 /// activity of its elements (`k > 0`) and the pattern values depend on: the exact bits
 /// of every geometry slot (angles, radii, positions) and whether each stiffness slot is
-/// positive (`RankRole`; masses do not enter). A gear with the same geometry (a
+/// positive ([`GeometryKey`]; masses do not enter). A gear with the same geometry (a
 /// stiffness or mass study, a repeated solve) keeps its [`Virtual::geometry`] id, so
 /// the reduced factors keep their projected rows and structural ranks; any other
 /// geometry gets a fresh id, unique across all solvers.
@@ -137,42 +137,10 @@ pub(super) struct Virtual {
     pub(super) pats: [[f64; 3]; 4],
     /// the number of planets of the real gear
     pub(super) planets: usize,
-    /// the slots of the geometry key and whether each is a stiffness (else geometry)
-    key_slots: Vec<(usize, bool)>,
-    /// the key of the last fill, its id and its `1 / L` ([`inverse_moment_arm`])
-    key: Vec<u64>,
+    /// the geometry key of the last fill, its id and its `1 / L` ([`inverse_moment_arm`])
+    key: GeometryKey,
     geometry: u64,
     inv_l: f64,
-}
-
-/// Overwrites a key word by word, noting whether it stayed the same.
-struct KeyWriter<'a> {
-    key: &'a mut Vec<u64>,
-    at: usize,
-    same: bool,
-}
-
-impl KeyWriter<'_> {
-    fn put(&mut self, w: u64) {
-        match self.key.get_mut(self.at) {
-            Some(k) => {
-                self.same &= *k == w;
-                *k = w;
-            }
-            None => {
-                self.same = false;
-                self.key.push(w);
-            }
-        }
-        self.at += 1;
-    }
-
-    /// Whether the key equals the previous one (same words, same length).
-    fn finish(self) -> bool {
-        let same = self.same && self.at == self.key.len();
-        self.key.truncate(self.at);
-        same
-    }
 }
 
 /// The next geometry id (0: none yet).
@@ -184,17 +152,8 @@ impl Virtual {
         let counts = [l.bearing_counts[0], l.bearing_counts[1], l.bearing_counts[2], nb, nb, nb];
         let layout = Layout::new(3, &counts).expect("3 planets");
         let x = vec![0.0; layout.len()];
-        let key_slots = layout
-            .slot_params()
-            .iter()
-            .enumerate()
-            .filter_map(|(s, p)| match p.rank_role() {
-                RankRole::Geometry => Some((s, false)),
-                RankRole::Stiffness => Some((s, true)),
-                RankRole::Inertia => None,
-            })
-            .collect();
-        Virtual { layout, x, pats: [[0.0; 3]; 4], planets: l.planets, key_slots, key: Vec::new(), geometry: 0, inv_l: 1.0 }
+        let key = GeometryKey::new(&layout);
+        Virtual { layout, x, pats: [[0.0; 3]; 4], planets: l.planets, key, geometry: 0, inv_l: 1.0 }
     }
 
     /// Builds the virtual gear of `x` (a tuned gear of layout `l`) and its pattern values.
@@ -242,13 +201,7 @@ impl Virtual {
 
     /// The geometry key of the filled gear; a fresh id and `1 / L` if it changed.
     fn name_geometry(&mut self) {
-        let mut key = KeyWriter { key: &mut self.key, at: 0, same: self.geometry != 0 };
-        for &(s, stiffness) in &self.key_slots {
-            let v = self.x[s];
-            // active as `structured_factor` reads it: not k <= 0 (NaN too)
-            key.put(if stiffness { u64::from(v > 0.0 || v.is_nan()) } else { v.to_bits() });
-        }
-        if !key.finish() {
+        if !self.key.update(&self.x) {
             self.geometry = NEXT_GEOMETRY.fetch_add(1, Ordering::Relaxed);
             self.inv_l = inverse_moment_arm(&self.layout, &self.x);
         }
