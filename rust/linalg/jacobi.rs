@@ -16,6 +16,9 @@
 //!    already). It takes the place of dgejsv's further QR factorizations of `R^T`
 //!    (which only speed up the convergence of the sweeps) and does more: a gear factor
 //!    needs two or three sweeps, one of them with rotations, instead of five to seven;
+//!    then one sweep of the tiny rotations that `V0` leaves, their angles all read off
+//!    one Gram matrix of `X V0`, and the Gram matrix after it as the first sweep's
+//!    tests (the guided sweep and seed of [`crate::linalg::jacobi_sweeps`]);
 //! 5. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
 //!    (p, q) with de Rijk's pivoting, a rotation whenever
 //!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a sweep
@@ -253,7 +256,7 @@ impl JacobiSvd {
         }
         // X <- X V0 (or V0 = I), the same in both paths; then the sweeps
         let preconditioned = self.pre.apply(x, n, k);
-        let sweeps = sweeps(x, n, k, &mut self.sq[..k], &mut self.marks)?;
+        let sweeps = sweeps(x, n, k, &mut self.sq[..k], &mut self.marks, self.pre.gram(k))?;
         // sigma = exact column norms, then sorted descending with the columns
         for j in 0..k {
             let c = &x[j * n..(j + 1) * n];
@@ -289,7 +292,21 @@ impl JacobiSvd {
             self.rnorm.resize(m, 0.0);
             self.order.reserve(m);
         }
-        for i in 0..m {
+        // each norm one sequential sum of the scaled squares; four rows at a time, so
+        // that four addition chains are in flight (the same bits as one row at a time)
+        let body = m - m % 4;
+        for i in (0..body).step_by(4) {
+            let rows: [&[f64]; 4] = std::array::from_fn(|r| &a[(i + r) * n..(i + r + 1) * n]);
+            let mut s = [0.0f64; 4];
+            for j in 0..n {
+                for r in 0..4 {
+                    let e = rows[r][j] * scale;
+                    s[r] += e * e;
+                }
+            }
+            self.rnorm[i..i + 4].copy_from_slice(&s);
+        }
+        for i in body..m {
             let row = &a[i * n..(i + 1) * n];
             let s: f64 = row.iter().map(|&e| (e * scale) * (e * scale)).sum();
             self.rnorm[i] = s;
@@ -299,7 +316,19 @@ impl JacobiSvd {
         let rn = &self.rnorm;
         // ties by index, so the result does not depend on the sort's internals
         self.order.sort_unstable_by(|&i, &j| rn[j].total_cmp(&rn[i]).then(i.cmp(&j)));
-        for (dst, &src) in self.order.iter().enumerate() {
+        // the copy eight sorted rows at a time: eight adjacent entries of every column
+        let body = m - m % 8;
+        for d0 in (0..body).step_by(8) {
+            let rows: [&[f64]; 8] = std::array::from_fn(|r| &a[self.order[d0 + r] * n..(self.order[d0 + r] + 1) * n]);
+            for j in 0..n {
+                let col = &mut self.a[j * m + d0..j * m + d0 + 8];
+                for r in 0..8 {
+                    col[r] = rows[r][j] * scale;
+                }
+            }
+        }
+        for dst in body..m {
+            let src = self.order[dst];
             let row = &a[src * n..(src + 1) * n];
             for (j, &e) in row.iter().enumerate() {
                 self.a[j * m + dst] = e * scale;

@@ -12,6 +12,13 @@
 //! `B` eight times, which makes the product bound by the floating-point units rather
 //! than by loads and stores as the one-column axpys and dots are.
 //!
+//! The last rows of a block (fewer than eight): a panel that overwrites `C` with the
+//! same inner range for every row computes the last eight rows as one more block (rows
+//! it repeats get the same bits again); otherwise one row at a time with its four
+//! columns' sums in flight together (the rows of one sum in order, as everywhere).
+//! Before, each of those sums ran alone, a chain of dependent additions, and the tails
+//! took about a fifth of the kernel's time at 90 columns.
+//!
 //! `B` is packed by the caller, one panel at a time: `bq[4 l + c] = B[l, j0 + c]`
 //! (columns past the end of `B` zero), so the four values of one inner step are
 //! adjacent.
@@ -106,15 +113,46 @@ mod avx2 {
             }
             r += 8;
         }
-        // the last rows (fewer than eight), one at a time in the same order
+        // the last rows (fewer than eight): an overwritten panel with the same inner
+        // range for every row recomputes the last eight rows as one block (the rows it
+        // repeats get their own bits again); otherwise one row at a time, the four
+        // columns' sums in flight together, each in the same order
+        if r < r1 && zero && matches!(inner, Inner::Range(..)) && r1 - r0 >= 8 {
+            let r = r1 - 8;
+            let (l0, le) = bounds(inner, r1);
+            let mut acc = [[_mm256_setzero_pd(); 2]; 4];
+            for l in l0..le {
+                let col = pa.add(l * lda + r);
+                let (x0, x1) = (_mm256_loadu_pd(col), _mm256_loadu_pd(col.add(4)));
+                let b = pb.add(4 * l);
+                for j in 0..4 {
+                    let bj = _mm256_broadcast_sd(&*b.add(j));
+                    acc[j][0] = _mm256_add_pd(acc[j][0], _mm256_mul_pd(x0, bj));
+                    acc[j][1] = _mm256_add_pd(acc[j][1], _mm256_mul_pd(x1, bj));
+                }
+            }
+            for j in 0..nc {
+                _mm256_storeu_pd(pc.add(j * ldc + r), acc[j][0]);
+                _mm256_storeu_pd(pc.add(j * ldc + r + 4), acc[j][1]);
+            }
+            return;
+        }
         let (l0, le) = bounds(inner, r + 8);
         for rr in r..r1 {
-            for j in 0..nc {
-                let mut s = if zero { 0.0 } else { *pc.add(j * ldc + rr) };
-                for l in l0..le {
-                    s += *pa.add(l * lda + rr) * *pb.add(4 * l + j);
+            let mut s = [0.0f64; 4];
+            if !zero {
+                for j in 0..nc {
+                    s[j] = *pc.add(j * ldc + rr);
                 }
-                *pc.add(j * ldc + rr) = s;
+            }
+            for l in l0..le {
+                let x = *pa.add(l * lda + rr);
+                for j in 0..4 {
+                    s[j] += x * *pb.add(4 * l + j);
+                }
+            }
+            for j in 0..nc {
+                *pc.add(j * ldc + rr) = s[j];
             }
         }
     }

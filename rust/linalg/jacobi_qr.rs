@@ -12,7 +12,8 @@
 //! [`crate::linalg::jacobi_gemm`]), which carries about half of the flops. The column
 //! norms are downdated with `dlaqp2`'s formula; a norm whose downdate would lose more
 //! than half its digits (the Drmac-Bujanovic test `t (cn / cn0)^2 <= sqrt(eps)`) ends the
-//! panel after the step, and is computed afresh from the updated column. A pivot of
+//! panel after the step, and is computed afresh from the updated column (the downdate
+//! one branch-free pass over the updated row, copied contiguous, then the marks). A pivot of
 //! norm exactly zero means the rest of the block is exactly zero: R's remaining rows are
 //! zero.
 //!
@@ -36,13 +37,14 @@ pub(crate) struct QrBuffers {
     aux: Vec<f64>,
     /// one packed panel of `-F^T` for the trailing product
     bq: Vec<f64>,
-    /// columns whose norms are recomputed at the end of the panel
+    /// columns whose norms are recomputed at the end of the panel, and the step's flags
     marked: Vec<usize>,
+    redo: Vec<bool>,
 }
 
 impl QrBuffers {
     pub(crate) fn new() -> Self {
-        QrBuffers { f: Vec::new(), w: Vec::new(), aux: Vec::new(), bq: Vec::new(), marked: Vec::new() }
+        QrBuffers { f: Vec::new(), w: Vec::new(), aux: Vec::new(), bq: Vec::new(), marked: Vec::new(), redo: Vec::new() }
     }
 }
 
@@ -61,6 +63,7 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
     }
     b.f.resize(n * NB, 0.0);
     b.w.resize(n, 0.0);
+    b.redo.resize(n, false);
     b.aux.resize(NB, 0.0);
     b.bq.resize(4 * NB, 0.0);
     let kmax = m.min(n);
@@ -129,23 +132,32 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
             for t in 0..=kb {
                 axpy(left[(j + t) * m + i], &f[t * nf + (i + 1 - j)..(t + 1) * nf], w);
             }
-            for (c, &w) in w.iter().enumerate() {
-                right[c * m + i] -= w;
+            // (w becomes the updated row i, contiguous for the downdate below)
+            for (c, w) in w.iter_mut().enumerate() {
+                right[c * m + i] -= *w;
+                *w = right[c * m + i];
             }
             left[i * m + i] = akk;
-            // downdate the norms (dlaqp2), marking those that must be recomputed
+            // downdate the norms (dlaqp2), marking those that must be recomputed: one
+            // branch-free pass over the trailing columns (the same arithmetic per column),
+            // then the marks
             if i + 1 < m {
-                for c in i + 1..n {
-                    if cn[c] == 0.0 {
-                        continue;
-                    }
-                    let t = (right[(c - i - 1) * m + i].abs() / cn[c]).powi(2);
-                    let t = (1.0 - t).max(0.0);
-                    let t2 = t * (cn[c] / cn0[c]).powi(2);
-                    if t2 <= tol3z {
-                        b.marked.push(c);
-                    } else {
-                        cn[c] *= t.sqrt();
+                let (cn, cn0, row) = (&mut cn[i + 1..n], &cn0[i + 1..n], &b.w[..n - i - 1]);
+                let redo = &mut b.redo[..n - i - 1];
+                for c in 0..n - i - 1 {
+                    let norm = cn[c];
+                    let t = row[c].abs() / norm;
+                    let t = (1.0 - t * t).max(0.0);
+                    let r = norm / cn0[c];
+                    let t2 = t * (r * r);
+                    let live = norm != 0.0;
+                    let mark = live && t2 <= tol3z;
+                    redo[c] = mark;
+                    cn[c] = if live && !mark { norm * t.sqrt() } else { norm };
+                }
+                for (c, &mark) in redo.iter().enumerate() {
+                    if mark {
+                        b.marked.push(i + 1 + c);
                     }
                 }
             }

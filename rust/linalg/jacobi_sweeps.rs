@@ -16,6 +16,20 @@
 //!    and one or two without, instead of five to seven sweeps that rotate almost every
 //!    pair. Above [`FAST_MAX_N`] columns, or when the fast solver declines `G` (out of
 //!    its range, not converged), `V0 = I`: the plain path.
+//! 1b. guided sweep ([`Preconditioner::guided_sweep`], after `X V0`): the first sweep's
+//!    rotations are tiny (`V0` resolves `G`'s small eigenvalues only to `eps ||G||`, so
+//!    about a quarter of the pairs of `X V0` fail the test, all by angles far below
+//!    `sqrt(eps)`), and their angles hardly depend on each other. So they all come from
+//!    one Gram matrix `G1 = (X V0)^T (X V0)` (the product kernel, a fraction of the cost
+//!    of a dot product per pair): every pair failing the test on `G1` whose rotation,
+//!    from `g1_pp`, `g1_qq`, `g1_pq`, has `|t| <=` [`GUIDED_MAX_T`] is rotated, in cyclic
+//!    order, each rotation applied to the columns exactly as the sweeps apply theirs.
+//!    Then the Gram matrix `G2` of the columns as they are seeds the sweeps: a pair that
+//!    passes the test on `G2` counts as tested, so the first fresh sweep forms dot
+//!    products only for the few pairs that fail there and for those whose columns it
+//!    rotates. On the p = 12 mistuned gear factor: 1012 guided rotations, then 4 in the
+//!    first fresh sweep and none in the second (before: 1012 and 2 rotations in three
+//!    fresh sweeps).
 //! 2. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
 //!    p the column of largest norm among p..k moves to p), a rotation whenever
 //!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a
@@ -45,6 +59,23 @@
 //! structured tests, the 40-digit references of tests/test_accuracy.py): the singular
 //! values of the preconditioned and the plain paths agree to a few `k eps` relatively on
 //! graded random matrices with spreads up to 1e13 and on the gear factors.
+//!
+//! The guided sweep changes nothing of this: its rotations are exact rotations of two
+//! columns (row-wise backward stable, as any rotation of the sweeps), only their angles
+//! come from `G1` instead of fresh dot products, and an angle affects convergence, never
+//! accuracy. Its bound `|t| <= sqrt(eps)` keeps it to the regime where the angles are
+//! those a fresh sweep would compute up to second order: a rotation of `(p, q)`
+//! changes a later `x_p . x_r` by `t x_q . x_r`, a product of two relative
+//! non-orthogonalities that is far below the test; larger angles (nearly equal
+//! columns) are left to the fresh sweeps. The seed changes which inner products the
+//! stopping test reads: a pair passes when `|g2_pq| <= tol sqrt(g2_pp g2_qq)` with
+//! `G2`'s entries (each one sequential sum) instead of [`dot`]'s (eight partial sums),
+//! the same inner products rounded differently, so the final columns are orthogonal
+//! to the same `sqrt(n) eps` up to that rounding (measured on the gear factors: the
+//! worst pair at 1.01 tol by fresh dot products, test
+//! `guided_sweep_leaves_the_sweeps_little_to_do`). The sweeps' result is what the
+//! singular values and vectors are read from, so the values-only and the vectors
+//! paths still run the same arithmetic.
 
 use crate::error::SolveError;
 use crate::linalg::eigen::FAST_MAX_N;
@@ -70,11 +101,16 @@ pub(crate) struct Preconditioner {
     /// `X^T` (for the Gram matrix) and one packed panel of the right factor
     xt: Vec<f64>,
     bq: Vec<f64>,
+    /// the guided sweep's pairs `(p, q, g1_pq)` and their rotations `(t, c, s)`
+    pairs: Vec<(u32, u32, f64)>,
+    rots: Vec<(f64, f64, f64)>,
+    /// `Some(k)` while `g` holds the Gram matrix of the `k` columns `apply` returned
+    gram_of: Option<usize>,
 }
 
 impl Preconditioner {
     pub(crate) fn new() -> Self {
-        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new(), xt: Vec::new(), bq: Vec::new() }
+        Preconditioner { enabled: true, eig: None, g: Vec::new(), vals: Vec::new(), vecs: Vec::new(), xt: Vec::new(), bq: Vec::new(), pairs: Vec::new(), rots: Vec::new(), gram_of: None }
     }
 
     /// `X <- X V0` for the lower-trapezoidal `x` (`rows x cols`, column-major, `rows >=
@@ -87,6 +123,7 @@ impl Preconditioner {
     #[inline(always)]
     pub(crate) fn apply(&mut self, x: &mut [f64], rows: usize, cols: usize) -> bool {
         let (n, k) = (rows, cols);
+        self.gram_of = None;
         if !self.enabled || !(2..=FAST_MAX_N).contains(&k) {
             return false;
         }
@@ -102,11 +139,7 @@ impl Preconditioner {
         // product X^T X of the transposed copy and X, four columns j at a time
         let xt = &mut self.xt;
         xt.resize(n * k, 0.0);
-        for i in 0..k {
-            for l in 0..n {
-                xt[l * k + i] = x[i * n + l];
-            }
-        }
+        transpose(x, n, k, xt);
         let bq = &mut self.bq;
         bq.resize(4 * n.max(k), 0.0);
         for j0 in (0..k).step_by(4) {
@@ -143,8 +176,134 @@ impl Preconditioner {
             }
             panel(&mut x[j0 * n..n * k], n, nc, 0, n, g, n, bq, Inner::Lower(0, k), true);
         }
+        self.guided_sweep(x, n, k);
         true
     }
+
+    /// One Jacobi sweep over the columns of `X V0` (`rows x cols`, full) whose angles
+    /// all come from one Gram matrix `G1 = (X V0)^T (X V0)` (product kernel, lower
+    /// triangle) instead of a fresh dot product per pair: a pair (p, q) is rotated when
+    /// `|g1_pq| > tol sqrt(g1_pp g1_qq)` (the sweeps' test on `G1`) and its rotation,
+    /// computed from `g1_pp`, `g1_qq` and `g1_pq`, has `|t| <=` [`GUIDED_MAX_T`]; the
+    /// rotations are applied to the columns in cyclic order (p ascending, then q), each
+    /// as in [`sweeps`]. Returns the number of rotations.
+    #[inline(always)]
+    fn guided_sweep(&mut self, x: &mut [f64], rows: usize, cols: usize) -> usize {
+        let (n, k) = (rows, cols);
+        self.g.resize(self.g.len().max(k * k), 0.0);
+        self.vals.resize(self.vals.len().max(k), 0.0);
+        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+        let g = &self.g[..k * k];
+        let tol = rotation_tol(n);
+        let r = &mut self.vals[..k];
+        for j in 0..k {
+            r[j] = g[j * k + j].sqrt();
+        }
+        // the pairs to rotate, then their rotations (independent of each other: no
+        // chain of divisions and roots from one rotation to the next)
+        let pairs = &mut self.pairs;
+        pairs.clear();
+        for p in 0..k.saturating_sub(1) {
+            let col = &g[p * k..(p + 1) * k];
+            for q in p + 1..k {
+                if col[q].abs() > tol * (r[p] * r[q]) && r[p] != 0.0 && r[q] != 0.0 {
+                    pairs.push((p as u32, q as u32, col[q]));
+                }
+            }
+        }
+        let rots = &mut self.rots;
+        rots.clear();
+        rots.extend(pairs.iter().map(|&(p, q, gpq)| rotation(g[p as usize * k + p as usize], g[q as usize * k + q as usize], gpq)));
+        let mut count = 0;
+        for (&(p, q, _), &(t, c, s)) in pairs.iter().zip(rots.iter()) {
+            if !(t.abs() <= GUIDED_MAX_T) {
+                continue;
+            }
+            count += 1;
+            let (p, q) = (p as usize, q as usize);
+            let (lo, hi) = x.split_at_mut(q * n);
+            let (xp, xq) = (&mut lo[p * n..(p + 1) * n], &mut hi[..n]);
+            if c == 1.0 {
+                rotate_small(xp, xq, s);
+            } else {
+                rotate(xp, xq, c, s);
+            }
+        }
+        // the Gram matrix of the columns as they are now, for the sweeps' first tests
+        if count > 0 {
+            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+        }
+        self.gram_of = Some(k);
+        count
+    }
+
+    /// The Gram matrix (`cols x cols`, column-major, lower triangle) of the columns the
+    /// last [`Preconditioner::apply`] returned, when it returned true (then the product
+    /// kernel's `X^T X` of those columns exactly as they are), for [`sweeps`]' seed.
+    pub(crate) fn gram(&self, cols: usize) -> Option<&[f64]> {
+        (self.gram_of == Some(cols)).then(|| &self.g[..cols * cols])
+    }
+}
+
+/// `xt = X^T` (`cols x rows`, column-major) of the column-major `rows x cols` `x`, in
+/// 8 x 8 tiles.
+#[inline(always)]
+fn transpose(x: &[f64], rows: usize, cols: usize, xt: &mut [f64]) {
+    let (n, k) = (rows, cols);
+    for i0 in (0..k).step_by(8) {
+        let ie = (i0 + 8).min(k);
+        for l0 in (0..n).step_by(8) {
+            let le = (l0 + 8).min(n);
+            for i in i0..ie {
+                for l in l0..le {
+                    xt[l * k + i] = x[i * n + l];
+                }
+            }
+        }
+    }
+}
+
+/// `g = X^T X` (lower triangle and a little above: every entry of the panels of four
+/// columns from the diagonal down), each entry one sequential sum over the rows by the
+/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch.
+#[inline(always)]
+fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>) {
+    let (n, k) = (rows, cols);
+    xt.resize(n * k, 0.0);
+    bq.resize(4 * n.max(k), 0.0);
+    transpose(x, n, k, xt);
+    for j0 in (0..k).step_by(4) {
+        let nc = (k - j0).min(4);
+        for l in 0..n {
+            for c in 0..4 {
+                bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
+            }
+        }
+        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(0, n), true);
+    }
+}
+
+/// The largest rotation (`|tan|`) of [`Preconditioner::guided_sweep`]: `sqrt(eps)`, the
+/// angles whose cosine rounds to 1 (about). The angles come from one Gram matrix, so a
+/// rotation of `x_p` changes the later `x_p . x_r` by `t x_q . x_r`; below this bound
+/// that second-order change is far below the rotation test for every pair, so the
+/// sweep does what a fresh sweep would do (the larger angles, of nearly equal columns,
+/// are left to [`sweeps`], which computes them afresh).
+pub(crate) const GUIDED_MAX_T: f64 = 1.4901161193847656e-8;
+
+/// The rotation `(t, c, s)` (tangent, cosine, sine) of the smaller angle that makes
+/// `x_p . x_q` zero, from `alpha = ||x_p||^2`, `beta = ||x_q||^2` and `g = x_p . x_q`
+/// (Hestenes / Rutishauser).
+#[inline(always)]
+fn rotation(alpha: f64, beta: f64, g: f64) -> (f64, f64, f64) {
+    let zeta = (beta - alpha) / (2.0 * g);
+    let t = if zeta.abs() > 1e150 {
+        0.5 / zeta
+    } else {
+        zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+    };
+    let c = 1.0 / (1.0 + t * t).sqrt();
+    (t, c, c * t)
 }
 
 /// The sweeps rotate a pair of columns (length `rows`) when
@@ -229,16 +388,35 @@ impl SweepMarks {
 /// One-sided Jacobi on the `cols` columns (length `rows`) of `x` (column-major); `sq`
 /// receives squared column norms (the rotations are not accumulated: the caller
 /// normalizes the columns). Sweeps until every pair has
-/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number. A pair is
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||`; returns their number. With `seed`,
+/// the Gram matrix of the columns as they are (`cols x cols`, column-major, lower
+/// triangle: [`Preconditioner::gram`]), the pairs that pass the test on it count as
+/// tested before the first sweep (see the module doc). A pair is
 /// tested with a fresh dot product unless `marks` shows that the test would repeat its
 /// last pass ([`SweepMarks`]); the dot products of `x_p` with the pairs to test are
 /// formed four at a time (the same bits as one at a time; after a rotation, which
 /// changes `x_p`, the rest anew).
 #[inline(always)]
-pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], marks: &mut SweepMarks) -> Result<usize, SolveError> {
+pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], marks: &mut SweepMarks, seed: Option<&[f64]>) -> Result<usize, SolveError> {
     let (n, k) = (rows, cols);
     let tol = rotation_tol(n);
     marks.reset(k);
+    if let Some(g) = seed {
+        // the pairs that pass the test on the Gram matrix of the columns as they are
+        // count as tested (with exact norms: the Gram's diagonal)
+        let r = &mut marks.norm;
+        for j in 0..k {
+            r[j] = g[j * k + j].sqrt();
+        }
+        marks.time = 2;
+        for p in 0..k {
+            for q in p + 1..k {
+                if g[p * k + q].abs() <= tol * (marks.norm[p] * marks.norm[q]) {
+                    marks.passed[p * k + q] = 2;
+                }
+            }
+        }
+    }
     for sweep in 1..=MAX_SWEEPS {
         // exact norms at the start of every sweep (the updates below drift by ~eps)
         for j in 0..k {
@@ -296,15 +474,8 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
                     rotated = true;
                     let (lo, hi) = x.split_at_mut(q * n);
                     let (xp, xq) = (&mut lo[p * n..(p + 1) * n], &mut hi[..n]);
-                    // the smaller rotation annihilating x_p . x_q (Hestenes / Rutishauser)
-                    let zeta = (beta - alpha) / (2.0 * g);
-                    let t = if zeta.abs() > 1e150 {
-                        0.5 / zeta
-                    } else {
-                        zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                    };
-                    let c = 1.0 / (1.0 + t * t).sqrt();
-                    let s = c * t;
+                    // the smaller rotation annihilating x_p . x_q
+                    let (t, c, s) = rotation(alpha, beta, g);
                     if c == 1.0 {
                         rotate_small(xp, xq, s);
                     } else {

@@ -346,7 +346,7 @@ fn sweeps_skip_only_pairs_that_would_pass_again() {
             let (x, k) = ws.preconditioned_columns(a, *m);
             let (mut x1, mut x2, mut sq) = (x.clone(), x, vec![0.0; k]);
             let mut marks = super::SweepMarks::new();
-            let s1 = super::sweeps(&mut x1, *n, k, &mut sq, &mut marks).unwrap();
+            let s1 = super::sweeps(&mut x1, *n, k, &mut sq, &mut marks, None).unwrap();
             let s2 = sweeps_reference(&mut x2, *n, k, &mut sq);
             assert_eq!(s1, s2, "{m}x{n} pre={pre}: sweeps");
             assert!(x1.iter().zip(&x2).all(|(a, b)| a.to_bits() == b.to_bits()), "{m}x{n} pre={pre}: columns differ");
@@ -366,7 +366,7 @@ fn report_sweeps_against_reference() {
         for _ in 0..reps {
             y.copy_from_slice(x);
             let t0 = std::time::Instant::now();
-            std::hint::black_box(super::sweeps(&mut y, n, k, &mut sq, &mut marks).unwrap());
+            std::hint::black_box(super::sweeps(&mut y, n, k, &mut sq, &mut marks, None).unwrap());
             t_new = t_new.min(t0.elapsed().as_secs_f64() * 1e6);
             y.copy_from_slice(x);
             let t0 = std::time::Instant::now();
@@ -417,4 +417,120 @@ fn probe_v0_stein() {
         }
         println!("p={p} k={k}: ql {t1:.1} us, stein {t2:.1} us, orth ql {:e} stein {:e}, redone {}, range {:e}", orthonormality(&v1, k), orthonormality(&v2, k), e2.redone(), vals[0] / vals[k - 1]);
     }
+}
+
+/// `|x_p . x_q| <= sqrt(rows) eps ||x_p|| ||x_q||` for every pair of non-zero columns,
+/// with fresh dot products: the sweeps' stopping test.
+fn worst_pair(x: &[f64], n: usize, k: usize) -> f64 {
+    let tol = (n as f64).sqrt() * EPS;
+    let norm: Vec<f64> = (0..k).map(|j| dot(&x[j * n..(j + 1) * n], &x[j * n..(j + 1) * n]).sqrt()).collect();
+    let mut worst = 0.0f64;
+    for p in 0..k {
+        for q in p + 1..k {
+            if norm[p] > 0.0 && norm[q] > 0.0 {
+                worst = worst.max(dot(&x[p * n..(p + 1) * n], &x[q * n..(q + 1) * n]).abs() / (tol * norm[p] * norm[q]));
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn gram_and_transpose_are_the_sequential_sums() {
+    // every entry of the Gram (from each panel's diagonal down) the sequential sum over
+    // the rows, bit for bit; tails of every length below eight rows
+    let mut rng = Lcg(3);
+    for (n, k) in [(90, 90), (17, 9), (8, 8), (5, 3), (33, 21), (1, 2)] {
+        let x: Vec<f64> = (0..n * k).map(|_| rng.next() * 10f64.powi((rng.next() * 6.0) as i32)).collect();
+        let mut xt = Vec::new();
+        let mut bq = Vec::new();
+        let mut g = vec![f64::NAN; k * k];
+        super::gram(&x, n, k, &mut g, &mut xt, &mut bq);
+        for i in 0..k {
+            for l in 0..n {
+                assert_eq!(xt[l * k + i].to_bits(), x[i * n + l].to_bits());
+            }
+        }
+        for j in 0..k {
+            for i in j / 4 * 4..k {
+                let mut want = 0.0;
+                for l in 0..n {
+                    want += x[i * n + l] * x[j * n + l];
+                }
+                assert_eq!(g[j * k + i].to_bits(), want.to_bits(), "{n}x{k}: entry ({i}, {j})");
+            }
+        }
+    }
+}
+
+#[test]
+fn guided_sweep_leaves_the_sweeps_little_to_do() {
+    // on X V0 of the gear factors the guided sweep rotates the pairs the first fresh
+    // sweep would (tiny angles); the seeded sweeps then end with every pair passing the
+    // fresh test, at most three sweeps, and the singular values of the unseeded sweeps
+    // (and of the plain path) to the bound
+    for (p, mistuned) in [(4, true), (12, true), (12, false)] {
+        let (f, rows, n) = gear_factor(p, mistuned);
+        let mut ws = JacobiSvd::new(n);
+        let (x, k) = ws.preconditioned_columns(&f, rows);
+        let gram = ws.preconditioner().gram(k).expect("preconditioned").to_vec();
+        let (mut x1, mut x2, mut sq) = (x.clone(), x, vec![0.0; k]);
+        let mut marks = super::SweepMarks::new();
+        let seeded = super::sweeps(&mut x1, n, k, &mut sq, &mut marks, Some(&gram)).unwrap();
+        let plain = super::sweeps(&mut x2, n, k, &mut sq, &mut marks, None).unwrap();
+        assert!(seeded <= 3 && seeded <= plain, "p={p}: {seeded} seeded sweeps, {plain} unseeded");
+        let (w1, w2) = (worst_pair(&x1, n, k), worst_pair(&x2, n, k));
+        println!("p={p} mistuned={mistuned}: worst pair seeded {w1:.3} unseeded {w2:.3}");
+        assert!(w1 <= 2.0, "p={p} mistuned={mistuned}: a pair fails the stopping test: {w1}");
+        let sv = |x: &[f64]| sorted_desc((0..k).map(|j| dot(&x[j * n..(j + 1) * n], &x[j * n..(j + 1) * n]).sqrt()).collect());
+        let diff = max_rel(&sv(&x1), &sv(&x2));
+        assert!(diff < 4.0 * n as f64 * EPS, "p={p}: seeded and unseeded differ by {diff:e}");
+        // against the plain path (V0 = I); the columns are of the matrix scaled by a
+        // power of two, which the ratio of the largest values gives exactly
+        let (s0, _, _) = solve(&f, rows, n, false);
+        let s1 = sv(&x1);
+        let scale = (s0[0] / s1[0]).log2().round().exp2();
+        let diff = max_rel(&s1.iter().map(|s| s * scale).collect::<Vec<_>>(), &s0);
+        assert!(diff < 4.0 * n as f64 * EPS, "p={p}: guided path and plain path differ by {diff:e}");
+    }
+}
+
+#[test]
+fn guided_sweep_only_tiny_rotations_and_zero_columns() {
+    // a graded matrix with exact zero columns (spread 1e13): the preconditioned path
+    // stays accurate and the zero columns give singular values 0 (the guided sweep and
+    // the seed skip them)
+    let mut rng = Lcg(8);
+    let n = 30;
+    let q = orthogonal(n, &mut rng);
+    let d = graded(n, 1e13, &mut rng);
+    let mut a: Vec<f64> = (0..n * n).map(|e| d[e / n] * q[e]).collect();
+    for r in 0..n {
+        a[r * n + 4] = 0.0;
+        a[r * n + 17] = 0.0;
+    }
+    let (s0, _, _) = solve(&a, n, n, false);
+    let (s1, v1, info) = solve(&a, n, n, true);
+    assert!(info.preconditioned);
+    assert_eq!((s1[n - 2], s1[n - 1]), (0.0, 0.0));
+    assert!(max_rel(&s1[..n - 2], &s0[..n - 2]) < 4.0 * n as f64 * EPS);
+    assert!(orthonormality(&v1, n) < 4.0 * n as f64 * EPS);
+    // the bound itself: x0, x1 at 45 degrees from orthogonal (tan 1e-6 off, equal
+    // norms: a large rotation), x0, x2 a tiny one; only the tiny one is applied
+    let (n, k) = (6, 3);
+    let mut x = vec![0.0; n * k];
+    x[0] = 1.0;
+    x[n] = 1e-6;
+    x[n + 1] = 1.0;
+    x[2 * n] = 1e-10;
+    x[2 * n + 2] = 3.0;
+    let before = x.clone();
+    let mut pre = super::Preconditioner::new();
+    assert_eq!(pre.guided_sweep(&mut x, n, k), 1);
+    assert_eq!(&x[n..2 * n], &before[n..2 * n], "the large rotation was applied");
+    assert!(dot(&x[..n], &x[2 * n..]).abs() <= (n as f64).sqrt() * EPS * 3.0, "x0 . x2 = {:e}", dot(&x[..n], &x[2 * n..]));
+    assert_eq!(pre.gram(k).map(|g| g.len()), Some(k * k));
+    // a NaN anywhere is an error before any of this
+    a[7] = f64::NAN;
+    assert!(JacobiSvd::new(n).values(&a, n, &mut vec![0.0; n]).is_err());
 }

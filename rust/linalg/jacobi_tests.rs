@@ -226,7 +226,7 @@ pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7
         let t3 = Instant::now();
         ws.pre.apply(x, n, k);
         let t4 = Instant::now();
-        let sw = sweeps(x, n, k, &mut ws.sq[..k], &mut ws.marks).unwrap();
+        let sw = sweeps(x, n, k, &mut ws.sq[..k], &mut ws.marks, ws.pre.gram(k)).unwrap();
         let t5 = Instant::now();
         // the eigen-solve of the preconditioner alone, on X^T X of the final X
         let mut g = vec![0.0; k * k];
@@ -256,6 +256,11 @@ pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7
 }
 
 impl JacobiSvd {
+    /// The preconditioner of the last solve (its Gram matrix and guided sweep, for tests).
+    pub(crate) fn preconditioner(&self) -> &crate::linalg::jacobi_sweeps::Preconditioner {
+        &self.pre
+    }
+
     /// The columns the sweeps start from (`X = R^T V0`, n x k column-major) for the
     /// row-major `m x n` matrix `a`, and k: the steps before the sweeps, for their tests.
     pub(crate) fn preconditioned_columns(&mut self, a: &[f64], m: usize) -> (Vec<f64>, usize) {
