@@ -284,6 +284,7 @@ impl JacobiSvd {
 
     /// Row norms, the order by decreasing norm, and the scaled sorted copy (column-major).
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // j: the column, the same entry of four or eight rows
     fn sort_rows(&mut self, a: &[f64], m: usize, scale: f64) {
         let n = self.n;
         if m > self.cap {

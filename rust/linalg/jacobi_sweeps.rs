@@ -16,7 +16,7 @@
 //!    and one or two without, instead of five to seven sweeps that rotate almost every
 //!    pair. Above [`FAST_MAX_N`] columns, or when the fast solver declines `G` (out of
 //!    its range, not converged), `V0 = I`: the plain path.
-//! 1b. guided sweep ([`Preconditioner::guided_sweep`], after `X V0`): the first sweep's
+//! 2. guided sweep ([`Preconditioner::guided_sweep`], after `X V0`): the first sweep's
 //!    rotations are tiny (`V0` resolves `G`'s small eigenvalues only to `eps ||G||`, so
 //!    about a quarter of the pairs of `X V0` fail the test, all by angles far below
 //!    `sqrt(eps)`), and their angles hardly depend on each other. So they all come from
@@ -30,7 +30,7 @@
 //!    rotates. On the p = 12 mistuned gear factor: 1012 guided rotations, then 4 in the
 //!    first fresh sweep and none in the second (before: 1012 and 2 rotations in three
 //!    fresh sweeps).
-//! 2. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
+//! 3. sweeps ([`sweeps`]): cyclic over the pairs (p, q), de Rijk's pivoting (before each
 //!    p the column of largest norm among p..k moves to p), a rotation whenever
 //!    `|x_p . x_q| > tol ||x_p|| ||x_q||` with `tol = sqrt(n) eps`, stopping after a
 //!    sweep without rotation. The rotations are not accumulated: the right singular
