@@ -1,12 +1,13 @@
-"""`classify.classify` (the types, purities and best types of `Modes`) against its rule
-written plainly: best type = argmax of the purities (first on ties), purity = that entry,
-"mixed" where it is below min_purity or NaN."""
+"""`classify.classify` (the types, purities and best types of `Modes`) and the core's copy
+of it (`_core.mode_classes`, what the single-gear path takes) against the rule written
+plainly: best type = argmax of the purities (first on ties, the first NaN), purity = that
+entry, "mixed" where it is below min_purity or NaN."""
 
 import numpy as np
 import pytest
 
 import planetmodes as pm
-from planetmodes import classify
+from planetmodes import _core, classify
 from planetmodes.schema import MIXED, TYPES
 
 
@@ -24,11 +25,23 @@ def test_classify_follows_its_rule(modes):
     if modes > 3:
         pur[1] = [0.5, 0.5, 0.2]          # a tie: the first
         pur[2] = [np.nan, 0.95, 0.0]      # NaN: mixed
+        if modes > 4:
+            pur[4] = [0.96, np.nan, 0.97]     # a NaN after the first: numpy's argmax takes it
         pur[3, :] = 0.95                  # above min_purity
     gear = pm.examples.eritenel_parker_2009(4)
     for min_purity in (0.0, 0.5, 0.9, 1.0):
-        types, purity, best = classify.classify(gear, None, min_purity, pur)
         want = _rule(pur, min_purity)
-        assert types == want[0] and best == want[2]
-        np.testing.assert_array_equal(purity, want[1])
+        for types, purity, best in (classify.classify(gear, None, min_purity, pur),
+                                    _core.mode_classes(pur, min_purity, classify.CLASS_NAMES)):
+            assert types == want[0] and best == want[2]
+            np.testing.assert_array_equal(purity, want[1])
     assert modes <= 3 or types[2] == MIXED
+
+
+def test_the_cores_rule_refuses_bad_arguments():
+    with pytest.raises(ValueError, match=r"min_purity: must be in \[0, 1\]"):
+        _core.mode_classes(np.zeros((2, 3)), -0.1, classify.CLASS_NAMES)
+    with pytest.raises(ValueError, match=r"purities: expected an \(N, 3\)"):
+        _core.mode_classes(np.zeros((2, 4)), 0.9, classify.CLASS_NAMES)
+    with pytest.raises(ValueError, match="names: expected 4"):
+        _core.mode_classes(np.zeros((2, 3)), 0.9, ("a", "b"))

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 import planetmodes as pm
 from gear_strategies import gear_configs
 from planetmodes import _core, classify
-from planetmodes.classify import DEFAULT_RTOL
+from planetmodes.classify import CLASS_NAMES, DEFAULT_MIN_PURITY, DEFAULT_RTOL
 from planetmodes.modes import NORM_TOL, Modes
 
 
@@ -95,14 +95,41 @@ def test_a_group_of_several_types_takes_the_numpy_split():
 
 def test_the_norm_report_is_the_worst_mode():
     gear = pm.examples.eritenel_parker_2009(4)
-    method, lam, shapes, mult, pur, bounds, (bad, norm) = _core.gear_modes(
+    method, lam, shapes, mult, pur, bounds, (bad, norm), classes = _core.gear_modes(
         gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, NORM_TOL)
     norms = np.einsum("ij,i,ij->j", shapes, np.diag(gear.mass_matrix()), shapes)
     assert abs(norm - 1.0) == pytest.approx(np.abs(norms - 1.0).max(), abs=1e-15)
     assert abs(norm - 1.0) <= NORM_TOL
     # a tolerance no shape meets: the solver's shapes come back, not canonicalized
-    out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, -1.0)
-    assert out[3] is None and out[4] is None
+    assert classes is None   # not asked for
+    out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, -1.0,
+                           (DEFAULT_MIN_PURITY, CLASS_NAMES))
+    assert out[3] is None and out[4] is None and out[7] is None
+
+
+@pytest.mark.parametrize("mistune", [False, True])
+@pytest.mark.parametrize("min_purity", [0.0, 0.9, 0.999999, 1.0])
+def test_the_cores_types_are_classify_of_its_purities(mistune, min_purity):
+    # the types `Modes` takes from the core are `classify.classify` (the readable numpy
+    # rule) of the purities it returns, at every threshold (1.0: the mistuned gear's modes,
+    # of purities below 1, "mixed"; the tuned gear's structured purities are exactly 1)
+    gear = pm.examples.eritenel_parker_2009(4)
+    if mistune:
+        gear = gear.replace({"sun_mesh.stiffness@1": 1.3 * gear.to_dict()["sun_mesh"]["stiffness"]})
+    out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, NORM_TOL,
+                           (min_purity, CLASS_NAMES))
+    types, purity, best = out[7]
+    want = classify.classify(gear, out[2], min_purity, out[4])
+    assert types == want[0] and best == want[2]
+    assert purity.dtype == np.float64 and np.array_equal(purity, want[1])
+    # the strings are the schema's own objects (one source of the names)
+    assert all(any(t is name for name in CLASS_NAMES) for t in types + best)
+    if min_purity == 1.0:
+        assert ("mixed" in types) == mistune
+    # and the Modes of the default path carry the default threshold's
+    if min_purity == DEFAULT_MIN_PURITY:
+        modes = gear.modes()
+        assert modes.types == types and modes.best_types == best and np.array_equal(modes.purity, purity)
 
 
 def test_bad_arguments_name_themselves():
@@ -111,6 +138,12 @@ def test_bad_arguments_name_themselves():
         _core.gear_modes(gear.planets, gear._counts, gear._params, "fast", None, DEFAULT_RTOL, NORM_TOL)
     with pytest.raises(ValueError, match="rtol: must be >= 0, got -1"):
         _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, -1.0, NORM_TOL)
+    with pytest.raises(ValueError, match=r"min_purity: must be in \[0, 1\], got 1.5"):
+        _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, NORM_TOL,
+                         (1.5, CLASS_NAMES))
+    with pytest.raises(ValueError, match="names: expected 4 type names"):
+        _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, NORM_TOL,
+                         (0.9, CLASS_NAMES[:3]))
     with pytest.raises(ValueError, match="method: must be"):
         gear.modes("dense")
 

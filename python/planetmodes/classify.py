@@ -40,7 +40,7 @@ from .schema import (BETA, CENTRAL_MEMBERS, DOF_NAMES, GROUP_ATOL, GROUP_RTOL, M
 
 __all__ = [
     "TYPES", "SHORT_CODES", "canonical_type", "type_purities", "type_purities_reference", "classify",
-    "degenerate_groups", "group_ids", "canonical_shapes", "canonical_modes", "canonical_shapes_reference", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL",
+    "degenerate_groups", "group_ids", "canonical_shapes", "canonical_modes", "canonical_shapes_reference", "DEFAULT_MIN_PURITY", "DEFAULT_RTOL", "CLASS_NAMES",
 ]
 
 DEFAULT_MIN_PURITY = 0.9
@@ -186,7 +186,9 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
 
     `types` is "mixed" where the best purity is below `min_purity`; `best` is the
     best-fitting type regardless. purities: the `type_purities` of `shapes` (N, 3) if the
-    caller has them.
+    caller has them. The single-gear path (`Modes` from `_core.gear_modes`) takes this
+    triple from the core's copy of the rule (`_core.mode_classes`, rust/modal/purity.rs
+    `mode_class`), which the tests hold to this function.
     """
     if not 0.0 <= min_purity <= 1.0:
         raise ValueError(f"min_purity: must be in [0, 1], got {min_purity!r}")
@@ -203,8 +205,11 @@ def classify(gear, shapes, min_purity: float = DEFAULT_MIN_PURITY, purities=None
     return _NAMES[idx].tolist(), purity, best
 
 
-_NAMES = np.array(list(TYPES) + [MIXED], dtype=object)
-"""The type names by code (`TYPES`' order), then "mixed": `classify`'s lookup."""
+CLASS_NAMES = tuple(TYPES) + (MIXED,)
+"""The type names by code (`TYPES`' order), then "mixed" (code 3): the names the core's
+`_core.mode_classes` (the single-gear path's types) puts into its lists."""
+_NAMES = np.array(CLASS_NAMES, dtype=object)
+"""`CLASS_NAMES` as an array: `classify`'s lookup."""
 _ROW_OFFSETS = np.arange(0, len(TYPES) * len(DOF_NAMES) * (MAX_PLANETS + len(CENTRAL_MEMBERS)), len(TYPES))
 """Flat index of the first purity of each mode's row (N, 3), for as many modes as a gear
 can have (`classify`'s lookup)."""

@@ -8,7 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .classify import DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_modes, canonical_type, classify
+from .classify import CLASS_NAMES, DEFAULT_MIN_PURITY, DEFAULT_RTOL, canonical_modes, canonical_type, classify
 from .export import DIGITS, TableExport, format_hz
 from .schema import DOF_NAMES, short_label
 
@@ -16,6 +16,9 @@ __all__ = ["Modes", "TypedModes", "solve_modes", "NORM_TOL"]
 
 NORM_TOL = 1e-6
 """Largest |q^T M q - 1| of a returned mode shape; beyond it the solve is an error."""
+_CLASSES = (DEFAULT_MIN_PURITY, CLASS_NAMES)
+"""`_core.gear_modes`' `classes` argument: the types at `Modes`' default threshold
+(`classify.classify`'s rule, computed in the core)."""
 
 
 class TypedModes:
@@ -89,6 +92,22 @@ class Modes(TypedModes, TableExport):
             canonical = canonical_modes(gear, self.eigenvalues, shapes, rtol)
         self.shapes, self.multiplicity, self._purities = canonical
         self._purities.setflags(write=False)
+
+    @classmethod
+    def _of_core(cls, gear, method: str, eigenvalues, shapes, multiplicity, purities, error_bounds, classes):
+        """The modes of one `_core.gear_modes` call, taken as they are: float64 eigenvalues
+        and error bounds (N,), the canonical shapes (n, N), their multiplicities and purities
+        (N, 3), and `classes`, `classify`'s triple of those purities (types, purity, best
+        types) by the same rule in the core (`_core.mode_classes`, at `DEFAULT_MIN_PURITY`).
+        No conversion and no numpy call but one (a single gear's modes handed out in
+        microseconds: cold, every numpy call costs a few)."""
+        self = object.__new__(cls)
+        self.gear, self.method, self.rtol, self.min_purity = gear, method, DEFAULT_RTOL, DEFAULT_MIN_PURITY
+        self.eigenvalues, self.error_bounds = eigenvalues, error_bounds
+        self.shapes, self.multiplicity, self._purities = shapes, multiplicity, purities
+        purities.setflags(write=False)
+        self._classes = classes   # (the cached property's slot)
+        return self
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -253,14 +272,16 @@ def solve_modes(gear, method: str = "auto") -> Modes:
                 _check_norm(method, *_worst_norm(shapes, gear._mass_diagonal))
                 return Modes(gear, lam, shapes, method)   # bounds: the fast path's, `fast_path_bounds`
             method = "full"
-    # the accurate solve, the M-norm check's numbers and the canonical basis in one call
-    # (`_core.gear_modes`); None, None from it: a group not of one type, split in numpy
-    method, lam, shapes, mult, pur, bounds, (bad, norm) = _core.gear_modes(
-        gear._config["planets"], gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL)
+    # the accurate solve, the M-norm check's numbers, the canonical basis and its types in
+    # one call (`_core.gear_modes`); None, None from it: a group not of one type, split in numpy
+    method, lam, shapes, mult, pur, bounds, (bad, norm), classes = _core.gear_modes(
+        gear._config["planets"], gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL,
+        _CLASSES)
     _check_norm(method, bad, norm)
     if mult is None:
         return Modes(gear, lam, shapes, method, error_bounds=bounds)
-    return Modes(gear, lam, shapes, method, error_bounds=bounds, canonical=(shapes, mult, pur))
+    return Modes._of_core(gear, method, lam, shapes, mult, pur, bounds, classes)
+
 
 
 def _worst_norm(shapes, m) -> tuple[int, float]:

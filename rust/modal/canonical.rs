@@ -33,7 +33,7 @@ use std::cell::RefCell;
 
 use nalgebra::DMatrix;
 
-use crate::modal::purity::{group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
+use crate::modal::purity::{argmax, group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
 use crate::modal::structured::PLANET;
 use crate::modal::structured_canonical::Known;
 use crate::model::{Layout, CENTRAL, DOFS, FIRST_PLANET, PHI, THETA, X, Y};
@@ -162,7 +162,7 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
         }
     }
     for &(a, b) in &groups {
-        if b - a != 2 || best(&purities[a]) != 1 || best(&purities[a + 1]) != 1 {
+        if b - a != 2 || argmax(&purities[a]) != 1 || argmax(&purities[a + 1]) != 1 {
             continue;
         }
         let fit = s.fit.get_or_insert_with(|| TtFit::new(alpha));
@@ -192,16 +192,6 @@ fn restore(q: &mut [f64], input: &[f64], flipped: &[usize], groups: &[(usize, us
     }
 }
 
-/// Index of the largest purity, the first on ties (numpy's argmax).
-fn best(p: &[f64; 3]) -> usize {
-    let mut k = 0;
-    for t in 1..3 {
-        if p[t] > p[k] {
-            k = t;
-        }
-    }
-    k
-}
 
 /// The degenerate groups [a, b) of ascending `vals` (`classify.group_ids`).
 fn groups(vals: &[f64], rtol: f64) -> Vec<(usize, usize)> {

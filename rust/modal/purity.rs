@@ -323,6 +323,36 @@ pub fn group_end_rtol(vals: &[f64], mut end: usize, rtol: f64, atol: f64) -> usi
     end
 }
 
+/// The code of "mixed" in the type codes of [`mode_class`] (after RA, TT, P: the index of
+/// `MIXED` in `classify._NAMES`, `schema.TYPES` then "mixed").
+pub const MIXED: u8 = 3;
+
+/// Index of the largest of the purities `p` [RA, TT, P], the first on ties and the first
+/// NaN if any: numpy's argmax, the rule of `classify.classify`.
+pub fn argmax(p: &[f64; 3]) -> usize {
+    let mut k = 0;
+    for t in 1..3 {
+        if p[k].is_nan() {
+            return k;
+        }
+        if p[t] > p[k] || p[t].is_nan() {
+            k = t;
+        }
+    }
+    k
+}
+
+/// The classification of one mode from its purities `p` [RA, TT, P] (`classify.classify`'s
+/// rule, the one the single-gear path takes in the core): (type code, best purity, best
+/// type code), the best type by [`argmax`], and the type [`MIXED`] where the best purity is
+/// below `min_purity` (or NaN), else the best type.
+pub fn mode_class(p: &[f64; 3], min_purity: f64) -> (u8, f64, u8) {
+    let best = argmax(p);
+    let purity = p[best];
+    let ty = if purity >= min_purity { best as u8 } else { MIXED };
+    (ty, purity, best as u8)
+}
+
 /// Relative eigenvalue tolerance of a degenerate group (`planetmodes.schema.GROUP_RTOL`).
 pub const GROUP_RTOL: f64 = 1e-8;
 /// Absolute part of the group tolerance, relative to the largest |eigenvalue| (groups the
@@ -358,6 +388,23 @@ mod tests {
             let (total, _) = basis.fractions(q, &m);
             assert_eq!(all[2].to_bits(), basis.planet_fraction(q, total, &mut scratch).clamp(0.0, 1.0).to_bits());
         }
+    }
+
+    #[test]
+    fn mode_class_is_numpys_argmax_and_the_threshold() {
+        let nan = f64::NAN;
+        // the first on ties, the first NaN wherever it is
+        assert_eq!(argmax(&[0.5, 0.5, 0.2]), 0);
+        assert_eq!(argmax(&[0.1, 0.7, 0.7]), 1);
+        assert_eq!(argmax(&[0.1, 0.2, 0.7]), 2);
+        assert_eq!(argmax(&[nan, 0.95, 0.0]), 0);
+        assert_eq!(argmax(&[0.5, nan, 0.9]), 1);
+        assert_eq!(argmax(&[0.5, 0.9, nan]), 2);
+        assert_eq!(mode_class(&[0.05, 0.95, 0.0], 0.9), (TT, 0.95, TT));
+        assert_eq!(mode_class(&[0.3, 0.3, 0.4], 0.9), (MIXED, 0.4, PLANET));
+        assert_eq!(mode_class(&[0.9, 0.1, 0.0], 0.9), (RA, 0.9, RA));   // at the threshold: typed
+        let (ty, pu, best) = mode_class(&[0.5, nan, 0.9], 0.0);
+        assert!(ty == MIXED && pu.is_nan() && best == TT);
     }
 
     #[test]

@@ -2,13 +2,16 @@
 //! `planetmodes.modes.solve_modes`): the accurate solve (structured or factored, the
 //! solvers of `_core.solve_structured` and `_core.solve_factored`, kept per thread the
 //! same way), the M-norm check's numbers and the canonical basis with its purities
-//! (`modal::canonical`, as `_core.canonical_modes`), without handing the shapes to Python
-//! and back between the steps.
+//! (`modal::canonical`, as `_core.canonical_modes`) and, when asked, the types from those
+//! purities (`modal::purity::mode_class`, as `_core.mode_classes`), without handing the
+//! shapes to Python and back between the steps.
 
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
+use super::classify::{check_classes_args, classes_to_py, Classes};
 use super::factored::FACTORED;
 use super::{cached, columns_to_py, gear_args, held_arg, run_detached, STRUCTURED};
 use crate::modal::canonical;
@@ -24,10 +27,11 @@ type GearModes<'py> = (
     Option<Bound<'py, PyArray2<f64>>>,
     Bound<'py, PyArray1<f64>>,
     (usize, f64),
+    Option<Classes<'py>>,
 );
 
 /// The modes of one gear: (method, eigenvalues (N,), shapes (n, N), multiplicity (N,) int64
-/// or None, purities (N, 3) or None, bounds (N,), (worst, its M-norm^2)).
+/// or None, purities (N, 3) or None, bounds (N,), (worst, its M-norm^2), classes or None).
 ///
 /// `method`: "structured", "full" or "auto" (structured when the gear qualifies: no DOF
 /// held and `_core.tuned_reason` None; else full); the first item names the solver that
@@ -37,8 +41,12 @@ type GearModes<'py> = (
 /// the canonical basis of `_core.canonical_modes` (relative group tolerance `rtol`) with
 /// the multiplicities and purities (RA, TT, P) of it; otherwise, or when a degenerate
 /// group is not of one type, the solver's shapes and None, None.
+///
+/// `classes`: None, or (min_purity, names) to have the types of the canonical modes too:
+/// then the last item is `_core.mode_classes(purities, min_purity, names)`, `Modes`'
+/// (types, purity, best types); None with the purities.
 #[pyfunction]
-#[pyo3(signature = (planets, bearing_counts, params, method, held, rtol, norm_tol))]
+#[pyo3(signature = (planets, bearing_counts, params, method, held, rtol, norm_tol, classes=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gear_modes<'py>(
     py: Python<'py>,
@@ -49,7 +57,11 @@ pub(crate) fn gear_modes<'py>(
     held: Option<Vec<bool>>,
     rtol: f64,
     norm_tol: f64,
+    classes: Option<(f64, Bound<'py, PyTuple>)>,
 ) -> PyResult<GearModes<'py>> {
+    if let Some((min_purity, names)) = &classes {
+        check_classes_args(*min_purity, names)?;
+    }
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let held = held_arg(&l, held)?;
     if rtol.is_nan() || rtol < 0.0 {
@@ -98,17 +110,21 @@ pub(crate) fn gear_modes<'py>(
     })?;
     let (vals, q, bounds, worst, canon) = out;
     let count = vals.len();
-    let (mult, pur) = match canon {
+    let (mult, pur, types) = match canon {
         Some(c) => {
+            let types = match &classes {
+                Some((min_purity, names)) => Some(classes_to_py(py, &c.purities, *min_purity, names)?),
+                None => None,
+            };
             let mult: Vec<i64> = c.multiplicity.iter().map(|&g| g as i64).collect();
             let pur: Vec<f64> = c.purities.iter().flatten().copied().collect();
             let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode");
-            (Some(mult.into_pyarray(py)), Some(pur.into_pyarray(py)))
+            (Some(mult.into_pyarray(py)), Some(pur.into_pyarray(py)), types)
         }
-        None => (None, None),
+        None => (None, None, None),
     };
     let name = if structured { "structured" } else { "full" };
-    Ok((name, vals.into_pyarray(py), columns_to_py(py, n, count, q), mult, pur, bounds.into_pyarray(py), worst))
+    Ok((name, vals.into_pyarray(py), columns_to_py(py, n, count, q), mult, pur, bounds.into_pyarray(py), worst, types))
 }
 
 /// (j, q_j^T M q_j) of the column j (of the `count` columns of `q`, n = `m.len()` rows)
