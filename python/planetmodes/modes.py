@@ -277,7 +277,8 @@ def solve_modes(gear, method: str = "auto") -> Modes:
     method, lam, shapes, mult, pur, bounds, (bad, norm), classes = _core.gear_modes(
         gear._config["planets"], gear._counts, gear._params, method, gear._held, DEFAULT_RTOL, NORM_TOL,
         _CLASSES)
-    _check_norm(method, bad, norm)
+    if not abs(norm - 1.0) <= NORM_TOL:   # (`_check_norm`'s test, inline: the common case)
+        _check_norm(method, bad, norm)
     if mult is None:
         return Modes(gear, lam, shapes, method, error_bounds=bounds)
     return Modes._of_core(gear, method, lam, shapes, mult, pur, bounds, classes)

@@ -169,12 +169,28 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
         let (v0, v1) = q[a * n..b * n].split_at_mut(n);
         let partner = &mut s.scratch;
         fit.partner(v0, partner);
-        let dot: f64 = v1.iter().zip(m).zip(partner.iter()).map(|((x, w), y)| x * w * y).sum();
-        if dot < 0.0 {
+        if m_dot(v1, m, partner) < 0.0 {
             v1.iter_mut().for_each(|x| *x = -*x);
         }
     }
     Some(Canonical { multiplicity, purities })
+}
+
+/// `sum_i x_i w_i y_i` in eight independent partial sums (the sign of a TT pair's
+/// v1 . M J v0, which is +-1 for a pair: not one serial add chain over the DOFs).
+fn m_dot(x: &[f64], w: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (xc, wc, yc) = (x.chunks_exact(8), w.chunks_exact(8), y.chunks_exact(8));
+    let (xr, wr, yr) = (xc.remainder(), wc.remainder(), yc.remainder());
+    for ((xs, ws), ys) in xc.zip(wc).zip(yc) {
+        for (((a, &u), &v), &z) in acc.iter_mut().zip(xs).zip(ws).zip(ys) {
+            *a += u * v * z;
+        }
+    }
+    for (((a, &u), &v), &z) in acc.iter_mut().zip(xr).zip(wr).zip(yr) {
+        *a += u * v * z;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 /// Undoes [`canonical_with`]'s changes to `q`: the saved `input` of the groups of several

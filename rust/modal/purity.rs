@@ -186,16 +186,41 @@ impl PurityBasis {
 
     /// [`Self::planet_fraction`] of the residual `resid` (6 p, DOF-major). The Gram is
     /// symmetric: each off-diagonal sum is formed once (the same products, so the same
-    /// matrix as summing both halves).
+    /// matrix as summing both halves). The 21 sums run side by side over the planets
+    /// (independent accumulators, not 21 serial chains one after the other); each still
+    /// adds its products in planet order from the first, so its bits are those of the
+    /// dot product (`Iterator::sum`'s start -0.0 adds nothing).
     fn residual_fraction(&self, resid: &[f64], total: f64) -> f64 {
         let p = self.p;
+        let mut acc = [0.0f64; 21];
+        if p > 0 {
+            let col = |i: usize| -> [f64; DOFS] { std::array::from_fn(|a| resid[a * p + i]) };
+            let x = col(0);
+            let mut k = 0;
+            for a in 0..DOFS {
+                for b in a..DOFS {
+                    acc[k] = x[a] * x[b];
+                    k += 1;
+                }
+            }
+            for i in 1..p {
+                let x = col(i);
+                let mut k = 0;
+                for a in 0..DOFS {
+                    for b in a..DOFS {
+                        acc[k] += x[a] * x[b];
+                        k += 1;
+                    }
+                }
+            }
+        }
         let mut g = Matrix6::<f64>::zeros();
+        let mut k = 0;
         for a in 0..DOFS {
-            let ra = &resid[a * p..(a + 1) * p];
             for b in a..DOFS {
-                let v = ra.iter().zip(&resid[b * p..(b + 1) * p]).map(|(x, y)| x * y).sum::<f64>();
-                g[(a, b)] = v;
-                g[(b, a)] = v;
+                g[(a, b)] = acc[k];
+                g[(b, a)] = acc[k];
+                k += 1;
             }
         }
         top_eigenvalue(&g) / total
@@ -405,6 +430,24 @@ mod tests {
         assert_eq!(mode_class(&[0.9, 0.1, 0.0], 0.9), (RA, 0.9, RA));   // at the threshold: typed
         let (ty, pu, best) = mode_class(&[0.5, nan, 0.9], 0.0);
         assert!(ty == MIXED && pu.is_nan() && best == TT);
+    }
+
+    #[test]
+    fn residual_gram_is_the_dot_products_bit_for_bit() {
+        // the side-by-side sums of `residual_fraction` against the dot products of the rows
+        let (layout, params) = crate::model::example_gear(5, 0.024);
+        let mut m = vec![0.0; layout.n_dof()];
+        crate::model::mass_diagonal(&layout, &params, &mut m);
+        let alpha: Vec<f64> = (0..5).map(|i| 0.3 + 1.2 * i as f64).collect();
+        let basis = PurityBasis::new(&alpha, &m);
+        let resid: Vec<f64> = (0..DOFS * 5).map(|k| ((k * 7919) % 23) as f64 / 7.0 - 1.5 + 1e-3 * k as f64).collect();
+        let mut g = Matrix6::<f64>::zeros();
+        for a in 0..DOFS {
+            for b in 0..DOFS {
+                g[(a, b)] = resid[a * 5..(a + 1) * 5].iter().zip(&resid[b * 5..(b + 1) * 5]).map(|(x, y)| x * y).sum::<f64>();
+            }
+        }
+        assert_eq!(basis.residual_fraction(&resid, 2.0).to_bits(), (top_eigenvalue(&g) / 2.0).to_bits());
     }
 
     #[test]

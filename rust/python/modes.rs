@@ -129,8 +129,27 @@ pub(crate) fn gear_modes<'py>(
 
 /// (j, q_j^T M q_j) of the column j (of the `count` columns of `q`, n = `m.len()` rows)
 /// whose squared M-norm is farthest from 1, the first NaN if any (numpy's argmax of
-/// |norms - 1|); (0, 1) for no columns.
+/// |norms - 1|); (0, 1) for no columns. Compiled for AVX2 when the CPU has it (the same
+/// bits: no FMA, the same eight partial sums).
 fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { worst_norm_avx2(q, m, count) };
+        }
+    }
+    worst_norm_any(q, m, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn worst_norm_avx2(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
+    worst_norm_any(q, m, count)
+}
+
+#[inline(always)]
+fn worst_norm_any(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
     let n = m.len();
     let mut worst = (0, 1.0f64);
     for j in 0..count {
@@ -147,6 +166,7 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
 
 /// `sum_i x_i^2 m_i` in eight independent partial sums (a serial sum is one add chain
 /// per column; the bits are those of this order on every machine).
+#[inline(always)]
 fn m_norm2(x: &[f64], m: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let (xc, mc) = (x.chunks_exact(8), m.chunks_exact(8));
