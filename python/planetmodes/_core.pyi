@@ -358,10 +358,13 @@ def gear_modes(
     held: list[bool] | None,
     rtol: float,
     norm_tol: float,
+    classes: tuple[float, tuple[str, str, str, str]] | None = None,
 ) -> tuple[str, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64] | None,
-           npt.NDArray[np.float64] | None, npt.NDArray[np.float64], tuple[int, float]]:
-    """One gear's modes in one call: the accurate solve, the M-norm check's numbers and the
-    canonical basis (`canonical_modes`) without a round trip of the shapes.
+           npt.NDArray[np.float64] | None, npt.NDArray[np.float64], tuple[int, float],
+           tuple[list[str], npt.NDArray[np.float64], list[str]] | None]:
+    """One gear's modes in one call: the accurate solve, the M-norm check's numbers, the
+    canonical basis (`canonical_modes`) and, asked for, its types (`mode_classes`) without a
+    round trip of the shapes.
 
     method: "structured" (`solve_structured`), "full" (`solve_factored`) or "auto"
     (structured when no DOF is held and `tuned_reason` is None, else full). held: a mask
@@ -372,7 +375,21 @@ def gear_modes(
     mode whose squared M-norm is farthest from 1, the first NaN if any). When that norm is
     within `norm_tol` of 1 the shapes are `canonical_modes`' (groups by relative tolerance
     `rtol`) with its multiplicities and purities; otherwise, or when a degenerate group is
-    not of one type, the solver's shapes and None, None.
+    not of one type, the solver's shapes and None, None. Last: with `classes` =
+    (min_purity, names), `mode_classes(purities, min_purity, names)` of those purities
+    (None with them); None when not asked for.
+    """
+
+def mode_classes(
+    purities: npt.ArrayLike,
+    min_purity: float,
+    names: tuple[str, str, str, str],
+) -> tuple[list[str], npt.NDArray[np.float64], list[str]]:
+    """`classify.classify`'s triple from the purities (N, 3) (columns RA, TT, P): (types,
+    purity (N,), best types), best type the argmax (the first on ties, the first NaN),
+    "mixed" (names[3]) where its purity is below `min_purity` (in [0, 1]) or NaN. names:
+    the type names by code, then "mixed" (`classify.CLASS_NAMES`), put into the lists as
+    they are.
     """
 
 def track(
