@@ -349,7 +349,8 @@ pub fn group_end_rtol(vals: &[f64], mut end: usize, rtol: f64, atol: f64) -> usi
 }
 
 /// The code of "mixed" in the type codes of [`mode_class`] (after RA, TT, P: the index of
-/// `MIXED` in `classify._NAMES`, `schema.TYPES` then "mixed").
+/// `MIXED` in `classify.CLASS_NAMES`, `schema.TYPES` then "mixed").
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
 pub const MIXED: u8 = 3;
 
 /// Index of the largest of the purities `p` [RA, TT, P], the first on ties and the first
@@ -370,7 +371,9 @@ pub fn argmax(p: &[f64; 3]) -> usize {
 /// The classification of one mode from its purities `p` [RA, TT, P] (`classify.classify`'s
 /// rule, the one the single-gear path takes in the core): (type code, best purity, best
 /// type code), the best type by [`argmax`], and the type [`MIXED`] where the best purity is
-/// below `min_purity` (or NaN), else the best type.
+/// below `min_purity` (or NaN), else the best type. Used by the bindings
+/// (`_core.mode_classes`, `_core.gear_modes`).
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
 pub fn mode_class(p: &[f64; 3], min_purity: f64) -> (u8, f64, u8) {
     let best = argmax(p);
     let purity = p[best];
