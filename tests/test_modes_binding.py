@@ -102,6 +102,7 @@ def test_the_norm_report_is_the_worst_mode():
     assert abs(norm - 1.0) <= NORM_TOL
     # a tolerance no shape meets: the solver's shapes come back, not canonicalized
     assert classes is None   # not asked for
+    assert not pur.flags.writeable and not gear.modes()._purities.flags.writeable   # kept by Modes as they are
     out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, -1.0,
                            (DEFAULT_MIN_PURITY, CLASS_NAMES))
     assert out[3] is None and out[4] is None and out[7] is None

@@ -371,7 +371,7 @@ def gear_modes(
     over the n DOFs (True = held) or None.
 
     Returns (method that ran, eigenvalues (N,) rad^2/s^2, shapes (n, N), multiplicity (N,)
-    or None, purities (N, 3) or None, relative error bounds (N,), (j, q_j^T M q_j) of the
+    or None, purities (N, 3) read-only or None, relative error bounds (N,), (j, q_j^T M q_j) of the
     mode whose squared M-norm is farthest from 1, the first NaN if any). When that norm is
     within `norm_tol` of 1 the shapes are `canonical_modes`' (groups by relative tolerance
     `rtol`) with its multiplicities and purities; otherwise, or when a degenerate group is

@@ -97,15 +97,14 @@ class Modes(TypedModes, TableExport):
     def _of_core(cls, gear, method: str, eigenvalues, shapes, multiplicity, purities, error_bounds, classes):
         """The modes of one `_core.gear_modes` call, taken as they are: float64 eigenvalues
         and error bounds (N,), the canonical shapes (n, N), their multiplicities and purities
-        (N, 3), and `classes`, `classify`'s triple of those purities (types, purity, best
-        types) by the same rule in the core (`_core.mode_classes`, at `DEFAULT_MIN_PURITY`).
-        No conversion and no numpy call but one (a single gear's modes handed out in
-        microseconds: cold, every numpy call costs a few)."""
+        (N, 3, read-only), and `classes`, `classify`'s triple of those purities (types,
+        purity, best types) by the same rule in the core (`_core.mode_classes`, at
+        `DEFAULT_MIN_PURITY`). No conversion and no numpy call (a single gear's modes handed
+        out in microseconds: cold, every numpy call costs a few)."""
         self = object.__new__(cls)
         self.gear, self.method, self.rtol, self.min_purity = gear, method, DEFAULT_RTOL, DEFAULT_MIN_PURITY
         self.eigenvalues, self.error_bounds = eigenvalues, error_bounds
         self.shapes, self.multiplicity, self._purities = shapes, multiplicity, purities
-        purities.setflags(write=False)
         self._classes = classes   # (the cached property's slot)
         return self
 

@@ -6,8 +6,8 @@
 //! purities (`modal::purity::mode_class`, as `_core.mode_classes`), without handing the
 //! shapes to Python and back between the steps.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -31,7 +31,8 @@ type GearModes<'py> = (
 );
 
 /// The modes of one gear: (method, eigenvalues (N,), shapes (n, N), multiplicity (N,) int64
-/// or None, purities (N, 3) or None, bounds (N,), (worst, its M-norm^2), classes or None).
+/// or None, purities (N, 3) read-only or None, bounds (N,), (worst, its M-norm^2), classes
+/// or None).
 ///
 /// `method`: "structured", "full" or "auto" (structured when the gear qualifies: no DOF
 /// held and `_core.tuned_reason` None; else full); the first item names the solver that
@@ -118,8 +119,11 @@ pub(crate) fn gear_modes<'py>(
             };
             let mult: Vec<i64> = c.multiplicity.iter().map(|&g| g as i64).collect();
             let pur: Vec<f64> = c.purities.iter().flatten().copied().collect();
-            let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode");
-            (Some(mult.into_pyarray(py)), Some(pur.into_pyarray(py)), types)
+            let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode").into_pyarray(py);
+            // read-only, as `Modes` keeps them (a flag set here costs nothing; in Python a
+            // cold `setflags` call cost 2 us)
+            drop(pur.try_readwrite().map_err(|e| PyRuntimeError::new_err(e.to_string()))?.make_nonwriteable());
+            (Some(mult.into_pyarray(py)), Some(pur), types)
         }
         None => (None, None, None),
     };
