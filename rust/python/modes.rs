@@ -6,8 +6,8 @@
 //! purities (`modal::purity::mode_class`, as `_core.mode_classes`), without handing the
 //! shapes to Python and back between the steps.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -120,9 +120,11 @@ pub(crate) fn gear_modes<'py>(
             let mult: Vec<i64> = c.multiplicity.iter().map(|&g| g as i64).collect();
             let pur: Vec<f64> = c.purities.iter().flatten().copied().collect();
             let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode").into_pyarray(py);
-            // read-only, as `Modes` keeps them (a flag set here costs nothing; in Python a
-            // cold `setflags` call cost 2 us)
-            drop(pur.try_readwrite().map_err(|e| PyRuntimeError::new_err(e.to_string()))?.make_nonwriteable());
+            // read-only, as `Modes` keeps them (a flag cleared here costs nothing; in Python
+            // a cold `setflags` call cost 2 us)
+            // SAFETY: the array was made just above and nothing else refers to it (what
+            // `PyReadwriteArray::make_nonwriteable` does, without the borrow bookkeeping).
+            unsafe { (*numpy::npyffi::objects::_PyArray_GET_ITEM_DATA(pur.as_array_ptr())).flags &= !numpy::npyffi::NPY_ARRAY_WRITEABLE };
             (Some(mult.into_pyarray(py)), Some(pur), types)
         }
         None => (None, None, None),
