@@ -186,16 +186,41 @@ impl PurityBasis {
 
     /// [`Self::planet_fraction`] of the residual `resid` (6 p, DOF-major). The Gram is
     /// symmetric: each off-diagonal sum is formed once (the same products, so the same
-    /// matrix as summing both halves).
+    /// matrix as summing both halves). The 21 sums run side by side over the planets
+    /// (independent accumulators, not 21 serial chains one after the other); each still
+    /// adds its products in planet order from the first, so its bits are those of the
+    /// dot product (`Iterator::sum`'s start -0.0 adds nothing).
     fn residual_fraction(&self, resid: &[f64], total: f64) -> f64 {
         let p = self.p;
+        let mut acc = [0.0f64; 21];
+        if p > 0 {
+            let col = |i: usize| -> [f64; DOFS] { std::array::from_fn(|a| resid[a * p + i]) };
+            let x = col(0);
+            let mut k = 0;
+            for a in 0..DOFS {
+                for b in a..DOFS {
+                    acc[k] = x[a] * x[b];
+                    k += 1;
+                }
+            }
+            for i in 1..p {
+                let x = col(i);
+                let mut k = 0;
+                for a in 0..DOFS {
+                    for b in a..DOFS {
+                        acc[k] += x[a] * x[b];
+                        k += 1;
+                    }
+                }
+            }
+        }
         let mut g = Matrix6::<f64>::zeros();
+        let mut k = 0;
         for a in 0..DOFS {
-            let ra = &resid[a * p..(a + 1) * p];
             for b in a..DOFS {
-                let v = ra.iter().zip(&resid[b * p..(b + 1) * p]).map(|(x, y)| x * y).sum::<f64>();
-                g[(a, b)] = v;
-                g[(b, a)] = v;
+                g[(a, b)] = acc[k];
+                g[(b, a)] = acc[k];
+                k += 1;
             }
         }
         top_eigenvalue(&g) / total
@@ -323,6 +348,39 @@ pub fn group_end_rtol(vals: &[f64], mut end: usize, rtol: f64, atol: f64) -> usi
     end
 }
 
+/// The code of "mixed" in the type codes of [`mode_class`] (after RA, TT, P: the index of
+/// `MIXED` in `classify.CLASS_NAMES`, `schema.TYPES` then "mixed").
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
+pub const MIXED: u8 = 3;
+
+/// Index of the largest of the purities `p` [RA, TT, P], the first on ties and the first
+/// NaN if any: numpy's argmax, the rule of `classify.classify`.
+pub fn argmax(p: &[f64; 3]) -> usize {
+    let mut k = 0;
+    for t in 1..3 {
+        if p[k].is_nan() {
+            return k;
+        }
+        if p[t] > p[k] || p[t].is_nan() {
+            k = t;
+        }
+    }
+    k
+}
+
+/// The classification of one mode from its purities `p` [RA, TT, P] (`classify.classify`'s
+/// rule, the one the single-gear path takes in the core): (type code, best purity, best
+/// type code), the best type by [`argmax`], and the type [`MIXED`] where the best purity is
+/// below `min_purity` (or NaN), else the best type. Used by the bindings
+/// (`_core.mode_classes`, `_core.gear_modes`).
+#[cfg_attr(not(feature = "python"), allow(dead_code))]
+pub fn mode_class(p: &[f64; 3], min_purity: f64) -> (u8, f64, u8) {
+    let best = argmax(p);
+    let purity = p[best];
+    let ty = if purity >= min_purity { best as u8 } else { MIXED };
+    (ty, purity, best as u8)
+}
+
 /// Relative eigenvalue tolerance of a degenerate group (`planetmodes.schema.GROUP_RTOL`).
 pub const GROUP_RTOL: f64 = 1e-8;
 /// Absolute part of the group tolerance, relative to the largest |eigenvalue| (groups the
@@ -358,6 +416,41 @@ mod tests {
             let (total, _) = basis.fractions(q, &m);
             assert_eq!(all[2].to_bits(), basis.planet_fraction(q, total, &mut scratch).clamp(0.0, 1.0).to_bits());
         }
+    }
+
+    #[test]
+    fn mode_class_is_numpys_argmax_and_the_threshold() {
+        let nan = f64::NAN;
+        // the first on ties, the first NaN wherever it is
+        assert_eq!(argmax(&[0.5, 0.5, 0.2]), 0);
+        assert_eq!(argmax(&[0.1, 0.7, 0.7]), 1);
+        assert_eq!(argmax(&[0.1, 0.2, 0.7]), 2);
+        assert_eq!(argmax(&[nan, 0.95, 0.0]), 0);
+        assert_eq!(argmax(&[0.5, nan, 0.9]), 1);
+        assert_eq!(argmax(&[0.5, 0.9, nan]), 2);
+        assert_eq!(mode_class(&[0.05, 0.95, 0.0], 0.9), (TT, 0.95, TT));
+        assert_eq!(mode_class(&[0.3, 0.3, 0.4], 0.9), (MIXED, 0.4, PLANET));
+        assert_eq!(mode_class(&[0.9, 0.1, 0.0], 0.9), (RA, 0.9, RA));   // at the threshold: typed
+        let (ty, pu, best) = mode_class(&[0.5, nan, 0.9], 0.0);
+        assert!(ty == MIXED && pu.is_nan() && best == TT);
+    }
+
+    #[test]
+    fn residual_gram_is_the_dot_products_bit_for_bit() {
+        // the side-by-side sums of `residual_fraction` against the dot products of the rows
+        let (layout, params) = crate::model::example_gear(5, 0.024);
+        let mut m = vec![0.0; layout.n_dof()];
+        crate::model::mass_diagonal(&layout, &params, &mut m);
+        let alpha: Vec<f64> = (0..5).map(|i| 0.3 + 1.2 * i as f64).collect();
+        let basis = PurityBasis::new(&alpha, &m);
+        let resid: Vec<f64> = (0..DOFS * 5).map(|k| ((k * 7919) % 23) as f64 / 7.0 - 1.5 + 1e-3 * k as f64).collect();
+        let mut g = Matrix6::<f64>::zeros();
+        for a in 0..DOFS {
+            for b in 0..DOFS {
+                g[(a, b)] = resid[a * 5..(a + 1) * 5].iter().zip(&resid[b * 5..(b + 1) * 5]).map(|(x, y)| x * y).sum::<f64>();
+            }
+        }
+        assert_eq!(basis.residual_fraction(&resid, 2.0).to_bits(), (top_eigenvalue(&g) / 2.0).to_bits());
     }
 
     #[test]

@@ -2,13 +2,16 @@
 //! `planetmodes.modes.solve_modes`): the accurate solve (structured or factored, the
 //! solvers of `_core.solve_structured` and `_core.solve_factored`, kept per thread the
 //! same way), the M-norm check's numbers and the canonical basis with its purities
-//! (`modal::canonical`, as `_core.canonical_modes`), without handing the shapes to Python
-//! and back between the steps.
+//! (`modal::canonical`, as `_core.canonical_modes`) and, when asked, the types from those
+//! purities (`modal::purity::mode_class`, as `_core.mode_classes`), without handing the
+//! shapes to Python and back between the steps.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
+use super::classify::{check_classes_args, classes_to_py, Classes};
 use super::factored::FACTORED;
 use super::{cached, columns_to_py, gear_args, held_arg, run_detached, STRUCTURED};
 use crate::modal::canonical;
@@ -24,10 +27,12 @@ type GearModes<'py> = (
     Option<Bound<'py, PyArray2<f64>>>,
     Bound<'py, PyArray1<f64>>,
     (usize, f64),
+    Option<Classes<'py>>,
 );
 
 /// The modes of one gear: (method, eigenvalues (N,), shapes (n, N), multiplicity (N,) int64
-/// or None, purities (N, 3) or None, bounds (N,), (worst, its M-norm^2)).
+/// or None, purities (N, 3) read-only or None, bounds (N,), (worst, its M-norm^2), classes
+/// or None).
 ///
 /// `method`: "structured", "full" or "auto" (structured when the gear qualifies: no DOF
 /// held and `_core.tuned_reason` None; else full); the first item names the solver that
@@ -37,8 +42,12 @@ type GearModes<'py> = (
 /// the canonical basis of `_core.canonical_modes` (relative group tolerance `rtol`) with
 /// the multiplicities and purities (RA, TT, P) of it; otherwise, or when a degenerate
 /// group is not of one type, the solver's shapes and None, None.
+///
+/// `classes`: None, or (min_purity, names) to have the types of the canonical modes too:
+/// then the last item is `_core.mode_classes(purities, min_purity, names)`, `Modes`'
+/// (types, purity, best types); None with the purities.
 #[pyfunction]
-#[pyo3(signature = (planets, bearing_counts, params, method, held, rtol, norm_tol))]
+#[pyo3(signature = (planets, bearing_counts, params, method, held, rtol, norm_tol, classes=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gear_modes<'py>(
     py: Python<'py>,
@@ -49,7 +58,11 @@ pub(crate) fn gear_modes<'py>(
     held: Option<Vec<bool>>,
     rtol: f64,
     norm_tol: f64,
+    classes: Option<(f64, Bound<'py, PyTuple>)>,
 ) -> PyResult<GearModes<'py>> {
+    if let Some((min_purity, names)) = &classes {
+        check_classes_args(*min_purity, names)?;
+    }
     let (l, x) = gear_args(planets, bearing_counts, params)?;
     let held = held_arg(&l, held)?;
     if rtol.is_nan() || rtol < 0.0 {
@@ -98,23 +111,51 @@ pub(crate) fn gear_modes<'py>(
     })?;
     let (vals, q, bounds, worst, canon) = out;
     let count = vals.len();
-    let (mult, pur) = match canon {
+    let (mult, pur, types) = match canon {
         Some(c) => {
+            let types = match &classes {
+                Some((min_purity, names)) => Some(classes_to_py(py, &c.purities, *min_purity, names)?),
+                None => None,
+            };
             let mult: Vec<i64> = c.multiplicity.iter().map(|&g| g as i64).collect();
             let pur: Vec<f64> = c.purities.iter().flatten().copied().collect();
-            let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode");
-            (Some(mult.into_pyarray(py)), Some(pur.into_pyarray(py)))
+            let pur = numpy::ndarray::Array2::from_shape_vec((count, 3), pur).expect("3 per mode").into_pyarray(py);
+            // read-only, as `Modes` keeps them (a flag cleared here costs nothing; in Python
+            // a cold `setflags` call cost 2 us)
+            // SAFETY: the array was made just above and nothing else refers to it (what
+            // `PyReadwriteArray::make_nonwriteable` does, without the borrow bookkeeping).
+            unsafe { (*numpy::npyffi::objects::_PyArray_GET_ITEM_DATA(pur.as_array_ptr())).flags &= !numpy::npyffi::NPY_ARRAY_WRITEABLE };
+            (Some(mult.into_pyarray(py)), Some(pur), types)
         }
-        None => (None, None),
+        None => (None, None, None),
     };
     let name = if structured { "structured" } else { "full" };
-    Ok((name, vals.into_pyarray(py), columns_to_py(py, n, count, q), mult, pur, bounds.into_pyarray(py), worst))
+    Ok((name, vals.into_pyarray(py), columns_to_py(py, n, count, q), mult, pur, bounds.into_pyarray(py), worst, types))
 }
 
 /// (j, q_j^T M q_j) of the column j (of the `count` columns of `q`, n = `m.len()` rows)
 /// whose squared M-norm is farthest from 1, the first NaN if any (numpy's argmax of
-/// |norms - 1|); (0, 1) for no columns.
+/// |norms - 1|); (0, 1) for no columns. Compiled for AVX2 when the CPU has it (the same
+/// bits: no FMA, the same eight partial sums).
 fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { worst_norm_avx2(q, m, count) };
+        }
+    }
+    worst_norm_any(q, m, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn worst_norm_avx2(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
+    worst_norm_any(q, m, count)
+}
+
+#[inline(always)]
+fn worst_norm_any(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
     let n = m.len();
     let mut worst = (0, 1.0f64);
     for j in 0..count {
@@ -131,6 +172,7 @@ fn worst_norm(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
 
 /// `sum_i x_i^2 m_i` in eight independent partial sums (a serial sum is one add chain
 /// per column; the bits are those of this order on every machine).
+#[inline(always)]
 fn m_norm2(x: &[f64], m: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let (xc, mc) = (x.chunks_exact(8), m.chunks_exact(8));
