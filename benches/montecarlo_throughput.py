@@ -41,7 +41,6 @@ if __name__ == "__main__":
 import argparse  # noqa: E402
 import datetime  # noqa: E402
 import json  # noqa: E402
-import resource  # noqa: E402
 import subprocess  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402

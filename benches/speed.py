@@ -67,7 +67,7 @@ def main(argv: list[str]) -> None:
         lines.append(f"| {r['p']} ({r['n']}) | {r['static'] * 1e3:.2f} | {r['spinning'] * 1e3:.2f} | "
                      f"{r['spinning'] / r['static']:.1f} | {r['campbell']:.2f} | "
                      f"{r['campbell'] / SPEEDS / r['static']:.1f} |")
-    lines += ["", f"| p (n) | Monte Carlo per sample, static (us) | at speed (us) | at speed / static |",
+    lines += ["", "| p (n) | Monte Carlo per sample, static (us) | at speed (us) | at speed / static |",
               "|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['p']} ({r['n']}) | {r['mc_static'] * 1e6:.0f} | {r['mc_speed'] * 1e6:.0f} | "

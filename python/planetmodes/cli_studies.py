@@ -253,7 +253,7 @@ def _value(text: str, path: str, relative: bool, what: str) -> float:
         pass
     unit = field_unit(path.split("+")[0].strip())
     if relative or not unit or not text.strip()[:1].isdigit() and not text.strip()[:2].lstrip("+-.")[:1].isdigit():
-        raise cli.InputError(f"--values: START and STOP must be numbers"
+        raise cli.InputError("--values: START and STOP must be numbers"
                              + ("" if relative or not unit else " or quantities such as '5 kN/um'")
                              + f", got {text!r} for {what}")
     from .units import to_si

@@ -14,7 +14,7 @@ import numpy as np
 from . import _core, parameters
 from .config import ConfigError, ResolvedGear, number, resolve_normalized, validate
 from .overlap import check_planets
-from .schema import BODY_TABLES, CENTRAL_MEMBERS, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
+from .schema import BODY_TABLES, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
 from .units import to_si
 from .toml import dumps_toml, load_toml
 
