@@ -14,13 +14,15 @@
 //! * [`jacobi`]: the one-sided Jacobi SVD of high relative accuracy (`dgejsv`), its sweeps
 //!   and their eigenvector preconditioner in [`jacobi_sweeps`], its blocked pivoted QR
 //!   (`dgeqp3`) in [`jacobi_qr`], the multi-column dot and axpy kernels in
-//!   [`jacobi_kernels`] and the register-blocked product in [`jacobi_gemm`].
+//!   [`jacobi_kernels`] and the register-blocked product in [`jacobi_gemm`]; its complex
+//!   counterpart for Hermitian factors in [`jacobi_complex`].
 //! * [`lanes`]: aligned 8-row column storage and the lane kernels' arithmetic.
 
 pub(crate) mod eigen;
 pub(crate) mod hermitian;
 pub(crate) mod householder;
 pub(crate) mod jacobi;
+pub(crate) mod jacobi_complex;
 pub(crate) mod jacobi_gemm;
 pub(crate) mod jacobi_kernels;
 pub(crate) mod jacobi_qr;
