@@ -128,6 +128,7 @@ impl ComplexJacobiSvd {
     }
 
     /// Whether the Jacobi step starts from `X V0` (the default) or from `X` (`V0 = I`).
+    #[cfg(test)]
     pub fn set_preconditioning(&mut self, on: bool) {
         self.pre = on;
     }

@@ -35,6 +35,7 @@
 
 use crate::error::SolveError;
 use crate::linalg::jacobi::JacobiSvd;
+use crate::linalg::jacobi_complex::ComplexJacobiSvd;
 use crate::model::elements::Coupling;
 use crate::model::{Layout, FIRST_PLANET};
 
@@ -47,6 +48,15 @@ use std::f64::consts::PI;
 /// entry by entry. The rows are evaluated by trigonometry at angles half a turn apart,
 /// so a first harmonic passes at a few eps; a constant part is of the order of the row.
 const HARMONIC_TOL: f64 = 1e-12;
+
+/// Relative tolerance of the quarter-turn pairing of the TT rows
+/// ([`TypeFactor::pair_rows`], [`TypeFactor::complex_rows`]): a row `r'` is the partner
+/// of `r = [a, b]` when `|r' -+ [-b, a]| <= PAIR_TOL max |r|` entry by entry. The
+/// partner of a planet row is the row of the planet a quarter turn on, evaluated by
+/// trigonometry (a few eps off), and the complex factor keeps the lead row only: a
+/// row-wise perturbation of at most `PAIR_TOL` relative, inside the Jacobi SVD's own
+/// row-wise backward error (`n_T eps`, n_T = 24).
+const PAIR_TOL: f64 = 16.0 * f64::EPSILON;
 use super::structured::{RA, TT};
 
 /// The columns of problem `ty` (RA, TT or PLANET), `structured_basis`'s.
@@ -69,6 +79,18 @@ pub(super) struct TypeFactor {
     /// M_T^-1/2 of the columns
     s: Vec<f64>,
     svd: JacobiSvd,
+    /// TT: the complex factor (one row per quarter-turn pair of rows, `n / 2` columns),
+    /// its SVD and outputs; `pairs` the (lead, partner) rows of the last geometry, empty
+    /// when the rows do not pair (then the real SVD solves); `complex` false forces
+    /// the real SVD (tests and comparisons)
+    complex: bool,
+    pairs: Vec<(usize, usize)>,
+    csvd: ComplexJacobiSvd,
+    cre: Vec<f64>,
+    cim: Vec<f64>,
+    csigma: Vec<f64>,
+    cvr: Vec<f64>,
+    cvi: Vec<f64>,
     rank: RankCache,
     sigma: Vec<f64>,
     v: Vec<f64>,
@@ -107,6 +129,14 @@ impl TypeFactor {
             cap,
             s: vec![0.0; n],
             svd: JacobiSvd::new(n),
+            complex: ty == TT && n % 2 == 0,
+            pairs: Vec::with_capacity(cap / 2),
+            csvd: ComplexJacobiSvd::new(n / 2),
+            cre: vec![0.0; cap * n / 2],
+            cim: vec![0.0; cap * n / 2],
+            csigma: vec![0.0; n / 2],
+            cvr: vec![0.0; n * n / 4],
+            cvi: vec![0.0; n * n / 4],
             rank: RankCache::new(),
             sigma: vec![0.0; n],
             v: vec![0.0; n * n],
@@ -139,10 +169,32 @@ impl TypeFactor {
         if self.ty == TT && n_zero % 2 == 1 {
             return Err(SolveError::Eigen(format!("the translational-tilting problem has an odd structural zero count {n_zero} (its modes come in pairs); use method=\"full\"")));
         }
+        let complex_rows = self.complex_rows(rows);
         let f = &self.f[..rows * n];
         match vecs {
             Some(q) => {
-                self.svd.with_vectors(f, rows, &mut self.sigma, &mut self.v)?;
+                match complex_rows {
+                    Some(rc) => {
+                        let h = n / 2;
+                        self.csvd.with_vectors(&self.cre[..rc * h], &self.cim[..rc * h], rc, &mut self.csigma, &mut self.cvr, &mut self.cvi)?;
+                        // singular vector z of the complex factor: the pair [Re z; Im z], [-Im z; Re z]
+                        for i in 0..h {
+                            self.sigma[2 * i] = self.csigma[i];
+                            self.sigma[2 * i + 1] = self.csigma[i];
+                            let (zr, zi) = (&self.cvr[i * h..(i + 1) * h], &self.cvi[i * h..(i + 1) * h]);
+                            let (v0, v1) = self.v[2 * i * n..(2 * i + 2) * n].split_at_mut(n);
+                            v0[..h].copy_from_slice(zr);
+                            v0[h..].copy_from_slice(zi);
+                            for (d, &a) in v1[..h].iter_mut().zip(zi) {
+                                *d = -a;
+                            }
+                            v1[h..].copy_from_slice(zr);
+                        }
+                    }
+                    None => {
+                        self.svd.with_vectors(f, rows, &mut self.sigma, &mut self.v)?;
+                    }
+                }
                 // ascending: column j of q is right singular vector n-1-j, u = M_T^-1/2 v
                 for j in 0..n {
                     let src = &self.v[(n - 1 - j) * n..(n - j) * n];
@@ -151,9 +203,19 @@ impl TypeFactor {
                     }
                 }
             }
-            None => {
-                self.svd.values(f, rows, &mut self.sigma)?;
-            }
+            None => match complex_rows {
+                Some(rc) => {
+                    let h = n / 2;
+                    self.csvd.values(&self.cre[..rc * h], &self.cim[..rc * h], rc, &mut self.csigma)?;
+                    for i in 0..h {
+                        self.sigma[2 * i] = self.csigma[i];
+                        self.sigma[2 * i + 1] = self.csigma[i];
+                    }
+                }
+                None => {
+                    self.svd.values(f, rows, &mut self.sigma)?;
+                }
+            },
         }
         let sigma = |j: usize| self.sigma[n - 1 - j];
         for (j, v) in vals.iter_mut().enumerate() {
@@ -169,6 +231,70 @@ impl TypeFactor {
         }
         zeros_and_bounds(vals, n_zero, kappa, self.sigma[0] * self.sigma[0], bounds)?;
         Ok(n_zero)
+    }
+
+    /// Whether the real SVD (`false`) or, for TT rows that pair, the complex SVD of the
+    /// Hermitian factor (`true`, the default) solves the TT problem; for comparisons.
+    #[cfg(test)]
+    pub(super) fn set_complex(&mut self, on: bool) {
+        self.complex = on && self.ty == TT && self.cols.len() % 2 == 0;
+    }
+
+    /// TT: pairs the rows of G of the last geometry by the quarter turn `J [a, b] =
+    /// [-b, a]` (the columns' halves, `structured_basis::tt_columns`): each row with the
+    /// first later row equal to `+- J` of it to [`PAIR_TOL`] (G's rows are normalized).
+    /// Into `pairs`, the first of each as its lead; empty if a row has no partner.
+    fn pair_rows(&mut self) {
+        self.pairs.clear();
+        let n = self.cols.len();
+        if !self.complex {
+            return;
+        }
+        let rows = self.rows.len() + self.merged.len();
+        let g = &self.g[..rows * n];
+        let mut taken = vec![false; rows];
+        for r in 0..rows {
+            if taken[r] {
+                continue;
+            }
+            let lead = &g[r * n..(r + 1) * n];
+            match (r + 1..rows).find(|&q| !taken[q] && quarter_partner(lead, &g[q * n..(q + 1) * n]).is_some()) {
+                Some(q) => {
+                    taken[q] = true;
+                    self.pairs.push((r, q));
+                }
+                None => {
+                    self.pairs.clear();
+                    return;
+                }
+            }
+        }
+    }
+
+    /// TT with paired rows whose rows of F (the `rows` just built) are pairs `f`, `+- J f`
+    /// to [`PAIR_TOL`]: the complex factor into `cre`, `cim`, one row `a - i b` per
+    /// lead row `f = [a, b]` (the real embedding `[[Re, -Im], [Im, Re]]` of that
+    /// factor has the rows `[a, b]` and `[-b, a]`: F with each partner row replaced by
+    /// `+- J` of its lead, the same Gram to `PAIR_TOL` row by row). Returns its row
+    /// count, or None (the real SVD solves).
+    fn complex_rows(&mut self, rows: usize) -> Option<usize> {
+        let n = self.cols.len();
+        if !self.complex || self.pairs.is_empty() || 2 * self.pairs.len() != rows {
+            return None;
+        }
+        let h = n / 2;
+        let f = &self.f[..rows * n];
+        if !self.pairs.iter().all(|&(r, q)| quarter_partner(&f[r * n..(r + 1) * n], &f[q * n..(q + 1) * n]).is_some()) {
+            return None;
+        }
+        for (i, &(r, _)) in self.pairs.iter().enumerate() {
+            let fr = &f[r * n..(r + 1) * n];
+            self.cre[i * h..(i + 1) * h].copy_from_slice(&fr[..h]);
+            for (d, &b) in self.cim[i * h..(i + 1) * h].iter_mut().zip(&fr[h..]) {
+                *d = -b;
+            }
+        }
+        Some(self.pairs.len())
     }
 
     /// The structural zero count of this problem when, besides the springs, the columns
@@ -193,6 +319,7 @@ impl TypeFactor {
             self.built = None;
             self.rank_kappa = None;
             self.project(virt, inv_l)?;
+            self.pair_rows();
             self.built = Some(id);
         }
         Ok(self.rows.len() + self.merged.len())
@@ -383,6 +510,22 @@ impl TypeFactor {
     }
 }
 
+/// Whether `q = s J r` to [`PAIR_TOL`] `max |r|` entry by entry for a sign `s`
+/// (`J [a, b] = [-b, a]`, the halves of the even-length rows); the sign, or None.
+fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
+    let h = r.len() / 2;
+    let big = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if big == 0.0 || r.len() % 2 == 1 {
+        return None;
+    }
+    let tol = PAIR_TOL * big;
+    let jr = |i: usize| if i < h { -r[i + h] } else { r[i - h] };
+    // the sign from the largest entry of J r
+    let at = (0..r.len()).max_by(|&i, &j| jr(i).abs().total_cmp(&jr(j).abs()))?;
+    let s = if (q[at] >= 0.0) == (jr(at) >= 0.0) { 1.0 } else { -1.0 };
+    q.iter().enumerate().all(|(i, &v)| (v - s * jr(i)).abs() <= tol).then_some(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -461,6 +604,40 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+}
+#[cfg(test)]
+mod probe {
+    use super::*;
+    use crate::model::{example_gear, mass_diagonal};
+    /// Wall time of the TT solve (real vs complex SVD), p = 12, interleaved, best of.
+    #[test]
+    #[ignore]
+    fn probe_tt_real_vs_complex() {
+        let p = 12;
+        let rs = 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0);
+        let (l, x) = example_gear(p, rs);
+        let mut virt = Virtual::new(&l);
+        virt.fill(&l, &x);
+        let mut m = vec![0.0; l.n_dof()];
+        mass_diagonal(&l, &x, &mut m);
+        let inv_l = virt.inverse_moment_arm();
+        let mut fs = [TypeFactor::new(TT, &virt.layout), TypeFactor::new(TT, &virt.layout)];
+        fs[0].set_complex(false);
+        let (mut vals, mut bounds, mut vecs) = (vec![0.0; 24], vec![0.0; 24], vec![0.0; 576]);
+        for vectors in [true, false] {
+            let mut best = [f64::INFINITY; 2];
+            for _ in 0..200 {
+                for (k, f) in fs.iter_mut().enumerate() {
+                    let t = std::time::Instant::now();
+                    for _ in 0..20 {
+                        f.solve(&virt, &m, inv_l, &mut vals, &mut bounds, vectors.then_some(&mut vecs[..])).unwrap();
+                    }
+                    best[k] = best[k].min(t.elapsed().as_secs_f64() / 20.0 * 1e6);
+                }
+            }
+            println!("vectors {vectors}: real {:.1} us, complex {:.1} us", best[0], best[1]);
         }
     }
 }
