@@ -24,7 +24,7 @@
 //! 5. one-sided (Hestenes) Jacobi on the columns of `X V0`: cyclic sweeps over the pairs
 //!    (p, q) with de Rijk's pivoting (before each p the column of largest norm among
 //!    p..k moves to p), a rotation whenever `|x_p^H x_q| > tol ||x_p|| ||x_q||` with
-//!    `tol = sqrt(n) eps`, stopping after a sweep without rotation. With
+//!    `tol = sqrt(2n) eps` (the real SVD's tolerance for the 2n real entries), stopping after a sweep without rotation. With
 //!    `g = x_p^H x_q = |g| e^(i phi)` the rotation is the real Rutishauser rotation of
 //!    `x_p` and `e^(-i phi) x_q` (whose product `|g|` is real), its second column then
 //!    multiplied by `e^(i phi)`: `x_p <- c x_p - conj(s') x_q`, `x_q <- s' x_p + c x_q`,
@@ -46,7 +46,7 @@
 //! singular values satisfy `|sigma~_i - sigma_i| <= c n eps kappa(B) sigma_i`, however
 //! wide the spread of `D1` and `D2`. A null direction gets a singular value of order
 //! `eps sigma_max` (not 0); telling it apart is the caller's business (structure). The
-//! right singular vectors are orthonormal to about `sqrt(n) eps`, each accurate to
+//! right singular vectors are orthonormal to about `sqrt(2n) eps`, each accurate to
 //! about `n eps kappa(B)` over its relative gap.
 //!
 //! Range: entries below `1e-150` times the largest are lost to underflow of their squares.
@@ -63,7 +63,7 @@
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
 use crate::linalg::hermitian::HermEigen;
-use crate::linalg::jacobi_kernels::dot;
+use crate::linalg::jacobi_kernels::{dot, dots};
 use crate::linalg::jacobi_sweeps::{sort_desc, MAX_SWEEPS};
 
 /// Reusable buffers of the complex Jacobi SVD of matrices with `n` columns.
@@ -275,7 +275,8 @@ impl ComplexJacobiSvd {
             let mut best = (j, -1.0);
             for c in j..n {
                 let col = &a[2 * m * c..2 * m * (c + 1)];
-                let s = sq_norm(&col[j..m]) + sq_norm(&col[m + j..2 * m]);
+                let (re, im) = (&col[j..m], &col[m + j..2 * m]);
+                let s = dot(re, re) + dot(im, im);
                 if s > best.1 {
                     best = (c, s);
                 }
@@ -290,7 +291,8 @@ impl ComplexJacobiSvd {
             let col = &mut head[2 * m * j..];
             let (cr, ci) = col.split_at_mut(m);
             let (ar, ai) = (cr[j], ci[j]);
-            let xnorm2 = sq_norm(&cr[j + 1..m]) + sq_norm(&ci[j + 1..m]);
+            let (br, bi) = (&cr[j + 1..m], &ci[j + 1..m]);
+            let xnorm2 = dot(br, br) + dot(bi, bi);
             if xnorm2 == 0.0 && ai == 0.0 {
                 continue; // H = I
             }
@@ -312,12 +314,11 @@ impl ComplexJacobiSvd {
             for c in 0..n - j - 1 {
                 let y = &mut tail[2 * m * c..2 * m * (c + 1)];
                 let (yr, yi) = y.split_at_mut(m);
-                let (mut wr, mut wi) = (yr[j], yi[j]);
-                for r in j + 1..m {
-                    // conj(v_r) y_r
-                    wr += cr[r] * yr[r] + ci[r] * yi[r];
-                    wi += cr[r] * yi[r] - ci[r] * yr[r];
-                }
+                // w = v^H y = y_j + sum_r conj(v_r) y_r
+                let (vr, vi) = (&cr[j + 1..m], &ci[j + 1..m]);
+                let [a, b] = dots(vr, [&yr[j + 1..m], &yi[j + 1..m]]);
+                let [c, d] = dots(vi, [&yi[j + 1..m], &yr[j + 1..m]]);
+                let (wr, wi) = (yr[j] + (a + c), yi[j] + (b - d));
                 // f = conj(tau) w
                 let (fr, fi) = (tr * wr + ti * wi, tr * wi - ti * wr);
                 yr[j] -= fr;
@@ -343,14 +344,11 @@ impl ComplexJacobiSvd {
         for j in 0..k {
             let (xjr, xji) = (&x[2 * n * j..2 * n * j + n], &x[2 * n * j + n..2 * n * (j + 1)]);
             for i in j..k {
-                let (xir, xii) = (&x[2 * n * i..2 * n * i + n], &x[2 * n * i + n..2 * n * (i + 1)]);
-                let (mut sr, mut si) = (0.0, 0.0);
-                for l in i..n {
-                    sr += xir[l] * xjr[l] + xii[l] * xji[l];
-                    si += xir[l] * xji[l] - xii[l] * xjr[l];
-                }
-                gr[j * k + i] = sr;
-                gi[j * k + i] = si;
+                let (xir, xii) = (&x[2 * n * i + i..2 * n * i + n], &x[2 * n * i + n + i..2 * n * (i + 1)]);
+                let [a, b] = dots(xir, [&xjr[i..], &xji[i..]]);
+                let [c, d] = dots(xii, [&xji[i..], &xjr[i..]]);
+                gr[j * k + i] = a + c;
+                gi[j * k + i] = b - d;
             }
         }
         let tol = rotation_tol(n);
@@ -375,26 +373,28 @@ impl ComplexJacobiSvd {
             let src = k - 1 - j;
             let (vjr, vji) = (&vr[src * k..(src + 1) * k], &vi[src * k..(src + 1) * k]);
             let (outr, outi) = x[2 * n * j..2 * n * (j + 1)].split_at_mut(n);
-            for r in 0..n {
-                let (mut sr, mut si) = (0.0, 0.0);
-                for l in 0..k.min(r + 1) {
-                    let (xr, xi) = (copy[2 * n * l + r], copy[2 * n * l + n + r]);
-                    sr += xr * vjr[l] - xi * vji[l];
-                    si += xr * vji[l] + xi * vjr[l];
+            outr.fill(0.0);
+            outi.fill(0.0);
+            // each entry a sum over l ascending (rows r >= l), as axpys that vectorize
+            for l in 0..k {
+                let (vr, vi) = (vjr[l], vji[l]);
+                let (xr, xi) = (&copy[2 * n * l + l..2 * n * l + n], &copy[2 * n * l + n + l..2 * n * (l + 1)]);
+                for (((or, oi), &a), &b) in outr[l..].iter_mut().zip(outi[l..].iter_mut()).zip(xr).zip(xi) {
+                    *or += a * vr - b * vi;
+                    *oi += a * vi + b * vr;
                 }
-                outr[r] = sr;
-                outi[r] = si;
             }
         }
         true
     }
 }
 
-/// The sweeps rotate a pair of columns (length `rows`) when
-/// `|x_p^H x_q| > rotation_tol(rows) ||x_p|| ||x_q||`: `sqrt(rows) eps`.
+/// The sweeps rotate a pair of columns (`rows` complex entries) when
+/// `|x_p^H x_q| > rotation_tol(rows) ||x_p|| ||x_q||`: `sqrt(2 rows) eps`, the real
+/// SVD's `sqrt(rows) eps` for the `2 rows` real entries of a column.
 #[inline(always)]
 fn rotation_tol(rows: usize) -> f64 {
-    (rows as f64).sqrt() * f64::EPSILON
+    ((2 * rows) as f64).sqrt() * f64::EPSILON
 }
 
 /// `|re + i im|`: the root of the sum of squares, `hypot` only when that underflows.
@@ -547,3 +547,44 @@ fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
 #[cfg(test)]
 #[path = "jacobi_complex_tests.rs"]
 mod tests;
+
+/// Wall time of the steps of one SVD (best of `reps`, microseconds): sort, QR, X,
+/// preconditioner, sweeps; and the sweep count. For the probes (`--ignored`).
+#[cfg(test)]
+pub(crate) fn probe_steps(re: &[f64], im: &[f64], m: usize, n: usize, reps: usize, pre: bool) -> ([f64; 5], usize) {
+    use std::time::Instant;
+    let mut ws = ComplexJacobiSvd::new(n);
+    ws.set_preconditioning(pre);
+    let mut best = [f64::INFINITY; 5];
+    let mut count = 0;
+    for _ in 0..reps {
+        let mut t = [0.0; 6];
+        let t0 = Instant::now();
+        ws.sort_rows(re, im, m, 1.0);
+        t[0] = t0.elapsed().as_secs_f64();
+        ws.qr_pivoted(m);
+        t[1] = t0.elapsed().as_secs_f64();
+        let k = m.min(n);
+        let x = &mut ws.x[..2 * n * k];
+        x.fill(0.0);
+        for i in 0..k {
+            for j in i..n {
+                x[2 * n * i + j] = ws.a[2 * m * j + i];
+                x[2 * n * i + n + j] = -ws.a[2 * m * j + m + i];
+            }
+        }
+        t[2] = t0.elapsed().as_secs_f64();
+        if ws.pre {
+            ws.precondition(k);
+        }
+        t[3] = t0.elapsed().as_secs_f64();
+        count = sweeps(&mut ws.x[..2 * n * k], n, k, &mut ws.sq[..k], &mut ws.norm[..k]).unwrap();
+        t[4] = t0.elapsed().as_secs_f64();
+        let mut prev = 0.0;
+        for (b, &v) in best.iter_mut().zip(&t[..5]) {
+            *b = b.min((v - prev) * 1e6);
+            prev = v;
+        }
+    }
+    (best, count)
+}

@@ -513,17 +513,29 @@ impl TypeFactor {
 /// Whether `q = s J r` to [`PAIR_TOL`] `max |r|` entry by entry for a sign `s`
 /// (`J [a, b] = [-b, a]`, the halves of the even-length rows); the sign, or None.
 fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
-    let h = r.len() / 2;
-    let big = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if big == 0.0 || r.len() % 2 == 1 {
+    let n = r.len();
+    if n % 2 == 1 || q.len() != n {
         return None;
     }
+    let h = n / 2;
+    let (ra, rb) = r.split_at(h);
+    let (qa, qb) = q.split_at(h);
+    // the largest |r_i| (first on ties): J r has it at the partner position
+    let (mut at, mut big) = (0, 0.0f64);
+    for (i, v) in r.iter().enumerate() {
+        if v.abs() > big {
+            (at, big) = (i, v.abs());
+        }
+    }
+    if big == 0.0 {
+        return None;
+    }
+    // (J r)_i = -r_(i+h) for i < h, r_(i-h) after: the sign from its largest entry
+    let (jr, qv) = if at < h { (r[at], qb[at]) } else { (-r[at], qa[at - h]) };
+    let s = if (qv >= 0.0) == (jr >= 0.0) { 1.0 } else { -1.0 };
     let tol = PAIR_TOL * big;
-    let jr = |i: usize| if i < h { -r[i + h] } else { r[i - h] };
-    // the sign from the largest entry of J r
-    let at = (0..r.len()).max_by(|&i, &j| jr(i).abs().total_cmp(&jr(j).abs()))?;
-    let s = if (q[at] >= 0.0) == (jr(at) >= 0.0) { 1.0 } else { -1.0 };
-    q.iter().enumerate().all(|(i, &v)| (v - s * jr(i)).abs() <= tol).then_some(s)
+    let ok = qa.iter().zip(rb).all(|(&v, &b)| (v + s * b).abs() <= tol) && qb.iter().zip(ra).all(|(&v, &a)| (v - s * a).abs() <= tol);
+    ok.then_some(s)
 }
 
 #[cfg(test)]
@@ -544,6 +556,73 @@ mod tests {
             }
         }
         out
+    }
+
+    /// The TT problem by the complex SVD of the Hermitian factor (the default: the rows
+    /// pair) and by the real SVD of the 24-column factor: the same structural zeros,
+    /// eigenvalues within the sum of their bounds, every pair spanning the same
+    /// M_T-orthonormal eigenspace (for pairs apart from the others), each pair exactly
+    /// one value; values-only and vectors paths the same bits.
+    #[test]
+    fn complex_and_real_tt_solves_agree() {
+        for p in [3, 4, 5, 7, 12] {
+            let rs = if p <= 6 { 0.024 } else { 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0) };
+            let (l, x0) = example_gear(p, rs);
+            let mut graded = x0.clone();
+            for i in 0..p {
+                graded[l.planet_angle(i)] += 0.3;
+                graded[l.ring_mesh(i, MeshField::TiltStiffness)] *= 0.2;
+            }
+            graded[l.bearing(RING, 0, BearingField::Torsional)] = 5e12;
+            graded[l.bearing(CARRIER, 1, BearingField::Torsional)] = 250.0;
+            let mut free = x0.clone();
+            for k in 0..2 {
+                for b in [RING, CARRIER] {
+                    free[l.bearing(b, k, BearingField::Radial)] = 0.0;
+                }
+            }
+            for (what, x) in [("plain", &x0), ("graded", &graded), ("free", &free)] {
+                let mut virt = Virtual::new(&l);
+                virt.fill(&l, x);
+                let mut m = vec![0.0; l.n_dof()];
+                mass_diagonal(&l, x, &mut m);
+                let inv_l = virt.inverse_moment_arm();
+                let n = 24;
+                let mut out = Vec::new();
+                for complex in [true, false] {
+                    let mut f = TypeFactor::new(TT, &virt.layout);
+                    f.set_complex(complex);
+                    let (mut vals, mut bounds, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n]);
+                    let z = f.solve(&virt, &m, inv_l, &mut vals, &mut bounds, Some(&mut q)).unwrap();
+                    let rows = f.rows.len() + f.merged.len();
+                    assert_eq!(f.complex_rows(rows).is_some(), complex, "p = {p} {what}: the rows pair");
+                    let (mut v2, mut b2) = (vec![0.0; n], vec![0.0; n]);
+                    assert_eq!(f.solve(&virt, &m, inv_l, &mut v2, &mut b2, None).unwrap(), z);
+                    assert_eq!(v2.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), vals.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                    let mt: Vec<f64> = f.cols.iter().map(|&c| mass(&m, c)).collect();
+                    out.push((z, vals, bounds, q, mt));
+                }
+                let ((z, vc, bc, qc, mt), (zr, vr, br, qr, _)) = (&out[0], &out[1]);
+                assert_eq!(z, zr, "p = {p} {what}");
+                assert_eq!(z % 2, 0);
+                for j in 0..n {
+                    assert!((vc[j] - vr[j]).abs() <= (bc[j] + br[j]) * vr[j], "p = {p} {what} {j}: {} vs {} (bounds {:e}, {:e})", vc[j], vr[j], bc[j], br[j]);
+                }
+                for a in (*z..n).step_by(2) {
+                    assert_eq!(vc[a], vc[a + 1]);
+                    let gap = |b: usize| ((vc[b] - vc[a]) / vc[a]).abs();
+                    if (*z..n).filter(|&b| b != a && b != a + 1).any(|b| gap(b) < 1e-6) {
+                        continue;
+                    }
+                    // C = A^T M_T B of the two pairs' columns, orthogonal when they span one space
+                    let col = |q: &[f64], j: usize| q[j * n..(j + 1) * n].to_vec();
+                    for i in [a, a + 1] {
+                        let s: f64 = [a, a + 1].iter().map(|&j| (0..n).map(|r| col(qc, i)[r] * mt[r] * col(qr, j)[r]).sum::<f64>().powi(2)).sum();
+                        assert!((s - 1.0).abs() < 1e-8, "p = {p} {what} pair {a}: {s}");
+                    }
+                }
+            }
+        }
     }
 
     /// The rows as built (TT from two virtual planets a quarter turn apart, single-entry
@@ -639,5 +718,16 @@ mod probe {
             }
             println!("vectors {vectors}: real {:.1} us, complex {:.1} us", best[0], best[1]);
         }
+        let f = &mut fs[1];
+        let rc = f.complex_rows(f.rows.len() + f.merged.len()).unwrap();
+        for pre in [true, false] {
+            let (t, sw) = crate::linalg::jacobi_complex::probe_steps(&f.cre[..rc * 12], &f.cim[..rc * 12], rc, 12, 300, pre);
+            println!("complex steps (sort, QR, X, pre, sweeps) {t:.2?} us, {sw} sweeps");
+        }
+        let t = std::time::Instant::now();
+        for _ in 0..1000 {
+            std::hint::black_box(f.complex_rows(rc * 2));
+        }
+        println!("complex_rows {:.2} us", t.elapsed().as_secs_f64() * 1e3);
     }
 }
