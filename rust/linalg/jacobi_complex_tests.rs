@@ -53,20 +53,20 @@ impl Cm {
     }
 
     fn scale_rows(mut self, d: &[f64]) -> Self {
-        for r in 0..self.m {
-            for c in 0..self.n {
-                self.re[r * self.n + c] *= d[r];
-                self.im[r * self.n + c] *= d[r];
+        let n = self.n;
+        for part in [&mut self.re, &mut self.im] {
+            for (row, &w) in part.chunks_exact_mut(n).zip(d) {
+                row.iter_mut().for_each(|x| *x *= w);
             }
         }
         self
     }
 
     fn scale_cols(mut self, d: &[f64]) -> Self {
-        for r in 0..self.m {
-            for c in 0..self.n {
-                self.re[r * self.n + c] *= d[c];
-                self.im[r * self.n + c] *= d[c];
+        let n = self.n;
+        for part in [&mut self.re, &mut self.im] {
+            for row in part.chunks_exact_mut(n) {
+                row.iter_mut().zip(d).for_each(|(x, &w)| *x *= w);
             }
         }
         self

@@ -23,15 +23,27 @@
 //! and the full accurate solve agree to their bounds.
 //!
 //! Translational-tilting: the TT problem is Hermitian, `A + iB` with the real form
-//! `[[A, -B], [B, A]]` in the rotation-paired columns, every eigenvalue double. It is
-//! factored in that real basis (24 real columns: phi, x, cos and their quarter-turn
-//! partners theta, y, sin), not as the real embedding `[[Re, -Im], [Im, Re]]` of a
-//! complex factor: the same 24-column real SVD with half the rows, and no complex
-//! arithmetic. The singular values come in pairs equal to rounding; each pair (in
-//! descending order, after the structural zeros, whose count must be even) is given
-//! the one value `lambda = sigma_2j sigma_2j+1`, so the multiplicity is exact. Its two
-//! right singular vectors span the pair's eigenspace; the canonical basis inside it
-//! is chosen later (Python's `classify.canonical_shapes`).
+//! `[[A, -B], [B, A]]` in the rotation-paired columns (24 real columns: phi, x, cos and
+//! their quarter-turn partners theta, y, sin), every eigenvalue double. Its real rows
+//! come in quarter-turn pairs `f = [a, b]`, `J f = [-b, a]` (up to sign): a central
+//! bearing's x and y rows, a planet element's rows on the two virtual planets a quarter
+//! turn apart, the merged single-entry rows of partner columns. So `F_T` is the real
+//! embedding `[[Re, -Im], [Im, Re]]` of the complex factor `C_T` with one row `a - i b`
+//! per pair (12 columns, half the rows), `F_T^T F_T` the real form of `C_T^H C_T`, and
+//! the problem is solved by the complex one-sided Jacobi SVD of `C_T`
+//! ([`crate::linalg::jacobi_complex`], the accuracy class of the real one): each complex
+//! singular value is one double eigenvalue (the multiplicity exact by construction),
+//! each right singular vector `z` gives the pair `[Re z; Im z]`, `[-Im z; Re z]`. The
+//! pairs are found on G once per geometry ([`TypeFactor::pair_rows`]) and checked on
+//! the rows of F at every solve ([`TypeFactor::complex_rows`], to [`PAIR_TOL`]; the
+//! lead row of each pair stands for both, a perturbation inside the SVD's row-wise
+//! backward error); when they do not pair, the real Jacobi SVD of the 24 columns
+//! solves, and the singular values of each pair (equal to rounding, in descending
+//! order after the structural zeros, whose count must be even) are given the one value
+//! `lambda = sigma_2j sigma_2j+1`. The values-only and the vectors paths run the same
+//! SVD, so their values are the same bits. Structural zeros, `kappa` and the bounds
+//! stay on the real geometry G (24 columns). The canonical basis inside each pair's
+//! eigenspace is chosen later ([`super::structured_canonical`]).
 
 use crate::error::SolveError;
 use crate::linalg::jacobi::JacobiSvd;
@@ -129,7 +141,7 @@ impl TypeFactor {
             cap,
             s: vec![0.0; n],
             svd: JacobiSvd::new(n),
-            complex: ty == TT && n % 2 == 0,
+            complex: ty == TT && n.is_multiple_of(2),
             pairs: Vec::with_capacity(cap / 2),
             csvd: ComplexJacobiSvd::new(n / 2),
             cre: vec![0.0; cap * n / 2],
@@ -237,7 +249,7 @@ impl TypeFactor {
     /// Hermitian factor (`true`, the default) solves the TT problem; for comparisons.
     #[cfg(test)]
     pub(super) fn set_complex(&mut self, on: bool) {
-        self.complex = on && self.ty == TT && self.cols.len() % 2 == 0;
+        self.complex = on && self.ty == TT && self.cols.len().is_multiple_of(2);
     }
 
     /// TT: pairs the rows of G of the last geometry by the quarter turn `J [a, b] =
