@@ -23,18 +23,31 @@
 //! and the full accurate solve agree to their bounds.
 //!
 //! Translational-tilting: the TT problem is Hermitian, `A + iB` with the real form
-//! `[[A, -B], [B, A]]` in the rotation-paired columns, every eigenvalue double. It is
-//! factored in that real basis (24 real columns: phi, x, cos and their quarter-turn
-//! partners theta, y, sin), not as the real embedding `[[Re, -Im], [Im, Re]]` of a
-//! complex factor: the same 24-column real SVD with half the rows, and no complex
-//! arithmetic. The singular values come in pairs equal to rounding; each pair (in
-//! descending order, after the structural zeros, whose count must be even) is given
-//! the one value `lambda = sigma_2j sigma_2j+1`, so the multiplicity is exact. Its two
-//! right singular vectors span the pair's eigenspace; the canonical basis inside it
-//! is chosen later (Python's `classify.canonical_shapes`).
+//! `[[A, -B], [B, A]]` in the rotation-paired columns (24 real columns: phi, x, cos and
+//! their quarter-turn partners theta, y, sin), every eigenvalue double. Its real rows
+//! come in quarter-turn pairs `f = [a, b]`, `J f = [-b, a]` (up to sign): a central
+//! bearing's x and y rows, a planet element's rows on the two virtual planets a quarter
+//! turn apart, the merged single-entry rows of partner columns. So `F_T` is the real
+//! embedding `[[Re, -Im], [Im, Re]]` of the complex factor `C_T` with one row `a - i b`
+//! per pair (12 columns, half the rows), `F_T^T F_T` the real form of `C_T^H C_T`, and
+//! the problem is solved by the complex one-sided Jacobi SVD of `C_T`
+//! ([`crate::linalg::jacobi_complex`], the accuracy class of the real one): each complex
+//! singular value is one double eigenvalue (the multiplicity exact by construction),
+//! each right singular vector `z` gives the pair `[Re z; Im z]`, `[-Im z; Re z]`. The
+//! pairs are found on G once per geometry ([`TypeFactor::pair_rows`]) and checked on
+//! the rows of F at every solve ([`TypeFactor::complex_rows`], to [`PAIR_TOL`]; the
+//! lead row of each pair stands for both, a perturbation inside the SVD's row-wise
+//! backward error); when they do not pair, the real Jacobi SVD of the 24 columns
+//! solves, and the singular values of each pair (equal to rounding, in descending
+//! order after the structural zeros, whose count must be even) are given the one value
+//! `lambda = sigma_2j sigma_2j+1`. The values-only and the vectors paths run the same
+//! SVD, so their values are the same bits. Structural zeros, `kappa` and the bounds
+//! stay on the real geometry G (24 columns). The canonical basis inside each pair's
+//! eigenspace is chosen later ([`super::structured_canonical`]).
 
 use crate::error::SolveError;
 use crate::linalg::jacobi::JacobiSvd;
+use crate::linalg::jacobi_complex::ComplexJacobiSvd;
 use crate::model::elements::Coupling;
 use crate::model::{Layout, FIRST_PLANET};
 
@@ -47,6 +60,15 @@ use std::f64::consts::PI;
 /// entry by entry. The rows are evaluated by trigonometry at angles half a turn apart,
 /// so a first harmonic passes at a few eps; a constant part is of the order of the row.
 const HARMONIC_TOL: f64 = 1e-12;
+
+/// Relative tolerance of the quarter-turn pairing of the TT rows
+/// ([`TypeFactor::pair_rows`], [`TypeFactor::complex_rows`]): a row `r'` is the partner
+/// of `r = [a, b]` when `|r' -+ [-b, a]| <= PAIR_TOL max |r|` entry by entry. The
+/// partner of a planet row is the row of the planet a quarter turn on, evaluated by
+/// trigonometry (a few eps off), and the complex factor keeps the lead row only: a
+/// row-wise perturbation of at most `PAIR_TOL` relative, inside the Jacobi SVD's own
+/// row-wise backward error (`n_T eps`, n_T = 24).
+const PAIR_TOL: f64 = 16.0 * f64::EPSILON;
 use super::structured::{RA, TT};
 
 /// The columns of problem `ty` (RA, TT or PLANET), `structured_basis`'s.
@@ -69,6 +91,18 @@ pub(super) struct TypeFactor {
     /// M_T^-1/2 of the columns
     s: Vec<f64>,
     svd: JacobiSvd,
+    /// TT: the complex factor (one row per quarter-turn pair of rows, `n / 2` columns),
+    /// its SVD and outputs; `pairs` the (lead, partner) rows of the last geometry, empty
+    /// when the rows do not pair (then the real SVD solves); `complex` false forces
+    /// the real SVD (tests and comparisons)
+    complex: bool,
+    pairs: Vec<(usize, usize)>,
+    csvd: ComplexJacobiSvd,
+    cre: Vec<f64>,
+    cim: Vec<f64>,
+    csigma: Vec<f64>,
+    cvr: Vec<f64>,
+    cvi: Vec<f64>,
     rank: RankCache,
     sigma: Vec<f64>,
     v: Vec<f64>,
@@ -107,6 +141,14 @@ impl TypeFactor {
             cap,
             s: vec![0.0; n],
             svd: JacobiSvd::new(n),
+            complex: ty == TT && n.is_multiple_of(2),
+            pairs: Vec::with_capacity(cap / 2),
+            csvd: ComplexJacobiSvd::new(n / 2),
+            cre: vec![0.0; cap * n / 2],
+            cim: vec![0.0; cap * n / 2],
+            csigma: vec![0.0; n / 2],
+            cvr: vec![0.0; n * n / 4],
+            cvi: vec![0.0; n * n / 4],
             rank: RankCache::new(),
             sigma: vec![0.0; n],
             v: vec![0.0; n * n],
@@ -139,10 +181,32 @@ impl TypeFactor {
         if self.ty == TT && n_zero % 2 == 1 {
             return Err(SolveError::Eigen(format!("the translational-tilting problem has an odd structural zero count {n_zero} (its modes come in pairs); use method=\"full\"")));
         }
+        let complex_rows = self.complex_rows(rows);
         let f = &self.f[..rows * n];
         match vecs {
             Some(q) => {
-                self.svd.with_vectors(f, rows, &mut self.sigma, &mut self.v)?;
+                match complex_rows {
+                    Some(rc) => {
+                        let h = n / 2;
+                        self.csvd.with_vectors(&self.cre[..rc * h], &self.cim[..rc * h], rc, &mut self.csigma, &mut self.cvr, &mut self.cvi)?;
+                        // singular vector z of the complex factor: the pair [Re z; Im z], [-Im z; Re z]
+                        for i in 0..h {
+                            self.sigma[2 * i] = self.csigma[i];
+                            self.sigma[2 * i + 1] = self.csigma[i];
+                            let (zr, zi) = (&self.cvr[i * h..(i + 1) * h], &self.cvi[i * h..(i + 1) * h]);
+                            let (v0, v1) = self.v[2 * i * n..(2 * i + 2) * n].split_at_mut(n);
+                            v0[..h].copy_from_slice(zr);
+                            v0[h..].copy_from_slice(zi);
+                            for (d, &a) in v1[..h].iter_mut().zip(zi) {
+                                *d = -a;
+                            }
+                            v1[h..].copy_from_slice(zr);
+                        }
+                    }
+                    None => {
+                        self.svd.with_vectors(f, rows, &mut self.sigma, &mut self.v)?;
+                    }
+                }
                 // ascending: column j of q is right singular vector n-1-j, u = M_T^-1/2 v
                 for j in 0..n {
                     let src = &self.v[(n - 1 - j) * n..(n - j) * n];
@@ -151,9 +215,19 @@ impl TypeFactor {
                     }
                 }
             }
-            None => {
-                self.svd.values(f, rows, &mut self.sigma)?;
-            }
+            None => match complex_rows {
+                Some(rc) => {
+                    let h = n / 2;
+                    self.csvd.values(&self.cre[..rc * h], &self.cim[..rc * h], rc, &mut self.csigma)?;
+                    for i in 0..h {
+                        self.sigma[2 * i] = self.csigma[i];
+                        self.sigma[2 * i + 1] = self.csigma[i];
+                    }
+                }
+                None => {
+                    self.svd.values(f, rows, &mut self.sigma)?;
+                }
+            },
         }
         let sigma = |j: usize| self.sigma[n - 1 - j];
         for (j, v) in vals.iter_mut().enumerate() {
@@ -169,6 +243,70 @@ impl TypeFactor {
         }
         zeros_and_bounds(vals, n_zero, kappa, self.sigma[0] * self.sigma[0], bounds)?;
         Ok(n_zero)
+    }
+
+    /// Whether the real SVD (`false`) or, for TT rows that pair, the complex SVD of the
+    /// Hermitian factor (`true`, the default) solves the TT problem; for comparisons.
+    #[cfg(test)]
+    pub(super) fn set_complex(&mut self, on: bool) {
+        self.complex = on && self.ty == TT && self.cols.len().is_multiple_of(2);
+    }
+
+    /// TT: pairs the rows of G of the last geometry by the quarter turn `J [a, b] =
+    /// [-b, a]` (the columns' halves, `structured_basis::tt_columns`): each row with the
+    /// first later row equal to `+- J` of it to [`PAIR_TOL`] (G's rows are normalized).
+    /// Into `pairs`, the first of each as its lead; empty if a row has no partner.
+    fn pair_rows(&mut self) {
+        self.pairs.clear();
+        let n = self.cols.len();
+        if !self.complex {
+            return;
+        }
+        let rows = self.rows.len() + self.merged.len();
+        let g = &self.g[..rows * n];
+        let mut taken = vec![false; rows];
+        for r in 0..rows {
+            if taken[r] {
+                continue;
+            }
+            let lead = &g[r * n..(r + 1) * n];
+            match (r + 1..rows).find(|&q| !taken[q] && quarter_partner(lead, &g[q * n..(q + 1) * n]).is_some()) {
+                Some(q) => {
+                    taken[q] = true;
+                    self.pairs.push((r, q));
+                }
+                None => {
+                    self.pairs.clear();
+                    return;
+                }
+            }
+        }
+    }
+
+    /// TT with paired rows whose rows of F (the `rows` just built) are pairs `f`, `+- J f`
+    /// to [`PAIR_TOL`]: the complex factor into `cre`, `cim`, one row `a - i b` per
+    /// lead row `f = [a, b]` (the real embedding `[[Re, -Im], [Im, Re]]` of that
+    /// factor has the rows `[a, b]` and `[-b, a]`: F with each partner row replaced by
+    /// `+- J` of its lead, the same Gram to `PAIR_TOL` row by row). Returns its row
+    /// count, or None (the real SVD solves).
+    fn complex_rows(&mut self, rows: usize) -> Option<usize> {
+        let n = self.cols.len();
+        if !self.complex || self.pairs.is_empty() || 2 * self.pairs.len() != rows {
+            return None;
+        }
+        let h = n / 2;
+        let f = &self.f[..rows * n];
+        if !self.pairs.iter().all(|&(r, q)| quarter_partner(&f[r * n..(r + 1) * n], &f[q * n..(q + 1) * n]).is_some()) {
+            return None;
+        }
+        for (i, &(r, _)) in self.pairs.iter().enumerate() {
+            let fr = &f[r * n..(r + 1) * n];
+            self.cre[i * h..(i + 1) * h].copy_from_slice(&fr[..h]);
+            for (d, &b) in self.cim[i * h..(i + 1) * h].iter_mut().zip(&fr[h..]) {
+                *d = -b;
+            }
+        }
+        Some(self.pairs.len())
     }
 
     /// The structural zero count of this problem when, besides the springs, the columns
@@ -193,6 +331,7 @@ impl TypeFactor {
             self.built = None;
             self.rank_kappa = None;
             self.project(virt, inv_l)?;
+            self.pair_rows();
             self.built = Some(id);
         }
         Ok(self.rows.len() + self.merged.len())
@@ -383,6 +522,34 @@ impl TypeFactor {
     }
 }
 
+/// Whether `q = s J r` to [`PAIR_TOL`] `max |r|` entry by entry for a sign `s`
+/// (`J [a, b] = [-b, a]`, the halves of the even-length rows); the sign, or None.
+fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
+    let n = r.len();
+    if n % 2 == 1 || q.len() != n {
+        return None;
+    }
+    let h = n / 2;
+    let (ra, rb) = r.split_at(h);
+    let (qa, qb) = q.split_at(h);
+    // the largest |r_i| (first on ties): J r has it at the partner position
+    let (mut at, mut big) = (0, 0.0f64);
+    for (i, v) in r.iter().enumerate() {
+        if v.abs() > big {
+            (at, big) = (i, v.abs());
+        }
+    }
+    if big == 0.0 {
+        return None;
+    }
+    // (J r)_i = -r_(i+h) for i < h, r_(i-h) after: the sign from its largest entry
+    let (jr, qv) = if at < h { (r[at], qb[at]) } else { (-r[at], qa[at - h]) };
+    let s = if (qv >= 0.0) == (jr >= 0.0) { 1.0 } else { -1.0 };
+    let tol = PAIR_TOL * big;
+    let ok = qa.iter().zip(rb).all(|(&v, &b)| (v + s * b).abs() <= tol) && qb.iter().zip(ra).all(|(&v, &a)| (v - s * a).abs() <= tol);
+    ok.then_some(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -401,6 +568,73 @@ mod tests {
             }
         }
         out
+    }
+
+    /// The TT problem by the complex SVD of the Hermitian factor (the default: the rows
+    /// pair) and by the real SVD of the 24-column factor: the same structural zeros,
+    /// eigenvalues within the sum of their bounds, every pair spanning the same
+    /// M_T-orthonormal eigenspace (for pairs apart from the others), each pair exactly
+    /// one value; values-only and vectors paths the same bits.
+    #[test]
+    fn complex_and_real_tt_solves_agree() {
+        for p in [3, 4, 5, 7, 12] {
+            let rs = if p <= 6 { 0.024 } else { 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0) };
+            let (l, x0) = example_gear(p, rs);
+            let mut graded = x0.clone();
+            for i in 0..p {
+                graded[l.planet_angle(i)] += 0.3;
+                graded[l.ring_mesh(i, MeshField::TiltStiffness)] *= 0.2;
+            }
+            graded[l.bearing(RING, 0, BearingField::Torsional)] = 5e12;
+            graded[l.bearing(CARRIER, 1, BearingField::Torsional)] = 250.0;
+            let mut free = x0.clone();
+            for k in 0..2 {
+                for b in [RING, CARRIER] {
+                    free[l.bearing(b, k, BearingField::Radial)] = 0.0;
+                }
+            }
+            for (what, x) in [("plain", &x0), ("graded", &graded), ("free", &free)] {
+                let mut virt = Virtual::new(&l);
+                virt.fill(&l, x);
+                let mut m = vec![0.0; l.n_dof()];
+                mass_diagonal(&l, x, &mut m);
+                let inv_l = virt.inverse_moment_arm();
+                let n = 24;
+                let mut out = Vec::new();
+                for complex in [true, false] {
+                    let mut f = TypeFactor::new(TT, &virt.layout);
+                    f.set_complex(complex);
+                    let (mut vals, mut bounds, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n]);
+                    let z = f.solve(&virt, &m, inv_l, &mut vals, &mut bounds, Some(&mut q)).unwrap();
+                    let rows = f.rows.len() + f.merged.len();
+                    assert_eq!(f.complex_rows(rows).is_some(), complex, "p = {p} {what}: the rows pair");
+                    let (mut v2, mut b2) = (vec![0.0; n], vec![0.0; n]);
+                    assert_eq!(f.solve(&virt, &m, inv_l, &mut v2, &mut b2, None).unwrap(), z);
+                    assert_eq!(v2.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), vals.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                    let mt: Vec<f64> = f.cols.iter().map(|&c| mass(&m, c)).collect();
+                    out.push((z, vals, bounds, q, mt));
+                }
+                let ((z, vc, bc, qc, mt), (zr, vr, br, qr, _)) = (&out[0], &out[1]);
+                assert_eq!(z, zr, "p = {p} {what}");
+                assert_eq!(z % 2, 0);
+                for j in 0..n {
+                    assert!((vc[j] - vr[j]).abs() <= (bc[j] + br[j]) * vr[j], "p = {p} {what} {j}: {} vs {} (bounds {:e}, {:e})", vc[j], vr[j], bc[j], br[j]);
+                }
+                for a in (*z..n).step_by(2) {
+                    assert_eq!(vc[a], vc[a + 1]);
+                    let gap = |b: usize| ((vc[b] - vc[a]) / vc[a]).abs();
+                    if (*z..n).filter(|&b| b != a && b != a + 1).any(|b| gap(b) < 1e-6) {
+                        continue;
+                    }
+                    // C = A^T M_T B of the two pairs' columns, orthogonal when they span one space
+                    let col = |q: &[f64], j: usize| q[j * n..(j + 1) * n].to_vec();
+                    for i in [a, a + 1] {
+                        let s: f64 = [a, a + 1].iter().map(|&j| (0..n).map(|r| col(qc, i)[r] * mt[r] * col(qr, j)[r]).sum::<f64>().powi(2)).sum();
+                        assert!((s - 1.0).abs() < 1e-8, "p = {p} {what} pair {a}: {s}");
+                    }
+                }
+            }
+        }
     }
 
     /// The rows as built (TT from two virtual planets a quarter turn apart, single-entry
@@ -462,5 +696,50 @@ mod tests {
                 }
             }
         }
+    }
+}
+#[cfg(test)]
+mod probe {
+    use super::*;
+    use crate::model::{example_gear, mass_diagonal};
+    /// Wall time of the TT solve (real vs complex SVD), p = 12, interleaved, best of.
+    #[test]
+    #[ignore]
+    fn probe_tt_real_vs_complex() {
+        let p = 12;
+        let rs = 1.15 * 0.016 * (1.0 / (PI / p as f64).sin() - 1.0);
+        let (l, x) = example_gear(p, rs);
+        let mut virt = Virtual::new(&l);
+        virt.fill(&l, &x);
+        let mut m = vec![0.0; l.n_dof()];
+        mass_diagonal(&l, &x, &mut m);
+        let inv_l = virt.inverse_moment_arm();
+        let mut fs = [TypeFactor::new(TT, &virt.layout), TypeFactor::new(TT, &virt.layout)];
+        fs[0].set_complex(false);
+        let (mut vals, mut bounds, mut vecs) = (vec![0.0; 24], vec![0.0; 24], vec![0.0; 576]);
+        for vectors in [true, false] {
+            let mut best = [f64::INFINITY; 2];
+            for _ in 0..200 {
+                for (k, f) in fs.iter_mut().enumerate() {
+                    let t = std::time::Instant::now();
+                    for _ in 0..20 {
+                        f.solve(&virt, &m, inv_l, &mut vals, &mut bounds, vectors.then_some(&mut vecs[..])).unwrap();
+                    }
+                    best[k] = best[k].min(t.elapsed().as_secs_f64() / 20.0 * 1e6);
+                }
+            }
+            println!("vectors {vectors}: real {:.1} us, complex {:.1} us", best[0], best[1]);
+        }
+        let f = &mut fs[1];
+        let rc = f.complex_rows(f.rows.len() + f.merged.len()).unwrap();
+        for pre in [true, false] {
+            let (t, sw) = crate::linalg::jacobi_complex::probe_steps(&f.cre[..rc * 12], &f.cim[..rc * 12], rc, 12, 300, pre);
+            println!("complex steps (sort, QR, X, pre, sweeps) {t:.2?} us, {sw} sweeps");
+        }
+        let t = std::time::Instant::now();
+        for _ in 0..1000 {
+            std::hint::black_box(f.complex_rows(rc * 2));
+        }
+        println!("complex_rows {:.2} us", t.elapsed().as_secs_f64() * 1e3);
     }
 }
