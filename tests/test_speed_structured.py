@@ -228,3 +228,34 @@ def test_every_shape_at_speed_solves_its_equation_to_round_off(method):
         a = (lam**2 * m + lam * g + k - c)[np.ix_(free, free)]
         q = modes.shapes[free, j]
         assert np.linalg.norm(a @ q) <= 1e-12 * scale * np.linalg.norm(q), f"mode {j + 1}"
+
+
+def _free_sun_gear():
+    """A tuned three-planet gear with a free sun (no bearings) that Hypothesis found: at
+    about 1e-144 rpm the Hermitian reduction met columns so small that the squares of
+    their entries were subnormal, and a reflector far from unitary moved a
+    rotational-axial frequency of the structured solve by 6e-7 (reflectors are now
+    computed on such columns rescaled, as LAPACK's zlarfg does)."""
+    bearing = {"axial_position": 0.0, "radial": 1e7, "axial": 1e7, "tilt": 1e5, "torsional": 0.0}
+    body = {"mass_center": 0.0}
+    return pm.PlanetaryGear.from_dict({
+        "name": "free sun", "planets": 3, "sun_pressure_angle_deg": 15.0, "ring_pressure_angle_deg": 15.0,
+        "helix_angle_deg": 0.0,
+        "sun": {**body, "base_radius": 0.015625, "mass": 0.3, "tilt_inertia": 0.005, "polar_inertia": 0.005, "bearings": []},
+        "ring": {**body, "base_radius": 0.046875, "mass": 2.512, "tilt_inertia": 1e-05, "polar_inertia": 2e-05,
+                 "bearings": [bearing, {**bearing, "axial": 41845914.0}]},
+        "carrier": {**body, "mass": 0.5, "tilt_inertia": 0.004, "polar_inertia": 0.008,
+                    "bearings": [{**bearing, "torsional": 1e6}]},
+        "planet": {**body, "base_radius": 0.015625, "mass": 0.2, "tilt_inertia": 2.5e-05, "polar_inertia": 0.0001,
+                   "bearings": [bearing]},
+        "sun_mesh": {"stiffness": 6.19e9, "tilt_stiffness": 643000.0, "stiffness_center": 0.0},
+        "ring_mesh": {"stiffness": 2.23e10, "tilt_stiffness": 2310000.0, "stiffness_center": 0.0},
+    })
+
+
+@pytest.mark.parametrize("rpm", [0.0, 1e-146, 1e-144, 5e-144, 6.972704976615546e-144, 1e-143, 1e-100, 1.0])
+def test_structured_equals_full_at_nearly_zero_speed(rpm):
+    gear = _free_sun_gear()
+    op = pm.OperatingPoint(fixed="ring", input="carrier", speed_rpm=rpm)
+    full, structured = gear.modes(operating=op, method="full"), gear.modes(operating=op, method="structured")
+    assert_same_modes(full, structured, gear)

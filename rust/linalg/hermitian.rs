@@ -176,7 +176,7 @@ impl HermEigen {
         }
         // entries below FLUSH times the largest are zero: a perturbation far below the
         // eps-level backward error of the reduction, and no square of what is left
-        // underflows (the reflectors stay exact)
+        // underflows (the reduction can still make tiny columns: `larfg` rescales them)
         let floor = FLUSH * amax * sigma;
         for x in self.ar.iter_mut().chain(self.ai.iter_mut()) {
             if x.abs() < floor {
@@ -241,14 +241,22 @@ impl HermEigen {
         }
         let mut r = Reflector { vr: [0.0; L], vi: [0.0; L], wr: [0.0; L], wi: [0.0; L], tau: C::new(0.0, 0.0) };
         self.d[k] = xr[k];
-        match larfg(alr, ali, xx) {
+        let rescaled = || {
+            let mut s = 0.0;
+            for i in k + 2..self.n {
+                let (a, b) = (xr[i] * UP, if CPLX { xi[i] * UP } else { 0.0 });
+                s += a * a + b * b;
+            }
+            s
+        };
+        match larfg(alr, ali, xx, rescaled) {
             None => self.e[k] = alr,
-            Some((beta, tau, sc)) => {
+            Some((beta, tau, sc, pre)) => {
                 for i in 0..L {
                     // masked before scaling: a row outside the reflector times a huge sc
                     // could overflow, and inf * 0 is NaN
                     let below = if i > k + 1 { 1.0 } else { 0.0 };
-                    let (br, bi) = (below * xr[i], if CPLX { below * xi[i] } else { 0.0 });
+                    let (br, bi) = (below * xr[i] * pre, if CPLX { below * xi[i] * pre } else { 0.0 });
                     r.vr[i] = if CPLX { br * sc.re - bi * sc.im } else { br * sc.re };
                     if CPLX {
                         r.vi[i] = br * sc.im + bi * sc.re;
@@ -332,14 +340,18 @@ impl HermEigen {
         if CPLX {
             xx += ai[tail.clone()].iter().map(|v| v * v).sum::<f64>();
         }
-        let tau = match larfg(alr, ali, xx) {
+        let rescaled = || {
+            let sq = |v: &f64| (v * UP) * (v * UP);
+            ar[tail.clone()].iter().map(sq).sum::<f64>() + if CPLX { ai[tail.clone()].iter().map(sq).sum::<f64>() } else { 0.0 }
+        };
+        let tau = match larfg(alr, ali, xx, rescaled) {
             None => {
                 self.e[k] = alr;
                 C::new(0.0, 0.0)
             }
-            Some((beta, tau, sc)) => {
+            Some((beta, tau, sc, pre)) => {
                 for i in tail {
-                    let (x, y) = (ar[i], ai[i]);
+                    let (x, y) = (ar[i] * pre, ai[i] * pre);
                     if CPLX {
                         ar[i] = x * sc.re - y * sc.im;
                         ai[i] = x * sc.im + y * sc.re;
@@ -442,24 +454,42 @@ fn column<const L: usize>(a: &[f64], j: usize) -> [f64; L] {
     a[j * L..(j + 1) * L].try_into().expect("L")
 }
 
+/// A column (alpha, x) whose every entry is below `TINY` (so `|x|^2 < TINY^2`) has its
+/// reflector computed on the column times `UP` (zlarfg's rescaling, by one exact power of
+/// two): the squares of its entries may be subnormal or 0, and a norm summed from them
+/// is wrong relative to the column itself, which makes H = I - tau v v^H far from
+/// unitary however small the column (the reflector's shape does not depend on its
+/// scale), and H A H^H then corrupts the large entries of the trailing matrix. The entries
+/// of the loaded matrix are flushed below `FLUSH` of the largest, but the reduction
+/// itself makes tiny columns out of tiny couplings (a gear at nearly zero speed).
+const TINY: f64 = 4.909093465297727e-91; // 2^-300
+const UP: f64 = 4.149515568880993e180; // 2^600
+
 /// The Householder reflector H = I - tau v v^H with H^H (alpha, x) = (beta, 0) and
 /// beta real (LAPACK zlarfg, or dlarfg when alpha is real and x real), from alpha =
-/// (alr, ali) and xx = |x|^2: None when H = I (x = 0, alpha real), else (beta, tau,
-/// 1 / (alpha - beta)), the last the factor of x in v = (1, x / (alpha - beta)).
+/// (alr, ali), xx = |x|^2 and `rescaled`, which gives |UP x|^2 (called only for a
+/// tiny column, see [`TINY`]): None when H = I (x = 0, alpha real), else (beta, tau,
+/// 1 / (alpha' - beta'), pre), where v = (1, (pre x) / (alpha' - beta')): pre = 1 and
+/// the primes dropped for an ordinary column, pre = UP and alpha' = UP alpha,
+/// beta' = UP beta for a tiny one (so no factor overflows).
 #[inline(always)]
-fn larfg(alr: f64, ali: f64, xx: f64) -> Option<(f64, C, C)> {
+fn larfg(alr: f64, ali: f64, xx: f64, rescaled: impl FnOnce() -> f64) -> Option<(f64, C, C, f64)> {
+    if xx < TINY * TINY && alr.abs() < TINY && ali.abs() < TINY {
+        let (ar, ai, xx) = (alr * UP, ali * UP, rescaled());
+        if xx == 0.0 && ai == 0.0 {
+            return None;
+        }
+        let beta = -ar.hypot(ai).hypot(xx.sqrt()).copysign(ar);
+        return Some((beta / UP, C::new((beta - ar) / beta, -ai / beta), C::new(1.0, 0.0) / C::new(ar - beta, ai), UP));
+    }
     if xx == 0.0 && ali == 0.0 {
         return None;
     }
-    // load() brought the largest entry within SAFE_MIN..SAFE_MAX, but an alpha far below
-    // it can still square to 0 (zlarfg rescales): hypot keeps it. A column whose every
-    // entry squares below the underflow threshold is negligible beside the largest
-    // entry (under eps^2 of it): H = I, the subdiagonal its real part.
+    // load() brought the largest entry within SAFE_MIN..SAFE_MAX, and an ordinary column
+    // has an entry of at least TINY, so its norm is exact to rounding (squares below the
+    // underflow threshold are under 2^-400 of |x|^2 + |alpha|^2); hypot keeps a small alpha
     let beta = -alr.hypot(ali).hypot(xx.sqrt()).copysign(alr);
-    if beta == 0.0 {
-        return None;
-    }
-    Some((beta, C::new((beta - alr) / beta, -ali / beta), C::new(1.0, 0.0) / C::new(alr - beta, ali)))
+    Some((beta, C::new((beta - alr) / beta, -ali / beta), C::new(1.0, 0.0) / C::new(alr - beta, ali), 1.0))
 }
 
 /// zhetd2 between its zhemv and zher2: w (A22 v on entry, each row times `keep(i)`, 1 or
@@ -575,4 +605,40 @@ unsafe fn together_fma(h: &mut HermEigen, r: &mut HermEigen, q: &mut HermEigen) 
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tridiagonalize_fma<const CPLX: bool>(h: &mut HermEigen) {
     h.tridiagonalize::<CPLX>()
+}
+
+#[cfg(test)]
+mod reflector_tests {
+    use super::*;
+
+    /// H = I - tau v v^H is unitary iff 2 Re(tau) = |tau|^2 |v|^2, and H^H (alpha, x) =
+    /// (beta, 0): both to rounding, for ordinary columns and for columns so small that
+    /// the squares of their entries are subnormal or 0 (the case a gear at nearly zero
+    /// speed met: a reflector far from unitary corrupted a frequency by 6e-7).
+    #[test]
+    fn reflectors_are_unitary_at_every_scale() {
+        let shape: [(f64, f64); 5] = [(0.3, -1.1), (-0.7, 0.2), (1.3, 0.9), (-0.05, 0.4), (0.6, -0.6)];
+        for scale in [1.0, 1e-100, 1e-150, 1e-155, 1e-158, 1e-160, 1e-300] {
+            for (alr, ali) in [(0.8, 0.0), (0.0, 0.0), (0.0, 0.5), (-2.0, 0.3), (1e-30, 0.0)] {
+                let (alr, ali) = (alr * scale, ali * scale);
+                let x: Vec<C> = shape.iter().map(|&(a, b)| C::new(a * scale, b * scale)).collect();
+                let xx: f64 = x.iter().map(|z| z.re * z.re + z.im * z.im).sum();
+                let rescaled = || x.iter().map(|z| (z.re * UP) * (z.re * UP) + (z.im * UP) * (z.im * UP)).sum::<f64>();
+                let (beta, tau, sc, pre) = larfg(alr, ali, xx, rescaled).expect("a reflector");
+                let v: Vec<C> = std::iter::once(C::new(1.0, 0.0)).chain(x.iter().map(|z| (*z * pre) * sc)).collect();
+                let vv: f64 = v.iter().map(|z| z.norm_sqr()).sum();
+                let unitary = (2.0 * tau.re - tau.norm_sqr() * vv).abs();
+                assert!(unitary <= 8.0 * f64::EPSILON, "scale {scale:e}, alpha ({alr:e}, {ali:e}): 2 Re tau - |tau|^2 |v|^2 = {unitary:e}");
+                // H^H y = y - conj(tau) v (v^H y), y = (alpha, x): (beta, 0, ..)
+                let y: Vec<C> = std::iter::once(C::new(alr, ali)).chain(x.iter().copied()).collect();
+                let vhy: C = v.iter().zip(&y).map(|(a, b)| a.conj() * b).sum();
+                let norm = y.iter().map(|z| z.norm()).fold(0.0f64, f64::max);
+                for (i, (vi, yi)) in v.iter().zip(&y).enumerate() {
+                    let hy = yi - tau.conj() * vi * vhy;
+                    let want = if i == 0 { C::new(beta, 0.0) } else { C::new(0.0, 0.0) };
+                    assert!((hy - want).norm() <= 16.0 * f64::EPSILON * norm, "scale {scale:e}: entry {i} of H^H y is {hy}, want {want}");
+                }
+            }
+        }
+    }
 }
