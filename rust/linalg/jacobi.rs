@@ -380,7 +380,8 @@ pub(crate) fn complete_basis(v: &mut [f64], n: usize, filled: usize) {
     }
 }
 
-fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
+/// `Ok` when a buffer `what` has the length `want`, else an error naming it.
+pub(crate) fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
     if got == want {
         Ok(())
     } else {

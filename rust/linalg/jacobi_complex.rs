@@ -63,8 +63,9 @@
 use crate::error::SolveError;
 use crate::linalg::eigen::amax_finite;
 use crate::linalg::hermitian::HermEigen;
+use crate::linalg::jacobi::check_len;
 use crate::linalg::jacobi_kernels::{dot, dots};
-use crate::linalg::jacobi_sweeps::{sort_desc, MAX_SWEEPS};
+use crate::linalg::jacobi_sweeps::{largest_from, sort_desc, MAX_SWEEPS};
 
 /// Reusable buffers of the complex Jacobi SVD of matrices with `n` columns.
 pub struct ComplexJacobiSvd {
@@ -436,12 +437,7 @@ fn sweeps(x: &mut [f64], n: usize, k: usize, sq: &mut [f64], norm: &mut [f64]) -
         }
         let mut rotated = false;
         for p in 0..k.saturating_sub(1) {
-            let mut big = p;
-            for q in p + 1..k {
-                if sq[q] > sq[big] {
-                    big = q;
-                }
-            }
+            let big = largest_from(&sq[..k], p);
             if big != p {
                 let (lo, hi) = x.split_at_mut(w * big);
                 lo[w * p..w * (p + 1)].swap_with_slice(&mut hi[..w]);
@@ -533,14 +529,6 @@ fn complete_basis(vr: &mut [f64], vi: &mut [f64], n: usize, filled: usize) {
         }
         let norm = (sq_norm(cr) + sq_norm(ci)).sqrt();
         cr.iter_mut().chain(ci.iter_mut()).for_each(|x| *x /= norm);
-    }
-}
-
-fn check_len(what: &str, got: usize, want: usize) -> Result<(), SolveError> {
-    if got == want {
-        Ok(())
-    } else {
-        Err(SolveError::InvalidInput(format!("{what}: expected length {want}, got {got}")))
     }
 }
 

@@ -82,6 +82,29 @@ mod avx2 {
     use super::{bounds, Inner};
     use std::arch::x86_64::*;
 
+    /// Rows r..r+8 of the panel: `acc` (C's entries or zeros) plus the sum over l in
+    /// `l0..le` of A's column l times B's row l, each entry one sequential sum; stored.
+    /// SAFETY: AVX2 present; the rows, columns and inner range in bounds.
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn block8(pc: *mut f64, ldc: usize, nc: usize, r: usize, pa: *const f64, lda: usize, pb: *const f64, (l0, le): (usize, usize), mut acc: [[__m256d; 2]; 4]) {
+        for l in l0..le {
+            let col = pa.add(l * lda + r);
+            let (x0, x1) = (_mm256_loadu_pd(col), _mm256_loadu_pd(col.add(4)));
+            let b = pb.add(4 * l);
+            for j in 0..4 {
+                let bj = _mm256_broadcast_sd(&*b.add(j));
+                acc[j][0] = _mm256_add_pd(acc[j][0], _mm256_mul_pd(x0, bj));
+                acc[j][1] = _mm256_add_pd(acc[j][1], _mm256_mul_pd(x1, bj));
+            }
+        }
+        for j in 0..nc {
+            _mm256_storeu_pd(pc.add(j * ldc + r), acc[j][0]);
+            _mm256_storeu_pd(pc.add(j * ldc + r + 4), acc[j][1]);
+        }
+    }
+
     /// SAFETY: AVX2 present; ranges checked by the caller.
     #[allow(clippy::too_many_arguments, clippy::needless_range_loop)] // j indexes C's columns and the accumulators
     #[inline]
@@ -97,20 +120,7 @@ mod avx2 {
                     acc[j] = [_mm256_loadu_pd(pc.add(j * ldc + r)), _mm256_loadu_pd(pc.add(j * ldc + r + 4))];
                 }
             }
-            for l in l0..le {
-                let col = pa.add(l * lda + r);
-                let (x0, x1) = (_mm256_loadu_pd(col), _mm256_loadu_pd(col.add(4)));
-                let b = pb.add(4 * l);
-                for j in 0..4 {
-                    let bj = _mm256_broadcast_sd(&*b.add(j));
-                    acc[j][0] = _mm256_add_pd(acc[j][0], _mm256_mul_pd(x0, bj));
-                    acc[j][1] = _mm256_add_pd(acc[j][1], _mm256_mul_pd(x1, bj));
-                }
-            }
-            for j in 0..nc {
-                _mm256_storeu_pd(pc.add(j * ldc + r), acc[j][0]);
-                _mm256_storeu_pd(pc.add(j * ldc + r + 4), acc[j][1]);
-            }
+            block8(pc, ldc, nc, r, pa, lda, pb, (l0, le), acc);
             r += 8;
         }
         // the last rows (fewer than eight): an overwritten panel with the same inner
@@ -120,21 +130,8 @@ mod avx2 {
         if r < r1 && zero && matches!(inner, Inner::Range(..)) && r1 - r0 >= 8 {
             let r = r1 - 8;
             let (l0, le) = bounds(inner, r1);
-            let mut acc = [[_mm256_setzero_pd(); 2]; 4];
-            for l in l0..le {
-                let col = pa.add(l * lda + r);
-                let (x0, x1) = (_mm256_loadu_pd(col), _mm256_loadu_pd(col.add(4)));
-                let b = pb.add(4 * l);
-                for j in 0..4 {
-                    let bj = _mm256_broadcast_sd(&*b.add(j));
-                    acc[j][0] = _mm256_add_pd(acc[j][0], _mm256_mul_pd(x0, bj));
-                    acc[j][1] = _mm256_add_pd(acc[j][1], _mm256_mul_pd(x1, bj));
-                }
-            }
-            for j in 0..nc {
-                _mm256_storeu_pd(pc.add(j * ldc + r), acc[j][0]);
-                _mm256_storeu_pd(pc.add(j * ldc + r + 4), acc[j][1]);
-            }
+            let acc = [[_mm256_setzero_pd(); 2]; 4];
+            block8(pc, ldc, nc, r, pa, lda, pb, (l0, le), acc);
             return;
         }
         let (l0, le) = bounds(inner, r + 8);

@@ -430,12 +430,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
         let mut rotated = false;
         for p in 0..k.saturating_sub(1) {
             // de Rijk: the largest remaining column first
-            let mut big = p;
-            for q in p + 1..k {
-                if sq[q] > sq[big] {
-                    big = q;
-                }
-            }
+            let big = largest_from(&sq[..k], p);
             if big != p {
                 swap_cols(x, n, p, big);
                 sq.swap(p, big);
@@ -502,6 +497,19 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
         }
     }
     Err(SolveError::Eigen(format!("one-sided Jacobi did not converge in {MAX_SWEEPS} sweeps")))
+}
+
+/// de Rijk's pivot: the index of the largest of `sq[p..]` (the first on ties; `sq` the
+/// squared column norms).
+#[inline(always)]
+pub(crate) fn largest_from(sq: &[f64], p: usize) -> usize {
+    let mut big = p;
+    for q in p + 1..sq.len() {
+        if sq[q] > sq[big] {
+            big = q;
+        }
+    }
+    big
 }
 
 #[inline(always)]
