@@ -30,6 +30,31 @@ def test_eigh_is_numpys_decomposition(n):
     assert np.abs(only - w).max() <= 50 * n * np.finfo(float).eps * scale
 
 
+@pytest.mark.parametrize("n", [30, 90])
+@pytest.mark.parametrize("tiny", [1e-150, 1e-160, 1e-200, 1e-300])
+def test_tiny_couplings_keep_lapacks_accuracy(n, tiny):
+    """A block of order 1 coupled to a block of order `tiny`, rows shuffled: the
+    tridiagonalization meets columns whose squares are subnormal (their reflectors are
+    computed rescaled, as LAPACK's dlarfg does; summed as they were, a reflector far from
+    orthogonal had moved the large eigenvalues by 7e-8 at 1e-160)."""
+    rng = np.random.default_rng(n)
+    k = n // 3
+    b = rng.standard_normal((k, k))
+    c = rng.standard_normal((k, n - k)) * tiny
+    d = rng.standard_normal((n - k, n - k)) * tiny
+    a = np.block([[b + b.T, c], [c.T, d + d.T]])
+    perm = rng.permutation(n)
+    a = a[perm][:, perm]
+    w, v = pm.linalg.eigh(a)
+    ref = np.linalg.eigvalsh(a)
+    scale = np.abs(ref).max()
+    eps = np.finfo(float).eps
+    assert np.abs(w - ref).max() <= 50 * n * eps * scale
+    assert np.abs(v.T @ v - np.eye(n)).max() <= 20 * n * eps
+    assert np.abs(a @ v - v * w).max() <= 20 * n * eps * scale
+    assert np.abs(pm.linalg.eigh(a, vectors=False) - ref).max() <= 50 * n * eps * scale
+
+
 def test_accuracy_is_lapacks_against_a_high_precision_solve():
     mp = pytest.importorskip("mpmath")
     a = _symmetric((6,), 12, seed=4)

@@ -22,7 +22,7 @@
 //! path reduces its three problems this way, interleaved ([`reduce_together`]).
 
 use crate::linalg::eigen::amax_finite;
-use crate::linalg::lapack2::{pow2_scale, SAFE_MAX, SAFE_MIN};
+use crate::linalg::lapack2::{pow2_scale, SAFE_MAX, SAFE_MIN, TINY, UP};
 use crate::linalg::qlqr::NotConverged;
 use crate::linalg::steqr::{tridiagonal_eigen, TriVectors};
 use nalgebra::Complex;
@@ -454,21 +454,10 @@ fn column<const L: usize>(a: &[f64], j: usize) -> [f64; L] {
     a[j * L..(j + 1) * L].try_into().expect("L")
 }
 
-/// A column (alpha, x) whose every entry is below `TINY` (so `|x|^2 < TINY^2`) has its
-/// reflector computed on the column times `UP` (zlarfg's rescaling, by one exact power of
-/// two): the squares of its entries may be subnormal or 0, and a norm summed from them
-/// is wrong relative to the column itself, which makes H = I - tau v v^H far from
-/// unitary however small the column (the reflector's shape does not depend on its
-/// scale), and H A H^H then corrupts the large entries of the trailing matrix. The entries
-/// of the loaded matrix are flushed below `FLUSH` of the largest, but the reduction
-/// itself makes tiny columns out of tiny couplings (a gear at nearly zero speed).
-const TINY: f64 = 4.909093465297727e-91; // 2^-300
-const UP: f64 = 4.149515568880993e180; // 2^600
-
 /// The Householder reflector H = I - tau v v^H with H^H (alpha, x) = (beta, 0) and
 /// beta real (LAPACK zlarfg, or dlarfg when alpha is real and x real), from alpha =
 /// (alr, ali), xx = |x|^2 and `rescaled`, which gives |UP x|^2 (called only for a
-/// tiny column, see [`TINY`]): None when H = I (x = 0, alpha real), else (beta, tau,
+/// tiny column, see [`crate::linalg::lapack2::TINY`]): None when H = I (x = 0, alpha real), else (beta, tau,
 /// 1 / (alpha' - beta'), pre), where v = (1, (pre x) / (alpha' - beta')): pre = 1 and
 /// the primes dropped for an ordinary column, pre = UP and alpha' = UP alpha,
 /// beta' = UP beta for a tiny one (so no factor overflows).

@@ -13,6 +13,7 @@
 //! one at run time.
 
 use crate::linalg::lanes::{fma, hsum, lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
+use crate::linalg::lapack2::{TINY, UP};
 
 /// A = Q T Q^T, `a` holding the full symmetric matrix in `la` aligned 8-row lanes per
 /// column (rows n.. zero): diagonal d, subdiagonal e[..n-1], reflector k in rows k+2..n
@@ -63,11 +64,24 @@ pub(crate) fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [
         // Householder reflector of rows s+1.. (LAPACK dlarfg): v (v[s+1] = 1) into vn
         // and into the column below beta
         let alpha = af[s * ld + r1];
+        // a tiny column (every entry below TINY): its reflector from the column times UP,
+        // exact powers of two (`lapack2::TINY`: a norm summed from subnormal squares
+        // would make the reflector far from orthogonal); `pre` = 1 otherwise, the same bits
+        let (alpha_s, ss, pre) = if ss < TINY * TINY && alpha.abs() < TINY {
+            let mut up = 0.0;
+            for l in l0..la {
+                let (c, below) = (&a[s * la + l].0, rows_from(r1 + 1, l));
+                up += hsum(std::array::from_fn(|k| (c[k] * below[k] * UP) * (c[k] * below[k] * UP)));
+            }
+            (alpha * UP, up, UP)
+        } else {
+            (alpha, ss, 1.0)
+        };
         let (t, beta, scale) = if ss == 0.0 {
             (0.0, alpha, 0.0)
         } else {
-            let beta = -(alpha * alpha + ss).sqrt().copysign(alpha);
-            ((beta - alpha) / beta, beta, 1.0 / (alpha - beta))
+            let beta = -(alpha_s * alpha_s + ss).sqrt().copysign(alpha_s);
+            ((beta - alpha_s) / beta, beta / pre, 1.0 / (alpha_s - beta))
         };
         tau[s] = t;
         e[s] = beta;
@@ -76,7 +90,7 @@ pub(crate) fn tridiagonalize_lanes<const F: bool>(n: usize, la: usize, a: &mut [
             // scaling, so that rows outside the reflector cannot overflow into NaN
             let (mut c, mut v, below, from) = (a[s * la + l].0, [0.0f64; 8], rows_from(r1 + 1, l), rows_from(r1, l));
             for k in 0..8 {
-                let (x, at) = ((c[k] * below[k]) * scale, from[k] - below[k]);
+                let (x, at) = ((c[k] * below[k] * pre) * scale, from[k] - below[k]);
                 v[k] = x + at;
                 c[k] = fma::<F>(c[k], 1.0 - from[k], fma::<F>(beta, at, x));
             }

@@ -21,6 +21,18 @@ pub const SAFE_MAX: f64 = 1e150;
 /// Smallest nonzero largest |entry| for which the unscaled algorithms are safe.
 pub const SAFE_MIN: f64 = 1e-150;
 
+/// A column (alpha, x) whose every entry is below `TINY` (so `|x|^2 < TINY^2`) has its
+/// reflector computed on the column times `UP` (zlarfg's rescaling, by one exact power of
+/// two): the squares of its entries may be subnormal or 0, and a norm summed from them
+/// is wrong relative to the column itself, which makes H = I - tau v v^H far from
+/// unitary however small the column (the reflector's shape does not depend on its
+/// scale), and H A H^H then corrupts the large entries of the trailing matrix. The reductions
+/// make such columns out of tiny couplings (a gear at nearly zero speed) even when the
+/// input's tiny entries are flushed. Used by the Householder steps of `hermitian.rs` and
+/// `householder.rs`.
+pub const TINY: f64 = 4.909093465297727e-91; // 2^-300
+pub const UP: f64 = 4.149515568880993e180; // 2^600
+
 /// The power of two sigma that brings `x` (> 0) nearest to 1 (x sigma within about
 /// [0.71, 1.42]; |log2 sigma| <= 1020, so sigma and 1 / sigma are normal): scaling by
 /// it is exact. Used by `hermitian` (dsyev-style, out of range only) and `sterf`.
