@@ -65,7 +65,7 @@ use crate::linalg::eigen::amax_finite;
 use crate::linalg::hermitian::HermEigen;
 use crate::linalg::jacobi::check_len;
 use crate::linalg::jacobi_kernels::{dot, dots};
-use crate::linalg::jacobi_sweeps::{largest_from, sort_desc, MAX_SWEEPS};
+use crate::linalg::jacobi_sweeps::{largest_from, rotation, sort_desc, MAX_SWEEPS};
 
 /// Reusable buffers of the complex Jacobi SVD of matrices with `n` columns.
 pub struct ComplexJacobiSvd {
@@ -460,14 +460,7 @@ fn sweeps(x: &mut [f64], n: usize, k: usize, sq: &mut [f64], norm: &mut [f64]) -
                 }
                 rotated = true;
                 let (alpha, beta) = (sq[p], sq[q]);
-                let zeta = (beta - alpha) / (2.0 * g);
-                let t = if zeta.abs() > 1e150 {
-                    0.5 / zeta
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
+                let (t, c, s) = rotation(alpha, beta, g);
                 // s' = s g / |g|: x_p <- c x_p - conj(s') x_q, x_q <- s' x_p + c x_q
                 let (sr, si) = (s * (gr / g), s * (gi / g));
                 let (pr, pi) = xp.split_at_mut(n);

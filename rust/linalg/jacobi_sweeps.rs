@@ -295,7 +295,7 @@ pub(crate) const GUIDED_MAX_T: f64 = 1.4901161193847656e-8;
 /// `x_p . x_q` zero, from `alpha = ||x_p||^2`, `beta = ||x_q||^2` and `g = x_p . x_q`
 /// (Hestenes / Rutishauser).
 #[inline(always)]
-fn rotation(alpha: f64, beta: f64, g: f64) -> (f64, f64, f64) {
+pub(crate) fn rotation(alpha: f64, beta: f64, g: f64) -> (f64, f64, f64) {
     let zeta = (beta - alpha) / (2.0 * g);
     let t = if zeta.abs() > 1e150 {
         0.5 / zeta
