@@ -20,7 +20,7 @@ Grammar (config units: SI, angles in degrees):
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -45,14 +45,15 @@ class Target:
 
     path: str
     planet: int | None
+    #: the path as written with '@' (`parameters.path`), the name errors give
+    label: str = field(init=False, repr=False, compare=False)
+    #: whether the field is an angle (degrees in configs, radians in the core)
+    is_angle: bool = field(init=False, repr=False, compare=False)
 
-    @property
-    def label(self) -> str:
-        return parameters.path(self.path, self.planet)
-
-    @property
-    def is_angle(self) -> bool:
-        return self.path in _ANGLES or self.path == _PLANET_ANGLES
+    def __post_init__(self):
+        # worked out once: a target is resolved once per layout and then read per edit
+        object.__setattr__(self, "label", parameters.path(self.path, self.planet))
+        object.__setattr__(self, "is_angle", self.path in _ANGLES or self.path == _PLANET_ANGLES)
 
 
 _STAR_RE = re.compile(r"^(sun|ring|carrier|planet)\.bearings\[\*\]\.(\w+)(?:@(.*))?$")
