@@ -132,15 +132,11 @@ impl ComplexPurity {
         [e_ra / total, e_tt / total, e_p / total].map(|f| f.clamp(0.0, 1.0))
     }
 
-    /// (best type code 0 RA, 1 TT, 2 P; its purity): the first largest purity.
+    /// (best type code 0 RA, 1 TT, 2 P; its purity): the first largest purity
+    /// ([`crate::modal::purity::argmax`], the rule of the zero-speed classification).
     pub fn best(&self, re: &[f64], im: &[f64], m: &[f64]) -> (u8, f64) {
         let pur = self.purities(re, im, m);
-        let mut k = 0;
-        for t in 1..3 {
-            if pur[t] > pur[k] {
-                k = t;
-            }
-        }
+        let k = crate::modal::purity::argmax(&pur);
         (k as u8, pur[k])
     }
 }
