@@ -108,6 +108,46 @@ def test_the_norm_report_is_the_worst_mode():
     assert out[3] is None and out[4] is None and out[7] is None
 
 
+def _m_norm2_fixed_order(x, m):
+    """The core's squared M-norm of one column: eight partial sums over chunks of eight
+    rows (the remainder into the first lanes), combined as ((0+4)+(1+5))+((2+6)+(3+7))."""
+    acc = np.zeros(8)
+    body = len(x) - len(x) % 8
+    for at in range(0, body, 8):
+        acc = acc + (x[at:at + 8] * x[at:at + 8]) * m[at:at + 8]
+    rest = len(x) - body
+    acc[:rest] = acc[:rest] + (x[body:] * x[body:]) * m[body:]
+    return ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
+
+
+@pytest.mark.parametrize("planets, mistune", [(4, False), (4, True), (5, False), (12, False)])
+def test_the_norm_report_is_the_fixed_order_rule_bit_for_bit(planets, mistune):
+    # the worst mode and its squared M-norm are those of the documented sums (the core
+    # forms four columns' sums side by side: the same bits as one column at a time), on
+    # the solver's shapes (norm_tol -1: not canonicalized)
+    gear = pm.examples.eritenel_parker_2009(min(planets, 4))
+    if planets > 4:
+        cfg = gear.to_dict()
+        cfg["planets"] = planets
+        cfg.pop("planet_angles_deg", None)
+        cfg["sun"]["base_radius"] *= 2.5
+        cfg["ring"]["base_radius"] = cfg["sun"]["base_radius"] + 0.032
+        gear = pm.PlanetaryGear.from_dict(cfg)
+    if mistune:
+        gear = gear.replace({"sun_mesh.stiffness@1": 1.3 * gear.to_dict()["sun_mesh"]["stiffness"]})
+    out = _core.gear_modes(gear.planets, gear._counts, gear._params, "auto", None, DEFAULT_RTOL, -1.0)
+    shapes, (bad, norm) = out[2], out[6]
+    assert out[0] == ("full" if mistune else "structured") and out[3] is None
+    m = _core.mass_diagonal(gear.planets, gear._counts, gear._params)
+    norms = [_m_norm2_fixed_order(shapes[:, j], m) for j in range(shapes.shape[1])]
+    want = (0, 1.0)
+    for j, v in enumerate(norms):
+        if abs(v - 1.0) > abs(want[1] - 1.0):
+            want = (j, v)
+    assert bad == want[0] and norm == want[1]
+    assert abs(norm - 1.0) <= NORM_TOL
+
+
 @pytest.mark.parametrize("mistune", [False, True])
 @pytest.mark.parametrize("min_purity", [0.0, 0.9, 0.999999, 1.0])
 def test_the_cores_types_are_classify_of_its_purities(mistune, min_purity):

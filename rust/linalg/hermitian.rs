@@ -51,8 +51,13 @@ pub struct HermEigen {
     wi: Vec<f64>,
     /// eigenvectors of T
     z: TriVectors,
-    /// Q, n*n complex
-    q: Vec<C>,
+    /// Q, n*n row-major (entry (i, j) at `i n + j`), real and imaginary parts apart, and
+    /// the eigenvectors of T in the output order, row-major (`zp[k n + j]` is entry k of
+    /// the vector of output column j): the loops of [`HermEigen::form_q`] and of the
+    /// product `Q Z` run along rows, over independent columns
+    qr: Vec<f64>,
+    qi: Vec<f64>,
+    zp: Vec<f64>,
     perm: Vec<usize>,
 }
 
@@ -74,7 +79,9 @@ impl HermEigen {
             wr: vec![0.0; n],
             wi: vec![0.0; n],
             z: TriVectors::new(n),
-            q: vec![C::new(0.0, 0.0); n * n],
+            qr: vec![0.0; n * n],
+            qi: vec![0.0; n * n],
+            zp: vec![0.0; n * n],
             perm: vec![0; n],
         }
     }
@@ -102,20 +109,40 @@ impl HermEigen {
         if let Some((vr, vi)) = vecs {
             assert!(vr.len() == n * n && vi.len() == n * n);
             self.form_q();
-            // column j of the output = Q z_p
-            for (j, &p) in self.perm.iter().enumerate() {
-                let zc = self.z.column(p);
-                for i in 0..n {
-                    let mut s = C::new(0.0, 0.0);
-                    for (k, &zk) in zc.iter().enumerate() {
-                        s += self.q[k * n + i] * zk;
-                    }
-                    vr[j * n + i] = s.re;
-                    vi[j * n + i] = s.im;
-                }
-            }
+            self.times_z(vr, vi);
         }
         Ok(())
+    }
+
+    /// Column j of `vr + i vi` = Q z_perm[j] (Q of [`HermEigen::form_q`]): entry i is
+    /// `0 + sum_k Q[i, k] z[k]`, k ascending, each product a complex times a real; the
+    /// sums of one row i run side by side over the n output columns.
+    fn times_z(&mut self, vr: &mut [f64], vi: &mut [f64]) {
+        let n = self.n;
+        for (j, &p) in self.perm.iter().enumerate() {
+            for (k, &zk) in self.z.column(p).iter().enumerate() {
+                self.zp[k * n + j] = zk;
+            }
+        }
+        // w is free after the reduction: the sums of one row
+        let (sr, si) = (&mut self.wr[..n], &mut self.wi[..n]);
+        for i in 0..n {
+            sr.fill(0.0);
+            si.fill(0.0);
+            let (qr, qi) = (&self.qr[i * n..(i + 1) * n], &self.qi[i * n..(i + 1) * n]);
+            for k in 0..n {
+                let (a, b) = (qr[k], qi[k]);
+                let z = &self.zp[k * n..(k + 1) * n];
+                for ((r, m), &zk) in sr.iter_mut().zip(si.iter_mut()).zip(z) {
+                    *r += a * zk;
+                    *m += b * zk;
+                }
+            }
+            for j in 0..n {
+                vr[j * n + i] = sr[j];
+                vi[j * n + i] = si[j];
+            }
+        }
     }
 
     /// Reduces `H = re + i im` (as in [`HermEigen::solve`]; `im = None`: a real
@@ -407,32 +434,61 @@ impl HermEigen {
         self.d[k] = ar[k * n + k];
     }
 
-    /// Q = H(0) H(1) ... H(n-2) (`zung2l`-free form: Q e_0 = e_0, backward accumulation).
+    /// Q = H(0) H(1) ... H(n-2) (`zung2l`-free form: Q e_0 = e_0, backward accumulation)
+    /// into `qr + i qi`, row-major. H(k) = I - tau v v^H, v = [1, a[k+2.., k]], acts on
+    /// rows k+1.. of the columns k+1..: for each column `s = y_0 + sum_i conj(v_i) y_i`
+    /// (rows ascending), then `y += (-tau s) v`; the columns' sums run side by side
+    /// along the rows.
     fn form_q(&mut self) {
-        let n = self.n;
-        let q = &mut self.q;
-        q.fill(C::new(0.0, 0.0));
+        let (n, ld) = (self.n, self.ld);
+        let (qr, qi) = (&mut self.qr[..n * n], &mut self.qi[..n * n]);
+        qr.fill(0.0);
+        qi.fill(0.0);
         for i in 0..n {
-            q[i * n + i] = C::new(1.0, 0.0);
+            qr[i * n + i] = 1.0;
         }
+        // w is free after the reduction: the columns' sums
+        let (hr, hi) = (&mut self.wr[..n], &mut self.wi[..n]);
         for k in (0..n.saturating_sub(1)).rev() {
             let t = self.tau[k];
             if t == C::new(0.0, 0.0) {
                 continue;
             }
-            // H(k) = I - tau v v^H on rows k+1.., v = [1, a[k+2.., k]]; apply to columns k+1..
-            let ld = self.ld;
-            let v = |i: usize| C::new(self.ar[k * ld + k + 1 + i], self.ai[k * ld + k + 1 + i]);
-            for j in k + 1..n {
-                let col = &mut q[j * n + k + 1..(j + 1) * n];
-                let mut s = col[0];
-                for (i, c) in col.iter().enumerate().skip(1) {
-                    s += v(i).conj() * c;
+            let (vr, vi) = (&self.ar[k * ld..k * ld + n], &self.ai[k * ld..k * ld + n]);
+            // s of the columns k+1..n (their entries of row k+1 first)
+            let cols = k + 1..n;
+            let (sr, si) = (&mut hr[cols.clone()], &mut hi[cols.clone()]);
+            sr.copy_from_slice(&qr[(k + 1) * n + k + 1..(k + 2) * n]);
+            si.copy_from_slice(&qi[(k + 1) * n + k + 1..(k + 2) * n]);
+            for r in k + 2..n {
+                let (a, b) = (vr[r], vi[r]);
+                let (yr, yi) = (&qr[r * n + k + 1..(r + 1) * n], &qi[r * n + k + 1..(r + 1) * n]);
+                // conj(v) y = (a cr + b ci) + i (a ci - b cr)
+                for (((s, u), &cr), &ci) in sr.iter_mut().zip(si.iter_mut()).zip(yr).zip(yi) {
+                    *s += a * cr - (-b) * ci;
+                    *u += a * ci + (-b) * cr;
                 }
-                let h = -t * s;
-                col[0] += h;
-                for (i, c) in col.iter_mut().enumerate().skip(1) {
-                    *c += h * v(i);
+            }
+            // h = -tau s
+            let (tr, ti) = (-t.re, -t.im);
+            for (s, u) in sr.iter_mut().zip(si.iter_mut()) {
+                let (a, b) = (*s, *u);
+                *s = tr * a - ti * b;
+                *u = tr * b + ti * a;
+            }
+            for (y, &h) in qr[(k + 1) * n + k + 1..(k + 2) * n].iter_mut().zip(sr.iter()) {
+                *y += h;
+            }
+            for (y, &h) in qi[(k + 1) * n + k + 1..(k + 2) * n].iter_mut().zip(si.iter()) {
+                *y += h;
+            }
+            for r in k + 2..n {
+                let (a, b) = (vr[r], vi[r]);
+                let (yr, yi) = (&mut qr[r * n + k + 1..(r + 1) * n], &mut qi[r * n + k + 1..(r + 1) * n]);
+                // y += h v = (hr a - hi b) + i (hr b + hi a)
+                for (((cr, ci), &h), &g) in yr.iter_mut().zip(yi.iter_mut()).zip(sr.iter()).zip(si.iter()) {
+                    *cr += h * a - g * b;
+                    *ci += h * b + g * a;
                 }
             }
         }
@@ -599,6 +655,82 @@ unsafe fn tridiagonalize_fma<const CPLX: bool>(h: &mut HermEigen) {
 #[cfg(test)]
 mod reflector_tests {
     use super::*;
+
+    /// The eigenvectors as first written, one output entry at a time: Q formed column by
+    /// column in complex arithmetic, then each entry of Q z a serial sum.
+    fn vectors_entry_by_entry(h: &HermEigen) -> (Vec<f64>, Vec<f64>) {
+        let (n, ld) = (h.n, h.ld);
+        let mut q = vec![C::new(0.0, 0.0); n * n];
+        for i in 0..n {
+            q[i * n + i] = C::new(1.0, 0.0);
+        }
+        for k in (0..n.saturating_sub(1)).rev() {
+            let t = h.tau[k];
+            if t == C::new(0.0, 0.0) {
+                continue;
+            }
+            let v = |i: usize| C::new(h.ar[k * ld + k + 1 + i], h.ai[k * ld + k + 1 + i]);
+            for j in k + 1..n {
+                let col = &mut q[j * n + k + 1..(j + 1) * n];
+                let mut s = col[0];
+                for (i, c) in col.iter().enumerate().skip(1) {
+                    s += v(i).conj() * c;
+                }
+                let g = -t * s;
+                col[0] += g;
+                for (i, c) in col.iter_mut().enumerate().skip(1) {
+                    *c += g * v(i);
+                }
+            }
+        }
+        let (mut vr, mut vi) = (vec![0.0; n * n], vec![0.0; n * n]);
+        for (j, &p) in h.perm.iter().enumerate() {
+            let zc = h.z.column(p);
+            for i in 0..n {
+                let mut s = C::new(0.0, 0.0);
+                for (k, &zk) in zc.iter().enumerate() {
+                    s += q[k * n + i] * zk;
+                }
+                vr[j * n + i] = s.re;
+                vi[j * n + i] = s.im;
+            }
+        }
+        (vr, vi)
+    }
+
+    /// The row-wise `form_q` and `Q Z` (sums side by side over the columns) do each
+    /// entry's arithmetic in the order of the entry-by-entry definition: the same bits,
+    /// for the padded sizes (n <= 12) and the plain ones, graded and with zero couplings.
+    #[test]
+    fn row_wise_vectors_are_the_entry_by_entry_ones_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [1, 2, 3, 5, 8, 9, 12, 13, 20] {
+            for graded in [false, true] {
+                let scale = |i: usize| if graded { 10f64.powi((i % 4) as i32 * 3) } else { 1.0 };
+                let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
+                for j in 0..n {
+                    for i in j..n {
+                        let zero = (i + 2 * j) % 5 == 3 && i != j;
+                        let (x, y) = if zero { (0.0, 0.0) } else { (next() * scale(i) * scale(j), if i == j { 0.0 } else { next() * scale(i) * scale(j) }) };
+                        a[j * n + i] = x;
+                        a[i * n + j] = x;
+                        b[j * n + i] = y;
+                        b[i * n + j] = -y;
+                    }
+                }
+                let mut h = HermEigen::new(n);
+                let (mut vals, mut vr, mut vi) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
+                h.solve(&a, &b, &mut vals, Some((&mut vr, &mut vi))).unwrap();
+                let (wr, wi) = vectors_entry_by_entry(&h);
+                let same = |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits());
+                assert!(same(&vr, &wr) && same(&vi, &wi), "n = {n}, graded = {graded}");
+            }
+        }
+    }
 
     /// H = I - tau v v^H is unitary iff 2 Re(tau) = |tau|^2 |v|^2, and H^H (alpha, x) =
     /// (beta, 0): both to rounding, for ordinary columns and for columns so small that

@@ -308,7 +308,7 @@ impl Block {
             }
         }
         for k in 0..g {
-            let top = self.energy.iter().fold(0.0f64, |a, &e| a.max(e));
+            let top = max_lanes(&self.energy);
             let cut = top * (1.0 - TIE);
             let piv = self.energy.iter().position(|&e| e >= cut).unwrap_or(0);
             for (j, r) in self.r.iter_mut().enumerate() {
@@ -410,6 +410,21 @@ fn single(u: &mut [f64], sm: &[f64]) -> bool {
         *v = 0.0 + *v * r;
     }
     r < 0.0
+}
+
+/// The largest of `e` and 0 (NaNs ignored), in eight independent lanes: `max` is
+/// exact, so this is the serial fold's value, without its chain of n dependent maxima.
+#[inline(always)]
+fn max_lanes(e: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let chunks = e.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (l, &x) in lanes.iter_mut().zip(c) {
+            *l = l.max(x);
+        }
+    }
+    rest.iter().fold(lanes.iter().fold(0.0f64, |a, &l| a.max(l)), |a, &x| a.max(x))
 }
 
 /// r -= B^T (B r) for the rows B (k x g row-major; `c`: k scratch).

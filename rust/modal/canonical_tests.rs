@@ -223,3 +223,27 @@ fn canonical_timing() {
     }
 }
 
+
+#[test]
+fn the_lanes_maximum_is_the_serial_fold() {
+    // every length around the lanes (remainders 0..7), NaNs anywhere, ties and zeros
+    let mut seed = 7u64;
+    for n in 0..40 {
+        for case in 0..4 {
+            let e: Vec<f64> = (0..n)
+                .map(|i| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    let x = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                    match case {
+                        1 if i % 7 == 3 => f64::NAN,
+                        2 => (x * 4.0).floor(),
+                        3 => 0.0,
+                        _ => x * 1e3,
+                    }
+                })
+                .collect();
+            let want = e.iter().fold(0.0f64, |a, &x| a.max(x));
+            assert_eq!(max_lanes(&e).to_bits(), want.to_bits(), "n = {n}, case {case}");
+        }
+    }
+}

@@ -158,16 +158,55 @@ unsafe fn worst_norm_avx2(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
 fn worst_norm_any(q: &[f64], m: &[f64], count: usize) -> (usize, f64) {
     let n = m.len();
     let mut worst = (0, 1.0f64);
-    for j in 0..count {
-        let norm = m_norm2(&q[j * n..(j + 1) * n], m);
-        if norm.is_nan() {
-            return (j, norm);
+    // four columns side by side (four independent sets of sums, each column's in its
+    // own order), then judged in column order
+    let mut j = 0;
+    while j < count {
+        let width = (count - j).min(4);
+        let norms = m_norms4(&q[j * n..(j + width) * n], m, width);
+        for (c, &norm) in norms[..width].iter().enumerate() {
+            if norm.is_nan() {
+                return (j + c, norm);
+            }
+            if (norm - 1.0).abs() > (worst.1 - 1.0).abs() {
+                worst = (j + c, norm);
+            }
         }
-        if (norm - 1.0).abs() > (worst.1 - 1.0).abs() {
-            worst = (j, norm);
-        }
+        j += width;
     }
     worst
+}
+
+/// [`m_norm2`] of the `width` (<= 4) columns of `x` (n = `m.len()` rows each), the
+/// columns interleaved chunk by chunk so that their add chains overlap; each column's
+/// sums are those of [`m_norm2`], the same bits.
+#[inline(always)]
+fn m_norms4(x: &[f64], m: &[f64], width: usize) -> [f64; 4] {
+    let n = m.len();
+    if width < 4 {
+        let mut out = [0.0; 4];
+        for (o, col) in out.iter_mut().zip(x.chunks_exact(n)) {
+            *o = m_norm2(col, m);
+        }
+        return out;
+    }
+    let cols: [&[f64]; 4] = std::array::from_fn(|c| &x[c * n..(c + 1) * n]);
+    let mut acc = [[0.0f64; 8]; 4];
+    let body = n - n % 8;
+    for at in (0..body).step_by(8) {
+        let ms = &m[at..at + 8];
+        for (a, col) in acc.iter_mut().zip(&cols) {
+            for ((a, &v), &w) in a.iter_mut().zip(&col[at..at + 8]).zip(ms) {
+                *a += v * v * w;
+            }
+        }
+    }
+    for (a, col) in acc.iter_mut().zip(&cols) {
+        for ((a, &v), &w) in a.iter_mut().zip(&col[body..]).zip(&m[body..]) {
+            *a += v * v * w;
+        }
+    }
+    acc.map(|a| ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7])))
 }
 
 /// `sum_i x_i^2 m_i` in eight independent partial sums (a serial sum is one add chain
