@@ -304,10 +304,10 @@ impl ComplexJacobiSvd {
             let (dr, di) = (ar - beta, ai);
             let dd = dr * dr + di * di;
             let (sr, si) = (dr / dd, -di / dd);
-            for r in j + 1..m {
-                let (xr, xi) = (cr[r], ci[r]);
-                cr[r] = xr * sr - xi * si;
-                ci[r] = xr * si + xi * sr;
+            for (xr, xi) in cr[j + 1..m].iter_mut().zip(ci[j + 1..m].iter_mut()) {
+                let (a, b) = (*xr, *xi);
+                *xr = a * sr - b * si;
+                *xi = a * si + b * sr;
             }
             cr[j] = beta;
             ci[j] = 0.0;
@@ -324,10 +324,10 @@ impl ComplexJacobiSvd {
                 let (fr, fi) = (tr * wr + ti * wi, tr * wi - ti * wr);
                 yr[j] -= fr;
                 yi[j] -= fi;
-                for r in j + 1..m {
-                    let (vr, vi) = (cr[r], ci[r]);
-                    yr[r] -= fr * vr - fi * vi;
-                    yi[r] -= fr * vi + fi * vr;
+                // (element-wise, so it vectorizes: the same operations as row by row)
+                for (((y, z), &vr), &vi) in yr[j + 1..m].iter_mut().zip(yi[j + 1..m].iter_mut()).zip(&cr[j + 1..m]).zip(&ci[j + 1..m]) {
+                    *y -= fr * vr - fi * vi;
+                    *z -= fr * vi + fi * vr;
                 }
             }
         }
@@ -404,6 +404,8 @@ fn cabs(re: f64, im: f64) -> f64 {
     let s = re * re + im * im;
     if s >= f64::MIN_POSITIVE {
         s.sqrt()
+    } else if re == 0.0 && im == 0.0 {
+        0.0 // hypot's value, without the call (structurally orthogonal columns)
     } else {
         re.hypot(im)
     }
@@ -465,12 +467,12 @@ fn sweeps(x: &mut [f64], n: usize, k: usize, sq: &mut [f64], norm: &mut [f64]) -
                 let (sr, si) = (s * (gr / g), s * (gi / g));
                 let (pr, pi) = xp.split_at_mut(n);
                 let (qr, qi) = xq.split_at_mut(n);
-                for r in 0..n {
-                    let (ur, ui, vr, vi) = (pr[r], pi[r], qr[r], qi[r]);
-                    pr[r] = c * ur - (sr * vr + si * vi);
-                    pi[r] = c * ui - (sr * vi - si * vr);
-                    qr[r] = (sr * ur - si * ui) + c * vr;
-                    qi[r] = (sr * ui + si * ur) + c * vi;
+                for (((ar, ai), br), bi) in pr.iter_mut().zip(pi.iter_mut()).zip(qr.iter_mut()).zip(qi.iter_mut()) {
+                    let (ur, ui, vr, vi) = (*ar, *ai, *br, *bi);
+                    *ar = c * ur - (sr * vr + si * vi);
+                    *ai = c * ui - (sr * vi - si * vr);
+                    *br = (sr * ur - si * ui) + c * vr;
+                    *bi = (sr * ui + si * ur) + c * vi;
                 }
                 let (new_p, new_q) = (alpha - t * g, beta + t * g);
                 sq[p] = if new_p < 0.5 * alpha { dot(xp, xp) } else { new_p };
@@ -566,6 +568,35 @@ pub(crate) fn probe_steps(re: &[f64], im: &[f64], m: usize, n: usize, reps: usiz
             *b = b.min((v - prev) * 1e6);
             prev = v;
         }
+    }
+    if pre {
+        // the preconditioner's parts: G, the Hermitian eigen-solve, the product X V0
+        let k = m.min(n);
+        let mut part = [f64::INFINITY; 3];
+        let mut eig = HermEigen::new(k);
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            let x = &ws.x[..2 * n * k];
+            for j in 0..k {
+                for i in j..k {
+                    let (xjr, xji) = (&x[2 * n * j..2 * n * j + n], &x[2 * n * j + n..2 * n * (j + 1)]);
+                    let (xir, xii) = (&x[2 * n * i + i..2 * n * i + n], &x[2 * n * i + n + i..2 * n * (i + 1)]);
+                    let [a, b] = dots(xir, [&xjr[i..], &xji[i..]]);
+                    let [c, d] = dots(xii, [&xji[i..], &xjr[i..]]);
+                    ws.gr[j * k + i] = a + c;
+                    ws.gi[j * k + i] = b - d;
+                }
+            }
+            let t1 = Instant::now();
+            eig.solve(&ws.gr[..k * k], &ws.gi[..k * k], &mut ws.vals[..k], Some((&mut ws.vr[..k * k], &mut ws.vi[..k * k]))).unwrap();
+            let t2 = Instant::now();
+            eig.solve(&ws.gr[..k * k], &ws.gi[..k * k], &mut ws.vals[..k], None).unwrap();
+            let t3 = Instant::now();
+            part[0] = part[0].min((t1 - t0).as_secs_f64() * 1e6);
+            part[1] = part[1].min((t2 - t1).as_secs_f64() * 1e6);
+            part[2] = part[2].min((t3 - t2).as_secs_f64() * 1e6);
+        }
+        println!("preconditioner parts: G {:.2} us, HermEigen with vectors {:.2} us, values only {:.2} us", part[0], part[1], part[2]);
     }
     (best, count)
 }

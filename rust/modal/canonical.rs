@@ -445,8 +445,8 @@ fn project_out(r: &mut [f64], b: &[f64], c: &mut [f64], g: usize) {
 struct TtFit {
     cos: Vec<f64>,
     sin: Vec<f64>,
-    /// pinv of the p x 2 basis [cos sin]: 2 x p
-    pinv: DMatrix<f64>,
+    /// the two rows of the pinv of the p x 2 basis [cos sin] (p each)
+    pinv: [Vec<f64>; 2],
 }
 
 impl TtFit {
@@ -465,6 +465,7 @@ impl TtFit {
                 pinv += vt.row(s).transpose() * u.column(s).transpose() / sv;
             }
         }
+        let pinv = [0, 1].map(|k| (0..p).map(|i| pinv[(k, i)]).collect());
         TtFit { cos, sin, pinv }
     }
 
@@ -480,15 +481,18 @@ impl TtFit {
             out[at(X)] = v[at(Y)];
             out[at(Y)] = -v[at(X)];
         }
-        for d in 0..DOFS {
-            let (mut a, mut b) = (0.0, 0.0);
-            for i in 0..p {
-                let x = v[Layout::dof(Layout::planet_body(i), d)];
-                a += self.pinv[(0, i)] * x;
-                b += self.pinv[(1, i)] * x;
+        // per DOF d the fit's sums over the planets in planet order, the six DOFs side by side
+        let first = Layout::dof(Layout::planet_body(0), 0);
+        let (mut a, mut b) = ([0.0f64; DOFS], [0.0f64; DOFS]);
+        for ((block, &p0), &p1) in v[first..first + DOFS * p].chunks_exact(DOFS).zip(&self.pinv[0]).zip(&self.pinv[1]) {
+            for ((a, b), &x) in a.iter_mut().zip(b.iter_mut()).zip(block) {
+                *a += p0 * x;
+                *b += p1 * x;
             }
-            for i in 0..p {
-                out[Layout::dof(Layout::planet_body(i), d)] = self.cos[i] * b - self.sin[i] * a;
+        }
+        for ((block, &c), &s) in out[first..first + DOFS * p].chunks_exact_mut(DOFS).zip(&self.cos).zip(&self.sin) {
+            for ((o, &a), &b) in block.iter_mut().zip(&a).zip(&b) {
+                *o = c * b - s * a;
             }
         }
     }

@@ -247,3 +247,33 @@ fn the_lanes_maximum_is_the_serial_fold() {
         }
     }
 }
+
+#[test]
+fn the_tt_partner_is_the_dof_by_dof_fit_bit_for_bit() {
+    // the fit's sums run over the planets in planet order for each DOF, as written one
+    // DOF at a time; equal and unequal spacing
+    for alpha in [vec![0.0, 1.5, 3.1, 4.6], (0..12).map(|i| i as f64 * std::f64::consts::PI / 6.0 + 0.01).collect()] {
+        let p = alpha.len();
+        let n = DOFS * (FIRST_PLANET + p);
+        let fit = TtFit::new(&alpha);
+        let v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 97) as f64 / 97.0 - 0.4).collect();
+        let mut got = Vec::new();
+        fit.partner(&v, &mut got);
+        for d in 0..DOFS {
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..p {
+                let x = v[Layout::dof(Layout::planet_body(i), d)];
+                a += fit.pinv[0][i] * x;
+                b += fit.pinv[1][i] * x;
+            }
+            for i in 0..p {
+                let want = fit.cos[i] * b - fit.sin[i] * a;
+                assert_eq!(got[Layout::dof(Layout::planet_body(i), d)].to_bits(), want.to_bits(), "p = {p}, planet {i}, DOF {d}");
+            }
+        }
+        for &h in &CENTRAL {
+            assert_eq!(got[Layout::dof(h, PHI)], v[Layout::dof(h, THETA)]);
+            assert_eq!(got[Layout::dof(h, Y)], -v[Layout::dof(h, X)]);
+        }
+    }
+}

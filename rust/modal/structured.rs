@@ -252,8 +252,27 @@ impl StructuredSolver {
     }
 
     /// Merges the reduced modes into `vals`, `types`, `bounds` and `shapes` (with the
-    /// sign rule of the full solvers); an error for a non-finite reduced shape.
-    fn finish(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>, mut bounds: Option<&mut [f64]>) -> Result<(), SolveError> {
+    /// sign rule of the full solvers); an error for a non-finite reduced shape. Compiled
+    /// for AVX2 when the CPU has it (the same bits: no FMA, the same operations).
+    fn finish(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], shapes: Option<&mut [f64]>, bounds: Option<&mut [f64]>) -> Result<(), SolveError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the feature was detected at run time.
+                return unsafe { self.finish_avx2(x, vals, types, shapes, bounds) };
+            }
+        }
+        self.finish_any(x, vals, types, shapes, bounds)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn finish_avx2(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], shapes: Option<&mut [f64]>, bounds: Option<&mut [f64]>) -> Result<(), SolveError> {
+        self.finish_any(x, vals, types, shapes, bounds)
+    }
+
+    #[inline(always)]
+    fn finish_any(&mut self, x: &[f64], vals: &mut [f64], types: &mut [u8], mut shapes: Option<&mut [f64]>, mut bounds: Option<&mut [f64]>) -> Result<(), SolveError> {
         let l = &self.layout;
         let (n, p) = (l.n_dof(), l.planets);
         let counts = [12, 24, if p > 3 { 6 } else { 0 }];
@@ -340,6 +359,7 @@ impl StructuredSolver {
     /// product with the dense `Y` would). Returns `max |q_i|` (`u` finite): the
     /// largest central entry or, one pattern per problem, `max |pattern| max |u_group|`
     /// (rounding is monotone, so that is the largest product exactly).
+    #[inline(always)]
     fn expand(&self, r: &Pick, w: usize, col: &mut [f64]) -> f64 {
         let p = self.layout.planets;
         let t = r.ty as usize;
@@ -394,6 +414,7 @@ impl StructuredSolver {
 }
 
 /// `max |x_i|` of finite `x`, in four lanes (the comparison form vectorizes).
+#[inline(always)]
 fn max_abs(x: &[f64]) -> f64 {
     let mut m = [0.0f64; 4];
     let mut chunks = x.chunks_exact(4);

@@ -433,3 +433,42 @@ fn the_kept_pattern_rule_is_a_fresh_one_bit_for_bit() {
     st.solve(&x, &mut vals, &mut types, None, &mut bounds).unwrap();
     assert!(st.canonical(&x, &vals, &mut vec![0.0; n * n], GROUP_RTOL).is_none());
 }
+
+/// Wall time (best of many, microseconds) of the steps of the accurate structured solve
+/// with shapes at p = 12 and of the canonical basis after it. For the profile
+/// (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn structured_steps_timing() {
+    use std::time::Instant;
+    let (l, x) = gear(12);
+    let n = l.n_dof();
+    let mut st = StructuredSolver::new(&l);
+    let (mut vals, mut types, mut bounds, mut q) = (vec![0.0; n], vec![0u8; n], vec![0.0; n], vec![0.0; n * n]);
+    st.solve(&x, &mut vals, &mut types, Some(&mut q), &mut bounds).unwrap();
+    let mut best = [f64::INFINITY; 8];
+    for _ in 0..3000 {
+        let mut t = [0.0; 8];
+        let t0 = Instant::now();
+        st.prepare(&x, &vals, &types, &Some(&mut q[..])).unwrap();
+        t[0] = t0.elapsed().as_secs_f64();
+        let inv_l = st.virt.inverse_moment_arm();
+        let r = &mut st.reduced;
+        for (k, f) in st.factors.iter_mut().enumerate() {
+            f.solve(&st.virt, &st.m, inv_l, &mut r.vals[k], &mut r.bounds[k], Some(&mut r.vecs[k][..])).unwrap();
+            t[1 + k] = t0.elapsed().as_secs_f64();
+        }
+        st.finish(&x, &mut vals, &mut types, Some(&mut q[..]), Some(&mut bounds[..])).unwrap();
+        t[4] = t0.elapsed().as_secs_f64();
+        let mut q2 = q.clone();
+        t[5] = t0.elapsed().as_secs_f64();
+        st.canonical(&x, &vals, &mut q2, 1e-6).unwrap();
+        t[6] = t0.elapsed().as_secs_f64();
+        let mut prev = 0.0;
+        for (b, &v) in best.iter_mut().zip(&t[..7]) {
+            *b = b.min((v - prev) * 1e6);
+            prev = v;
+        }
+    }
+    println!("prepare {:.1} | RA {:.1} | TT {:.1} | planet {:.1} | finish {:.1} | (copy {:.1}) | canonical {:.1} us", best[0], best[1], best[2], best[3], best[4], best[5], best[6]);
+}
