@@ -532,21 +532,28 @@ fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
     let h = n / 2;
     let (ra, rb) = r.split_at(h);
     let (qa, qb) = q.split_at(h);
-    // the largest |r_i| (first on ties): J r has it at the partner position
-    let (mut at, mut big) = (0, 0.0f64);
-    for (i, v) in r.iter().enumerate() {
-        if v.abs() > big {
-            (at, big) = (i, v.abs());
+    // the largest |r_i| (first on ties): J r has it at the partner position. The
+    // maximum in four lanes (max is exact; NaNs ignored), then its first position: no
+    // chain of dependent compares
+    let mut lanes = [0.0f64; 4];
+    let chunks = r.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (l, &v) in lanes.iter_mut().zip(c) {
+            *l = l.max(v.abs());
         }
     }
+    let big = tail.iter().fold(lanes.iter().fold(0.0f64, |a, &l| a.max(l)), |a, &v| a.max(v.abs()));
     if big == 0.0 {
         return None;
     }
+    let at = r.iter().position(|v| v.abs() == big).unwrap_or(0);
     // (J r)_i = -r_(i+h) for i < h, r_(i-h) after: the sign from its largest entry
     let (jr, qv) = if at < h { (r[at], qb[at]) } else { (-r[at], qa[at - h]) };
     let s = if (qv >= 0.0) == (jr >= 0.0) { 1.0 } else { -1.0 };
     let tol = PAIR_TOL * big;
-    let ok = qa.iter().zip(rb).all(|(&v, &b)| (v + s * b).abs() <= tol) && qb.iter().zip(ra).all(|(&v, &a)| (v - s * a).abs() <= tol);
+    // every entry tested (the and of all, without early exits: it vectorizes)
+    let ok = qa.iter().zip(rb).fold(true, |ok, (&v, &b)| ok & ((v + s * b).abs() <= tol)) & qb.iter().zip(ra).fold(true, |ok, (&v, &a)| ok & ((v - s * a).abs() <= tol));
     ok.then_some(s)
 }
 
@@ -554,6 +561,72 @@ fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::model::{example_gear, mass_diagonal, BearingField, MeshField, CARRIER, RING};
+
+    /// The pairing test as first written: the largest entry by a serial scan, the
+    /// entries tested with early exits.
+    fn quarter_partner_serial(r: &[f64], q: &[f64]) -> Option<f64> {
+        let n = r.len();
+        if n % 2 == 1 || q.len() != n {
+            return None;
+        }
+        let h = n / 2;
+        let (ra, rb) = r.split_at(h);
+        let (qa, qb) = q.split_at(h);
+        let (mut at, mut big) = (0, 0.0f64);
+        for (i, v) in r.iter().enumerate() {
+            if v.abs() > big {
+                (at, big) = (i, v.abs());
+            }
+        }
+        if big == 0.0 {
+            return None;
+        }
+        let (jr, qv) = if at < h { (r[at], qb[at]) } else { (-r[at], qa[at - h]) };
+        let s = if (qv >= 0.0) == (jr >= 0.0) { 1.0 } else { -1.0 };
+        let tol = PAIR_TOL * big;
+        let ok = qa.iter().zip(rb).all(|(&v, &b)| (v + s * b).abs() <= tol) && qb.iter().zip(ra).all(|(&v, &a)| (v - s * a).abs() <= tol);
+        ok.then_some(s)
+    }
+
+    #[test]
+    fn the_pairing_test_is_the_serial_rule() {
+        // partners of both signs, near misses either side of the tolerance, ties of the
+        // largest entry, zeros, NaNs, odd and unequal lengths
+        let mut seed = 11u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut decided = [0usize; 3];
+        for n in [0, 1, 2, 3, 6, 12, 24, 25] {
+            for case in 0..40 {
+                let mut r: Vec<f64> = (0..n).map(|_| next()).collect();
+                if case % 5 == 1 && n > 3 {
+                    r[1] = 0.7;
+                    r[n - 1] = -0.7; // a tie of the largest
+                }
+                if case % 7 == 2 {
+                    r.iter_mut().for_each(|v| *v = 0.0);
+                }
+                let h = n / 2;
+                let s = if case % 2 == 0 { 1.0 } else { -1.0 };
+                let mut q: Vec<f64> = (0..n).map(|i| if n % 2 == 1 { r[i] } else if i < h { -s * r[i + h] } else { s * r[i - h] }).collect();
+                let big = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                match case % 4 {
+                    1 if n > 0 => q[n / 3] += 15.0 * f64::EPSILON * big,
+                    2 if n > 0 => q[n / 3] += 17.0 * f64::EPSILON * big,
+                    3 if n > 2 && case % 3 == 0 => r[2] = f64::NAN,
+                    _ => {}
+                }
+                let got = quarter_partner(&r, &q);
+                assert_eq!(got, quarter_partner_serial(&r, &q), "n = {n}, case {case}");
+                decided[match got { None => 0, Some(v) if v > 0.0 => 1, _ => 2 }] += 1;
+                assert_eq!(quarter_partner(&r, &q[..n.saturating_sub(1)]), None);
+            }
+        }
+        // both signs and refusals were met
+        assert!(decided.iter().all(|&c| c > 10), "{decided:?}");
+    }
 
     /// F^T F (n x n, row-major) of the first `rows` rows of the factor.
     fn gram(f: &TypeFactor, rows: usize) -> Vec<f64> {
