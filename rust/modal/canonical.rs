@@ -308,7 +308,7 @@ impl Block {
             }
         }
         for k in 0..g {
-            let top = self.energy.iter().fold(0.0f64, |a, &e| a.max(e));
+            let top = max_lanes(&self.energy);
             let cut = top * (1.0 - TIE);
             let piv = self.energy.iter().position(|&e| e >= cut).unwrap_or(0);
             for (j, r) in self.r.iter_mut().enumerate() {
@@ -412,6 +412,21 @@ fn single(u: &mut [f64], sm: &[f64]) -> bool {
     r < 0.0
 }
 
+/// The largest of `e` and 0 (NaNs ignored), in eight independent lanes: `max` is
+/// exact, so this is the serial fold's value, without its chain of n dependent maxima.
+#[inline(always)]
+fn max_lanes(e: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let chunks = e.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (l, &x) in lanes.iter_mut().zip(c) {
+            *l = l.max(x);
+        }
+    }
+    rest.iter().fold(lanes.iter().fold(0.0f64, |a, &l| a.max(l)), |a, &x| a.max(x))
+}
+
 /// r -= B^T (B r) for the rows B (k x g row-major; `c`: k scratch).
 fn project_out(r: &mut [f64], b: &[f64], c: &mut [f64], g: usize) {
     for (ci, row) in c.iter_mut().zip(b.chunks_exact(g)) {
@@ -430,8 +445,8 @@ fn project_out(r: &mut [f64], b: &[f64], c: &mut [f64], g: usize) {
 struct TtFit {
     cos: Vec<f64>,
     sin: Vec<f64>,
-    /// pinv of the p x 2 basis [cos sin]: 2 x p
-    pinv: DMatrix<f64>,
+    /// the two rows of the pinv of the p x 2 basis [cos sin] (p each)
+    pinv: [Vec<f64>; 2],
 }
 
 impl TtFit {
@@ -450,6 +465,7 @@ impl TtFit {
                 pinv += vt.row(s).transpose() * u.column(s).transpose() / sv;
             }
         }
+        let pinv = [0, 1].map(|k| (0..p).map(|i| pinv[(k, i)]).collect());
         TtFit { cos, sin, pinv }
     }
 
@@ -465,15 +481,18 @@ impl TtFit {
             out[at(X)] = v[at(Y)];
             out[at(Y)] = -v[at(X)];
         }
-        for d in 0..DOFS {
-            let (mut a, mut b) = (0.0, 0.0);
-            for i in 0..p {
-                let x = v[Layout::dof(Layout::planet_body(i), d)];
-                a += self.pinv[(0, i)] * x;
-                b += self.pinv[(1, i)] * x;
+        // per DOF d the fit's sums over the planets in planet order, the six DOFs side by side
+        let first = Layout::dof(Layout::planet_body(0), 0);
+        let (mut a, mut b) = ([0.0f64; DOFS], [0.0f64; DOFS]);
+        for ((block, &p0), &p1) in v[first..first + DOFS * p].chunks_exact(DOFS).zip(&self.pinv[0]).zip(&self.pinv[1]) {
+            for ((a, b), &x) in a.iter_mut().zip(b.iter_mut()).zip(block) {
+                *a += p0 * x;
+                *b += p1 * x;
             }
-            for i in 0..p {
-                out[Layout::dof(Layout::planet_body(i), d)] = self.cos[i] * b - self.sin[i] * a;
+        }
+        for ((block, &c), &s) in out[first..first + DOFS * p].chunks_exact_mut(DOFS).zip(&self.cos).zip(&self.sin) {
+            for ((o, &a), &b) in block.iter_mut().zip(&a).zip(&b) {
+                *o = c * b - s * a;
             }
         }
     }

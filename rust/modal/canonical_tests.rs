@@ -223,3 +223,57 @@ fn canonical_timing() {
     }
 }
 
+
+#[test]
+fn the_lanes_maximum_is_the_serial_fold() {
+    // every length around the lanes (remainders 0..7), NaNs anywhere, ties and zeros
+    let mut seed = 7u64;
+    for n in 0..40 {
+        for case in 0..4 {
+            let e: Vec<f64> = (0..n)
+                .map(|i| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    let x = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                    match case {
+                        1 if i % 7 == 3 => f64::NAN,
+                        2 => (x * 4.0).floor(),
+                        3 => 0.0,
+                        _ => x * 1e3,
+                    }
+                })
+                .collect();
+            let want = e.iter().fold(0.0f64, |a, &x| a.max(x));
+            assert_eq!(max_lanes(&e).to_bits(), want.to_bits(), "n = {n}, case {case}");
+        }
+    }
+}
+
+#[test]
+fn the_tt_partner_is_the_dof_by_dof_fit_bit_for_bit() {
+    // the fit's sums run over the planets in planet order for each DOF, as written one
+    // DOF at a time; equal and unequal spacing
+    for alpha in [vec![0.0, 1.5, 3.1, 4.6], (0..12).map(|i| i as f64 * std::f64::consts::PI / 6.0 + 0.01).collect()] {
+        let p = alpha.len();
+        let n = DOFS * (FIRST_PLANET + p);
+        let fit = TtFit::new(&alpha);
+        let v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 97) as f64 / 97.0 - 0.4).collect();
+        let mut got = Vec::new();
+        fit.partner(&v, &mut got);
+        for d in 0..DOFS {
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..p {
+                let x = v[Layout::dof(Layout::planet_body(i), d)];
+                a += fit.pinv[0][i] * x;
+                b += fit.pinv[1][i] * x;
+            }
+            for i in 0..p {
+                let want = fit.cos[i] * b - fit.sin[i] * a;
+                assert_eq!(got[Layout::dof(Layout::planet_body(i), d)].to_bits(), want.to_bits(), "p = {p}, planet {i}, DOF {d}");
+            }
+        }
+        for &h in &CENTRAL {
+            assert_eq!(got[Layout::dof(h, PHI)], v[Layout::dof(h, THETA)]);
+            assert_eq!(got[Layout::dof(h, Y)], -v[Layout::dof(h, X)]);
+        }
+    }
+}
