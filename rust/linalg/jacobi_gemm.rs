@@ -32,6 +32,11 @@ pub(crate) enum Inner {
     /// (a lower-trapezoidal `A`, whose stored zeros above the diagonal are skipped
     /// eight rows at a time: each skipped term is an exact zero)
     Lower(usize, usize),
+    /// `max(l0, r_start)..l1` for a block of rows from `r_start`: `A[r, l] = 0` for
+    /// `l < r` (an upper-trapezoidal `A`, such as `X^T` of the lower-trapezoidal `X`
+    /// of a Gram matrix); the skipped terms lead each sum and are exact zeros, and a sum
+    /// from `+0.0` stays `+0.0` through them, so the bits are those of the full range
+    Upper(usize, usize),
 }
 
 /// `C[r, c] (+)= sum_l A[r, l] bq[4 l + c]` for the rows `r0..r1` and the columns
@@ -42,7 +47,7 @@ pub(crate) enum Inner {
 pub(crate) fn panel(c: &mut [f64], ldc: usize, nc: usize, r0: usize, r1: usize, a: &[f64], lda: usize, bq: &[f64], inner: Inner, zero: bool) {
     assert!(nc <= 4 && r1 <= ldc && r1 <= lda && (nc == 0 || (nc - 1) * ldc + r1 <= c.len()), "gemm panel: C out of range");
     let l1 = match inner {
-        Inner::Range(_, l1) | Inner::Lower(_, l1) => l1,
+        Inner::Range(_, l1) | Inner::Lower(_, l1) | Inner::Upper(_, l1) => l1,
     };
     assert!(bq.len() >= 4 * l1 && (l1 == 0 || (l1 - 1) * lda + r1 <= a.len()), "gemm panel: A or B out of range");
     #[cfg(target_arch = "x86_64")]
@@ -74,6 +79,7 @@ fn bounds(inner: Inner, r_end: usize) -> (usize, usize) {
     match inner {
         Inner::Range(l0, l1) => (l0, l1),
         Inner::Lower(l0, l1) => (l0, l1.min(r_end)),
+        Inner::Upper(l0, l1) => (l0.max(r_end - 8), l1),
     }
 }
 
@@ -171,7 +177,7 @@ mod tests {
             let a: Vec<f64> = (0..lda * kd).map(|_| rnd()).collect();
             let bq: Vec<f64> = (0..4 * kd).map(|_| rnd()).collect();
             let c0: Vec<f64> = (0..lda * 4).map(|_| rnd()).collect();
-            for (inner, zero) in [(Inner::Range(0, kd), true), (Inner::Range(2.min(kd), kd), false), (Inner::Lower(0, kd), true)] {
+            for (inner, zero) in [(Inner::Range(0, kd), true), (Inner::Range(2.min(kd), kd), false), (Inner::Lower(0, kd), true), (Inner::Upper(1, kd), true), (Inner::Upper(0, kd), false)] {
                 let mut c = c0.clone();
                 panel(&mut c, lda, nc, 1, rows, &a, lda, &bq, inner, zero);
                 for j in 0..4 {

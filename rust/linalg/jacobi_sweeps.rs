@@ -134,23 +134,9 @@ impl Preconditioner {
         }
         self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
-        // G = X^T X, lower triangle (and a little above): g_ij = sum over rows l >= j0 of
-        // x_i[l] x_j[l] (j0 = j rounded down to 4; x_j is zero above row j), as the
-        // product X^T X of the transposed copy and X, four columns j at a time
-        let xt = &mut self.xt;
-        xt.resize(n * k, 0.0);
-        transpose(x, n, k, xt);
-        let bq = &mut self.bq;
-        bq.resize(4 * n.max(k), 0.0);
-        for j0 in (0..k).step_by(4) {
-            let nc = (k - j0).min(4);
-            for l in 0..n {
-                for c in 0..4 {
-                    bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
-                }
-            }
-            panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(j0, n), true);
-        }
+        // G = X^T X, lower triangle (and a little above), each entry one sequential sum
+        // over the rows from the first that is not an exact zero of both columns
+        gram(x, n, k, g, &mut self.xt, &mut self.bq, true);
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
         // nothing, V0 would only mix them (a column-graded Q D2, for example)
         let tol = rotation_tol(n);
@@ -192,7 +178,7 @@ impl Preconditioner {
         let (n, k) = (rows, cols);
         self.g.resize(self.g.len().max(k * k), 0.0);
         self.vals.resize(self.vals.len().max(k), 0.0);
-        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
         let g = &self.g[..k * k];
         let tol = rotation_tol(n);
         let r = &mut self.vals[..k];
@@ -231,7 +217,7 @@ impl Preconditioner {
         }
         // the Gram matrix of the columns as they are now, for the sweeps' first tests
         if count > 0 {
-            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
         }
         self.gram_of = Some(k);
         count
@@ -265,13 +251,18 @@ fn transpose(x: &[f64], rows: usize, cols: usize, xt: &mut [f64]) {
 
 /// `g = X^T X` (lower triangle and a little above: every entry of the panels of four
 /// columns from the diagonal down), each entry one sequential sum over the rows by the
-/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch.
+/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch. With
+/// `lower_trapezoidal` (`x_i` zero above row `i`, as `X = R^T`), row `i` of `X^T` is
+/// zero before column `i`, and the sums of an eight-row block start at its first row
+/// ([`Inner::Upper`]): the terms skipped lead each sum and are exact zeros, so every
+/// entry has the bits of the sum over all rows at about half the multiplications.
 #[inline(always)]
-fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>) {
+fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>, lower_trapezoidal: bool) {
     let (n, k) = (rows, cols);
     xt.resize(n * k, 0.0);
     bq.resize(4 * n.max(k), 0.0);
     transpose(x, n, k, xt);
+    let inner = if lower_trapezoidal { Inner::Upper(0, n) } else { Inner::Range(0, n) };
     for j0 in (0..k).step_by(4) {
         let nc = (k - j0).min(4);
         for l in 0..n {
@@ -279,7 +270,7 @@ fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, b
                 bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
             }
         }
-        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(0, n), true);
+        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, inner, true);
     }
 }
 

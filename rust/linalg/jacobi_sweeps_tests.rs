@@ -445,7 +445,7 @@ fn gram_and_transpose_are_the_sequential_sums() {
         let mut xt = Vec::new();
         let mut bq = Vec::new();
         let mut g = vec![f64::NAN; k * k];
-        super::gram(&x, n, k, &mut g, &mut xt, &mut bq);
+        super::gram(&x, n, k, &mut g, &mut xt, &mut bq, false);
         for i in 0..k {
             for l in 0..n {
                 assert_eq!(xt[l * k + i].to_bits(), x[i * n + l].to_bits());
@@ -458,6 +458,17 @@ fn gram_and_transpose_are_the_sequential_sums() {
                     want += x[i * n + l] * x[j * n + l];
                 }
                 assert_eq!(g[j * k + i].to_bits(), want.to_bits(), "{n}x{k}: entry ({i}, {j})");
+            }
+        }
+        // a lower-trapezoidal X (signed entries, so that the skipped products include
+        // -0.0): the sums from each block's first row have the bits of the full sums
+        let xl: Vec<f64> = (0..n * k).map(|e| if e % n < e / n { 0.0 } else { x[e] * if e % 3 == 0 { -1.0 } else { 1.0 } }).collect();
+        let mut gl = vec![f64::NAN; k * k];
+        super::gram(&xl, n, k, &mut g, &mut xt, &mut bq, false);
+        super::gram(&xl, n, k, &mut gl, &mut xt, &mut bq, true);
+        for j in 0..k {
+            for i in j / 4 * 4..k {
+                assert_eq!(gl[j * k + i].to_bits(), g[j * k + i].to_bits(), "{n}x{k} trapezoidal: entry ({i}, {j})");
             }
         }
     }
