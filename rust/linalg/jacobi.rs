@@ -273,9 +273,12 @@ impl JacobiSvd {
             for j in 0..filled {
                 let norm = self.sq[j].sqrt();
                 let out = &mut v[j * n..(j + 1) * n];
+                // permuted, then divided in place (vector divisions: the same quotients
+                // as one at a time)
                 for (r, &e) in x[j * n..(j + 1) * n].iter().enumerate() {
-                    out[self.perm[r]] = e / norm;
+                    out[self.perm[r]] = e;
                 }
+                out.iter_mut().for_each(|o| *o /= norm);
             }
             complete_basis(v, n, filled);
         }

@@ -307,17 +307,19 @@ fn rotation_tol(rows: usize) -> f64 {
 /// What the sweeps know of each pair of columns, so that a pair whose columns have not
 /// changed since it last passed the test is not tested again: the test would compute
 /// the same dot product from the same columns, compare it with the same exact norms and
-/// pass again. Columns are named by an id that moves with them (de Rijk's swaps); a
-/// column's `stamp` is the time of its last change, a pair's `passed` the time of its
-/// last pass with both norms exact (`exact`: the norm is `dot(c, c)` of the column as it
-/// is, not an update formula's). Skipping such a pair changes no operation of the
-/// sweeps, so the results are the same bits; it saves most of the dot products of the
-/// last sweeps, which rotate few pairs or none.
+/// pass again. Everything is kept by position and moves with the columns (de Rijk's
+/// swaps, [`SweepMarks::swap`]); a column's `stamp` is the time of its last change, a
+/// pair's `passed` the time of its last pass with both norms exact (`exact`: the norm is
+/// `dot(c, c)` of the column as it is, not an update formula's). Skipping such a pair
+/// changes no operation of the sweeps, so the results are the same bits; it saves most
+/// of the dot products of the last sweeps, which rotate few pairs or none. The pairs of
+/// one column `p` are read from row `p` of `passed` (both halves kept), contiguous: the
+/// scan for the next pairs to test is a few loads and compares per pair.
 pub(crate) struct SweepMarks {
-    id: Vec<usize>,
+    k: usize,
     stamp: Vec<u32>,
     exact: Vec<bool>,
-    /// k x k, indexed by (id_a * k + id_b) with id_a < id_b
+    /// k x k by position (row p, column q and row q, column p alike)
     passed: Vec<u32>,
     time: u32,
     /// `sqrt(sq[j])` by position, kept with `sq` (the same bits as taking the root at
@@ -327,13 +329,12 @@ pub(crate) struct SweepMarks {
 
 impl SweepMarks {
     pub(crate) fn new() -> Self {
-        SweepMarks { id: Vec::new(), stamp: Vec::new(), exact: Vec::new(), passed: Vec::new(), time: 0, norm: Vec::new() }
+        SweepMarks { k: 0, stamp: Vec::new(), exact: Vec::new(), passed: Vec::new(), time: 0, norm: Vec::new() }
     }
 
-    /// Nothing known, `k` columns in their order.
+    /// Nothing known, `k` columns.
     fn reset(&mut self, k: usize) {
-        self.id.clear();
-        self.id.extend(0..k);
+        self.k = k;
         self.stamp.clear();
         self.stamp.resize(k, 1);
         self.exact.clear();
@@ -345,34 +346,48 @@ impl SweepMarks {
         self.norm.resize(k, 0.0);
     }
 
-    #[inline(always)]
-    fn slot(&self, k: usize, p: usize, q: usize) -> usize {
-        let (a, b) = (self.id[p], self.id[q]);
-        if a < b { a * k + b } else { b * k + a }
-    }
-
     /// Whether the pair at positions (p, q) passed with exact norms and neither column changed since.
     #[inline(always)]
-    fn known(&self, k: usize, p: usize, q: usize) -> bool {
-        let t = self.passed[self.slot(k, p, q)];
-        t > self.stamp[self.id[p]] && t > self.stamp[self.id[q]]
+    fn known(&self, p: usize, q: usize) -> bool {
+        let t = self.passed[p * self.k + q];
+        t > self.stamp[p] && t > self.stamp[q]
     }
 
     #[inline(always)]
-    fn pass(&mut self, k: usize, p: usize, q: usize) {
-        if self.exact[self.id[p]] && self.exact[self.id[q]] {
+    fn pass(&mut self, p: usize, q: usize) {
+        if self.exact[p] && self.exact[q] {
             self.time += 1;
-            let s = self.slot(k, p, q);
-            self.passed[s] = self.time;
+            self.mark(p, q, self.time);
         }
+    }
+
+    #[inline(always)]
+    fn mark(&mut self, p: usize, q: usize, t: u32) {
+        let k = self.k;
+        self.passed[p * k + q] = t;
+        self.passed[q * k + p] = t;
     }
 
     #[inline(always)]
     fn changed(&mut self, p: usize, exact: bool) {
         self.time += 1;
-        let id = self.id[p];
-        self.stamp[id] = self.time;
-        self.exact[id] = exact;
+        self.stamp[p] = self.time;
+        self.exact[p] = exact;
+    }
+
+    /// The columns at positions p and q trade places (what is known of them with them).
+    #[inline(always)]
+    fn swap(&mut self, p: usize, q: usize) {
+        let k = self.k;
+        self.stamp.swap(p, q);
+        self.exact.swap(p, q);
+        self.norm.swap(p, q);
+        let (lo, hi) = (p.min(q), p.max(q));
+        let (a, b) = self.passed.split_at_mut(hi * k);
+        a[lo * k..(lo + 1) * k].swap_with_slice(&mut b[..k]);
+        for r in 0..k {
+            self.passed.swap(r * k + p, r * k + q);
+        }
     }
 }
 
@@ -403,7 +418,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
         for p in 0..k {
             for q in p + 1..k {
                 if g[p * k + q].abs() <= tol * (marks.norm[p] * marks.norm[q]) {
-                    marks.passed[p * k + q] = 2;
+                    marks.mark(p, q, 2);
                 }
             }
         }
@@ -425,8 +440,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
             if big != p {
                 swap_cols(x, n, p, big);
                 sq.swap(p, big);
-                marks.id.swap(p, big);
-                marks.norm.swap(p, big);
+                marks.swap(p, big);
             }
             if sq[p] == 0.0 {
                 break; // every remaining column is zero
@@ -436,7 +450,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
                 // the next (up to) four pairs to test and their dot products
                 let (mut cand, mut nc, mut r) = ([0usize; 4], 0, q0);
                 while r < k && nc < 4 {
-                    if sq[r] != 0.0 && !marks.known(k, p, r) {
+                    if sq[r] != 0.0 && !marks.known(p, r) {
                         cand[nc] = r;
                         nc += 1;
                     }
@@ -454,7 +468,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
                 for (&q, &g) in cand[..nc].iter().zip(&d) {
                     let (alpha, beta) = (sq[p], sq[q]);
                     if g.abs() <= tol * (marks.norm[p] * marks.norm[q]) {
-                        marks.pass(k, p, q);
+                        marks.pass(p, q);
                         continue;
                     }
                     rotated = true;
