@@ -4,7 +4,8 @@
 //! pivoted QR `A P = Q R`:
 //! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
 //!    triangle, each entry one sequential sum, by the register-blocked product of
-//!    [`crate::linalg::jacobi_gemm`]), its eigenvectors `V0` by the
+//!    [`crate::linalg::jacobi_gemm`]; the sums of an eight-row block start at its first
+//!    row, skipping the zeros of the trapezoidal `X`), its eigenvectors `V0` by the
 //!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
 //!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (the same
 //!    product kernel, each entry a sequential sum over the rows of `V0`, so the bits
