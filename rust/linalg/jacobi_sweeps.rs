@@ -4,7 +4,8 @@
 //! pivoted QR `A P = Q R`:
 //! 1. preconditioner ([`Preconditioner::apply`]): the Gram matrix `G = X^T X` (lower
 //!    triangle, each entry one sequential sum, by the register-blocked product of
-//!    [`crate::linalg::jacobi_gemm`]), its eigenvectors `V0` by the
+//!    [`crate::linalg::jacobi_gemm`]; the sums of an eight-row block start at its first
+//!    row, skipping the zeros of the trapezoidal `X`), its eigenvectors `V0` by the
 //!    crate's fast dense symmetric solver ([`SymEigen`], Householder tridiagonalization
 //!    and implicit QL/QR), ordered by decreasing eigenvalue, and `X <- X V0` (the same
 //!    product kernel, each entry a sequential sum over the rows of `V0`, so the bits
@@ -134,23 +135,9 @@ impl Preconditioner {
         }
         self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
-        // G = X^T X, lower triangle (and a little above): g_ij = sum over rows l >= j0 of
-        // x_i[l] x_j[l] (j0 = j rounded down to 4; x_j is zero above row j), as the
-        // product X^T X of the transposed copy and X, four columns j at a time
-        let xt = &mut self.xt;
-        xt.resize(n * k, 0.0);
-        transpose(x, n, k, xt);
-        let bq = &mut self.bq;
-        bq.resize(4 * n.max(k), 0.0);
-        for j0 in (0..k).step_by(4) {
-            let nc = (k - j0).min(4);
-            for l in 0..n {
-                for c in 0..4 {
-                    bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
-                }
-            }
-            panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(j0, n), true);
-        }
+        // G = X^T X, lower triangle (and a little above), each entry one sequential sum
+        // over the rows from the first that is not an exact zero of both columns
+        gram(x, n, k, g, &mut self.xt, &mut self.bq, true);
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
         // nothing, V0 would only mix them (a column-graded Q D2, for example)
         let tol = rotation_tol(n);
@@ -192,7 +179,7 @@ impl Preconditioner {
         let (n, k) = (rows, cols);
         self.g.resize(self.g.len().max(k * k), 0.0);
         self.vals.resize(self.vals.len().max(k), 0.0);
-        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
         let g = &self.g[..k * k];
         let tol = rotation_tol(n);
         let r = &mut self.vals[..k];
@@ -231,7 +218,7 @@ impl Preconditioner {
         }
         // the Gram matrix of the columns as they are now, for the sweeps' first tests
         if count > 0 {
-            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq);
+            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
         }
         self.gram_of = Some(k);
         count
@@ -265,13 +252,18 @@ fn transpose(x: &[f64], rows: usize, cols: usize, xt: &mut [f64]) {
 
 /// `g = X^T X` (lower triangle and a little above: every entry of the panels of four
 /// columns from the diagonal down), each entry one sequential sum over the rows by the
-/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch.
+/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch. With
+/// `lower_trapezoidal` (`x_i` zero above row `i`, as `X = R^T`), row `i` of `X^T` is
+/// zero before column `i`, and the sums of an eight-row block start at its first row
+/// ([`Inner::Upper`]): the terms skipped lead each sum and are exact zeros, so every
+/// entry has the bits of the sum over all rows at about half the multiplications.
 #[inline(always)]
-fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>) {
+fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>, lower_trapezoidal: bool) {
     let (n, k) = (rows, cols);
     xt.resize(n * k, 0.0);
     bq.resize(4 * n.max(k), 0.0);
     transpose(x, n, k, xt);
+    let inner = if lower_trapezoidal { Inner::Upper(0, n) } else { Inner::Range(0, n) };
     for j0 in (0..k).step_by(4) {
         let nc = (k - j0).min(4);
         for l in 0..n {
@@ -279,7 +271,7 @@ fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, b
                 bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
             }
         }
-        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, Inner::Range(0, n), true);
+        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, inner, true);
     }
 }
 
@@ -316,17 +308,19 @@ fn rotation_tol(rows: usize) -> f64 {
 /// What the sweeps know of each pair of columns, so that a pair whose columns have not
 /// changed since it last passed the test is not tested again: the test would compute
 /// the same dot product from the same columns, compare it with the same exact norms and
-/// pass again. Columns are named by an id that moves with them (de Rijk's swaps); a
-/// column's `stamp` is the time of its last change, a pair's `passed` the time of its
-/// last pass with both norms exact (`exact`: the norm is `dot(c, c)` of the column as it
-/// is, not an update formula's). Skipping such a pair changes no operation of the
-/// sweeps, so the results are the same bits; it saves most of the dot products of the
-/// last sweeps, which rotate few pairs or none.
+/// pass again. Everything is kept by position and moves with the columns (de Rijk's
+/// swaps, [`SweepMarks::swap`]); a column's `stamp` is the time of its last change, a
+/// pair's `passed` the time of its last pass with both norms exact (`exact`: the norm is
+/// `dot(c, c)` of the column as it is, not an update formula's). Skipping such a pair
+/// changes no operation of the sweeps, so the results are the same bits; it saves most
+/// of the dot products of the last sweeps, which rotate few pairs or none. The pairs of
+/// one column `p` are read from row `p` of `passed` (both halves kept), contiguous: the
+/// scan for the next pairs to test is a few loads and compares per pair.
 pub(crate) struct SweepMarks {
-    id: Vec<usize>,
+    k: usize,
     stamp: Vec<u32>,
     exact: Vec<bool>,
-    /// k x k, indexed by (id_a * k + id_b) with id_a < id_b
+    /// k x k by position (row p, column q and row q, column p alike)
     passed: Vec<u32>,
     time: u32,
     /// `sqrt(sq[j])` by position, kept with `sq` (the same bits as taking the root at
@@ -336,13 +330,12 @@ pub(crate) struct SweepMarks {
 
 impl SweepMarks {
     pub(crate) fn new() -> Self {
-        SweepMarks { id: Vec::new(), stamp: Vec::new(), exact: Vec::new(), passed: Vec::new(), time: 0, norm: Vec::new() }
+        SweepMarks { k: 0, stamp: Vec::new(), exact: Vec::new(), passed: Vec::new(), time: 0, norm: Vec::new() }
     }
 
-    /// Nothing known, `k` columns in their order.
+    /// Nothing known, `k` columns.
     fn reset(&mut self, k: usize) {
-        self.id.clear();
-        self.id.extend(0..k);
+        self.k = k;
         self.stamp.clear();
         self.stamp.resize(k, 1);
         self.exact.clear();
@@ -354,34 +347,48 @@ impl SweepMarks {
         self.norm.resize(k, 0.0);
     }
 
-    #[inline(always)]
-    fn slot(&self, k: usize, p: usize, q: usize) -> usize {
-        let (a, b) = (self.id[p], self.id[q]);
-        if a < b { a * k + b } else { b * k + a }
-    }
-
     /// Whether the pair at positions (p, q) passed with exact norms and neither column changed since.
     #[inline(always)]
-    fn known(&self, k: usize, p: usize, q: usize) -> bool {
-        let t = self.passed[self.slot(k, p, q)];
-        t > self.stamp[self.id[p]] && t > self.stamp[self.id[q]]
+    fn known(&self, p: usize, q: usize) -> bool {
+        let t = self.passed[p * self.k + q];
+        t > self.stamp[p] && t > self.stamp[q]
     }
 
     #[inline(always)]
-    fn pass(&mut self, k: usize, p: usize, q: usize) {
-        if self.exact[self.id[p]] && self.exact[self.id[q]] {
+    fn pass(&mut self, p: usize, q: usize) {
+        if self.exact[p] && self.exact[q] {
             self.time += 1;
-            let s = self.slot(k, p, q);
-            self.passed[s] = self.time;
+            self.mark(p, q, self.time);
         }
+    }
+
+    #[inline(always)]
+    fn mark(&mut self, p: usize, q: usize, t: u32) {
+        let k = self.k;
+        self.passed[p * k + q] = t;
+        self.passed[q * k + p] = t;
     }
 
     #[inline(always)]
     fn changed(&mut self, p: usize, exact: bool) {
         self.time += 1;
-        let id = self.id[p];
-        self.stamp[id] = self.time;
-        self.exact[id] = exact;
+        self.stamp[p] = self.time;
+        self.exact[p] = exact;
+    }
+
+    /// The columns at positions p and q trade places (what is known of them with them).
+    #[inline(always)]
+    fn swap(&mut self, p: usize, q: usize) {
+        let k = self.k;
+        self.stamp.swap(p, q);
+        self.exact.swap(p, q);
+        self.norm.swap(p, q);
+        let (lo, hi) = (p.min(q), p.max(q));
+        let (a, b) = self.passed.split_at_mut(hi * k);
+        a[lo * k..(lo + 1) * k].swap_with_slice(&mut b[..k]);
+        for r in 0..k {
+            self.passed.swap(r * k + p, r * k + q);
+        }
     }
 }
 
@@ -412,7 +419,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
         for p in 0..k {
             for q in p + 1..k {
                 if g[p * k + q].abs() <= tol * (marks.norm[p] * marks.norm[q]) {
-                    marks.passed[p * k + q] = 2;
+                    marks.mark(p, q, 2);
                 }
             }
         }
@@ -434,8 +441,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
             if big != p {
                 swap_cols(x, n, p, big);
                 sq.swap(p, big);
-                marks.id.swap(p, big);
-                marks.norm.swap(p, big);
+                marks.swap(p, big);
             }
             if sq[p] == 0.0 {
                 break; // every remaining column is zero
@@ -445,7 +451,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
                 // the next (up to) four pairs to test and their dot products
                 let (mut cand, mut nc, mut r) = ([0usize; 4], 0, q0);
                 while r < k && nc < 4 {
-                    if sq[r] != 0.0 && !marks.known(k, p, r) {
+                    if sq[r] != 0.0 && !marks.known(p, r) {
                         cand[nc] = r;
                         nc += 1;
                     }
@@ -463,7 +469,7 @@ pub(crate) fn sweeps(x: &mut [f64], rows: usize, cols: usize, sq: &mut [f64], ma
                 for (&q, &g) in cand[..nc].iter().zip(&d) {
                     let (alpha, beta) = (sq[p], sq[q]);
                     if g.abs() <= tol * (marks.norm[p] * marks.norm[q]) {
-                        marks.pass(k, p, q);
+                        marks.pass(p, q);
                         continue;
                     }
                     rotated = true;
