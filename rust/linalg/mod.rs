@@ -9,6 +9,7 @@
 //! * [`stein`]: inverse iteration for the eigenvectors of given eigenvalues (`dstein`), its
 //!   lane kernels in [`stein_lanes`].
 //! * [`sterf`]: the root-free QL/QR for eigenvalues only (`dsterf`).
+//! * [`tridiag_dc`]: divide and conquer for a tridiagonal's eigenvectors (`dstedc`).
 //! * [`hermitian`]: small Hermitian and real eigenproblems (`zhetd2`, then QL/QR).
 //! * [`lapack2`]: 2x2 eigen (`dlae2`, `dlaev2`), `dlartg`, `dlapy2`, exact scaling, constants.
 //! * [`jacobi`]: the one-sided Jacobi SVD of high relative accuracy (`dgejsv`), its sweeps
@@ -36,6 +37,7 @@ pub(crate) mod stein_lanes;
 pub(crate) mod steqr;
 pub(crate) mod sterf;
 pub(crate) mod symmetric;
+pub(crate) mod tridiag_dc;
 
 #[cfg(test)]
 pub(crate) mod tests;

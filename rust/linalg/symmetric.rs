@@ -27,12 +27,19 @@
 //! only on the CPU, so results are reproducible on one machine.
 
 use crate::linalg::householder::{apply_q, form_q, tridiagonalize_lanes};
+use crate::linalg::jacobi_gemm::{panel, Inner};
 use crate::linalg::lanes::{lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
 use crate::linalg::lapack2::{SAFE_MAX, SAFE_MIN};
 use crate::linalg::qlqr::NotConverged;
 use crate::linalg::steqr::{steqr, steqr_pair, Apply};
 use crate::linalg::stein::Stein;
 use crate::linalg::sterf::{sterf, sterf_pair};
+use crate::linalg::tridiag_dc::DivideConquer;
+
+/// From this n on, the vectors path takes divide and conquer ([`DivideConquer`]) for
+/// the tridiagonal's eigenvectors, then one product with Q; below it, the QL/QR with
+/// the rotations applied to Q.
+pub(crate) const DC_MIN_N: usize = 48;
 
 /// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
 /// finite or outside the unscaled safe range (the caller then checks and falls back).
@@ -81,6 +88,12 @@ pub struct SymEigen {
     /// inverse iteration and its vectors (lanes, built on the first [`SymEigen::lowest`])
     stein: Option<Stein>,
     low: Vec<Lane>,
+    /// divide and conquer (vectors, n >= [`DC_MIN_N`]), Q formed for its product, the
+    /// product's packed panel, and the number of its solves that fell back to QL/QR
+    dc: Option<DivideConquer>,
+    q: Vec<Lane>,
+    bq: Vec<f64>,
+    dc_fallbacks: usize,
 }
 
 impl SymEigen {
@@ -106,6 +119,10 @@ impl SymEigen {
             kept: false,
             stein: None,
             low: Vec::new(),
+            dc: (vectors && n >= DC_MIN_N).then(|| DivideConquer::new(n)),
+            q: vec![ZERO; if vectors && n >= DC_MIN_N { n * ld / 8 } else { 0 }],
+            bq: vec![0.0; if vectors && n >= DC_MIN_N { 4 * n } else { 0 }],
+            dc_fallbacks: 0,
         }
     }
 
@@ -219,6 +236,18 @@ impl SymEigen {
         self.stein.get_or_insert_with(|| Stein::new(self.n)).sequential = true;
     }
 
+    /// Solves with vectors whose divide and conquer failed and that the QL/QR redid (tests).
+    #[cfg(test)]
+    pub(crate) fn dc_fallbacks(&self) -> usize {
+        self.dc_fallbacks
+    }
+
+    /// The divide and conquer's workspace, when this size uses it (tests: its step limit).
+    #[cfg(test)]
+    pub(crate) fn dc_mut(&mut self) -> Option<&mut DivideConquer> {
+        self.dc.as_mut()
+    }
+
     /// The back-transformation of [`SymEigen::lowest`] alone, on whatever `low` holds (profiles).
     #[cfg(test)]
     pub(crate) fn apply_only(&mut self, k: usize) {
@@ -298,6 +327,10 @@ fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
     if !in_range(&s.a) {
         return Err(Unsolved::OutOfRange);
     }
+    if vectors && s.dc.is_some() {
+        reduce::<F>(s, false);
+        return divide_conquer::<F>(s);
+    }
     reduce::<F>(s, vectors);
     keep(s, vectors);
     if vectors {
@@ -355,7 +388,8 @@ unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [R
 
 #[inline(always)]
 fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
-    if !(in_range(&a.a) && in_range(&b.a)) {
+    if !(in_range(&a.a) && in_range(&b.a)) || (vectors && (a.dc.is_some() || b.dc.is_some())) {
+        // out of range, or divide and conquer (nothing to interleave): two solo solves
         return [run::<F>(a, vectors), run::<F>(b, vectors)];
     }
     reduce::<F>(a, vectors);
@@ -370,6 +404,42 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
         sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
     };
     r.map(|x| x.map_err(Unsolved::from))
+}
+
+/// The vectors by divide and conquer: the eigenpairs of T ([`DivideConquer`]), Q formed
+/// from the reflectors, and the eigenvectors Q Z_T as one product (the crate's product
+/// kernel, four columns of the result at a time). Should the divide and conquer fail
+/// (a leaf's QL/QR or a secular root not converged, never seen), the QL/QR with the
+/// rotations applied to Q solves the same tridiagonal again, and it is counted.
+#[inline(always)]
+fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
+    let (n, ld) = (s.n, s.ld);
+    let dc = s.dc.as_mut().expect("divide and conquer workspace");
+    s.td.copy_from_slice(&s.d);
+    s.te.copy_from_slice(&s.e);
+    if dc.solve::<F>(&mut s.d, &mut s.e).is_err() {
+        s.dc_fallbacks += 1;
+        s.d.copy_from_slice(&s.td);
+        s.e.copy_from_slice(&s.te);
+        form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, ld / 8, &mut s.zv);
+        let mut sink = Apply::<F>::new(&mut s.z, ld / 8);
+        steqr(n, &mut s.d, &mut s.e, &mut sink)?;
+        return Ok(());
+    }
+    form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, ld / 8, &mut s.zv);
+    let (zt, q, out) = (dc.z(), lanes_as_f64_ref(&s.q), lanes_as_f64(&mut s.z));
+    let mut j0 = 0;
+    while j0 < n {
+        let nc = (n - j0).min(4);
+        for l in 0..n {
+            for c in 0..4 {
+                s.bq[4 * l + c] = if c < nc { zt[(j0 + c) * n + l] } else { 0.0 };
+            }
+        }
+        panel(&mut out[j0 * ld..], ld, nc, 0, n, q, ld, &s.bq, Inner::Range(0, n), true);
+        j0 += 4;
+    }
+    Ok(())
 }
 
 /// Without vectors, the tridiagonal is kept (the iteration destroys d and e) for

@@ -7,6 +7,7 @@ mod hermitian;
 mod stein;
 mod sterf;
 mod symmetric;
+mod tridiag_dc;
 
 /// Deterministic LCG in [0, 1) for the tests (no rand crate).
 pub(crate) struct Lcg(pub(crate) u64);
