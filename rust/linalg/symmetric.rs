@@ -248,6 +248,12 @@ impl SymEigen {
         self.dc.as_mut()
     }
 
+    /// The QL/QR with the rotations applied to Q at every size (tests, profiles).
+    #[cfg(test)]
+    pub(crate) fn without_divide_conquer(&mut self) {
+        self.dc = None;
+    }
+
     /// The back-transformation of [`SymEigen::lowest`] alone, on whatever `low` holds (profiles).
     #[cfg(test)]
     pub(crate) fn apply_only(&mut self, k: usize) {
@@ -427,17 +433,24 @@ fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
         return Ok(());
     }
     form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, ld / 8, &mut s.zv);
-    let (zt, q, out) = (dc.z(), lanes_as_f64_ref(&s.q), lanes_as_f64(&mut s.z));
-    let mut j0 = 0;
-    while j0 < n {
-        let nc = (n - j0).min(4);
-        for l in 0..n {
+    // the columns of Z_T grouped by their non-zero rows, four at a time, each group's
+    // product over the union of its rows only; the eigenvalues follow their columns
+    // (gather sorts them again)
+    s.td.copy_from_slice(&s.d);
+    let (support, zt) = dc.support();
+    let (q, out) = (lanes_as_f64_ref(&s.q), lanes_as_f64(&mut s.z));
+    for (g, group) in support.chunks(4).enumerate() {
+        let j0 = 4 * g;
+        let (l0, l1) = group.iter().fold((n, 0), |(a, b), &(_, f, l)| (a.min(f), b.max(l)));
+        for l in l0..l1 {
             for c in 0..4 {
-                s.bq[4 * l + c] = if c < nc { zt[(j0 + c) * n + l] } else { 0.0 };
+                s.bq[4 * l + c] = group.get(c).map_or(0.0, |&(j, ..)| zt[j * n + l]);
             }
         }
-        panel(&mut out[j0 * ld..], ld, nc, 0, n, q, ld, &s.bq, Inner::Range(0, n), true);
-        j0 += 4;
+        for (c, &(j, ..)) in group.iter().enumerate() {
+            s.d[j0 + c] = s.td[j];
+        }
+        panel(&mut out[j0 * ld..], ld, group.len(), 0, n, q, ld, &s.bq, Inner::Range(l0, l1), true);
     }
     Ok(())
 }

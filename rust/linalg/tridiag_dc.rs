@@ -90,6 +90,11 @@ pub(crate) struct DivideConquer {
     ord: Vec<usize>,
     /// the merged order (value, source column of `prod`)
     out: Vec<(f64, usize)>,
+    /// the columns of z by their rows' support: (column, first row, last row + 1)
+    support: Vec<(usize, usize, usize)>,
+    /// the leaves (lo, hi) and the merges (lo, m, hi), children first
+    leaves: Vec<(usize, usize)>,
+    merges: Vec<(usize, usize, usize)>,
     /// most steps of the root finder for one root
     pub(crate) max_iter: usize,
 }
@@ -97,7 +102,14 @@ pub(crate) struct DivideConquer {
 impl DivideConquer {
     pub(crate) fn new(n: usize) -> Self {
         let lanes = SMLSIZ.div_ceil(8);
+        let (mut leaves, mut merges) = (Vec::new(), Vec::new());
+        if n > 0 {
+            Self::schedule(0, n, &mut leaves, &mut merges);
+        }
         DivideConquer {
+            leaves,
+            merges,
+            support: Vec::with_capacity(n),
             n,
             z: vec![0.0; n * n],
             leaf: vec![ZERO; SMLSIZ * lanes],
@@ -132,6 +144,24 @@ impl DivideConquer {
         &self.z
     }
 
+    /// The columns of [`DivideConquer::z`] with the rows where they are not zero,
+    /// (column, first, last + 1), sorted by (first, last): a deflated column stays within
+    /// its block of the tearing, so a product with z can skip the zero rows of groups
+    /// of neighbouring columns.
+    /// Returned with z itself.
+    pub(crate) fn support(&mut self) -> (&[(usize, usize, usize)], &[f64]) {
+        let n = self.n;
+        self.support.clear();
+        for j in 0..n {
+            let col = &self.z[j * n..(j + 1) * n];
+            let first = col.iter().position(|&x| x != 0.0).unwrap_or(0);
+            let last = col.iter().rposition(|&x| x != 0.0).map_or(first, |l| l + 1);
+            self.support.push((j, first, last));
+        }
+        self.support.sort_unstable_by_key(|&(j, f, l)| (f, l, j));
+        (&self.support, &self.z)
+    }
+
     /// Eigenvalues ascending into `d` and eigenvectors into [`DivideConquer::z`] of the
     /// tridiagonal (d, e[..n-1]); `e` (length >= n - 1) destroyed. `Err` when a leaf's
     /// QL/QR or a secular root did not converge, or a result is not finite (d and e
@@ -154,7 +184,22 @@ impl DivideConquer {
         let down = pow2_scale(anorm);
         d.iter_mut().for_each(|x| *x *= down);
         e[..n - 1].iter_mut().for_each(|x| *x *= down);
-        self.block::<F>(d, e, 0, n)?;
+        // every tear first (each changes its own two rows), then the leaves, then the
+        // merges children first (the schedule of `dlaed0`, without recursion so that the
+        // leaves' QL/QR inlines into the caller's instruction set)
+        for &(_, m, _) in &self.merges {
+            let rho = e[m - 1].abs();
+            d[m - 1] -= rho;
+            d[m] -= rho;
+        }
+        for t in 0..self.leaves.len() {
+            let (lo, hi) = self.leaves[t];
+            self.leaf::<F>(d, e, lo, hi)?;
+        }
+        for t in 0..self.merges.len() {
+            let (lo, m, hi) = self.merges[t];
+            self.merge(d, lo, m, hi, e[m - 1])?;
+        }
         let up = 1.0 / down;
         d.iter_mut().for_each(|x| *x *= up);
         if all_finite(d) && all_finite(&self.z) {
@@ -164,18 +209,17 @@ impl DivideConquer {
         }
     }
 
-    /// Rows and columns lo..hi: tear at the middle and merge, or a leaf.
-    fn block<const F: bool>(&mut self, d: &mut [f64], e: &mut [f64], lo: usize, hi: usize) -> Result<(), NotConverged> {
+    /// The tearing of rows lo..hi: halves until at most [`SMLSIZ`] rows; leaves in order,
+    /// merges (lo, m, hi) children first.
+    fn schedule(lo: usize, hi: usize, leaves: &mut Vec<(usize, usize)>, merges: &mut Vec<(usize, usize, usize)>) {
         if hi - lo <= SMLSIZ {
-            return self.leaf::<F>(d, e, lo, hi);
+            leaves.push((lo, hi));
+            return;
         }
         let m = lo + (hi - lo) / 2;
-        let rho = e[m - 1];
-        d[m - 1] -= rho.abs();
-        d[m] -= rho.abs();
-        self.block::<F>(d, e, lo, m)?;
-        self.block::<F>(d, e, m, hi)?;
-        self.merge(d, lo, m, hi, rho)
+        Self::schedule(lo, m, leaves, merges);
+        Self::schedule(m, hi, leaves, merges);
+        merges.push((lo, m, hi));
     }
 
     /// A leaf: QL/QR with the rotations applied to the identity, eigenpairs sorted
@@ -210,6 +254,7 @@ impl DivideConquer {
 
     /// Merges the solved blocks lo..m and m..hi torn at e[m-1] = `rho` (see the module
     /// doc): d[lo..hi] and the block lo..hi of z become the merged eigenpairs, ascending.
+    #[inline(always)]
     fn merge(&mut self, d: &mut [f64], lo: usize, m: usize, hi: usize, rho: f64) -> Result<(), NotConverged> {
         let (n, nb, n1) = (self.n, hi - lo, m - lo);
         let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -275,6 +320,7 @@ impl DivideConquer {
     /// `dlaed2`'s deflation over the sorted poles `dd`, `zz` (columns `col`): fills the
     /// kept (pl, w, kcol) and deflated (dval, dcol) lists; close pairs are rotated in
     /// z's block columns (and their masks joined).
+    #[inline(always)]
     fn deflate(&mut self, lo: usize, nb: usize, rho: f64, tol: f64) {
         let n = self.n;
         let mut pj: Option<usize> = None;
@@ -326,6 +372,7 @@ impl DivideConquer {
 
     /// The k roots into `lam`, and U (k x k, column j the unit eigenvector of
     /// diag(pl) + rho w' w'^T for lam[j], w' recomputed by Gu-Eisenstat) into `u`.
+    #[inline(always)]
     fn secular(&mut self, rho: f64) -> Result<(), NotConverged> {
         let k = self.pl.len();
         if k == 0 {
@@ -366,6 +413,7 @@ impl DivideConquer {
     /// times U, into the first k columns of `prod` (nb rows each). The kept columns are
     /// packed by group (upper only, both, lower only) so that the upper rows take the
     /// first two groups and the lower rows the last two.
+    #[inline(always)]
     fn product(&mut self, lo: usize, nb: usize, n1: usize, k: usize) {
         let n = self.n;
         self.ord.clear();
@@ -398,44 +446,32 @@ impl DivideConquer {
 /// d ascending with distinct entries, rho > 0, every w_i != 0: lambda_j in (d_j, d_{j+1})
 /// (the last in (d_{k-1}, d_{k-1} + rho |w|^2]); `delta[i]` = d_i - lambda_j, formed from
 /// the nearer pole (see the module doc). `None` when not converged in `max_iter` steps.
+#[inline(always)]
 pub(crate) fn secular_root(j: usize, d: &[f64], w: &[f64], rho: f64, delta: &mut [f64], max_iter: usize) -> Option<f64> {
     let k = d.len();
     let last = j + 1 == k;
     // f and its pieces at tau from the origin o: delta_i = (d_i - d_o) - tau
-    let eval = |o: usize, tau: f64, delta: &mut [f64]| {
-        let (mut psi, mut dpsi, mut phi, mut dphi) = (0.0, 0.0, 0.0, 0.0);
-        for i in 0..k {
-            let di = (d[i] - d[o]) - tau;
-            delta[i] = di;
-            let t = w[i] / di;
-            if i <= j {
-                psi += w[i] * t;
-                dpsi += t * t;
-            } else {
-                phi += w[i] * t;
-                dphi += t * t;
-            }
-        }
-        let (psi, dpsi, phi, dphi) = (rho * psi, rho * dpsi, rho * phi, rho * dphi);
-        (1.0 + psi + phi, psi, dpsi, phi, dphi)
-    };
-    // origin and bracket (lo, hi) of tau, f(lo) < 0 <= f(hi)
+    let eval = |o: usize, tau: f64, delta: &mut [f64]| evaluate(j, d, w, rho, d[o], tau, delta);
+    // origin and bracket (lo, hi) of tau, f(lo) < 0 <= f(hi); the evaluation at the
+    // middle serves as the first step's when its origin is kept
     let (o, mut lo, mut hi, mut tau);
+    let mut at = None;
     if last {
         let wsum: f64 = w.iter().map(|x| x * x).sum();
         (o, lo, hi) = (j, 0.0, rho * wsum);
         tau = 0.5 * hi;
     } else {
         let half = 0.5 * (d[j + 1] - d[j]);
-        let (f, ..) = eval(j, half, delta);
-        if f >= 0.0 {
+        let mid = eval(j, half, delta);
+        if mid.0 >= 0.0 {
             (o, lo, hi, tau) = (j, 0.0, half, half);
+            at = Some(mid);
         } else {
             (o, lo, hi, tau) = (j + 1, -half, 0.0, -half);
         }
     }
     for _ in 0..max_iter {
-        let (f, psi, dpsi, phi, dphi) = eval(o, tau, delta);
+        let (f, psi, dpsi, phi, dphi) = at.take().unwrap_or_else(|| eval(o, tau, delta));
         let df = dpsi + dphi;
         let err = 8.0 * (phi - psi) + 2.0 + 3.0 * f.abs() + tau.abs() * df;
         if f.abs() <= EPS * err {
@@ -487,4 +523,42 @@ pub(crate) fn secular_root(j: usize, d: &[f64], w: &[f64], rho: f64, delta: &mut
         tau = next;
     }
     None
+}
+
+/// sum_i w_i^2 / delta_i and sum_i (w_i / delta_i)^2 with delta_i = (d_i - origin) - tau
+/// stored, four partial sums (the divisions vectorize).
+#[inline(always)]
+fn terms(d: &[f64], w: &[f64], origin: f64, tau: f64, delta: &mut [f64]) -> (f64, f64) {
+    let (mut s, mut ds) = ([0.0f64; 4], [0.0f64; 4]);
+    let (dc, wc) = (d.chunks_exact(4), w.chunks_exact(4));
+    let (dr, wr) = (dc.remainder(), wc.remainder());
+    let mut out = delta.chunks_exact_mut(4);
+    for ((dq, wq), oq) in dc.zip(wc).zip(&mut out) {
+        for l in 0..4 {
+            let di = (dq[l] - origin) - tau;
+            oq[l] = di;
+            let t = wq[l] / di;
+            s[l] += wq[l] * t;
+            ds[l] += t * t;
+        }
+    }
+    let (mut s1, mut ds1) = ((s[0] + s[1]) + (s[2] + s[3]), (ds[0] + ds[1]) + (ds[2] + ds[3]));
+    for ((&x, &wi), o) in dr.iter().zip(wr).zip(out.into_remainder()) {
+        let di = (x - origin) - tau;
+        *o = di;
+        let t = wi / di;
+        s1 += wi * t;
+        ds1 += t * t;
+    }
+    (s1, ds1)
+}
+
+/// f = 1 + psi + phi at tau from `origin` (psi: the poles 0..=j, phi: the others), with
+/// the slopes dpsi, dphi; delta_i = (d_i - origin) - tau stored.
+#[inline(always)]
+fn evaluate(j: usize, d: &[f64], w: &[f64], rho: f64, origin: f64, tau: f64, delta: &mut [f64]) -> (f64, f64, f64, f64, f64) {
+    let (psi, dpsi) = terms(&d[..=j], &w[..=j], origin, tau, &mut delta[..=j]);
+    let (phi, dphi) = terms(&d[j + 1..], &w[j + 1..], origin, tau, &mut delta[j + 1..]);
+    let (psi, dpsi, phi, dphi) = (rho * psi, rho * dpsi, rho * phi, rho * dphi);
+    (1.0 + psi + phi, psi, dpsi, phi, dphi)
 }

@@ -278,3 +278,59 @@ fn a_secular_root_not_found_falls_back_to_qlqr() {
     assert!(res.iter().all(|x| x.is_ok()) && s.dc_fallbacks() == 3 && t.dc_fallbacks() == 0);
     assert!(pa == vals && ra == v && pb == vb && rb == qb);
 }
+
+/// Probe: the vectors path by divide and conquer against the QL/QR one (best of reps,
+/// interleaved), random spectra, and the tridiagonal solves alone.
+#[test]
+#[ignore]
+fn probe_divide_and_conquer() {
+    use std::time::Instant;
+    let mut r = Lcg(5);
+    for (n, reps) in [(42, 400), (48, 400), (64, 300), (90, 300), (129, 100), (192, 60)] {
+        let lam: Vec<f64> = (0..n).map(|_| r.next()).collect();
+        let a = with_spectrum(&lam, &mut r);
+        let (mut s1, mut s2) = (SymEigen::new(n, true), SymEigen::new(n, true));
+        s2.without_divide_conquer();
+        let (mut vals, mut v) = (vec![0.0; n], vec![0.0; n * n]);
+        let d: Vec<f64> = (0..n).map(|_| r.next() - 0.5).collect();
+        let e: Vec<f64> = (0..n).map(|_| r.next() - 0.5).collect();
+        let mut dc = DivideConquer::new(n);
+        let (mut t1, mut t2, mut t3) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            s1.solve(&a, &mut vals, Some(&mut v)).unwrap();
+            let ta = Instant::now();
+            s2.solve(&a, &mut vals, Some(&mut v)).unwrap();
+            let tb = Instant::now();
+            let (mut dd, mut ee) = (d.clone(), e.clone());
+            dc.solve::<false>(&mut dd, &mut ee).unwrap();
+            let tc = Instant::now();
+            t1 = t1.min((ta - t0).as_secs_f64() * 1e6);
+            t2 = t2.min((tb - ta).as_secs_f64() * 1e6);
+            t3 = t3.min((tc - tb).as_secs_f64() * 1e6);
+        }
+        println!("n={n}: SymEigen vectors D&C {t1:.1} us, QL/QR {t2:.1} us; tridiagonal D&C alone {t3:.1} us");
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_secular_steps() {
+    let mut r = Lcg(5);
+    let k = 90;
+    let mut d: Vec<f64> = (0..k).map(|_| r.next()).collect();
+    d.sort_by(f64::total_cmp);
+    let mut w: Vec<f64> = (0..k).map(|_| r.next() - 0.5).collect();
+    let nw = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    w.iter_mut().for_each(|x| *x /= nw);
+    let mut delta = vec![0.0; k];
+    let mut hist = vec![0; 12];
+    for j in 0..k {
+        let mut it = 0;
+        for m in 0..200 {
+            if secular_root(j, &d, &w, 1.0, &mut delta, m).is_some() { it = m; break; }
+        }
+        hist[it.min(11)] += 1;
+    }
+    println!("steps histogram {hist:?}");
+}
