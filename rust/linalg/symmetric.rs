@@ -29,7 +29,7 @@
 use crate::linalg::householder::{apply_q, form_q, tridiagonalize_lanes};
 use crate::linalg::jacobi_gemm::{panel, Inner};
 use crate::linalg::lanes::{lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
-use crate::linalg::lapack2::{SAFE_MAX, SAFE_MIN};
+use crate::linalg::lapack2::{EPS, SAFE_MAX, SAFE_MIN};
 use crate::linalg::qlqr::NotConverged;
 use crate::linalg::steqr::{steqr, steqr_pair, Apply};
 use crate::linalg::stein::Stein;
@@ -38,8 +38,9 @@ use crate::linalg::tridiag_dc::DivideConquer;
 
 /// From this n on, the vectors path takes divide and conquer ([`DivideConquer`]) for
 /// the tridiagonal's eigenvectors, then one product with Q; below it, the QL/QR with
-/// the rotations applied to Q.
-pub(crate) const DC_MIN_N: usize = 48;
+/// the rotations applied to Q (measured: at n = 64 the QL/QR path is ~8 % faster, at
+/// n = 90 the divide and conquer ~7-10 %).
+pub(crate) const DC_MIN_N: usize = 72;
 
 /// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
 /// finite or outside the unscaled safe range (the caller then checks and falls back).
@@ -423,8 +424,9 @@ fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
     let dc = s.dc.as_mut().expect("divide and conquer workspace");
     s.td.copy_from_slice(&s.d);
     s.te.copy_from_slice(&s.e);
-    if dc.solve::<F>(&mut s.d, &mut s.e).is_err() {
-        s.dc_fallbacks += 1;
+    let graded = graded_beyond_eps(&s.d, &s.e[..n - 1]);
+    if graded || dc.solve::<F>(&mut s.d, &mut s.e).is_err() {
+        s.dc_fallbacks += usize::from(!graded);
         s.d.copy_from_slice(&s.td);
         s.e.copy_from_slice(&s.te);
         form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, ld / 8, &mut s.zv);
@@ -453,6 +455,28 @@ fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
         panel(&mut out[j0 * ld..], ld, group.len(), 0, n, q, ld, &s.bq, Inner::Range(l0, l1), true);
     }
     Ok(())
+}
+
+/// Whether the local scale of the tridiagonal, max(|d_i|, |e_{i-1}|, |e_i|), spans more
+/// than 1 / eps (or is zero somewhere). Divide and conquer resolves eigenvectors to
+/// eps ||T|| (its deflation and secular equation are normwise), the QL/QR on such a
+/// graded matrix in practice far better for the small end; the preconditioner of the
+/// Jacobi SVD on a matrix graded by 1e13 (a Gram matrix spanning 1e26) needed 6
+/// sweeps after divide and conquer, 3 after the QL/QR. So such matrices keep the QL/QR.
+fn graded_beyond_eps(d: &[f64], e: &[f64]) -> bool {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for i in 0..d.len() {
+        let mut s = d[i].abs();
+        if i > 0 {
+            s = s.max(e[i - 1].abs());
+        }
+        if i < e.len() {
+            s = s.max(e[i].abs());
+        }
+        lo = lo.min(s);
+        hi = hi.max(s);
+    }
+    !(lo > EPS * hi)
 }
 
 /// Without vectors, the tridiagonal is kept (the iteration destroys d and e) for
