@@ -6,8 +6,14 @@
 //! The steps, each in its own module:
 //! * Householder tridiagonalization and, with vectors, Q ([`crate::linalg::householder`],
 //!   `dsytd2` and `dorg2r`), on a copy of the full symmetric matrix in aligned lanes;
-//! * with vectors: the implicit QL/QR with Givens rotations applied to Q as they come
-//!   ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
+//! * with vectors, n < [`DC_MIN_N`]: the implicit QL/QR with Givens rotations applied
+//!   to Q as they come ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
+//! * with vectors, n >= [`DC_MIN_N`]: divide and conquer for the eigenpairs of T
+//!   ([`crate::linalg::tridiag_dc`], `dstedc` with compz = 'I'), then Q formed and the
+//!   eigenvectors Q Z_T as matrix products that skip Z_T's zero rows (deflated columns
+//!   stay in their block of the tearing). A tridiagonal graded beyond 1 / eps keeps the
+//!   QL/QR (better vectors at the small end, which the Jacobi SVD's preconditioner
+//!   needs), and a divide and conquer that fails is redone by the QL/QR;
 //! * eigenvalues only: the root-free QL/QR ([`crate::linalg::sterf`], `dsterf`); no
 //!   sqrt on its chain, so about 20 % faster than the Givens iteration. Its eigenvalues
 //!   agree with the vectors path's to rounding (a few eps * max|lambda|), not bit for
@@ -22,9 +28,10 @@
 //! Both iterations are resumable, so [`SymEigen::solve_pair`] interleaves the sweeps
 //! of two independent problems (what the batch engine does, with or without vectors):
 //! four rotation chains in flight instead of two, each problem bit-identical to a solo
-//! solve. The hot loops are compiled three times (AVX-512F + FMA, AVX2 + FMA, and the
-//! baseline x86-64 / other targets) and picked once at run time; the choice depends
-//! only on the CPU, so results are reproducible on one machine.
+//! solve. A pair with vectors where either size takes divide and conquer is two solo
+//! solves (bit-identical too). The hot loops are compiled three times (AVX-512F + FMA,
+//! AVX2 + FMA, and the baseline x86-64 / other targets) and picked once at run time;
+//! the choice depends only on the CPU, so results are reproducible on one machine.
 
 use crate::linalg::householder::{apply_q, form_q, tridiagonalize_lanes};
 use crate::linalg::jacobi_gemm::{panel, Inner};

@@ -313,6 +313,7 @@ fn probe_divide_and_conquer() {
     }
 }
 
+/// Probe: how many steps the secular root finder takes per root (random poles, k = 90).
 #[test]
 #[ignore]
 fn probe_secular_steps() {
