@@ -6,8 +6,14 @@
 //! The steps, each in its own module:
 //! * Householder tridiagonalization and, with vectors, Q ([`crate::linalg::householder`],
 //!   `dsytd2` and `dorg2r`), on a copy of the full symmetric matrix in aligned lanes;
-//! * with vectors: the implicit QL/QR with Givens rotations applied to Q as they come
-//!   ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
+//! * with vectors, n < [`DC_MIN_N`]: the implicit QL/QR with Givens rotations applied
+//!   to Q as they come ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
+//! * with vectors, n >= [`DC_MIN_N`]: divide and conquer for the eigenpairs of T
+//!   ([`crate::linalg::tridiag_dc`], `dstedc` with compz = 'I'), then Q formed and the
+//!   eigenvectors Q Z_T as matrix products that skip Z_T's zero rows (deflated columns
+//!   stay in their block of the tearing). A tridiagonal graded beyond 1 / eps keeps the
+//!   QL/QR (better vectors at the small end, which the Jacobi SVD's preconditioner
+//!   needs), and a divide and conquer that fails is redone by the QL/QR;
 //! * eigenvalues only: the root-free QL/QR ([`crate::linalg::sterf`], `dsterf`); no
 //!   sqrt on its chain, so about 20 % faster than the Givens iteration. Its eigenvalues
 //!   agree with the vectors path's to rounding (a few eps * max|lambda|), not bit for
@@ -22,17 +28,26 @@
 //! Both iterations are resumable, so [`SymEigen::solve_pair`] interleaves the sweeps
 //! of two independent problems (what the batch engine does, with or without vectors):
 //! four rotation chains in flight instead of two, each problem bit-identical to a solo
-//! solve. The hot loops are compiled three times (AVX-512F + FMA, AVX2 + FMA, and the
-//! baseline x86-64 / other targets) and picked once at run time; the choice depends
-//! only on the CPU, so results are reproducible on one machine.
+//! solve. A pair with vectors where either size takes divide and conquer is two solo
+//! solves (bit-identical too). The hot loops are compiled three times (AVX-512F + FMA,
+//! AVX2 + FMA, and the baseline x86-64 / other targets) and picked once at run time;
+//! the choice depends only on the CPU, so results are reproducible on one machine.
 
 use crate::linalg::householder::{apply_q, form_q, tridiagonalize_lanes};
+use crate::linalg::jacobi_gemm::{panel, Inner};
 use crate::linalg::lanes::{lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
-use crate::linalg::lapack2::{SAFE_MAX, SAFE_MIN};
+use crate::linalg::lapack2::{EPS, SAFE_MAX, SAFE_MIN};
 use crate::linalg::qlqr::NotConverged;
 use crate::linalg::steqr::{steqr, steqr_pair, Apply};
 use crate::linalg::stein::Stein;
 use crate::linalg::sterf::{sterf, sterf_pair};
+use crate::linalg::tridiag_dc::DivideConquer;
+
+/// From this n on, the vectors path takes divide and conquer ([`DivideConquer`]) for
+/// the tridiagonal's eigenvectors, then one product with Q; below it, the QL/QR with
+/// the rotations applied to Q (measured: at n = 64 the QL/QR path is ~8 % faster, at
+/// n = 90 the divide and conquer ~7-10 %).
+pub(crate) const DC_MIN_N: usize = 72;
 
 /// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
 /// finite or outside the unscaled safe range (the caller then checks and falls back).
@@ -81,6 +96,12 @@ pub struct SymEigen {
     /// inverse iteration and its vectors (lanes, built on the first [`SymEigen::lowest`])
     stein: Option<Stein>,
     low: Vec<Lane>,
+    /// divide and conquer (vectors, n >= [`DC_MIN_N`]), Q formed for its product, the
+    /// product's packed panel, and the number of its solves that fell back to QL/QR
+    dc: Option<DivideConquer>,
+    q: Vec<Lane>,
+    bq: Vec<f64>,
+    dc_fallbacks: usize,
 }
 
 impl SymEigen {
@@ -106,6 +127,10 @@ impl SymEigen {
             kept: false,
             stein: None,
             low: Vec::new(),
+            dc: (vectors && n >= DC_MIN_N).then(|| DivideConquer::new(n)),
+            q: vec![ZERO; if vectors && n >= DC_MIN_N { n * ld / 8 } else { 0 }],
+            bq: vec![0.0; if vectors && n >= DC_MIN_N { 4 * n } else { 0 }],
+            dc_fallbacks: 0,
         }
     }
 
@@ -219,6 +244,24 @@ impl SymEigen {
         self.stein.get_or_insert_with(|| Stein::new(self.n)).sequential = true;
     }
 
+    /// Solves with vectors whose divide and conquer failed and that the QL/QR redid (tests).
+    #[cfg(test)]
+    pub(crate) fn dc_fallbacks(&self) -> usize {
+        self.dc_fallbacks
+    }
+
+    /// The divide and conquer's workspace, when this size uses it (tests: its step limit).
+    #[cfg(test)]
+    pub(crate) fn dc_mut(&mut self) -> Option<&mut DivideConquer> {
+        self.dc.as_mut()
+    }
+
+    /// The QL/QR with the rotations applied to Q at every size (tests, profiles).
+    #[cfg(test)]
+    pub(crate) fn without_divide_conquer(&mut self) {
+        self.dc = None;
+    }
+
     /// The back-transformation of [`SymEigen::lowest`] alone, on whatever `low` holds (profiles).
     #[cfg(test)]
     pub(crate) fn apply_only(&mut self, k: usize) {
@@ -298,6 +341,10 @@ fn run<const F: bool>(s: &mut SymEigen, vectors: bool) -> Result<(), Unsolved> {
     if !in_range(&s.a) {
         return Err(Unsolved::OutOfRange);
     }
+    if vectors && s.dc.is_some() {
+        reduce::<F>(s, false);
+        return divide_conquer::<F>(s);
+    }
     reduce::<F>(s, vectors);
     keep(s, vectors);
     if vectors {
@@ -355,7 +402,8 @@ unsafe fn run_pair_avx2(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [R
 
 #[inline(always)]
 fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) -> [Result<(), Unsolved>; 2] {
-    if !(in_range(&a.a) && in_range(&b.a)) {
+    if !(in_range(&a.a) && in_range(&b.a)) || (vectors && (a.dc.is_some() || b.dc.is_some())) {
+        // out of range, or divide and conquer (nothing to interleave): two solo solves
         return [run::<F>(a, vectors), run::<F>(b, vectors)];
     }
     reduce::<F>(a, vectors);
@@ -370,6 +418,72 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
         sterf_pair((a.n, &mut a.d, &mut a.e), (b.n, &mut b.d, &mut b.e))
     };
     r.map(|x| x.map_err(Unsolved::from))
+}
+
+/// The vectors by divide and conquer: the eigenpairs of T ([`DivideConquer`]), Q formed
+/// from the reflectors, and the eigenvectors Q Z_T as one product (the crate's product
+/// kernel, four columns of the result at a time). Should the divide and conquer fail
+/// (a leaf's QL/QR or a secular root not converged, never seen), the QL/QR with the
+/// rotations applied to Q solves the same tridiagonal again, and it is counted.
+#[inline(always)]
+fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
+    let (n, ld) = (s.n, s.ld);
+    let dc = s.dc.as_mut().expect("divide and conquer workspace");
+    s.td.copy_from_slice(&s.d);
+    s.te.copy_from_slice(&s.e);
+    let graded = graded_beyond_eps(&s.d, &s.e[..n - 1]);
+    if graded || dc.solve::<F>(&mut s.d, &mut s.e).is_err() {
+        s.dc_fallbacks += usize::from(!graded);
+        s.d.copy_from_slice(&s.td);
+        s.e.copy_from_slice(&s.te);
+        form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.z, ld / 8, &mut s.zv);
+        let mut sink = Apply::<F>::new(&mut s.z, ld / 8);
+        steqr(n, &mut s.d, &mut s.e, &mut sink)?;
+        return Ok(());
+    }
+    form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, ld / 8, &mut s.zv);
+    // the columns of Z_T grouped by their non-zero rows, four at a time, each group's
+    // product over the union of its rows only; the eigenvalues follow their columns
+    // (gather sorts them again)
+    s.td.copy_from_slice(&s.d);
+    let (support, zt) = dc.support();
+    let (q, out) = (lanes_as_f64_ref(&s.q), lanes_as_f64(&mut s.z));
+    for (g, group) in support.chunks(4).enumerate() {
+        let j0 = 4 * g;
+        let (l0, l1) = group.iter().fold((n, 0), |(a, b), &(_, f, l)| (a.min(f), b.max(l)));
+        for l in l0..l1 {
+            for c in 0..4 {
+                s.bq[4 * l + c] = group.get(c).map_or(0.0, |&(j, ..)| zt[j * n + l]);
+            }
+        }
+        for (c, &(j, ..)) in group.iter().enumerate() {
+            s.d[j0 + c] = s.td[j];
+        }
+        panel(&mut out[j0 * ld..], ld, group.len(), 0, n, q, ld, &s.bq, Inner::Range(l0, l1), true);
+    }
+    Ok(())
+}
+
+/// Whether the local scale of the tridiagonal, max(|d_i|, |e_{i-1}|, |e_i|), spans more
+/// than 1 / eps (or is zero somewhere). Divide and conquer resolves eigenvectors to
+/// eps ||T|| (its deflation and secular equation are normwise), the QL/QR on such a
+/// graded matrix in practice far better for the small end; the preconditioner of the
+/// Jacobi SVD on a matrix graded by 1e13 (a Gram matrix spanning 1e26) needed 6
+/// sweeps after divide and conquer, 3 after the QL/QR. So such matrices keep the QL/QR.
+fn graded_beyond_eps(d: &[f64], e: &[f64]) -> bool {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for i in 0..d.len() {
+        let mut s = d[i].abs();
+        if i > 0 {
+            s = s.max(e[i - 1].abs());
+        }
+        if i < e.len() {
+            s = s.max(e[i].abs());
+        }
+        lo = lo.min(s);
+        hi = hi.max(s);
+    }
+    !(lo > EPS * hi)
 }
 
 /// Without vectors, the tridiagonal is kept (the iteration destroys d and e) for
