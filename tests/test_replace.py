@@ -82,3 +82,36 @@ def test_edits_of_an_edited_gear_leave_both_earlier_gears_untouched(gear):
     ref = _by_hand(first, {"sun_mesh.stiffness@2": 7.0e9, "planet.bearings[0].radial@2": 1.0e9,
                            "planet_angles_deg@2": 92.0, "sun.bearings[0].radial": 2.0e9})
     assert second == ref and np.array_equal(second._params, ref._params)
+
+
+def test_the_float_shortcut_is_field_values_rule():
+    """`gear.replace` takes a float within its field's bounds as it is (`_float_test`): for
+    every field, at and around its bounds, the shortcut passes a float exactly when the
+    full checks (`_field_value`) return it unchanged."""
+    import math
+
+    from planetmodes import gear as gm
+
+    g = pm.examples.eritenel_parker_2009(4)
+    fields = {}
+    for label in g._slot_index():   # every editable field of the core's flat vector, one target each
+        try:
+            t = resolve_path(g, label)[0]
+        except pm.ConfigError:   # a slot no config field sets (e.g. the carrier's base radius)
+            continue
+        fields.setdefault(t.path, t)
+    assert len(fields) > 20
+    for path in fields.values():
+        lo, slo, hi, shi = gm._float_test(path.path)
+        probes = [lo, hi, 0.0, -0.0, 1.0, -1.0, 5e9, 1e300, -1e300, math.inf, -math.inf, math.nan]
+        for b in (lo, hi):
+            probes += [math.nextafter(b, math.inf), math.nextafter(b, -math.inf)]
+        for v in probes:
+            fast = (v > lo if slo else v >= lo) and (v < hi if shi else v <= hi)
+            try:
+                full = gm._field_value(path, v)
+                ok = full == v or (math.isnan(full) and math.isnan(v))
+            except pm.ConfigError:
+                ok = False
+            assert fast == ok, (path.path, v, fast, ok)
+        assert any((v > lo if slo else v >= lo) and (v < hi if shi else v <= hi) for v in probes), path.path

@@ -14,7 +14,7 @@ import numpy as np
 from . import _core, parameters
 from .config import ConfigError, ResolvedGear, number, resolve_normalized, validate
 from .overlap import check_planets
-from .schema import BODY_TABLES, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_range
+from .schema import BODY_TABLES, DOF_NAMES, FIXED, FIXED_DOFS, HELD_KEYS, body_names, field_bounds, field_range
 from .units import to_si
 from .toml import dumps_toml, load_toml
 
@@ -236,15 +236,18 @@ class PlanetaryGear:
                 values = list(value)
             else:
                 values = [value] * len(plan)
-            for (t, slot, key, moves), v in zip(plan, values):
-                v = _field_value(t, v)
+            for (t, slot, key, moves, bearing, (lo, slo, hi, shi)), v in zip(plan, values):
+                # a float within its field's bounds as it is (`_float_test`), else the checks
+                # and conversions of `_field_value` (which name the path in their errors)
+                if not (type(v) is float and (v > lo if slo else v >= lo) and (v < hi if shi else v <= hi)):
+                    v = _field_value(t, v)
                 moved |= moves
                 if key not in copied:
                     if key in cfg:
                         cfg[key] = _plain_copy(cfg[key])
                     copied.add(key)
                 # the resolved view only for a planet's bearings (their nominal list is copied)
-                set_config_value(cfg, t, v, self.resolved if t.path.startswith("planet.bearings") else None)
+                set_config_value(cfg, t, v, self.resolved if bearing else None)
                 # config units -> the core's: math.radians is to_internal's product
                 params[slot] = math.radians(v) if t.is_angle else float(v)
         gear = object.__new__(PlanetaryGear)
@@ -546,8 +549,22 @@ def _solve_modes():
 def _plan_targets(gear, path) -> tuple:
     config_key, resolve_path = _paths().config_key, _paths().resolve_path
     slots = parameters.slot_index(gear.planets, tuple(gear._counts))
-    return tuple((t, slots[t.label], config_key(t), t.path in _GEOMETRY or t.path.endswith("base_radius"))
+    return tuple((t, slots[t.label], config_key(t), t.path in _GEOMETRY or t.path.endswith("base_radius"),
+                  t.path.startswith("planet.bearings"), _float_test(t.path))
                  for t in resolve_path(gear, path))
+
+
+@lru_cache(maxsize=None)
+def _float_test(path: str) -> tuple[float, bool, float, bool]:
+    """(low, strict low, high, strict high): `_field_value`'s checks of a float for the
+    field a target's path ends with, folded into two comparisons (`schema.field_bounds`, or
+    the open interval of a "range" field): a float x passes them exactly when
+    `_field_value` returns it unchanged (NaN and inf fail: the bounds are finite)."""
+    p, _ = _field_rule(path)
+    if p.bound == "range":
+        return float(p.low), True, float(p.high), True
+    low, strict, high = field_bounds(path.rsplit(".", 1)[-1], p.bound)
+    return low, strict, high, False
 
 
 def _field_value(target, value) -> float:
