@@ -139,7 +139,8 @@ impl DivideConquer {
     }
 
     /// The eigenvectors of the last successful [`DivideConquer::solve`] (n x n,
-    /// column-major, column j for d[j]).
+    /// column-major, column j for d[j]; tests: `SymEigen` reads the buffer itself).
+    #[cfg(test)]
     pub(crate) fn z(&self) -> &[f64] {
         &self.z
     }
