@@ -88,7 +88,19 @@ impl EigenWorkspace {
     /// included, no zero threshold and no stability check; the ordering, the scaling
     /// and the sign rule of the module docs are kept.
     pub fn plain(n: usize, vectors: bool) -> Self {
-        EigenWorkspace { gear: false, ..Self::new(n, vectors) }
+        // any symmetric matrix: with vectors, divide and conquer from `DC_MIN_N` (faster
+        // than the QL/QR on general spectra; the gear workspace keeps the QL/QR, faster on
+        // the scaled gear matrices of mistuned samples)
+        let fast = (n <= FAST_MAX_N).then(|| if vectors { SymEigen::with_divide_and_conquer(n) } else { SymEigen::new(n, false) });
+        EigenWorkspace {
+            n,
+            vectors,
+            a: vec![0.0; n * n],
+            m_inv_sqrt: vec![0.0; n],
+            buf: fast.is_none().then(|| faer_scratch(n, vectors)),
+            fast,
+            gear: false,
+        }
     }
 
     pub fn n(&self) -> usize {

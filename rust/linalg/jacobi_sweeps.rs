@@ -129,7 +129,7 @@ impl Preconditioner {
             return false;
         }
         if self.eig.as_ref().is_none_or(|e| e.n() != k) {
-            self.eig = Some(SymEigen::new(k, true));
+            self.eig = Some(SymEigen::with_divide_and_conquer(k));
             self.vals.resize(k, 0.0);
             self.vecs.resize(k * k, 0.0);
         }

@@ -401,7 +401,7 @@ fn probe_v0_stein() {
                 g[j * k + i] = dot(&x[i * n..(i + 1) * n], &x[j * n..(j + 1) * n]);
             }
         }
-        let mut e1 = SymEigen::new(k, true);
+        let mut e1 = SymEigen::with_divide_and_conquer(k);
         let mut e2 = SymEigen::new(k, false);
         let (mut vals, mut v1, mut v2) = (vec![0.0; k], vec![0.0; k * k], vec![0.0; k * k]);
         let (mut t1, mut t2) = (f64::INFINITY, f64::INFINITY);

@@ -235,7 +235,7 @@ pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7
                 g[j * k + i] = dot(&x[i * n..(i + 1) * n], &x[j * n..(j + 1) * n]);
             }
         }
-        let mut eig = crate::linalg::symmetric::SymEigen::new(k, true);
+        let mut eig = crate::linalg::symmetric::SymEigen::with_divide_and_conquer(k);
         let (mut vals, mut vecs) = (vec![0.0; k], vec![0.0; k * k]);
         let t6 = Instant::now();
         eig.solve(&g, &mut vals, Some(&mut vecs)).unwrap();

@@ -6,9 +6,11 @@
 //! The steps, each in its own module:
 //! * Householder tridiagonalization and, with vectors, Q ([`crate::linalg::householder`],
 //!   `dsytd2` and `dorg2r`), on a copy of the full symmetric matrix in aligned lanes;
-//! * with vectors, n < [`DC_MIN_N`]: the implicit QL/QR with Givens rotations applied
-//!   to Q as they come ([`crate::linalg::steqr`], `dsteqr` with compz = 'V');
-//! * with vectors, n >= [`DC_MIN_N`]: divide and conquer for the eigenpairs of T
+//! * with vectors ([`SymEigen::new`], and below [`DC_MIN_N`] always): the implicit QL/QR
+//!   with Givens rotations applied to Q as they come ([`crate::linalg::steqr`], `dsteqr`
+//!   with compz = 'V');
+//! * with vectors from [`SymEigen::with_divide_and_conquer`] (the Jacobi SVD's
+//!   preconditioner) and n >= [`DC_MIN_N`]: divide and conquer for the eigenpairs of T
 //!   ([`crate::linalg::tridiag_dc`], `dstedc` with compz = 'I'), then Q formed and the
 //!   eigenvectors Q Z_T as matrix products that skip Z_T's zero rows (deflated columns
 //!   stay in their block of the tearing). A tridiagonal graded beyond 1 / eps keeps the
@@ -43,10 +45,12 @@ use crate::linalg::stein::Stein;
 use crate::linalg::sterf::{sterf, sterf_pair};
 use crate::linalg::tridiag_dc::DivideConquer;
 
-/// From this n on, the vectors path takes divide and conquer ([`DivideConquer`]) for
-/// the tridiagonal's eigenvectors, then one product with Q; below it, the QL/QR with
-/// the rotations applied to Q (measured: at n = 64 the QL/QR path is ~8 % faster, at
-/// n = 90 the divide and conquer ~7-10 %).
+/// From this n on, a [`SymEigen::with_divide_and_conquer`] takes divide and conquer
+/// ([`DivideConquer`]) for the tridiagonal's eigenvectors, then one product with Q; below
+/// it, the QL/QR with the rotations applied to Q (measured: at n = 64 the QL/QR path is
+/// ~8 % faster; at n = 90 the divide and conquer ~7-10 % on random spectra and on the Gram
+/// matrix of the Jacobi SVD's preconditioner, but ~30 % slower on the scaled gear matrices
+/// of mistuned samples, so [`SymEigen::new`] keeps the QL/QR).
 pub(crate) const DC_MIN_N: usize = 72;
 
 /// Why [`SymEigen::solve`] did not solve: the iteration gave up, or an entry is not
@@ -105,8 +109,24 @@ pub struct SymEigen {
 }
 
 impl SymEigen {
+    /// Buffers for size n, with or without vectors; the vectors by the QL/QR with its
+    /// rotations applied to Q at every n (what the batch engine and `pm.linalg.eigh` take:
+    /// on the scaled gear matrices of mistuned samples it is faster than divide and
+    /// conquer, docs/performance.md).
     pub fn new(n: usize, vectors: bool) -> Self {
+        Self::build(n, vectors, false)
+    }
+
+    /// Buffers for size n with vectors, which come from divide and conquer from n =
+    /// [`DC_MIN_N`] on (the QL/QR below it): the eigen-solve of the Jacobi SVD's
+    /// preconditioner, where it is measured faster.
+    pub fn with_divide_and_conquer(n: usize) -> Self {
+        Self::build(n, true, true)
+    }
+
+    fn build(n: usize, vectors: bool, divide_and_conquer: bool) -> Self {
         let ld = n.div_ceil(8) * 8;
+        let dc = divide_and_conquer && vectors && n >= DC_MIN_N;
         SymEigen {
             n,
             ld,
@@ -127,9 +147,9 @@ impl SymEigen {
             kept: false,
             stein: None,
             low: Vec::new(),
-            dc: (vectors && n >= DC_MIN_N).then(|| DivideConquer::new(n)),
-            q: vec![ZERO; if vectors && n >= DC_MIN_N { n * ld / 8 } else { 0 }],
-            bq: vec![0.0; if vectors && n >= DC_MIN_N { 4 * n } else { 0 }],
+            dc: dc.then(|| DivideConquer::new(n)),
+            q: vec![ZERO; if dc { n * ld / 8 } else { 0 }],
+            bq: vec![0.0; if dc { 4 * n } else { 0 }],
             dc_fallbacks: 0,
         }
     }

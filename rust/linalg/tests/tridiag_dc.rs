@@ -233,7 +233,7 @@ fn symmetric_vectors_by_divide_and_conquer() {
         let graded: Vec<f64> = (0..n).map(|k| 10f64.powf(-8.0 * k as f64 / n as f64)).collect();
         for (name, lam) in [("random", random), ("repeated", repeated), ("cluster", cluster), ("graded", graded)] {
             let a = with_spectrum(&lam, &mut r);
-            let mut s = SymEigen::new(n, true);
+            let mut s = SymEigen::with_divide_and_conquer(n);
             let (mut vals, mut v) = (vec![0.0; n], vec![0.0; n * n]);
             s.solve(&a, &mut vals, Some(&mut v)).unwrap();
             assert_eq!(s.dc_fallbacks(), 0);
@@ -259,7 +259,7 @@ fn a_secular_root_not_found_falls_back_to_qlqr() {
     let mut r = Lcg(2);
     let lam: Vec<f64> = (0..n).map(|_| r.next()).collect();
     let a = with_spectrum(&lam, &mut r);
-    let mut s = SymEigen::new(n, true);
+    let mut s = SymEigen::with_divide_and_conquer(n);
     s.dc_mut().expect("n = 96 uses divide and conquer").max_iter = 0;
     let (mut vals, mut v) = (vec![0.0; n], vec![0.0; n * n]);
     for round in 1..=2 {
@@ -270,7 +270,7 @@ fn a_secular_root_not_found_falls_back_to_qlqr() {
     }
     // a pair where one side falls back: each result is its solo solve's, bit for bit
     let b = with_spectrum(&(0..n).map(|i| i as f64).collect::<Vec<_>>(), &mut r);
-    let mut t = SymEigen::new(n, true);
+    let mut t = SymEigen::with_divide_and_conquer(n);
     let (mut vb, mut qb) = (vec![0.0; n], vec![0.0; n * n]);
     t.solve(&b, &mut vb, Some(&mut qb)).unwrap();
     let (mut pa, mut ra, mut pb, mut rb) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n], vec![0.0; n * n]);
@@ -289,7 +289,7 @@ fn probe_divide_and_conquer() {
     for (n, reps) in [(42, 400), (48, 400), (64, 300), (90, 300), (129, 100), (192, 60)] {
         let lam: Vec<f64> = (0..n).map(|_| r.next()).collect();
         let a = with_spectrum(&lam, &mut r);
-        let (mut s1, mut s2) = (SymEigen::new(n, true), SymEigen::new(n, true));
+        let (mut s1, mut s2) = (SymEigen::with_divide_and_conquer(n), SymEigen::with_divide_and_conquer(n));
         s2.without_divide_conquer();
         let (mut vals, mut v) = (vec![0.0; n], vec![0.0; n * n]);
         let d: Vec<f64> = (0..n).map(|_| r.next() - 0.5).collect();
