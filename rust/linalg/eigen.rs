@@ -71,16 +71,7 @@ impl EigenWorkspace {
     /// Workspace for `n x n` problems; `vectors = false` sizes it for eigenvalues only
     /// (smaller scratch, and then `vecs` must be `None`).
     pub fn new(n: usize, vectors: bool) -> Self {
-        let fast = (n <= FAST_MAX_N).then(|| SymEigen::new(n, vectors));
-        EigenWorkspace {
-            n,
-            vectors,
-            a: vec![0.0; n * n],
-            m_inv_sqrt: vec![0.0; n],
-            buf: fast.is_none().then(|| faer_scratch(n, vectors)),
-            fast,
-            gear: true,
-        }
+        Self::build(n, vectors, (n <= FAST_MAX_N).then(|| SymEigen::new(n, vectors)), true)
     }
 
     /// A workspace for any real symmetric problem with LAPACK's contract (`dsyev`,
@@ -92,6 +83,12 @@ impl EigenWorkspace {
         // than the QL/QR on general spectra; the gear workspace keeps the QL/QR, faster on
         // the scaled gear matrices of mistuned samples)
         let fast = (n <= FAST_MAX_N).then(|| if vectors { SymEigen::with_divide_and_conquer(n) } else { SymEigen::new(n, false) });
+        Self::build(n, vectors, fast, false)
+    }
+
+    /// The workspace around a small-n solver (`fast`, None above FAST_MAX_N: then faer's
+    /// scratch is built at once), with or without the gear conventions.
+    fn build(n: usize, vectors: bool, fast: Option<SymEigen>, gear: bool) -> Self {
         EigenWorkspace {
             n,
             vectors,
@@ -99,7 +96,7 @@ impl EigenWorkspace {
             m_inv_sqrt: vec![0.0; n],
             buf: fast.is_none().then(|| faer_scratch(n, vectors)),
             fast,
-            gear: false,
+            gear,
         }
     }
 
