@@ -545,3 +545,60 @@ fn guided_sweep_only_tiny_rotations_and_zero_columns() {
     a[7] = f64::NAN;
     assert!(JacobiSvd::new(n).values(&a, n, &mut vec![0.0; n]).is_err());
 }
+
+/// Probe: the preconditioner's steps one by one on the mistuned gear factors.
+#[test]
+#[ignore]
+fn probe_preconditioner_steps() {
+    use crate::linalg::jacobi_gemm::{panel, Inner};
+    use crate::linalg::symmetric::SymEigen;
+    use std::time::Instant;
+    for (p, reps) in [(4, 2000), (12, 400)] {
+        let (f, rows, n) = gear_factor(p, true);
+        let mut ws = JacobiSvd::new(n);
+        ws.set_preconditioning(false);
+        let (x0, k) = ws.preconditioned_columns(&f, rows);
+        let mut pre = super::Preconditioner::new();
+        let mut eig = SymEigen::with_divide_and_conquer(k);
+        let mut ql = SymEigen::new(k, true);
+        let (mut g, mut xt, mut bq) = (vec![0.0; k * k], Vec::new(), Vec::new());
+        let (mut vals, mut vecs) = (vec![0.0; k], vec![0.0; k * k]);
+        let mut t = [f64::INFINITY; 7];
+        let mut x = x0.clone();
+        let mut xs = vec![0.0; n * k];
+        for _ in 0..reps {
+            x.copy_from_slice(&x0);
+            let t0 = Instant::now();
+            super::gram(&x, n, k, &mut g, &mut xt, &mut bq, true);
+            let t1 = Instant::now();
+            eig.solve(&g, &mut vals, Some(&mut vecs)).unwrap();
+            let t2 = Instant::now();
+            xs.copy_from_slice(&x);
+            let mut bqv = vec![0.0; 4 * k];
+            for j0 in (0..k).step_by(4) {
+                let nc = (k - j0).min(4);
+                for l in 0..k {
+                    for c in 0..4 {
+                        bqv[4 * l + c] = if c < nc { vecs[(k - 1 - (j0 + c)) * k + l] } else { 0.0 };
+                    }
+                }
+                panel(&mut x[j0 * n..n * k], n, nc, 0, n, &xs, n, &bqv, Inner::Lower(0, k), true);
+            }
+            let t3 = Instant::now();
+            super::gram(&x, n, k, &mut g, &mut xt, &mut bq, false);
+            let t4 = Instant::now();
+            x.copy_from_slice(&xs);
+            let t5 = Instant::now();
+            pre.apply(&mut x, n, k);
+            let t6 = Instant::now();
+            super::gram(&x0, n, k, &mut g, &mut xt, &mut bq, true);
+            let t7 = Instant::now();
+            ql.solve(&g, &mut vals, Some(&mut vecs)).unwrap();
+            let t8 = Instant::now();
+            for (b, d) in t.iter_mut().zip([t1 - t0, t2 - t1, t3 - t2, t4 - t3, t6 - t5, t8 - t7, t5 - t4]) {
+                *b = b.min(d.as_secs_f64() * 1e6);
+            }
+        }
+        println!("p={p} {n}x{k}: gram {:.1} eig(dc) {:.1} xv0 {:.1} gram_full {:.1} | apply total {:.1} | eig(ql) {:.1}", t[0], t[1], t[2], t[3], t[4], t[5]);
+    }
+}

@@ -289,3 +289,40 @@ fn kept_rows_give_the_bits_of_a_fresh_build() {
         }
     }
 }
+
+/// Probe: the factored solve of the p = 12 mistuned gear, its SVD alone, the canonical
+/// basis (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn probe_factored_steps() {
+    use std::time::Instant;
+    let p = 12;
+    let rs = 1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0);
+    let (l, mut x) = example_gear(p, rs);
+    x[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
+    let n = l.n_dof();
+    let mut s = FactoredSolver::new(&l);
+    let (mut vals, mut bounds, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n * n]);
+    let mut m = vec![0.0; n];
+    mass_diagonal(&l, &x, &mut m);
+    let alpha = x[l.planet_angles()].to_vec();
+    let mut svd = JacobiSvd::new(n);
+    let (mut sig, mut v) = (vec![0.0; n], vec![0.0; n * n]);
+    let mut t = [f64::INFINITY; 4];
+    for _ in 0..300 {
+        let t0 = Instant::now();
+        s.solve(&x, &mut vals, Some(&mut q), &mut bounds).unwrap();
+        let t1 = Instant::now();
+        let rows = s.build_rows(&x);
+        let t2 = Instant::now();
+        svd.with_vectors(&s.f[..rows * n], rows, &mut sig, &mut v).unwrap();
+        let t3 = Instant::now();
+        let c = crate::modal::canonical::canonical_modes(&alpha, &m, &vals, &mut q, 1e-6);
+        let t4 = Instant::now();
+        assert!(c.is_some());
+        for (b, d) in t.iter_mut().zip([t1 - t0, t2 - t1, t3 - t2, t4 - t3]) {
+            *b = b.min(d.as_secs_f64() * 1e6);
+        }
+    }
+    println!("p=12 mistuned: solve {:.1} build_rows {:.1} svd {:.1} canonical {:.1} us", t[0], t[1], t[2], t[3]);
+}
