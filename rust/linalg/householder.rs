@@ -1,7 +1,9 @@
 //! Householder tridiagonalization of a real symmetric matrix held in aligned 8-row
 //! lanes (LAPACK `dsytd2`'s algorithm and contract, lower storage: A = Q T Q^T with
 //! the reflectors below the subdiagonal and tau), and Q formed from the reflectors
-//! by backward accumulation (`dorg2r`, as `dorgtr` calls it).
+//! by backward accumulation (`dorg2r`, as `dorgtr` calls it; the QL/QR path), or
+//! blocked by [`QB`] reflectors (`dorgqr`, [`form_q_blocked`]; the divide and conquer
+//! path, where Q is formed before its product with the tridiagonal's eigenvectors).
 //!
 //! Tuned for matrices that live in L1/L2 cache (n ~ 20..200): the full symmetric
 //! matrix is kept, and the rank-2 update of step k is fused with the matrix-vector
@@ -292,5 +294,219 @@ pub(crate) fn apply_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64]
             reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
             j += 1;
         }
+    }
+}
+
+/// Reflectors per block of [`form_q_blocked`]. Measured (best of 400, interleaved):
+/// n = 90, 4: ~73-78 us, 8: ~71-75, 16: ~76-80, 32: ~90-93 (its blocks' own columns
+/// take the unblocked accumulation longer); n = 192, 4: ~600 us, 8: ~570, 16: ~585,
+/// 32: ~647. 8 is not taken: with it the Jacobi SVD of the p = 12 mistuned gear factor
+/// needed one seeded sweep more than the unseeded ones (3 against 2; the sweep count is
+/// a matter of one pair near the rotation threshold, V0 is as orthogonal with every
+/// block size: max |V^T V - I| 4.5-5.5 eps against 5.0 unblocked).
+pub(crate) const QB: usize = 4;
+
+/// Scratch of [`form_q_blocked`] for blocks of up to `nb` reflectors.
+pub(crate) struct BlockScratch {
+    /// the block's reflectors in lanes (zero outside their rows)
+    v: Vec<Lane>,
+    /// V^T V of the block (nb x nb, c < c'), and Y = V^T C then X (row c at c * nc)
+    s: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl BlockScratch {
+    pub(crate) fn new(n: usize, nb: usize) -> Self {
+        BlockScratch { v: vec![ZERO; nb * n.div_ceil(8)], s: vec![0.0; nb * nb], x: vec![0.0; nb * n] }
+    }
+}
+
+/// [`form_q`]'s Q = H_0 H_1 ... H_{n-3} into z, blocked (`dorgqr`): the reflectors in
+/// blocks of `nb` from the last, each block applied at once to the columns after it
+/// (rows j1.. only are not zero there), C <- C - V X with Y = V^T C and X by the
+/// back-substitution x_c = tau_c (y_c - sum_{c' > c} (v_c . v_c') x_c'), which is the
+/// product H_{s0} ... H_{s0+b-1} C (no T formed); then the block's own columns by the
+/// unblocked accumulation. The unblocked accumulation is bound by the loads and stores
+/// of its rank-1 updates (each column pass does four flops per element); here the two
+/// products keep four columns (or two reflectors by four columns) in registers over
+/// the block's reflectors. Measured at n = 90: ~73-78 us against ~93-97 us (n = 192:
+/// ~600 against ~855). The
+/// same Q to rounding (the sums in another order; within 4 eps of the unblocked one
+/// entrywise, measured), orthonormal to O(n eps) as the unblocked one.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn form_q_blocked<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64], z: &mut [Lane], lanes: usize, v: &mut [Lane], ws: &mut BlockScratch, nb: usize) {
+    z.fill(ZERO);
+    let zf = lanes_as_f64(z);
+    for i in 0..n {
+        zf[i * lanes * 8 + i] = 1.0;
+    }
+    if n < 3 {
+        return;
+    }
+    let k = n - 2;
+    let nblocks = k.div_ceil(nb);
+    v.fill(ZERO);
+    for blk in (0..nblocks).rev() {
+        let s0 = blk * nb;
+        let b = nb.min(k - s0);
+        let j1 = s0 + b + 1;
+        let nc = n - j1;
+        if nc > 0 {
+            let vb = &mut ws.v[..b * lanes];
+            vb.fill(ZERO);
+            {
+                let vf = lanes_as_f64(vb);
+                for c in 0..b {
+                    let s = s0 + c;
+                    vf[c * lanes * 8 + s + 1] = 1.0;
+                    vf[c * lanes * 8 + s + 2..c * lanes * 8 + n].copy_from_slice(&a[s * ld + s + 2..s * ld + n]);
+                }
+            }
+            let lv = (s0 + 1) / 8;
+            let sb = &mut ws.s[..b * b];
+            for c in 0..b {
+                for c2 in c + 1..b {
+                    let mut acc = [0.0f64; 8];
+                    for l in (s0 + c2 + 1) / 8..lanes {
+                        let (x, y) = (vb[c * lanes + l].0, vb[c2 * lanes + l].0);
+                        for q in 0..8 {
+                            acc[q] = fma::<F>(x[q], y[q], acc[q]);
+                        }
+                    }
+                    sb[c * b + c2] = hsum(acc);
+                }
+            }
+            let xb = &mut ws.x[..b * nc];
+            gemm_tn::<F>(z, lanes, j1, nc, vb, b, j1 / 8, xb);
+            for c in (0..b).rev() {
+                let t = tau[s0 + c];
+                for c2 in c + 1..b {
+                    let scc = sb[c * b + c2];
+                    let (lo, hi) = xb.split_at_mut(c2 * nc);
+                    let (row, other) = (&mut lo[c * nc..(c + 1) * nc], &hi[..nc]);
+                    for (r, &o) in row.iter_mut().zip(other) {
+                        *r = fma::<F>(-scc, o, *r);
+                    }
+                }
+                xb[c * nc..(c + 1) * nc].iter_mut().for_each(|r| *r *= t);
+            }
+            gemm_nn_sub::<F>(z, lanes, j1, nc, vb, b, lv, xb);
+        }
+        for s in (s0..s0 + b).rev() {
+            let t = tau[s];
+            let refl = &a[s * ld + s + 2..s * ld + n];
+            {
+                let vf = lanes_as_f64(v);
+                vf[s + 1] = 1.0;
+                vf[s + 2..n].copy_from_slice(refl);
+            }
+            if t != 0.0 {
+                let l0 = (s + 1) / 8;
+                let mut j = s + 2;
+                while j + 4 <= j1 {
+                    reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
+                    j += 4;
+                }
+                while j < j1 {
+                    reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
+                    j += 1;
+                }
+            }
+            let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
+            col[0] = 1.0 - t;
+            for (r, &vi) in col[1..].iter_mut().zip(refl) {
+                *r = -t * vi;
+            }
+            lanes_as_f64(v)[s + 1] = 0.0;
+        }
+    }
+}
+
+/// y[c * nc + jj] = v_c . z_{j1 + jj} over lanes l0.. (two reflectors by four columns
+/// at a time, in half lanes: sixteen 4-wide sums in flight).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_tn<const F: bool>(z: &[Lane], lanes: usize, j1: usize, nc: usize, v: &[Lane], b: usize, l0: usize, y: &mut [f64]) {
+    let zf = lanes_as_f64_ref(z);
+    let vf = lanes_as_f64_ref(v);
+    let ld = lanes * 8;
+    let (r0, r1) = (l0 * 8, ld);
+    let mut c = 0;
+    while c < b {
+        let cb = (b - c).min(2);
+        let mut jj = 0;
+        while jj < nc {
+            let jb = (nc - jj).min(4);
+            let mut acc = [[[0.0f64; 4]; 4]; 2];
+            let m = (r1 - r0) / 4;
+            let vc: [&[[f64; 4]]; 2] = std::array::from_fn(|p| {
+                let o = (c + p.min(cb - 1)) * ld + r0;
+                &vf[o..o + 4 * m].as_chunks::<4>().0[..m]
+            });
+            let zc: [&[[f64; 4]]; 4] = std::array::from_fn(|q| {
+                let o = (j1 + jj + q.min(jb - 1)) * ld + r0;
+                &zf[o..o + 4 * m].as_chunks::<4>().0[..m]
+            });
+            for r in 0..m {
+                for p in 0..2 {
+                    let vv = vc[p][r];
+                    for q in 0..4 {
+                        let zz = zc[q][r];
+                        for t in 0..4 {
+                            acc[p][q][t] = fma::<F>(vv[t], zz[t], acc[p][q][t]);
+                        }
+                    }
+                }
+            }
+            for p in 0..cb {
+                for q in 0..jb {
+                    let s = acc[p][q];
+                    y[(c + p) * nc + jj + q] = (s[0] + s[2]) + (s[1] + s[3]);
+                }
+            }
+            jj += 4;
+        }
+        c += 2;
+    }
+}
+
+/// z_{j1 + jj} -= sum_c v_c x[c * nc + jj] over lanes l0.. (four columns by one lane
+/// at a time, kept in registers over the b reflectors: one store per element and block).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_nn_sub<const F: bool>(z: &mut [Lane], lanes: usize, j1: usize, nc: usize, v: &[Lane], b: usize, l0: usize, x: &[f64]) {
+    let mut jj = 0;
+    while jj + 4 <= nc {
+        for l in l0..lanes {
+            let mut acc: [[f64; 8]; 4] = std::array::from_fn(|q| z[(j1 + jj + q) * lanes + l].0);
+            for c in 0..b {
+                let vl = v[c * lanes + l].0;
+                for (q, a) in acc.iter_mut().enumerate() {
+                    let xq = -x[c * nc + jj + q];
+                    for t in 0..8 {
+                        a[t] = fma::<F>(vl[t], xq, a[t]);
+                    }
+                }
+            }
+            for (q, a) in acc.iter().enumerate() {
+                z[(j1 + jj + q) * lanes + l].0 = *a;
+            }
+        }
+        jj += 4;
+    }
+    while jj < nc {
+        for l in l0..lanes {
+            let mut a = z[(j1 + jj) * lanes + l].0;
+            for c in 0..b {
+                let vl = v[c * lanes + l].0;
+                let xq = -x[c * nc + jj];
+                for t in 0..8 {
+                    a[t] = fma::<F>(vl[t], xq, a[t]);
+                }
+            }
+            z[(j1 + jj) * lanes + l].0 = a;
+        }
+        jj += 1;
     }
 }

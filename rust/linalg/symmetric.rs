@@ -11,9 +11,11 @@
 //!   with compz = 'V');
 //! * with vectors from [`SymEigen::with_divide_and_conquer`] (the Jacobi SVD's
 //!   preconditioner) and n >= [`DC_MIN_N`]: divide and conquer for the eigenpairs of T
-//!   ([`crate::linalg::tridiag_dc`], `dstedc` with compz = 'I'), then Q formed and the
-//!   eigenvectors Q Z_T as matrix products that skip Z_T's zero rows (deflated columns
-//!   stay in their block of the tearing). A tridiagonal graded beyond 1 / eps keeps the
+//!   ([`crate::linalg::tridiag_dc`], `dstedc` with compz = 'I'), then Q formed blocked
+//!   (`dorgqr`, [`crate::linalg::householder::form_q_blocked`]: ~20 % faster than the
+//!   unblocked accumulation at n = 90) and the eigenvectors Q Z_T as matrix products
+//!   that skip Z_T's zero rows (deflated columns stay in their block of the tearing).
+//!   The QL/QR path keeps the unblocked Q (its bits unchanged). A tridiagonal graded beyond 1 / eps keeps the
 //!   QL/QR (better vectors at the small end, which the Jacobi SVD's preconditioner
 //!   needs), and a divide and conquer that fails is redone by the QL/QR;
 //! * eigenvalues only: the root-free QL/QR ([`crate::linalg::sterf`], `dsterf`); no
@@ -35,7 +37,7 @@
 //! AVX2 + FMA, and the baseline x86-64 / other targets) and picked once at run time;
 //! the choice depends only on the CPU, so results are reproducible on one machine.
 
-use crate::linalg::householder::{apply_q, form_q, tridiagonalize_lanes};
+use crate::linalg::householder::{apply_q, form_q, form_q_blocked, tridiagonalize_lanes, BlockScratch, QB};
 use crate::linalg::jacobi_gemm::{panel, Inner};
 use crate::linalg::lanes::{lanes_as_f64, lanes_as_f64_ref, Lane, ZERO};
 use crate::linalg::lapack2::{EPS, SAFE_MAX, SAFE_MIN};
@@ -106,6 +108,8 @@ pub struct SymEigen {
     q: Vec<Lane>,
     bq: Vec<f64>,
     dc_fallbacks: usize,
+    /// scratch of [`form_q_blocked`] (divide and conquer only)
+    blk: BlockScratch,
 }
 
 impl SymEigen {
@@ -151,6 +155,7 @@ impl SymEigen {
             q: vec![ZERO; if dc { n * ld / 8 } else { 0 }],
             bq: vec![0.0; if dc { 4 * n } else { 0 }],
             dc_fallbacks: 0,
+            blk: BlockScratch::new(if dc { n } else { 0 }, QB),
         }
     }
 
@@ -280,6 +285,48 @@ impl SymEigen {
     #[cfg(test)]
     pub(crate) fn without_divide_conquer(&mut self) {
         self.dc = None;
+    }
+
+    /// The divide and conquer path's steps timed one by one (profiles), in us:
+    /// tridiagonalization, the tridiagonal's divide and conquer, Q formed unblocked, the
+    /// back-transformation (Q blocked and Q Z_T); then Q blocked by 4, 8, 16, 32
+    /// reflectors, and the largest entrywise difference of those to the unblocked Q
+    /// (eps). AVX2 + FMA build only.
+    #[cfg(all(test, target_arch = "x86_64"))]
+    pub(crate) fn split(&mut self, a: &[f64], vals: &mut [f64]) -> [f64; 9] {
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn steps(s: &mut SymEigen) -> [f64; 9] {
+            use std::time::Instant;
+            let t0 = Instant::now();
+            reduce::<true>(s, false);
+            let t1 = Instant::now();
+            let dc = s.dc.as_mut().unwrap();
+            dc.solve::<true>(&mut s.d, &mut s.e).unwrap();
+            let t2 = Instant::now();
+            form_q::<true>(s.n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, s.ld / 8, &mut s.zv);
+            let t3 = Instant::now();
+            let q0: Vec<f64> = lanes_as_f64_ref(&s.q).to_vec();
+            back_transform::<true>(s);
+            let t4 = Instant::now();
+            let mut out = [0.0; 9];
+            for (i, d) in [t1 - t0, t2 - t1, t3 - t2, t4 - t3].iter().enumerate() {
+                out[i] = d.as_secs_f64() * 1e6;
+            }
+            // the blocked Q for a few block sizes, and its largest difference to the unblocked one
+            for (i, nb) in [4, 8, 16, 32].into_iter().enumerate() {
+                let mut ws = BlockScratch::new(s.n, nb);
+                let t = Instant::now();
+                form_q_blocked::<true>(s.n, s.ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, s.ld / 8, &mut s.zv, &mut ws, nb);
+                out[4 + i] = t.elapsed().as_secs_f64() * 1e6;
+                let diff = lanes_as_f64_ref(&s.q).iter().zip(&q0).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                out[8] = out[8].max(diff / f64::EPSILON);
+            }
+            out
+        }
+        assert!(self.dc.is_some() && std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"));
+        self.load(a, vals, &None);
+        // SAFETY: the features were checked above.
+        unsafe { steps(self) }
     }
 
     /// The back-transformation of [`SymEigen::lowest`] alone, on whatever `low` holds (profiles).
@@ -441,7 +488,7 @@ fn run_pair<const F: bool>(a: &mut SymEigen, b: &mut SymEigen, vectors: bool) ->
 }
 
 /// The vectors by divide and conquer: the eigenpairs of T ([`DivideConquer`]), Q formed
-/// from the reflectors, and the eigenvectors Q Z_T as one product (the crate's product
+/// from the reflectors (blocked), and the eigenvectors Q Z_T as one product (the crate's product
 /// kernel, four columns of the result at a time). Should the divide and conquer fail
 /// (a leaf's QL/QR or a secular root not converged, never seen), the QL/QR with the
 /// rotations applied to Q solves the same tridiagonal again, and it is counted.
@@ -461,7 +508,17 @@ fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
         steqr(n, &mut s.d, &mut s.e, &mut sink)?;
         return Ok(());
     }
-    form_q::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, ld / 8, &mut s.zv);
+    back_transform::<F>(s);
+    Ok(())
+}
+
+/// The eigenvectors of A from those of T (in the divide and conquer's workspace): Q
+/// formed blocked, then Q Z_T into `z`, eigenvalues in `d` following their columns.
+#[inline(always)]
+fn back_transform<const F: bool>(s: &mut SymEigen) {
+    let (n, ld) = (s.n, s.ld);
+    let dc = s.dc.as_mut().expect("divide and conquer workspace");
+    form_q_blocked::<F>(n, ld, lanes_as_f64_ref(&s.a), &s.tau, &mut s.q, ld / 8, &mut s.zv, &mut s.blk, QB);
     // the columns of Z_T grouped by their non-zero rows, four at a time, each group's
     // product over the union of its rows only; the eigenvalues follow their columns
     // (gather sorts them again)
@@ -481,7 +538,6 @@ fn divide_conquer<const F: bool>(s: &mut SymEigen) -> Result<(), Unsolved> {
         }
         panel(&mut out[j0 * ld..], ld, group.len(), 0, n, q, ld, &s.bq, Inner::Range(l0, l1), true);
     }
-    Ok(())
 }
 
 /// Whether the local scale of the tridiagonal, max(|d_i|, |e_{i-1}|, |e_i|), spans more

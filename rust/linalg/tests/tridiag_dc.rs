@@ -335,3 +335,84 @@ fn probe_secular_steps() {
     }
     println!("steps histogram {hist:?}");
 }
+
+/// The Gram matrix `X^T X` (k x k, column-major) of the columns `X = R^T` the Jacobi
+/// SVD's preconditioner starts from, for the example gear's factor with `p` planets
+/// (planet 1's sun mesh 5 % stiffer): the matrix whose eigenvectors are its `V0`.
+pub(crate) fn gear_gram(p: usize) -> (Vec<f64>, usize) {
+    use crate::linalg::jacobi::JacobiSvd;
+    use crate::model::elements::for_each_element;
+    use crate::model::{example_gear, mass_diagonal, MeshField};
+    let rs = if p <= 6 { 0.024 } else { (1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0)).max(0.024) };
+    let (l, mut x) = example_gear(p, rs);
+    x[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
+    let n = l.n_dof();
+    let mut m = vec![0.0; n];
+    mass_diagonal(&l, &x, &mut m);
+    let mut f = Vec::new();
+    for_each_element(&l, &x, |e| {
+        if e.stiffness <= 0.0 {
+            return;
+        }
+        let mut row = vec![0.0; n];
+        let (a, b) = e.coupling().bodies();
+        for (body, r) in [(Some(a), &e.row_a), (b, &e.row_b)] {
+            let Some(body) = body else { continue };
+            for d in 0..6 {
+                row[6 * body + d] = (e.stiffness.sqrt() * r[d]) / m[6 * body + d].sqrt();
+            }
+        }
+        f.extend(row);
+    });
+    let rows = f.len() / n;
+    let mut ws = JacobiSvd::new(n);
+    ws.set_preconditioning(false);
+    let (x, k) = ws.preconditioned_columns(&f, rows);
+    let mut g = vec![0.0; k * k];
+    for j in 0..k {
+        for i in 0..k {
+            g[j * k + i] = (0..n).map(|r| x[i * n + r] * x[j * n + r]).sum();
+        }
+    }
+    (g, k)
+}
+
+/// Probe: the divide and conquer path's steps (tridiagonalization, D&C of T, Q formed,
+/// back-transformation) and the whole solve against the QL/QR, best of reps, on the
+/// gear Gram matrices (p = 12: n = 90) and a random spectrum at n = 90.
+#[test]
+#[ignore]
+fn probe_divide_and_conquer_steps() {
+    use std::time::Instant;
+    let mut r = Lcg(5);
+    let (g12, k12) = gear_gram(12);
+    let lam: Vec<f64> = (0..90).map(|_| r.next()).collect();
+    let rnd = with_spectrum(&lam, &mut r);
+    let lam: Vec<f64> = (0..192).map(|_| r.next()).collect();
+    let rnd192 = with_spectrum(&lam, &mut r);
+    for (name, a, n) in [("gear p=12 gram", g12, k12), ("random spectrum", rnd, 90), ("random spectrum", rnd192, 192)] {
+        let mut s = SymEigen::with_divide_and_conquer(n);
+        let mut q = SymEigen::with_divide_and_conquer(n);
+        q.without_divide_conquer();
+        let (mut vals, mut v) = (vec![0.0; n], vec![0.0; n * n]);
+        let mut best = [f64::INFINITY; 6];
+        let (mut blocked, mut diff) = ([f64::INFINITY; 4], 0.0f64);
+        for _ in 0..if n > 100 { 60 } else { 400 } {
+            let t = s.split(&a, &mut vals);
+            for (b, x) in blocked.iter_mut().zip(&t[4..8]) {
+                *b = b.min(*x);
+            }
+            diff = diff.max(t[8]);
+            let t0 = Instant::now();
+            s.solve(&a, &mut vals, Some(&mut v)).unwrap();
+            let t1 = Instant::now();
+            q.solve(&a, &mut vals, Some(&mut v)).unwrap();
+            let t2 = Instant::now();
+            for (b, x) in best.iter_mut().zip(t[..4].iter().copied().chain([(t1 - t0).as_secs_f64() * 1e6, (t2 - t1).as_secs_f64() * 1e6])) {
+                *b = b.min(x);
+            }
+        }
+        println!("{name} n={n}: tridiag {:.1} dc {:.1} form_q {:.1} back {:.1} | solve {:.1} (QL/QR {:.1}) us; fallbacks {}", best[0], best[1], best[2], best[3], best[4], best[5], s.dc_fallbacks());
+        println!("  form_q blocked nb = 4, 8, 16, 32: {:.1} {:.1} {:.1} {:.1} us; max |Q - unblocked Q| {diff:.1} eps", blocked[0], blocked[1], blocked[2], blocked[3]);
+    }
+}
