@@ -54,6 +54,29 @@ pub(crate) fn axpys<const C: usize>(alpha: [f64; C], x: &[f64], ys: [&mut [f64];
     portable::axpys(alpha, x, ys)
 }
 
+/// `axpy(alpha[t], x_t, y)` for `t = 0, 1, ..` in that order, `x_t = x[t ldx..t ldx +
+/// y.len()]`, bit for bit: every entry of `y` gets its products added one after another
+/// in the order of `t`, each rounded first, as the axpys one at a time give; but `y` is
+/// loaded and stored once per block of sixteen rows instead of once per axpy, and four
+/// vectors of rows are in flight together (the many-columns-into-one of the blocked QR's
+/// updates: a column, a column of `F` and a row brought up to date by the panel's
+/// earlier reflectors).
+#[inline(always)]
+pub(crate) fn axpy_cols(alpha: &[f64], x: &[f64], ldx: usize, y: &mut [f64]) {
+    if alpha.is_empty() {
+        return;
+    }
+    assert!((alpha.len() - 1) * ldx + y.len() <= x.len() && ldx >= y.len(), "axpy_cols: x out of range");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time; the ranges were checked.
+        return unsafe { avx2::axpy_cols(alpha, x, ldx, y) };
+    }
+    for (t, &a) in alpha.iter().enumerate() {
+        portable::axpys([a], &x[t * ldx..t * ldx + y.len()], [&mut *y]);
+    }
+}
+
 /// The tail of a dot product: the products of the last `len % 8` entries summed in order.
 #[inline(always)]
 fn tail(x: &[f64], y: &[f64]) -> f64 {
@@ -172,6 +195,49 @@ mod avx2 {
             r += 1;
         }
     }
+
+    /// SAFETY: AVX2 present; `x` holds `(alpha.len() - 1) ldx + y.len()` entries.
+    #[allow(clippy::needless_range_loop)] // v: the same vector of y, its accumulator and x_t
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn axpy_cols(alpha: &[f64], x: &[f64], ldx: usize, y: &mut [f64]) {
+        let len = y.len();
+        let (px, py) = (x.as_ptr(), y.as_mut_ptr());
+        let mut r = 0;
+        while r + 16 <= len {
+            let mut acc = [_mm256_setzero_pd(); 4];
+            for v in 0..4 {
+                acc[v] = _mm256_loadu_pd(py.add(r + 4 * v));
+            }
+            for (t, &a) in alpha.iter().enumerate() {
+                let a = _mm256_set1_pd(a);
+                let xt = px.add(t * ldx + r);
+                for v in 0..4 {
+                    acc[v] = _mm256_add_pd(acc[v], _mm256_mul_pd(a, _mm256_loadu_pd(xt.add(4 * v))));
+                }
+            }
+            for v in 0..4 {
+                _mm256_storeu_pd(py.add(r + 4 * v), acc[v]);
+            }
+            r += 16;
+        }
+        while r + 4 <= len {
+            let mut acc = _mm256_loadu_pd(py.add(r));
+            for (t, &a) in alpha.iter().enumerate() {
+                acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(a), _mm256_loadu_pd(px.add(t * ldx + r))));
+            }
+            _mm256_storeu_pd(py.add(r), acc);
+            r += 4;
+        }
+        while r < len {
+            let mut acc = *py.add(r);
+            for (t, &a) in alpha.iter().enumerate() {
+                acc += a * *px.add(t * ldx + r);
+            }
+            *py.add(r) = acc;
+            r += 1;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -215,6 +281,27 @@ mod tests {
                 portable::axpys([alpha[c]], &v, [&mut reference[c]]);
             }
             assert_eq!(one, reference, "len {len}: portable");
+        }
+    }
+    #[test]
+    fn axpy_cols_is_the_axpys_one_at_a_time_bit_for_bit() {
+        for (len, cols) in [(0, 3), (1, 1), (7, 2), (16, 5), (33, 13), (90, 12), (201, 4)] {
+            let ldx = len + 5;
+            let x = data(ldx * cols, 3);
+            let alpha = data(cols, 4);
+            let y0 = data(len, 5);
+            let mut want = y0.clone();
+            for t in 0..cols {
+                axpy(alpha[t], &x[t * ldx..t * ldx + len], &mut want);
+            }
+            let mut got = y0.clone();
+            axpy_cols(&alpha, &x, ldx, &mut got);
+            assert_eq!(want, got, "len {len} cols {cols}");
+            let mut portable = y0.clone();
+            for t in 0..cols {
+                super::portable::axpys([alpha[t]], &x[t * ldx..t * ldx + len], [&mut portable]);
+            }
+            assert_eq!(portable, got, "len {len} cols {cols}: portable");
         }
     }
 }

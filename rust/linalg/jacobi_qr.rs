@@ -17,13 +17,20 @@
 //! norm exactly zero means the rest of the block is exactly zero: R's remaining rows are
 //! zero.
 //!
+//! The per-step work other than the dot products `A^T v`: the updates of column `i`,
+//! of `F`'s new column and of row `i` by the panel's earlier reflectors are each one
+//! many-columns-into-one axpy ([`axpy_cols`], the target loaded and stored once per
+//! block instead of once per reflector; the bits of the axpys one at a time), the
+//! norms' downdate and the pivot search four columns per vector; the trailing product
+//! reads `V` packed ([`crate::linalg::jacobi_gemm::panel_packed`]).
+//!
 //! Arithmetic: fixed-order sums, no FMA (the one-column kernels of
 //! [`crate::linalg::jacobi_kernels`] and the product kernel), so the bits depend on the
 //! input only (the same with or without AVX2). The pivots and `R` agree with the
 //! unblocked factorization to rounding: the same reflectors, applied in another order.
 
-use crate::linalg::jacobi_gemm::{panel, Inner};
-use crate::linalg::jacobi_kernels::{axpy, dot, dots};
+use crate::linalg::jacobi_gemm::{pack_rows, panel_packed, Inner};
+use crate::linalg::jacobi_kernels::{axpy_cols, dot, dots};
 
 /// Columns per panel.
 pub(crate) const NB: usize = 12;
@@ -35,8 +42,9 @@ pub(crate) struct QrBuffers {
     /// the row update of step i and the `V^T v` of the incremental `F`
     w: Vec<f64>,
     aux: Vec<f64>,
-    /// one packed panel of `-F^T` for the trailing product
+    /// one packed panel of `-F^T` and the packed `V` for the trailing product
     bq: Vec<f64>,
+    vp: Vec<f64>,
     /// columns whose norms are recomputed at the end of the panel, and the step's flags
     marked: Vec<usize>,
     redo: Vec<bool>,
@@ -44,7 +52,7 @@ pub(crate) struct QrBuffers {
 
 impl QrBuffers {
     pub(crate) fn new() -> Self {
-        QrBuffers { f: Vec::new(), w: Vec::new(), aux: Vec::new(), bq: Vec::new(), marked: Vec::new(), redo: Vec::new() }
+        QrBuffers { f: Vec::new(), w: Vec::new(), aux: Vec::new(), bq: Vec::new(), vp: Vec::new(), marked: Vec::new(), redo: Vec::new() }
     }
 }
 
@@ -53,6 +61,12 @@ impl QrBuffers {
 /// `A P` is column `perm[j]` of `A`); `cn`, `cn0` (n) are scratch for the column norms.
 #[inline(always)]
 pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], cn: &mut [f64], cn0: &mut [f64], b: &mut QrBuffers) {
+    qr_pivoted_nb::<NB>(a, m, n, perm, cn, cn0, b)
+}
+
+/// [`qr_pivoted`] with panels of `NB_` columns (the probes compare panel widths).
+#[inline(always)]
+pub(crate) fn qr_pivoted_nb<const NB_: usize>(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], cn: &mut [f64], cn0: &mut [f64], b: &mut QrBuffers) {
     let a = &mut a[..m * n];
     let tol3z = f64::EPSILON.sqrt();
     for j in 0..n {
@@ -61,17 +75,17 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
         cn[j] = dot(c, c).sqrt();
         cn0[j] = cn[j];
     }
-    b.f.resize(n * NB, 0.0);
+    b.f.resize(n * NB_, 0.0);
     b.w.resize(n, 0.0);
     b.redo.resize(n, false);
-    b.aux.resize(NB, 0.0);
-    b.bq.resize(4 * NB, 0.0);
+    b.aux.resize(NB_ + 1, 0.0);
+    b.bq.resize(4 * NB_, 0.0);
     let kmax = m.min(n);
     let mut j = 0;
     while j < kmax {
         let nf = n - j;
-        let width = NB.min(kmax - j);
-        let f = &mut b.f[..nf * NB];
+        let width = NB_.min(kmax - j);
+        let f = &mut b.f[..nf * NB_];
         b.marked.clear();
         let mut kb = 0;
         let mut zero = false;
@@ -88,12 +102,13 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
             }
             let (left, right) = a.split_at_mut((i + 1) * m);
             // column i up to date: a_i -= sum_t F[i, t] v_t (t ascending)
-            {
+            if kb > 0 {
                 let (panel_cols, col) = left[j * m..].split_at_mut(kb * m);
                 let col = &mut col[i..m];
                 for t in 0..kb {
-                    axpy(-f[t * nf + (i - j)], &panel_cols[t * m + i..(t + 1) * m], col);
+                    b.aux[t] = -f[t * nf + (i - j)];
                 }
+                axpy_cols(&b.aux[..kb], &panel_cols[i..], m, col);
             }
             let col = &mut left[i * m + i..(i + 1) * m];
             let tau = reflector(col);
@@ -117,21 +132,30 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
             }
             // F[., kb] -= tau F V^T v (the earlier reflectors' part of the trailing columns)
             if kb > 0 {
-                for t in 0..kb {
-                    b.aux[t] = -tau * dot(&left[(j + t) * m + i..(j + t + 1) * m], v);
+                // four dot products at a time (each the bits of one dot: the products commute)
+                let vcol = |t: usize| &left[(j + t) * m + i..(j + t + 1) * m];
+                let mut t = 0;
+                while t + 4 <= kb {
+                    let d = dots(v, [vcol(t), vcol(t + 1), vcol(t + 2), vcol(t + 3)]);
+                    for (e, d) in d.into_iter().enumerate() {
+                        b.aux[t + e] = -tau * d;
+                    }
+                    t += 4;
+                }
+                for t in t..kb {
+                    b.aux[t] = -tau * dot(vcol(t), v);
                 }
                 let (done, fk) = f.split_at_mut(kb * nf);
                 let fk = &mut fk[i + 1 - j..nf];
-                for t in 0..kb {
-                    axpy(b.aux[t], &done[t * nf + (i + 1 - j)..(t + 1) * nf], fk);
-                }
+                axpy_cols(&b.aux[..kb], &done[i + 1 - j..], nf, fk);
             }
             // row i of the trailing columns: a[i, c] -= sum_t a[i, j + t] F[c, t] (t ascending, a[i, i] = 1)
             let w = &mut b.w[..n - i - 1];
             w.fill(0.0);
             for t in 0..=kb {
-                axpy(left[(j + t) * m + i], &f[t * nf + (i + 1 - j)..(t + 1) * nf], w);
+                b.aux[t] = left[(j + t) * m + i];
             }
+            axpy_cols(&b.aux[..=kb], &f[i + 1 - j..], nf, w);
             // (w becomes the updated row i, contiguous for the downdate below)
             for (c, w) in w.iter_mut().enumerate() {
                 right[c * m + i] -= *w;
@@ -139,22 +163,12 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
             }
             left[i * m + i] = akk;
             // downdate the norms (dlaqp2), marking those that must be recomputed: one
-            // branch-free pass over the trailing columns (the same arithmetic per column),
-            // then the marks
+            // branch-free pass over the trailing columns (the same arithmetic per column,
+            // four columns per vector), then the marks
             if i + 1 < m {
                 let (cn, cn0, row) = (&mut cn[i + 1..n], &cn0[i + 1..n], &b.w[..n - i - 1]);
                 let redo = &mut b.redo[..n - i - 1];
-                for c in 0..n - i - 1 {
-                    let norm = cn[c];
-                    let t = row[c].abs() / norm;
-                    let t = (1.0 - t * t).max(0.0);
-                    let r = norm / cn0[c];
-                    let t2 = t * (r * r);
-                    let live = norm != 0.0;
-                    let mark = live && t2 <= tol3z;
-                    redo[c] = mark;
-                    cn[c] = if live && !mark { norm * t.sqrt() } else { norm };
-                }
+                downdate(cn, cn0, row, redo, tol3z);
                 for (c, &mark) in redo.iter().enumerate() {
                     if mark {
                         b.marked.push(i + 1 + c);
@@ -167,7 +181,8 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
         // the trailing block: A22 -= V F^T (rows r0.., columns r0..)
         if kb > 0 && r0 < m && r0 < n {
             let (left, right) = a.split_at_mut(r0 * m);
-            let vs = &left[j * m..];
+            // V's rows r0.. packed in blocks of eight (sequential loads in the kernel)
+            pack_rows(&left[j * m..], m, false, r0, m, kb, &mut b.vp);
             for c0 in (r0..n).step_by(4) {
                 let nc = (n - c0).min(4);
                 for t in 0..kb {
@@ -175,7 +190,7 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
                         b.bq[4 * t + e] = if e < nc { -f[t * nf + (c0 + e - j)] } else { 0.0 };
                     }
                 }
-                panel(&mut right[(c0 - r0) * m..], m, nc, r0, m, vs, m, &b.bq, Inner::Range(0, kb), false);
+                panel_packed(&mut right[(c0 - r0) * m..], m, nc, r0, m, &b.vp, r0, kb, &b.bq, 4, Inner::Range(0, kb), false);
             }
         }
         for &c in &b.marked {
@@ -199,12 +214,7 @@ pub(crate) fn qr_pivoted(a: &mut [f64], m: usize, n: usize, perm: &mut [usize], 
 /// with its entries of `perm`, `cn` and `cn0`; returns its old position if it moved.
 #[inline(always)]
 pub(crate) fn pivot(a: &mut [f64], m: usize, n: usize, i: usize, perm: &mut [usize], cn: &mut [f64], cn0: &mut [f64]) -> Option<usize> {
-    let mut pvt = i;
-    for c in i + 1..n {
-        if cn[c] > cn[pvt] {
-            pvt = c;
-        }
-    }
+    let pvt = i + first_max(&cn[i..n]);
     if pvt == i {
         return None;
     }
@@ -230,6 +240,130 @@ fn reflector(col: &mut [f64]) -> f64 {
     col[1..].iter_mut().for_each(|e| *e *= inv);
     col[0] = beta;
     (beta - alpha) / beta
+}
+
+/// The index of the first largest of `cn` (non-negative norms, no NaN; `cn` not empty):
+/// the first `c` with `cn[c] > cn[p]` for every earlier `p` of the scan, found as the
+/// maximum (four lanes at a time) and then its first position.
+#[inline(always)]
+fn first_max(cn: &[f64]) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time.
+        return unsafe { avx2::first_max(cn) };
+    }
+    let mut p = 0;
+    for c in 1..cn.len() {
+        if cn[c] > cn[p] {
+            p = c;
+        }
+    }
+    p
+}
+
+/// dlaqp2's downdate of the partial column norms `cn` by the updated row `row` (`cn0`
+/// the norms when last computed): `t = max(1 - (|row| / cn)^2, 0)`, and
+/// `t (cn / cn0)^2 <= tol3z` marks a norm to recompute (`redo`); otherwise `cn sqrt(t)`.
+/// Zero norms stay. The same arithmetic for every column, four per vector with AVX2
+/// (each operation correctly rounded either way: the same bits).
+#[inline(always)]
+fn downdate(cn: &mut [f64], cn0: &[f64], row: &[f64], redo: &mut [bool], tol3z: f64) {
+    let len = cn.len();
+    assert!(cn0.len() == len && row.len() == len && redo.len() == len, "downdate: lengths");
+    let mut c = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time; the lengths were checked.
+        c = unsafe { avx2::downdate(cn, cn0, row, redo, tol3z) };
+    }
+    for c in c..len {
+        let norm = cn[c];
+        let t = row[c].abs() / norm;
+        let t = (1.0 - t * t).max(0.0);
+        let r = norm / cn0[c];
+        let t2 = t * (r * r);
+        let live = norm != 0.0;
+        let mark = live && t2 <= tol3z;
+        redo[c] = mark;
+        cn[c] = if live && !mark { norm * t.sqrt() } else { norm };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// SAFETY: AVX2 present; `cn` not empty.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn first_max(cn: &[f64]) -> usize {
+        let len = cn.len();
+        let p = cn.as_ptr();
+        let full = len - len % 4;
+        let mut best = cn[0];
+        if full > 0 {
+            let mut m = _mm256_loadu_pd(p);
+            let mut c = 4;
+            while c < full {
+                m = _mm256_max_pd(m, _mm256_loadu_pd(p.add(c)));
+                c += 4;
+            }
+            let h = _mm_max_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd(m, 1));
+            best = _mm_cvtsd_f64(_mm_max_sd(h, _mm_unpackhi_pd(h, h)));
+        }
+        for &e in &cn[full..] {
+            if e > best {
+                best = e;
+            }
+        }
+        // the first position of the maximum (equal values compare equal, +0 and -0 too)
+        let b = _mm256_set1_pd(best);
+        let mut c = 0;
+        while c < full {
+            let mask = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(_mm256_loadu_pd(p.add(c)), b));
+            if mask != 0 {
+                return c + mask.trailing_zeros() as usize;
+            }
+            c += 4;
+        }
+        while cn[c] != best {
+            c += 1;
+        }
+        c
+    }
+
+    /// The downdate of [`super::downdate`] for the first multiple of four columns;
+    /// returns how many were done.
+    /// SAFETY: AVX2 present; equal lengths.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn downdate(cn: &mut [f64], cn0: &[f64], row: &[f64], redo: &mut [bool], tol3z: f64) -> usize {
+        let len = cn.len();
+        let full = len - len % 4;
+        let (pc, p0, pr) = (cn.as_mut_ptr(), cn0.as_ptr(), row.as_ptr());
+        let (one, zero, tol) = (_mm256_set1_pd(1.0), _mm256_setzero_pd(), _mm256_set1_pd(tol3z));
+        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        let mut c = 0;
+        while c < full {
+            let norm = _mm256_loadu_pd(pc.add(c));
+            let t = _mm256_div_pd(_mm256_and_pd(_mm256_loadu_pd(pr.add(c)), abs), norm);
+            // max(x, 0) gives 0 for a NaN x (a zero norm's lane), as f64::max does
+            let t = _mm256_max_pd(_mm256_sub_pd(one, _mm256_mul_pd(t, t)), zero);
+            let r = _mm256_div_pd(norm, _mm256_loadu_pd(p0.add(c)));
+            let t2 = _mm256_mul_pd(t, _mm256_mul_pd(r, r));
+            let live = _mm256_cmp_pd::<_CMP_NEQ_OQ>(norm, zero);
+            let mark = _mm256_and_pd(live, _mm256_cmp_pd::<_CMP_LE_OQ>(t2, tol));
+            let keep = _mm256_andnot_pd(mark, live);
+            let new = _mm256_blendv_pd(norm, _mm256_mul_pd(norm, _mm256_sqrt_pd(t)), keep);
+            _mm256_storeu_pd(pc.add(c), new);
+            let bits = _mm256_movemask_pd(mark);
+            for e in 0..4 {
+                redo[c + e] = bits & (1 << e) != 0;
+            }
+            c += 4;
+        }
+        full
+    }
 }
 
 #[cfg(test)]

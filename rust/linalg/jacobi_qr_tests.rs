@@ -154,4 +154,31 @@ fn report_qr_time() {
         let (t1, t2) = unsafe { both(&a, m, n, 400) };
         println!("{m}x{n}: blocked (NB = {}) {t1:.1} us, unblocked {t2:.1} us", super::NB);
     }
+    // panel widths, interleaved
+    #[target_feature(enable = "avx2")]
+    unsafe fn widths(a0: &[f64], m: usize, n: usize, reps: usize) -> [f64; 5] {
+        let mut t = [f64::INFINITY; 5];
+        let (mut p, mut cn, mut cn0, mut b) = (vec![0; n], vec![0.0; n], vec![0.0; n], QrBuffers::new());
+        let mut a = a0.to_vec();
+        for _ in 0..reps {
+            for (w, tw) in t.iter_mut().enumerate() {
+                a.copy_from_slice(a0);
+                let t0 = std::time::Instant::now();
+                match w {
+                    0 => super::qr_pivoted_nb::<8>(&mut a, m, n, &mut p, &mut cn, &mut cn0, &mut b),
+                    1 => super::qr_pivoted_nb::<12>(&mut a, m, n, &mut p, &mut cn, &mut cn0, &mut b),
+                    2 => super::qr_pivoted_nb::<16>(&mut a, m, n, &mut p, &mut cn, &mut cn0, &mut b),
+                    3 => super::qr_pivoted_nb::<24>(&mut a, m, n, &mut p, &mut cn, &mut cn0, &mut b),
+                    _ => super::qr_pivoted_nb::<32>(&mut a, m, n, &mut p, &mut cn, &mut cn0, &mut b),
+                }
+                *tw = tw.min(t0.elapsed().as_secs_f64() * 1e6);
+            }
+        }
+        t
+    }
+    for (a, m, n) in cases().into_iter().take(2) {
+        // SAFETY: as above
+        let t = unsafe { widths(&a, m, n, 400) };
+        println!("{m}x{n}: NB 8 / 12 / 16 / 24 / 32: {:.1} / {:.1} / {:.1} / {:.1} / {:.1} us", t[0], t[1], t[2], t[3], t[4]);
+    }
 }

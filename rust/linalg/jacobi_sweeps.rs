@@ -80,7 +80,7 @@
 
 use crate::error::SolveError;
 use crate::linalg::eigen::FAST_MAX_N;
-use crate::linalg::jacobi_gemm::{panel, Inner};
+use crate::linalg::jacobi_gemm::{pack_rows, panel_packed, Inner};
 use crate::linalg::jacobi_kernels::{dot, dots};
 use crate::linalg::symmetric::SymEigen;
 
@@ -94,12 +94,13 @@ pub(crate) struct Preconditioner {
     /// off: always `V0 = I` (the plain path; tests and comparisons)
     pub(crate) enabled: bool,
     eig: Option<SymEigen>,
-    /// `G = X^T X` (k x k, column-major, lower triangle), then a copy of `X`
+    /// `G = X^T X` (k x k, column-major, lower triangle)
     g: Vec<f64>,
     /// eigenvalues of `G` (ascending), then the eigenvectors before reordering
     vals: Vec<f64>,
     vecs: Vec<f64>,
-    /// `X^T` (for the Gram matrix) and one packed panel of the right factor
+    /// the left factor of a product packed in blocks of eight rows (`X^T` for a Gram
+    /// matrix, `X` for `X V0`) and one packed panel of the right factor
     xt: Vec<f64>,
     bq: Vec<f64>,
     /// the guided sweep's pairs `(p, q, g1_pq)` and their rotations `(t, c, s)`
@@ -133,11 +134,11 @@ impl Preconditioner {
             self.vals.resize(k, 0.0);
             self.vecs.resize(k * k, 0.0);
         }
-        self.g.resize(self.g.len().max(n * k).max(k * k), 0.0);
+        self.g.resize(self.g.len().max(k * k), 0.0);
         let (g, vals, vecs) = (&mut self.g[..k * k], &mut self.vals[..k], &mut self.vecs[..k * k]);
         // G = X^T X, lower triangle (and a little above), each entry one sequential sum
         // over the rows from the first that is not an exact zero of both columns
-        gram(x, n, k, g, &mut self.xt, &mut self.bq, true);
+        gram(x, n, k, g, &mut self.xt, true);
         // columns already orthogonal to the sweeps' tolerance: the plain sweep rotates
         // nothing, V0 would only mix them (a column-graded Q D2, for example)
         let tol = rotation_tol(n);
@@ -151,17 +152,26 @@ impl Preconditioner {
         }
         // X <- X V0, column j = sum_l V0[l, j] x_l (x_l zero above row l), l ascending;
         // V0's columns by decreasing eigenvalue, the order de Rijk's pivoting would pick
-        let g = &mut self.g[..n * k];
-        g.copy_from_slice(&x[..n * k]);
+        pack_rows(x, n, false, 0, n, k, &mut self.xt);
         let bq = &mut self.bq;
+        bq.resize(4 * k, 0.0);
         for j0 in (0..k).step_by(4) {
             let nc = (k - j0).min(4);
-            for l in 0..k {
-                for c in 0..4 {
-                    bq[4 * l + c] = if c < nc { vecs[(k - 1 - (j0 + c)) * k + l] } else { 0.0 };
+            if nc == 4 {
+                let cols: [&[f64]; 4] = std::array::from_fn(|c| &vecs[(k - 1 - (j0 + c)) * k..][..k]);
+                for (l, b) in bq.chunks_exact_mut(4).enumerate() {
+                    for c in 0..4 {
+                        b[c] = cols[c][l];
+                    }
+                }
+            } else {
+                for l in 0..k {
+                    for c in 0..4 {
+                        bq[4 * l + c] = if c < nc { vecs[(k - 1 - (j0 + c)) * k + l] } else { 0.0 };
+                    }
                 }
             }
-            panel(&mut x[j0 * n..n * k], n, nc, 0, n, g, n, bq, Inner::Lower(0, k), true);
+            panel_packed(&mut x[j0 * n..n * k], n, nc, 0, n, &self.xt, 0, k, bq, 4, Inner::Lower(0, k), true);
         }
         self.guided_sweep(x, n, k);
         true
@@ -179,7 +189,7 @@ impl Preconditioner {
         let (n, k) = (rows, cols);
         self.g.resize(self.g.len().max(k * k), 0.0);
         self.vals.resize(self.vals.len().max(k), 0.0);
-        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
+        gram(x, n, k, &mut self.g[..k * k], &mut self.xt, false);
         let g = &self.g[..k * k];
         let tol = rotation_tol(n);
         let r = &mut self.vals[..k];
@@ -218,7 +228,7 @@ impl Preconditioner {
         }
         // the Gram matrix of the columns as they are now, for the sweeps' first tests
         if count > 0 {
-            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, &mut self.bq, false);
+            gram(x, n, k, &mut self.g[..k * k], &mut self.xt, false);
         }
         self.gram_of = Some(k);
         count
@@ -232,46 +242,27 @@ impl Preconditioner {
     }
 }
 
-/// `xt = X^T` (`cols x rows`, column-major) of the column-major `rows x cols` `x`, in
-/// 8 x 8 tiles.
-#[inline(always)]
-fn transpose(x: &[f64], rows: usize, cols: usize, xt: &mut [f64]) {
-    let (n, k) = (rows, cols);
-    for i0 in (0..k).step_by(8) {
-        let ie = (i0 + 8).min(k);
-        for l0 in (0..n).step_by(8) {
-            let le = (l0 + 8).min(n);
-            for i in i0..ie {
-                for l in l0..le {
-                    xt[l * k + i] = x[i * n + l];
-                }
-            }
-        }
-    }
-}
-
 /// `g = X^T X` (lower triangle and a little above: every entry of the panels of four
 /// columns from the diagonal down), each entry one sequential sum over the rows by the
-/// product kernel, of the full column-major `rows x cols` `x`; `xt`, `bq` scratch. With
+/// product kernel, of the full column-major `rows x cols` `x`; `xp` scratch (`X^T` packed
+/// in blocks of eight of its rows by [`pack_rows`], which is also the packed right
+/// factor `X`: no other copy). With
 /// `lower_trapezoidal` (`x_i` zero above row `i`, as `X = R^T`), row `i` of `X^T` is
 /// zero before column `i`, and the sums of an eight-row block start at its first row
 /// ([`Inner::Upper`]): the terms skipped lead each sum and are exact zeros, so every
-/// entry has the bits of the sum over all rows at about half the multiplications.
+/// entry has the bits of the sum over all rows at about half the multiplications (the
+/// blocks are those of the packing, from row 0: a panel from row `j0` starts in the
+/// block of `j0`, and the exact zeros its sums add in front change no bit either).
 #[inline(always)]
-fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xt: &mut Vec<f64>, bq: &mut Vec<f64>, lower_trapezoidal: bool) {
+fn gram(x: &[f64], rows: usize, cols: usize, g: &mut [f64], xp: &mut Vec<f64>, lower_trapezoidal: bool) {
     let (n, k) = (rows, cols);
-    xt.resize(n * k, 0.0);
-    bq.resize(4 * n.max(k), 0.0);
-    transpose(x, n, k, xt);
+    pack_rows(x, n, true, 0, k, n, xp);
     let inner = if lower_trapezoidal { Inner::Upper(0, n) } else { Inner::Range(0, n) };
     for j0 in (0..k).step_by(4) {
         let nc = (k - j0).min(4);
-        for l in 0..n {
-            for c in 0..4 {
-                bq[4 * l + c] = if c < nc { x[(j0 + c) * n + l] } else { 0.0 };
-            }
-        }
-        panel(&mut g[j0 * k..], k, nc, j0, k, xt, k, bq, inner, true);
+        // B's rows: X[l, j0..j0 + 4], half of the packed block of j0 (stride 8)
+        let b = &xp[8 * n * (j0 / 8) + j0 % 8..];
+        panel_packed(&mut g[j0 * k..], k, nc, j0, k, xp, 0, n, b, 8, inner, true);
     }
 }
 

@@ -443,12 +443,12 @@ fn gram_and_transpose_are_the_sequential_sums() {
     for (n, k) in [(90, 90), (17, 9), (8, 8), (5, 3), (33, 21), (1, 2)] {
         let x: Vec<f64> = (0..n * k).map(|_| rng.next() * 10f64.powi((rng.next() * 6.0) as i32)).collect();
         let mut xt = Vec::new();
-        let mut bq = Vec::new();
         let mut g = vec![f64::NAN; k * k];
-        super::gram(&x, n, k, &mut g, &mut xt, &mut bq, false);
+        super::gram(&x, n, k, &mut g, &mut xt, false);
         for i in 0..k {
             for l in 0..n {
-                assert_eq!(xt[l * k + i].to_bits(), x[i * n + l].to_bits());
+                // X^T packed in blocks of eight of its rows
+                assert_eq!(xt[8 * n * (i / 8) + 8 * l + i % 8].to_bits(), x[i * n + l].to_bits());
             }
         }
         for j in 0..k {
@@ -464,8 +464,8 @@ fn gram_and_transpose_are_the_sequential_sums() {
         // -0.0): the sums from each block's first row have the bits of the full sums
         let xl: Vec<f64> = (0..n * k).map(|e| if e % n < e / n { 0.0 } else { x[e] * if e % 3 == 0 { -1.0 } else { 1.0 } }).collect();
         let mut gl = vec![f64::NAN; k * k];
-        super::gram(&xl, n, k, &mut g, &mut xt, &mut bq, false);
-        super::gram(&xl, n, k, &mut gl, &mut xt, &mut bq, true);
+        super::gram(&xl, n, k, &mut g, &mut xt, false);
+        super::gram(&xl, n, k, &mut gl, &mut xt, true);
         for j in 0..k {
             for i in j / 4 * 4..k {
                 assert_eq!(gl[j * k + i].to_bits(), g[j * k + i].to_bits(), "{n}x{k} trapezoidal: entry ({i}, {j})");
@@ -550,7 +550,14 @@ fn guided_sweep_only_tiny_rotations_and_zero_columns() {
 #[test]
 #[ignore]
 fn probe_preconditioner_steps() {
-    use crate::linalg::jacobi_gemm::{panel, Inner};
+    // SAFETY: probes run on x86_64 machines with AVX2 only
+    unsafe { preconditioner_steps() }
+}
+
+/// The probe's body, compiled for AVX2 as the solver's own code is.
+#[target_feature(enable = "avx2")]
+unsafe fn preconditioner_steps() {
+    use crate::linalg::jacobi_gemm::{pack_rows, panel_packed, Inner};
     use crate::linalg::symmetric::SymEigen;
     use std::time::Instant;
     for (p, reps) in [(4, 2000), (12, 400)] {
@@ -561,20 +568,21 @@ fn probe_preconditioner_steps() {
         let mut pre = super::Preconditioner::new();
         let mut eig = SymEigen::with_divide_and_conquer(k);
         let mut ql = SymEigen::new(k, true);
-        let (mut g, mut xt, mut bq) = (vec![0.0; k * k], Vec::new(), Vec::new());
+        let (mut g, mut xt, mut xp) = (vec![0.0; k * k], Vec::new(), Vec::new());
         let (mut vals, mut vecs) = (vec![0.0; k], vec![0.0; k * k]);
         let mut t = [f64::INFINITY; 7];
         let mut x = x0.clone();
         let mut xs = vec![0.0; n * k];
+        let mut bqv = vec![0.0; 4 * k];
         for _ in 0..reps {
             x.copy_from_slice(&x0);
             let t0 = Instant::now();
-            super::gram(&x, n, k, &mut g, &mut xt, &mut bq, true);
+            super::gram(&x, n, k, &mut g, &mut xt, true);
             let t1 = Instant::now();
             eig.solve(&g, &mut vals, Some(&mut vecs)).unwrap();
-            let t2 = Instant::now();
             xs.copy_from_slice(&x);
-            let mut bqv = vec![0.0; 4 * k];
+            let t2 = Instant::now();
+            pack_rows(&xs, n, false, 0, n, k, &mut xp);
             for j0 in (0..k).step_by(4) {
                 let nc = (k - j0).min(4);
                 for l in 0..k {
@@ -582,16 +590,16 @@ fn probe_preconditioner_steps() {
                         bqv[4 * l + c] = if c < nc { vecs[(k - 1 - (j0 + c)) * k + l] } else { 0.0 };
                     }
                 }
-                panel(&mut x[j0 * n..n * k], n, nc, 0, n, &xs, n, &bqv, Inner::Lower(0, k), true);
+                panel_packed(&mut x[j0 * n..n * k], n, nc, 0, n, &xp, 0, k, &bqv, 4, Inner::Lower(0, k), true);
             }
             let t3 = Instant::now();
-            super::gram(&x, n, k, &mut g, &mut xt, &mut bq, false);
+            super::gram(&x, n, k, &mut g, &mut xt, false);
             let t4 = Instant::now();
             x.copy_from_slice(&xs);
             let t5 = Instant::now();
             pre.apply(&mut x, n, k);
             let t6 = Instant::now();
-            super::gram(&x0, n, k, &mut g, &mut xt, &mut bq, true);
+            super::gram(&x0, n, k, &mut g, &mut xt, true);
             let t7 = Instant::now();
             ql.solve(&g, &mut vals, Some(&mut vecs)).unwrap();
             let t8 = Instant::now();
