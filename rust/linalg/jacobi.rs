@@ -4,7 +4,9 @@
 //!
 //! Algorithm:
 //! 1. scaling by a power of two (exact) so that `max |a_ij|` is about 1;
-//! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major;
+//! 2. the rows sorted by decreasing Euclidean norm (Cox and Higham), copied column-major
+//!    (the norms eight rows at a time, one sequential sum per row; one integer key per
+//!    row for the sort; the copy by 4 x 4 transposes);
 //! 3. Householder QR with column pivoting `A P = Q R`, blocked as LAPACK `dgeqp3` /
 //!    `dlaqps` (panels of [`crate::linalg::jacobi_qr::NB`] columns, the trailing update
 //!    one matrix product; the Drmac-Bujanovic test for recomputing the downdated column
@@ -73,8 +75,9 @@ pub struct JacobiSvd {
     w: Vec<f64>,
     /// column permutation of the QR: column j of `A P` is column `perm[j]` of `A`
     perm: Vec<usize>,
-    /// row order (sorting) and row norms
+    /// row order (sorting), its sort keys and the row norms
     order: Vec<usize>,
+    keys: Vec<u128>,
     rnorm: Vec<f64>,
     /// partial and reference column norms of the QR
     cn: Vec<f64>,
@@ -111,6 +114,7 @@ impl JacobiSvd {
             w: vec![0.0; n],
             perm: vec![0; n],
             order: Vec::with_capacity(cap),
+            keys: Vec::with_capacity(cap),
             rnorm: vec![0.0; cap],
             cn: vec![0.0; n],
             cn0: vec![0.0; n],
@@ -296,10 +300,17 @@ impl JacobiSvd {
             self.rnorm.resize(m, 0.0);
             self.order.reserve(m);
         }
-        // each norm one sequential sum of the scaled squares; four rows at a time, so
-        // that four addition chains are in flight (the same bits as one row at a time)
-        let body = m - m % 4;
-        for i in (0..body).step_by(4) {
+        // each norm one sequential sum of the scaled squares; eight rows at a time (with
+        // AVX2 two vectors of four rows, each lane one row's sum), so that several
+        // addition chains are in flight (the same bits as one row at a time)
+        let mut body = 0;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time; `a` holds m rows of n.
+            body = unsafe { avx2::row_norms(a, m, n, scale, &mut self.rnorm[..m]) };
+        }
+        let quads = body + (m - body) / 4 * 4;
+        for i in (body..quads).step_by(4) {
             let rows: [&[f64]; 4] = std::array::from_fn(|r| &a[(i + r) * n..(i + r + 1) * n]);
             let mut s = [0.0f64; 4];
             for j in 0..n {
@@ -310,21 +321,33 @@ impl JacobiSvd {
             }
             self.rnorm[i..i + 4].copy_from_slice(&s);
         }
-        for i in body..m {
+        for i in quads..m {
             let row = &a[i * n..(i + 1) * n];
             let s: f64 = row.iter().map(|&e| (e * scale) * (e * scale)).sum();
             self.rnorm[i] = s;
         }
+        // by decreasing norm, ties by index, so the result does not depend on the sort's
+        // internals: the norms are non-negative and not NaN, so their bits order them as
+        // their values do, and one integer key (complemented bits, then the index) sorts
+        // them in that order
+        self.keys.clear();
+        self.keys.extend(self.rnorm[..m].iter().enumerate().map(|(i, r)| (u128::from(!r.to_bits()) << 64) | i as u128));
+        self.keys.sort_unstable();
         self.order.clear();
-        self.order.extend(0..m);
-        let rn = &self.rnorm;
-        // ties by index, so the result does not depend on the sort's internals
-        self.order.sort_unstable_by(|&i, &j| rn[j].total_cmp(&rn[i]).then(i.cmp(&j)));
+        self.order.extend(self.keys.iter().map(|&k| k as u64 as usize));
         // the copy eight sorted rows at a time: eight adjacent entries of every column
+        // (with AVX2 four columns of four rows per 4 x 4 transpose)
         let body = m - m % 8;
         for d0 in (0..body).step_by(8) {
             let rows: [&[f64]; 8] = std::array::from_fn(|r| &a[self.order[d0 + r] * n..(self.order[d0 + r] + 1) * n]);
-            for j in 0..n {
+            let mut j0 = 0;
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the feature was detected at run time; every row has n entries
+                // and self.a holds m x n.
+                j0 = unsafe { avx2::copy_rows8(rows, n, scale, &mut self.a[..m * n], m, d0) };
+            }
+            for j in j0..n {
                 let col = &mut self.a[j * m + d0..j * m + d0 + 8];
                 for r in 0..8 {
                     col[r] = rows[r][j] * scale;
@@ -345,6 +368,93 @@ impl JacobiSvd {
     #[inline(always)]
     fn qr_pivoted(&mut self, m: usize) {
         qr_pivoted(&mut self.a[..m * self.n], m, self.n, &mut self.perm, &mut self.cn, &mut self.cn0, &mut self.qr);
+    }
+}
+
+/// The row kernels of [`JacobiSvd::sort_rows`] in AVX2 vectors (no FMA; each operation
+/// the scalar one, so the same bits).
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// `[r0[c], r1[c], r2[c], r3[c]]` for c = 0..4 (a 4 x 4 transpose).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn transpose4(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [_mm256_permute2f128_pd::<0x20>(t0, t2), _mm256_permute2f128_pd::<0x20>(t1, t3), _mm256_permute2f128_pd::<0x31>(t0, t2), _mm256_permute2f128_pd::<0x31>(t1, t3)]
+    }
+
+    /// `norm[i] = sum_j (a[i n + j] scale)^2` (j ascending, one sequential sum per row)
+    /// for the rows of the first multiple of eight; returns how many.
+    /// SAFETY: AVX2 present; `a` holds m rows of n, `norm` m entries.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn row_norms(a: &[f64], m: usize, n: usize, scale: f64, norm: &mut [f64]) -> usize {
+        assert!(a.len() >= m * n && norm.len() >= m);
+        let body = m - m % 8;
+        let full = n - n % 4;
+        let sc = _mm256_set1_pd(scale);
+        let p = a.as_ptr();
+        for i in (0..body).step_by(8) {
+            let mut acc = [_mm256_setzero_pd(); 2];
+            let mut j = 0;
+            while j < full {
+                for (g, acc) in acc.iter_mut().enumerate() {
+                    let mut r = [_mm256_setzero_pd(); 4];
+                    for (q, r) in r.iter_mut().enumerate() {
+                        let e = _mm256_mul_pd(_mm256_loadu_pd(p.add((i + 4 * g + q) * n + j)), sc);
+                        *r = _mm256_mul_pd(e, e);
+                    }
+                    for c in transpose4(r) {
+                        *acc = _mm256_add_pd(*acc, c);
+                    }
+                }
+                j += 4;
+            }
+            let mut s = [0.0f64; 8];
+            _mm256_storeu_pd(s.as_mut_ptr(), acc[0]);
+            _mm256_storeu_pd(s.as_mut_ptr().add(4), acc[1]);
+            for (r, s) in s.iter_mut().enumerate() {
+                for &e in &a[(i + r) * n + full..(i + r + 1) * n] {
+                    let e = e * scale;
+                    *s += e * e;
+                }
+            }
+            norm[i..i + 8].copy_from_slice(&s);
+        }
+        body
+    }
+
+    /// Columns `0..` (a multiple of four) of the eight rows `rows` (n entries each),
+    /// times `scale`, into rows `d0..d0 + 8` of the column-major `out` (`ld` rows);
+    /// returns the columns done.
+    /// SAFETY: AVX2 present; every row holds n entries, `out` holds n columns of `ld`
+    /// and `d0 + 8 <= ld`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn copy_rows8(rows: [&[f64]; 8], n: usize, scale: f64, out: &mut [f64], ld: usize, d0: usize) -> usize {
+        assert!(rows.iter().all(|r| r.len() >= n) && out.len() >= ld * n && d0 + 8 <= ld);
+        let full = n - n % 4;
+        let sc = _mm256_set1_pd(scale);
+        let po = out.as_mut_ptr();
+        let mut j = 0;
+        while j < full {
+            for g in 0..2 {
+                let mut r = [_mm256_setzero_pd(); 4];
+                for (q, r) in r.iter_mut().enumerate() {
+                    *r = _mm256_mul_pd(_mm256_loadu_pd(rows[4 * g + q].as_ptr().add(j)), sc);
+                }
+                for (c, v) in transpose4(r).into_iter().enumerate() {
+                    _mm256_storeu_pd(po.add((j + c) * ld + d0 + 4 * g), v);
+                }
+            }
+            j += 4;
+        }
+        full
     }
 }
 

@@ -280,3 +280,33 @@ impl JacobiSvd {
         (x, k)
     }
 }
+
+/// The row sort (norms, order, scaled column-major copy) is the plain one, bit for bit:
+/// each norm one sequential sum, decreasing norms with ties by index, every entry
+/// scaled once (sizes not multiples of four or eight, repeated rows for ties, zero rows).
+#[test]
+fn sort_rows_is_the_plain_sort_bit_for_bit() {
+    let mut rng = Lcg(17);
+    for (m, n) in [(202, 90), (37, 13), (8, 4), (5, 3), (90, 42), (16, 7)] {
+        let mut a: Vec<f64> = (0..m * n).map(|_| rng.next() * 10f64.powi((rng.next() * 8.0) as i32)).collect();
+        // ties: row 3 repeats row 1 (m > 3), and a zero row
+        if m > 3 {
+            let (lo, hi) = a.split_at_mut(3 * n);
+            hi[..n].copy_from_slice(&lo[n..2 * n]);
+            a[(m - 1) * n..].fill(0.0);
+        }
+        let scale = 2f64.powi(-3);
+        let mut ws = JacobiSvd::new(n);
+        ws.sort_rows(&a, m, scale);
+        let norm: Vec<f64> = (0..m).map(|i| a[i * n..(i + 1) * n].iter().fold(0.0, |s, &e| s + (e * scale) * (e * scale))).collect();
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&i, &j| norm[j].total_cmp(&norm[i]).then(i.cmp(&j)));
+        assert_eq!(ws.order, order, "{m}x{n}: order");
+        for (d, &src) in order.iter().enumerate() {
+            for j in 0..n {
+                assert_eq!(ws.a[j * m + d].to_bits(), (a[src * n + j] * scale).to_bits(), "{m}x{n}: entry ({d}, {j})");
+            }
+            assert_eq!(ws.rnorm[src].to_bits(), norm[src].to_bits(), "{m}x{n}: norm {src}");
+        }
+    }
+}
