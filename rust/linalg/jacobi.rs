@@ -250,14 +250,8 @@ impl JacobiSvd {
         let scale = 2f64.powi(-amax.log2().ceil() as i32);
         self.sort_rows(a, m, scale);
         self.qr_pivoted(m);
-        // X = R^T (n x k): column i of X is row i of R (zero above row i)
+        self.r_transposed(m, k);
         let x = &mut self.x[..n * k];
-        x.fill(0.0);
-        for i in 0..k {
-            for j in i..n {
-                x[i * n + j] = self.a[j * m + i];
-            }
-        }
         // X <- X V0 (or V0 = I), the same in both paths; then the sweeps
         let preconditioned = self.pre.apply(x, n, k);
         let sweeps = sweeps(x, n, k, &mut self.sq[..k], &mut self.marks, self.pre.gram(k))?;
@@ -359,6 +353,24 @@ impl JacobiSvd {
             let row = &a[src * n..(src + 1) * n];
             for (j, &e) in row.iter().enumerate() {
                 self.a[j * m + dst] = e * scale;
+            }
+        }
+    }
+
+    /// `X = R^T` (n x k) into `self.x`: column i of X is row i of R (zero above row i),
+    /// eight rows of R at a time (each column of R read as eight adjacent entries).
+    #[inline(always)]
+    fn r_transposed(&mut self, m: usize, k: usize) {
+        let n = self.n;
+        let (x, a) = (&mut self.x[..n * k], &self.a[..m * n]);
+        x.fill(0.0);
+        for i0 in (0..k).step_by(8) {
+            let ie = (i0 + 8).min(k);
+            for j in i0..n {
+                let col = &a[j * m..j * m + m];
+                for i in i0..ie.min(j + 1) {
+                    x[i * n + j] = col[i];
+                }
             }
         }
     }

@@ -210,7 +210,17 @@ impl Preconditioner {
         }
         let rots = &mut self.rots;
         rots.clear();
-        rots.extend(pairs.iter().map(|&(p, q, gpq)| rotation(g[p as usize * k + p as usize], g[q as usize * k + q as usize], gpq)));
+        // four at a time in vectors (the same operations, correctly rounded: the bits of
+        // [`rotation`] one at a time), the rest one at a time
+        let quads = pairs.len() / 4 * 4;
+        for four in pairs[..quads].chunks_exact(4) {
+            let (mut al, mut be, mut gg) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            for (e, &(p, q, gpq)) in four.iter().enumerate() {
+                (al[e], be[e], gg[e]) = (g[p as usize * k + p as usize], g[q as usize * k + q as usize], gpq);
+            }
+            rots.extend(rotations4(al, be, gg));
+        }
+        rots.extend(pairs[quads..].iter().map(|&(p, q, gpq)| rotation(g[p as usize * k + p as usize], g[q as usize * k + q as usize], gpq)));
         let mut count = 0;
         for (&(p, q, _), &(t, c, s)) in pairs.iter().zip(rots.iter()) {
             if !(t.abs() <= GUIDED_MAX_T) {
@@ -287,6 +297,43 @@ pub(crate) fn rotation(alpha: f64, beta: f64, g: f64) -> (f64, f64, f64) {
     };
     let c = 1.0 / (1.0 + t * t).sqrt();
     (t, c, c * t)
+}
+
+/// [`rotation`] of four pairs, in AVX2 vectors when the CPU has them (the same
+/// operations in the same order, each correctly rounded: the same bits).
+#[inline(always)]
+fn rotations4(alpha: [f64; 4], beta: [f64; 4], g: [f64; 4]) -> [(f64, f64, f64); 4] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the feature was detected at run time.
+        return unsafe { rotations4_avx2(alpha, beta, g) };
+    }
+    std::array::from_fn(|e| rotation(alpha[e], beta[e], g[e]))
+}
+
+/// SAFETY: AVX2 present.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn rotations4_avx2(alpha: [f64; 4], beta: [f64; 4], g: [f64; 4]) -> [(f64, f64, f64); 4] {
+    use std::arch::x86_64::*;
+    let (a, b, g) = (_mm256_loadu_pd(alpha.as_ptr()), _mm256_loadu_pd(beta.as_ptr()), _mm256_loadu_pd(g.as_ptr()));
+    let one = _mm256_set1_pd(1.0);
+    let sign = _mm256_set1_pd(-0.0);
+    let zeta = _mm256_div_pd(_mm256_sub_pd(b, a), _mm256_mul_pd(_mm256_set1_pd(2.0), g));
+    let abs = _mm256_andnot_pd(sign, zeta);
+    // signum: 1 with the sign of zeta (zeta is never NaN here: g != 0)
+    let signum = _mm256_or_pd(_mm256_and_pd(sign, zeta), one);
+    let near = _mm256_div_pd(signum, _mm256_add_pd(abs, _mm256_sqrt_pd(_mm256_add_pd(one, _mm256_mul_pd(zeta, zeta)))));
+    let far = _mm256_div_pd(_mm256_set1_pd(0.5), zeta);
+    let t = _mm256_blendv_pd(near, far, _mm256_cmp_pd::<_CMP_GT_OQ>(abs, _mm256_set1_pd(1e150)));
+    let c = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_add_pd(one, _mm256_mul_pd(t, t))));
+    let s = _mm256_mul_pd(c, t);
+    let (mut tt, mut cc, mut ss) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    _mm256_storeu_pd(tt.as_mut_ptr(), t);
+    _mm256_storeu_pd(cc.as_mut_ptr(), c);
+    _mm256_storeu_pd(ss.as_mut_ptr(), s);
+    [(tt[0], cc[0], ss[0]), (tt[1], cc[1], ss[1]), (tt[2], cc[2], ss[2]), (tt[3], cc[3], ss[3])]
 }
 
 /// The sweeps rotate a pair of columns (length `rows`) when

@@ -610,3 +610,22 @@ unsafe fn preconditioner_steps() {
         println!("p={p} {n}x{k}: gram {:.1} eig(dc) {:.1} xv0 {:.1} gram_full {:.1} | apply total {:.1} | eig(ql) {:.1}", t[0], t[1], t[2], t[3], t[4], t[5]);
     }
 }
+
+/// The guided sweep's rotations four at a time are [`super::rotation`] one at a time,
+/// bit for bit (equal norms of either sign of zeta, huge zeta, tiny and large angles).
+#[test]
+fn rotations_four_at_a_time_are_the_scalar_ones() {
+    let mut rng = Lcg(5);
+    let mut cases: Vec<(f64, f64, f64)> = vec![(1.0, 1.0, 1e-9), (1.0, 1.0, -1e-9), (1.0, 1e-300, 1e-170), (2.0, 1.0, -1e-200), (1e10, 1.0, 3.0)];
+    for _ in 0..203 {
+        let (a, b) = (rng.next().abs() * 10f64.powi((rng.next() * 10.0) as i32), rng.next().abs() * 10f64.powi((rng.next() * 10.0) as i32));
+        cases.push((a, b, rng.next() * (a * b).sqrt() * 10f64.powi((rng.next() * 12.0) as i32 - 12)));
+    }
+    for four in cases.chunks_exact(4) {
+        let got = super::rotations4(std::array::from_fn(|e| four[e].0), std::array::from_fn(|e| four[e].1), std::array::from_fn(|e| four[e].2));
+        for (e, &(a, b, g)) in four.iter().enumerate() {
+            let want = super::rotation(a, b, g);
+            assert_eq!([got[e].0.to_bits(), got[e].1.to_bits(), got[e].2.to_bits()], [want.0.to_bits(), want.1.to_bits(), want.2.to_bits()], "{a} {b} {g}");
+        }
+    }
+}

@@ -216,13 +216,8 @@ pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7
         let t1 = Instant::now();
         ws.qr_pivoted(m);
         let t2 = Instant::now();
+        ws.r_transposed(m, k);
         let x = &mut ws.x[..n * k];
-        x.fill(0.0);
-        for i in 0..k {
-            for j in i..n {
-                x[i * n + j] = ws.a[j * m + i];
-            }
-        }
         let t3 = Instant::now();
         ws.pre.apply(x, n, k);
         let t4 = Instant::now();
@@ -307,6 +302,26 @@ fn sort_rows_is_the_plain_sort_bit_for_bit() {
                 assert_eq!(ws.a[j * m + d].to_bits(), (a[src * n + j] * scale).to_bits(), "{m}x{n}: entry ({d}, {j})");
             }
             assert_eq!(ws.rnorm[src].to_bits(), norm[src].to_bits(), "{m}x{n}: norm {src}");
+        }
+    }
+}
+
+/// `X = R^T` by eight rows of R at a time is the plain transpose of R's upper trapezoid.
+#[test]
+fn r_transposed_is_the_plain_transpose() {
+    let mut rng = Lcg(23);
+    for (m, n) in [(202, 90), (37, 13), (5, 9), (9, 9), (90, 42)] {
+        let k = m.min(n);
+        let mut ws = JacobiSvd::new(n);
+        ws.a.resize(m * n, 0.0);
+        ws.a[..m * n].iter_mut().for_each(|e| *e = rng.next());
+        ws.x.fill(f64::NAN);
+        ws.r_transposed(m, k);
+        for i in 0..k {
+            for j in 0..n {
+                let want = if j >= i { ws.a[j * m + i] } else { 0.0 };
+                assert_eq!(ws.x[i * n + j].to_bits(), want.to_bits(), "{m}x{n}: ({j}, {i})");
+            }
         }
     }
 }
