@@ -216,13 +216,8 @@ pub(crate) fn probe_steps(a: &[f64], m: usize, n: usize, reps: usize) -> [f64; 7
         let t1 = Instant::now();
         ws.qr_pivoted(m);
         let t2 = Instant::now();
+        ws.r_transposed(m, k);
         let x = &mut ws.x[..n * k];
-        x.fill(0.0);
-        for i in 0..k {
-            for j in i..n {
-                x[i * n + j] = ws.a[j * m + i];
-            }
-        }
         let t3 = Instant::now();
         ws.pre.apply(x, n, k);
         let t4 = Instant::now();
@@ -278,5 +273,55 @@ impl JacobiSvd {
         }
         self.pre.apply(&mut x, n, k);
         (x, k)
+    }
+}
+
+/// The row sort (norms, order, scaled column-major copy) is the plain one, bit for bit:
+/// each norm one sequential sum, decreasing norms with ties by index, every entry
+/// scaled once (sizes not multiples of four or eight, repeated rows for ties, zero rows).
+#[test]
+fn sort_rows_is_the_plain_sort_bit_for_bit() {
+    let mut rng = Lcg(17);
+    for (m, n) in [(202, 90), (37, 13), (8, 4), (5, 3), (90, 42), (16, 7)] {
+        let mut a: Vec<f64> = (0..m * n).map(|_| rng.next() * 10f64.powi((rng.next() * 8.0) as i32)).collect();
+        // ties: row 3 repeats row 1 (m > 3), and a zero row
+        if m > 3 {
+            let (lo, hi) = a.split_at_mut(3 * n);
+            hi[..n].copy_from_slice(&lo[n..2 * n]);
+            a[(m - 1) * n..].fill(0.0);
+        }
+        let scale = 2f64.powi(-3);
+        let mut ws = JacobiSvd::new(n);
+        ws.sort_rows(&a, m, scale);
+        let norm: Vec<f64> = (0..m).map(|i| a[i * n..(i + 1) * n].iter().fold(0.0, |s, &e| s + (e * scale) * (e * scale))).collect();
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&i, &j| norm[j].total_cmp(&norm[i]).then(i.cmp(&j)));
+        assert_eq!(ws.order, order, "{m}x{n}: order");
+        for (d, &src) in order.iter().enumerate() {
+            for j in 0..n {
+                assert_eq!(ws.a[j * m + d].to_bits(), (a[src * n + j] * scale).to_bits(), "{m}x{n}: entry ({d}, {j})");
+            }
+            assert_eq!(ws.rnorm[src].to_bits(), norm[src].to_bits(), "{m}x{n}: norm {src}");
+        }
+    }
+}
+
+/// `X = R^T` by eight rows of R at a time is the plain transpose of R's upper trapezoid.
+#[test]
+fn r_transposed_is_the_plain_transpose() {
+    let mut rng = Lcg(23);
+    for (m, n) in [(202, 90), (37, 13), (5, 9), (9, 9), (90, 42)] {
+        let k = m.min(n);
+        let mut ws = JacobiSvd::new(n);
+        ws.a.resize(m * n, 0.0);
+        ws.a[..m * n].iter_mut().for_each(|e| *e = rng.next());
+        ws.x.fill(f64::NAN);
+        ws.r_transposed(m, k);
+        for i in 0..k {
+            for j in 0..n {
+                let want = if j >= i { ws.a[j * m + i] } else { 0.0 };
+                assert_eq!(ws.x[i * n + j].to_bits(), want.to_bits(), "{m}x{n}: ({j}, {i})");
+            }
+        }
     }
 }
