@@ -135,12 +135,7 @@ fn canonical_with(s: &mut Shared, alpha: &[f64], m: &[f64], vals: &[f64], q: &mu
         }
         exact[a..b].fill(space);
     }
-    let purities: Vec<[f64; 3]> = (0..count)
-        .map(|j| match exact[j] {
-            Some(t) => std::array::from_fn(|k| if k == t as usize { 1.0 } else { 0.0 }),
-            None => s.basis.purities(&q[j * n..(j + 1) * n], m, &mut s.scratch),
-        })
-        .collect();
+    let purities = s.basis.purities_of(q, m, &exact, &mut s.scratch);
     // every group of several modes must be of one type (else: the caller's type split).
     // The summed RA and TT purities of a group are traces of its projected Grams, the
     // same in every basis; a summed P purity this close to g puts the P Gram's trace, and
@@ -236,8 +231,7 @@ struct Block {
     out: Vec<f64>,
     r: Vec<f64>,
     c: Vec<f64>,
-    /// per DOF: R[d] . r, then |R[d]|^2 (the energies)
-    dots: Vec<f64>,
+    /// per DOF: |R[d]|^2 (the energies)
     energy: Vec<f64>,
 }
 
@@ -246,10 +240,11 @@ impl Block {
     /// The rest R = W (I - B^T B) is kept by deflation, R -= (R r) r^T per chosen row r
     /// (modified Gram-Schmidt: O(n g) a step), and the energies |R[d]|^2 are summed from
     /// it afresh at every step (no downdate of squared norms, whose cancellation would
-    /// blur the tie rule), in the same pass. Every loop runs over the DOFs innermost
-    /// (column-major buffers: independent sums, not one serial chain per DOF); each DOF's
-    /// sums still add the group's coordinates in their order, so the numbers are those of
-    /// the row-by-row definition.
+    /// blur the tie rule), in the same pass. The deflation and the new vector U r run
+    /// over blocks of DOFs kept in registers ([`WIDE`] at a time, column-major buffers:
+    /// independent sums, not one serial chain per DOF, and not one pass through memory
+    /// per coordinate); each DOF's sums still add the group's coordinates in their
+    /// order, so the numbers are those of the row-by-row definition.
     ///
     /// Compiled for AVX-512 / AVX2 when the CPU has them (chosen per group; the same
     /// numbers either way: no FMA, each DOF's sums in the same order).
@@ -299,7 +294,6 @@ impl Block {
         self.out.resize(n * g, 0.0);
         self.r.resize(g, 0.0);
         self.c.resize(g, 0.0);
-        self.dots.resize(n, 0.0);
         self.energy.clear();
         self.energy.resize(n, 0.0);
         for col in self.rest.chunks_exact(n) {
@@ -329,32 +323,30 @@ impl Block {
             if k + 1 < g {
                 self.deflate();
             }
-            let col = &mut self.out[k * n..(k + 1) * n];
-            for (&rj, uj) in self.r.iter().zip(u.chunks_exact(n)) {
-                for (o, &x) in col.iter_mut().zip(uj) {
-                    *o += x * rj;
-                }
-            }
+            combine(&mut self.out[k * n..(k + 1) * n], u, &self.r);
         }
         u.copy_from_slice(&self.out);
     }
 
     /// R -= (R r) r^T for the new row r, and the energies |R[d]|^2 of the new rest.
+    /// [`WIDE`] DOFs at a time, their sums R[d] . r and energies kept in registers over the
+    /// g coordinates (then the DOFs left one by one): each DOF's sums add the
+    /// coordinates in their order from 0, the numbers of the column-by-column passes.
     #[inline(always)]
     fn deflate(&mut self) {
-        let n = self.dots.len();
-        self.dots.fill(0.0);
-        for (&rj, col) in self.r.iter().zip(self.rest.chunks_exact(n)) {
-            for (c, &x) in self.dots.iter_mut().zip(col) {
-                *c += x * rj;
-            }
+        let n = self.energy.len();
+        let (r, rest, energy) = (&self.r[..], &mut self.rest[..], &mut self.energy[..]);
+        let mut d0 = 0;
+        while d0 + WIDE <= n {
+            deflate_dofs::<WIDE>(rest, n, d0, r, energy);
+            d0 += WIDE;
         }
-        self.energy.fill(0.0);
-        for (&rj, col) in self.r.iter().zip(self.rest.chunks_exact_mut(n)) {
-            for ((x, &c), e) in col.iter_mut().zip(&self.dots).zip(self.energy.iter_mut()) {
-                *x -= c * rj;
-                *e += *x * *x;
-            }
+        while d0 + NARROW <= n {
+            deflate_dofs::<NARROW>(rest, n, d0, r, energy);
+            d0 += NARROW;
+        }
+        for d0 in d0..n {
+            deflate_dofs::<1>(rest, n, d0, r, energy);
         }
     }
 
@@ -381,6 +373,65 @@ impl Block {
             1.0
         }
     }
+}
+
+/// DOFs kept in registers at a time by [`Block::deflate`] and [`combine`]: 24 (six
+/// AVX2 vectors of independent add chains, enough to hide the add latency), then 8 for
+/// what is left, then one by one.
+const WIDE: usize = 24;
+const NARROW: usize = 8;
+
+/// [`Block::deflate`] of the `W` DOFs from `d0` (`rest`: n x g column-major, g = `r.len()`).
+#[inline(always)]
+fn deflate_dofs<const W: usize>(rest: &mut [f64], n: usize, d0: usize, r: &[f64], energy: &mut [f64]) {
+    let mut c = [0.0f64; W];
+    for (j, &rj) in r.iter().enumerate() {
+        let col: &[f64; W] = rest[j * n + d0..j * n + d0 + W].try_into().expect("W entries");
+        for (c, &x) in c.iter_mut().zip(col) {
+            *c += x * rj;
+        }
+    }
+    let mut e = [0.0f64; W];
+    for (j, &rj) in r.iter().enumerate() {
+        let col: &mut [f64; W] = (&mut rest[j * n + d0..j * n + d0 + W]).try_into().expect("W entries");
+        for ((x, &c), e) in col.iter_mut().zip(&c).zip(e.iter_mut()) {
+            *x -= c * rj;
+            *e += *x * *x;
+        }
+    }
+    energy[d0..d0 + W].copy_from_slice(&e);
+}
+
+/// `out` (n, zero on entry) = U r for the columns of `u` (n x g column-major) and the
+/// coefficients `r` (g): [`WIDE`] DOFs at a time in registers, each DOF's sum in coordinate
+/// order from 0 (the numbers of adding the columns one after the other into `out`).
+#[inline(always)]
+fn combine(out: &mut [f64], u: &[f64], r: &[f64]) {
+    let n = out.len();
+    let mut d0 = 0;
+    while d0 + WIDE <= n {
+        combine_dofs::<WIDE>(out, u, n, d0, r);
+        d0 += WIDE;
+    }
+    while d0 + NARROW <= n {
+        combine_dofs::<NARROW>(out, u, n, d0, r);
+        d0 += NARROW;
+    }
+    for d0 in d0..n {
+        combine_dofs::<1>(out, u, n, d0, r);
+    }
+}
+
+#[inline(always)]
+fn combine_dofs<const W: usize>(out: &mut [f64], u: &[f64], n: usize, d0: usize, r: &[f64]) {
+    let mut acc = [0.0f64; W];
+    for (j, &rj) in r.iter().enumerate() {
+        let col: &[f64; W] = u[j * n + d0..j * n + d0 + W].try_into().expect("W entries");
+        for (a, &x) in acc.iter_mut().zip(col) {
+            *a += x * rj;
+        }
+    }
+    out[d0..d0 + W].copy_from_slice(&acc);
 }
 
 /// [`Block::canonical`] of a single mode u (n), in place: the sign that makes its

@@ -165,15 +165,28 @@ fn groups_follow_the_tolerance() {
 #[test]
 #[ignore]
 fn canonical_timing() {
-    for p in [4, 12] {
-        let (layout, params) = crate::model::example_gear(p, 0.024);
+    for (p, mis) in [(4, false), (12, false), (12, true)] {
+        let (layout, mut params) = crate::model::example_gear(p, 0.024);
+        if mis {
+            let rs = 1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0);
+            let (_, x) = crate::model::example_gear(p, rs);
+            params = x;
+            params[layout.sun_mesh(1, crate::model::MeshField::Stiffness)] *= 1.05;
+        }
         let n = layout.n_dof();
         let mut m = vec![0.0; n];
         crate::model::mass_diagonal(&layout, &params, &mut m);
         let alpha = params[layout.planet_angles()].to_vec();
         let mut s = crate::modal::structured::StructuredSolver::new(&layout);
-        let r = s.modes(&params, true).unwrap();
-        let (vals, vecs) = (r.eigenvalues, r.shapes.unwrap());
+        let (vals, vecs) = if mis {
+            let mut f = crate::modal::factored::FactoredSolver::new(&layout);
+            let (mut vals, mut vecs, mut bounds) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n]);
+            f.solve(&params, &mut vals, Some(&mut vecs), &mut bounds).unwrap();
+            (vals, vecs)
+        } else {
+            let r = s.modes(&params, true).unwrap();
+            (r.eigenvalues, r.shapes.unwrap())
+        };
         let best = |f: &mut dyn FnMut()| {
             let mut t = f64::MAX;
             for _ in 0..200 {
@@ -187,17 +200,16 @@ fn canonical_timing() {
         };
         let all = best(&mut || {
             let mut q = vecs.clone();
-            canonical_modes(&alpha, &m, &vals, &mut q, GROUP_RTOL).unwrap();
+            canonical_modes(&alpha, &m, &vals, &mut q, 1e-6).unwrap();
         });
         let basis = PurityBasis::new(&alpha, &m);
         let mut scratch = Vec::new();
+        let none = vec![None; n];
         let pur = best(&mut || {
-            for j in 0..n {
-                std::hint::black_box(basis.purities(&vecs[j * n..(j + 1) * n], &m, &mut scratch));
-            }
+            std::hint::black_box(basis.purities_of(&vecs, &m, &none, &mut scratch));
         });
         let sm: Vec<f64> = m.iter().map(|v| v.sqrt()).collect();
-        let gr = groups(&vals, GROUP_RTOL);
+        let gr = groups(&vals, 1e-6);
         let mut block = Block::default();
         let gs = best(&mut || {
             let mut q = vecs.clone();
@@ -208,18 +220,20 @@ fn canonical_timing() {
         let newb = best(&mut || {
             std::hint::black_box(PurityBasis::new(&alpha, &m));
         });
-        let known = best(&mut || {
+        let known = if mis { 0.0 } else { best(&mut || {
             let mut q = vecs.clone();
             s.canonical(&params, &vals, &mut q, GROUP_RTOL).unwrap();
-        });
+        }) };
+        let sizes: Vec<usize> = gr.iter().map(|&(a, b)| b - a).collect();
+        println!("groups {sizes:?}");
         let copy = best(&mut || {
             std::hint::black_box(vecs.clone());
         });
         let (mut v, mut t, mut q, mut bd) = (vec![0.0; n], vec![0u8; n], vec![0.0; n * n], vec![0.0; n]);
-        let solve = best(&mut || {
+        let solve = if mis { 0.0 } else { best(&mut || {
             s.solve(&params, &mut v, &mut t, Some(&mut q), &mut bd).unwrap();
-        });
-        println!("p={p}: canonical_modes {all:.1} us, purities {pur:.1}, Gram-Schmidt {gs:.1}, PurityBasis::new {newb:.1}; structured: solve {solve:.1}, canonical on the factors {known:.1} (copy of the shapes {copy:.1})");
+        }) };
+        println!("p={p} mis={mis}: canonical_modes {all:.1} us, purities {pur:.1}, Gram-Schmidt {gs:.1}, PurityBasis::new {newb:.1}; structured: solve {solve:.1}, canonical on the factors {known:.1} (copy of the shapes {copy:.1})");
     }
 }
 

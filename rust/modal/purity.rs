@@ -67,6 +67,7 @@ impl PurityBasis {
     /// [`Self::fractions`], and the weighted complement residual of [`Self::residual`]
     /// into `resid` (6 p) when given, from the same right-hand sides (the same numbers
     /// as computing them apart).
+    #[inline(always)]
     fn fractions_and_residual(&self, q: &[f64], m: &[f64], mut resid: Option<&mut [f64]>) -> (f64, [f64; 3]) {
         // 8 independent partial sums (a serial sum would be a 4-cycle add chain per entry)
         let mut acc = [0.0f64; 8];
@@ -165,10 +166,51 @@ impl PurityBasis {
         }
     }
 
+    /// [`Self::purities`] of every column j of `q` (n x N column-major, n = `m.len()`,
+    /// N = `exact.len()`), except that a column with `exact[j]` = Some(t) gets the unit
+    /// purities of type t. Compiled for AVX2 when the CPU has it (the same numbers: no
+    /// FMA, every sum in the same order).
+    pub fn purities_of(&self, q: &[f64], m: &[f64], exact: &[Option<u8>], scratch: &mut Vec<f64>) -> Vec<[f64; 3]> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the feature was detected at run time.
+                return unsafe { self.purities_of_avx2(q, m, exact, scratch) };
+            }
+        }
+        self.purities_of_any(q, m, exact, scratch)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn purities_of_avx2(&self, q: &[f64], m: &[f64], exact: &[Option<u8>], scratch: &mut Vec<f64>) -> Vec<[f64; 3]> {
+        self.purities_of_any(q, m, exact, scratch)
+    }
+
+    #[inline(always)]
+    fn purities_of_any(&self, q: &[f64], m: &[f64], exact: &[Option<u8>], scratch: &mut Vec<f64>) -> Vec<[f64; 3]> {
+        // a plain loop: an iterator adapter's fold would be a function of its own,
+        // compiled without the caller's features
+        let n = m.len();
+        let mut out = Vec::with_capacity(exact.len());
+        for (j, e) in exact.iter().enumerate() {
+            out.push(match *e {
+                Some(t) => {
+                    let mut unit = [0.0; 3];
+                    unit[t as usize] = 1.0;
+                    unit
+                }
+                None => self.purities(&q[j * n..(j + 1) * n], m, scratch),
+            });
+        }
+        out
+    }
+
     /// Purity of mode `q` for each type, [RA, TT, P] in [0, 1]: the numbers of
     /// `classify.type_purities` (the P purity always computed, unlike in `best`). Used by
     /// the binding `_core.type_purities` (the single-gear path).
     #[cfg_attr(not(feature = "python"), allow(dead_code))]
+    #[inline(always)]
     pub fn purities(&self, q: &[f64], m: &[f64], scratch: &mut Vec<f64>) -> [f64; 3] {
         scratch.resize(DOFS * self.p, 0.0);
         let (total, [ra, tt, _]) = self.fractions_and_residual(q, m, Some(&mut scratch[..]));
@@ -190,6 +232,7 @@ impl PurityBasis {
     /// (independent accumulators, not 21 serial chains one after the other); each still
     /// adds its products in planet order from the first, so its bits are those of the
     /// dot product (`Iterator::sum`'s start -0.0 adds nothing).
+    #[inline(always)]
     fn residual_fraction(&self, resid: &[f64], total: f64) -> f64 {
         let p = self.p;
         let mut acc = [0.0f64; 21];
@@ -298,6 +341,7 @@ impl PurityBasis {
 /// When that bound is below trace / 2 (a spread spectrum: the round-off residual of a mode
 /// of another type) no iteration can certify, and the dense solve decides after the first
 /// step: the same number as after all the iterations.
+#[inline(always)]
 fn top_eigenvalue(g: &Matrix6<f64>) -> f64 {
     let trace = g.trace();
     if !(trace > 0.0) {
