@@ -245,6 +245,13 @@ impl TypeFactor {
         Ok(n_zero)
     }
 
+    /// Whether the real Jacobi SVD of this problem starts from the eigen preconditioner
+    /// (`JacobiSvd::set_preconditioning`); for comparisons.
+    #[cfg(test)]
+    pub(super) fn set_preconditioning(&mut self, on: bool) {
+        self.svd.set_preconditioning(on);
+    }
+
     /// Whether the real SVD (`false`) or, for TT rows that pair, the complex SVD of the
     /// Hermitian factor (`true`, the default) solves the TT problem; for comparisons.
     #[cfg(test)]

@@ -472,3 +472,38 @@ fn structured_steps_timing() {
     }
     println!("prepare {:.1} | RA {:.1} | TT {:.1} | planet {:.1} | finish {:.1} | (copy {:.1}) | canonical {:.1} us", best[0], best[1], best[2], best[3], best[4], best[5], best[6]);
 }
+
+/// The real reduced SVDs (RA, planet) with and without the eigen preconditioner at p = 12:
+/// best times and the largest relative difference of the eigenvalues (`--ignored --nocapture`).
+#[test]
+#[ignore]
+fn reduced_preconditioning_timing() {
+    use std::time::Instant;
+    let (l, x) = gear(12);
+    let n = l.n_dof();
+    let mut st = StructuredSolver::new(&l);
+    let (mut vals, mut types, mut bounds, mut q) = (vec![0.0; n], vec![0u8; n], vec![0.0; n], vec![0.0; n * n]);
+    st.solve(&x, &mut vals, &mut types, Some(&mut q), &mut bounds).unwrap();
+    st.prepare(&x, &vals, &types, &Some(&mut q[..])).unwrap();
+    let inv_l = st.virt.inverse_moment_arm();
+    for k in 0..st.factors.len() {
+        let mut out = Vec::new();
+        for on in [true, false] {
+            let f = &mut st.factors[k];
+            f.set_preconditioning(on);
+            let nt = f.cols.len();
+            let (mut v, mut b, mut u) = (vec![0.0; nt], vec![0.0; nt], vec![0.0; nt * nt]);
+            let mut best = f64::INFINITY;
+            for _ in 0..2000 {
+                let t0 = Instant::now();
+                f.solve(&st.virt, &st.m, inv_l, &mut v, &mut b, Some(&mut u[..])).unwrap();
+                best = best.min(t0.elapsed().as_secs_f64() * 1e6);
+            }
+            f.set_preconditioning(true);
+            out.push((best, v));
+        }
+        let top = out[0].1.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+        let diff = out[0].1.iter().zip(&out[1].1).map(|(a, b)| (a - b).abs() / a.abs().max(1e-300 * top).max(f64::MIN_POSITIVE)).fold(0.0f64, f64::max);
+        println!("factor {k} (n_T {}): preconditioned {:.1} us, plain {:.1} us, max rel diff of values {diff:.1e}", out[0].1.len(), out[0].0, out[1].0);
+    }
+}
