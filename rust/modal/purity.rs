@@ -68,7 +68,7 @@ impl PurityBasis {
     /// into `resid` (6 p) when given, from the same right-hand sides (the same numbers
     /// as computing them apart).
     #[inline(always)]
-    fn fractions_and_residual(&self, q: &[f64], m: &[f64], mut resid: Option<&mut [f64]>) -> (f64, [f64; 3]) {
+    fn fractions_and_residual(&self, q: &[f64], m: &[f64], resid: Option<&mut [f64]>) -> (f64, [f64; 3]) {
         // 8 independent partial sums (a serial sum would be a 4-cycle add chain per entry)
         let mut acc = [0.0f64; 8];
         for (qs, ms) in q.chunks(8).zip(m.chunks(8)) {
@@ -82,6 +82,7 @@ impl PurityBasis {
         let (mut e_ra, mut e_tt) = (central(&RA_CENTRAL), central(&TT_CENTRAL));
         let mut e_rest = 0.0;
         let (rs, vwvs) = self.rhs_all(q);
+        let mut cs = [Vector3::zeros(); DOFS];
         for d in 0..DOFS {
             let (r, vwv) = (rs[d], vwvs[d]);
             let rt = Vector2::new(r.y, r.z);
@@ -89,9 +90,10 @@ impl PurityBasis {
             e_tt += rt.dot(&(self.pinv_tt[d] * rt));
             let c = self.pinv_all[d] * r;
             e_rest += (vwv - r.dot(&c)).max(0.0);
-            if let Some(resid) = resid.as_deref_mut() {
-                self.residual_row(q, d, &c, resid);
-            }
+            cs[d] = c;
+        }
+        if let Some(resid) = resid {
+            self.residual_all(q, &cs, resid);
         }
         (total, [e_ra / total, e_tt / total, e_rest / total])
     }
@@ -133,6 +135,24 @@ impl PurityBasis {
         for d in 0..DOFS {
             let c = self.pinv_all[d] * self.rhs(q, d).0;
             self.residual_row(q, d, &c, resid);
+        }
+    }
+
+    /// Every row of the residual ([`Self::residual_row`] for d = 0..6 with the
+    /// coefficients `c[d]`), over slices cut to length once (no index checks in the
+    /// loop): the same arithmetic per entry, the same numbers.
+    #[inline(always)]
+    fn residual_all(&self, q: &[f64], c: &[Vector3<f64>; DOFS], resid: &mut [f64]) {
+        let p = self.p;
+        let first = Layout::dof(Layout::planet_body(0), 0);
+        let (q, sw) = (&q[first..first + DOFS * p], &self.sqrt_w[..DOFS * p]);
+        let (p0, p1, p2) = (&self.pats[0][..p], &self.pats[1][..p], &self.pats[2][..p]);
+        for (d, (row, c)) in resid[..DOFS * p].chunks_exact_mut(p.max(1)).zip(c).enumerate() {
+            let (cx, cy, cz) = (c.x, c.y, c.z);
+            for ((((o, (qi, wi)), &a), &b), &e) in row.iter_mut().zip(q.chunks_exact(DOFS).zip(sw.chunks_exact(DOFS))).zip(p0).zip(p1).zip(p2) {
+                let proj = cx * a + cy * b + cz * e;
+                *o = (qi[d] - proj) * wi[d];
+            }
         }
     }
 
