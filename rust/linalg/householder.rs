@@ -205,35 +205,43 @@ pub(crate) fn form_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64],
     }
     v.fill(ZERO);
     for s in (0..n - 2).rev() {
-        let t = tau[s];
-        let refl = &a[s * ld + s + 2..s * ld + n];
-        {
-            // v = [1, reflector] on rows s+1..n (row s+2 of the last step's v is overwritten)
-            let vf = lanes_as_f64(v);
-            vf[s + 1] = 1.0;
-            vf[s + 2..n].copy_from_slice(refl);
-        }
-        if t != 0.0 {
-            // columns s+2..n of the block: z_j -= t (v . z_j) v, four columns at a time
-            let l0 = (s + 1) / 8;
-            let mut j = s + 2;
-            while j + 4 <= n {
-                reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
-                j += 4;
-            }
-            while j < n {
-                reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
-                j += 1;
-            }
-        }
-        // column s+1 of the block was e_0: becomes e_0 - tau v
-        let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
-        col[0] = 1.0 - t;
-        for (r, &vi) in col[1..].iter_mut().zip(refl) {
-            *r = -t * vi;
-        }
-        lanes_as_f64(v)[s + 1] = 0.0;
+        accumulate_one::<F>(n, ld, a, tau[s], s, z, lanes, v, n);
     }
+}
+
+/// One step of the unblocked backward accumulation (`dorg2r`): reflector `s` (from
+/// column `s` of `a`, `tau = t`) applied to the columns `s + 2..j_end` of `z` (`z_j -= t
+/// (v . z_j) v`, four columns at a time), and column `s + 1`, which was `e_0` of the
+/// block, set to `e_0 - t v`. `v` is the scratch lane vector (zero outside the rows of
+/// the last reflector; left zero at row `s + 1`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn accumulate_one<const F: bool>(n: usize, ld: usize, a: &[f64], t: f64, s: usize, z: &mut [Lane], lanes: usize, v: &mut [Lane], j_end: usize) {
+    let refl = &a[s * ld + s + 2..s * ld + n];
+    {
+        // v = [1, reflector] on rows s+1..n (row s+2 of the last step's v is overwritten)
+        let vf = lanes_as_f64(v);
+        vf[s + 1] = 1.0;
+        vf[s + 2..n].copy_from_slice(refl);
+    }
+    if t != 0.0 {
+        let l0 = (s + 1) / 8;
+        let mut j = s + 2;
+        while j + 4 <= j_end {
+            reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
+            j += 4;
+        }
+        while j < j_end {
+            reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
+            j += 1;
+        }
+    }
+    let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
+    col[0] = 1.0 - t;
+    for (r, &vi) in col[1..].iter_mut().zip(refl) {
+        *r = -t * vi;
+    }
+    lanes_as_f64(v)[s + 1] = 0.0;
 }
 
 /// Columns j..j+G of z: z_c -= t (v . z_c) v over lanes l0.. (v zero outside its rows).
@@ -394,31 +402,7 @@ pub(crate) fn form_q_blocked<const F: bool>(n: usize, ld: usize, a: &[f64], tau:
             gemm_nn_sub::<F>(z, lanes, j1, nc, vb, b, lv, xb);
         }
         for s in (s0..s0 + b).rev() {
-            let t = tau[s];
-            let refl = &a[s * ld + s + 2..s * ld + n];
-            {
-                let vf = lanes_as_f64(v);
-                vf[s + 1] = 1.0;
-                vf[s + 2..n].copy_from_slice(refl);
-            }
-            if t != 0.0 {
-                let l0 = (s + 1) / 8;
-                let mut j = s + 2;
-                while j + 4 <= j1 {
-                    reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
-                    j += 4;
-                }
-                while j < j1 {
-                    reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
-                    j += 1;
-                }
-            }
-            let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
-            col[0] = 1.0 - t;
-            for (r, &vi) in col[1..].iter_mut().zip(refl) {
-                *r = -t * vi;
-            }
-            lanes_as_f64(v)[s + 1] = 0.0;
+            accumulate_one::<F>(n, ld, a, tau[s], s, z, lanes, v, j1);
         }
     }
 }

@@ -597,4 +597,4 @@ pub(crate) fn sort_desc(sq: &mut [f64], x: &mut [f64], n: usize) {
 
 #[cfg(test)]
 #[path = "jacobi_sweeps_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -24,7 +24,7 @@ fn solve(a: &[f64], m: usize, n: usize, pre: bool) -> (Vec<f64>, Vec<f64>, SvdIn
 
 /// The factor `F` (row-major, one row per spring with k > 0) of the example gear with
 /// `p` planets (the benches' sun radius), planet 1's sun mesh 5 % stiffer if `mistuned`.
-fn gear_factor(p: usize, mistuned: bool) -> (Vec<f64>, usize, usize) {
+pub(crate) fn gear_factor(p: usize, mistuned: bool) -> (Vec<f64>, usize, usize) {
     let rs = if p <= 6 { 0.024 } else { (1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0)).max(0.024) };
     let (l, mut x) = example_gear(p, rs);
     if mistuned {

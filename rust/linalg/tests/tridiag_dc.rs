@@ -341,30 +341,7 @@ fn probe_secular_steps() {
 /// (planet 1's sun mesh 5 % stiffer): the matrix whose eigenvectors are its `V0`.
 pub(crate) fn gear_gram(p: usize) -> (Vec<f64>, usize) {
     use crate::linalg::jacobi::JacobiSvd;
-    use crate::model::elements::for_each_element;
-    use crate::model::{example_gear, mass_diagonal, MeshField};
-    let rs = if p <= 6 { 0.024 } else { (1.15 * 0.016 * (1.0 / (std::f64::consts::PI / p as f64).sin() - 1.0)).max(0.024) };
-    let (l, mut x) = example_gear(p, rs);
-    x[l.sun_mesh(1, MeshField::Stiffness)] *= 1.05;
-    let n = l.n_dof();
-    let mut m = vec![0.0; n];
-    mass_diagonal(&l, &x, &mut m);
-    let mut f = Vec::new();
-    for_each_element(&l, &x, |e| {
-        if e.stiffness <= 0.0 {
-            return;
-        }
-        let mut row = vec![0.0; n];
-        let (a, b) = e.coupling().bodies();
-        for (body, r) in [(Some(a), &e.row_a), (b, &e.row_b)] {
-            let Some(body) = body else { continue };
-            for d in 0..6 {
-                row[6 * body + d] = (e.stiffness.sqrt() * r[d]) / m[6 * body + d].sqrt();
-            }
-        }
-        f.extend(row);
-    });
-    let rows = f.len() / n;
+    let (f, rows, n) = crate::linalg::jacobi_sweeps::tests::gear_factor(p, true);
     let mut ws = JacobiSvd::new(n);
     ws.set_preconditioning(false);
     let (x, k) = ws.preconditioned_columns(&f, rows);
