@@ -225,16 +225,7 @@ fn accumulate_one<const F: bool>(n: usize, ld: usize, a: &[f64], t: f64, s: usiz
         vf[s + 2..n].copy_from_slice(refl);
     }
     if t != 0.0 {
-        let l0 = (s + 1) / 8;
-        let mut j = s + 2;
-        while j + 4 <= j_end {
-            reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
-            j += 4;
-        }
-        while j < j_end {
-            reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
-            j += 1;
-        }
+        reflect_range::<F>(z, lanes, s + 2, j_end, (s + 1) / 8, v, t);
     }
     let col = &mut lanes_as_f64(z)[(s + 1) * lanes * 8 + s + 1..(s + 1) * lanes * 8 + n];
     col[0] = 1.0 - t;
@@ -242,6 +233,22 @@ fn accumulate_one<const F: bool>(n: usize, ld: usize, a: &[f64], t: f64, s: usiz
         *r = -t * vi;
     }
     lanes_as_f64(v)[s + 1] = 0.0;
+}
+
+/// Columns `j0..j1` of z: z_c -= t (v . z_c) v over lanes l0.., four columns at a time,
+/// then one by one.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn reflect_range<const F: bool>(z: &mut [Lane], lanes: usize, j0: usize, j1: usize, l0: usize, v: &[Lane], t: f64) {
+    let mut j = j0;
+    while j + 4 <= j1 {
+        reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
+        j += 4;
+    }
+    while j < j1 {
+        reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
+        j += 1;
+    }
 }
 
 /// Columns j..j+G of z: z_c -= t (v . z_c) v over lanes l0.. (v zero outside its rows).
@@ -292,16 +299,7 @@ pub(crate) fn apply_q<const F: bool>(n: usize, ld: usize, a: &[f64], tau: &[f64]
             vf[s + 1] = 1.0;
             vf[s + 2..n].copy_from_slice(&a[s * ld + s + 2..s * ld + n]);
         }
-        let l0 = (s + 1) / 8;
-        let mut j = 0;
-        while j + 4 <= k {
-            reflect_columns::<F, 4>(z, lanes, j, l0, v, t);
-            j += 4;
-        }
-        while j < k {
-            reflect_columns::<F, 1>(z, lanes, j, l0, v, t);
-            j += 1;
-        }
+        reflect_range::<F>(z, lanes, 0, k, (s + 1) / 8, v, t);
     }
 }
 

@@ -33,6 +33,7 @@ use std::cell::RefCell;
 
 use nalgebra::DMatrix;
 
+use crate::linalg::eigen::amax_finite;
 use crate::modal::purity::{argmax, group_end_rtol, PurityBasis, GROUP_ATOL, SPLIT_TOL};
 use crate::modal::structured::PLANET;
 use crate::modal::structured_canonical::Known;
@@ -302,7 +303,8 @@ impl Block {
             }
         }
         for k in 0..g {
-            let top = max_lanes(&self.energy);
+            // the largest energy in lanes (max is exact: the serial fold's value; NaNs ignored)
+            let top = amax_finite(&self.energy).0;
             let cut = top * (1.0 - TIE);
             let piv = self.energy.iter().position(|&e| e >= cut).unwrap_or(0);
             for (j, r) in self.r.iter_mut().enumerate() {
@@ -461,21 +463,6 @@ fn single(u: &mut [f64], sm: &[f64]) -> bool {
         *v = 0.0 + *v * r;
     }
     r < 0.0
-}
-
-/// The largest of `e` and 0 (NaNs ignored), in eight independent lanes: `max` is
-/// exact, so this is the serial fold's value, without its chain of n dependent maxima.
-#[inline(always)]
-fn max_lanes(e: &[f64]) -> f64 {
-    let mut lanes = [0.0f64; 8];
-    let chunks = e.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for (l, &x) in lanes.iter_mut().zip(c) {
-            *l = l.max(x);
-        }
-    }
-    rest.iter().fold(lanes.iter().fold(0.0f64, |a, &l| a.max(l)), |a, &x| a.max(x))
 }
 
 /// r -= B^T (B r) for the rows B (k x g row-major; `c`: k scratch).

@@ -257,7 +257,7 @@ fn the_lanes_maximum_is_the_serial_fold() {
                 })
                 .collect();
             let want = e.iter().fold(0.0f64, |a, &x| a.max(x));
-            assert_eq!(max_lanes(&e).to_bits(), want.to_bits(), "n = {n}, case {case}");
+            assert_eq!(crate::linalg::eigen::amax_finite(&e).0.to_bits(), want.to_bits(), "n = {n}, case {case}");
         }
     }
 }

@@ -540,17 +540,9 @@ fn quarter_partner(r: &[f64], q: &[f64]) -> Option<f64> {
     let (ra, rb) = r.split_at(h);
     let (qa, qb) = q.split_at(h);
     // the largest |r_i| (first on ties): J r has it at the partner position. The
-    // maximum in four lanes (max is exact; NaNs ignored), then its first position: no
-    // chain of dependent compares
-    let mut lanes = [0.0f64; 4];
-    let chunks = r.chunks_exact(4);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for (l, &v) in lanes.iter_mut().zip(c) {
-            *l = l.max(v.abs());
-        }
-    }
-    let big = tail.iter().fold(lanes.iter().fold(0.0f64, |a, &l| a.max(l)), |a, &v| a.max(v.abs()));
+    // maximum in lanes (`amax_finite`: max is exact, NaNs ignored), then its first
+    // position: no chain of dependent compares
+    let big = crate::linalg::eigen::amax_finite(r).0;
     if big == 0.0 {
         return None;
     }
